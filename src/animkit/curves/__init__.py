@@ -1,0 +1,59 @@
+"""Keyframe curves: every interpolation of the course and of the animators' tools.
+
+Each constructor takes key ``times`` (K,) in seconds, strictly increasing, and ``values``
+(K,) or (K, D), and returns a :class:`Curve`: ``c(t)`` evaluates at ``t`` of any shape,
+``c.derivative(t, order)`` differentiates, ``c.overshoot()`` reports where the curve
+leaves the range of the keys around it. Vector values are interpolated component by
+component.
+"""
+
+from __future__ import annotations
+
+from animkit.curves.base import EXTRAPOLATIONS, Curve, Overshoot
+from animkit.curves.lagrange import Lagrange, lagrange
+from animkit.curves.piecewise import (
+    SPLINE_BCS,
+    PiecewiseCubic,
+    cardinal,
+    catmull_rom,
+    cubic_spline,
+    hermite,
+    kochanek_bartels,
+    linear,
+    monotone,
+    step,
+)
+
+# TEMPORARY while the modules are being written: import when present.
+try:
+    from animkit.curves.fcurve import FCurve, Key, fcurve
+except ImportError:  # pragma: no cover
+    pass
+try:
+    from animkit.curves.quaternion import QuaternionCurve, slerp, squad
+except ImportError:  # pragma: no cover
+    pass
+
+__all__ = [
+    "EXTRAPOLATIONS",
+    "SPLINE_BCS",
+    "Curve",
+    "FCurve",
+    "Key",
+    "Lagrange",
+    "Overshoot",
+    "PiecewiseCubic",
+    "QuaternionCurve",
+    "cardinal",
+    "catmull_rom",
+    "cubic_spline",
+    "fcurve",
+    "hermite",
+    "kochanek_bartels",
+    "lagrange",
+    "linear",
+    "monotone",
+    "slerp",
+    "squad",
+    "step",
+]

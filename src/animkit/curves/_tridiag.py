@@ -1,0 +1,188 @@
+"""Tridiagonal and cyclic tridiagonal solves for spline slopes (compiled, O(K))."""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["pchip_slopes", "solve_cyclic", "solve_tridiagonal", "spline_slopes"]
+
+FloatArray = NDArray[np.float64]
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def _thomas(lower: FloatArray, diag: FloatArray, upper: FloatArray, rhs: FloatArray) -> FloatArray:
+    n = diag.shape[0]
+    d = rhs.shape[1]
+    cp = np.empty(n)
+    x = np.empty((n, d))
+    beta = diag[0]
+    cp[0] = upper[0] / beta
+    for k in range(d):
+        x[0, k] = rhs[0, k] / beta
+    for i in range(1, n):
+        beta = diag[i] - lower[i] * cp[i - 1]
+        cp[i] = upper[i] / beta
+        for k in range(d):
+            x[i, k] = (rhs[i, k] - lower[i] * x[i - 1, k]) / beta
+    for i in range(n - 2, -1, -1):
+        for k in range(d):
+            x[i, k] -= cp[i] * x[i + 1, k]
+    return x
+
+
+def solve_tridiagonal(
+    lower: FloatArray, diag: FloatArray, upper: FloatArray, rhs: FloatArray
+) -> FloatArray:
+    """Solve the tridiagonal system for ``rhs`` (n, D); returns (n, D).
+
+    Row i reads ``lower[i] x[i-1] + diag[i] x[i] + upper[i] x[i+1] = rhs[i]``
+    (``lower[0]`` and ``upper[-1]`` are ignored). No pivoting: the spline systems that
+    call it are diagonally dominant, or (not-a-knot ends) become so after one step.
+    """
+    return _thomas(lower, diag, upper, np.ascontiguousarray(rhs))
+
+
+def solve_cyclic(
+    lower: FloatArray, diag: FloatArray, upper: FloatArray, rhs: FloatArray
+) -> FloatArray:
+    """Solve the cyclic tridiagonal system (``lower[0]`` couples row 0 to x[n-1],
+    ``upper[-1]`` couples row n-1 to x[0]) by Sherman-Morrison; returns (n, D)."""
+    n = diag.shape[0]
+    if n <= 3:
+        a = np.zeros((n, n))
+        for i in range(n):
+            a[i, i] += diag[i]
+            a[i, (i - 1) % n] += lower[i]
+            a[i, (i + 1) % n] += upper[i]
+        return np.linalg.solve(a, rhs)
+    alpha = upper[-1]  # row n-1, column 0
+    beta = lower[0]  # row 0, column n-1
+    gamma = -diag[0]
+    d = diag.copy()
+    d[0] -= gamma
+    d[-1] -= alpha * beta / gamma
+    x = _thomas(lower, d, upper, np.ascontiguousarray(rhs))
+    u = np.zeros((n, 1))
+    u[0, 0] = gamma
+    u[-1, 0] = alpha
+    z = _thomas(lower, d, upper, u)
+    factor = (x[0] + beta * x[-1] / gamma) / (1.0 + z[0, 0] + beta * z[-1, 0] / gamma)
+    return x - z * factor[None, :]
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def _spline_slopes(x: FloatArray, y: FloatArray, bc: int) -> FloatArray:
+    k = x.shape[0]
+    d = y.shape[1]
+    lower = np.empty(k)
+    diag = np.empty(k)
+    upper = np.empty(k)
+    rhs = np.empty((k, d))
+    for i in range(1, k - 1):
+        h0 = x[i] - x[i - 1]
+        h1 = x[i + 1] - x[i]
+        lower[i] = h1
+        diag[i] = 2.0 * (h0 + h1)
+        upper[i] = h0
+        for j in range(d):
+            d0 = (y[i, j] - y[i - 1, j]) / h0
+            d1 = (y[i + 1, j] - y[i, j]) / h1
+            rhs[i, j] = 3.0 * (h1 * d0 + h0 * d1)
+    h0 = x[1] - x[0]
+    h1 = x[2] - x[1]
+    hl = x[k - 1] - x[k - 2]  # last interval
+    hp = x[k - 2] - x[k - 3]  # the one before it
+    lower[0] = 0.0
+    upper[k - 1] = 0.0
+    if bc == 0:  # natural
+        diag[0] = 2.0
+        upper[0] = 1.0
+        lower[k - 1] = 1.0
+        diag[k - 1] = 2.0
+        for j in range(d):
+            rhs[0, j] = 3.0 * (y[1, j] - y[0, j]) / h0
+            rhs[k - 1, j] = 3.0 * (y[k - 1, j] - y[k - 2, j]) / hl
+    elif bc == 1:  # clamped
+        diag[0] = 1.0
+        upper[0] = 0.0
+        lower[k - 1] = 0.0
+        diag[k - 1] = 1.0
+        for j in range(d):
+            rhs[0, j] = 0.0
+            rhs[k - 1, j] = 0.0
+    else:  # not-a-knot
+        s0 = x[2] - x[0]
+        diag[0] = h1
+        upper[0] = s0
+        s1 = x[k - 1] - x[k - 3]
+        lower[k - 1] = s1
+        diag[k - 1] = hp
+        for j in range(d):
+            d0 = (y[1, j] - y[0, j]) / h0
+            d1 = (y[2, j] - y[1, j]) / h1
+            rhs[0, j] = ((h0 + 2.0 * s0) * h1 * d0 + h0 * h0 * d1) / s0
+            e0 = (y[k - 2, j] - y[k - 3, j]) / hp
+            e1 = (y[k - 1, j] - y[k - 2, j]) / hl
+            rhs[k - 1, j] = (hl * hl * e0 + (2.0 * s1 + hl) * hp * e1) / s1
+    return _thomas(lower, diag, upper, rhs)
+
+
+_BC_CODES = {"natural": 0, "clamped": 1, "not-a-knot": 2}
+
+
+def spline_slopes(x: FloatArray, y: FloatArray, bc: str) -> FloatArray:
+    """Key slopes (K, D) of the C2 cubic spline with ``bc`` "natural", "clamped" or
+    "not-a-knot", for K >= 4 keys (K, D) at times ``x`` (K,)."""
+    return _spline_slopes(x, np.ascontiguousarray(y), _BC_CODES[bc])
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def _sign(v: float) -> float:
+    return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def _pchip_edge(h0: float, h1: float, m0: float, m1: float) -> float:
+    d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+    if _sign(d) != _sign(m0):
+        return 0.0
+    if _sign(m0) != _sign(m1) and abs(d) > 3.0 * abs(m0):
+        return 3.0 * m0
+    return d
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def _pchip(x: FloatArray, y: FloatArray) -> FloatArray:
+    k = x.shape[0]
+    d = y.shape[1]
+    m = np.empty((k, d))
+    for j in range(d):
+        for i in range(1, k - 1):
+            h0 = x[i] - x[i - 1]
+            h1 = x[i + 1] - x[i]
+            d0 = (y[i, j] - y[i - 1, j]) / h0
+            d1 = (y[i + 1, j] - y[i, j]) / h1
+            if d0 == 0.0 or d1 == 0.0 or _sign(d0) != _sign(d1):
+                m[i, j] = 0.0
+            else:
+                w1 = 2.0 * h1 + h0
+                w2 = h1 + 2.0 * h0
+                m[i, j] = 1.0 / ((w1 / d0 + w2 / d1) / (w1 + w2))
+        h0 = x[1] - x[0]
+        h1 = x[2] - x[1]
+        m[0, j] = _pchip_edge(h0, h1, (y[1, j] - y[0, j]) / h0, (y[2, j] - y[1, j]) / h1)
+        hl = x[k - 1] - x[k - 2]
+        hp = x[k - 2] - x[k - 3]
+        m[k - 1, j] = _pchip_edge(
+            hl, hp, (y[k - 1, j] - y[k - 2, j]) / hl, (y[k - 2, j] - y[k - 3, j]) / hp
+        )
+    return m
+
+
+def pchip_slopes(x: FloatArray, y: FloatArray) -> FloatArray:
+    """Fritsch-Carlson slopes (K, D) for K >= 3 keys, as SciPy's PchipInterpolator:
+    the weighted harmonic mean of Fritsch-Butland inside, zero at local extremes and
+    flat keys, and the shape-preserving three-point formula at the ends."""
+    return _pchip(x, np.ascontiguousarray(y))

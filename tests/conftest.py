@@ -1,0 +1,29 @@
+"""Shared test fixtures: where the real files are, seeded random numbers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import settings
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data"
+
+settings.register_profile("ci", max_examples=60, deadline=None)
+settings.load_profile("ci")
+
+
+@pytest.fixture(scope="session")
+def data_dir() -> Path:
+    """``../shared/data``: real motion-capture files. Missing data fails, never skips."""
+    if not DATA.is_dir():
+        pytest.fail(f"real test data missing: {DATA}")
+    return DATA
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A seeded generator, so failures reproduce."""
+    return np.random.default_rng(20261212)
