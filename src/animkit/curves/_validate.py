@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import CurveError
 
-__all__ = ["check_choice", "check_times", "check_values", "check_tangents"]
+__all__ = ["check_choice", "check_tangents", "check_times", "check_values"]
 
 
 @numba.njit(cache=True, nogil=True)

@@ -31,7 +31,6 @@ class Lagrange(Curve):
     ) -> None:
         super().__init__(times, values, scalar, extrapolation)
         x = times
-        k = x.shape[0]
         # weights 1 / prod(x_j - x_m), from sums of logarithms and normalised by the
         # largest: no overflow or underflow for many keys (any common scale cancels)
         diff = x[:, None] - x[None, :]

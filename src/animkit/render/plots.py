@@ -1,0 +1,179 @@
+"""Curve plots drawn as an animator's graph editor draws them: curve, keys, tangent handles.
+
+Plots use matplotlib's object API with the Agg canvas (no display, no global pyplot
+state), and are written through :func:`animkit._files.atomic_path`.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from numpy.typing import NDArray
+
+from animkit._files import atomic_path
+from animkit.curves.base import Curve
+from animkit.errors import InputError
+
+__all__ = ["CurvePanel", "PlottedCurve", "draw_curve", "handles", "save_curve_plot"]
+
+KEY_COLOR = "#f2f2f2"
+HANDLE_COLOR = "#e0a030"
+BACKGROUND = "#303030"
+GRID = "#444444"
+TEXT = "#dddddd"
+
+
+@dataclass
+class PlottedCurve:
+    """One curve in a panel: its label, colour and what to draw with it."""
+
+    curve: Curve
+    label: str
+    color: str = "#5fb3f9"
+    keys: bool = True
+    handles: bool = False
+    overshoot: bool = False
+    width: float = 1.8
+    style: str = "-"
+    component: int = 0
+    overshoot_min: float = 5e-3
+
+
+@dataclass
+class CurvePanel:
+    """One graph-editor panel: a title, the time range and the curves drawn in it."""
+
+    title: str
+    curves: Sequence[PlottedCurve]
+    time_range: tuple[float, float] | None = None
+    value_range: tuple[float, float] | None = None
+    xlabel: str = "time (s)"
+    ylabel: str = "value"
+    notes: list[str] = field(default_factory=list)
+
+
+def handles(curve: Curve, component: int = 0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Left and right tangent handles of every key as (time, value) points, (K, 2) each.
+
+    A curve that keeps Bézier handles (an F-curve) gives its own. For a piecewise cubic,
+    the handle is the Bézier control point equivalent to the key's tangent: one third of
+    the neighbouring segment along the slope, as graph editors draw Hermite tangents.
+    """
+    own = getattr(curve, "handles_left", None), getattr(curve, "handles_right", None)
+    if own[0] is not None and own[1] is not None:
+        left = np.asarray(own[0], dtype=np.float64)
+        right = np.asarray(own[1], dtype=np.float64)
+        if left.ndim == 3:
+            left, right = left[:, component], right[:, component]
+        return left, right
+    t = curve.times
+    v = curve.values.reshape(t.shape[0], -1)[:, component]
+    m_in = np.asarray(getattr(curve, "in_tangents", np.zeros_like(v))).reshape(t.shape[0], -1)
+    m_out = np.asarray(getattr(curve, "out_tangents", np.zeros_like(v))).reshape(t.shape[0], -1)
+    h = np.diff(t)
+    h_before = np.concatenate([h[:1], h]) / 3.0
+    h_after = np.concatenate([h, h[-1:]]) / 3.0
+    left = np.stack([t - h_before, v - h_before * m_in[:, component]], axis=1)
+    right = np.stack([t + h_after, v + h_after * m_out[:, component]], axis=1)
+    return left, right
+
+
+def draw_curve(ax: Axes, item: PlottedCurve, time_range: tuple[float, float]) -> None:
+    """Draw one curve with its keys, handles and overshoot marks on ``ax``."""
+    curve = item.curve
+    t = np.linspace(time_range[0], time_range[1], 1200)
+    t = np.union1d(t, curve.times[(curve.times >= t[0]) & (curve.times <= t[-1])])
+    v = curve(t).reshape(t.shape[0], -1)[:, item.component]
+    ax.plot(t, v, item.style, color=item.color, lw=item.width, label=item.label, zorder=3)
+    keys = curve.values.reshape(curve.times.shape[0], -1)[:, item.component]
+    if item.handles:
+        left, right = handles(curve, item.component)
+        for k in range(curve.times.shape[0]):
+            xs = [left[k, 0], curve.times[k], right[k, 0]]
+            ys = [left[k, 1], keys[k], right[k, 1]]
+            ax.plot(xs, ys, "-", color=HANDLE_COLOR, lw=1.0, zorder=4)
+            ax.plot(xs[::2], ys[::2], "o", ms=4, mfc=BACKGROUND, mec=HANDLE_COLOR, zorder=5)
+    if item.keys:
+        ax.plot(curve.times, keys, "D", ms=6, color=KEY_COLOR, mec="black", mew=0.6, zorder=6)
+    if item.overshoot:
+        for r in curve.overshoot(tolerance=item.overshoot_min):
+            if r.component != item.component:
+                continue
+            above = r.value > max(keys[r.segment], keys[r.segment + 1])
+            ax.plot([r.time], [r.value], "^" if above else "v", color="#ff5a5a", zorder=7)
+            ax.annotate(
+                f"{'+' if above else '-'}{r.amount:.2f}",
+                (r.time, r.value),
+                textcoords="offset points",
+                xytext=(4, 4),
+                color="#ff8080",
+                fontsize=7,
+            )
+
+
+def save_curve_plot(
+    panels: Sequence[CurvePanel],
+    path: str | os.PathLike[str],
+    *,
+    title: str | None = None,
+    size: tuple[float, float] = (11.0, 3.6),
+    dpi: int = 110,
+) -> None:
+    """Draw ``panels`` one above the other and write them as a PNG at ``path``.
+
+    Args:
+        panels: the panels, top to bottom.
+        path: the output file (``.png``); written under a temporary name, then renamed.
+        title: a title over the whole figure.
+        size: (width, height per panel) in inches.
+        dpi: pixels per inch.
+    """
+    if not str(path).lower().endswith(".png"):
+        raise InputError(f"{path}: expected a .png output file")
+    if not panels:
+        raise InputError("save_curve_plot: expected at least one panel")
+    fig = Figure(figsize=(size[0], size[1] * len(panels)), facecolor=BACKGROUND)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(len(panels), 1, squeeze=False)[:, 0]
+    for ax, panel in zip(axes, panels, strict=True):
+        ax.set_facecolor("#3a3a3a")
+        ax.grid(True, color=GRID, lw=0.6)
+        for spine in ax.spines.values():
+            spine.set_color(GRID)
+        ax.tick_params(colors=TEXT, labelsize=8)
+        ax.set_title(panel.title, color=TEXT, fontsize=10, loc="left")
+        ax.set_xlabel(panel.xlabel, color=TEXT, fontsize=8)
+        ax.set_ylabel(panel.ylabel, color=TEXT, fontsize=8)
+        lo = min(float(p.curve.times[0]) for p in panel.curves)
+        hi = max(float(p.curve.times[-1]) for p in panel.curves)
+        time_range = panel.time_range or (lo, hi)
+        for item in panel.curves:
+            draw_curve(ax, item, time_range)
+        ax.set_xlim(*time_range)
+        if panel.value_range is not None:
+            ax.set_ylim(*panel.value_range)
+        for i, note in enumerate(panel.notes):
+            ax.text(
+                0.995,
+                0.95 - 0.07 * i,
+                note,
+                transform=ax.transAxes,
+                ha="right",
+                va="top",
+                color=TEXT,
+                fontsize=7,
+            )
+        legend = ax.legend(loc="upper left", fontsize=7, facecolor="#2a2a2a", edgecolor=GRID)
+        for text in legend.get_texts():
+            text.set_color(TEXT)
+    if title:
+        fig.suptitle(title, color=TEXT, fontsize=12)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi, facecolor=BACKGROUND)
