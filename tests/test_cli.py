@@ -1,0 +1,91 @@
+"""The command line: the main job, exit codes, one-line errors, nothing half-written."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from animkit._files import atomic_path
+from animkit.errors import InputError
+
+
+def run(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "animkit.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        check=False,
+    )
+
+
+def test_demo_curves_writes_a_real_picture(tmp_path):
+    proc = run("demo", "curves", "-o", "c.png", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "wrote c.png" in proc.stdout
+    with Image.open(tmp_path / "c.png") as img:
+        assert img.format == "PNG"
+        assert img.width > 800 and img.height > 800
+        pixels = np.asarray(img.convert("RGB"), dtype=np.float64)
+    # not blank: many distinct colours (curves, keys, handles, text)
+    assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 200
+    assert list(tmp_path.iterdir()) == [tmp_path / "c.png"]  # no temporary left behind
+
+
+def test_demo_default_name_and_output(tmp_path):
+    proc = run("demo", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "curves.png").is_file()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["demo", "nope"], "unknown demo 'nope'; known demos: curves"),
+        (["demo", "-o", "missing/c.png"], "the folder missing does not exist"),
+        (["demo", "-o", "c.jpg"], "c.jpg: expected a .png output file"),
+        (["demo", "--bogus"], "unrecognized arguments: --bogus"),
+        (["frobnicate"], "invalid choice: 'frobnicate'"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(tmp_path, args, message):
+    proc = run(*args, cwd=tmp_path)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("animkit: error: ")
+    assert message in lines[0]
+    assert "Traceback" not in proc.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_debug_shows_the_traceback(tmp_path):
+    proc = run("--debug", "demo", "nope", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "Traceback" in proc.stderr
+
+
+def test_version(tmp_path):
+    proc = run("--version", cwd=tmp_path)
+    assert proc.returncode == 0
+    assert proc.stdout.startswith("animkit ")
+
+
+def test_atomic_path_leaves_nothing_on_failure(tmp_path):
+    target = tmp_path / "out.png"
+    target.write_bytes(b"old")
+    with pytest.raises(RuntimeError), atomic_path(target) as tmp:
+        tmp.write_bytes(b"half")
+        raise RuntimeError("disk full")
+    assert target.read_bytes() == b"old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.png"]
+    with atomic_path(target) as tmp:
+        tmp.write_bytes(b"new")
+    assert target.read_bytes() == b"new"
+    with pytest.raises(InputError, match="does not exist"), atomic_path(tmp_path / "a" / "b.png"):
+        pass
