@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from animkit.curves.base import FloatArray, Overshoot
@@ -12,60 +13,82 @@ from animkit.curves.base import FloatArray, Overshoot
 if TYPE_CHECKING:
     from animkit.curves.base import Curve
 
-__all__ = ["find_overshoot", "sampled_extrema"]
+__all__ = ["Extrema", "find_overshoot", "sampled_extrema"]
 
 _SAMPLES = 129
 
+#: candidate extremes: segment (M,), component (M,), time (M,), value (M,)
+Extrema = tuple[NDArray[np.intp], NDArray[np.intp], FloatArray, FloatArray]
 
-def sampled_extrema(curve: Curve, segment: int) -> tuple[FloatArray, FloatArray]:
-    """Interior extremes of a segment, for curves without a closed form.
 
-    The slope is sampled on a fine grid; every sign change of a component's slope is
-    refined to its root with Brent's method. Returns candidate times (M,) and the
-    curve's values there (M, D).
+def sampled_extrema(curve: Curve) -> Extrema:
+    """Interior extremes of every segment, for curves without a closed form.
+
+    Each segment's slope is sampled on a fine grid; every sign change of a component's
+    slope is refined to its root with Brent's method.
     """
-    t0 = float(curve.times[segment])
-    t1 = float(curve.times[segment + 1])
-    grid = np.linspace(t0, t1, _SAMPLES)
-    slope = curve._eval(grid, 1)
-    found: list[float] = []
-    for comp in range(curve.dim):
-        s = slope[:, comp]
-        change = np.flatnonzero(np.sign(s[:-1]) * np.sign(s[1:]) < 0)
-        for i in change:
-            a, b = float(grid[i]), float(grid[i + 1])
+    segs: list[int] = []
+    comps: list[int] = []
+    times: list[float] = []
+    for seg in range(curve.times.shape[0] - 1):
+        grid = np.linspace(float(curve.times[seg]), float(curve.times[seg + 1]), _SAMPLES)
+        slope = curve._eval(grid, 1)
+        for comp in range(curve.dim):
+            s = slope[:, comp]
 
             def f(x: float, c: int = comp) -> float:
                 return float(curve._eval(np.array([x]), 1)[0, c])
 
-            found.append(float(brentq(f, a, b, xtol=1e-14, rtol=4 * np.finfo(float).eps)))
-        # slope exactly zero at a grid point between non-zero slopes of opposite sign
-        zero = np.flatnonzero(s[1:-1] == 0.0) + 1
-        found.extend(float(grid[i]) for i in zero if s[i - 1] * s[i + 1] < 0)
-    times = np.array(sorted(set(found)), dtype=np.float64)
-    return times, curve._eval(times, 0) if times.size else np.zeros((0, curve.dim))
+            for i in np.flatnonzero(np.sign(s[:-1]) * np.sign(s[1:]) < 0):
+                a, b = float(grid[i]), float(grid[i + 1])
+                times.append(float(brentq(f, a, b, xtol=1e-14, rtol=4 * np.finfo(float).eps)))
+                segs.append(seg)
+                comps.append(comp)
+            # the slope exactly zero on a grid point, between slopes of opposite sign
+            for i in np.flatnonzero(s[1:-1] == 0.0) + 1:
+                if s[i - 1] * s[i + 1] < 0:
+                    times.append(float(grid[i]))
+                    segs.append(seg)
+                    comps.append(comp)
+    t = np.array(times, dtype=np.float64)
+    comp_idx = np.array(comps, dtype=np.intp)
+    values = curve._eval(t, 0)[np.arange(t.shape[0]), comp_idx] if t.size else np.zeros(0)
+    return np.array(segs, dtype=np.intp), comp_idx, t, values
+
+
+def _strongest(keys: NDArray[np.intp], amount: FloatArray, tolerance: float) -> NDArray[np.intp]:
+    """Indices of the largest ``amount`` > ``tolerance`` within each group of ``keys``."""
+    idx = np.flatnonzero(amount > tolerance)
+    if idx.size == 0:
+        return idx
+    order = idx[np.lexsort((-amount[idx], keys[idx]))]
+    first = np.ones(order.shape[0], dtype=bool)
+    first[1:] = keys[order[1:]] != keys[order[:-1]]
+    return order[first]
 
 
 def find_overshoot(curve: Curve, tolerance: float) -> list[Overshoot]:
     """Every segment's extreme excursion outside the range of its two keys (see
     :meth:`Curve.overshoot`)."""
+    seg, comp, t, v = curve._extrema()
+    if t.size == 0:
+        return []
     keys = curve._keys
-    report: list[Overshoot] = []
-    for seg in range(curve.times.shape[0] - 1):
-        times, vals = curve._segment_extrema(seg)
-        if times.size == 0:
-            continue
-        lo = np.minimum(keys[seg], keys[seg + 1])
-        hi = np.maximum(keys[seg], keys[seg + 1])
-        for comp in range(curve.dim):
-            v = vals[:, comp]
-            above = v - hi[comp]
-            i = int(np.argmax(above))
-            if above[i] > tolerance:
-                report.append(Overshoot(seg, float(times[i]), float(v[i]), float(above[i]), comp))
-            below = lo[comp] - v
-            i = int(np.argmax(below))
-            if below[i] > tolerance:
-                report.append(Overshoot(seg, float(times[i]), float(v[i]), float(below[i]), comp))
+    lo = np.minimum(keys[:-1], keys[1:])[seg, comp]
+    hi = np.maximum(keys[:-1], keys[1:])[seg, comp]
+    group = seg * curve.dim + comp
+    picked = np.concatenate(
+        [_strongest(group, v - hi, tolerance), _strongest(group, lo - v, tolerance)]
+    )
+    report = [
+        Overshoot(
+            int(seg[i]),
+            float(t[i]),
+            float(v[i]),
+            float(max(v[i] - hi[i], lo[i] - v[i])),
+            int(comp[i]),
+        )
+        for i in picked
+    ]
     report.sort(key=lambda r: (r.segment, r.time, r.component))
     return report

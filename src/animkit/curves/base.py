@@ -17,13 +17,16 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TypeAlias
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from animkit.curves._validate import check_choice
 from animkit.errors import CurveError
+
+if TYPE_CHECKING:
+    from animkit.curves._overshoot import Extrema
 
 __all__ = ["EXTRAPOLATIONS", "Curve", "Overshoot"]
 
@@ -229,21 +232,22 @@ class Curve:
 
         The course's warning: interpolating splines undershoot and overshoot between keys,
         which makes feet go through floors. For every segment k (keys k and k + 1) and
-        every component, the curve's extreme value above ``max(v_k, v_k+1)`` and below
-        ``min(v_k, v_k+1)`` is reported when it exceeds the range by more than
-        ``tolerance``. Returns a list of :class:`Overshoot`, sorted by segment; empty when
-        the curve stays inside every range.
+        every component, the curve's extreme value above ``max(v_k, v_k+1)`` and its
+        extreme value below ``min(v_k, v_k+1)`` are reported when they exceed the range
+        by more than ``tolerance`` (value units). Returns a list of :class:`Overshoot`,
+        sorted by segment; empty when the curve stays inside every range.
         """
         from animkit.curves._overshoot import find_overshoot
 
         return find_overshoot(self, tolerance)
 
-    def _segment_extrema(self, segment: int) -> tuple[FloatArray, FloatArray]:
-        """Candidate times of extreme values inside a segment, and their values (M, D).
+    def _extrema(self) -> Extrema:
+        """Candidate interior extremes of every segment and component.
 
-        The default samples the segment densely and refines each local extreme with a
-        bounded scalar search; piecewise polynomials override it with exact roots.
+        Returns (segment (M,), component (M,), time (M,), value (M,)). The default samples
+        each segment's slope and refines every sign change; piecewise polynomials
+        override it with exact roots.
         """
         from animkit.curves._overshoot import sampled_extrema
 
-        return sampled_extrema(self, segment)
+        return sampled_extrema(self)

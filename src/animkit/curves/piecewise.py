@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from animkit.curves import _ppoly
+from animkit.curves._overshoot import Extrema
 from animkit.curves._tridiag import pchip_slopes, solve_cyclic, spline_slopes
 from animkit.curves._validate import check_choice, check_tangents, check_times, check_values
 from animkit.curves.base import Curve, Extrapolation, FloatArray
@@ -122,20 +123,28 @@ class PiecewiseCubic(Curve):
         s1 = c[last, 1] + h * (2.0 * c[last, 2] + 3.0 * h * c[last, 3])
         return c[0, 1].copy(), s1
 
-    def _segment_extrema(self, segment: int) -> tuple[FloatArray, FloatArray]:
-        """Exact interior extremes of segment ``segment``: roots of the quadratic v'."""
-        x0 = self._x[segment]
-        h = self._x[segment + 1] - x0
-        times: list[float] = []
-        for comp in range(self.dim):
-            _, b, c, d = self._c[segment, :, comp]
-            # v'(s) = b + 2 c s + 3 d s^2
-            roots = np.roots([3.0 * d, 2.0 * c, b]) if (d != 0.0 or c != 0.0) else []
-            for r in np.atleast_1d(roots):
-                if abs(r.imag) <= 1e-12 * max(1.0, abs(r.real)) and 0.0 < r.real < h:
-                    times.append(float(x0 + r.real))
-        tt = np.array(sorted(set(times)), dtype=np.float64)
-        return tt, _ppoly.evaluate(self._x, self._c, tt, 0)
+    def _extrema(self) -> Extrema:
+        """Exact interior extremes: the roots of every segment's quadratic slope."""
+        c = self._c[: self.times.shape[0] - 1]  # the segments between keys
+        h = np.diff(self._x)[: c.shape[0], None]
+        # v'(s) = qa s^2 + qb s + qc on each (segment, component)
+        qa, qb, qc = 3.0 * c[:, 3], 2.0 * c[:, 2], c[:, 1]
+        disc = qb * qb - 4.0 * qa * qc
+        root = np.sqrt(np.maximum(disc, 0.0))
+        q = -0.5 * (qb + np.where(qb >= 0.0, root, -root))
+        ok_q = q != 0.0
+        quad = (qa != 0.0) & (disc >= 0.0)
+        r1 = np.where(quad, q / np.where(quad, qa, 1.0), np.nan)
+        r2 = np.where(quad & ok_q, qc / np.where(ok_q, q, 1.0), np.nan)
+        lin = (qa == 0.0) & (qb != 0.0)
+        r1 = np.where(lin, -qc / np.where(lin, qb, 1.0), r1)
+        roots = np.stack([r1, r2])  # (2, S, D)
+        inside = (roots > 0.0) & (roots < h[None])
+        _, seg, comp = np.nonzero(inside)
+        s = roots[inside]
+        a = c[seg, :, comp]  # (M, 4)
+        value = a[:, 0] + s * (a[:, 1] + s * (a[:, 2] + s * a[:, 3]))
+        return seg.astype(np.intp), comp.astype(np.intp), self._x[seg] + s, value
 
 
 # --------------------------------------------------------------------------- builders
