@@ -140,6 +140,10 @@ class Curve:
         """Values at times ``t`` (any shape, seconds) -> ``t.shape`` or ``t.shape + (D,)``."""
         return self.derivative(t, order=0)
 
+    def sample(self, t: ArrayLike) -> FloatArray:
+        """The channel protocol: values at ``t`` (any shape, seconds), same as ``c(t)``."""
+        return self.derivative(t, order=0)
+
     def derivative(self, t: ArrayLike, order: int = 1) -> FloatArray:
         """The ``order``-th time derivative at ``t`` (any shape, seconds).
 
