@@ -43,7 +43,10 @@ class Motion:
     @property
     def times(self) -> NDArray[np.float64]:
         """Time of every frame, shape (F,), seconds."""
-        return self.start_time + self.frame_time * np.arange(self.num_frames)
+        times: NDArray[np.float64] = self.start_time + self.frame_time * np.arange(
+            self.num_frames, dtype=np.float64
+        )
+        return times
 
     def joint_to_world(self) -> NDArray[np.float64]:
         """joint_to_world transforms of every joint at every frame, shape (F, J, 4, 4)."""
