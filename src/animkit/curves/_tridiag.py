@@ -56,7 +56,7 @@ def solve_cyclic(
             a[i, i] += diag[i]
             a[i, (i - 1) % n] += lower[i]
             a[i, (i + 1) % n] += upper[i]
-        solved: FloatArray = np.linalg.solve(a, rhs)
+        solved: FloatArray = np.linalg.solve(a, rhs).astype(np.float64, copy=False)
         return solved
     alpha = upper[-1]  # row n-1, column 0
     beta = lower[0]  # row 0, column n-1

@@ -287,13 +287,14 @@ class Free(_PrimitiveList):
 
     def __post_init__(self) -> None:
         order = _order(self.order, "Free order")
-        prims = [Primitive("translate", AXIS_NAMES[c], i, f"t{c.lower()}") for i, c in
-                 enumerate("XYZ")]
+        prims = [
+            Primitive("translate", AXIS_NAMES[c], i, f"t{c.lower()}") for i, c in enumerate("XYZ")
+        ]
         prims += _euler_prims(order, 3)
         object.__setattr__(self, "_prims", tuple(prims))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Channels(_PrimitiveList):
     """A BVH channel list, in file order: each ``?position`` channel is a translation along
     that local axis, each ``?rotation`` channel a rotation about it.
@@ -305,19 +306,18 @@ class Channels(_PrimitiveList):
     """
 
     channels: tuple[str, ...]
-    _prims: tuple[Primitive, ...] = field(init=False, repr=False, compare=False)
+    _prims: tuple[Primitive, ...] = field(repr=False, compare=False)
 
-    def __post_init__(self) -> None:
-        if isinstance(self.channels, str):
+    def __init__(self, channels: Sequence[str]) -> None:
+        if isinstance(channels, str):
             raise InputError(
-                f"Channels: expected a sequence of channel names, found the string "
-                f"{self.channels!r}"
+                f"Channels: expected a sequence of channel names, found the string {channels!r}"
             )
         names = []
         kinds = []
-        for i, ch in enumerate(self.channels):
+        for i, ch in enumerate(channels):
             key = ch.upper() if isinstance(ch, str) else None
-            if key not in _CHANNELS:
+            if key is None or key not in _CHANNELS:
                 raise InputError(
                     f"Channels[{i}]: expected one of {', '.join(_CHANNEL_NAMES)}, found {ch!r}"
                 )
@@ -334,7 +334,7 @@ class Channels(_PrimitiveList):
         object.__setattr__(self, "_prims", prims)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Mimic(JointType):
     """A joint that follows other parameters and owns none (URDF ``<mimic>``; 0 DOF).
 
