@@ -1,0 +1,687 @@
+"""BVH (Biovision Hierarchy) motion capture: :func:`load_bvh` and :func:`save_bvh`.
+
+A BVH file is a joint hierarchy (names, OFFSETs, CHANNELS) followed by one line of numbers per
+frame. :func:`load_bvh` turns it into a :class:`~animkit.skeleton.motion.Motion` whose skeleton
+has one :class:`~animkit.skeleton.Channels` joint per BVH joint and one
+:class:`~animkit.skeleton.Fixed` joint per ``End Site``, so that the skeleton's parameters are the
+file's channels (radians for rotations, the file's length unit for positions) and ``sk.fk`` puts
+every joint where Blender's BVH importer puts it.
+
+How a file is read, and why (Blender's ``io_anim_bvh`` importer is the reference):
+
+- Position channels *replace* the joint's OFFSET (``position_channels="replace"``, the
+  convention of Blender and most tools), on the root and on any other joint. As in Blender, the
+  whole vector is replaced: a joint with only some of the three position channels sits at 0
+  along the missing axes (bvhio keeps the OFFSET there instead). ``position_channels="add"``
+  follows three.js: the values are added to the OFFSET (missing axes keep the OFFSET).
+- A joint's translation is applied before its rotations, whatever the channel order (Blender,
+  three.js and bvhio all do so). Within a joint the skeleton therefore lists position channels
+  first and rotation channels after, each group in file order; for the usual layouts
+  (``Xposition Yposition Zposition Zrotation ...``) that is exactly the file's order.
+- Rotation channels compose in the order listed (intrinsic): ``Zrotation Xrotation Yrotation``
+  is ``Rz @ Rx @ Ry``. Any number of rotation channels is accepted (Blender itself needs all
+  three or none).
+- ``End Site`` becomes a ``Fixed`` joint named ``"<parent>_end"``, the name Blender gives the
+  end empties of its object import. A name already taken gets Blender's ``.001``, ``.002`` ...
+  suffix, as do repeated joint names. A joint name of several words is joined with ``_``, as
+  Blender does.
+- A ``Frames:`` count that disagrees with the number of data lines is a :class:`BVHWarning`,
+  not an error: the frames present are read, as Blender does. A truncated last line is an error
+  (wrong count of numbers).
+
+Errors are :class:`~animkit.errors.FileFormatError` with a ``path:line:`` prefix.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import tempfile
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from animkit.errors import FileFormatError, InputError
+from animkit.skeleton import BallExp, Channels, Fixed, JointType, Mimic, Motion, Skeleton
+
+__all__ = ["BVHWarning", "load_bvh", "save_bvh"]
+
+
+class BVHWarning(UserWarning):
+    """A BVH file that can be read but disagrees with itself (e.g. its ``Frames:`` count)."""
+
+
+_CHANNEL_NAMES = {
+    name.lower(): name
+    for name in (
+        "Xposition",
+        "Yposition",
+        "Zposition",
+        "Xrotation",
+        "Yrotation",
+        "Zrotation",
+    )
+}
+_POSITIONS = ("Xposition", "Yposition", "Zposition")
+_AXIS = {"X": 0, "Y": 1, "Z": 2}
+_LINE_BREAK = re.compile(r"\r\n|\r|\n")
+_FRAMES = re.compile(r"frames\s*:\s*(\S*)", re.IGNORECASE)
+_FRAME_TIME = re.compile(r"frame\s*time\s*:\s*(\S*)", re.IGNORECASE)
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+
+
+@dataclass
+class _Joint:
+    """One node of the hierarchy as the file gives it (End Sites included)."""
+
+    name: str
+    parent: int
+    offset: tuple[float, float, float]
+    channels: list[str]  # canonical names ("Xposition", ...), file order; [] for End Sites
+    end_site: bool
+    line: int
+
+
+@dataclass
+class _File:
+    """What a BVH file says, in the file's units (degrees for rotations)."""
+
+    joints: list[_Joint]
+    data: NDArray[np.float64]  # (F, C) in file order
+    frame_time: float
+
+
+class _Lines:
+    """The lines of a text, split one at a time (``\n``, ``\r\n`` or ``\r``), numbered from 1."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+        self.pos = 0  # offset of the first character not yet returned
+        self.number = 0  # number of the line last returned
+
+    def next(self) -> str | None:
+        if self.pos >= len(self.text):
+            return None
+        match = _LINE_BREAK.search(self.text, self.pos)
+        end = len(self.text) if match is None else match.start()
+        line = self.text[self.pos : end]
+        self.pos = len(self.text) if match is None else match.end()
+        self.number += 1
+        return line
+
+    def next_nonblank(self) -> str | None:
+        line = self.next()
+        while line is not None and not line.strip():
+            line = self.next()
+        return line
+
+
+class _Tokens:
+    """Whitespace-separated tokens of the hierarchy, with the line each comes from."""
+
+    def __init__(self, lines: _Lines, path: str) -> None:
+        self.lines = lines
+        self.path = path
+        self.tokens: list[str] = []
+        self.pos = 0
+
+    @property
+    def line(self) -> int:
+        """Number of the line the current tokens come from."""
+        return self.lines.number
+
+    def error(self, message: str, line: int | None = None) -> FileFormatError:
+        return FileFormatError(f"{self.path}:{self.line if line is None else line}: {message}")
+
+    def peek(self) -> str | None:
+        while self.pos >= len(self.tokens):
+            line = self.lines.next()
+            if line is None:
+                return None
+            self.tokens = line.split()
+            self.pos = 0
+        return self.tokens[self.pos]
+
+    def take(self, expected: str, context: str) -> str:
+        token = self.peek()
+        if token is None:
+            raise self.error(f"the file ends inside the hierarchy ({context}): expected {expected}")
+        self.pos += 1
+        return token
+
+    def rest_of_line(self) -> list[str]:
+        rest = self.tokens[self.pos :]
+        self.pos = len(self.tokens)
+        return rest
+
+    def number(self, what: str, context: str) -> float:
+        token = self.take(what, context)
+        if _NUMBER.fullmatch(token) is None:
+            raise self.error(f"{context}: expected {what}, found {token!r}")
+        return float(token)
+
+
+def _parse_hierarchy(tokens: _Tokens) -> list[_Joint]:
+    """Read from ``HIERARCHY`` through ``MOTION``; return the nodes in file order."""
+    first = tokens.take("HIERARCHY", "start of file")
+    if first.upper() != "HIERARCHY":
+        raise tokens.error(f"expected HIERARCHY at the start of a BVH file, found {first!r}")
+    joints: list[_Joint] = []
+    while True:
+        token = tokens.peek()
+        if token is None:
+            raise tokens.error("the file ends after the hierarchy: expected MOTION")
+        keyword = token.upper()
+        if keyword == "ROOT":
+            tokens.take("ROOT", "hierarchy")
+            _parse_joint(tokens, "ROOT", -1, joints)
+        elif keyword == "MOTION":
+            tokens.take("MOTION", "hierarchy")
+            tokens.rest_of_line()
+            break
+        elif token == "}":
+            raise tokens.error("'}' closes no joint: there are more '}' than '{'")
+        else:
+            raise tokens.error(f"expected ROOT or MOTION, found {token!r}")
+    if not joints:
+        raise tokens.error("the hierarchy has no ROOT joint")
+    return joints
+
+
+def _open_brace(tokens: _Tokens, opened: bool, context: str) -> None:
+    if not opened:
+        token = tokens.take("'{'", context)
+        if token != "{":
+            raise tokens.error(f"{context}: expected '{{', found {token!r}")
+
+
+def _parse_offset(tokens: _Tokens, context: str) -> tuple[float, float, float]:
+    token = tokens.take("OFFSET", context)
+    if token.upper() != "OFFSET":
+        raise tokens.error(f"{context}: expected OFFSET, found {token!r}")
+    what = "3 numbers after OFFSET"
+    return (
+        tokens.number(what, context),
+        tokens.number(what, context),
+        tokens.number(what, context),
+    )
+
+
+def _parse_channels(tokens: _Tokens, context: str) -> list[str]:
+    token = tokens.take("CHANNELS", context)
+    if token.upper() != "CHANNELS":
+        raise tokens.error(f"{context}: expected CHANNELS, found {token!r}")
+    count_token = tokens.take("the number of channels", context)
+    if not count_token.isdigit():
+        raise tokens.error(
+            f"{context}: expected the number of channels after CHANNELS, found {count_token!r}"
+        )
+    count = int(count_token)
+    names = tokens.rest_of_line()
+    if len(names) != count:
+        raise tokens.error(f"{context}: CHANNELS {count} is followed by {len(names)} names")
+    channels: list[str] = []
+    for name in names:
+        canonical = _CHANNEL_NAMES.get(name.lower())
+        if canonical is None:
+            known = ", ".join(_CHANNEL_NAMES.values())
+            raise tokens.error(f"{context}: unknown channel {name!r}; known channels: {known}")
+        if canonical in _POSITIONS and canonical in channels:
+            raise tokens.error(f"{context}: channel {canonical} is listed twice")
+        channels.append(canonical)
+    return channels
+
+
+def _parse_joint(tokens: _Tokens, keyword: str, parent: int, joints: list[_Joint]) -> None:
+    line = tokens.line
+    words = tokens.rest_of_line()
+    opened = bool(words) and words[-1] == "{"
+    if opened:
+        words = words[:-1]
+    if not words:
+        raise tokens.error(f"{keyword} without a name")
+    name = "_".join(words)
+    context = f"joint {name!r} (line {line})"
+    _open_brace(tokens, opened, context)
+    offset = _parse_offset(tokens, context)
+    channels = _parse_channels(tokens, context)
+    index = len(joints)
+    joints.append(_Joint(name, parent, offset, channels, end_site=False, line=line))
+    while True:
+        token = tokens.take("JOINT, End Site or '}'", f"{context} is not closed")
+        keyword_found = token.upper()
+        if keyword_found == "JOINT":
+            _parse_joint(tokens, "JOINT", index, joints)
+        elif keyword_found == "END":
+            _parse_end_site(tokens, index, joints)
+        elif token == "}":
+            return
+        else:
+            raise tokens.error(f"{context}: expected JOINT, End Site or '}}', found {token!r}")
+
+
+def _parse_end_site(tokens: _Tokens, parent: int, joints: list[_Joint]) -> None:
+    line = tokens.line
+    words = tokens.rest_of_line()
+    if not words or words[0].upper() != "SITE":
+        found = words[0] if words else "the end of the line"
+        raise tokens.error(f"expected 'End Site', found 'End' followed by {found!r}")
+    opened = words[-1] == "{"
+    context = f"End Site of {joints[parent].name!r} (line {line})"
+    _open_brace(tokens, opened, context)
+    offset = _parse_offset(tokens, context)
+    token = tokens.take("'}'", f"{context} is not closed")
+    if token != "}":
+        raise tokens.error(f"{context}: expected '}}' after the OFFSET, found {token!r}")
+    joints.append(_Joint("", parent, offset, [], end_site=True, line=line))
+
+
+def _parse_motion_header(lines: _Lines, path: str) -> tuple[int, int, float]:
+    """Read ``Frames:`` and ``Frame Time:``; return (frames, the Frames: line, frame_time)."""
+    line = lines.next_nonblank()
+    if line is None:
+        raise FileFormatError(
+            f"{path}:{lines.number}: the file ends after MOTION: expected Frames:"
+        )
+    match = _FRAMES.fullmatch(line.strip())
+    if match is None:
+        raise FileFormatError(f"{path}:{lines.number}: expected 'Frames: <count>', found {line!r}")
+    if not match.group(1).isdigit():
+        raise FileFormatError(
+            f"{path}:{lines.number}: expected a whole number of frames after Frames:, "
+            f"found {match.group(1)!r}"
+        )
+    frames, frames_line = int(match.group(1)), lines.number
+    line = lines.next_nonblank()
+    if line is None:
+        raise FileFormatError(
+            f"{path}:{lines.number}: the file ends after Frames: expected 'Frame Time: <seconds>'"
+        )
+    match = _FRAME_TIME.fullmatch(line.strip())
+    if match is None:
+        raise FileFormatError(
+            f"{path}:{lines.number}: expected 'Frame Time: <seconds>', found {line!r}"
+        )
+    text = match.group(1)
+    frame_time = float(text) if _NUMBER.fullmatch(text) else math.nan
+    if not (frame_time > 0.0 and math.isfinite(frame_time)):
+        raise FileFormatError(
+            f"{path}:{lines.number}: expected a Frame Time of more than 0 seconds, found {text!r}"
+        )
+    return frames, frames_line, frame_time
+
+
+def _diagnose_data(block: str, first_line: int, columns: int, path: str) -> FileFormatError | None:
+    """Find the first bad data line (slow path, only run once the fast parse has failed)."""
+    frame = 0
+    for i, line in enumerate(_LINE_BREAK.split(block)):
+        words = line.split()
+        if not words:
+            continue
+        where = f"{path}:{first_line + i}: frame {frame}"
+        if len(words) != columns:
+            return FileFormatError(
+                f"{where}: expected {columns} numbers (one per channel), found {len(words)}"
+            )
+        for column, word in enumerate(words):
+            if _NUMBER.fullmatch(word) is None or not math.isfinite(float(word)):
+                return FileFormatError(
+                    f"{where}: expected a finite number in column {column + 1}, found {word!r}"
+                )
+        frame += 1
+    return None
+
+
+def _parse_data(block: str, first_line: int, columns: int, path: str) -> NDArray[np.float64]:
+    """The (F, columns) numbers of the MOTION block, parsed in bulk.
+
+    ``block`` is the text after the ``Frame Time:`` line, ``first_line`` its line number.
+    """
+    if not block or block.isspace():
+        return np.zeros((0, columns))
+    error: FileFormatError | None
+    if columns > 0:
+        try:
+            data = np.loadtxt(block.splitlines(), dtype=np.float64, comments=None, ndmin=2)
+        except ValueError as exc:
+            error = _diagnose_data(block, first_line, columns, path)
+            if error is not None:
+                raise error from None
+            raise FileFormatError(f"{path}:{first_line}: cannot read the frames: {exc}") from None
+        if data.shape[1] == columns and np.isfinite(data).all():
+            return data
+    error = _diagnose_data(block, first_line, columns, path)
+    if error is None:  # cannot happen: a wrong width or a non-finite number shows line by line
+        raise FileFormatError(f"{path}:{first_line}: cannot read the frames")
+    raise error
+
+
+def _unique(name: str, taken: set[str]) -> str:
+    """Blender's way to make a name unique: ``name``, ``name.001``, ``name.002`` ..."""
+    candidate, n = name, 0
+    while candidate in taken:
+        n += 1
+        candidate = f"{name}.{n:03d}"
+    taken.add(candidate)
+    return candidate
+
+
+def _read(path: str) -> _File:
+    raw = Path(path).read_bytes()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        text = raw.decode("latin-1")
+    text = text.removeprefix("\ufeff")
+    lines = _Lines(text)
+    joints = _parse_hierarchy(_Tokens(lines, path))
+    frames, frames_line, frame_time = _parse_motion_header(lines, path)
+    columns = sum(len(j.channels) for j in joints)
+    data = _parse_data(text[lines.pos :], lines.number + 1, columns, path)
+    if columns == 0:  # frames of no numbers are blank lines: only Frames: can count them
+        data = np.zeros((frames, 0))
+    if data.shape[0] != frames:
+        warnings.warn(
+            BVHWarning(
+                f"{path}:{frames_line}: 'Frames: {frames}' but the file has "
+                f"{data.shape[0]} frames of data; reading the {data.shape[0]} frames present"
+            ),
+            stacklevel=3,
+        )
+    taken: set[str] = set()
+    for joint in joints:
+        if not joint.end_site:
+            joint.name = _unique(joint.name, taken)
+    for joint in joints:
+        if joint.end_site:
+            joint.name = _unique(f"{joints[joint.parent].name}_end", taken)
+    return _File(joints, data, frame_time)
+
+
+def load_bvh(
+    path: str | os.PathLike[str],
+    *,
+    position_channels: Literal["replace", "add"] = "replace",
+) -> Motion:
+    """Read a BVH file into a :class:`~animkit.skeleton.motion.Motion`.
+
+    Args:
+        path: the ``.bvh`` file.
+        position_channels: ``"replace"`` (default; Blender, bvhio): a joint's position channels
+            replace its OFFSET, so the joint sits at the channel values (0 along an axis with no
+            channel). ``"add"`` (three.js): the values are added to the OFFSET.
+
+    Returns:
+        A motion whose skeleton has one joint per BVH joint and per End Site, in file order:
+        ``Channels([...])`` joints (position channels first, then rotation channels, each in
+        file order) and ``Fixed`` End Sites named ``"<parent>_end"``. ``params`` has shape
+        (F, P): the file's numbers, rotations converted from degrees to radians, positions in
+        the file's unit. ``skeleton.rest`` puts position channels at the OFFSET under
+        ``"replace"`` (0 under ``"add"``) and rotations at 0. ``frame_time`` is in seconds.
+
+    Raises:
+        FileFormatError: the file is not a BVH file that can be read; the message starts with
+            ``path:line:`` and says what was expected and what was found.
+        InputError: ``position_channels`` is neither ``"replace"`` nor ``"add"``.
+
+    Warns:
+        BVHWarning: the ``Frames:`` count disagrees with the number of data lines (the data
+            lines present are read).
+    """
+    if position_channels not in ("replace", "add"):
+        raise InputError(
+            f"position_channels: expected 'replace' or 'add', found {position_channels!r}"
+        )
+    replace = position_channels == "replace"
+    parsed = _read(os.fspath(path))
+    joints = parsed.joints
+    offsets = np.zeros((len(joints), 3))
+    types: list[JointType] = []
+    rest: list[float] = []
+    order: list[int] = []  # file column of each skeleton parameter
+    column = 0
+    for j, joint in enumerate(joints):
+        if joint.end_site:
+            offsets[j] = joint.offset
+            types.append(Fixed())
+            continue
+        positions = [k for k, c in enumerate(joint.channels) if c in _POSITIONS]
+        rotations = [k for k, c in enumerate(joint.channels) if c not in _POSITIONS]
+        channels = [joint.channels[k] for k in positions + rotations]
+        types.append(Channels(channels))
+        order.extend(column + k for k in positions + rotations)
+        column += len(joint.channels)
+        if replace and positions:
+            rest.extend(joint.offset[_AXIS[c[0]]] for c in channels if c in _POSITIONS)
+        else:
+            offsets[j] = joint.offset
+            rest.extend(0.0 for c in channels if c in _POSITIONS)
+        rest.extend(0.0 for c in channels if c not in _POSITIONS)
+    file_channels = [c for joint in joints for c in joint.channels]
+    to_params = np.array([1.0 if c in _POSITIONS else math.pi / 180.0 for c in file_channels])
+    if order == list(range(len(order))):
+        params = parsed.data * to_params
+    else:
+        index = np.array(order, dtype=np.intp)
+        params = parsed.data[:, index] * to_params[index]
+    skeleton = Skeleton(
+        [j.name for j in joints],
+        [j.parent for j in joints],
+        offsets,
+        types,
+        rest=np.array(rest, dtype=np.float64),
+    )
+    return Motion(skeleton, params, parsed.frame_time)
+
+
+@dataclass
+class _Out:
+    """One joint as it will be written: its channels and their values in file units."""
+
+    joint: int
+    end_site: bool
+    offset: tuple[float, float, float]
+    channels: list[str]
+    columns: list[NDArray[np.float64]]  # (F,) per channel: length unit or degrees
+
+
+def _coordinate_axis(axis: tuple[float, float, float]) -> tuple[str, float] | None:
+    """("X" | "Y" | "Z", sign) for a unit coordinate axis of either sign, else None."""
+    for c, letter in enumerate("XYZ"):
+        if abs(abs(axis[c]) - 1.0) < 1e-12 and all(
+            abs(axis[d]) < 1e-12 for d in range(3) if d != c
+        ):
+            return letter, math.copysign(1.0, axis[c])
+    return None
+
+
+def _joint_out(motion: Motion, j: int, end_site: bool) -> _Out:
+    """How joint ``j`` of the motion's skeleton is written (see :func:`save_bvh`)."""
+    sk = motion.skeleton
+    name = sk.names[j]
+    offset = sk.offsets[j, :3, 3]
+    joint_type = sk.joints[j]
+    if end_site:
+        return _Out(j, True, (float(offset[0]), float(offset[1]), float(offset[2])), [], [])
+    if isinstance(joint_type, BallExp):
+        raise InputError(
+            f"joint {name!r}: a BallExp (rotation vector) joint has no BVH channels; BVH stores "
+            "Euler angles about X, Y and Z: use Ball(order) or Channels([...]) for BVH export"
+        )
+    start = sk.param_slice(j).start
+    translations: dict[str, NDArray[np.float64]] = {}
+    rest_translation: dict[str, float] = {}
+    rotations: list[tuple[str, NDArray[np.float64]]] = []
+    for prim in joint_type.primitives:
+        found = _coordinate_axis(prim.axis)
+        if prim.kind not in ("rotate", "translate") or found is None:
+            raise InputError(
+                f"joint {name!r}: a {prim.kind} about/along {prim.axis} has no BVH channel; BVH "
+                "channels turn about or slide along the joint's X, Y or Z axis only"
+            )
+        letter, sign = found
+        if isinstance(joint_type, Mimic):
+            master = sk.param_index(joint_type.master[prim.param])
+            scale = sign * joint_type.multiplier[prim.param]
+            bias = sign * joint_type.offset[prim.param]
+        else:
+            master, scale, bias = start + prim.param, sign, 0.0
+        values = motion.params[:, master] * scale + bias
+        rest = float(sk.rest[master] * scale + bias)
+        if prim.kind == "translate":
+            if rotations:
+                raise InputError(
+                    f"joint {name!r}: translates after it rotates; BVH applies a joint's "
+                    "position channels before its rotation channels"
+                )
+            translations[letter] = translations.get(letter, 0.0) + values
+            rest_translation[letter] = rest_translation.get(letter, 0.0) + rest
+        else:
+            rotations.append((f"{letter}rotation", np.degrees(values)))
+    channels: list[str] = []
+    columns: list[NDArray[np.float64]] = []
+    written_offset = [float(v) for v in offset]
+    if translations:
+        # Readers replace the OFFSET with the position channels (0 along a missing axis), so
+        # an axis with a non-zero offset and no channel gets a constant channel of its own.
+        for c, letter in enumerate("XYZ"):
+            if letter not in translations and offset[c] != 0.0:
+                translations[letter] = np.zeros(motion.num_frames)
+                rest_translation[letter] = 0.0
+        for letter, values in translations.items():
+            c = _AXIS[letter]
+            channels.append(f"{letter}position")
+            columns.append(values + offset[c])
+            written_offset[c] = float(offset[c] + rest_translation[letter])
+    letters = [channel[0] for channel, _ in rotations]
+    if 0 < len(letters) < 3 and len(set(letters)) == len(letters):
+        # Blender (and others) read a joint with 1 or 2 rotation channels wrongly or not at
+        # all: complete the three with constant-zero channels, which rotate by nothing.
+        rotations.extend(
+            (f"{c}rotation", np.zeros(motion.num_frames)) for c in "XYZ" if c not in letters
+        )
+    for channel, values in rotations:
+        channels.append(channel)
+        columns.append(values)
+    return _Out(
+        j, False, (written_offset[0], written_offset[1], written_offset[2]), channels, columns
+    )
+
+
+def _bvh_name(name: str) -> str:
+    return "_".join(name.split())
+
+
+def save_bvh(path: str | os.PathLike[str], motion: Motion, *, precision: int = 6) -> None:
+    """Write a motion as a BVH file that :func:`load_bvh` and Blender read back to it.
+
+    The file is written to a temporary file beside ``path`` and renamed over it, so that a
+    failure never leaves a half-written file.
+
+    How the skeleton maps to BVH:
+
+    - Joints are written depth first from each root (children in index order); a ``Fixed``
+      joint without children becomes an ``End Site`` of its parent (its name is not stored:
+      :func:`load_bvh` names it ``"<parent>_end"``).
+    - Each rotation or translation primitive about/along a coordinate axis (either sign)
+      becomes a rotation or position channel: ``Channels``, ``Ball``, ``Free``, ``Revolute``,
+      ``Prismatic`` and ``Universal`` about X, Y or Z, and ``Mimic`` joints (their values are
+      computed from their masters). Rotations are written in degrees.
+    - A joint with one or two rotation channels gets the missing axes as constant-zero
+      channels after them (Blender cannot read fewer than three); read back, they are
+      parameters of their own.
+    - The file uses the *replace* convention: a joint with position channels gets the values
+      ``offset + translation``, and its OFFSET is that at the rest pose. An axis with a
+      non-zero offset but no position channel gets a constant channel, since readers put the
+      joint at 0 along a missing axis.
+    - OFFSETs are written with ``max(precision, 6)`` decimals. ``start_time`` is not stored
+      (BVH has none). Whitespace in names becomes ``_``.
+
+    Args:
+        path: the ``.bvh`` file to write.
+        motion: the motion; its skeleton's offsets must be pure translations.
+        precision: digits after the decimal point of every number of the MOTION block
+            (positions in the length unit, rotations in degrees).
+
+    Raises:
+        InputError: the motion cannot be written as BVH (a BallExp joint, an axis that is not
+            X, Y or Z, a translation after a rotation within a joint, a rotated offset,
+            non-finite parameters) or ``precision`` is not a whole number from 0 to 17.
+    """
+    if not isinstance(motion, Motion):
+        raise InputError(f"motion: expected a Motion, found {type(motion).__name__}")
+    if isinstance(precision, bool) or not isinstance(precision, int) or not 0 <= precision <= 17:
+        raise InputError(f"precision: expected a whole number from 0 to 17, found {precision!r}")
+    sk = motion.skeleton
+    params = np.asarray(motion.params, dtype=np.float64)
+    if params.shape != (motion.num_frames, sk.dof):
+        raise InputError(f"motion.params: expected shape (F, {sk.dof}), found {params.shape}")
+    if not np.isfinite(params).all():
+        frame = int(np.argwhere(~np.isfinite(params))[0, 0])
+        raise InputError(f"motion.params[{frame}]: expected finite numbers")
+    if not (math.isfinite(motion.frame_time) and motion.frame_time > 0.0):
+        raise InputError(f"motion.frame_time: expected seconds > 0, found {motion.frame_time}")
+    rotated = np.abs(sk.offsets[:, :3, :3] - np.eye(3)).max(axis=(1, 2)) > 1e-9
+    if rotated.any():
+        j = int(rotated.argmax())
+        raise InputError(
+            f"joint {sk.names[j]!r}: its offset rotates; a BVH OFFSET is a translation only"
+        )
+    children: list[list[int]] = [[] for _ in range(sk.num_joints)]
+    for j, parent in enumerate(sk.parents):
+        if parent >= 0:
+            children[int(parent)].append(j)
+
+    def is_end_site(j: int) -> bool:
+        return isinstance(sk.joints[j], Fixed) and not children[j] and sk.parents[j] >= 0
+
+    outs = {j: _joint_out(motion, j, is_end_site(j)) for j in range(sk.num_joints)}
+    header: list[str] = ["HIERARCHY"]
+    columns: list[NDArray[np.float64]] = []
+
+    def write(j: int, depth: int) -> None:
+        out = outs[j]
+        pad = "\t" * depth
+        ox, oy, oz = (f"{v:.{max(precision, 6)}f}" for v in out.offset)
+        if out.end_site:
+            header.extend(
+                [f"{pad}End Site", f"{pad}{{", f"{pad}\tOFFSET {ox} {oy} {oz}", f"{pad}}}"]
+            )
+            return
+        keyword = "ROOT" if depth == 0 else "JOINT"
+        header.extend([f"{pad}{keyword} {_bvh_name(sk.names[j])}", f"{pad}{{"])
+        header.append(f"{pad}\tOFFSET {ox} {oy} {oz}")
+        header.append(f"{pad}\tCHANNELS {len(out.channels)} {' '.join(out.channels)}".rstrip())
+        columns.extend(out.columns)
+        for child in children[j]:
+            write(child, depth + 1)
+        header.append(f"{pad}}}")
+
+    for root in sk.roots:
+        write(root, 0)
+    header.extend(
+        ["MOTION", f"Frames: {motion.num_frames}", f"Frame Time: {float(motion.frame_time)!r}"]
+    )
+    data = np.stack(columns, axis=1) if columns else np.zeros((motion.num_frames, 0))
+    target = Path(os.fspath(path))
+    fd, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
+            f.write("\n".join(header))
+            f.write("\n")
+            if data.shape[1] > 0:
+                np.savetxt(f, data, fmt=f"%.{precision}f", delimiter=" ")
+            else:
+                f.write("\n" * motion.num_frames)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)  # mkstemp makes it 0600
+        os.replace(temporary, target)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
