@@ -1,0 +1,473 @@
+"""Compiled (numba) kernels for batched forward kinematics and Jacobians.
+
+The skeleton is flattened at construction into primitive tables (see
+:class:`animkit.skeleton.Skeleton`); these kernels walk them with no Python in the loop.
+Poses are processed in blocks of ``BLOCK``, structure-of-arrays: a rigid transform is 12
+rows (the upper 3x4, row-major) of ``BLOCK`` lanes, so that every step is a loop over the
+lanes that the compiler turns into SIMD instructions. Sines and cosines come from
+:func:`_sincos`, a branch-free (hence vectorizable) evaluation accurate to about an ulp.
+
+Tables (K primitives over J joints, P parameters):
+    parents (J,) int64, offsets (J, 4, 4) child_to_parent rest transforms,
+    prim_start (J + 1,) int64: joint j owns primitives prim_start[j]:prim_start[j + 1],
+    kinds (K,) int64 (the constants below), axes (K, 3) unit axes in the joint frame,
+    params (K,) int64 parameter index (the first of three for EXP), scales (K,) and
+    biases (K,): the primitive's value is scales[k] * p[params[k]] + biases[k].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+ROT = 0  # rotation about an arbitrary unit axis
+TRANS = 1  # translation along an arbitrary unit axis
+EXP = 2  # rotation by a rotation vector of three parameters
+ROTX = 3
+ROTY = 4
+ROTZ = 5
+TX = 6
+TY = 7
+TZ = 8
+
+BLOCK = 32  # poses per block
+
+# pi/2 in three parts: the first two have 33 significant bits, so k * part is exact for
+# |k| < 2**20 (Cody-Waite reduction); the split was computed from 110 digits of pi.
+_PIO2_HI = float.fromhex("0x1.921fb54400000p+0")
+_PIO2_MID = float.fromhex("0x1.0b4611a600000p-34")
+_PIO2_LO = float.fromhex("0x1.3198a2e037073p-69")
+_TWO_OVER_PI = float.fromhex("0x1.45f306dc9c883p-1")
+_REDUCE_LIMIT = 5.0e5  # beyond |x| this, _sincos defers to math.sin / math.cos
+
+# Taylor coefficients (-1)**n / (2n + 1)! and (-1)**n / (2n)!: on |r| <= pi/4 the first
+# omitted terms are below 1e-19.
+_S = tuple((-1.0) ** n / math.factorial(2 * n + 1) for n in range(1, 9))
+_C = tuple((-1.0) ** n / math.factorial(2 * n) for n in range(1, 10))
+_S1, _S2, _S3, _S4, _S5, _S6, _S7, _S8 = _S
+_C1, _C2, _C3, _C4, _C5, _C6, _C7, _C8, _C9 = _C
+
+_SMALL = 1e-2  # below this angle (radians) the exp-map coefficients use their series
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _sincos(x: float) -> tuple[float, float]:
+    """(sin x, cos x) without branches, accurate for |x| <= _REDUCE_LIMIT."""
+    k = math.floor(x * _TWO_OVER_PI + 0.5)
+    r = ((x - k * _PIO2_HI) - k * _PIO2_MID) - k * _PIO2_LO
+    r2 = r * r
+    s = r + r * r2 * (
+        _S1 + r2 * (_S2 + r2 * (_S3 + r2 * (_S4 + r2 * (_S5 + r2 * (_S6 + r2 * (_S7 + r2 * _S8))))))
+    )
+    c = 1.0 + r2 * (
+        _C1
+        + r2
+        * (
+            _C2
+            + r2 * (_C3 + r2 * (_C4 + r2 * (_C5 + r2 * (_C6 + r2 * (_C7 + r2 * (_C8 + r2 * _C9))))))
+        )
+    )
+    n = np.int64(k) & 3
+    s_out = c if (n & 1) == 1 else s
+    c_out = s if (n & 1) == 1 else c
+    s_out = -s_out if (n & 2) == 2 else s_out
+    c_out = -c_out if ((n + 1) & 2) == 2 else c_out
+    return s_out, c_out
+
+
+@numba.njit(cache=True, fastmath={"contract"})
+def sincos_array(x: np.ndarray, s: np.ndarray, c: np.ndarray) -> None:
+    """s, c = sin(x), cos(x) elementwise (1-D), as the kernels compute them (for tests)."""
+    for i in range(x.shape[0]):
+        s[i], c[i] = _sincos(x[i])
+    for i in range(x.shape[0]):
+        if abs(x[i]) > _REDUCE_LIMIT:
+            s[i] = math.sin(x[i])
+            c[i] = math.cos(x[i])
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _exp_coefficients(theta2: float) -> tuple[float, float, float]:
+    """sin(t)/t, (1 - cos t)/t**2, (t - sin t)/t**3 for t = sqrt(theta2), series near 0."""
+    if theta2 < _SMALL * _SMALL:
+        a = 1.0 - theta2 / 6.0 * (1.0 - theta2 / 20.0 * (1.0 - theta2 / 42.0))
+        b = 0.5 - theta2 / 24.0 * (1.0 - theta2 / 30.0 * (1.0 - theta2 / 56.0))
+        c = 1.0 / 6.0 - theta2 / 120.0 * (1.0 - theta2 / 42.0 * (1.0 - theta2 / 72.0))
+        return a, b, c
+    t = math.sqrt(theta2)
+    s = math.sin(t)
+    h = math.sin(0.5 * t)
+    return s / t, 2.0 * h * h / theta2, (t - s) / (theta2 * t)
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _skew_series(
+    rx: float, ry: float, rz: float, b1: float, b2: float, out: np.ndarray, i: int
+) -> None:
+    """out[0:9, i] = I + b1 [r]x + b2 [r]x^2, row-major."""
+    out[0, i] = 1.0 - b2 * (ry * ry + rz * rz)
+    out[4, i] = 1.0 - b2 * (rx * rx + rz * rz)
+    out[8, i] = 1.0 - b2 * (rx * rx + ry * ry)
+    out[1, i] = b2 * rx * ry - b1 * rz
+    out[3, i] = b2 * rx * ry + b1 * rz
+    out[2, i] = b2 * rx * rz + b1 * ry
+    out[6, i] = b2 * rx * rz - b1 * ry
+    out[5, i] = b2 * ry * rz - b1 * rx
+    out[7, i] = b2 * ry * rz + b1 * rx
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _rotate_by(w: np.ndarray, rot: np.ndarray, nb: int) -> None:
+    """w[:, :3] = w[:, :3] @ rot for 12-row w and 9-row (row-major 3x3) rot, lane-wise."""
+    for r in range(3):
+        for i in range(nb):
+            a0 = w[4 * r, i]
+            a1 = w[4 * r + 1, i]
+            a2 = w[4 * r + 2, i]
+            w[4 * r, i] = a0 * rot[0, i] + a1 * rot[3, i] + a2 * rot[6, i]
+            w[4 * r + 1, i] = a0 * rot[1, i] + a1 * rot[4, i] + a2 * rot[7, i]
+            w[4 * r + 2, i] = a0 * rot[2, i] + a1 * rot[5, i] + a2 * rot[8, i]
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _values(pt: np.ndarray, first: int, scale: float, bias: float, nb: int, q: np.ndarray) -> None:
+    for i in range(nb):
+        q[i] = scale * pt[first, i] + bias
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _sincos_lanes(q: np.ndarray, nb: int, s: np.ndarray, c: np.ndarray) -> None:
+    for i in range(nb):
+        s[i], c[i] = _sincos(q[i])
+    for i in range(nb):
+        if abs(q[i]) > _REDUCE_LIMIT:
+            s[i] = math.sin(q[i])
+            c[i] = math.cos(q[i])
+
+
+@numba.njit(cache=True, fastmath={"contract"})
+def _apply(
+    w: np.ndarray,
+    kind: int,
+    axis: np.ndarray,
+    pt: np.ndarray,
+    first: int,
+    scale: float,
+    bias: float,
+    nb: int,
+    q: np.ndarray,
+    s: np.ndarray,
+    c: np.ndarray,
+    work: np.ndarray,
+) -> None:
+    """w = w @ primitive in every lane; w is 12 rows (3x4 row-major) by lanes."""
+    if kind == EXP:
+        for i in range(nb):
+            rx = pt[first, i]
+            ry = pt[first + 1, i]
+            rz = pt[first + 2, i]
+            a, b, _ = _exp_coefficients(rx * rx + ry * ry + rz * rz)
+            _skew_series(rx, ry, rz, a, b, work, i)
+        _rotate_by(w, work, nb)
+        return
+    _values(pt, first, scale, bias, nb, q)
+    if kind in (TX, TY, TZ):
+        col = kind - TX
+        for r in range(3):
+            for i in range(nb):
+                w[4 * r + 3, i] += q[i] * w[4 * r + col, i]
+        return
+    if kind == TRANS:
+        ax0 = axis[0]
+        ax1 = axis[1]
+        ax2 = axis[2]
+        for r in range(3):
+            for i in range(nb):
+                w[4 * r + 3, i] += q[i] * (
+                    w[4 * r, i] * ax0 + w[4 * r + 1, i] * ax1 + w[4 * r + 2, i] * ax2
+                )
+        return
+    _sincos_lanes(q, nb, s, c)
+    if kind == ROT:
+        x = axis[0]
+        y = axis[1]
+        z = axis[2]
+        for i in range(nb):
+            ci = c[i]
+            si = s[i]
+            t = 1.0 - ci
+            work[0, i] = ci + t * x * x
+            work[4, i] = ci + t * y * y
+            work[8, i] = ci + t * z * z
+            work[1, i] = t * x * y - si * z
+            work[3, i] = t * x * y + si * z
+            work[2, i] = t * x * z + si * y
+            work[6, i] = t * x * z - si * y
+            work[5, i] = t * y * z - si * x
+            work[7, i] = t * y * z + si * x
+        _rotate_by(w, work, nb)
+        return
+    # Coordinate rotations: columns (u, v) become (c u + s v, c v - s u).
+    if kind == ROTX:
+        u, v = 1, 2
+    elif kind == ROTY:
+        u, v = 2, 0
+    else:
+        u, v = 0, 1
+    for r in range(3):
+        for i in range(nb):
+            a = w[4 * r + u, i]
+            b = w[4 * r + v, i]
+            w[4 * r + u, i] = c[i] * a + s[i] * b
+            w[4 * r + v, i] = c[i] * b - s[i] * a
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _compose_offset(wp: np.ndarray, off: np.ndarray, w: np.ndarray, nb: int) -> None:
+    """w = wp @ off lane-wise; wp, w 12 rows by lanes, off a constant 4x4."""
+    for r in range(3):
+        for col in range(4):
+            o0 = off[0, col]
+            o1 = off[1, col]
+            o2 = off[2, col]
+            if col == 3:
+                for i in range(nb):
+                    w[4 * r + 3, i] = (
+                        wp[4 * r, i] * o0 + wp[4 * r + 1, i] * o1 + wp[4 * r + 2, i] * o2
+                    ) + wp[4 * r + 3, i]
+            else:
+                for i in range(nb):
+                    w[4 * r + col, i] = (
+                        wp[4 * r, i] * o0 + wp[4 * r + 1, i] * o1 + wp[4 * r + 2, i] * o2
+                    )
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _set_offset(off: np.ndarray, w: np.ndarray, nb: int) -> None:
+    for r in range(3):
+        for col in range(4):
+            v = off[r, col]
+            for i in range(nb):
+                w[4 * r + col, i] = v
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _transpose_in(p: np.ndarray, b0: int, nb: int, pt: np.ndarray) -> None:
+    for i in range(nb):
+        for k in range(p.shape[1]):
+            pt[k, i] = p[b0 + i, k]
+
+
+@numba.njit(cache=True, fastmath={"contract"})
+def fk_kernel(
+    p: np.ndarray,
+    parents: np.ndarray,
+    offsets: np.ndarray,
+    prim_start: np.ndarray,
+    kinds: np.ndarray,
+    axes: np.ndarray,
+    params: np.ndarray,
+    scales: np.ndarray,
+    biases: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """out[n, j] = joint_to_world of joint j at pose p[n]; p (N, P), out (N, J, 4, 4).
+
+    With every parent set to -1, out holds the local (child_to_parent) transforms instead.
+    """
+    n_poses = p.shape[0]
+    n_joints = parents.shape[0]
+    pt = np.empty((max(p.shape[1], 1), BLOCK))
+    world = np.empty((max(n_joints, 1), 12, BLOCK))
+    q = np.empty(BLOCK)
+    s = np.empty(BLOCK)
+    c = np.empty(BLOCK)
+    work = np.empty((9, BLOCK))
+    for b0 in range(0, n_poses, BLOCK):
+        nb = min(BLOCK, n_poses - b0)
+        _transpose_in(p, b0, nb, pt)
+        for j in range(n_joints):
+            w = world[j]
+            par = parents[j]
+            if par < 0:
+                _set_offset(offsets[j], w, nb)
+            else:
+                _compose_offset(world[par], offsets[j], w, nb)
+            for k in range(prim_start[j], prim_start[j + 1]):
+                _apply(w, kinds[k], axes[k], pt, params[k], scales[k], biases[k], nb, q, s, c, work)
+        for i in range(nb):
+            o = out[b0 + i]
+            for j in range(n_joints):
+                oj = o[j]
+                w = world[j]
+                for r in range(3):
+                    for col in range(4):
+                        oj[r, col] = w[4 * r + col, i]
+                oj[3, 0] = 0.0
+                oj[3, 1] = 0.0
+                oj[3, 2] = 0.0
+                oj[3, 3] = 1.0
+
+
+@numba.njit(cache=True, fastmath={"contract"})
+def chain_kernel(
+    p: np.ndarray,
+    chain: np.ndarray,
+    offsets: np.ndarray,
+    prim_start: np.ndarray,
+    kinds: np.ndarray,
+    axes: np.ndarray,
+    params: np.ndarray,
+    scales: np.ndarray,
+    biases: np.ndarray,
+    point: np.ndarray,
+    out_transform: np.ndarray,
+    out_point: np.ndarray,
+    out_jacobian: np.ndarray,
+    want_jacobian: bool,
+) -> None:
+    """Transform, point and Jacobian of one joint along its chain of ancestors.
+
+    p (N, P); chain (C,) the joint indices from a root down to the joint; point (N, 3) in
+    the joint's frame. Writes out_transform (N, 4, 4) joint_to_world, out_point (N, 3) the
+    world point x, and, when want_jacobian, out_jacobian (N, 6, P): the linear rows dx/dp
+    then the angular rows (world angular velocity per unit dp).
+
+    A rotation primitive about world axis a through world point o gives the column
+    (a x (x - o), a); a translation along world axis a gives (a, 0); an exp-map primitive in
+    a frame of world rotation R gives, for parameter i, the rotation axis R @ J_l(r)[:, i]
+    (J_l the left Jacobian of SO(3)). Each column is scaled by the primitive's scale (a
+    Mimic's multiplier) and added to its parameter's column.
+    """
+    n_poses = p.shape[0]
+    n_params = p.shape[1]
+    n_chain = chain.shape[0]
+    # Jacobian slots: one per primitive, three per EXP primitive.
+    n_slots = 0
+    for ci in range(n_chain):
+        j = chain[ci]
+        for k in range(prim_start[j], prim_start[j + 1]):
+            n_slots += 3 if kinds[k] == EXP else 1
+    slot_prim = np.empty(max(n_slots, 1), dtype=np.int64)
+    slot_sub = np.empty(max(n_slots, 1), dtype=np.int64)
+    n_slots = 0
+    for ci in range(n_chain):
+        j = chain[ci]
+        for k in range(prim_start[j], prim_start[j + 1]):
+            for sub in range(3 if kinds[k] == EXP else 1):
+                slot_prim[n_slots] = k
+                slot_sub[n_slots] = sub
+                n_slots += 1
+    n_store = n_slots if want_jacobian else 0
+    waxis = np.empty((max(n_store, 1), 3, BLOCK))
+    worigin = np.empty((max(n_store, 1), 3, BLOCK))
+    jac = np.empty((6, max(n_params, 1), BLOCK))
+    pt = np.empty((max(n_params, 1), BLOCK))
+    w = np.empty((12, BLOCK))
+    w_next = np.empty((12, BLOCK))
+    x = np.empty((3, BLOCK))
+    q = np.empty(BLOCK)
+    s = np.empty(BLOCK)
+    c = np.empty(BLOCK)
+    work = np.empty((9, BLOCK))
+    for b0 in range(0, n_poses, BLOCK):
+        nb = min(BLOCK, n_poses - b0)
+        _transpose_in(p, b0, nb, pt)
+        slot = 0
+        for ci in range(n_chain):
+            j = chain[ci]
+            if ci == 0:
+                _set_offset(offsets[j], w, nb)
+            else:
+                _compose_offset(w, offsets[j], w_next, nb)
+                w, w_next = w_next, w
+            for k in range(prim_start[j], prim_start[j + 1]):
+                kind = kinds[k]
+                first = params[k]
+                if want_jacobian:
+                    if kind == EXP:
+                        for i in range(nb):
+                            rx = pt[first, i]
+                            ry = pt[first + 1, i]
+                            rz = pt[first + 2, i]
+                            _, b, cc = _exp_coefficients(rx * rx + ry * ry + rz * rz)
+                            _skew_series(rx, ry, rz, b, cc, work, i)
+                        for sub in range(3):  # world axis = R_frame @ J_l[:, sub]
+                            for d in range(3):
+                                for i in range(nb):
+                                    waxis[slot + sub, d, i] = (
+                                        w[4 * d, i] * work[sub, i]
+                                        + w[4 * d + 1, i] * work[3 + sub, i]
+                                        + w[4 * d + 2, i] * work[6 + sub, i]
+                                    )
+                                    worigin[slot + sub, d, i] = w[4 * d + 3, i]
+                        slot += 3
+                    else:
+                        a = axes[k]
+                        a0 = a[0]
+                        a1 = a[1]
+                        a2 = a[2]
+                        for d in range(3):
+                            for i in range(nb):
+                                waxis[slot, d, i] = (
+                                    w[4 * d, i] * a0 + w[4 * d + 1, i] * a1 + w[4 * d + 2, i] * a2
+                                )
+                                worigin[slot, d, i] = w[4 * d + 3, i]
+                        slot += 1
+                _apply(w, kind, axes[k], pt, first, scales[k], biases[k], nb, q, s, c, work)
+        for i in range(nb):
+            t = out_transform[b0 + i]
+            for r in range(3):
+                for col in range(4):
+                    t[r, col] = w[4 * r + col, i]
+            t[3, 0] = 0.0
+            t[3, 1] = 0.0
+            t[3, 2] = 0.0
+            t[3, 3] = 1.0
+        for d in range(3):
+            for i in range(nb):
+                px = point[b0 + i, 0]
+                py = point[b0 + i, 1]
+                pz = point[b0 + i, 2]
+                x[d, i] = (
+                    w[4 * d, i] * px
+                    + w[4 * d + 1, i] * py
+                    + w[4 * d + 2, i] * pz
+                    + (w[4 * d + 3, i])
+                )
+        for i in range(nb):
+            for d in range(3):
+                out_point[b0 + i, d] = x[d, i]
+        if not want_jacobian:
+            continue
+        jac[:, :, :nb] = 0.0
+        for sl in range(n_slots):
+            k = slot_prim[sl]
+            kind = kinds[k]
+            col = params[k] + slot_sub[sl]
+            sc = 1.0 if kind == EXP else scales[k]
+            if kind in (TRANS, TX, TY, TZ):
+                for d in range(3):
+                    for i in range(nb):
+                        jac[d, col, i] += sc * waxis[sl, d, i]
+                continue
+            for i in range(nb):
+                a0 = waxis[sl, 0, i]
+                a1 = waxis[sl, 1, i]
+                a2 = waxis[sl, 2, i]
+                d0 = x[0, i] - worigin[sl, 0, i]
+                d1 = x[1, i] - worigin[sl, 1, i]
+                d2 = x[2, i] - worigin[sl, 2, i]
+                jac[0, col, i] += sc * (a1 * d2 - a2 * d1)
+                jac[1, col, i] += sc * (a2 * d0 - a0 * d2)
+                jac[2, col, i] += sc * (a0 * d1 - a1 * d0)
+                jac[3, col, i] += sc * a0
+                jac[4, col, i] += sc * a1
+                jac[5, col, i] += sc * a2
+        for i in range(nb):
+            oj = out_jacobian[b0 + i]
+            for r in range(6):
+                for col in range(n_params):
+                    oj[r, col] = jac[r, col, i]

@@ -1,0 +1,548 @@
+"""The :class:`Skeleton`: an articulated figure, its batched forward kinematics and Jacobians.
+
+A skeleton is J joints in topological order (every parent before its children), each with a
+rest offset (child_to_parent at rest), a joint type (:mod:`animkit.skeleton.joints`) and the
+joint's slice of the P parameters. A pose is ``p`` of shape (..., P): radians for rotations,
+the skeleton's length unit for translations.
+
+Joint j's local transform (child_to_parent) is ``offsets[j] @ prim_1(q_1) @ prim_2(q_2) ...``
+and its joint_to_world transform is ``joint_to_world[parent] @ child_to_parent``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from animkit.errors import InputError, UnknownNameError
+from animkit.skeleton import _kernels as K
+from animkit.skeleton.joints import JointType, Mimic
+
+__all__ = ["Skeleton"]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+_RIGID_TOL = 1e-6
+_FK_KERNEL: Any = K.fk_kernel  # numba dispatchers, called with the skeleton's tables
+_CHAIN_KERNEL: Any = K.chain_kernel
+_COORD_KIND = {"rotate": (K.ROTX, K.ROTY, K.ROTZ), "translate": (K.TX, K.TY, K.TZ)}
+
+
+def _readonly(a: np.ndarray) -> Any:
+    """A read-only C-contiguous copy whose flag cannot be turned back (its base is frozen)."""
+    base = np.array(a, order="C", copy=True)
+    base.flags.writeable = False
+    return base.view()
+
+
+def _list_names(names: Sequence[str], limit: int = 60) -> str:
+    shown = ", ".join(names[:limit])
+    return shown + (f", ... ({len(names)} in all)" if len(names) > limit else "")
+
+
+def _unknown(kind: str, name: object, known: Sequence[str]) -> NoReturn:
+    raise UnknownNameError(f"unknown {kind} {name!r}; known: {_list_names(known)}")
+
+
+def _param_vector(value: ArrayLike | None, n: int, default: float, what: str) -> FloatArray:
+    if value is None:
+        return np.full(n, default)
+    try:
+        a = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"{what}: expected {n} numbers, found {value!r}") from None
+    if a.shape != (n,):
+        raise InputError(f"{what}: expected shape ({n},) (one per parameter), found {a.shape}")
+    if np.isnan(a).any():
+        raise InputError(
+            f"{what}: expected numbers, found NaN at index {int(np.isnan(a).argmax())}"
+        )
+    return a.copy()
+
+
+def _rigid_offsets(offsets: ArrayLike, n: int) -> FloatArray:
+    try:
+        a = np.asarray(offsets, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError("offsets: expected numbers of shape (J, 3) or (J, 4, 4)") from None
+    if a.shape == (n, 3):
+        out = np.tile(np.eye(4), (n, 1, 1))
+        out[:, :3, 3] = a
+        a = out
+    elif a.shape != (n, 4, 4):
+        raise InputError(f"offsets: expected shape ({n}, 3) or ({n}, 4, 4), found {a.shape}")
+    bad = ~np.isfinite(a).all(axis=(1, 2))
+    if bad.any():
+        raise InputError(f"offsets[{int(bad.argmax())}]: expected finite numbers")
+    r = a[:, :3, :3]
+    gram_error = np.abs(np.swapaxes(r, -1, -2) @ r - np.eye(3)).max(axis=(1, 2), initial=0.0)
+    row_error = np.abs(a[:, 3] - (0.0, 0.0, 0.0, 1.0)).max(axis=1, initial=0.0)
+    bad = (gram_error > _RIGID_TOL) | (row_error > 1e-12) | (np.linalg.det(r) <= 0.0)
+    if bad.any():
+        j = int(bad.argmax())
+        raise InputError(
+            f"offsets[{j}]: expected a rigid transform (orthonormal rotation with "
+            f"determinant +1, last row 0 0 0 1), found {a[j].tolist()}"
+        )
+    out = a.copy()
+    out[:, 3] = (0.0, 0.0, 0.0, 1.0)
+    return out
+
+
+class Skeleton:
+    """An articulated figure: joints in topological order, offsets, joint types, limits.
+
+    Args:
+        names: J unique joint names.
+        parents: J parent indices, -1 for a root; ``parents[j] < j`` (topological order;
+            :class:`~animkit.skeleton.SkeletonBuilder` sorts joints for you).
+        offsets: (J, 3) rest translation of each joint in its parent's frame, or (J, 4, 4)
+            rigid child_to_parent rest transforms.
+        joints: J joint types (:mod:`animkit.skeleton.joints`).
+        lower, upper: (P,) joint limits; default -inf / +inf.
+        rest: (P,) rest pose; default zeros.
+        param_names: (P,) unique parameter names; default ``f"{joint}.{suffix}"`` with the
+            joint type's suffixes ("x", "tx", "angle", "rx", ...).
+
+    Parameters are laid out joint by joint in order; :meth:`param_slice` gives a joint's.
+    A :class:`~animkit.skeleton.Mimic` joint owns no parameter and follows others by name.
+    The skeleton is immutable: its arrays are read-only.
+
+    Raises:
+        InputError: on a bad shape, an out-of-order or unknown parent, a duplicate name, a
+            non-rigid offset, lower > upper, a NaN limit or a non-finite rest value.
+        UnknownNameError: on a Mimic master that is no parameter name (lists the known ones).
+    """
+
+    names: tuple[str, ...]
+    parents: IntArray
+    num_joints: int
+    dof: int
+    param_names: tuple[str, ...]
+    lower: FloatArray
+    upper: FloatArray
+    rest: FloatArray
+    offsets: FloatArray
+    joints: tuple[JointType, ...]
+    param_joint: IntArray
+
+    def __init__(
+        self,
+        names: Sequence[str],
+        parents: Sequence[int] | ArrayLike,
+        offsets: ArrayLike,
+        joints: Sequence[JointType],
+        *,
+        lower: ArrayLike | None = None,
+        upper: ArrayLike | None = None,
+        rest: ArrayLike | None = None,
+        param_names: Sequence[str] | None = None,
+    ) -> None:
+        names_t = self._check_names(names)
+        n = len(names_t)
+        parents_a = self._check_parents(parents, names_t)
+        joints_t = tuple(joints)
+        if len(joints_t) != n:
+            raise InputError(
+                f"joints: expected {n} joint types (one per name), found {len(joints_t)}"
+            )
+        for j, jt in enumerate(joints_t):
+            if not isinstance(jt, JointType):
+                raise InputError(
+                    f"joints[{j}] ({names_t[j]!r}): expected a joint type (Revolute, Prismatic, "
+                    f"Universal, Ball, BallExp, Fixed, Free, Channels, Mimic), found {jt!r}"
+                )
+        offsets_a = _rigid_offsets(offsets, n)
+
+        starts = np.zeros(n + 1, dtype=np.int64)
+        for j, jt in enumerate(joints_t):
+            starts[j + 1] = starts[j] + jt.dof
+        p_count = int(starts[-1])
+        if param_names is None:
+            pnames = tuple(
+                f"{names_t[j]}.{s}" for j, jt in enumerate(joints_t) for s in jt.param_suffixes
+            )
+        else:
+            if isinstance(param_names, str):
+                raise InputError("param_names: expected a sequence of names, found a string")
+            pnames = tuple(param_names)
+            if len(pnames) != p_count:
+                raise InputError(
+                    f"param_names: expected {p_count} names (one per parameter), found "
+                    f"{len(pnames)}"
+                )
+        first_seen: dict[str, int] = {}
+        for i, pn in enumerate(pnames):
+            if not isinstance(pn, str) or not pn:
+                raise InputError(f"param_names[{i}]: expected a non-empty string, found {pn!r}")
+            if pn in first_seen:
+                raise InputError(
+                    f"param_names[{i}]: duplicate parameter name {pn!r} (also at index "
+                    f"{first_seen[pn]}); parameter names must be unique"
+                )
+            first_seen[pn] = i
+
+        lower_a = _param_vector(lower, p_count, -math.inf, "lower")
+        upper_a = _param_vector(upper, p_count, math.inf, "upper")
+        bad = lower_a > upper_a
+        if bad.any():
+            i = int(bad.argmax())
+            raise InputError(
+                f"limits of parameter {pnames[i]!r}: expected lower <= upper, found lower "
+                f"{lower_a[i]} > upper {upper_a[i]}"
+            )
+        rest_a = _param_vector(rest, p_count, 0.0, "rest")
+        if not np.isfinite(rest_a).all():
+            i = int((~np.isfinite(rest_a)).argmax())
+            raise InputError(
+                f"rest[{i}] ({pnames[i]!r}): expected a finite number, found {rest_a[i]}"
+            )
+
+        # Flatten every joint's primitives into tables for the kernels.
+        kinds: list[int] = []
+        axes: list[tuple[float, float, float]] = []
+        params: list[int] = []
+        scales: list[float] = []
+        biases: list[float] = []
+        prim_start = np.zeros(n + 1, dtype=np.int64)
+        for j, jt in enumerate(joints_t):
+            for prim in jt.primitives:
+                if prim.kind == "exp":
+                    kinds.append(K.EXP)
+                    axes.append((0.0, 0.0, 0.0))
+                    params.append(int(starts[j]) + prim.param)
+                    scales.append(1.0)
+                    biases.append(0.0)
+                    continue
+                if isinstance(jt, Mimic):
+                    master = jt.master[prim.param]
+                    if master not in first_seen:
+                        _unknown(f"Mimic master parameter of joint {names_t[j]!r}:", master, pnames)
+                    index = first_seen[master]
+                    scale, bias = jt.multiplier[prim.param], jt.offset[prim.param]
+                else:
+                    index, scale, bias = int(starts[j]) + prim.param, 1.0, 0.0
+                axis = prim.axis
+                kind = K.ROT if prim.kind == "rotate" else K.TRANS
+                for c in range(3):  # a coordinate axis, either sign, gets its fast kind
+                    if abs(abs(axis[c]) - 1.0) < 1e-15 and all(
+                        axis[d] == 0.0 for d in range(3) if d != c
+                    ):
+                        kind = _COORD_KIND[prim.kind][c]
+                        if axis[c] < 0.0:
+                            scale, bias = -scale, -bias
+                        axis = tuple(float(d == c) for d in range(3))  # type: ignore[assignment]
+                kinds.append(kind)
+                axes.append(axis)
+                params.append(index)
+                scales.append(scale)
+                biases.append(bias)
+            prim_start[j + 1] = len(kinds)
+
+        param_joint = np.repeat(np.arange(n, dtype=np.int64), np.diff(starts))
+        init = object.__setattr__
+        init(self, "names", names_t)
+        init(self, "parents", _readonly(parents_a))
+        init(self, "num_joints", n)
+        init(self, "dof", p_count)
+        init(self, "param_names", pnames)
+        init(self, "lower", _readonly(lower_a))
+        init(self, "upper", _readonly(upper_a))
+        init(self, "rest", _readonly(rest_a))
+        init(self, "offsets", _readonly(offsets_a))
+        init(self, "joints", joints_t)
+        init(self, "param_joint", _readonly(param_joint))
+        init(self, "_starts", _readonly(starts))
+        init(self, "_joint_lookup", {name: j for j, name in enumerate(names_t)})
+        init(self, "_param_lookup", first_seen)
+        init(
+            self,
+            "_tables",
+            (
+                _readonly(prim_start),
+                _readonly(np.array(kinds, dtype=np.int64)),
+                _readonly(np.array(axes, dtype=np.float64).reshape(-1, 3)),
+                _readonly(np.array(params, dtype=np.int64)),
+                _readonly(np.array(scales, dtype=np.float64)),
+                _readonly(np.array(biases, dtype=np.float64)),
+            ),
+        )
+        init(self, "_chains", {})
+        init(self, "_no_parents", _readonly(np.full(n, -1, dtype=np.int64)))
+
+    # --- construction checks ---------------------------------------------------------------
+
+    @staticmethod
+    def _check_names(names: Sequence[str]) -> tuple[str, ...]:
+        if isinstance(names, str):
+            raise InputError("names: expected a sequence of joint names, found a string")
+        names_t = tuple(names)
+        seen: dict[str, int] = {}
+        for j, name in enumerate(names_t):
+            if not isinstance(name, str) or not name:
+                raise InputError(f"names[{j}]: expected a non-empty string, found {name!r}")
+            if name in seen:
+                raise InputError(
+                    f"names[{j}]: duplicate joint name {name!r} (also names[{seen[name]}]); "
+                    "joint names must be unique"
+                )
+            seen[name] = j
+        return names_t
+
+    @staticmethod
+    def _check_parents(parents: Sequence[int] | ArrayLike, names: tuple[str, ...]) -> IntArray:
+        n = len(names)
+        raw = np.asarray(parents)
+        if raw.shape != (n,):
+            raise InputError(f"parents: expected shape ({n},) (one per joint), found {raw.shape}")
+        if (
+            n
+            and not np.issubdtype(raw.dtype, np.integer)
+            and not (np.issubdtype(raw.dtype, np.floating) and np.all(raw == np.round(raw)))
+        ):
+            raise InputError(f"parents: expected integers, found {raw.tolist()}")
+        a = raw.astype(np.int64)
+        for j in range(n):
+            par = int(a[j])
+            if par < -1 or par >= n:
+                raise InputError(
+                    f"parents[{j}] of joint {names[j]!r}: expected -1 (a root) or the index of "
+                    f"a joint in 0..{n - 1}, found {par}"
+                )
+            if par == j:
+                raise InputError(f"parents[{j}]: joint {names[j]!r} is its own parent (a cycle)")
+            if par > j:
+                raise InputError(
+                    f"parents[{j}]: joint {names[j]!r} has parent {par} ({names[par]!r}), which "
+                    f"comes after it; joints must be in topological order (parents[j] < j), "
+                    "which also rules out cycles (SkeletonBuilder sorts joints for you)"
+                )
+        return a
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"Skeleton is immutable: cannot set {name!r}")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"Skeleton is immutable: cannot delete {name!r}")
+
+    def __repr__(self) -> str:
+        return (
+            f"Skeleton({self.num_joints} joints, {self.dof} parameters, roots {list(self.roots)})"
+        )
+
+    # --- names and layout ------------------------------------------------------------------
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Alias of :attr:`names`."""
+        return self.names
+
+    @property
+    def roots(self) -> tuple[int, ...]:
+        """Indices of the joints that have no parent."""
+        return tuple(int(j) for j in np.flatnonzero(self.parents < 0))
+
+    def joint_index(self, joint: str | int) -> int:
+        """Index of a joint given by name (or index, checked).
+
+        Raises:
+            UnknownNameError: for an unknown name; the message lists the known names.
+            InputError: for an index out of range.
+        """
+        if isinstance(joint, str):
+            index = self._joint_lookup.get(joint)  # type: ignore[attr-defined]
+            if index is None:
+                _unknown("joint", joint, self.names)
+            return int(index)
+        if isinstance(joint, int | np.integer) and not isinstance(joint, bool):
+            if -self.num_joints <= joint < self.num_joints:
+                return int(joint) % self.num_joints
+            raise InputError(
+                f"joint index: expected 0..{self.num_joints - 1} (or a name), found {joint}"
+            )
+        raise InputError(f"joint: expected a joint name or index, found {joint!r}")
+
+    def param_index(self, name: str) -> int:
+        """Index of a parameter by name; UnknownNameError (listing the names) if unknown."""
+        index = self._param_lookup.get(name)  # type: ignore[attr-defined]
+        if index is None:
+            _unknown("parameter", name, self.param_names)
+        return int(index)
+
+    def param_slice(self, joint: str | int) -> slice:
+        """The slice of ``p`` that holds a joint's own parameters (empty for Fixed, Mimic)."""
+        j = self.joint_index(joint)
+        starts = self._starts  # type: ignore[attr-defined]
+        return slice(int(starts[j]), int(starts[j + 1]))
+
+    def ancestors(self, joint: str | int) -> tuple[int, ...]:
+        """The chain of joint indices from the root down to ``joint`` (inclusive)."""
+        return tuple(int(j) for j in self._chain(self.joint_index(joint)))
+
+    def _chain(self, j: int) -> IntArray:
+        chains: dict[int, IntArray] = self._chains  # type: ignore[attr-defined]
+        chain = chains.get(j)
+        if chain is None:
+            out = []
+            k = j
+            while k >= 0:
+                out.append(k)
+                k = int(self.parents[k])
+            chain = _readonly(np.array(out[::-1], dtype=np.int64))
+            chains[j] = chain
+        return chain
+
+    def clip(self, p: ArrayLike) -> FloatArray:
+        """``p`` (..., P) clipped into [lower, upper]."""
+        return np.clip(self._poses(p)[0], self.lower, self.upper).reshape(np.shape(p))
+
+    # --- kinematics ------------------------------------------------------------------------
+
+    def _poses(self, p: ArrayLike) -> tuple[FloatArray, tuple[int, ...]]:
+        """p as a writable C-contiguous (N, P) float64 array, and the batch shape."""
+        try:
+            a = np.asarray(p, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InputError(
+                f"p: expected numbers of shape (..., {self.dof}), found {p!r}"
+            ) from None
+        if a.ndim == 0 or a.shape[-1] != self.dof:
+            raise InputError(
+                f"p: expected shape (..., {self.dof}) (one value per parameter), found {a.shape}"
+            )
+        batch = a.shape[:-1]
+        flat = np.ascontiguousarray(a.reshape(math.prod(batch), self.dof))
+        if not flat.flags.writeable:  # one compiled kernel signature: writable arrays
+            flat = flat.copy()
+        return flat, batch
+
+    def fk(self, p: ArrayLike) -> FloatArray:
+        """Forward kinematics: joint_to_world of every joint.
+
+        Args:
+            p: pose(s), shape (..., P), radians and the length unit.
+
+        Returns:
+            (..., J, 4, 4) joint_to_world transforms.
+        """
+        flat, batch = self._poses(p)
+        out = np.empty((flat.shape[0], self.num_joints, 4, 4))
+        _FK_KERNEL(flat, self.parents, self.offsets, *self._tables, out)  # type: ignore[attr-defined]
+        return out.reshape(*batch, self.num_joints, 4, 4)
+
+    def _chain_eval(
+        self, p: ArrayLike, joint: str | int, point: ArrayLike, want_jacobian: bool
+    ) -> tuple[FloatArray, FloatArray, FloatArray, tuple[int, ...]]:
+        j = self.joint_index(joint)
+        flat, batch = self._poses(p)
+        try:
+            pt = np.asarray(point, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InputError(
+                f"point: expected 3 numbers (or shape (..., 3)), found {point!r}"
+            ) from None
+        if pt.ndim == 0 or pt.shape[-1] != 3:
+            raise InputError(f"point: expected shape (3,) or (..., 3), found {pt.shape}")
+        if pt.ndim == 1:  # one point for every pose: the common case, kept cheap
+            shape = batch
+            n = flat.shape[0]
+            pts = np.empty((n, 3))
+            pts[...] = pt
+        else:
+            try:
+                shape = np.broadcast_shapes(batch, pt.shape[:-1])
+            except ValueError:
+                raise InputError(
+                    f"point: batch shape {pt.shape[:-1]} does not broadcast with the poses' "
+                    f"batch shape {batch}"
+                ) from None
+            if shape != batch:
+                flat = np.ascontiguousarray(
+                    np.broadcast_to(flat.reshape(*batch, self.dof), (*shape, self.dof)).reshape(
+                        math.prod(shape), self.dof
+                    )
+                )
+            n = flat.shape[0]
+            pts = np.array(np.broadcast_to(pt, (*shape, 3)).reshape(n, 3), order="C")
+        out_t = np.empty((n, 4, 4))
+        out_x = np.empty((n, 3))
+        out_j = np.zeros((n if want_jacobian else 0, 6, self.dof))
+        _CHAIN_KERNEL(
+            flat,
+            self._chain(j),
+            self.offsets,
+            *self._tables,  # type: ignore[attr-defined]
+            pts,
+            out_t,
+            out_x,
+            out_j,
+            want_jacobian,
+        )
+        return out_t, out_x, out_j, shape
+
+    def joint_to_world(self, p: ArrayLike, joint: str | int) -> FloatArray:
+        """joint_to_world of one joint, (..., 4, 4), computed along its chain only."""
+        out_t, _, _, shape = self._chain_eval(p, joint, (0.0, 0.0, 0.0), False)
+        return out_t.reshape(*shape, 4, 4)
+
+    def points(
+        self, p: ArrayLike, joint: str | int, point: ArrayLike = (0.0, 0.0, 0.0)
+    ) -> FloatArray:
+        """World position of a point given in a joint's frame.
+
+        Args:
+            p: pose(s), shape (..., P).
+            joint: joint name or index.
+            point: (3,) or (..., 3) in the joint's frame (length unit); broadcasts with p.
+
+        Returns:
+            (..., 3) world positions.
+        """
+        _, out_x, _, shape = self._chain_eval(p, joint, point, False)
+        return out_x.reshape(*shape, 3)
+
+    def jacobian(
+        self, p: ArrayLike, joint: str | int, point: ArrayLike = (0.0, 0.0, 0.0)
+    ) -> FloatArray:
+        """Analytic Jacobian of a point attached to a joint, in the world frame.
+
+        Rows 0-2: d(world position of ``point``)/dp; rows 3-5: the world angular velocity of
+        the joint's frame per unit dp (Pinocchio's LOCAL_WORLD_ALIGNED frame Jacobian at that
+        point). Columns of parameters that do not move the joint are zero; a Mimic joint's
+        motion goes to its master's column, times the multiplier.
+
+        Args:
+            p: pose(s), shape (..., P).
+            joint: joint name or index.
+            point: (3,) or (..., 3) in the joint's frame; broadcasts with p.
+
+        Returns:
+            (..., 6, P).
+        """
+        _, _, out_j, shape = self._chain_eval(p, joint, point, True)
+        return out_j.reshape(*shape, 6, self.dof)
+
+    def points_and_jacobian(
+        self, p: ArrayLike, joint: str | int, point: ArrayLike = (0.0, 0.0, 0.0)
+    ) -> tuple[FloatArray, FloatArray]:
+        """:meth:`points` and :meth:`jacobian` in one pass: ((..., 3), (..., 6, P))."""
+        _, out_x, out_j, shape = self._chain_eval(p, joint, point, True)
+        return out_x.reshape(*shape, 3), out_j.reshape(*shape, 6, self.dof)
+
+    def local_transforms(self, p: ArrayLike) -> FloatArray:
+        """child_to_parent of every joint at pose(s) p (..., P): (..., J, 4, 4)."""
+        flat, batch = self._poses(p)
+        out = np.empty((flat.shape[0], self.num_joints, 4, 4))
+        _FK_KERNEL(
+            flat,
+            self._no_parents,  # type: ignore[attr-defined]
+            self.offsets,
+            *self._tables,  # type: ignore[attr-defined]
+            out,
+        )
+        return out.reshape(*batch, self.num_joints, 4, 4)
