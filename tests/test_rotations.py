@@ -203,9 +203,12 @@ def test_rotvec_near_half_turn(gap):
 
 @given(quats)
 def test_matrix_round_trip_property(q):
-    np.testing.assert_allclose(
-        rot.quat_from_matrix(rot.matrix_from_quat(q)), rot.quat_canonical(q), atol=1e-15
-    )
+    back = rot.quat_from_matrix(rot.matrix_from_quat(q))
+    expected = rot.quat_canonical(q)
+    # with w within rounding of 0, q and -q are both canonical up to that rounding
+    if abs(expected[0]) < 1e-15:
+        expected = expected * np.sign(np.dot(back, expected))
+    np.testing.assert_allclose(back, expected, atol=1e-15)
 
 
 @given(quats, st.sampled_from(rot.EULER_ORDERS), st.booleans())
