@@ -1,0 +1,396 @@
+"""The small tree an expression compiles to: evaluation with numpy and exact derivatives.
+
+Nothing here reads user text. :mod:`animkit.channels.expression` checks the Python syntax
+tree of an expression against its whitelist and builds these nodes; the nodes are then
+evaluated by the interpreter below (numpy operations on whole arrays of times) and
+differentiated symbolically (so derivatives of any order are exact, not finite
+differences).
+
+A node is ``Node(op, args, value, name, col)``:
+
+- ``op == "num"``: a number ``value``;
+- ``op == "var"``: the time ``t`` or a parameter, ``name``;
+- ``op == "dparam"``: the ``value``-th time derivative of the animated parameter ``name``;
+- any other ``op`` is an operation of :data:`ARITY` applied to ``args``.
+
+``col`` is the 1-based column in the source the node came from (derivative nodes keep the
+column of the node they differentiate), used in error messages.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import TypeAlias
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray: TypeAlias = NDArray[np.float64]
+Value: TypeAlias = FloatArray | float
+
+__all__ = ["ARITY", "Node", "contains_var", "diff", "evaluate", "locate_non_finite", "share"]
+
+
+@dataclass(frozen=True, eq=False)
+class Node:
+    """One node of a compiled expression (see the module docstring)."""
+
+    op: str
+    args: tuple[Node, ...] = ()
+    value: float = 0.0
+    name: str = ""
+    col: int = 0
+
+
+def _cmp(f: Callable[[Value, Value], object]) -> Callable[[Value, Value], Value]:
+    def g(a: Value, b: Value) -> Value:
+        return np.asarray(f(a, b), dtype=np.float64)
+
+    return g
+
+
+def _clip(x: Value, lo: Value, hi: Value) -> Value:
+    return np.minimum(np.maximum(x, lo), hi)
+
+
+def _where(c: Value, a: Value, b: Value) -> Value:
+    return np.where(np.asarray(c) != 0.0, a, b)
+
+
+#: The numpy implementation of every operation.
+IMPL: dict[str, Callable[..., Value]] = {
+    "add": np.add,
+    "sub": np.subtract,
+    "mul": np.multiply,
+    "div": np.divide,
+    "pow": np.power,
+    "neg": np.negative,
+    "mod": np.mod,
+    "fmod": np.fmod,
+    "floordiv": np.floor_divide,
+    "lt": _cmp(np.less),
+    "le": _cmp(np.less_equal),
+    "gt": _cmp(np.greater),
+    "ge": _cmp(np.greater_equal),
+    "eq": _cmp(np.equal),
+    "ne": _cmp(np.not_equal),
+    "sin": np.sin,
+    "cos": np.cos,
+    "tan": np.tan,
+    "asin": np.arcsin,
+    "acos": np.arccos,
+    "atan": np.arctan,
+    "atan2": np.arctan2,
+    "sinh": np.sinh,
+    "cosh": np.cosh,
+    "tanh": np.tanh,
+    "exp": np.exp,
+    "log": np.log,
+    "log10": np.log10,
+    "sqrt": np.sqrt,
+    "abs": np.abs,
+    "min": np.minimum,
+    "max": np.maximum,
+    "clip": _clip,
+    "floor": np.floor,
+    "ceil": np.ceil,
+    "round": np.rint,
+    "trunc": np.trunc,
+    "sign": np.sign,
+    "hypot": np.hypot,
+    "where": _where,
+}
+
+#: Number of arguments of every operation.
+ARITY: dict[str, int] = {
+    **dict.fromkeys(
+        ("add", "sub", "mul", "div", "pow", "mod", "fmod", "floordiv", "atan2", "hypot"), 2
+    ),
+    **dict.fromkeys(("lt", "le", "gt", "ge", "eq", "ne", "min", "max"), 2),
+    **dict.fromkeys(("clip", "where"), 3),
+    **dict.fromkeys(
+        (
+            "neg",
+            "sin",
+            "cos",
+            "tan",
+            "asin",
+            "acos",
+            "atan",
+            "sinh",
+            "cosh",
+            "tanh",
+            "exp",
+            "log",
+            "log10",
+            "sqrt",
+            "abs",
+            "floor",
+            "ceil",
+            "round",
+            "trunc",
+            "sign",
+        ),
+        1,
+    ),
+}
+
+#: Operations whose derivative is zero wherever it exists (piecewise constant results).
+_FLAT = frozenset(
+    ("floordiv", "lt", "le", "gt", "ge", "eq", "ne", "floor", "ceil", "round", "trunc", "sign")
+)
+
+
+# ----------------------------------------------------------------------- evaluation
+ParamDerivative: TypeAlias = Callable[[str, int], FloatArray]
+
+
+def evaluate(node: Node, env: Mapping[str, Value], dparam: ParamDerivative | None = None) -> Value:
+    """Evaluate ``node`` with the variables of ``env`` (arrays that broadcast together).
+
+    ``dparam(name, order)`` gives the derivatives of animated parameters (only needed for
+    derivative trees). Sub-trees shared by several parents (derivative trees share many)
+    are evaluated once. Run under ``np.errstate(all="ignore")``: non-finite values are the
+    caller's to detect.
+    """
+    memo: dict[int, Value] = {}
+
+    def run(n: Node) -> Value:
+        op = n.op
+        if op == "num":
+            return n.value
+        if op == "var":
+            return env[n.name]
+        key = id(n)
+        if key in memo:
+            return memo[key]
+        v: Value
+        if op == "dparam":
+            if dparam is None:  # pragma: no cover - derivative trees come with dparam
+                raise RuntimeError("derivative of a parameter without a parameter source")
+            v = dparam(n.name, int(n.value))
+        else:
+            v = IMPL[op](*[run(a) for a in n.args])
+        memo[key] = v
+        return v
+
+    return run(node)
+
+
+def locate_non_finite(
+    node: Node, env: Mapping[str, Value], dparam: ParamDerivative | None = None
+) -> Node | None:
+    """The innermost node whose value is not finite although its arguments are.
+
+    ``env`` holds one sample (0-d values). Returns None when every value is finite.
+    """
+
+    def walk(n: Node) -> tuple[Value, Node | None]:
+        if n.op in ("num", "var", "dparam"):
+            v = evaluate(n, env, dparam)
+            return v, (None if np.all(np.isfinite(v)) else n)
+        vals = []
+        for a in n.args:
+            v, bad = walk(a)
+            if bad is not None:
+                return v, bad
+            vals.append(v)
+        v = IMPL[n.op](*vals)
+        return v, (None if np.all(np.isfinite(v)) else n)
+
+    return walk(node)[1]
+
+
+def contains_var(node: Node) -> bool:
+    """True when ``node`` depends on ``t``, a parameter or a parameter derivative."""
+    if node.op in ("var", "dparam"):
+        return True
+    return any(contains_var(a) for a in node.args)
+
+
+def share(node: Node) -> Node:
+    """The same tree with structurally equal sub-trees merged into one node.
+
+    Derivative trees repeat sub-expressions (``cos(a)`` in several terms); merged, each is
+    evaluated once by :func:`evaluate`. Columns of merged nodes are those met first.
+    """
+    table: dict[tuple[object, ...], Node] = {}
+
+    def walk(n: Node) -> Node:
+        args = tuple(walk(a) for a in n.args)
+        key = (n.op, n.value, n.name, tuple(id(a) for a in args))
+        if key not in table:
+            same = all(a is b for a, b in zip(args, n.args, strict=True))
+            table[key] = n if same else Node(n.op, args, n.value, n.name, n.col)
+        return table[key]
+
+    return walk(node)
+
+
+# ------------------------------------------------------------------- construction
+def num(v: float, col: int = 0) -> Node:
+    """A number node."""
+    return Node("num", value=float(v), col=col)
+
+
+def _is(n: Node, v: float) -> bool:
+    return n.op == "num" and n.value == v
+
+
+def _fold(op: str, args: tuple[Node, ...], col: int) -> Node | None:
+    """Fold an operation of numbers into a number when the result is finite."""
+    if all(a.op == "num" for a in args):
+        with np.errstate(all="ignore"):
+            v = float(IMPL[op](*[a.value for a in args]))
+        if math.isfinite(v):
+            return num(v, col)
+    return None
+
+
+def make(op: str, *args: Node, col: int = 0) -> Node:
+    """An operation node, with the obvious simplifications (x + 0, x * 1, x * 0, ...)."""
+    if op == "add":
+        a, b = args
+        if _is(a, 0.0):
+            return b
+        if _is(b, 0.0):
+            return a
+    elif op == "sub":
+        a, b = args
+        if _is(b, 0.0):
+            return a
+        if _is(a, 0.0):
+            return make("neg", b, col=col)
+    elif op == "mul":
+        a, b = args
+        if _is(a, 0.0) or _is(b, 0.0):
+            return num(0.0, col)
+        if _is(a, 1.0):
+            return b
+        if _is(b, 1.0):
+            return a
+    elif op == "div":
+        a, b = args
+        if _is(a, 0.0):
+            return num(0.0, col)
+        if _is(b, 1.0):
+            return a
+    elif op == "neg":
+        (a,) = args
+        if a.op == "neg":
+            return a.args[0]
+    elif op == "pow":
+        a, b = args
+        if _is(b, 0.0):
+            return num(1.0, col)
+        if _is(b, 1.0):
+            return a
+    elif op == "where":
+        _, a, b = args
+        if a.op == "num" and b.op == "num" and a.value == b.value:
+            return a
+    folded = _fold(op, args, col)
+    return folded if folded is not None else Node(op, tuple(args), col=col)
+
+
+# ----------------------------------------------------------------- differentiation
+def diff(node: Node, animated: frozenset[str]) -> Node:
+    """The exact time derivative of ``node``.
+
+    ``t`` has derivative 1; a parameter has derivative 0 unless its name is in
+    ``animated`` (then it becomes a ``dparam`` node). At kinks (``abs`` at 0, ``min`` when
+    the arguments tie, ``clip`` at the bounds) the derivative of one side is taken.
+    """
+    op, c = node.op, node.col
+    if op == "num":
+        return num(0.0, c)
+    if op == "var":
+        if node.name == "t":
+            return num(1.0, c)
+        if node.name in animated:
+            return Node("dparam", value=1.0, name=node.name, col=c)
+        return num(0.0, c)
+    if op == "dparam":
+        return Node("dparam", value=node.value + 1.0, name=node.name, col=c)
+    if op in _FLAT:
+        return num(0.0, c)
+
+    def m(o: str, *a: Node) -> Node:
+        return make(o, *a, col=c)
+
+    args = node.args
+    d = [diff(a, animated) for a in args]
+    one = num(1.0, c)
+    if op == "add":
+        return m("add", d[0], d[1])
+    if op == "sub":
+        return m("sub", d[0], d[1])
+    if op == "neg":
+        return m("neg", d[0])
+    if op == "mul":
+        a, b = args
+        return m("add", m("mul", d[0], b), m("mul", a, d[1]))
+    if op == "div":
+        a, b = args
+        return m("sub", m("div", d[0], b), m("div", m("mul", a, d[1]), m("mul", b, b)))
+    if op == "pow":
+        a, b = args
+        if _is(d[1], 0.0):  # constant exponent: b a^(b-1) a'
+            return m("mul", m("mul", b, m("pow", a, m("sub", b, one))), d[0])
+        return m("mul", node, m("add", m("mul", d[1], m("log", a)), m("div", m("mul", b, d[0]), a)))
+    if op in ("mod", "fmod"):
+        a, b = args
+        whole = m("floor" if op == "mod" else "trunc", m("div", a, b))
+        return m("sub", d[0], m("mul", d[1], whole))
+    (a, *rest) = args
+    da = d[0]
+    if op == "sin":
+        return m("mul", m("cos", a), da)
+    if op == "cos":
+        return m("neg", m("mul", m("sin", a), da))
+    if op == "tan":
+        return m("div", da, m("mul", m("cos", a), m("cos", a)))
+    if op in ("asin", "acos"):
+        r = m("div", da, m("sqrt", m("sub", one, m("mul", a, a))))
+        return r if op == "asin" else m("neg", r)
+    if op == "atan":
+        return m("div", da, m("add", one, m("mul", a, a)))
+    if op == "atan2":  # atan2(y, x)
+        y, x = args
+        dy, dx = d
+        return m(
+            "div",
+            m("sub", m("mul", x, dy), m("mul", y, dx)),
+            m("add", m("mul", x, x), m("mul", y, y)),
+        )
+    if op == "sinh":
+        return m("mul", m("cosh", a), da)
+    if op == "cosh":
+        return m("mul", m("sinh", a), da)
+    if op == "tanh":
+        return m("mul", m("sub", one, m("mul", node, node)), da)
+    if op == "exp":
+        return m("mul", node, da)
+    if op == "log":
+        return m("div", da, a)
+    if op == "log10":
+        return m("div", da, m("mul", a, num(math.log(10.0), c)))
+    if op == "sqrt":
+        return m("div", da, m("mul", num(2.0, c), node))
+    if op == "abs":
+        return m("mul", m("sign", a), da)
+    if op == "hypot":
+        b = rest[0]
+        return m("div", m("add", m("mul", a, da), m("mul", b, d[1])), node)
+    if op == "min":
+        return m("where", m("le", a, rest[0]), da, d[1])
+    if op == "max":
+        return m("where", m("ge", a, rest[0]), da, d[1])
+    if op == "clip":
+        lo, hi = rest
+        return m("where", m("lt", a, lo), d[1], m("where", m("gt", a, hi), d[2], da))
+    if op == "where":
+        return m("where", a, d[1], d[2])
+    raise AssertionError(f"no derivative rule for {op}")  # pragma: no cover

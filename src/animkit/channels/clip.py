@@ -1,0 +1,342 @@
+"""Clips: channels bound to targets by path, sampled over a whole frame range at once.
+
+A *path* names what a channel drives (the names are the scene files'):
+
+===============================================  ========  ==========================
+path                                             value     default when not bound
+===============================================  ========  ==========================
+``objects/<name>/position``                      (3,)      (0, 0, 0)
+``objects/<name>/rotation``                      (4,)      (1, 0, 0, 0): quaternion w x y z
+``objects/<name>/scale``                         (3,)      (1, 1, 1)
+``objects/<name>/color``                         (3,)      (1, 1, 1): RGB in [0, 1]
+``objects/<name>/visibility``                    ()        1: visible when >= 0.5
+``objects/<name>/stretch``                       (3, 3)    identity (squash and stretch)
+``camera/position``, ``camera/look_at``          (3,)      (0, 0, 0)
+``camera/fov``                                   ()        40 degrees (in radians)
+``skeletons/<name>/<parameter>``                 ()        0, e.g. ``.../LeftKnee.x``
+``skeletons/<name>/ik/<joint>/position``         (3,)      (0, 0, 0): an IK target
+``skeletons/<name>/ik/<joint>/orientation``      (4,)      (1, 0, 0, 0)
+===============================================  ========  ==========================
+
+One component of a vector property is bound by a suffix: ``.x .y .z`` (position, scale,
+look_at, IK positions) or ``.r .g .b`` (color), e.g. ``objects/ball/position.y``; it takes
+a scalar channel and overrides that component of the whole-vector channel, if any.
+Orientations (quaternions) are bound whole.
+
+:meth:`Clip.sample` returns :class:`Poses`: property path -> values ``t.shape + shape``
+(quaternions normalized), for every property the clip binds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from animkit.channels.protocol import (
+    Channel,
+    ChannelError,
+    ChannelLike,
+    FloatArray,
+    as_channel,
+    channel_shape,
+    frame_times,
+)
+from animkit.errors import InputError, UnknownNameError
+
+__all__ = ["KINDS", "Animation", "Clip", "Poses", "Target", "parse_path"]
+
+#: How properties blend in layers: "vector" (lerp / add), "scale" (lerp / multiply),
+#: "rotation" (slerp / quaternion product), "visibility" (lerp; no additive),
+#: "matrix" (lerp / matrix product).
+KINDS = ("vector", "scale", "rotation", "visibility", "matrix")
+
+
+@dataclass(frozen=True)
+class _Prop:
+    kind: str
+    shape: tuple[int, ...]
+    components: str
+    default: tuple[float, ...]
+
+
+_OBJECT = {
+    "position": _Prop("vector", (3,), "xyz", (0.0, 0.0, 0.0)),
+    "rotation": _Prop("rotation", (4,), "", (1.0, 0.0, 0.0, 0.0)),
+    "scale": _Prop("scale", (3,), "xyz", (1.0, 1.0, 1.0)),
+    "color": _Prop("vector", (3,), "rgb", (1.0, 1.0, 1.0)),
+    "visibility": _Prop("visibility", (), "", (1.0,)),
+    "stretch": _Prop("matrix", (3, 3), "", tuple(np.eye(3).ravel())),
+}
+_CAMERA = {
+    "position": _Prop("vector", (3,), "xyz", (0.0, 0.0, 0.0)),
+    "look_at": _Prop("vector", (3,), "xyz", (0.0, 0.0, 0.0)),
+    "fov": _Prop("vector", (), "", (math.radians(40.0),)),
+}
+_IK = {
+    "position": _Prop("vector", (3,), "xyz", (0.0, 0.0, 0.0)),
+    "orientation": _Prop("rotation", (4,), "", (1.0, 0.0, 0.0, 0.0)),
+}
+_PARAM = _Prop("vector", (), "", (0.0,))
+_ROOTS = ("objects", "camera", "skeletons")
+
+
+@dataclass(frozen=True)
+class Target:
+    """What a path names.
+
+    Attributes:
+        path: the path as given (``"objects/ball/position.y"``).
+        property_path: the whole property's path (``"objects/ball/position"``).
+        kind: how it blends, one of :data:`KINDS`.
+        shape: shape of the property's value (``(3,)``).
+        component: index of the bound component, or None for the whole value.
+        default: the value when nothing is bound, shape ``shape``.
+    """
+
+    path: str
+    property_path: str
+    kind: str
+    shape: tuple[int, ...]
+    component: int | None
+    default: FloatArray = field(repr=False, compare=False)
+
+    @property
+    def channel_shape(self) -> tuple[int, ...]:
+        """Shape of the channel this path takes: ``()`` for a component, else ``shape``."""
+        return () if self.component is not None else self.shape
+
+    def whole(self) -> Target:
+        """The target of the whole property."""
+        return Target(
+            self.property_path, self.property_path, self.kind, self.shape, None, self.default
+        )
+
+
+def _fail(path: str, reason: str, known: Sequence[str] | None = None) -> InputError:
+    if known is not None:
+        return UnknownNameError(f"{path}: {reason}; known: {', '.join(known)}")
+    return ChannelError(f"{path}: {reason}")
+
+
+def _property(path: str, owner: str, segment: str, table: Mapping[str, _Prop]) -> Target:
+    name, dot, comp = segment.partition(".")
+    if name not in table:
+        raise _fail(path, f"unknown property {name!r}", list(table))
+    prop = table[name]
+    whole = f"{owner}/{name}"
+    default = np.array(prop.default, dtype=np.float64).reshape(prop.shape)
+    default.setflags(write=False)
+    if not dot:
+        return Target(path, whole, prop.kind, prop.shape, None, default)
+    if not prop.components:
+        raise _fail(path, f"{name} is bound whole; it has no components")
+    if comp not in prop.components:
+        raise _fail(path, f"unknown component {comp!r} of {name}", list(prop.components))
+    return Target(path, whole, prop.kind, prop.shape, prop.components.index(comp), default)
+
+
+def parse_path(path: str) -> Target:
+    """The :class:`Target` a path names (see the module docstring), or an error naming it.
+
+    Raises:
+        UnknownNameError: an unknown root, property or component (the known ones listed).
+        ChannelError: a malformed path.
+    """
+    if not isinstance(path, str) or not path:
+        raise ChannelError(f"path: expected a non-empty string, found {path!r}")
+    parts = path.split("/")
+    if any(not p for p in parts):
+        raise _fail(path, "empty path segment (a doubled or trailing '/')")
+    root = parts[0]
+    if root == "objects":
+        if len(parts) != 3:
+            raise _fail(path, "expected objects/<name>/<property>")
+        return _property(path, f"objects/{parts[1]}", parts[2], _OBJECT)
+    if root == "camera":
+        if len(parts) != 2:
+            raise _fail(path, "expected camera/<property>")
+        return _property(path, "camera", parts[1], _CAMERA)
+    if root == "skeletons":
+        if len(parts) == 3:
+            default = np.zeros(())
+            default.setflags(write=False)
+            return Target(path, path, _PARAM.kind, (), None, default)
+        if len(parts) == 5 and parts[2] == "ik":
+            return _property(path, "/".join(parts[:4]), parts[4], _IK)
+        raise _fail(
+            path,
+            "expected skeletons/<name>/<parameter> or skeletons/<name>/ik/<joint>/"
+            "position|orientation",
+        )
+    raise _fail(path, f"unknown target {root!r}", _ROOTS)
+
+
+# -------------------------------------------------------------------------- poses
+class Poses(Mapping[str, FloatArray]):
+    """Sampled values of every bound property: a read-only mapping path -> array.
+
+    ``poses["objects/ball/position"]`` is ``times.shape + (3,)``;
+    ``poses["objects/ball/position.y"]`` reads one component. Iterating gives the
+    property paths.
+
+    Attributes:
+        times: the sampled times (seconds), any shape.
+        targets: property path -> :class:`Target` (whole property).
+        bound: property path -> bool mask (one per component, shape ``shape[:1]`` or
+            ``()``) of the components that some channel drives; the rest hold defaults.
+    """
+
+    def __init__(
+        self,
+        times: FloatArray,
+        values: Mapping[str, FloatArray],
+        targets: Mapping[str, Target],
+        bound: Mapping[str, np.ndarray],
+    ) -> None:
+        self.times = times
+        self._values = dict(values)
+        self.targets = dict(targets)
+        self.bound = dict(bound)
+
+    def __getitem__(self, path: str) -> FloatArray:
+        if path in self._values:
+            return self._values[path]
+        target = parse_path(path)
+        if target.property_path not in self._values:
+            raise UnknownNameError(
+                f"{path}: not in these poses; known: {', '.join(self._values) or 'none'}"
+            )
+        value = self._values[target.property_path]
+        return value if target.component is None else value[..., target.component]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __repr__(self) -> str:
+        return f"Poses(times={self.times.shape}, paths={list(self._values)})"
+
+    def skeleton_params(
+        self, skeleton: str, param_names: Sequence[str], rest: ArrayLike | None = None
+    ) -> FloatArray:
+        """The pose vectors ``p`` of a skeleton: ``times.shape + (P,)`` in ``param_names`` order.
+
+        Parameters not bound take ``rest`` (P,) (default zeros). A bound parameter that
+        is not among ``param_names`` is refused, listing the known names.
+        """
+        names = list(param_names)
+        prefix = f"skeletons/{skeleton}/"
+        r = np.zeros(len(names)) if rest is None else np.asarray(rest, dtype=np.float64)
+        if r.shape != (len(names),):
+            raise ChannelError(f"rest: expected shape ({len(names)},), found {r.shape}")
+        index = {n: i for i, n in enumerate(names)}
+        out = np.broadcast_to(r, (*self.times.shape, len(names))).copy()
+        for path, value in self._values.items():
+            if not path.startswith(prefix) or path.count("/") != 2:
+                continue
+            pname = path[len(prefix) :]
+            if pname not in index:
+                raise UnknownNameError(
+                    f"{path}: skeleton {skeleton!r} has no parameter {pname!r}; known: "
+                    f"{', '.join(names)}"
+                )
+            out[..., index[pname]] = value
+        return out
+
+
+class Animation(Protocol):
+    """What clips and layer stacks share: the properties they drive and ``sample``."""
+
+    @property
+    def targets(self) -> Mapping[str, Target]: ...
+
+    def sample(self, t: ArrayLike) -> Poses: ...
+
+
+def _sample_frames(anim: Animation, first: int, last: int, fps: float) -> Poses:
+    return anim.sample(frame_times(first, last, fps))
+
+
+# --------------------------------------------------------------------------- clip
+class Clip:
+    """Channels bound to targets by path.
+
+    ``Clip({"objects/ball/position": curve, "objects/ball/position.y": expr,
+    "skeletons/walker/LeftKnee.x": knee})``. Each channel is checked against its path's
+    shape when the clip is made.
+
+    Attributes:
+        bindings: path -> (target, channel), in the order given.
+        targets: property path -> whole-property :class:`Target`, for every property
+            driven.
+    """
+
+    def __init__(self, bindings: Mapping[str, ChannelLike]) -> None:
+        if not isinstance(bindings, Mapping):
+            raise ChannelError(
+                f"bindings: expected a mapping path -> channel, found {type(bindings).__name__}"
+            )
+        self.bindings: dict[str, tuple[Target, Channel]] = {}
+        self.targets: dict[str, Target] = {}
+        for path, value in bindings.items():
+            target = parse_path(path)
+            channel = as_channel(value, path)
+            shape = channel_shape(channel, path)
+            if shape != target.channel_shape:
+                what = "a scalar" if target.channel_shape == () else f"shape {target.channel_shape}"
+                raise ChannelError(
+                    f"{path}: expected a channel of {what} ({target.kind}), found shape {shape}"
+                )
+            self.bindings[path] = (target, channel)
+            self.targets.setdefault(target.property_path, target.whole())
+
+    def __repr__(self) -> str:
+        return f"Clip({list(self.bindings)})"
+
+    def __getitem__(self, path: str) -> Channel:
+        """The channel bound at ``path``."""
+        if path not in self.bindings:
+            raise UnknownNameError(f"{path}: not bound; bound: {', '.join(self.bindings)}")
+        return self.bindings[path][1]
+
+    @property
+    def paths(self) -> tuple[str, ...]:
+        """The bound paths, in order."""
+        return tuple(self.bindings)
+
+    def sample(self, t: ArrayLike) -> Poses:
+        """Every driven property at times ``t`` (seconds, any shape) -> :class:`Poses`."""
+        tt = np.asarray(t, dtype=np.float64)
+        values: dict[str, FloatArray] = {}
+        bound: dict[str, np.ndarray] = {}
+        for prop, target in self.targets.items():
+            values[prop] = np.broadcast_to(target.default, tt.shape + target.shape).copy()
+            bound[prop] = np.zeros(target.shape[:1], dtype=bool)
+        # whole properties first, components over them
+        for whole_first in (True, False):
+            for target, channel in self.bindings.values():
+                if (target.component is None) != whole_first:
+                    continue
+                v = np.asarray(channel.sample(tt), dtype=np.float64)
+                if target.component is None:
+                    values[target.property_path][...] = v
+                    bound[target.property_path][...] = True
+                else:
+                    values[target.property_path][..., target.component] = v
+                    bound[target.property_path][target.component] = True
+        for prop, target in self.targets.items():
+            if target.kind == "rotation":
+                q = values[prop]
+                values[prop] = q / np.linalg.norm(q, axis=-1, keepdims=True)
+        return Poses(tt, values, self.targets, bound)
+
+    def sample_frames(self, first: int, last: int, fps: float) -> Poses:
+        """Frames ``first .. last`` (inclusive, frame f at f / fps seconds) -> :class:`Poses`."""
+        return _sample_frames(self, first, last, fps)
