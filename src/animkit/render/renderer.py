@@ -1,0 +1,763 @@
+"""The software renderer: frames of drawables in, (H, W, 3) uint8 images out.
+
+No GPU and no display: triangles are z-buffered on the CPU by the compiled loops of
+:mod:`animkit.render.raster`, at ``supersample x supersample`` samples per pixel and then
+averaged down (antialiasing). The sky and the ground of a still camera are drawn once and
+reused; each frame only redraws the 16 x 16-pixel tiles that its objects and their contact
+shadows touch, so the cost of a frame follows what is in it, not the image size.
+
+Shapes and units: images are (H, W, 3) uint8 RGB with row 0 at the top; sizes are
+``(W, H)`` in pixels; positions are (..., 3) in the world's length unit; colours are RGB
+in [0, 1] or colour strings. See :mod:`animkit.render.camera` for the camera conventions.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import re
+from collections import deque
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, TypeAlias
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from animkit.errors import InputError
+from animkit.render import raster
+from animkit.render.camera import Camera, _check_size
+from animkit.render.shapes import (
+    Color,
+    Drawable,
+    Mesh,
+    SkeletonPose,
+    SkeletonStyle,
+    as_color,
+    check_parents,
+    resolve_style,
+)
+from animkit.render.writers import output_kind, write_video
+
+__all__ = [
+    "Ground",
+    "Lighting",
+    "OnionSkin",
+    "Renderer",
+    "Sky",
+    "motion_style",
+    "render_frames",
+    "render_motion",
+]
+
+Image: TypeAlias = NDArray[np.uint8]
+_TILE = 16  # output pixels per side of the tiles that a frame redraws
+FloatArray: TypeAlias = NDArray[np.float64]
+Frame: TypeAlias = Drawable | Sequence[Drawable]
+
+
+@dataclass(frozen=True)
+class Ground:
+    """An infinite (or square) ground plane ``up . x = height`` with a contact shadow.
+
+    Attributes:
+        height: the plane's offset along ``up``, world length unit.
+        up: the plane's normal (any length), world space.
+        kind: ``"checker"`` or ``"grid"``.
+        tile: edge of one checker square or grid cell, world length unit.
+        colors: the two checker colours (``grid``: the floor and the line colour).
+        line_width: grid lines' width as a fraction of a cell.
+        extent: half the side of the square of ground drawn around the origin, or None for
+            a plane to the horizon.
+        shadow: darkness of the contact shadow right under an object touching the ground,
+            in [0, 1] (0 draws none).
+    """
+
+    height: float = 0.0
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    kind: str = "checker"
+    tile: float = 1.0
+    colors: tuple[Color, Color] = ("#8f949b", "#7b8088")
+    line_width: float = 0.04
+    extent: float | None = None
+    shadow: float = 0.55
+
+
+@dataclass(frozen=True)
+class Sky:
+    """The background: a vertical gradient from ``top`` to ``horizon`` (the image's bottom)."""
+
+    top: Color = "#39404a"
+    horizon: Color = "#9aa3ad"
+
+
+@dataclass(frozen=True)
+class Lighting:
+    """Two directional lights fixed to the camera, plus ambient light.
+
+    Directions point from the surface towards the light in camera space (``+x`` right,
+    ``+y`` up, ``+z`` towards the viewer); intensities multiply the base colour.
+    """
+
+    key: tuple[float, float, float] = (-0.45, 0.75, 0.5)
+    key_intensity: float = 0.62
+    fill: tuple[float, float, float] = (0.7, -0.2, 0.7)
+    fill_intensity: float = 0.22
+    ambient: float = 0.38
+
+
+@dataclass(frozen=True)
+class OnionSkin:
+    """Ghosts of neighbouring frames, fainter and tinted.
+
+    Attributes:
+        before, after: how many ghosts of earlier and of later frames.
+        step: frames between ghosts (1: the adjacent frames).
+        opacity: opacity of the nearest ghost in [0, 1]; farther ghosts fade linearly.
+        tint_before, tint_after: the colours that earlier and later ghosts lean towards.
+        tint: how far a ghost's colour leans towards its tint, in [0, 1].
+    """
+
+    before: int = 2
+    after: int = 0
+    step: int = 1
+    opacity: float = 0.45
+    tint_before: Color = "#ff7050"
+    tint_after: Color = "#50a0ff"
+    tint: float = 0.6
+
+
+@dataclass
+class _Ghost:
+    drawables: Sequence[Drawable]
+    alpha: float
+    tint: NDArray[np.float32]
+    amount: float
+
+
+@dataclass
+class _Background:
+    key: tuple[object, ...]
+    color: NDArray[np.float32]
+    depth_key: NDArray[np.float32]
+    uv: NDArray[np.float32]
+    mask: NDArray[np.uint8]
+    final: Image
+    proj: FloatArray
+    world_to_camera: FloatArray
+
+
+def _direction(v: ArrayLike, name: str) -> FloatArray:
+    a = np.asarray(v, dtype=np.float64)
+    n = float(np.linalg.norm(a)) if a.shape == (3,) else 0.0
+    if not (n > 0.0 and math.isfinite(n)):
+        raise InputError(f"{name}: expected a non-zero direction (x, y, z), found {v!r}")
+    return a / n
+
+
+def _unit_interval(v: float, name: str) -> float:
+    x = float(v)
+    if not 0.0 <= x <= 1.0:
+        raise InputError(f"{name}: expected a number in [0, 1], found {v!r}")
+    return x
+
+
+@dataclass
+class Renderer:
+    """Renders frames of drawables at one image size; keeps the background between frames.
+
+    Attributes:
+        size: the image ``(W, H)`` in pixels.
+        supersample: samples per pixel along each axis (1 = no antialiasing, 2 = 2x2, ...).
+        ground: the ground plane, or None for none.
+        sky: the background gradient.
+        lighting: the lights.
+    """
+
+    size: tuple[int, int] = (640, 480)
+    supersample: int = 2
+    ground: Ground | None = field(default_factory=Ground)
+    sky: Sky = field(default_factory=Sky)
+    lighting: Lighting = field(default_factory=Lighting)
+
+    def __post_init__(self) -> None:
+        self.size = _check_size(self.size)
+        s = self.supersample
+        if not (isinstance(s, int | np.integer) and 1 <= int(s) <= 8):
+            raise InputError(f"supersample: expected a whole number in 1..8, found {s!r}")
+        self.supersample = int(s)
+        w, h = self.size
+        if w * h * s * s > 64_000_000:
+            raise InputError(
+                f"size {w}x{h} with supersample {s}: expected at most 64 million samples"
+            )
+        self._ground_params, self._colors = self._pack_scene()
+        li = self.lighting
+        key, fill = _direction(li.key, "lighting.key"), _direction(li.fill, "lighting.fill")
+        self._light = np.array(
+            [*key, li.ambient, li.key_intensity, *fill, li.fill_intensity], dtype=np.float64
+        )
+        hs, ws = h * s, w * s
+        self._work_c = np.empty((hs, ws, 3), np.float32)
+        self._work_k = np.empty((hs, ws), np.float32)
+        self._ghost_c: NDArray[np.float32] | None = None  # allocated with the first ghost
+        self._ghost_k: NDArray[np.float32] | None = None
+        self._dark = np.empty((h, w), np.float32)
+        self._tiles = np.zeros((-(-h // _TILE), -(-w // _TILE)), np.uint8)
+        self._bg: _Background | None = None
+
+    def _pack_scene(self) -> tuple[FloatArray, NDArray[np.float32]]:
+        g = self.ground
+        sky_top = as_color(self.sky.top, "sky.top")
+        sky_hor = as_color(self.sky.horizon, "sky.horizon")
+        if g is None:
+            params = np.zeros(15)
+            params[0:3] = (0.0, 1.0, 0.0)
+            params[10] = 1.0
+            return params, np.stack([sky_top, sky_hor, sky_hor, sky_hor, sky_hor])
+        n = _direction(g.up, "ground.up")
+        ref = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+        t1 = ref - n * (ref @ n)
+        t1 /= np.linalg.norm(t1)
+        t2 = np.cross(t1, n)  # for +y up: (t1, t2) = (x, z)
+        if g.kind not in ("checker", "grid"):
+            raise InputError(f"ground.kind: expected 'checker' or 'grid', found {g.kind!r}")
+        tile = float(g.tile)
+        if not (tile > 0.0 and math.isfinite(tile)):
+            raise InputError(f"ground.tile: expected a positive length, found {g.tile!r}")
+        if not math.isfinite(float(g.height)):
+            raise InputError(f"ground.height: expected a finite number, found {g.height!r}")
+        extent = 0.0 if g.extent is None else float(g.extent)
+        if g.extent is not None and not (extent > 0.0 and math.isfinite(extent)):
+            raise InputError(f"ground.extent: expected a positive length, found {g.extent!r}")
+        line = _unit_interval(g.line_width, "ground.line_width")
+        _unit_interval(g.shadow, "ground.shadow")
+        if len(g.colors) != 2:
+            raise InputError(f"ground.colors: expected two colours, found {g.colors!r}")
+        a = as_color(g.colors[0], "ground.colors[0]")
+        b = as_color(g.colors[1], "ground.colors[1]")
+        params = np.array(
+            [*n, float(g.height), *t1, *t2, tile, 0.0 if g.kind == "checker" else 1.0,
+             extent, line, 1.0]
+        )  # fmt: skip
+        return params, np.stack([sky_top, sky_hor, a, b, b])
+
+    # ------------------------------------------------------------------ background
+    def _background(self, camera: Camera) -> _Background:
+        key = camera.key()
+        if self._bg is not None and self._bg.key == key:
+            return self._bg
+        w, h = self.size
+        s = self.supersample
+        right, up, fwd = camera.basis()
+        f = camera.focal_pixels(self.size) * s
+        proj = np.array(
+            [f, 0.5 * w * s, 0.5 * h * s, 1.0 if camera.projection == "orthographic" else 0.0,
+             camera.near]
+        )  # fmt: skip
+        cam = np.stack([right, up, fwd, camera.position]).astype(np.float64)
+        if self._bg is not None:  # a moving camera: reuse the buffers
+            color, depth_key, uv = self._bg.color, self._bg.depth_key, self._bg.uv
+            mask, final = self._bg.mask, self._bg.final
+        else:
+            color = np.empty((h * s, w * s, 3), np.float32)
+            depth_key = np.empty((h * s, w * s), np.float32)
+            uv = np.empty((h * s, w * s, 2), np.float32)
+            mask = np.empty((h * s, w * s), np.uint8)
+            final = np.empty((h, w, 3), np.uint8)
+        raster.ground_and_sky(
+            cam, proj, self._ground_params, self._colors, color, depth_key, uv, mask
+        )
+        raster.downsample(color, s, final)
+        self._bg = _Background(
+            key, color, depth_key, uv, mask, final, proj, camera.world_to_camera()
+        )
+        return self._bg
+
+    # ---------------------------------------------------------------------- frame
+    def render(
+        self,
+        drawables: Frame,
+        camera: Camera,
+        *,
+        ghosts: Sequence[_Ghost] = (),
+    ) -> Image:
+        """One image (H, W, 3) uint8 of ``drawables`` seen by a still ``camera``.
+
+        ``drawables`` is one :class:`Mesh` or :class:`SkeletonPose` or a sequence of them.
+        """
+        if camera.animated:
+            raise InputError("render: expected a still camera; use camera.at(frame)")
+        items = _as_items(drawables, "drawables")
+        bg = self._background(camera)
+        s = self.supersample
+        tile = _TILE * s
+        tris, cols, n_closed = _gather(items, bg.world_to_camera)
+        ghost_sets = []
+        for g in ghosts:
+            gt, gc, gn = _gather(_as_items(g.drawables, "ghost"), bg.world_to_camera)
+            if gt.shape[0]:
+                gc = (gc * (1.0 - g.amount) + g.tint * g.amount).astype(np.float32)
+                ghost_sets.append((gt, gc, gn, np.float32(g.alpha)))
+        blobs, boxes = self._shadows(items, bg)
+        tiles = self._tiles
+        tiles.fill(0)
+        raster.mark_triangles(tris, bg.proj, tiles, tile)
+        for gt, _, _, _ in ghost_sets:
+            raster.mark_triangles(gt, bg.proj, tiles, tile)
+        raster.mark_boxes(boxes, tiles, tile)
+        out = bg.final.copy()
+        if not tiles.any():
+            return out
+        cw, kw = self._work_c, self._work_k
+        spans = _spans(tiles, tile, s)
+        for y0, y1, x0, x1 in spans:
+            np.copyto(cw[y0:y1, x0:x1], bg.color[y0:y1, x0:x1])
+            np.copyto(kw[y0:y1, x0:x1], bg.depth_key[y0:y1, x0:x1])
+            self._dark[y0 // s : y1 // s, x0 // s : x1 // s] = 0.0
+        if blobs.shape[0]:
+            raster.shadow_blobs(blobs, boxes, s, bg.uv, bg.mask, self._dark)
+            raster.apply_darkness(tiles, tile, s, cw, bg.mask, self._dark)
+        raster.draw_triangles(tris, cols, n_closed, self._light, bg.proj, cw, kw)
+        if ghost_sets and (self._ghost_c is None or self._ghost_k is None):
+            self._ghost_c = np.empty_like(cw)
+            self._ghost_k = np.empty_like(kw)
+        for gt, gc, gn, alpha in ghost_sets:
+            assert self._ghost_c is not None and self._ghost_k is not None
+            for y0, y1, x0, x1 in spans:
+                self._ghost_k[y0:y1, x0:x1] = -np.inf
+            raster.draw_triangles(gt, gc, gn, self._light, bg.proj, self._ghost_c, self._ghost_k)
+            raster.composite_ghost(tiles, tile, cw, kw, self._ghost_c, self._ghost_k, alpha)
+        raster.downsample_tiles(tiles, tile, cw, s, out)
+        return out
+
+    def _shadows(
+        self, items: Sequence[Drawable], bg: _Background
+    ) -> tuple[FloatArray, NDArray[np.int64]]:
+        g = self.ground
+        none = np.zeros((0, 4)), np.zeros((0, 4), np.int64)
+        if g is None or g.shadow <= 0.0:
+            return none
+        n = self._ground_params[0:3]
+        height = float(self._ground_params[3])
+        parts = [it.shadow_casters(n, height) for it in items]
+        if not parts:
+            return none
+        centres = np.concatenate([p[0] for p in parts])
+        if centres.shape[0] == 0:
+            return none
+        radius = np.concatenate([p[1] for p in parts])
+        clear = np.maximum(np.concatenate([p[2] for p in parts]), 0.0)
+        reach = np.concatenate([p[3] for p in parts])
+        fade = np.clip(1.0 - clear / reach, 0.0, 1.0)
+        strength = g.shadow * fade * fade
+        keep = strength > 2e-3
+        if not keep.any():
+            return none
+        centres, radius, clear, strength = centres[keep], radius[keep], clear[keep], strength[keep]
+        radius = radius + 0.35 * clear
+        t1 = self._ground_params[4:7]
+        t2 = self._ground_params[7:10]
+        u = centres @ t1
+        v = centres @ t2
+        blobs = np.stack([u, v, radius, strength], axis=1)
+        # Screen boxes: the four corners of each blob's square on the ground.
+        on_plane = u[:, None] * t1 + v[:, None] * t2 + height * n
+        corners = on_plane[:, None, :] + radius[:, None, None] * np.array(
+            [t1 + t2, t1 - t2, -t1 + t2, -t1 - t2]
+        )
+        w2c = bg.world_to_camera
+        cc = corners @ w2c[:3, :3].T + w2c[:3, 3]
+        ws, hs = self.size[0] * self.supersample, self.size[1] * self.supersample
+        xy, behind = _to_screen(cc, bg.proj)
+        boxes = np.empty((blobs.shape[0], 4), np.int64)
+        with np.errstate(invalid="ignore"):
+            boxes[:, 0] = np.floor(np.clip(xy[..., 0].min(axis=1), -1, ws + 1)) - 1
+            boxes[:, 1] = np.ceil(np.clip(xy[..., 0].max(axis=1), -1, ws + 1)) + 1
+            boxes[:, 2] = np.floor(np.clip(xy[..., 1].min(axis=1), -1, hs + 1)) - 1
+            boxes[:, 3] = np.ceil(np.clip(xy[..., 1].max(axis=1), -1, hs + 1)) + 1
+        full = behind.any(axis=1)
+        boxes[full] = (0, ws, 0, hs)
+        np.clip(boxes[:, 0:2], 0, ws, out=boxes[:, 0:2])
+        np.clip(boxes[:, 2:4], 0, hs, out=boxes[:, 2:4])
+        visible = (boxes[:, 1] > boxes[:, 0]) & (boxes[:, 3] > boxes[:, 2])
+        return np.ascontiguousarray(blobs[visible]), np.ascontiguousarray(boxes[visible])
+
+
+def _as_items(drawables: object, name: str) -> Sequence[Drawable]:
+    if isinstance(drawables, Mesh | SkeletonPose):
+        return (drawables,)
+    if isinstance(drawables, Sequence) and not isinstance(drawables, str):
+        for i, d in enumerate(drawables):
+            if not isinstance(d, Mesh | SkeletonPose):
+                raise InputError(
+                    f"{name}[{i}]: expected a Mesh or a SkeletonPose, found {type(d).__name__}"
+                )
+        return drawables
+    raise InputError(
+        f"{name}: expected a Mesh, a SkeletonPose or a sequence of them, "
+        f"found {type(drawables).__name__}"
+    )
+
+
+def _gather(
+    items: Sequence[Drawable], world_to_camera: FloatArray
+) -> tuple[FloatArray, NDArray[np.float32], int]:
+    """Camera-space triangles (T, 3, 3) and colours (T, 3) of ``items``, closed meshes
+    first, and how many triangles belong to closed meshes."""
+    if not items:
+        return np.zeros((0, 3, 3)), np.zeros((0, 3), np.float32), 0
+    order = sorted(items, key=lambda it: not it.closed)
+    parts = [it.camera_triangles(world_to_camera) for it in order]
+    n_closed = sum(p[0].shape[0] for p, it in zip(parts, order, strict=True) if it.closed)
+    if len(parts) == 1:
+        tris, cols = parts[0]
+    else:
+        tris = np.concatenate([p[0] for p in parts])
+        cols = np.concatenate([p[1] for p in parts])
+    return (
+        np.ascontiguousarray(tris, dtype=np.float64),
+        np.ascontiguousarray(cols, dtype=np.float32),
+        n_closed,
+    )
+
+
+def _spans(tiles: NDArray[np.uint8], tile: int, s: int) -> list[tuple[int, int, int, int]]:
+    """The marked tiles as rectangles ``(y0, y1, x0, x1)`` in samples: runs along each row
+    of tiles, merged with the run below when it spans the same columns."""
+    nty, ntx = tiles.shape
+    padded = np.zeros((nty, ntx + 2), np.int8)
+    padded[:, 1:-1] = tiles != 0
+    d = np.diff(padded, axis=1)
+    rows_s, cols_s = np.nonzero(d == 1)
+    _, cols_e = np.nonzero(d == -1)
+    rects: list[list[int]] = []
+    open_: dict[tuple[int, int], list[int]] = {}
+    for ty, a, b in zip(rows_s.tolist(), cols_s.tolist(), cols_e.tolist(), strict=True):
+        r = open_.get((a, b))
+        if r is not None and r[1] == ty:
+            r[1] = ty + 1
+        else:
+            r = [ty, ty + 1, a, b]
+            rects.append(r)
+            open_[(a, b)] = r
+    return [(r[0] * tile, r[1] * tile, r[2] * tile, r[3] * tile) for r in rects]
+
+
+def _to_screen(pc: FloatArray, proj: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Camera-space points (..., 3) to supersampled screen (..., 2); and which are too near."""
+    depth = -pc[..., 2]
+    behind = depth < proj[4]
+    f = proj[0]
+    if proj[3] > 0.5:
+        x, y = pc[..., 0], pc[..., 1]
+    else:
+        safe = np.where(behind, 1.0, depth)
+        x, y = pc[..., 0] / safe, pc[..., 1] / safe
+    return np.stack([proj[1] + f * x, proj[2] - f * y], axis=-1), behind
+
+
+# --------------------------------------------------------------------- frame sources
+def _skeleton_frames(
+    positions: FloatArray, parents: NDArray[np.int64], style: SkeletonStyle
+) -> Iterator[Sequence[Drawable]]:
+    resolved = resolve_style(style, positions[0], parents)
+    for f in range(positions.shape[0]):
+        yield (SkeletonPose._trusted(positions[f], parents, style, resolved),)
+
+
+def _frame_source(
+    frames: object, parents: ArrayLike | None, style: SkeletonStyle | None
+) -> tuple[Iterable[Any], int | None]:
+    """The frames as an iterable of drawables (lazy) and their count when known."""
+    if hasattr(frames, "skeleton") and hasattr(frames, "params"):
+        motion: Any = frames
+        sk = motion.skeleton
+        pos = np.asarray(sk.fk(np.asarray(motion.params))[..., :3, 3], dtype=np.float64)
+        return _frame_source(pos, sk.parents if parents is None else parents, style)
+    if isinstance(frames, np.ndarray):
+        arr = np.asarray(frames, dtype=np.float64)
+        if arr.ndim == 4 and arr.shape[2:] == (4, 4):
+            arr = arr[..., :3, 3]
+        if arr.ndim != 3 or arr.shape[2] != 3:
+            raise InputError(
+                "frames: expected joint positions (F, J, 3), joint_to_world transforms "
+                f"(F, J, 4, 4), or an iterable of drawables; found an array of shape {arr.shape}"
+            )
+        if arr.shape[0] == 0 or arr.shape[1] == 0:
+            raise InputError(
+                "frames: expected at least one frame of at least one joint, "
+                f"found shape {arr.shape}"
+            )
+        if not np.isfinite(arr).all():
+            f, j = (int(i) for i in np.argwhere(~np.isfinite(arr))[0, :2])
+            raise InputError(
+                f"frames[{f}][{j}]: expected finite joint positions, found {arr[f, j]}"
+            )
+        if parents is None:
+            raise InputError(
+                "parents: expected the (J,) parent indices that go with joint positions"
+            )
+        par = check_parents(parents, arr.shape[1])
+        return _skeleton_frames(arr, par, style or SkeletonStyle()), arr.shape[0]
+    if isinstance(frames, Iterable) and not isinstance(frames, str | bytes):
+        n = len(frames) if isinstance(frames, Sequence) else None
+        if n == 0:
+            raise InputError("frames: expected at least one frame, found none")
+        return frames, n
+    raise InputError(
+        "frames: expected joint positions (F, J, 3), transforms (F, J, 4, 4), a Motion, or an "
+        f"iterable of frames of drawables; found {type(frames).__name__}"
+    )
+
+
+def _onion_window(
+    frames: Iterable[Any], onion: OnionSkin
+) -> Iterator[tuple[Any, list[tuple[int, Any]]]]:
+    """Each frame with its neighbours ``(offset, frame)``, reading ahead only ``after*step``."""
+    back, ahead = onion.before * onion.step, onion.after * onion.step
+    window: deque[Any] = deque()
+    first = 0  # index of window[0]
+    count = 0
+
+    def emit(cur: int) -> tuple[Any, list[tuple[int, Any]]]:
+        near: list[tuple[int, Any]] = []
+        for k in range(onion.before, 0, -1):
+            j = cur - k * onion.step
+            if j >= first:
+                near.append((-k, window[j - first]))
+        for k in range(onion.after, 0, -1):
+            j = cur + k * onion.step
+            if j < count:
+                near.append((k, window[j - first]))
+        return window[cur - first], near
+
+    for item in frames:
+        window.append(item)
+        count += 1
+        cur = count - 1 - ahead
+        if cur >= 0:
+            yield emit(cur)
+            while first < cur + 1 - back:
+                window.popleft()
+                first += 1
+    for cur in range(max(count - ahead, 0), count):
+        yield emit(cur)
+        while first < cur + 1 - back:
+            window.popleft()
+            first += 1
+
+
+def _check_onion(onion: OnionSkin) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    for name in ("before", "after", "step"):
+        v = getattr(onion, name)
+        lo = 1 if name == "step" else 0
+        if not (isinstance(v, int) and lo <= v <= 1000):
+            raise InputError(f"onion.{name}: expected a whole number in {lo}..1000, found {v!r}")
+    _unit_interval(onion.opacity, "onion.opacity")
+    _unit_interval(onion.tint, "onion.tint")
+    return as_color(onion.tint_before, "onion.tint_before"), as_color(
+        onion.tint_after, "onion.tint_after"
+    )
+
+
+def render_frames(
+    frames: object,
+    camera: Camera,
+    size: tuple[int, int] = (640, 480),
+    *,
+    parents: ArrayLike | None = None,
+    style: SkeletonStyle | None = None,
+    supersample: int = 2,
+    ground: Ground | None = Ground(),
+    sky: Sky = Sky(),
+    lighting: Lighting = Lighting(),
+    onion: OnionSkin | None = None,
+) -> Iterator[Image]:
+    """Render frames lazily: one (H, W, 3) uint8 RGB image per frame, row 0 at the top.
+
+    Args:
+        frames: one of
+            - joint world positions (F, J, 3) or joint_to_world transforms (F, J, 4, 4),
+              with ``parents`` (J,) (-1 for a root), drawn as skeletons in ``style``;
+            - a Motion (``.skeleton`` with ``fk`` and ``parents``, ``.params`` (F, P));
+            - an iterable (a generator is fine) whose items are the frames: each a
+              :class:`Mesh`, a :class:`SkeletonPose`, or a sequence of them.
+        camera: a still camera, or an animated one whose frame ``i`` draws frame ``i``.
+        size: the image ``(W, H)`` in pixels.
+        supersample: antialiasing samples per pixel along each axis.
+        ground, sky, lighting: the setting (``ground=None`` draws no ground).
+        onion: ghosts of neighbouring frames (see :class:`OnionSkin`), or None.
+
+    Frames are rendered one at a time as the iterator is consumed; nothing is kept but
+    the onion skin's window of neighbouring frames' drawables. Bad input raises
+    :class:`InputError` here, before any frame is drawn; an iterable that turns out to
+    be empty raises it when the iterator is exhausted.
+    """
+    if not isinstance(camera, Camera):
+        raise InputError(
+            f"camera: expected an animkit.render.Camera, found {type(camera).__name__}"
+        )
+    renderer = Renderer(_check_size(size), supersample, ground, sky, lighting)
+    source, count = _frame_source(frames, parents, style)
+    n_cam = camera.num_frames
+    if n_cam is not None and count is not None and n_cam < count:
+        raise InputError(
+            f"camera: expected an animated camera with at least {count} frames, "
+            f"found {camera.num_frames}"
+        )
+    tints = _check_onion(onion) if onion is not None else None
+    return _render_iter(renderer, source, camera, onion, tints)
+
+
+def _render_iter(
+    renderer: Renderer,
+    source: Iterable[Any],
+    camera: Camera,
+    onion: OnionSkin | None,
+    tints: tuple[NDArray[np.float32], NDArray[np.float32]] | None,
+) -> Iterator[Image]:
+    n = 0
+    if onion is None or tints is None:
+        for i, frame in enumerate(source):
+            yield renderer.render(frame, camera.at(i))
+            n += 1
+    else:
+        for i, (frame, near) in enumerate(_onion_window(source, onion)):
+            ghosts = []
+            for offset, g in near:
+                k = abs(offset)
+                total = onion.before if offset < 0 else onion.after
+                alpha = onion.opacity * (1.0 - (k - 1) / max(total, 1))
+                tint = tints[0] if offset < 0 else tints[1]
+                ghosts.append(
+                    _Ghost(
+                        _as_items(g, f"frames[{i + offset * onion.step}]"), alpha, tint, onion.tint
+                    )
+                )
+            yield renderer.render(frame, camera.at(i), ghosts=ghosts)
+            n += 1
+    if n == 0:
+        raise InputError("frames: expected at least one frame, found none")
+
+
+# ------------------------------------------------------------------------ motions
+def _side(name: str) -> int:
+    """-1 for a left-side joint name, +1 for right, 0 for the middle (by name)."""
+    low = name.lower()
+    if "left" in low or re.match(r"^L[A-Z_]", name) or low.startswith("l_"):
+        return -1
+    if "right" in low or re.match(r"^R[A-Z_]", name) or low.startswith("r_"):
+        return 1
+    return 0
+
+
+def motion_style(joint_names: Sequence[str], base: SkeletonStyle | None = None) -> SkeletonStyle:
+    """A style that tells the sides apart: bones of left joints blue, right ones red.
+
+    A joint is on the left when its name contains "left" or starts with ``L`` followed by
+    a capital or an underscore (``LHipJoint``, ``l_knee``); likewise for the right.
+    """
+    st = base or SkeletonStyle()
+    palette = {-1: "#5b9bd5", 0: st.color, 1: "#e06c5a"}
+    colors = [palette[_side(n)] for n in joint_names]
+    return dataclasses.replace(st, bone_colors=colors)
+
+
+def _nice(x: float) -> float:
+    """The nearest of 1, 2, 5 times a power of ten below ``x`` (a tidy tile size)."""
+    if not x > 0.0:
+        return 1.0
+    e = math.floor(math.log10(x))
+    m = x / 10.0**e
+    return (5.0 if m >= 5 else 2.0 if m >= 2 else 1.0) * 10.0**e
+
+
+def render_motion(
+    motion: Any,
+    path: str | os.PathLike[str],
+    *,
+    size: tuple[int, int] = (640, 480),
+    fps: float | None = None,
+    frames: slice = slice(None),
+    camera: Camera | None = None,
+    style: SkeletonStyle | None = None,
+    ground: Ground | Literal["auto"] | None = "auto",
+    onion: OnionSkin | None = None,
+    supersample: int = 2,
+    progress: bool | None = None,
+    **writer_options: Any,
+) -> Path:
+    """Render a :class:`~animkit.Motion` to ``path`` (.mp4, .gif, or a folder of PNGs).
+
+    Args:
+        motion: a Motion (``.skeleton`` with ``fk``, ``parents`` and ``joint_names``,
+            ``.params`` (F, P), ``.frame_time`` seconds).
+        path: the output; its suffix chooses the writer.
+        size: ``(W, H)`` pixels.
+        fps: the output's frame rate. None: the motion's own, at most 30. Frames are
+            taken from the motion at the nearest time (no interpolation).
+        frames: which of the motion's frames to render (a slice of frame indices).
+        camera: None frames every selected frame from the front-right, slightly above
+            (see :meth:`Camera.fit`), with ``+y`` up as in BVH files.
+        style: how the skeleton looks; None colours left and right bones apart.
+        ground: "auto" puts a checker floor under the lowest joint with tiles of about a
+            quarter of the figure's height; None draws no ground.
+        onion, supersample: see :func:`render_frames`.
+        progress: see :func:`~animkit.render.writers.write_video`.
+        writer_options: passed to the writer (``quality``, ``loop``, ``compress_level``).
+
+    Returns the path written; nothing is left under ``path`` if rendering fails.
+    """
+    output_kind(path)  # refuse a bad path before any work
+    size = _check_size(size)
+    if not isinstance(frames, slice):
+        raise InputError(f"frames: expected a slice of frame indices, found {frames!r}")
+    try:
+        sk = motion.skeleton
+        params = np.asarray(motion.params, dtype=np.float64)
+        frame_time = float(motion.frame_time)
+    except AttributeError as exc:
+        raise InputError(
+            f"motion: expected a Motion with skeleton, params and frame_time ({exc})"
+        ) from None
+    chosen = np.arange(params.shape[0])[frames]
+    if chosen.size == 0:
+        raise InputError(
+            f"frames: {frames} selects no frame of a motion with {params.shape[0]} frames"
+        )
+    source_fps = 1.0 / frame_time / abs(frames.step or 1)
+    out_fps = min(source_fps, 30.0) if fps is None else float(fps)
+    if not (out_fps > 0.0 and math.isfinite(out_fps)):
+        raise InputError(f"fps: expected a positive frame rate, found {fps!r}")
+    count = math.floor((chosen.size - 1) * out_fps / source_fps + 1e-9) + 1
+    picks = np.minimum(
+        np.rint(np.arange(count) * source_fps / out_fps).astype(np.int64), chosen.size - 1
+    )
+    positions = np.asarray(sk.fk(params[chosen[picks]])[..., :3, 3], dtype=np.float64)
+    parents = check_parents(sk.parents, positions.shape[1])
+    names = list(getattr(sk, "joint_names", getattr(sk, "names", ())))
+    st = (
+        style
+        if style is not None
+        else (motion_style(names) if len(names) == positions.shape[1] else SkeletonStyle())
+    )
+    if camera is None:
+        camera = Camera.fit(positions, size)
+    if ground == "auto":
+        first = positions[0]
+        height_of_figure = float(first[:, 1].max() - first[:, 1].min())
+        ground = Ground(height=float(positions[..., 1].min()), tile=_nice(height_of_figure / 4.0))
+    images = render_frames(
+        positions,
+        camera,
+        size,
+        parents=parents,
+        style=st,
+        supersample=supersample,
+        ground=ground,
+        onion=onion,
+    )
+    return write_video(path, images, out_fps, total=count, progress=progress, **writer_options)
