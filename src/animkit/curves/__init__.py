@@ -10,6 +10,7 @@ component.
 from __future__ import annotations
 
 from animkit.curves.base import EXTRAPOLATIONS, Curve, Overshoot
+from animkit.curves.fcurve import FCurve, Key, fcurve
 from animkit.curves.lagrange import Lagrange, lagrange
 from animkit.curves.piecewise import (
     SPLINE_BCS,
@@ -23,16 +24,7 @@ from animkit.curves.piecewise import (
     monotone,
     step,
 )
-
-# TEMPORARY while the modules are being written: import when present.
-try:
-    from animkit.curves.fcurve import FCurve, Key, fcurve
-except ImportError:  # pragma: no cover
-    pass
-try:
-    from animkit.curves.quaternion import QuaternionCurve, slerp, squad
-except ImportError:  # pragma: no cover
-    pass
+from animkit.curves.quaternion import QuaternionCurve, slerp, squad
 
 __all__ = [
     "EXTRAPOLATIONS",

@@ -218,14 +218,14 @@ class Curve:
         for mask, mode in ((below, before), (above, after)):
             if not mask.any():
                 continue
-            if mode == "constant" or period <= 0.0:
-                out[mask] = 0.0
-            elif mode == "linear":
+            if mode == "linear":
                 if order == 1:
                     s0, s1 = self._end_slopes()
                     out[mask] = s0 if mask is below else s1
                 else:
                     out[mask] = 0.0
+            elif mode == "constant" or period <= 0.0:
+                out[mask] = 0.0
         if order % 2 == 1:
             out[outside] *= sign[outside, None]
         return out

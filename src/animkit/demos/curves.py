@@ -2,8 +2,8 @@
 
 Top: the polynomial of degree 8 through 9 keys wiggles between them while the splines
 stay close (the course's figure "8-degree polynomial vs spline"), with the natural
-spline's overshoot marked. Middle: the same keys as a graph editor shows them, with
-tangent handles. Bottom: a bouncing ball whose velocity jumps at each contact (broken
+spline's overshoot marked. Middle: the same keys as a Blender-style F-curve, with its
+Bézier handles drawn as a graph editor draws them. Bottom: a bouncing ball whose velocity jumps at each contact (broken
 Hermite tangents), next to the monotone curve that never goes below the floor.
 """
 
@@ -66,18 +66,17 @@ def write_curves_demo(out: Path) -> Path:
             f"max |Lagrange - natural spline| = {np.abs(lag(grid) - natural(grid)).max():.2f}",
         ],
     )
+    keys = [C.Key(float(ti), float(vi)) for ti, vi in zip(t, v, strict=True)]
+    keys[4] = C.Key(float(t[4]), float(v[4]), handle_left_type="vector", handle_right_type="vector")
+    keys[6] = C.Key(float(t[6]), float(v[6]), interpolation="elastic", easing="out", period=0.25)
     middle = CurvePanel(
-        title="graph editor: Kochanek-Bartels keys with their tangent handles",
+        title="graph editor: a Blender-style F-curve, auto-clamped Bézier handles, "
+        "a vector key at 4 s, an elastic ease after 6 s",
         curves=[
-            PlottedCurve(
-                C.kochanek_bartels(t, v, tension=0.0, continuity=0.0, bias=0.0),
-                "Catmull-Rom (t = c = b = 0)",
-                "#9be07a",
-                handles=True,
-            ),
+            PlottedCurve(C.fcurve(keys), "F-curve (Blender's evaluation)", "#9be07a", handles=True),
             PlottedCurve(
                 C.kochanek_bartels(t, v, tension=0.5, continuity=-0.5, bias=0.3),
-                "tension 0.5, continuity -0.5, bias 0.3",
+                "Kochanek-Bartels: tension 0.5, continuity -0.5, bias 0.3",
                 "#c58af9",
                 keys=False,
             ),

@@ -65,11 +65,11 @@ def handles(curve: Curve, component: int = 0) -> tuple[NDArray[np.float64], NDAr
     the handle is the Bézier control point equivalent to the key's tangent: one third of
     the neighbouring segment along the slope, as graph editors draw Hermite tangents.
     """
-    own = getattr(curve, "handles_left", None), getattr(curve, "handles_right", None)
+    own = getattr(curve, "handle_left", None), getattr(curve, "handle_right", None)
     if own[0] is not None and own[1] is not None:
         left = np.asarray(own[0], dtype=np.float64)
         right = np.asarray(own[1], dtype=np.float64)
-        if left.ndim == 3:
+        if left.ndim == 3:  # (K, D, 2): one (time, value) handle per component
             left, right = left[:, component], right[:, component]
         return left, right
     t = curve.times
