@@ -1,23 +1,105 @@
-"""Built-in demos: scenes that the command line runs with no files needed."""
+"""Built-in demos: scenes that the command line runs with no files needed.
+
+``animkit demo [NAME]`` runs :func:`run_demo`; with no name it renders the lamp hop
+(:data:`DEFAULT_DEMO`) to ``luxo.mp4`` in the current folder. Every demo is built from
+library objects in code:
+
+==========  ============================================================  ===============
+name        what it shows                                                 writes
+==========  ============================================================  ===============
+luxo        a desk lamp hops: anticipation, squash and stretch, timing,   luxo.mp4
+            IK keeping its base planted (:mod:`animkit.demos.luxo`)
+bounce      the course's bouncing ball with squash and stretch            bounce.mp4
+clock       the course's clock: three hands driven by one parameter       clock.mp4
+reach       an IK arm following a moving target                           reach.mp4
+walk        a procedural walk cycle, feet planted by IK                   walk.mp4
+curves      every interpolation through one set of keys                   curves.png
+==========  ============================================================  ===============
+
+The video demos take ``-o`` as an ``.mp4`` or ``.gif`` file or a folder (PNG frames),
+and keyword options ``size=(W, H)``, ``fps``, ``frames`` (render only the first ones),
+``supersample`` and ``progress``.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
-from animkit.errors import UnknownNameError
+from animkit.errors import InputError, UnknownNameError
 
-__all__ = ["DEMOS", "run_demo"]
+__all__ = ["DEFAULT_DEMO", "DEMOS", "run_demo"]
+
+#: The demo that ``animkit demo`` runs when no name is given.
+DEFAULT_DEMO = "luxo"
 
 
-def _curves(out: Path) -> Path:
+def _curves(out: Path, **options: Any) -> Path:
     from animkit.demos.curves import write_curves_demo
 
+    if options:
+        raise InputError(f"demo 'curves': takes no options, found {', '.join(sorted(options))}")
     return write_curves_demo(out)
 
 
+def _luxo(out: Path, **options: Any) -> Path:
+    from animkit.demos.luxo import write_luxo
+
+    return write_luxo(out, **options)
+
+
+def _bounce(out: Path, **options: Any) -> Path:
+    from animkit.demos.bounce import write_bounce
+
+    return write_bounce(out, **options)
+
+
+def _clock(out: Path, **options: Any) -> Path:
+    from animkit.demos.clock import write_clock
+
+    return write_clock(out, **options)
+
+
+def _reach(out: Path, **options: Any) -> Path:
+    from animkit.demos.reach import write_reach
+
+    return write_reach(out, **options)
+
+
+def _walk(out: Path, **options: Any) -> Path:
+    from animkit.demos.walk import write_walk
+
+    return write_walk(out, **options)
+
+
 #: name -> (default output file, function writing it, one-line description)
-DEMOS: dict[str, tuple[str, Callable[[Path], Path], str]] = {
+DEMOS: dict[str, tuple[str, Callable[..., Path], str]] = {
+    "luxo": (
+        "luxo.mp4",
+        _luxo,
+        "a desk lamp hops: anticipation, squash and stretch, timing, IK keeps its base down",
+    ),
+    "bounce": (
+        "bounce.mp4",
+        _bounce,
+        "the bouncing ball abs(sin(omega t + theta0)) exp(-k t), squashed on each impact",
+    ),
+    "clock": (
+        "clock.mp4",
+        _clock,
+        "a clock whose three hands are driven by one 'seconds' parameter",
+    ),
+    "reach": (
+        "reach.mp4",
+        _reach,
+        "an arm reaching for a moving target, solved by IK at every frame",
+    ),
+    "walk": (
+        "walk.mp4",
+        _walk,
+        "a procedural walk cycle on a built skeleton, feet planted by IK",
+    ),
     "curves": (
         "curves.png",
         _curves,
@@ -26,9 +108,20 @@ DEMOS: dict[str, tuple[str, Callable[[Path], Path], str]] = {
 }
 
 
-def run_demo(name: str, out: str | Path | None = None) -> Path:
-    """Run the demo ``name`` and return the path of what it wrote."""
+def run_demo(name: str = DEFAULT_DEMO, out: str | Path | None = None, **options: Any) -> Path:
+    """Run the demo ``name`` and return the path of what it wrote.
+
+    Args:
+        name: one of :data:`DEMOS` (default :data:`DEFAULT_DEMO`, the lamp hop).
+        out: where to write; default the demo's own file name in the current folder.
+        options: passed to the demo (video demos: ``size``, ``fps``, ``frames``,
+            ``supersample``, ``progress``).
+
+    Raises:
+        UnknownNameError: an unknown demo (the message lists the known ones).
+        InputError: a bad output path or option.
+    """
     if name not in DEMOS:
         raise UnknownNameError(f"unknown demo {name!r}; known demos: {', '.join(sorted(DEMOS))}")
     default, fn, _ = DEMOS[name]
-    return fn(Path(out) if out is not None else Path(default))
+    return fn(Path(out) if out is not None else Path(default), **options)

@@ -3,8 +3,9 @@
 Top: the polynomial of degree 8 through 9 keys wiggles between them while the splines
 stay close (the course's figure "8-degree polynomial vs spline"), with the natural
 spline's overshoot marked. Middle: the same keys as a Blender-style F-curve, with its
-Bézier handles drawn as a graph editor draws them. Bottom: a bouncing ball whose velocity jumps at each contact (broken
-Hermite tangents), next to the monotone curve that never goes below the floor.
+Bézier handles drawn as a graph editor draws them. Bottom: a bouncing ball whose
+velocity jumps at each contact (broken Hermite tangents), next to a natural spline
+through the same keys that goes below the floor.
 """
 
 from __future__ import annotations
