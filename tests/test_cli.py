@@ -12,6 +12,7 @@ from PIL import Image
 
 from animkit._files import atomic_path
 from animkit.errors import InputError
+from tests.media import read_mp4
 
 
 def run(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
@@ -46,7 +47,7 @@ def test_demo_default_name_and_output(tmp_path):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["demo", "nope"], "unknown demo 'nope'; known demos: curves"),
+        (["demo", "nope"], "unknown demo 'nope'; known demos: "),
         (["demo", "-o", "missing/c.png"], "the folder missing does not exist"),
         (["demo", "-o", "c.jpg"], "c.jpg: expected a .png output file"),
         (["demo", "--bogus"], "unrecognized arguments: --bogus"),
@@ -89,3 +90,42 @@ def test_atomic_path_leaves_nothing_on_failure(tmp_path):
     assert target.read_bytes() == b"new"
     with pytest.raises(InputError, match="does not exist"), atomic_path(tmp_path / "a" / "b.png"):
         pass
+
+
+def test_render_a_bvh_to_mp4(tmp_path, data_dir):
+    bvh = data_dir / "bvh" / "cmu_05_20_mb.bvh"
+    proc = run(
+        "render", str(bvh), "-o", "walk.mp4", "--size", "96x64", "--frames", "0:11", cwd=tmp_path
+    )
+    assert proc.returncode == 0, proc.stderr
+    frames = np.stack(read_mp4(tmp_path / "walk.mp4"))
+    assert frames.shape[1:3] == (64, 96)
+    assert frames.shape[0] >= 1
+    assert frames.std() > 5  # a figure and a floor, not a flat colour
+
+
+def test_info_lists_joints_and_frames(tmp_path, data_dir):
+    proc = run("info", str(data_dir / "bvh" / "cmu_05_20_mb.bvh"), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "frames: 1096 at 120 fps" in proc.stdout
+    assert "joints: 38, parameters: 96" in proc.stdout
+    assert "  Hips  [Hips.tx, Hips.ty, Hips.tz, Hips.z, Hips.y, Hips.x]" in proc.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["info", "missing.bvh"], "missing.bvh: No such file or directory"),
+        (["info", "notes.txt"], "notes.txt: expected a .bvh or .urdf file"),
+        (["render", "x.bvh", "-o", "o.mp4", "--size", "64x"], "--size: expected WIDTHxHEIGHT"),
+        (["render", "x.bvh", "-o", "o.mp4", "--frames", "5:2"], "--frames: expected 0 <= FIRST"),
+        (["render", "x.bvh", "-o", "o.mp4", "--frames", "a:b"], "--frames: expected FIRST:LAST"),
+        (["render", "x.bvh"], "the following arguments are required: -o/--output"),
+    ],
+)
+def test_render_and_info_refuse_bad_input(tmp_path, args, message):
+    proc = run(*args, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []

@@ -36,6 +36,88 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _size(text: str) -> tuple[int, int]:
+    """``WIDTHxHEIGHT`` -> (width, height) pixels."""
+    parts = text.lower().split("x")
+    if len(parts) == 2 and all(p.isdigit() for p in parts):
+        w, h = int(parts[0]), int(parts[1])
+        if 16 <= w <= 8192 and 16 <= h <= 8192:
+            return w, h
+    raise InputError(
+        f"--size: expected WIDTHxHEIGHT in pixels (16 to 8192), like 640x480; found {text!r}"
+    )
+
+
+def _frames(text: str) -> slice:
+    """``FIRST:LAST`` (inclusive frame numbers, either may be empty) -> a slice."""
+    first, sep, last = text.partition(":")
+    try:
+        if not sep:
+            raise ValueError
+        start = int(first) if first.strip() else None
+        stop = int(last) + 1 if last.strip() else None
+    except ValueError:
+        raise InputError(
+            f"--frames: expected FIRST:LAST frame numbers, like 0:120; found {text!r}"
+        ) from None
+    if (start is not None and start < 0) or (
+        stop is not None and start is not None and stop <= start
+    ):
+        raise InputError(f"--frames: expected 0 <= FIRST <= LAST; found {text!r}")
+    return slice(start, stop)
+
+
+def _load_motion(path: str) -> object:
+    """A Motion from a motion file (BVH), refusing what cannot be animated."""
+    from pathlib import Path
+
+    from animkit import io
+
+    suffix = Path(path).suffix.lower()
+    if suffix == ".bvh":
+        return io.load_bvh(path)
+    raise InputError(f"{path}: expected a .bvh motion file, found {suffix or 'no suffix'}")
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from animkit.render import render_motion
+
+    size = _size(args.size) if args.size else (640, 480)
+    frames = _frames(args.frames) if args.frames else slice(None)
+    if args.fps is not None and not args.fps > 0:
+        raise InputError(f"--fps: expected a positive number, found {args.fps}")
+    motion = _load_motion(args.input)
+    out = render_motion(motion, args.output, size=size, fps=args.fps, frames=frames)
+    print(f"wrote {out}")
+    return 0
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from animkit import io
+
+    path = Path(args.input)
+    suffix = path.suffix.lower()
+    if suffix == ".bvh":
+        motion = io.load_bvh(path)
+        sk = motion.skeleton
+        print(f"{path}: BVH motion")
+        length = motion.num_frames * motion.frame_time
+        print(f"  frames: {motion.num_frames} at {motion.fps:g} fps ({length:g} s)")
+    elif suffix == ".urdf":
+        sk = io.load_urdf(path)
+        print(f"{path}: URDF model")
+    else:
+        raise InputError(f"{path}: expected a .bvh or .urdf file, found {suffix or 'no suffix'}")
+    print(f"  joints: {sk.num_joints}, parameters: {sk.dof}")
+    for j, name in enumerate(sk.names):
+        depth = len(sk.ancestors(j)) - 1
+        params = sk.param_names[sk.param_slice(j)]
+        print(f"  {'  ' * depth}{name}" + (f"  [{', '.join(params)}]" if params else ""))
+    return 0
+
+
 def _build_parser() -> argparse.ArgumentParser:
     from animkit.demos import DEMOS
 
@@ -56,6 +138,18 @@ def _build_parser() -> argparse.ArgumentParser:
     demo.add_argument("-o", "--output", help="output file (default: the demo's own name)")
     demo.add_argument("--list", action="store_true", help="list the demos and exit")
     demo.set_defaults(func=_cmd_demo)
+
+    render = sub.add_parser("render", help="render a motion to .mp4, .gif or a folder of PNGs")
+    render.add_argument("input", help="a .bvh motion file")
+    render.add_argument("-o", "--output", required=True, help="OUT.mp4, OUT.gif or a folder")
+    render.add_argument("--size", help="WIDTHxHEIGHT in pixels (default 640x480)")
+    render.add_argument("--fps", type=float, help="frames per second of the output")
+    render.add_argument("--frames", help="FIRST:LAST frame numbers, inclusive")
+    render.set_defaults(func=_cmd_render)
+
+    info = sub.add_parser("info", help="describe a BVH or URDF file: joints, parameters, frames")
+    info.add_argument("input", help="a .bvh or .urdf file")
+    info.set_defaults(func=_cmd_info)
     return parser
 
 
@@ -86,7 +180,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             traceback.print_exc()
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"animkit: error: {where}{exc.strerror or exc}", file=sys.stderr)
-        return 1
+        missing = (FileNotFoundError, IsADirectoryError, NotADirectoryError)
+        return 2 if isinstance(exc, missing) else 1
     except KeyboardInterrupt:
         print("animkit: interrupted", file=sys.stderr)
         return 130

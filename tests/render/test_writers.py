@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-import gc
 import io
 import os
 import tracemalloc
-import warnings
-from pathlib import Path
 
-import imageio.v3 as iio
 import imageio_ffmpeg
 import numpy as np
 import pytest
@@ -30,6 +26,7 @@ from animkit.render import (
     write_video,
 )
 from animkit.render.writers import Progress, output_kind
+from tests.media import read_mp4
 
 
 def moving_ball(n: int, size=(64, 48)):
@@ -46,16 +43,6 @@ def ramp(n: int, size=(64, 48)):
     x = np.linspace(0, 1, w)[None, :, None]
     for i in range(n):
         yield (np.broadcast_to(x * 255 * (i + 1) / n, (h, w, 3))).astype(np.uint8)
-
-
-def read_mp4(path: Path) -> list[np.ndarray]:
-    # imageio's ffmpeg reader leaves pipes for the garbage collector to close; keep its
-    # ResourceWarnings from turning into errors here.
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ResourceWarning)
-        frames = list(iio.imiter(path, plugin="FFMPEG"))
-        gc.collect()
-    return frames
 
 
 def test_mp4_frame_count_size_and_pixels_read_back(tmp_path):

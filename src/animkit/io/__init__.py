@@ -1,4 +1,4 @@
-"""Files in and out: BVH motion capture, URDF robot models.
+"""Files in and out: BVH motion capture, URDF robot models, glTF 2.0, scene files.
 
 Loaders return library objects (:class:`animkit.Skeleton`, :class:`animkit.Motion`) and
 refuse bad files with a :class:`animkit.FileFormatError` that names ``file:line``.
@@ -11,11 +11,31 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from animkit.io.bvh import load_bvh, save_bvh
+    from animkit.io.convert import convert
+    from animkit.io.gltf import GLTFAnimation, SkeletonAnimation, load_gltf, save_gltf
     from animkit.io.urdf import load_urdf
 
-__all__ = ["load_bvh", "load_urdf", "save_bvh"]
+__all__ = [
+    "GLTFAnimation",
+    "SkeletonAnimation",
+    "convert",
+    "load_bvh",
+    "load_gltf",
+    "load_urdf",
+    "save_bvh",
+    "save_gltf",
+]
 
-_WHERE = {"load_bvh": "bvh", "save_bvh": "bvh", "load_urdf": "urdf"}
+_WHERE = {
+    "load_bvh": "bvh",
+    "save_bvh": "bvh",
+    "load_urdf": "urdf",
+    "save_gltf": "gltf",
+    "load_gltf": "gltf",
+    "SkeletonAnimation": "gltf",
+    "GLTFAnimation": "gltf",
+    "convert": "convert",
+}
 
 
 def __getattr__(name: str) -> Any:

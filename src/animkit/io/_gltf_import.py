@@ -1,0 +1,379 @@
+"""Reading glTF: the node hierarchy, skins and one TRS animation, checked at the edge.
+
+:func:`read` turns a file into :class:`Scene` (nodes with their rest TRS and parents, the
+skins' joints) and the :class:`Track` list of one animation, refusing what animkit cannot
+use with a :class:`~animkit.errors.FileFormatError` that names the file and the JSON path.
+:func:`sample` evaluates tracks exactly as glTF defines them (STEP, LINEAR with slerp for
+rotations, CUBICSPLINE with tangents scaled by the key interval, rotations normalized).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from animkit.errors import UnknownNameError
+from animkit.io._gltf_doc import Document, is_rigid
+from animkit.rotations import quat_from_matrix, slerp
+
+__all__ = ["Node", "Scene", "Track", "read", "sample"]
+
+FloatArray = NDArray[np.float64]
+_WIDTH = {"translation": 3, "rotation": 4, "scale": 3}
+_INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
+
+
+@dataclass(frozen=True)
+class Node:
+    """One node: unique name, parent index (-1 for a root), rest TRS, and what it holds."""
+
+    name: str
+    parent: int
+    translation: FloatArray  # (3,)
+    rotation: FloatArray  # (4,) w, x, y, z
+    scale: FloatArray  # (3,)
+    has_matrix: bool
+    mesh: int | None
+    skin: int | None
+    extras: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Track:
+    """One animation channel: node, property, interpolation and keys (see glTF)."""
+
+    node: int
+    path: str
+    interpolation: str
+    times: FloatArray  # (K,)
+    values: FloatArray  # (K, D); rotations (w, x, y, z)
+    in_tangents: FloatArray | None  # (K, D) per second (CUBICSPLINE)
+    out_tangents: FloatArray | None
+    where: str  # JSON path of the channel, for messages
+
+
+@dataclass(frozen=True)
+class Scene:
+    """What :func:`read` found: nodes (in file order), the nodes in topological order, the
+    joints of every skin, and the chosen animation's name, tracks and animkit extras."""
+
+    nodes: tuple[Node, ...]
+    order: tuple[int, ...]
+    skins: tuple[tuple[int, ...], ...]
+    animation: str
+    tracks: tuple[Track, ...]
+    extras: dict[str, Any]
+
+
+def _unique_names(raw: list[str]) -> list[str]:
+    taken: set[str] = set()
+    out = []
+    for name in raw:
+        n = name
+        k = 0
+        while n in taken:
+            k += 1
+            n = f"{name}.{k:03d}"
+        taken.add(n)
+        out.append(n)
+    return out
+
+
+def _read_nodes(doc: Document) -> tuple[list[Node], list[int]]:
+    raw = doc.items("nodes")
+    parents = [-1] * len(raw)
+    names: list[str] = []
+    for i, _ in enumerate(raw):
+        node = doc.item("nodes", i)
+        for c, child in enumerate(doc.array(f"nodes[{i}].children", node.get("children", []))):
+            k = doc.index(f"nodes[{i}].children[{c}]", child, "nodes")
+            if k == i:
+                raise doc.error(f"nodes[{i}].children[{c}]", "a node cannot be its own child")
+            if parents[k] >= 0:
+                raise doc.error(
+                    f"nodes[{i}].children[{c}]",
+                    f"node {k} is already a child of node {parents[k]} (a node has one parent)",
+                )
+            parents[k] = i
+        name = node.get("name")
+        base = name.strip().replace("/", "_") if isinstance(name, str) and name.strip() else ""
+        names.append(base or f"node_{i}")
+    # topological order (parents first), refusing cycles
+    order: list[int] = []
+    state = [0] * len(raw)
+    for start in range(len(raw)):
+        path: list[int] = []
+        k = start
+        while k >= 0 and state[k] == 0:
+            state[k] = 1
+            path.append(k)
+            k = parents[k]
+        if k >= 0 and state[k] == 1:
+            raise doc.error(f"nodes[{k}].children", "the node hierarchy has a cycle")
+        for n in reversed(path):
+            state[n] = 2
+            order.append(n)
+    unique = _unique_names(names)
+    nodes: list[Node] = []
+    for i, _ in enumerate(raw):
+        node = doc.item("nodes", i)
+        at = f"nodes[{i}]"
+        has_matrix = "matrix" in node
+        if has_matrix:
+            m = doc.numbers(f"{at}.matrix", node["matrix"], 16).reshape(4, 4).T
+            scale = np.linalg.norm(m[:3, :3], axis=0)
+            if (scale <= 1e-12).any():
+                raise doc.error(f"{at}.matrix", "the matrix is singular (a zero scale)")
+            unscaled = m.copy()
+            unscaled[:3, :3] /= scale
+            if not is_rigid(unscaled):
+                raise doc.error(
+                    f"{at}.matrix",
+                    "expected a translation, rotation and scale; the matrix shears or mirrors",
+                )
+            t = m[:3, 3].copy()
+            q = quat_from_matrix(unscaled[:3, :3])
+        else:
+            t = doc.numbers(f"{at}.translation", node.get("translation", [0, 0, 0]), 3)
+            xyzw = doc.numbers(f"{at}.rotation", node.get("rotation", [0, 0, 0, 1]), 4)
+            norm = float(np.linalg.norm(xyzw))
+            if abs(norm - 1.0) > 1e-3:
+                raise doc.error(
+                    f"{at}.rotation", f"expected a unit quaternion, found norm {norm:.6g}"
+                )
+            q = xyzw[[3, 0, 1, 2]] / norm
+            scale = doc.numbers(f"{at}.scale", node.get("scale", [1, 1, 1]), 3)
+        mesh = doc.index(f"{at}.mesh", node["mesh"], "meshes") if "mesh" in node else None
+        skin = doc.index(f"{at}.skin", node["skin"], "skins") if "skin" in node else None
+        extras = node.get("extras")
+        animkit = extras.get("animkit") if isinstance(extras, dict) else None
+        nodes.append(
+            Node(
+                unique[i],
+                parents[i],
+                t,
+                q,
+                scale,
+                has_matrix,
+                mesh,
+                skin,
+                animkit if isinstance(animkit, dict) else {},
+            )
+        )
+    return nodes, order
+
+
+def _read_skins(doc: Document) -> list[tuple[int, ...]]:
+    skins = []
+    for s, _ in enumerate(doc.items("skins")):
+        skin = doc.item("skins", s)
+        joints = doc.array(f"skins[{s}].joints", skin.get("joints"))
+        if not joints:
+            raise doc.error(f"skins[{s}].joints", "expected at least one joint")
+        skins.append(
+            tuple(doc.index(f"skins[{s}].joints[{k}]", j, "nodes") for k, j in enumerate(joints))
+        )
+    return skins
+
+
+def _choose_animation(doc: Document, animation: int | str | None) -> int:
+    anims = doc.items("animations")
+    if not anims:
+        raise doc.error(
+            "animations",
+            "the file has no animations; animkit imports animated node hierarchies "
+            "(translation, rotation and scale channels)",
+        )
+    if animation is None:
+        return 0
+    if isinstance(animation, str):
+        names = [doc.item("animations", a).get("name", f"#{a}") for a in range(len(anims))]
+        if animation not in names:
+            raise UnknownNameError(
+                f"{doc.name}: unknown animation {animation!r}; known: "
+                + ", ".join(str(n) for n in names)
+            )
+        return names.index(animation)
+    if isinstance(animation, bool) or not isinstance(animation, int):
+        raise UnknownNameError(f"animation: expected an index or a name, found {animation!r}")
+    if not 0 <= animation < len(anims):
+        raise UnknownNameError(
+            f"{doc.name}: animation index {animation} out of range ({len(anims)} animations)"
+        )
+    return animation
+
+
+def _read_tracks(doc: Document, a: int, nodes: list[Node]) -> list[Track]:
+    at = f"animations[{a}]"
+    anim = doc.item("animations", a)
+    samplers = doc.array(f"{at}.samplers", anim.get("samplers"))
+    channels = doc.array(f"{at}.channels", anim.get("channels"))
+    if not channels:
+        raise doc.error(f"{at}.channels", "the animation has no channels")
+    seen: dict[tuple[int, str], int] = {}
+    tracks = []
+    for c, _ in enumerate(channels):
+        cat = f"{at}.channels[{c}]"
+        channel = doc.obj(cat, channels[c])
+        si = channel.get("sampler")
+        if isinstance(si, bool) or not isinstance(si, int):
+            raise doc.error(f"{cat}.sampler", f"expected a sampler index, found {si!r}")
+        if not 0 <= si < len(samplers):
+            raise doc.error(f"{cat}.sampler", f"index {si} out of range ({len(samplers)} samplers)")
+        target = doc.obj(f"{cat}.target", channel.get("target"))
+        path = target.get("path")
+        if path == "weights":
+            raise doc.error(
+                f"{cat}.target.path",
+                "morph target weights are not supported (animkit reads translation, rotation "
+                "and scale channels)",
+            )
+        if path not in _WIDTH:
+            raise doc.error(
+                f"{cat}.target.path",
+                f"expected translation, rotation or scale, found {path!r}"
+                + (" (an extension's target is not supported)" if "extensions" in target else ""),
+            )
+        if "node" not in target:
+            raise doc.error(f"{cat}.target.node", "missing: the channel targets no node")
+        node = doc.index(f"{cat}.target.node", target["node"], "nodes")
+        if nodes[node].has_matrix:
+            raise doc.error(
+                f"{cat}.target.node",
+                f"node {node} ({nodes[node].name!r}) is animated but has a matrix; glTF "
+                "animates only nodes given by translation, rotation and scale",
+            )
+        if (node, path) in seen:
+            raise doc.error(
+                cat, f"node {node} {path} is already animated by channel {seen[node, path]}"
+            )
+        seen[node, path] = c
+        sat = f"{at}.samplers[{si}]"
+        sampler = doc.obj(sat, samplers[si])
+        interp = sampler.get("interpolation", "LINEAR")
+        if interp not in _INTERPOLATIONS:
+            raise doc.error(
+                f"{sat}.interpolation", f"expected LINEAR, STEP or CUBICSPLINE, found {interp!r}"
+            )
+        ii = doc.index(f"{sat}.input", sampler.get("input"), "accessors")
+        oi = doc.index(f"{sat}.output", sampler.get("output"), "accessors")
+        kind, comp = doc.accessor_type(ii)
+        if (kind, comp) != ("SCALAR", "FLOAT"):
+            raise doc.error(
+                f"{sat}.input", f"expected a SCALAR FLOAT accessor, found {kind} {comp}"
+            )
+        times = doc.accessor(ii, f"{sat}.input")[:, 0]
+        bad = np.flatnonzero(~(np.diff(times) > 0))
+        if bad.size:
+            k = int(bad[0]) + 1
+            raise doc.error(
+                f"{sat}.input",
+                f"key times must increase strictly: key {k} at {times[k]:g} s follows "
+                f"{times[k - 1]:g} s (accessor {ii})",
+            )
+        width = _WIDTH[path]
+        okind, ocomp = doc.accessor_type(oi)
+        if okind != f"VEC{width}":
+            raise doc.error(
+                f"{sat}.output", f"expected a VEC{width} accessor for {path}, found {okind}"
+            )
+        if ocomp != "FLOAT" and not (
+            path == "rotation" and doc.item("accessors", oi).get("normalized") is True
+        ):
+            raise doc.error(f"{sat}.output", f"expected FLOAT components for {path}, found {ocomp}")
+        out = doc.accessor(oi, f"{sat}.output")
+        k = times.shape[0]
+        need = 3 * k if interp == "CUBICSPLINE" else k
+        if out.shape[0] != need:
+            raise doc.error(
+                f"{sat}.output",
+                f"{interp} with {k} key times needs {need} output values, found {out.shape[0]}",
+            )
+        if path == "rotation":
+            out = out[:, [3, 0, 1, 2]]
+        a_in = b_out = None
+        if interp == "CUBICSPLINE":
+            triples = out.reshape(k, 3, width)
+            a_in, values, b_out = triples[:, 0], triples[:, 1], triples[:, 2]
+        else:
+            values = out
+        if path == "rotation":
+            norms = np.linalg.norm(values, axis=1)
+            if (norms < 1e-6).any():
+                raise doc.error(f"{sat}.output", "a rotation key is a zero quaternion")
+            if interp != "CUBICSPLINE":
+                values = values / norms[:, None]
+        tracks.append(Track(node, path, interp, times, values, a_in, b_out, cat))
+    return tracks
+
+
+def read(path: str | Path, animation: int | str | None = None) -> Scene:
+    """Read the nodes, skins and one animation (index, name, or None for the first)."""
+    doc = Document(path)
+    nodes, order = _read_nodes(doc)
+    skins = _read_skins(doc)
+    a = _choose_animation(doc, animation)
+    tracks = _read_tracks(doc, a, nodes)
+    anim = doc.item("animations", a)
+    name = anim.get("name")
+    extras = anim.get("extras")
+    animkit = extras.get("animkit") if isinstance(extras, dict) else None
+    return Scene(
+        tuple(nodes),
+        tuple(order),
+        tuple(skins),
+        name if isinstance(name, str) and name else f"animation_{a}",
+        tuple(tracks),
+        animkit if isinstance(animkit, dict) else {},
+    )
+
+
+# ----------------------------------------------------------------------------- sampling
+def _normalize(q: FloatArray) -> FloatArray:
+    out: FloatArray = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return out
+
+
+def sample(track: Track, t: FloatArray, snap: float = 0.0) -> FloatArray:
+    """Values (N, D) of ``track`` at times ``t`` (N,), as glTF defines them: held before
+    the first key and after the last; rotations unit (w, x, y, z). Times within ``snap``
+    seconds of a key take that key's value."""
+    times = track.times
+    k = times.shape[0]
+    if k == 1:
+        v = track.values[0]
+        if track.path == "rotation":
+            v = _normalize(v)
+        return np.broadcast_to(v, (t.shape[0], v.shape[0])).copy()
+    if track.interpolation == "STEP":
+        i = np.clip(np.searchsorted(times, t + snap, side="right") - 1, 0, k - 1)
+        return track.values[i].copy()
+    i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, k - 2)
+    t0, t1 = times[i], times[i + 1]
+    td = t1 - t0
+    s = np.clip((t - t0) / td, 0.0, 1.0)
+    if snap > 0.0:
+        s = np.where(np.abs(t - t0) <= snap, 0.0, np.where(np.abs(t - t1) <= snap, 1.0, s))
+    if track.interpolation == "LINEAR":
+        v0, v1 = track.values[i], track.values[i + 1]
+        if track.path == "rotation":
+            return slerp(v0, v1, s)
+        out: FloatArray = v0 + s[:, None] * (v1 - v0)
+        return out
+    assert track.in_tangents is not None and track.out_tangents is not None
+    s2, s3 = s * s, s * s * s
+    h00 = 2 * s3 - 3 * s2 + 1
+    h10 = s3 - 2 * s2 + s
+    h01 = -2 * s3 + 3 * s2
+    h11 = s3 - s2
+    v = (
+        h00[:, None] * track.values[i]
+        + (td * h10)[:, None] * track.out_tangents[i]
+        + h01[:, None] * track.values[i + 1]
+        + (td * h11)[:, None] * track.in_tangents[i + 1]
+    )
+    return _normalize(v) if track.path == "rotation" else v

@@ -1,0 +1,74 @@
+"""``animkit convert IN OUT``: BVH <-> glTF, scene -> glTF, as a library function."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from animkit.errors import InputError
+
+__all__ = ["CONVERSIONS", "convert"]
+
+_BVH = (".bvh",)
+_GLTF = (".glb", ".gltf")
+_SCENE = (".yaml", ".yml", ".json")
+
+#: (input suffixes, output suffixes) pairs that :func:`convert` handles.
+CONVERSIONS = ((_BVH, _GLTF), (_GLTF, _BVH), (_GLTF, _GLTF), (_SCENE, _GLTF))
+
+
+def convert(
+    in_path: str | os.PathLike[str],
+    out_path: str | os.PathLike[str],
+    *,
+    fps: float | None = None,
+) -> None:
+    """Convert a file by its suffixes; the output is written atomically (temporary file,
+    then rename), so a failure never leaves a broken output.
+
+    - ``.bvh`` -> ``.glb`` / ``.gltf``: the motion, LINEAR samples at the BVH frame rate.
+    - ``.glb`` / ``.gltf`` -> ``.bvh``: the first animation sampled at ``fps`` (default the
+      file's own rate); joints keep the BVH channel layout that animkit stored, others get
+      Z, Y, X rotations and X, Y, Z positions.
+    - ``.glb`` / ``.gltf`` -> ``.glb`` / ``.gltf``: the first animation as a motion.
+    - scene (``.yaml``, ``.yml``, ``.json``) -> ``.glb`` / ``.gltf``: objects and skeletons,
+      curves kept exactly where glTF can (see :func:`animkit.io.save_gltf`); ``fps`` overrides
+      the scene's frame rate for what is sampled.
+
+    Raises:
+        InputError: a pair of suffixes not in :data:`CONVERSIONS`, or the same file for
+            input and output.
+        FileFormatError: an input that cannot be read (the message names the place).
+    """
+    src, dst = Path(os.fspath(in_path)), Path(os.fspath(out_path))
+    a, b = src.suffix.lower(), dst.suffix.lower()
+    if src.exists() and dst.exists() and src.resolve() == dst.resolve():
+        raise InputError(f"{dst}: the output would overwrite the input")
+    if a in _BVH and b in _GLTF:
+        from animkit.io.bvh import load_bvh
+        from animkit.io.gltf import save_gltf
+
+        save_gltf(dst, load_bvh(src), fps=fps)
+    elif a in _GLTF and b in _BVH + _GLTF:
+        from animkit.io.gltf import load_gltf
+
+        motion = load_gltf(src).motion(fps)
+        if b in _BVH:
+            from animkit.io.bvh import save_bvh
+
+            save_bvh(dst, motion)
+        else:
+            from animkit.io.gltf import save_gltf
+
+            save_gltf(dst, motion)
+    elif a in _SCENE and b in _GLTF:
+        from animkit.io.gltf import save_gltf
+        from animkit.io.scene import load_scene
+
+        save_gltf(dst, load_scene(src), fps=fps)
+    else:
+        pairs = "; ".join(f"{'/'.join(i)} -> {'/'.join(o)}" for i, o in CONVERSIONS)
+        raise InputError(
+            f"convert {src.name} -> {dst.name}: cannot convert {a or 'no suffix'} to "
+            f"{b or 'no suffix'}; supported: {pairs}"
+        )

@@ -1,0 +1,33 @@
+// Load a glTF file with three.js's GLTFLoader and sample node world positions with its
+// AnimationMixer: window.sampleGLTF(url, nodeIndices, times) -> {positions, duration, tracks}.
+import * as THREE from "three";
+import { GLTFLoader } from "three/addons/loaders/GLTFLoader.js";
+
+window.sampleGLTF = async (url, nodeIndices, times, animation = 0) => {
+  const gltf = await new GLTFLoader().loadAsync(url);
+  const root = gltf.scene;
+  const objects = await Promise.all(nodeIndices.map((i) => gltf.parser.getDependency("node", i)));
+  const clip = gltf.animations[animation];
+  const mixer = new THREE.AnimationMixer(root);
+  const action = mixer.clipAction(clip);
+  action.setLoop(THREE.LoopOnce);
+  action.clampWhenFinished = true;
+  action.play();
+  const v = new THREE.Vector3();
+  const positions = [];
+  for (const t of times) {
+    action.reset(); // a finished LoopOnce action stops updating: start it afresh each time
+    mixer.setTime(t);
+    root.updateMatrixWorld(true);
+    positions.push(objects.map((o) => o.getWorldPosition(v).toArray()));
+  }
+  let skinned = 0;
+  root.traverse((o) => { if (o.isSkinnedMesh) skinned += 1; });
+  return {
+    positions,
+    duration: clip.duration,
+    skinnedMeshes: skinned,
+    tracks: clip.tracks.map((t) => [t.name, t.getInterpolation(), t.times.length]),
+  };
+};
+window.samplerReady = true;
