@@ -129,3 +129,24 @@ def test_render_and_info_refuse_bad_input(tmp_path, args, message):
     assert message in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+def test_convert_bvh_to_glb_and_back(tmp_path, data_dir):
+    bvh = data_dir / "bvh" / "cmu_05_20_mb.bvh"
+    proc = run("convert", str(bvh), "walk.glb", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "walk.glb").read_bytes()[:4] == b"glTF"
+    proc = run("convert", "walk.glb", "back.bvh", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    import animkit as ak
+
+    original = ak.io.load_bvh(bvh).positions()
+    back = ak.io.load_bvh(tmp_path / "back.bvh").positions()
+    np.testing.assert_allclose(back, original, atol=1e-3)
+
+
+def test_convert_refuses_unknown_pairs(tmp_path, data_dir):
+    proc = run("convert", str(data_dir / "bvh" / "cmu_05_20_mb.bvh"), "out.txt", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "cannot convert .bvh to .txt" in proc.stderr
+    assert list(tmp_path.iterdir()) == []

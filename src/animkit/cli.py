@@ -118,6 +118,16 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_convert(args: argparse.Namespace) -> int:
+    from animkit.io import convert
+
+    if args.fps is not None and not args.fps > 0:
+        raise InputError(f"--fps: expected a positive number, found {args.fps}")
+    convert(args.input, args.output, fps=args.fps)
+    print(f"wrote {args.output}")
+    return 0
+
+
 def _build_parser() -> argparse.ArgumentParser:
     from animkit.demos import DEMOS
 
@@ -147,6 +157,12 @@ def _build_parser() -> argparse.ArgumentParser:
     render.add_argument("--frames", help="FIRST:LAST frame numbers, inclusive")
     render.set_defaults(func=_cmd_render)
 
+    conv = sub.add_parser("convert", help="convert .bvh <-> .glb/.gltf, scene -> .glb/.gltf")
+    conv.add_argument("input", help="a .bvh, .glb, .gltf or scene (.yaml, .yml, .json) file")
+    conv.add_argument("output", help="a .glb, .gltf or .bvh file")
+    conv.add_argument("--fps", type=float, help="sampling rate for what is resampled")
+    conv.set_defaults(func=_cmd_convert)
+
     info = sub.add_parser("info", help="describe a BVH or URDF file: joints, parameters, frames")
     info.add_argument("input", help="a .bvh or .urdf file")
     info.set_defaults(func=_cmd_info)
@@ -175,6 +191,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             traceback.print_exc()
         print(f"animkit: error: {exc}", file=sys.stderr)
         return 1
+    except BrokenPipeError:  # the reader went away (``animkit info x | head``)
+        sys.stderr.close()
+        return 0
     except OSError as exc:
         if debug:
             traceback.print_exc()

@@ -16,7 +16,7 @@ import animkit as ak
 from animkit.errors import FileFormatError, InputError, UnknownNameError
 from animkit.io import _gltf_mesh
 from animkit.io.bvh import load_bvh, save_bvh
-from animkit.io.convert import convert
+from animkit.io.conversion import convert
 from animkit.io.gltf import SkeletonAnimation, load_gltf, save_gltf
 from animkit.io.urdf import load_urdf
 from animkit.rotations import matrix_from_quat, quat_from_axis_angle

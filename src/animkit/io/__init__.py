@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from animkit.io.bvh import load_bvh, save_bvh
-    from animkit.io.convert import convert
+    from animkit.io.conversion import convert
     from animkit.io.gltf import GLTFAnimation, SkeletonAnimation, load_gltf, save_gltf
     from animkit.io.urdf import load_urdf
 
@@ -34,7 +34,7 @@ _WHERE = {
     "load_gltf": "gltf",
     "SkeletonAnimation": "gltf",
     "GLTFAnimation": "gltf",
-    "convert": "convert",
+    "convert": "conversion",
 }
 
 
