@@ -13,17 +13,33 @@ if TYPE_CHECKING:
     from animkit.io.bvh import load_bvh, save_bvh
     from animkit.io.conversion import convert
     from animkit.io.gltf import GLTFAnimation, SkeletonAnimation, load_gltf, save_gltf
+    from animkit.io.scene import (
+        Problem,
+        Scene,
+        SceneError,
+        load_scene,
+        parse_scene,
+        save_scene,
+        scene_json_schema,
+    )
     from animkit.io.urdf import load_urdf
 
 __all__ = [
     "GLTFAnimation",
+    "Problem",
+    "Scene",
+    "SceneError",
     "SkeletonAnimation",
     "convert",
     "load_bvh",
     "load_gltf",
+    "load_scene",
     "load_urdf",
+    "parse_scene",
     "save_bvh",
     "save_gltf",
+    "save_scene",
+    "scene_json_schema",
 ]
 
 _WHERE = {
@@ -35,6 +51,13 @@ _WHERE = {
     "SkeletonAnimation": "gltf",
     "GLTFAnimation": "gltf",
     "convert": "conversion",
+    "load_scene": "scene",
+    "save_scene": "scene",
+    "parse_scene": "scene",
+    "scene_json_schema": "scene",
+    "Scene": "scene",
+    "SceneError": "scene",
+    "Problem": "scene",
 }
 
 
