@@ -150,3 +150,77 @@ def test_convert_refuses_unknown_pairs(tmp_path, data_dir):
     assert proc.returncode == 2
     assert "cannot convert .bvh to .txt" in proc.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+SCENES = Path(__file__).resolve().parents[1] / "examples" / "scenes"
+
+
+def test_render_a_scene_to_gif(tmp_path):
+    proc = run(
+        "render",
+        str(SCENES / "bounce.yaml"),
+        "-o",
+        "b.gif",
+        "--size",
+        "80x60",
+        "--frames",
+        "0:5",
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    with Image.open(tmp_path / "b.gif") as img:
+        assert img.size == (80, 60)
+        assert img.n_frames == 6
+
+
+def test_render_a_scene_to_png_folder_matches_the_library(tmp_path):
+    import animkit as ak
+    from animkit.render.scene import scene_frames
+
+    proc = run(
+        "render",
+        str(SCENES / "reach.json"),
+        "-o",
+        "frames",
+        "--size",
+        "64x48",
+        "--frames",
+        "3:4",
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    files = sorted((tmp_path / "frames").iterdir())
+    assert len(files) == 2
+    scene = ak.io.load_scene(SCENES / "reach.json")
+    drawables, _, _ = scene_frames(scene, scene.times[3:5])
+    kinds = [sorted(type(d).__name__ for d in frame) for frame in drawables]
+    assert kinds == [["Mesh", "SkeletonPose"]] * 2
+    with Image.open(files[0]) as img:
+        assert img.size == (64, 48)
+
+
+def test_plot_info_and_schema_of_a_scene(tmp_path):
+    proc = run("plot", str(SCENES / "bounce.yaml"), "-o", "p.png", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    with Image.open(tmp_path / "p.png") as img:
+        assert img.format == "PNG"
+    proc = run("info", str(SCENES / "reach.json"), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "frames: 0..72 at 24 fps (73 frames)" in proc.stdout
+    assert "skeleton arm (joints): 5 joints, 4 parameters" in proc.stdout
+    proc = run("schema", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    import json
+
+    schema = json.loads(proc.stdout)
+    assert "objects" in schema["properties"]
+
+
+def test_a_bad_scene_renders_nothing(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("fps: 24\nframe_range: [0, 10]\nobjects:\n  - name: ball\n    shape: donut\n")
+    proc = run("render", str(bad), "-o", "out.mp4", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "bad.yaml:5: objects[0].shape" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]

@@ -79,16 +79,61 @@ def _load_motion(path: str) -> object:
     raise InputError(f"{path}: expected a .bvh motion file, found {suffix or 'no suffix'}")
 
 
+_SCENE_SUFFIXES = (".yaml", ".yml", ".json")
+
+
 def _cmd_render(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
     from animkit.render import render_motion
 
-    size = _size(args.size) if args.size else (640, 480)
-    frames = _frames(args.frames) if args.frames else slice(None)
+    size = _size(args.size) if args.size else None
+    frames = _frames(args.frames) if args.frames else None
     if args.fps is not None and not args.fps > 0:
         raise InputError(f"--fps: expected a positive number, found {args.fps}")
-    motion = _load_motion(args.input)
-    out = render_motion(motion, args.output, size=size, fps=args.fps, frames=frames)
+    if Path(args.input).suffix.lower() in _SCENE_SUFFIXES:
+        from animkit.io import load_scene
+        from animkit.render.scene import render_scene
+
+        scene = load_scene(args.input)
+        if frames is not None:  # frame numbers of the scene -> indices of rendered frames
+            rate = args.fps or scene.render.fps or scene.fps
+            offset = scene.frame_range[0]
+            scale = rate / scene.fps
+            start = None if frames.start is None else round((frames.start - offset) * scale)
+            stop = None if frames.stop is None else round((frames.stop - offset) * scale)
+            frames = slice(None if start is None else max(start, 0), stop)
+        out = render_scene(scene, args.output, size=size, fps=args.fps, frames=frames)
+    else:
+        motion = _load_motion(args.input)
+        out = render_motion(
+            motion,
+            args.output,
+            size=size or (640, 480),
+            fps=args.fps,
+            frames=frames or slice(None),
+        )
     print(f"wrote {out}")
+    return 0
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from animkit.io import load_scene
+    from animkit.render.plots import save_scene_plot
+
+    if not args.output.lower().endswith(".png"):
+        raise InputError(f"{args.output}: expected a .png output file")
+    save_scene_plot(load_scene(args.input), args.output)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def _cmd_schema(args: argparse.Namespace) -> int:
+    import json
+
+    from animkit.io import scene_json_schema
+
+    print(json.dumps(scene_json_schema(), indent=2))
     return 0
 
 
@@ -99,6 +144,23 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
     path = Path(args.input)
     suffix = path.suffix.lower()
+    if suffix in _SCENE_SUFFIXES:
+        scene = io.load_scene(path)
+        first, last = scene.frame_range
+        print(f"{path}: scene")
+        print(f"  frames: {first}..{last} at {scene.fps:g} fps ({scene.num_frames} frames)")
+        for name, obj in scene.objects.items():
+            print(f"  object {name}: {obj.shape}")
+        for name, entry in scene.skeletons.items():
+            ik = f", IK on {', '.join(c.joint for c in entry.ik)}" if entry.ik else ""
+            print(
+                f"  skeleton {name} ({entry.source}): {entry.skeleton.num_joints} joints, "
+                f"{entry.skeleton.dof} parameters, {len(entry.paths)} driven{ik}"
+            )
+        print(f"  keyed channels: {len(scene.curves)}")
+        for channel in sorted(scene.curves):
+            print(f"    {channel}")
+        return 0
     if suffix == ".bvh":
         motion = io.load_bvh(path)
         sk = motion.skeleton
@@ -109,7 +171,10 @@ def _cmd_info(args: argparse.Namespace) -> int:
         sk = io.load_urdf(path)
         print(f"{path}: URDF model")
     else:
-        raise InputError(f"{path}: expected a .bvh or .urdf file, found {suffix or 'no suffix'}")
+        raise InputError(
+            f"{path}: expected a scene (.yaml, .yml, .json), .bvh or .urdf file, "
+            f"found {suffix or 'no suffix'}"
+        )
     print(f"  joints: {sk.num_joints}, parameters: {sk.dof}")
     for j, name in enumerate(sk.names):
         depth = len(sk.ancestors(j)) - 1
@@ -149,8 +214,14 @@ def _build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--list", action="store_true", help="list the demos and exit")
     demo.set_defaults(func=_cmd_demo)
 
-    render = sub.add_parser("render", help="render a motion to .mp4, .gif or a folder of PNGs")
-    render.add_argument("input", help="a .bvh motion file")
+    render = sub.add_parser(
+        "render",
+        help="render a scene or a motion to .mp4, .gif or a folder of PNGs",
+        epilog="examples:\n  animkit render examples/scenes/bounce.yaml -o bounce.mp4\n"
+        "  animkit render walk.bvh -o frames/ --size 320x240 --frames 0:120",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    render.add_argument("input", help="a scene (.yaml, .yml, .json) or a .bvh motion file")
     render.add_argument("-o", "--output", required=True, help="OUT.mp4, OUT.gif or a folder")
     render.add_argument("--size", help="WIDTHxHEIGHT in pixels (default 640x480)")
     render.add_argument("--fps", type=float, help="frames per second of the output")
@@ -163,9 +234,24 @@ def _build_parser() -> argparse.ArgumentParser:
     conv.add_argument("--fps", type=float, help="sampling rate for what is resampled")
     conv.set_defaults(func=_cmd_convert)
 
-    info = sub.add_parser("info", help="describe a BVH or URDF file: joints, parameters, frames")
-    info.add_argument("input", help="a .bvh or .urdf file")
+    info = sub.add_parser(
+        "info", help="describe a scene, BVH or URDF file: objects, joints, channels, frames"
+    )
+    info.add_argument("input", help="a scene (.yaml, .yml, .json), .bvh or .urdf file")
     info.set_defaults(func=_cmd_info)
+
+    plot = sub.add_parser(
+        "plot",
+        help="draw a scene's channels as a graph editor does, with a timing chart",
+        epilog="example:\n  animkit plot examples/scenes/bounce.yaml -o curves.png",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    plot.add_argument("input", help="a scene (.yaml, .yml, .json)")
+    plot.add_argument("-o", "--output", required=True, help="OUT.png")
+    plot.set_defaults(func=_cmd_plot)
+
+    schema = sub.add_parser("schema", help="print the scene files' JSON Schema (for editors)")
+    schema.set_defaults(func=_cmd_schema)
     return parser
 
 

@@ -20,7 +20,15 @@ from animkit._files import atomic_path
 from animkit.curves.base import Curve
 from animkit.errors import InputError
 
-__all__ = ["CurvePanel", "PlottedCurve", "draw_curve", "handles", "save_curve_plot"]
+__all__ = [
+    "CurvePanel",
+    "PlottedCurve",
+    "draw_curve",
+    "handles",
+    "save_curve_plot",
+    "save_scene_plot",
+    "timing_chart",
+]
 
 KEY_COLOR = "#f2f2f2"
 HANDLE_COLOR = "#e0a030"
@@ -142,14 +150,7 @@ def save_curve_plot(
     FigureCanvasAgg(fig)
     axes = fig.subplots(len(panels), 1, squeeze=False)[:, 0]
     for ax, panel in zip(axes, panels, strict=True):
-        ax.set_facecolor("#3a3a3a")
-        ax.grid(True, color=GRID, lw=0.6)
-        for spine in ax.spines.values():
-            spine.set_color(GRID)
-        ax.tick_params(colors=TEXT, labelsize=8)
-        ax.set_title(panel.title, color=TEXT, fontsize=10, loc="left")
-        ax.set_xlabel(panel.xlabel, color=TEXT, fontsize=8)
-        ax.set_ylabel(panel.ylabel, color=TEXT, fontsize=8)
+        _style(ax, panel.title, panel.xlabel, panel.ylabel)
         lo = min(float(p.curve.times[0]) for p in panel.curves)
         hi = max(float(p.curve.times[-1]) for p in panel.curves)
         time_range = panel.time_range or (lo, hi)
@@ -177,3 +178,103 @@ def save_curve_plot(
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=dpi, facecolor=BACKGROUND)
+
+
+_PALETTE = ("#5fb3f9", "#ff6f6f", "#9be07a", "#f0d060", "#c58af9", "#60d0d0")
+
+
+def timing_chart(ax: Axes, curve: Curve, times: NDArray[np.float64], component: int = 0) -> None:
+    """Draw a timing chart of ``curve`` on ``ax``: for every segment between two keys, the
+    fraction of the way from one key's value to the next at each frame (the spacing of the
+    inbetweens, as animators draw it beside a key)."""
+    keys_t = curve.times
+    keys_v = curve.values.reshape(keys_t.shape[0], -1)[:, component]
+    v = curve(times).reshape(times.shape[0], -1)[:, component]
+    for k in range(keys_t.shape[0] - 1):
+        inside = (times >= keys_t[k]) & (times <= keys_t[k + 1])
+        span = keys_v[k + 1] - keys_v[k]
+        if not inside.any():
+            continue
+        frac = (v[inside] - keys_v[k]) / span if span != 0 else np.zeros(int(inside.sum()))
+        y = np.full(frac.shape, float(k))
+        ax.plot([0, 1], [k, k], "-", color=GRID, lw=6, solid_capstyle="butt", zorder=2)
+        ax.plot(frac, y, "|", color=HANDLE_COLOR, ms=14, mew=1.5, zorder=3)
+        ax.plot([0, 1], [k, k], "D", color=KEY_COLOR, mec="black", ms=6, zorder=4)
+    ax.set_xlim(-0.05, 1.05)
+    ax.set_ylim(keys_t.shape[0] - 1.5, -0.5)
+    ax.set_yticks(range(keys_t.shape[0] - 1))
+    ax.set_yticklabels([f"key {k} → {k + 1}" for k in range(keys_t.shape[0] - 1)])
+
+
+def save_scene_plot(scene: object, path: str | os.PathLike[str], *, dpi: int = 100) -> None:
+    """The graph editor of a scene: every keyed channel's curve with keys and tangent
+    handles, one panel per channel (components in colours), every procedural channel
+    sampled at the scene's frames, and the timing chart of the first keyed channel at the
+    scene's frame rate. Written as a PNG at ``path``."""
+    from animkit.channels import Constant
+
+    curves = dict(getattr(scene, "curves", {}))
+    times = np.asarray(getattr(scene, "times", np.zeros(0)), dtype=np.float64)
+    procedural = {
+        name: ch
+        for name, ch in dict(getattr(scene, "channels", {})).items()
+        if name not in curves and not isinstance(ch, Constant | Curve)
+    }
+    if not curves and not (procedural and times.size > 1):
+        raise InputError("plot: the scene has no animated channels to plot")
+    if not str(path).lower().endswith(".png"):
+        raise InputError(f"{path}: expected a .png output file")
+    panels: list[CurvePanel] = []
+    for name, curve in curves.items():
+        items = [
+            PlottedCurve(
+                curve,
+                f"{name}[{comp}]" if curve.dim > 1 else name,
+                _PALETTE[comp % len(_PALETTE)],
+                handles=curve.times.shape[0] <= 40,
+                component=comp,
+            )
+            for comp in range(curve.dim if curve.dim <= 4 else 4)
+        ]
+        panels.append(CurvePanel(title=name, curves=items))
+    fps = float(getattr(scene, "fps", 24.0))
+    rows = len(panels) + len(procedural) + (1 if curves else 0)
+    fig = Figure(figsize=(11.0, 3.0 * rows), facecolor=BACKGROUND)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(rows, 1, squeeze=False)[:, 0]
+    for ax, (name, channel) in zip(axes[len(panels) :], procedural.items(), strict=False):
+        _style(ax, f"{name} (procedural)", "time (s)", "value")
+        v = np.asarray(channel.sample(times)).reshape(times.shape[0], -1)
+        for comp in range(min(v.shape[1], 4)):
+            ax.plot(times, v[:, comp], color=_PALETTE[comp % len(_PALETTE)], lw=1.8)
+        ax.set_xlim(float(times[0]), float(times[-1]))
+    for ax, panel in zip(axes, panels, strict=False):
+        _style(ax, panel.title, panel.xlabel, panel.ylabel)
+        lo, hi = float(panel.curves[0].curve.times[0]), float(panel.curves[0].curve.times[-1])
+        if hi <= lo:
+            hi = lo + 1.0
+        for item in panel.curves:
+            draw_curve(ax, item, (lo, hi))
+        ax.set_xlim(lo, hi)
+        legend = ax.legend(loc="upper left", fontsize=7, facecolor="#2a2a2a", edgecolor=GRID)
+        for text in legend.get_texts():
+            text.set_color(TEXT)
+    if curves:
+        first_name, first = next(iter(curves.items()))
+        frames = np.arange(first.times[0], first.times[-1] + 0.5 / fps, 1.0 / fps)
+        _style(axes[-1], f"timing chart: {first_name} at {fps:g} fps", "fraction of the way", "")
+        timing_chart(axes[-1], first, frames)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi, facecolor=BACKGROUND)
+
+
+def _style(ax: Axes, title: str, xlabel: str, ylabel: str) -> None:
+    ax.set_facecolor("#3a3a3a")
+    ax.grid(True, color=GRID, lw=0.6)
+    for spine in ax.spines.values():
+        spine.set_color(GRID)
+    ax.tick_params(colors=TEXT, labelsize=8)
+    ax.set_title(title, color=TEXT, fontsize=10, loc="left")
+    ax.set_xlabel(xlabel, color=TEXT, fontsize=8)
+    ax.set_ylabel(ylabel, color=TEXT, fontsize=8)

@@ -1,0 +1,182 @@
+"""Rendering a scene file: objects, skeletons and the camera, frame by frame, to a video.
+
+The scene (:class:`animkit.io.Scene`) is sampled once for all rendered times; each frame
+then places the objects' meshes and the skeletons' poses and streams to the writer, so
+memory does not grow with the frame count.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from animkit.errors import InputError
+from animkit.render import shapes
+from animkit.render.camera import Camera
+from animkit.render.renderer import Ground, OnionSkin, Sky, motion_style, render_frames
+from animkit.render.shapes import Mesh, SkeletonPose
+from animkit.render.writers import write_video
+
+if TYPE_CHECKING:
+    from animkit.io.scene import Scene
+
+__all__ = ["render_scene", "scene_frames"]
+
+FloatArray = NDArray[np.float64]
+
+
+def _frame_selection(n: int, frames: slice | None) -> NDArray[np.intp]:
+    idx = np.arange(n)[frames if frames is not None else slice(None)]
+    if idx.size == 0:
+        raise InputError(f"--frames: selects no frame of the {n} rendered frames")
+    return idx
+
+
+def scene_frames(
+    scene: Scene, times: FloatArray
+) -> tuple[Iterator[list[object]], Camera, dict[str, Any]]:
+    """Drawables of every frame at ``times`` (N,) seconds, the camera, and render options.
+
+    Returns an iterator of per-frame drawable lists (meshes placed in the world and
+    skeleton poses), the (animated) :class:`Camera` and the keyword options for
+    :func:`animkit.render.render_frames` taken from the scene's render settings.
+    """
+    poses = scene.sample(times)
+    # objects: the shape built once, placed per frame
+    placed: list[tuple[Mesh, FloatArray, NDArray[np.bool_] | None]] = []
+    for name, obj in scene.objects.items():
+        builder = getattr(shapes, obj.shape)
+        kwargs = dict(obj.dimensions)
+        if obj.color is not None:
+            kwargs["color"] = tuple(obj.color)
+        mesh = builder(**kwargs)
+        matrices = scene.object_to_world(name, poses)
+        visible = None
+        if "visibility" in obj.paths:
+            visible = np.asarray(poses[obj.paths["visibility"]]).reshape(times.shape) > 0.5
+        elif not obj.visible:
+            visible = np.zeros(times.shape, dtype=bool)
+        placed.append((mesh, matrices, visible))
+    # skeletons: joint positions at every time (IK solved where the scene asks for it)
+    skeletons: list[tuple[FloatArray, NDArray[np.int64], Any]] = []
+    for name, entry in scene.skeletons.items():
+        sk = entry.skeleton
+        if entry.ik:
+            motion = scene.solve_ik(name)
+            params = (
+                np.stack(
+                    [np.interp(times, motion.times, motion.params[:, k]) for k in range(sk.dof)],
+                    axis=-1,
+                )
+                if sk.dof
+                else np.zeros((times.shape[0], 0))
+            )
+        else:
+            params = scene.skeleton_params(name, poses)
+        positions = sk.fk(params)[..., :3, 3]
+        skeletons.append((positions, np.asarray(sk.parents), motion_style(list(sk.names))))
+
+    if scene.camera is not None:
+        cf = scene.camera_frames(poses)
+        camera = Camera(
+            cf.position,
+            target=cf.look_at,
+            up=cf.up,
+            fov=cf.fov,
+            projection=cf.projection,  # type: ignore[arg-type]
+            height=cf.height,
+            near=cf.near,
+        )
+    else:
+        points = [m[..., :3, 3].reshape(-1, 3) for _, m, _ in placed]
+        points += [p.reshape(-1, 3) for p, _, _ in skeletons]
+        if not points:
+            raise InputError("scene: nothing to render (no objects, no skeletons)")
+        camera = Camera.fit(np.concatenate(points), scene.render.size)
+
+    def frames() -> Iterator[list[object]]:
+        for i in range(times.shape[0]):
+            items: list[object] = []
+            for mesh, matrices, visible in placed:
+                if visible is None or visible[i]:
+                    items.append(mesh.transformed(matrices[i]))
+            for positions, parents, style in skeletons:
+                items.append(SkeletonPose(positions[i], parents, style))
+            yield items
+
+    settings = scene.render
+    options: dict[str, Any] = {"supersample": settings.supersample}
+    g = settings.ground
+    if g is None:
+        options["ground"] = None
+    else:
+        ground_kw: dict[str, Any] = {
+            "height": g.height,
+            "kind": g.kind,
+            "tile": g.tile,
+            "shadow": g.shadow,
+        }
+        if g.colors is not None:
+            ground_kw["colors"] = tuple(tuple(c) for c in g.colors)
+        options["ground"] = Ground(**ground_kw)
+    if settings.background is not None:
+        top, horizon = settings.background
+        options["sky"] = Sky(top=tuple(top), horizon=tuple(horizon))
+    if settings.onion_skin is not None:
+        o = settings.onion_skin
+        onion_kw: dict[str, Any] = {
+            "before": o.before,
+            "after": o.after,
+            "step": o.step,
+            "opacity": o.opacity,
+        }
+        if o.tint_before is not None:
+            onion_kw["tint_before"] = tuple(o.tint_before)
+        if o.tint_after is not None:
+            onion_kw["tint_after"] = tuple(o.tint_after)
+        options["onion"] = OnionSkin(**onion_kw)
+    return frames(), camera, options
+
+
+def render_scene(
+    scene: Scene,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    size: tuple[int, int] | None = None,
+    fps: float | None = None,
+    frames: slice | None = None,
+    progress: bool | None = None,
+) -> Path:
+    """Render ``scene`` to ``path`` (.mp4, .gif, or a folder of PNGs).
+
+    Args:
+        scene: a loaded scene (:func:`animkit.io.load_scene`).
+        path: the output; default the scene's ``render.output``.
+        size: (width, height) pixels; default the scene's render size.
+        fps: frames per second of the output; default the scene's render rate.
+        frames: which of the rendered frames (a slice of frame indices from the first).
+        progress: show a progress bar (default: when stderr is a terminal).
+
+    Returns:
+        The path written. Nothing is left at ``path`` if rendering fails part-way.
+    """
+    out = path if path is not None else scene.render.output
+    if out is None:
+        raise InputError("render: no output given (-o OUT) and the scene has no render.output")
+    rate = fps if fps is not None else (scene.render.fps or scene.fps)
+    if not rate > 0:
+        raise InputError(f"fps: expected a positive number, found {rate}")
+    first, last = scene.frame_range
+    start, stop = first / scene.fps, last / scene.fps
+    n = int(np.floor((stop - start) * rate + 1e-9)) + 1
+    times = start + np.arange(n, dtype=np.float64) / rate
+    times = times[_frame_selection(n, frames)]
+    dims = size if size is not None else scene.render.size
+    drawables, camera, options = scene_frames(scene, times)
+    images = render_frames(drawables, camera, dims, **options)
+    return write_video(out, images, rate, total=int(times.shape[0]), progress=progress)
