@@ -39,17 +39,21 @@ def test_demo_curves_writes_a_real_picture(tmp_path):
 
 
 def test_demo_default_name_and_output(tmp_path):
-    proc = run("demo", cwd=tmp_path)
+    proc = run("demo", "--size", "64x48", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert (tmp_path / "curves.png").is_file()
+    assert "luxo.mp4" in proc.stdout
+    frames = read_mp4(tmp_path / "luxo.mp4")
+    assert frames[0].shape == (48, 64, 3)
+    assert len(frames) > 24
 
 
 @pytest.mark.parametrize(
     ("args", "message"),
     [
         (["demo", "nope"], "unknown demo 'nope'; known demos: "),
-        (["demo", "-o", "missing/c.png"], "the folder missing does not exist"),
-        (["demo", "-o", "c.jpg"], "c.jpg: expected a .png output file"),
+        (["demo", "curves", "-o", "missing/c.png"], "the folder missing does not exist"),
+        (["demo", "curves", "-o", "c.jpg"], "c.jpg: expected a .png output file"),
+        (["demo", "-o", "c.jpg"], "c.jpg: expected an output ending in .mp4 or .gif"),
         (["demo", "--bogus"], "unrecognized arguments: --bogus"),
         (["frobnicate"], "invalid choice: 'frobnicate'"),
     ],
@@ -116,7 +120,7 @@ def test_info_lists_joints_and_frames(tmp_path, data_dir):
     ("args", "message"),
     [
         (["info", "missing.bvh"], "missing.bvh: No such file or directory"),
-        (["info", "notes.txt"], "notes.txt: expected a .bvh or .urdf file"),
+        (["info", "notes.txt"], "notes.txt: expected a scene (.yaml, .yml, .json), .bvh or"),
         (["render", "x.bvh", "-o", "o.mp4", "--size", "64x"], "--size: expected WIDTHxHEIGHT"),
         (["render", "x.bvh", "-o", "o.mp4", "--frames", "5:2"], "--frames: expected 0 <= FIRST"),
         (["render", "x.bvh", "-o", "o.mp4", "--frames", "a:b"], "--frames: expected FIRST:LAST"),

@@ -31,7 +31,12 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         for name, (default, _, about) in sorted(DEMOS.items()):
             print(f"{name:<10} {about} (writes {default})")
         return 0
-    path = run_demo(args.name, args.output)
+    options: dict[str, object] = {}
+    if args.size:
+        options["size"] = _size(args.size)
+    if args.fps is not None:
+        options["fps"] = args.fps
+    path = run_demo(args.name, args.output, **options)
     print(f"wrote {path}")
     return 0
 
@@ -194,7 +199,7 @@ def _cmd_convert(args: argparse.Namespace) -> int:
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    from animkit.demos import DEMOS
+    from animkit.demos import DEFAULT_DEMO, DEMOS
 
     parser = _Parser(
         prog="animkit",
@@ -203,14 +208,22 @@ def _build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"animkit {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
-    demo = sub.add_parser("demo", help="run a built-in demo (no files needed)")
+    demo = sub.add_parser(
+        "demo",
+        help="run a built-in demo (no files needed)",
+        epilog="examples:\n  animkit demo                 # the lamp hop, to luxo.mp4\n"
+        "  animkit demo bounce -o bounce.gif\n  animkit demo curves -o curves.png",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     demo.add_argument(
         "name",
         nargs="?",
-        default="curves",
-        help=f"which demo: {', '.join(sorted(DEMOS))} (default: curves)",
+        default=DEFAULT_DEMO,
+        help=f"which demo: {', '.join(sorted(DEMOS))} (default: {DEFAULT_DEMO})",
     )
     demo.add_argument("-o", "--output", help="output file (default: the demo's own name)")
+    demo.add_argument("--size", help="WIDTHxHEIGHT in pixels, for the video demos")
+    demo.add_argument("--fps", type=float, help="frames per second, for the video demos")
     demo.add_argument("--list", action="store_true", help="list the demos and exit")
     demo.set_defaults(func=_cmd_demo)
 
