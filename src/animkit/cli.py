@@ -198,6 +198,13 @@ def _cmd_convert(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_view(args: argparse.Namespace) -> int:
+    from animkit.viewer import main as view
+
+    view(args.input, args.host, args.port)
+    return 0
+
+
 def _build_parser() -> argparse.ArgumentParser:
     from animkit.demos import DEFAULT_DEMO, DEMOS
 
@@ -262,6 +269,17 @@ def _build_parser() -> argparse.ArgumentParser:
     plot.add_argument("input", help="a scene (.yaml, .yml, .json)")
     plot.add_argument("-o", "--output", required=True, help="OUT.png")
     plot.set_defaults(func=_cmd_plot)
+
+    view = sub.add_parser(
+        "view",
+        help="open a scene, BVH, glTF or URDF in the browser viewer; drag effectors to run IK",
+        epilog="example:\n  animkit view walk.bvh --port 8080   # then open http://127.0.0.1:8080/",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    view.add_argument("input", help="a scene (.yaml, .yml, .json), .bvh, .glb/.gltf or .urdf")
+    view.add_argument("--host", default="127.0.0.1", help="address to serve on (default local)")
+    view.add_argument("--port", type=int, default=8080, help="port (default 8080; 0: any free)")
+    view.set_defaults(func=_cmd_view)
 
     schema = sub.add_parser("schema", help="print the scene files' JSON Schema (for editors)")
     schema.set_defaults(func=_cmd_schema)
