@@ -9,23 +9,27 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from animkit._files import atomic_path
 from animkit.curves.base import Curve
 from animkit.errors import InputError
 
 __all__ = [
+    "IK_METHODS",
     "CurvePanel",
     "PlottedCurve",
     "draw_curve",
     "handles",
+    "ik_convergence",
     "save_curve_plot",
+    "save_ik_convergence_plot",
     "save_scene_plot",
     "timing_chart",
 ]
@@ -209,8 +213,9 @@ def timing_chart(ax: Axes, curve: Curve, times: NDArray[np.float64], component: 
 def save_scene_plot(scene: object, path: str | os.PathLike[str], *, dpi: int = 100) -> None:
     """The graph editor of a scene: every keyed channel's curve with keys and tangent
     handles, one panel per channel (components in colours), every procedural channel
-    sampled at the scene's frames, and the timing chart of the first keyed channel at the
-    scene's frame rate. Written as a PNG at ``path``."""
+    sampled at the scene's frames, the IK convergence of every skeleton with IK at the
+    first frame (f per iteration for each method), and the timing chart of the first keyed
+    channel at the scene's frame rate. Written as a PNG at ``path``."""
     from animkit.channels import Constant
 
     curves = dict(getattr(scene, "curves", {}))
@@ -238,7 +243,14 @@ def save_scene_plot(scene: object, path: str | os.PathLike[str], *, dpi: int = 1
         ]
         panels.append(CurvePanel(title=name, curves=items))
     fps = float(getattr(scene, "fps", 24.0))
-    rows = len(panels) + len(procedural) + (1 if curves else 0)
+    convergence: list[tuple[str, dict[str, NDArray[np.float64]]]] = []
+    for name, entry in dict(getattr(scene, "skeletons", {})).items():
+        if entry.ik and times.size:
+            sk = entry.skeleton
+            constraints = scene.ik_constraints(name, times[0])  # type: ignore[attr-defined]
+            start = scene.skeleton_params(name, scene.sample(times[0]))  # type: ignore[attr-defined]
+            convergence.append((name, ik_convergence(sk, constraints, start)))
+    rows = len(panels) + len(procedural) + len(convergence) + (1 if curves else 0)
     fig = Figure(figsize=(11.0, 3.0 * rows), facecolor=BACKGROUND)
     FigureCanvasAgg(fig)
     axes = fig.subplots(rows, 1, squeeze=False)[:, 0]
@@ -259,6 +271,8 @@ def save_scene_plot(scene: object, path: str | os.PathLike[str], *, dpi: int = 1
         legend = ax.legend(loc="upper left", fontsize=7, facecolor="#2a2a2a", edgecolor=GRID)
         for text in legend.get_texts():
             text.set_color(TEXT)
+    for ax, (name, conv) in zip(axes[len(panels) + len(procedural) :], convergence, strict=False):
+        _draw_convergence(ax, conv, f"IK convergence: skeleton {name}, first frame")
     if curves:
         first_name, first = next(iter(curves.items()))
         frames = np.arange(first.times[0], first.times[-1] + 0.5 / fps, 1.0 / fps)
@@ -278,3 +292,89 @@ def _style(ax: Axes, title: str, xlabel: str, ylabel: str) -> None:
     ax.set_title(title, color=TEXT, fontsize=10, loc="left")
     ax.set_xlabel(xlabel, color=TEXT, fontsize=8)
     ax.set_ylabel(ylabel, color=TEXT, fontsize=8)
+
+
+#: the solver families and optimizers compared by :func:`ik_convergence`
+IK_METHODS: tuple[tuple[str, str, str], ...] = (
+    ("penalty, steepest descent", "penalty", "gradient"),
+    ("penalty, Gauss-Newton", "penalty", "newton"),
+    ("penalty, BFGS", "penalty", "bfgs"),
+    ("Lagrange multipliers (SQP)", "sqp", "newton"),
+    ("differential (least norm)", "differential", "newton"),
+)
+
+
+def ik_convergence(
+    sk: Any, constraints: Sequence[Any], p0: ArrayLike | None = None, iterations: int = 40
+) -> dict[str, NDArray[np.float64]]:
+    """f = sum_i w_i |C_i(p)|^2 after each iteration, for every method of :data:`IK_METHODS`.
+
+    Returns label -> (iterations + 1,) values, iteration 0 being the start. The penalty
+    methods report their own history; the others are re-solved with 0, 1, 2, ...
+    iterations (cheap for a plot), so every curve shows the same quantity.
+    """
+    from animkit.ik import solve
+
+    def f(p: NDArray[np.float64]) -> float:
+        total = 0.0
+        for c in constraints:
+            r = np.asarray(c.value(sk, p), dtype=np.float64)
+            total += float(c.weight) * float(np.sum(r * r))
+        return total
+
+    out: dict[str, NDArray[np.float64]] = {}
+    for label, method, optimizer in IK_METHODS:
+        values: list[float]
+        if method == "penalty":
+            # with no objective the penalty function is f itself: its history is f
+            res = solve(
+                sk, constraints, p0, method=method, optimizer=optimizer, max_iterations=iterations
+            )
+            assert res.history is not None
+            values = [float(v) for v in np.asarray(res.history).reshape(-1)]
+            values += [values[-1]] * (iterations + 1 - len(values))
+            values = values[: iterations + 1]
+        else:
+            start = sk.clip(sk.rest if p0 is None else np.asarray(p0, dtype=np.float64))
+            values = [f(start)] + [
+                f(solve(sk, constraints, p0, method=method, max_iterations=k).params)
+                for k in range(1, iterations + 1)
+            ]
+        out[label] = np.asarray(values, dtype=np.float64)
+    return out
+
+
+def save_ik_convergence_plot(
+    convergence: dict[str, NDArray[np.float64]],
+    path: str | os.PathLike[str],
+    *,
+    title: str = "IK convergence",
+    dpi: int = 100,
+) -> None:
+    """Plot f per iteration for each method (log scale) as a PNG at ``path``."""
+    if not str(path).lower().endswith(".png"):
+        raise InputError(f"{path}: expected a .png output file")
+    fig = Figure(figsize=(8.0, 4.0), facecolor=BACKGROUND)
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    _draw_convergence(ax, convergence, title)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi, facecolor=BACKGROUND)
+
+
+def _draw_convergence(ax: Axes, convergence: dict[str, NDArray[np.float64]], title: str) -> None:
+    _style(ax, title, "iteration", "f = Σ w |C(p)|²")
+    floor = 1e-16
+    for i, (label, values) in enumerate(convergence.items()):
+        ax.semilogy(
+            np.arange(values.shape[0]),
+            np.maximum(values, floor),
+            "-o",
+            ms=2.5,
+            color=_PALETTE[i % len(_PALETTE)],
+            label=label,
+        )
+    legend = ax.legend(loc="upper right", fontsize=7, facecolor="#2a2a2a", edgecolor=GRID)
+    for text in legend.get_texts():
+        text.set_color(TEXT)
