@@ -104,6 +104,22 @@ def test_compiled_path_equals_numpy_reference(rng):
             )
 
 
+def test_scalar_playback_path_equals_numpy_reference(rng):
+    times, values = keys(rng, 40)
+    c = C.monotone(times, values)
+    x, coef = c.breakpoints, c.coefficients
+    t = rng.uniform(times[0] - 1, times[-1] + 1, 70_000)
+    t[::89] = times[rng.integers(0, 40, t[::89].shape)]
+    for tt in (t, np.sort(t), t[:500]):
+        np.testing.assert_allclose(
+            _ppoly.evaluate_scalar(x, np.ascontiguousarray(coef[:, :, 0]), tt),
+            _ppoly.evaluate_reference(x, coef, tt, 0)[:, 0],
+            rtol=1e-13,
+            atol=1e-12,
+        )
+        np.testing.assert_allclose(c(tt), _ppoly.evaluate_reference(x, coef, tt, 0)[:, 0])
+
+
 def test_nan_time_gives_nan(rng):
     times, values = keys(rng, 5)
     c = C.cubic_spline(times, values)

@@ -21,7 +21,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["evaluate", "evaluate_reference", "hermite_coefficients"]
+__all__ = ["evaluate", "evaluate_reference", "evaluate_scalar", "hermite_coefficients"]
 
 FloatArray = NDArray[np.float64]
 
@@ -102,6 +102,56 @@ def _eval_parallel(
         stop = min(n, start + size)
         if start < stop:
             _eval_block(x, c, t, order, out, start, stop)
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def _scalar_block(
+    x: FloatArray, c: FloatArray, t: FloatArray, out: FloatArray, start: int, stop: int
+) -> None:
+    """Values of a one-component curve, ``c`` (S, 4): the playback hot path."""
+    nseg = c.shape[0]
+    lo_t = x[0]
+    hi_t = x[nseg]
+    i = 0
+    xi = x[0]
+    xn = x[1]
+    for n in range(start, stop):
+        tv = t[n]
+        if tv < lo_t:
+            tv = lo_t
+        elif tv > hi_t:
+            tv = hi_t
+        elif tv != tv:  # NaN in, NaN out
+            out[n] = np.nan
+            continue
+        if tv < xi or tv >= xn:
+            i = _find(x, tv, i, nseg)
+            xi = x[i]
+            xn = x[i + 1]
+        s = tv - xi
+        out[n] = c[i, 0] + s * (c[i, 1] + s * (c[i, 2] + s * c[i, 3]))
+
+
+@numba.njit(cache=True, nogil=True, parallel=True, boundscheck=False)
+def _scalar_parallel(x: FloatArray, c: FloatArray, t: FloatArray, out: FloatArray) -> None:
+    n = t.shape[0]
+    size = (n + _BLOCKS - 1) // _BLOCKS
+    for b in numba.prange(_BLOCKS):
+        start = b * size
+        stop = min(n, start + size)
+        if start < stop:
+            _scalar_block(x, c, t, out, start, stop)
+
+
+def evaluate_scalar(x: FloatArray, c: FloatArray, t: FloatArray) -> FloatArray:
+    """Values (N,) of a one-component piecewise cubic, ``c`` (S, 4) C-contiguous, at flat
+    times ``t`` (N,); the same contract as :func:`evaluate` with order 0."""
+    out = np.empty(t.shape[0])
+    if t.shape[0] >= _PARALLEL_MIN:
+        _scalar_parallel(x, c, t, out)
+    else:
+        _scalar_block(x, c, t, out, 0, t.shape[0])
+    return out
 
 
 def evaluate(x: FloatArray, c: FloatArray, t: FloatArray, order: int = 0) -> FloatArray:

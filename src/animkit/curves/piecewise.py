@@ -62,6 +62,8 @@ class PiecewiseCubic(Curve):
         self._c = np.ascontiguousarray(coefficients, dtype=np.float64)
         self._x.setflags(write=False)
         self._c.setflags(write=False)
+        # one component: a (S, 4) copy for the compiled scalar playback path
+        self._c1 = np.ascontiguousarray(self._c[:, :, 0]) if self.dim == 1 else None
         self._fast = self.extrapolation == ("constant", "constant")
 
     @property
@@ -106,11 +108,13 @@ class PiecewiseCubic(Curve):
 
     # -------------------------------------------------------------------- evaluation
     def _eval(self, u: FloatArray, order: int) -> FloatArray:
+        if order == 0 and self._c1 is not None:
+            return _ppoly.evaluate_scalar(self._x, self._c1, u)[:, None]
         return _ppoly.evaluate(self._x, self._c, u, order)
 
     def _sample(self, t: FloatArray, order: int) -> FloatArray:
         if self._fast and order == 0:
-            return _ppoly.evaluate(self._x, self._c, t, 0)  # clamps = constant extrapolation
+            return self._eval(t, 0)  # the kernels clamp: constant extrapolation
         return super()._sample(t, order)
 
     def _end_slopes(self) -> tuple[FloatArray, FloatArray]:
