@@ -15,6 +15,7 @@ Extrapolation modes, before the first key and after the last (Blender's names):
 
 from __future__ import annotations
 
+import abc
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, TypeAlias
@@ -70,7 +71,7 @@ def _parse_extrapolation(extrapolation: Extrapolation) -> tuple[str, str]:
     )
 
 
-class Curve:
+class Curve(abc.ABC):
     """A function of time through keys, with derivatives and extrapolation.
 
     ``c(t)`` takes ``t`` of any shape (seconds) and returns ``t.shape`` for a scalar
@@ -159,9 +160,9 @@ class Curve:
         return out.reshape(shape)
 
     # -------------------------------------------------------------- subclass interface
+    @abc.abstractmethod
     def _eval(self, u: FloatArray, order: int) -> FloatArray:
         """Evaluate inside the key range. ``u`` (N,) lies in [t0, t1]; returns (N, D)."""
-        raise NotImplementedError
 
     def _end_slopes(self) -> tuple[FloatArray, FloatArray]:
         """Slopes (D,) used by linear extrapolation before the first and after the last key."""
