@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 
 from animkit.ik._random import problem_key_one, uniform_one
 from animkit.skeleton import Mimic, Skeleton
+from animkit.skeleton._kernels import _exp_coefficients
 
 __all__ = ["KernelTables", "build_tables", "evaluate", "solve_batch"]
 
@@ -59,7 +60,6 @@ LAM_UP = 4.0  # lam *= LAM_UP after a rejected one
 ATTEMPT_ITERATIONS = 1000000  # iterations of an attempt that a restart follows
 CLAMP_PASSES = 3
 
-_SMALL = 1e-2  # exp-map series below this angle (as the skeleton's kernels)
 _SERIES = 1e-3  # J_l^-1 series below this angle (as animkit.ik._rotation)
 
 FloatArray = NDArray[np.float64]
@@ -128,19 +128,6 @@ def build_tables(sk: Skeleton, joints: list[int]) -> KernelTables:
 
 
 # --------------------------------------------------------------------------- kinematics
-
-
-@numba.njit(cache=True, fastmath={"contract"}, inline="always")
-def _exp_coefficients(theta2: float) -> tuple[float, float, float]:
-    if theta2 < _SMALL * _SMALL:
-        a = 1.0 - theta2 / 6.0 * (1.0 - theta2 / 20.0 * (1.0 - theta2 / 42.0))
-        b = 0.5 - theta2 / 24.0 * (1.0 - theta2 / 30.0 * (1.0 - theta2 / 56.0))
-        c = 1.0 / 6.0 - theta2 / 120.0 * (1.0 - theta2 / 42.0 * (1.0 - theta2 / 72.0))
-        return a, b, c
-    t = math.sqrt(theta2)
-    s = math.sin(t)
-    h = math.sin(0.5 * t)
-    return s / t, 2.0 * h * h / theta2, (t - s) / (theta2 * t)
 
 
 @numba.njit(cache=True, fastmath={"contract"})
