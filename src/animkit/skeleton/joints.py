@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from typing import Literal, NamedTuple
 
 from animkit.errors import InputError
+from animkit.rotations import EULER_ORDERS as _ROTATION_ORDERS
 
 __all__ = [
     "AXIS_NAMES",
@@ -46,21 +47,9 @@ PrimitiveKind = Literal["rotate", "translate", "exp"]
 AXIS_NAMES: dict[str, Vec3] = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 
 #: The Euler orders a :class:`Ball` accepts: the six Tait-Bryan orders (every permutation of
-#: XYZ, the ones BVH files use) and the six proper Euler orders (first axis repeated last).
-EULER_ORDERS: tuple[str, ...] = (
-    "XYZ",
-    "XZY",
-    "YXZ",
-    "YZX",
-    "ZXY",
-    "ZYX",
-    "XYX",
-    "XZX",
-    "YXY",
-    "YZY",
-    "ZXZ",
-    "ZYZ",
-)
+#: XYZ, the ones BVH files use) and the six proper Euler orders (first axis repeated last),
+#: the same as :data:`animkit.rotations.EULER_ORDERS`.
+EULER_ORDERS: tuple[str, ...] = _ROTATION_ORDERS
 
 _CHANNELS: dict[str, tuple[PrimitiveKind, str]] = {
     "XPOSITION": ("translate", "X"),
