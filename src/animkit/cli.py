@@ -211,6 +211,17 @@ def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="animkit",
         description="Computer animation: keyframe curves, skeletons, kinematics.",
+        epilog="examples:\n"
+        "  animkit demo                                   # the lamp hop, to luxo.mp4\n"
+        "  animkit demo curves -o curves.png              # every interpolation\n"
+        "  animkit render examples/scenes/bounce.yaml -o bounce.mp4\n"
+        "  animkit plot examples/scenes/bounce.yaml -o curves.png\n"
+        "  animkit convert walk.bvh walk.glb\n"
+        "  animkit view walk.bvh                          # http://127.0.0.1:8080/\n"
+        "  animkit info walk.bvh\n"
+        "  animkit schema > scene.schema.json\n"
+        "\n'animkit COMMAND --help' describes each command.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"animkit {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
