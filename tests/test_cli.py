@@ -228,3 +228,12 @@ def test_a_bad_scene_renders_nothing(tmp_path):
     assert "bad.yaml:5: objects[0].shape" in proc.stderr
     assert "Traceback" not in proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]
+
+
+def test_help_shows_examples(tmp_path):
+    proc = run("--help", cwd=tmp_path)
+    assert proc.returncode == 0
+    assert "examples:" in proc.stdout
+    assert "animkit demo" in proc.stdout
+    for command in ("demo", "render", "plot", "convert", "view", "info", "schema"):
+        assert command in proc.stdout
