@@ -4,8 +4,10 @@ A session fixture sends a few hundred seeded random key sets to Blender, which b
 F-curves the way a script does (``keyframe_points.insert`` with Blender's defaults, or
 ``keyframe_points.add`` with every field set and ``fcurve.update()``), and returns the
 recalculated handles and ``fcurve.evaluate(t)`` at many times. Blender computes in single
-precision, so values are compared with a single-precision error model: 1e-6 plus a few
-float32 rounding units of the values, plus the slope times a few rounding units of the time.
+precision: ``precision="blender"`` (the default) repeats its arithmetic and must agree to
+1e-6 (relative above 1); ``precision="float64"`` is compared with a single-precision error
+model: 1e-6 plus a few float32 rounding units of the values, plus the slope times a few
+rounding units of the time.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from animkit.curves.fcurve import (
     DEFAULT_SMOOTHING,
     HANDLE_TYPES,
     INTERPOLATIONS,
+    PRECISIONS,
     FCurve,
     Key,
     fcurve,
@@ -234,21 +237,46 @@ class Runs:
     cases: list[Case]
     answers: list[dict[str, Any]]
     version: str
+    far_cases: list[Case]  # the same curves sampled at frames -400 ... 400
+    far_answers: list[dict[str, Any]]
+
+
+def _far_cases(cases: list[Case]) -> list[Case]:
+    rng = np.random.default_rng(400)
+    out = []
+    for c in cases:
+        times = np.concatenate([rng.uniform(-400.0, 400.0, 30), rng.integers(-400, 401, 10)])
+        out.append(
+            Case(c.category, c.keys, c.extrapolation, c.smoothing, f32(times), c.insert, c.group)
+        )
+    return out
 
 
 @pytest.fixture(scope="session")
 def blender_runs() -> Runs:
     cases = _make_cases()
-    answer = run_blender("blender_fcurve.py", {"curves": [c.payload() for c in cases]})
-    return Runs(cases, answer["curves"], answer["version"])
+    far = _far_cases(cases)
+    answer = run_blender("blender_fcurve.py", {"curves": [c.payload() for c in cases + far]})
+    curves = answer["curves"]
+    return Runs(cases, curves[: len(cases)], answer["version"], far, curves[len(cases) :])
 
 
-def _ours(case: Case) -> FCurve:
+def _ours(case: Case, precision: str = "blender") -> FCurve:
     if case.insert:
         keys = [Key(k["time"], k["value"]) for k in case.keys]
-        return fcurve(keys, extrapolation=case.extrapolation)
+        return fcurve(keys, extrapolation=case.extrapolation, precision=precision)
     assert case.smoothing is not None
-    return fcurve([Key(**k) for k in case.keys], case.extrapolation, smoothing=case.smoothing)
+    return fcurve(
+        [Key(**k) for k in case.keys],
+        case.extrapolation,
+        smoothing=case.smoothing,
+        precision=precision,
+    )
+
+
+def _blender_error(ours: np.ndarray, theirs: np.ndarray) -> np.ndarray:
+    """|ours - Blender|, relative where |Blender| > 1."""
+    return np.abs(ours - theirs) / np.maximum(1.0, np.abs(theirs))
 
 
 def _tolerance(c: Curve, t: np.ndarray) -> np.ndarray:
@@ -303,15 +331,16 @@ def test_handle_types_kept(blender_runs: Runs) -> None:
         assert answer["time"] == [k["time"] for k in case.keys]
 
 
+@pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize(
     "category",
     ["insert", "bezier", "mixed", "flat", "extreme", "irregular", "short", "cyclic"],
 )
-def test_handles_match_blender(blender_runs: Runs, category: str) -> None:
+def test_handles_match_blender(blender_runs: Runs, category: str, precision: str) -> None:
     for case, answer in zip(blender_runs.cases, blender_runs.answers, strict=True):
         if case.category != category:
             continue
-        c = _ours(case)
+        c = _ours(case, precision)
         theirs_l, theirs_r = np.array(answer["handle_left"]), np.array(answer["handle_right"])
         scale = max(np.abs(theirs_l).max(), np.abs(theirs_r).max(), 1.0)
         tol = 1e-6 + 64 * EPS32 * scale
@@ -323,12 +352,13 @@ def test_handles_match_blender(blender_runs: Runs, category: str) -> None:
     "category",
     ["insert", "bezier", "mixed", "flat", "extreme", "irregular", "short", "cyclic"],
 )
-def test_values_match_blender(blender_runs: Runs, category: str) -> None:
+def test_values_match_blender_float64(blender_runs: Runs, category: str) -> None:
+    """The exact curve agrees with Blender within Blender's own single-precision error."""
     checked = 0
     for case, answer in zip(blender_runs.cases, blender_runs.answers, strict=True):
         if case.category != category:
             continue
-        c = _ours(case)
+        c = _ours(case, "float64")
         t = np.array(case.times)
         ours, theirs = c(t), np.array(answer["values"])
         err = np.abs(ours - theirs)
@@ -343,7 +373,50 @@ def test_values_match_blender(blender_runs: Runs, category: str) -> None:
     assert checked > 0
 
 
-def test_vector_curves_match_blender(blender_runs: Runs) -> None:
+def test_blender_precision_agrees_to_1e6(blender_runs: Runs) -> None:
+    """precision="blender": every sample of every random set (each interpolation, easing,
+    handle type, extrapolation, cycles, vector components), at the usual times and at
+    frames -400 ... 400, within 1e-6 of Blender's ``fcurve.evaluate`` (relative where
+    |value| > 1), and the handles likewise."""
+    worst = 0.0
+    checked = 0
+    pairs = zip(
+        blender_runs.cases + blender_runs.far_cases,
+        blender_runs.answers + blender_runs.far_answers,
+        strict=True,
+    )
+    for case, answer in pairs:
+        c = _ours(case)
+        assert c.precision == "blender"  # the default
+        t = np.array(case.times)
+        err = _blender_error(c(t), np.array(answer["values"]))
+        bad = np.flatnonzero(~(err <= 1e-6))
+        assert bad.size == 0, (
+            f"{case.category} curve with {len(case.keys)} keys, {case.extrapolation}, "
+            f"{case.smoothing}: at t = {t[bad[0]]!r} error {err[bad[0]]:.3g}"
+        )
+        for ours_h, key in ((c.handle_left, "handle_left"), (c.handle_right, "handle_right")):
+            herr = _blender_error(np.asarray(ours_h), np.array(answer[key]))
+            assert np.all(herr <= 1e-6), f"{case.category}: {key} off by {herr.max():.3g}"
+        worst = max(worst, float(err.max()))
+        checked += t.size
+    assert checked > 40000
+    assert worst <= 1e-6
+
+
+def test_float64_differs_from_blender_precision(blender_runs: Runs) -> None:
+    """The two modes are different computations: float64 is off Blender's float32 numbers by
+    rounding-level amounts where "blender" reproduces them."""
+    case, answer = blender_runs.cases[40], blender_runs.answers[40]
+    t = np.array(case.times)
+    theirs = np.array(answer["values"])
+    exact, emulated = _ours(case, "float64")(t), _ours(case, "blender")(t)
+    assert np.any(exact != theirs)
+    assert np.abs(emulated - theirs).max() < np.abs(exact - theirs).max()
+
+
+@pytest.mark.parametrize("precision", PRECISIONS)
+def test_vector_curves_match_blender(blender_runs: Runs, precision: str) -> None:
     groups: dict[int, list[tuple[Case, dict[str, Any]]]] = {}
     for case, answer in zip(blender_runs.cases, blender_runs.answers, strict=True):
         if case.group is not None:
@@ -369,13 +442,13 @@ def test_vector_curves_match_blender(blender_runs: Runs) -> None:
                 )
             )
         assert comps[0].smoothing is not None
-        c = fcurve(keys, comps[0].extrapolation, smoothing=comps[0].smoothing)
+        c = fcurve(keys, comps[0].extrapolation, smoothing=comps[0].smoothing, precision=precision)
         t = np.array(comps[0].times)
         ours = c(t)
         assert ours.shape == (t.size, 3)
         assert c.handle_left.shape == (len(keys), 3, 2)
         for j, (case, answer) in enumerate(members):
-            scalar = _ours(case)  # the component on its own, as Blender sees it
+            scalar = _ours(case, precision)  # the component on its own, as Blender sees it
             np.testing.assert_array_equal(ours[:, j], scalar(t))
             np.testing.assert_allclose(c.handle_right[:, j], answer["handle_right"], atol=1e-5)
             err = np.abs(ours[:, j] - np.array(answer["values"]))
@@ -431,9 +504,11 @@ def smooth_key_sets(draw: st.DrawFn) -> list[Key]:
 def test_passes_through_keys(keys: list[Key], ext: tuple[str, str], smoothing: str) -> None:
     times = np.array([k.time for k in keys])
     values = np.array([k.value for k in keys], dtype=float)
-    c = fcurve(keys, ext, smoothing=smoothing)
+    c = fcurve(keys, ext, smoothing=smoothing)  # Blender's numbers: keys stored in float32
+    np.testing.assert_array_equal(c(times), values.astype(np.float32).astype(float))
+    c = fcurve(keys, ext, smoothing=smoothing, precision="float64")
     np.testing.assert_array_equal(c(times), values)  # Blender's snap makes this exact
-    exact = fcurve(keys, ext, smoothing=smoothing, key_snap=0.0)
+    exact = fcurve(keys, ext, smoothing=smoothing, key_snap=0.0, precision="float64")
     np.testing.assert_allclose(exact(times), values, rtol=0, atol=1e-9)
     assert c(times.reshape(-1, 1)).shape == (len(keys), 1)
 
@@ -463,7 +538,7 @@ def _kinks(c: FCurve) -> np.ndarray:
 def test_derivatives_by_finite_differences(
     keys: list[Key], ext: tuple[str, str], smoothing: str
 ) -> None:
-    c = fcurve(keys, ext, smoothing=smoothing, key_snap=0.0)
+    c = fcurve(keys, ext, smoothing=smoothing, key_snap=0.0, precision="float64")
     t0, t1 = c.domain
     span = max(t1 - t0, 1.0)
     t = np.linspace(t0 - 1.3 * span, t1 + 1.3 * span, 97)
@@ -578,10 +653,13 @@ def test_snap_and_exact_curve() -> None:
 def test_easing_segment_is_easing() -> None:
     keys = [Key(1.0, 2.0, "quad", "in_out"), Key(3.0, -4.0)]
     x = np.linspace(0, 1, 11)
-    c = fcurve(keys, key_snap=0.0)
+    c = fcurve(keys, key_snap=0.0, precision="float64")
     np.testing.assert_allclose(c(1.0 + 2.0 * x), 2.0 - 6.0 * easing.in_out_quad(x), atol=1e-12)
+    c = fcurve(keys, key_snap=0.0)  # Blender's single precision
+    np.testing.assert_allclose(c(1.0 + 2.0 * x), 2.0 - 6.0 * easing.in_out_quad(x), atol=4e-6)
     keys = [Key(0.0, 0.0, "back"), Key(1.0, 1.0)]  # auto easing of back is "out"
-    np.testing.assert_allclose(fcurve(keys, key_snap=0)(x), easing.out_back(x), atol=1e-12)
+    exact = fcurve(keys, key_snap=0, precision="float64")
+    np.testing.assert_allclose(exact(x), easing.out_back(x), atol=1e-12)
 
 
 def test_accessors_and_repr() -> None:
@@ -688,6 +766,10 @@ def test_bad_options() -> None:
         fcurve(keys, extrapolation="repeat")
     with pytest.raises(CurveError, match=r"key_snap: expected a number >= 0, found -1"):
         fcurve(keys, key_snap=-1.0)
+    with pytest.raises(
+        CurveError, match=r"precision: expected one of blender, float64; found 'float32'"
+    ):
+        fcurve(keys, precision="float32")
     with pytest.raises(
         CurveError, match=r"order: an FCurve has derivatives of order 0, 1 and 2; found 3"
     ):

@@ -291,7 +291,8 @@ def test_keyed_channels_are_the_curves_built_directly() -> None:
             ),
             Key(2, 2, "bezier", handle_right=(2.4, 4), handle_right_type="free"),
             Key(3, 0, "bezier"),
-        ]
+        ],
+        precision="float64",  # hermite-like segments in a scene are exact cubics
     )
     np.testing.assert_allclose(px(t), direct(t), atol=1e-12)
     blender = fcurve(

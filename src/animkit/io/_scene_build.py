@@ -834,7 +834,13 @@ class _Builder:
             out.append(entry)
         if self.count() > start:
             return None
-        return curves.fcurve(out, extrapolation=extrap, smoothing=spec.smoothing)
+        # segments converted from hermite-like kinds are exact cubics: evaluate them in
+        # double precision; pure Blender-style keys are evaluated as Blender does (float32)
+        converted = any(kind in _FAMILY for kind in kinds)
+        precision = "float64" if converted else "blender"
+        return curves.fcurve(
+            out, extrapolation=extrap, smoothing=spec.smoothing, precision=precision
+        )
 
     # ---------------------------------------------------------------- modifiers
     def modifiers(
