@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -11,8 +12,11 @@ from hypothesis import settings
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
 
-settings.register_profile("ci", max_examples=60, deadline=None)
-settings.load_profile("ci")
+# "ci" (the default) is derandomized, so a run is reproducible; "explore" searches anew
+# with more examples each run: HYPOTHESIS_PROFILE=explore bash scripts/test.sh
+settings.register_profile("ci", max_examples=60, deadline=None, derandomize=True)
+settings.register_profile("explore", max_examples=400, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 @pytest.fixture(scope="session")

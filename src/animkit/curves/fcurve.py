@@ -2036,9 +2036,9 @@ class FCurve(Curve):
             slope = (v[toward] - ve) / fac
             return ve - slope * dx
         fac = x[end] - handle[:, 0]
-        with np.errstate(all="ignore"):
-            slope = (ve - handle[:, 1]) / fac
-        return np.where(fac == _F0, ve, ve - slope * dx)
+        flat_handle = fac == _F0  # a handle on the key's own time: Blender holds the value
+        slope = (ve - handle[:, 1]) / np.where(flat_handle, np.float32(1.0), fac)
+        return np.where(flat_handle, ve, ve - np.where(flat_handle, _F0, slope) * dx)
 
     def _interpolate32(self, e: NDArray[np.float32]) -> NDArray[np.float32]:
         """``fcurve_eval_keyframes_interpolate`` at times strictly inside: (n, D)."""
