@@ -39,6 +39,29 @@ FloatArray: TypeAlias = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
+class TimeMap:
+    """Flat times mapped into the keyed range by the extrapolation modes.
+
+    Attributes (all (N,)):
+        u: the time inside [t0, t1] to evaluate, seconds.
+        below: the time is before the first key (else after the last, where outside).
+        hold: on a constant or linear side: evaluated at the end key.
+        linear: on a linear side.
+        linear_dt: seconds past the end key on a linear side, else 0.
+        cycles: the repetition index on a cycle_offset side, else 0.
+        backward: on a backward pass of a mirror side.
+    """
+
+    u: FloatArray
+    below: NDArray[np.bool_]
+    hold: NDArray[np.bool_]
+    linear: NDArray[np.bool_]
+    linear_dt: FloatArray
+    cycles: FloatArray
+    backward: NDArray[np.bool_]
+
+
+@dataclass(frozen=True)
 class Overshoot:
     """One place where a curve leaves the value range of the two keys bounding a segment.
 
@@ -171,64 +194,70 @@ class Curve(abc.ABC):
         return d[0], d[1]
 
     # ---------------------------------------------------------------- extrapolation
-    def _sample(self, t: FloatArray, order: int) -> FloatArray:
-        """Evaluate at flat times ``t`` (N,) with extrapolation; returns (N, D)."""
+    def _map_times(self, t: FloatArray) -> TimeMap | None:
+        """Where each flat time ``t`` (N,) falls in the keyed range under the extrapolation
+        modes (see :class:`TimeMap`); None when every time is already inside."""
         t0, t1 = self._times[0], self._times[-1]
-        before, after = self._extrapolation
         below = t < t0
         above = t > t1
         if not (below.any() or above.any()):
-            return self._eval(t, order)
+            return None
         period = t1 - t0
         u = t.copy()
-        offset_cycles = np.zeros(t.shape)
-        sign = np.ones(t.shape)
-        linear_dt = np.zeros(t.shape)
-        for mask, mode, end in ((below, before, t0), (above, after, t1)):
+        hold = np.zeros(t.shape, dtype=bool)
+        linear = np.zeros(t.shape, dtype=bool)
+        cycles = np.zeros(t.shape)
+        backward = np.zeros(t.shape, dtype=bool)
+        for mask, mode, end in (
+            (below, self._extrapolation[0], t0),
+            (above, self._extrapolation[1], t1),
+        ):
             if not mask.any():
                 continue
             if mode in ("constant", "linear") or period <= 0.0:
                 u[mask] = end
+                hold |= mask
                 if mode == "linear":
-                    linear_dt[mask] = t[mask] - end
+                    linear |= mask
                 continue
             rel = t[mask] - t0
             if mode == "mirror":
                 r = np.mod(rel, 2.0 * period)
                 back = r > period
                 u[mask] = np.where(back, t1 - (r - period), t0 + r)
-                sign[mask] = np.where(back, -1.0, 1.0)
+                backward[mask] = back
             else:
                 n = np.floor(rel / period)
                 u[mask] = t0 + (rel - n * period)
                 if mode == "cycle_offset":
-                    offset_cycles[mask] = n
+                    cycles[mask] = n
         np.clip(u, t0, t1, out=u)
-        out = self._eval(u, order)
-        outside = below | above
+        linear_dt = np.where(linear, t - np.where(below, t0, t1), 0.0)
+        return TimeMap(u, below, hold, linear, linear_dt, cycles, backward)
+
+    def _sample(self, t: FloatArray, order: int) -> FloatArray:
+        """Evaluate at flat times ``t`` (N,) with extrapolation; returns (N, D)."""
+        m = self._map_times(t)
+        if m is None:
+            return self._eval(t, order)
+        out = self._eval(m.u, order)
+        if m.linear.any():
+            s0, s1 = self._end_slopes()
+            slope = np.where(m.below[:, None], s0[None, :], s1[None, :])
         if order == 0:
-            if linear_dt.any():
-                s0, s1 = self._end_slopes()
-                slope = np.where(below[:, None], s0[None, :], s1[None, :])
-                out += slope * linear_dt[:, None]
-            if offset_cycles.any():
+            if m.linear.any():
+                out += slope * m.linear_dt[:, None]
+            if m.cycles.any():
                 step = self._keys[-1] - self._keys[0]
-                out += offset_cycles[:, None] * step[None, :]
+                out += m.cycles[:, None] * step[None, :]
             return out
-        # derivatives outside the key range
-        for mask, mode in ((below, before), (above, after)):
-            if not mask.any():
-                continue
-            if mode == "linear":
-                if order == 1:
-                    s0, s1 = self._end_slopes()
-                    out[mask] = s0 if mask is below else s1
-                else:
-                    out[mask] = 0.0
-            elif mode == "constant" or period <= 0.0:
-                out[mask] = 0.0
+        # derivatives outside the key range: zero where held, the end slope where linear,
+        # odd orders reversed on a backward mirror pass
+        out[m.hold] = 0.0
+        if order == 1 and m.linear.any():
+            out[m.linear] = slope[m.linear]
         if order % 2 == 1:
-            out[outside] *= sign[outside, None]
+            out[m.backward] *= -1.0
         return out
 
     # ------------------------------------------------------------------- overshoot

@@ -313,63 +313,31 @@ class QuaternionCurve(Curve):
     # -------------------------------------------------------------- extrapolation
     def _sample(self, t: FloatArray, order: int) -> FloatArray:
         """Evaluate at flat times ``t`` (N,) with extrapolation: (N, 4) or (N, 3)."""
-        t0, t1 = self._times[0], self._times[-1]
-        below = t < t0
-        above = t > t1
-        if not (below.any() or above.any()):
+        m = self._map_times(t)
+        if m is None:
             return self._eval(t, order)
-        n = t.shape[0]
-        period = t1 - t0
-        u = t.copy()
-        hold = np.zeros(n, dtype=bool)  # constant and linear: evaluated at the end key
-        linear = np.zeros(n)  # seconds past the end, for linear extrapolation
-        cycles = np.zeros(n)  # repetition index, for cycle_offset
-        backward = np.zeros(n, dtype=bool)  # mirror: on a backward pass
-        for mask, mode, end in (
-            (below, self._extrapolation[0], t0),
-            (above, self._extrapolation[1], t1),
-        ):
-            if not mask.any():
-                continue
-            if mode in ("constant", "linear") or period <= 0.0:
-                u[mask] = end
-                hold |= mask
-                if mode == "linear" and period > 0.0:
-                    linear[mask] = t[mask] - end
-                continue
-            rel = t[mask] - t0
-            if mode == "mirror":
-                r = np.mod(rel, 2.0 * period)
-                back = r > period
-                u[mask] = np.where(back, t1 - (r - period), t0 + r)
-                backward[mask] = back
-            else:
-                m = np.floor(rel / period)
-                u[mask] = t0 + (rel - m * period)
-                if mode == "cycle_offset":
-                    cycles[mask] = m
-        np.clip(u, t0, t1, out=u)
-        out = self._eval(u, order)
-        lin = linear != 0.0
-        cyc = cycles != 0.0
+        out = self._eval(m.u, order)
+        lin = m.linear
+        cyc = m.cycles != 0.0
         s0, s1 = self._end_slopes()
         if order == 0:
             if lin.any():
-                omega = np.where(below[lin, None], s0[None, :], s1[None, :])
-                out[lin] = _mul(_exp(0.5 * omega * linear[lin, None]), out[lin])
+                omega = np.where(m.below[lin, None], s0[None, :], s1[None, :])
+                out[lin] = _mul(_exp(0.5 * omega * m.linear_dt[lin, None]), out[lin])
             if cyc.any():
-                out[cyc] = _mul(_exp(cycles[cyc, None] * self._turn_log[None, :]), out[cyc])
+                turn = _exp(m.cycles[cyc, None] * self._turn_log[None, :])
+                out[cyc] = _mul(turn, out[cyc])
             return out
         # Derivatives: zero where held, the end velocity where linear, rotated by D**n
         # where cycled with offset, reversed (velocity only) on a backward mirror pass.
-        out[hold] = 0.0
+        out[m.hold] = 0.0
         if order == 1 and lin.any():
-            out[lin] = np.where(below[lin, None], s0[None, :], s1[None, :])
+            out[lin] = np.where(m.below[lin, None], s0[None, :], s1[None, :])
         if cyc.any():
-            turn = _exp(cycles[cyc, None] * self._turn_log[None, :])
+            turn = _exp(m.cycles[cyc, None] * self._turn_log[None, :])
             out[cyc] = _rotate(turn, out[cyc])
         if order == 1:
-            out[backward] *= -1.0
+            out[m.backward] *= -1.0
         return out
 
     # ------------------------------------------------------------------- overshoot
