@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -174,9 +174,7 @@ def save_curve_plot(
                 color=TEXT,
                 fontsize=7,
             )
-        legend = ax.legend(loc="upper left", fontsize=7, facecolor="#2a2a2a", edgecolor=GRID)
-        for text in legend.get_texts():
-            text.set_color(TEXT)
+        _legend(ax, "upper left")
     if title:
         fig.suptitle(title, color=TEXT, fontsize=12)
     fig.tight_layout()
@@ -268,9 +266,7 @@ def save_scene_plot(scene: object, path: str | os.PathLike[str], *, dpi: int = 1
         for item in panel.curves:
             draw_curve(ax, item, (lo, hi))
         ax.set_xlim(lo, hi)
-        legend = ax.legend(loc="upper left", fontsize=7, facecolor="#2a2a2a", edgecolor=GRID)
-        for text in legend.get_texts():
-            text.set_color(TEXT)
+        _legend(ax, "upper left")
     for ax, (name, conv) in zip(axes[len(panels) + len(procedural) :], convergence, strict=False):
         _draw_convergence(ax, conv, f"IK convergence: skeleton {name}, first frame")
     if curves:
@@ -281,6 +277,12 @@ def save_scene_plot(scene: object, path: str | os.PathLike[str], *, dpi: int = 1
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=dpi, facecolor=BACKGROUND)
+
+
+def _legend(ax: Axes, loc: Literal["upper left", "upper right"]) -> None:
+    legend = ax.legend(loc=loc, fontsize=7, facecolor="#2a2a2a", edgecolor=GRID)
+    for text in legend.get_texts():
+        text.set_color(TEXT)
 
 
 def _style(ax: Axes, title: str, xlabel: str, ylabel: str) -> None:
@@ -375,6 +377,4 @@ def _draw_convergence(ax: Axes, convergence: dict[str, NDArray[np.float64]], tit
             color=_PALETTE[i % len(_PALETTE)],
             label=label,
         )
-    legend = ax.legend(loc="upper right", fontsize=7, facecolor="#2a2a2a", edgecolor=GRID)
-    for text in legend.get_texts():
-        text.set_color(TEXT)
+    _legend(ax, "upper right")

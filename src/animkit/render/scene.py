@@ -33,7 +33,7 @@ FloatArray = NDArray[np.float64]
 def _frame_selection(n: int, frames: slice | None) -> NDArray[np.intp]:
     idx = np.arange(n)[frames if frames is not None else slice(None)]
     if idx.size == 0:
-        raise InputError(f"--frames: selects no frame of the {n} rendered frames")
+        raise InputError(f"frames: {frames} selects none of the {n} rendered frames")
     return idx
 
 
