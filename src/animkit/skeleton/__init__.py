@@ -36,8 +36,10 @@ from animkit.skeleton.joints import (
 )
 from animkit.skeleton.motion import Motion
 from animkit.skeleton.skeleton import Skeleton
+from animkit.skeleton.tables import KinematicTables
 
 __all__ = [
+    "KinematicTables",
     "Ball",
     "BallExp",
     "Channels",

@@ -22,15 +22,9 @@ import math
 import numba
 import numpy as np
 
-ROT = 0  # rotation about an arbitrary unit axis
-TRANS = 1  # translation along an arbitrary unit axis
-EXP = 2  # rotation by a rotation vector of three parameters
-ROTX = 3
-ROTY = 4
-ROTZ = 5
-TX = 6
-TY = 7
-TZ = 8
+from animkit.skeleton.tables import EXP, ROT, ROTX, ROTY, ROTZ, TRANS, TX, TY, TZ
+
+__all__ = ["EXP", "ROT", "ROTX", "ROTY", "ROTZ", "TRANS", "TX", "TY", "TZ"]
 
 BLOCK = 32  # poses per block
 

@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from animkit.errors import InputError, UnknownNameError
 from animkit.skeleton import _kernels as K
 from animkit.skeleton.joints import JointType, Mimic
+from animkit.skeleton.tables import KinematicTables
 
 __all__ = ["Skeleton"]
 
@@ -130,6 +131,7 @@ class Skeleton:
     offsets: FloatArray
     joints: tuple[JointType, ...]
     param_joint: IntArray
+    tables: KinematicTables
 
     def __init__(
         self,
@@ -270,6 +272,13 @@ class Skeleton:
                 _readonly(np.array(params, dtype=np.int64)),
                 _readonly(np.array(scales, dtype=np.float64)),
                 _readonly(np.array(biases, dtype=np.float64)),
+            ),
+        )
+        init(
+            self,
+            "tables",
+            KinematicTables(
+                self.parents, self.offsets, *self._tables, self._starts  # type: ignore[attr-defined]
             ),
         )
         init(self, "_chains", {})
