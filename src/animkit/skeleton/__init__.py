@@ -39,13 +39,13 @@ from animkit.skeleton.skeleton import Skeleton
 from animkit.skeleton.tables import KinematicTables
 
 __all__ = [
-    "KinematicTables",
     "Ball",
     "BallExp",
     "Channels",
     "Fixed",
     "Free",
     "JointType",
+    "KinematicTables",
     "Mimic",
     "Motion",
     "Primitive",

@@ -278,7 +278,10 @@ class Skeleton:
             self,
             "tables",
             KinematicTables(
-                self.parents, self.offsets, *self._tables, self._starts  # type: ignore[attr-defined]
+                self.parents,
+                self.offsets,
+                *self._tables,
+                self._starts,  # type: ignore[attr-defined]
             ),
         )
         init(self, "_chains", {})
