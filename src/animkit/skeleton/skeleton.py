@@ -277,10 +277,10 @@ class Skeleton:
         init(
             self,
             "tables",
-            KinematicTables(
+            KinematicTables(  # type: ignore[call-arg]
                 self.parents,
                 self.offsets,
-                *self._tables,
+                *self._tables,  # type: ignore[attr-defined]
                 self._starts,  # type: ignore[attr-defined]
             ),
         )
