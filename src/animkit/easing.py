@@ -206,7 +206,7 @@ def _out(kind: str, x: FloatArray, order: int, overshoot: Overshoot) -> FloatArr
     return -((-1.0) ** order) * f(1.0 - x, order, overshoot)
 
 
-def _shape(kind: str, mode: str, x: FloatArray, order: int, overshoot: Overshoot) -> FloatArray:
+def unit_shape(kind: str, mode: str, x: FloatArray, order: int, overshoot: Overshoot) -> FloatArray:
     """Normalized easing (not elastic) or its x-derivative; ``x`` already in [0, 1]."""
     if mode == "in":
         return _IN[kind](x, order, overshoot)
@@ -225,7 +225,7 @@ def _shape(kind: str, mode: str, x: FloatArray, order: int, overshoot: Overshoot
 
 
 # ------------------------------------------------------------------------------- elastic
-def _elastic(
+def elastic_offset(
     x: FloatArray,
     mode: str,
     order: int,
@@ -358,9 +358,9 @@ def ease(x: ArrayLike, kind: str, mode: str = "in_out", **params: float | None) 
     overshoot, amplitude, period = _params(kind, mode, params)
     xx = np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0)
     if kind == "elastic":
-        y = _elastic(xx, mode, 0, 1.0, 1.0, amplitude, period)
+        y = elastic_offset(xx, mode, 0, 1.0, 1.0, amplitude, period)
     else:
-        y = _shape(kind, mode, xx, 0, overshoot)
+        y = unit_shape(kind, mode, xx, 0, overshoot)
     return np.where(xx <= 0.0, 0.0, np.where(xx >= 1.0, 1.0, y))
 
 
@@ -381,9 +381,9 @@ def derivative(
     raw = np.asarray(x, dtype=np.float64)
     xx = np.clip(raw, 0.0, 1.0)
     if kind == "elastic":
-        y = _elastic(xx, mode, order, 1.0, 1.0, amplitude, period)
+        y = elastic_offset(xx, mode, order, 1.0, 1.0, amplitude, period)
     else:
-        y = _shape(kind, mode, xx, order, overshoot)
+        y = unit_shape(kind, mode, xx, order, overshoot)
     return np.where((raw < 0.0) | (raw > 1.0), 0.0, y)
 
 

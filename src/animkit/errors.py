@@ -27,7 +27,63 @@ class InputError(AnimkitError, ValueError):
 
 
 class CurveError(InputError):
-    """Keys, times, tangents or options of a curve that cannot make a curve."""
+    """Keys, times, tangents or options of a curve that cannot make a curve.
+
+    Besides the message, the error says where as fields, so that a caller that built the
+    curve from a file can name the place in its own terms (``objects[2].keys[3].time``):
+
+    Attributes:
+        field: the argument or key field at fault, dotted for a key's field: ``"times"``,
+            ``"values"``, ``"tangents"``, ``"keys.time"``, ``"keys.value"``,
+            ``"extrapolation"`` ...; None when the message names no field.
+        index: the key index (the first of the keys at fault), or None.
+        component: the component of a vector value, or None.
+        expected: what was expected, in words (the message's wording), or None.
+        found: the offending value (a number, a name, a shape), or None.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        field: str | None = None,
+        index: int | None = None,
+        component: int | None = None,
+        expected: str | None = None,
+        found: object = None,
+    ) -> None:
+        super().__init__(message)
+        self.field = field
+        self.index = index
+        self.component = component
+        self.expected = expected
+        self.found = found
+
+    @property
+    def path(self) -> str | None:
+        """The place as the message writes it: ``keys[3].value[1]``, ``times[2]``; None
+        without a field."""
+        if self.field is None:
+            return None
+        head, _, rest = self.field.partition(".")
+        out = head if self.index is None else f"{head}[{self.index}]"
+        if rest:
+            out += f".{rest}"
+        return out if self.component is None else f"{out}[{self.component}]"
+
+    def __reduce__(self) -> tuple[object, ...]:
+        fields = {
+            "field": self.field,
+            "index": self.index,
+            "component": self.component,
+            "expected": self.expected,
+            "found": self.found,
+        }
+        return (_rebuild_curve_error, (str(self), fields))
+
+
+def _rebuild_curve_error(message: str, fields: dict[str, object]) -> CurveError:
+    return CurveError(message, **fields)  # type: ignore[arg-type]
 
 
 class FileFormatError(InputError):

@@ -11,7 +11,7 @@ __all__ = ["pchip_slopes", "solve_cyclic", "solve_tridiagonal", "spline_slopes"]
 FloatArray = NDArray[np.float64]
 
 
-@numba.njit(cache=True, nogil=True, boundscheck=False)
+@numba.njit(cache=True, nogil=True, boundscheck=False, error_model="numpy")
 def _thomas(lower: FloatArray, diag: FloatArray, upper: FloatArray, rhs: FloatArray) -> FloatArray:
     n = diag.shape[0]
     d = rhs.shape[1]
@@ -45,32 +45,64 @@ def solve_tridiagonal(
 
 
 def solve_cyclic(
-    lower: FloatArray, diag: FloatArray, upper: FloatArray, rhs: FloatArray
-) -> FloatArray:
-    """Solve the cyclic tridiagonal system (``lower[0]`` couples row 0 to x[n-1],
-    ``upper[-1]`` couples row n-1 to x[0]) by Sherman-Morrison; returns (n, D)."""
+    lower: NDArray[np.floating],
+    diag: NDArray[np.floating],
+    upper: NDArray[np.floating],
+    rhs: NDArray[np.floating],
+) -> NDArray[np.floating]:
+    """Solve the cyclic tridiagonal system for ``rhs`` (n, D); returns (n, D).
+
+    Row i reads ``lower[i] x[i-1] + diag[i] x[i] + upper[i] x[i+1] = rhs[i]`` with the
+    indices taken modulo n: ``lower[0]`` couples row 0 to x[n-1] and ``upper[-1]`` row
+    n-1 to x[0]. Sherman-Morrison with the corners as the rank-one update
+    ``u v^T``, u = (lower[0], 0, ..., upper[-1]) and v = (1, 0, ..., 1).
+
+    The arithmetic follows the dtype of the inputs, float64 or float32: both
+    eliminations run in double precision and are rounded to the dtype, the correction
+    is computed in the dtype. For float32 inputs this is Blender's
+    ``BLI_tridiagonal_solve_cyclic`` (blenlib ``math_solvers.cc``) operation by operation,
+    which the F-curve handles of ``precision="blender"`` rely on. A singular system
+    gives non-finite entries (never an exception): the caller checks.
+    """
+    dtype = np.result_type(lower, diag, upper, rhs)
     n = diag.shape[0]
-    if n <= 3:
-        a = np.zeros((n, n))
-        for i in range(n):
-            a[i, i] += diag[i]
-            a[i, (i - 1) % n] += lower[i]
-            a[i, (i + 1) % n] += upper[i]
-        solved: FloatArray = np.linalg.solve(a, rhs).astype(np.float64, copy=False)
-        return solved
-    alpha = upper[-1]  # row n-1, column 0
-    beta = lower[0]  # row 0, column n-1
-    gamma = -diag[0]
-    d = diag.copy()
-    d[0] -= gamma
-    d[-1] -= alpha * beta / gamma
-    x = _thomas(lower, d, upper, np.ascontiguousarray(rhs))
-    u = np.zeros((n, 1))
-    u[0, 0] = gamma
-    u[-1, 0] = alpha
-    z = _thomas(lower, d, upper, u)
-    factor = (x[0] + beta * x[-1] / gamma) / (1.0 + z[0, 0] + beta * z[-1, 0] / gamma)
-    return x - z * factor[None, :]
+    with np.errstate(all="ignore"):
+        if n == 1:
+            one: NDArray[np.floating] = (rhs / (lower + diag + upper)[:, None]).astype(dtype)
+            return one
+        if n == 2:  # both neighbours are the other unknown
+            lo = np.array([0.0, lower[1] + upper[1]], dtype=dtype)
+            up = np.array([lower[0] + upper[0], 0.0], dtype=dtype)
+            return _thomas_as(lo, diag, up, rhs, dtype)
+        a0, cn = lower[0], upper[-1]
+        if a0 == 0.0 and cn == 0.0:
+            return _thomas_as(lower, diag, upper, rhs, dtype)
+        d = np.array(diag, dtype=dtype)
+        d[0] = d[0] - a0
+        d[-1] = d[-1] - cn
+        u = np.zeros((n, 1), dtype=dtype)
+        u[0, 0], u[-1, 0] = a0, cn
+        z = _thomas_as(lower, d, upper, u, dtype)
+        x = _thomas_as(lower, d, upper, rhs, dtype)
+        coeff = (x[0] + x[-1]) / (1 + z[0, 0] + z[-1, 0])
+        out: NDArray[np.floating] = x - coeff[None, :] * z
+    return out
+
+
+def _thomas_as(
+    lower: NDArray[np.floating],
+    diag: NDArray[np.floating],
+    upper: NDArray[np.floating],
+    rhs: NDArray[np.floating],
+    dtype: np.dtype[np.floating],
+) -> NDArray[np.floating]:
+    """The double-precision elimination of inputs of any float dtype, rounded to ``dtype``."""
+
+    def f64(a: NDArray[np.floating]) -> FloatArray:
+        return np.ascontiguousarray(a, dtype=np.float64)
+
+    x: NDArray[np.floating] = _thomas(f64(lower), f64(diag), f64(upper), f64(rhs)).astype(dtype)
+    return x
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False)
