@@ -59,18 +59,6 @@ class CurveError(InputError):
         self.expected = expected
         self.found = found
 
-    @property
-    def path(self) -> str | None:
-        """The place as the message writes it: ``keys[3].value[1]``, ``times[2]``; None
-        without a field."""
-        if self.field is None:
-            return None
-        head, _, rest = self.field.partition(".")
-        out = head if self.index is None else f"{head}[{self.index}]"
-        if rest:
-            out += f".{rest}"
-        return out if self.component is None else f"{out}[{self.component}]"
-
     def __reduce__(self) -> tuple[object, ...]:
         fields = {
             "field": self.field,

@@ -158,7 +158,9 @@ def _parse_order(order: object) -> str:
 
 
 # ---------------------------------------------------------------- quaternion algebra
-def _mul(a: FloatArray, b: FloatArray) -> FloatArray:
+# The unchecked kernels (q...): (..., 4) float arrays in, no validation, broadcasting.
+# Internal to animkit (the curves evaluate with them); users call the checked quat_* API.
+def qmul(a: FloatArray, b: FloatArray) -> FloatArray:
     """Hamilton product of (..., 4) arrays, broadcasting, no checks."""
     aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
     bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
@@ -173,20 +175,21 @@ def _mul(a: FloatArray, b: FloatArray) -> FloatArray:
     )
 
 
-def _conj(q: FloatArray) -> FloatArray:
+def qconj(q: FloatArray) -> FloatArray:
+    """Conjugate (w, -x, -y, -z) of (..., 4) arrays, no checks."""
     out = -q
     out[..., 0] = q[..., 0]
     return out
 
 
-def _canonical(q: FloatArray) -> FloatArray:
+def qcanonical(q: FloatArray) -> FloatArray:
     """Flip to w > 0; when w == 0, make the first non-zero of (x, y, z) positive."""
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     neg = (w < 0) | ((w == 0) & ((x < 0) | ((x == 0) & ((y < 0) | ((y == 0) & (z < 0))))))
     return np.where(neg[..., None], -q, q)
 
 
-def _rotate(q: FloatArray, v: FloatArray) -> FloatArray:
+def qrotate(q: FloatArray, v: FloatArray) -> FloatArray:
     """Rotate vectors (..., 3) by unit quaternions (..., 4), broadcasting, no checks.
 
     ``v + w t + u x t`` with ``t = 2 u x v`` (u the vector part of q).
@@ -203,13 +206,13 @@ def _rotate(q: FloatArray, v: FloatArray) -> FloatArray:
     return out
 
 
-def _exp(v: FloatArray) -> FloatArray:
+def qexp(v: FloatArray) -> FloatArray:
     """Quaternion exponential of the pure quaternion (0, v): (cos|v|, sin|v| v/|v|)."""
     theta = np.sqrt(np.einsum("...i,...i->...", v, v))
     return np.concatenate((np.cos(theta)[..., None], v * np.sinc(theta / np.pi)[..., None]), -1)
 
 
-def _log(q: FloatArray) -> FloatArray:
+def qlog(q: FloatArray) -> FloatArray:
     """Quaternion logarithm of unit quaternions: phi * axis with phi = atan2(|u|, w) in [0, pi].
 
     Half the rotation vector when ``w >= 0``. At ``q = -1`` the axis is undefined and the
@@ -228,12 +231,12 @@ def quat_multiply(q1: ArrayLike, q2: ArrayLike) -> FloatArray:
     As rotations, ``q2`` is applied first, then ``q1``. Not normalized: the product of
     unit quaternions is a unit quaternion up to rounding.
     """
-    return _mul(_quat(q1, "q1"), _quat(q2, "q2"))
+    return qmul(_quat(q1, "q1"), _quat(q2, "q2"))
 
 
 def quat_conjugate(q: ArrayLike) -> FloatArray:
     """Conjugate ``(w, -x, -y, -z)`` of (..., 4) quaternions; the inverse of a unit one."""
-    return _conj(_quat(q))
+    return qconj(_quat(q))
 
 
 def quat_inverse(q: ArrayLike) -> FloatArray:
@@ -241,7 +244,7 @@ def quat_inverse(q: ArrayLike) -> FloatArray:
     a = _quat(q)
     unit = _unit(a)  # refuses zero and non-finite input
     norm = np.sqrt(np.einsum("...i,...i->...", a, a))
-    return _conj(unit) / norm[..., None]
+    return qconj(unit) / norm[..., None]
 
 
 def quat_normalize(q: ArrayLike) -> FloatArray:
@@ -255,7 +258,7 @@ def quat_canonical(q: ArrayLike) -> FloatArray:
     When ``w == 0`` (a half turn) the first non-zero of ``x, y, z`` is made positive, so
     that ``q`` and ``-q`` always give the same result (SciPy's ``canonical=True`` rule).
     """
-    return _canonical(_unit(q))
+    return qcanonical(_unit(q))
 
 
 # --------------------------------------------------------------------------- matrices
@@ -313,7 +316,7 @@ def quat_from_matrix(matrix: ArrayLike) -> FloatArray:
         u, _, vt = np.linalg.svd(r[off])
         r = r.copy()
         r[off] = u @ vt
-    return _canonical(_quat_from_orthonormal(r))
+    return qcanonical(_quat_from_orthonormal(r))
 
 
 def _quat_from_orthonormal(r: FloatArray) -> FloatArray:
@@ -377,7 +380,7 @@ def axis_angle_from_quat(q: ArrayLike) -> tuple[FloatArray, FloatArray]:
 
     The identity has no axis: it gets ``(1, 0, 0)`` and angle 0.
     """
-    qc = _canonical(_unit(q))
+    qc = qcanonical(_unit(q))
     u = qc[..., 1:]
     s = np.sqrt(np.einsum("...i,...i->...", u, u))
     angle = 2.0 * np.arctan2(s, qc[..., 0])
@@ -393,7 +396,7 @@ def quat_from_rotvec(rotvec: ArrayLike) -> FloatArray:
     angle, including beyond pi.
     """
     v = _vector(rotvec, "rotvec", "(a rotation vector angle * axis)")
-    return _exp(0.5 * v)
+    return qexp(0.5 * v)
 
 
 def rotvec_from_quat(q: ArrayLike) -> FloatArray:
@@ -402,12 +405,12 @@ def rotvec_from_quat(q: ArrayLike) -> FloatArray:
     ``q`` and ``-q`` give the same vector. The angle is ``2 atan2(|(x, y, z)|, |w|)``,
     accurate near zero and near a half turn (no ``arccos`` of a number close to 1).
     """
-    return 2.0 * _log(_canonical(_unit(q)))
+    return 2.0 * qlog(qcanonical(_unit(q)))
 
 
 def quat_rotate(q: ArrayLike, v: ArrayLike) -> FloatArray:
     """Rotate vectors ``v`` (..., 3) by quaternions ``q`` (..., 4): ``q v q*``; broadcasts."""
-    return _rotate(_unit(q), _vector(v, "v"))
+    return qrotate(_unit(q), _vector(v, "v"))
 
 
 def angular_distance(q1: ArrayLike, q2: ArrayLike) -> FloatArray:
@@ -416,7 +419,7 @@ def angular_distance(q1: ArrayLike, q2: ArrayLike) -> FloatArray:
     The geodesic distance on SO(3); ``q`` and ``-q`` are at distance 0. Computed as
     ``2 atan2(|vec(r)|, |w(r)|)`` with ``r = q1* q2``, exact for tiny angles.
     """
-    r = _mul(_conj(_unit(q1, "q1")), _unit(q2, "q2"))
+    r = qmul(qconj(_unit(q1, "q1")), _unit(q2, "q2"))
     s = np.sqrt(np.einsum("...i,...i->...", r[..., 1:], r[..., 1:]))
     return 2.0 * np.arctan2(s, np.abs(r[..., 0]))
 
@@ -434,7 +437,7 @@ def random_quat(rng: np.random.Generator, shape: int | tuple[int, ...] = ()) -> 
         )
     dims = (shape,) if isinstance(shape, int | np.integer) else tuple(shape)
     g = rng.standard_normal((*dims, 4))
-    return _canonical(_unit(g, "random draw"))
+    return qcanonical(_unit(g, "random draw"))
 
 
 # ------------------------------------------------------------------------------ Euler
@@ -459,8 +462,8 @@ def quat_from_euler(angles: ArrayLike, order: str, *, extrinsic: bool = False) -
     q1 = _elementary(axes[1], a[..., 1])
     q2 = _elementary(axes[2], a[..., 2])
     if extrinsic:
-        return _mul(q2, _mul(q1, q0))
-    return _mul(q0, _mul(q1, q2))
+        return qmul(q2, qmul(q1, q0))
+    return qmul(q0, qmul(q1, q2))
 
 
 def euler_from_quat(q: ArrayLike, order: str, *, extrinsic: bool = False) -> FloatArray:
@@ -542,10 +545,10 @@ def slerp(q0: ArrayLike, q1: ArrayLike, s: ArrayLike, *, shortest: bool = True) 
     a = _unit(q0, "q0")
     b = _unit(q1, "q1")
     u = _as_float(s, "s")
-    r = _mul(_conj(a), b)
+    r = qmul(qconj(a), b)
     if shortest:
         r = np.where((r[..., :1] < 0), -r, r)
-    return _mul(a, _exp(u[..., None] * _log(r)))
+    return qmul(a, qexp(u[..., None] * qlog(r)))
 
 
 def squad(q0: ArrayLike, a: ArrayLike, b: ArrayLike, q1: ArrayLike, s: ArrayLike) -> FloatArray:
@@ -625,12 +628,12 @@ def squad_controls(
     before = q.copy()
     if k < 3:
         return after, before
-    logs = _log(_mul(_conj(q[..., :-1, :]), q[..., 1:, :]))  # (..., K-1, 3)
+    logs = qlog(qmul(qconj(q[..., :-1, :]), q[..., 1:, :]))  # (..., K-1, 3)
     dt = np.diff(t)  # (K-1,)
     tangent = (logs[..., :-1, :] + logs[..., 1:, :]) / (dt[:-1] + dt[1:])[:, None]
     inner = q[..., 1:-1, :]
-    after[..., 1:-1, :] = _mul(inner, _exp(0.5 * (tangent * dt[1:, None] - logs[..., 1:, :])))
-    before[..., 1:-1, :] = _mul(inner, _exp(0.5 * (logs[..., :-1, :] - tangent * dt[:-1, None])))
+    after[..., 1:-1, :] = qmul(inner, qexp(0.5 * (tangent * dt[1:, None] - logs[..., 1:, :])))
+    before[..., 1:-1, :] = qmul(inner, qexp(0.5 * (logs[..., :-1, :] - tangent * dt[:-1, None])))
     return after, before
 
 

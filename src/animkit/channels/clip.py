@@ -260,7 +260,8 @@ class Animation(Protocol):
     def sample(self, t: ArrayLike) -> Poses: ...
 
 
-def _sample_frames(anim: Animation, first: int, last: int, fps: float) -> Poses:
+def sample_frames(anim: Animation, first: int, last: int, fps: float) -> Poses:
+    """``anim`` sampled at frames ``first`` to ``last`` inclusive, ``fps`` frames a second."""
     return anim.sample(frame_times(first, last, fps))
 
 
@@ -339,4 +340,4 @@ class Clip:
 
     def sample_frames(self, first: int, last: int, fps: float) -> Poses:
         """Frames ``first .. last`` (inclusive, frame f at f / fps seconds) -> :class:`Poses`."""
-        return _sample_frames(self, first, last, fps)
+        return sample_frames(self, first, last, fps)

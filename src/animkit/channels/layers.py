@@ -29,7 +29,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from animkit.channels.clip import Animation, Poses, Target, _sample_frames
+from animkit.channels.clip import Animation, Poses, Target, sample_frames
 from animkit.channels.protocol import (
     Channel,
     ChannelError,
@@ -169,4 +169,4 @@ class LayerStack:
 
     def sample_frames(self, first: int, last: int, fps: float) -> Poses:
         """Frames ``first .. last`` (inclusive, frame f at f / fps seconds) -> :class:`Poses`."""
-        return _sample_frames(self, first, last, fps)
+        return sample_frames(self, first, last, fps)

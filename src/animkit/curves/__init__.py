@@ -15,6 +15,7 @@ from animkit.curves.lagrange import Lagrange, lagrange
 from animkit.curves.piecewise import (
     SPLINE_BCS,
     PiecewiseCubic,
+    StepCurve,
     cardinal,
     catmull_rom,
     cubic_spline,
@@ -36,6 +37,7 @@ __all__ = [
     "Overshoot",
     "PiecewiseCubic",
     "QuaternionCurve",
+    "StepCurve",
     "cardinal",
     "catmull_rom",
     "cubic_spline",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 
 import numba
@@ -10,7 +11,41 @@ from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import CurveError
 
-__all__ = ["check_choice", "check_tangents", "check_times", "check_values"]
+__all__ = ["check_choice", "check_tangents", "check_times", "check_values", "curve_error"]
+
+
+_PLACE = re.compile(r"^(\w+)(?:\[(\d+)\])?((?:\.\w+)*)(?:\[(\d+)\])?(?:\[\d+\])*$")
+
+
+def _field_of(where: str) -> tuple[str, int | None, int | None]:
+    """``keys[2].value[1]`` -> ("keys.value", 2, 1); ``times[3]`` -> ("times", 3, None);
+    ``values[1][2]`` -> ("values", 1, 2): the component is the first subscript after the
+    field (``handle_left[0][1]``: component 0); a place of another form is its own field."""
+    m = _PLACE.match(where)
+    if m is None:
+        return where, None, None
+    head, index, rest, component = m.groups()
+    return (
+        head + rest,
+        None if index is None else int(index),
+        None if component is None else int(component),
+    )
+
+
+def curve_error(
+    where: str, message: str, expected: str | None, found: object, sep: str = ": "
+) -> CurveError:
+    """The :class:`CurveError` "``where``: ``message``" with its structured fields, read
+    from ``where``, a place such as ``times[3]``, ``values[1][2]`` or ``keys[2].time``."""
+    field, index, component = _field_of(where)
+    return CurveError(
+        f"{where}{sep}{message}",
+        field=field,
+        index=index,
+        component=component,
+        expected=expected,
+        found=found,
+    )
 
 
 @numba.njit(cache=True, nogil=True)
@@ -38,7 +73,8 @@ def _first_non_finite(v: NDArray[np.float64]) -> int:
 def check_choice(name: str, value: object, allowed: Sequence[str]) -> str:
     """Return ``value`` if it is one of ``allowed``, else raise a :class:`CurveError`."""
     if not isinstance(value, str) or value not in allowed:
-        raise CurveError(f"{name}: expected one of {', '.join(allowed)}; found {value!r}")
+        want = ", ".join(allowed)
+        raise curve_error(name, f"expected one of {want}; found {value!r}", want, value)
     return value
 
 
@@ -50,22 +86,30 @@ def check_times(times: ArrayLike, minimum: int = 1, kind: str = "curve") -> NDAr
     try:
         t = np.array(times, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise CurveError(f"times: expected numbers, could not convert: {exc}") from None
+        raise curve_error(
+            "times", f"expected numbers, could not convert: {exc}", "numbers", times
+        ) from None
     if t.ndim != 1:
-        raise CurveError(f"times: expected shape (K,), found shape {t.shape}")
-    if t.shape[0] < minimum:
-        raise CurveError(
-            f"times: a {kind} needs at least {minimum} key{'s' if minimum > 1 else ''}, "
-            f"found {t.shape[0]}"
+        raise curve_error(
+            "times", f"expected shape (K,), found shape {t.shape}", "shape (K,)", t.shape
         )
+    if t.shape[0] < minimum:
+        want = f"at least {minimum} key{'s' if minimum > 1 else ''}"
+        raise curve_error("times", f"a {kind} needs {want}, found {t.shape[0]}", want, t.shape[0])
     i = int(_first_bad_time(t))
     if i >= 0:
         if not np.isfinite(t[i]):
-            raise CurveError(f"times[{i}]: expected a finite number, found {t[i]}")
+            raise curve_error(
+                f"times[{i}]", f"expected a finite number, found {t[i]}", "a finite number", t[i]
+            )
         what = "repeated" if t[i] == t[i - 1] else "out of order"
-        raise CurveError(
-            f"times[{i}] = {t[i]:g} is {what}: times must be strictly increasing, "
-            f"expected a value greater than times[{i - 1}] = {t[i - 1]:g}"
+        want = f"a value greater than times[{i - 1}] = {t[i - 1]:g}"
+        raise curve_error(
+            f"times[{i}]",
+            f"= {t[i]:g} is {what}: times must be strictly increasing, expected {want}",
+            want,
+            float(t[i]),
+            sep=" ",
         )
     t.setflags(write=False)
     return t
@@ -80,20 +124,27 @@ def check_values(values: ArrayLike, k: int, name: str = "values") -> NDArray[np.
     try:
         v = np.array(values, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise CurveError(f"{name}: expected numbers, could not convert: {exc}") from None
+        raise curve_error(
+            name, f"expected numbers, could not convert: {exc}", "numbers", values
+        ) from None
     if v.ndim not in (1, 2) or v.shape[0] != k:
-        raise CurveError(
-            f"{name}: expected shape ({k},) or ({k}, D) to match {k} key times, "
-            f"found shape {v.shape}"
-        )
+        want = f"shape ({k},) or ({k}, D) to match {k} key times"
+        raise curve_error(name, f"expected {want}, found shape {v.shape}", want, v.shape)
     if v.ndim == 2 and v.shape[1] == 0:
-        raise CurveError(f"{name}: expected at least one component, found shape {v.shape}")
+        raise curve_error(
+            name,
+            f"expected at least one component, found shape {v.shape}",
+            "at least one component",
+            v.shape,
+        )
     flat = v.reshape(k, -1)
     first = int(_first_non_finite(flat.reshape(-1)))
     if first >= 0:
         i, j = divmod(first, flat.shape[1])
         where = f"{name}[{i}]" if v.ndim == 1 else f"{name}[{i}][{j}]"
-        raise CurveError(f"{where}: expected a finite number, found {flat[i, j]}")
+        raise curve_error(
+            where, f"expected a finite number, found {flat[i, j]}", "a finite number", flat[i, j]
+        )
     return np.ascontiguousarray(flat)
 
 
@@ -104,14 +155,23 @@ def check_tangents(
     try:
         m = np.array(tangents, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise CurveError(f"{name}: expected numbers, could not convert: {exc}") from None
+        raise curve_error(
+            name, f"expected numbers, could not convert: {exc}", "numbers", tangents
+        ) from None
     expected = f"({k},)" if scalar else f"({k}, {d})"
     if (scalar and m.shape not in ((k,), (k, 1))) or (not scalar and m.shape != (k, d)):
-        raise CurveError(f"{name}: expected shape {expected} like the values, found {m.shape}")
+        raise curve_error(
+            name,
+            f"expected shape {expected} like the values, found {m.shape}",
+            f"shape {expected} like the values",
+            m.shape,
+        )
     flat = m.reshape(k, d)
     first = int(_first_non_finite(flat.reshape(-1)))
     if first >= 0:
         i, j = divmod(first, d)
         where = f"{name}[{i}]" if scalar else f"{name}[{i}][{j}]"
-        raise CurveError(f"{where}: expected a finite number, found {flat[i, j]}")
+        raise curve_error(
+            where, f"expected a finite number, found {flat[i, j]}", "a finite number", flat[i, j]
+        )
     return np.ascontiguousarray(flat)

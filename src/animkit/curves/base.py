@@ -23,8 +23,7 @@ from typing import TYPE_CHECKING, TypeAlias
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from animkit.curves._validate import check_choice
-from animkit.errors import CurveError
+from animkit.curves._validate import check_choice, curve_error
 
 if TYPE_CHECKING:
     from animkit.curves._overshoot import Extrema
@@ -88,9 +87,9 @@ def _parse_extrapolation(extrapolation: Extrapolation) -> tuple[str, str]:
         before = check_choice("extrapolation[0] (before)", extrapolation[0], EXTRAPOLATIONS)
         after = check_choice("extrapolation[1] (after)", extrapolation[1], EXTRAPOLATIONS)
         return before, after
-    raise CurveError(
-        "extrapolation: expected a mode or a (before, after) pair of modes from "
-        f"{', '.join(EXTRAPOLATIONS)}; found {extrapolation!r}"
+    want = f"a mode or a (before, after) pair of modes from {', '.join(EXTRAPOLATIONS)}"
+    raise curve_error(
+        "extrapolation", f"expected {want}; found {extrapolation!r}", want, extrapolation
     )
 
 
@@ -175,7 +174,12 @@ class Curve(abc.ABC):
         second**order. ``order=0`` gives the values.
         """
         if not isinstance(order, int | np.integer) or order < 0:
-            raise CurveError(f"order: expected a non-negative integer, found {order!r}")
+            raise curve_error(
+                "order",
+                f"expected a non-negative integer, found {order!r}",
+                "a non-negative integer",
+                order,
+            )
         tt = np.asarray(t, dtype=np.float64)
         flat = np.ascontiguousarray(tt.reshape(-1))
         out = self._sample(flat, int(order))

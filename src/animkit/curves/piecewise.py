@@ -16,13 +16,20 @@ from numpy.typing import ArrayLike
 from animkit.curves import _ppoly
 from animkit.curves._overshoot import Extrema
 from animkit.curves._tridiag import pchip_slopes, solve_cyclic, spline_slopes
-from animkit.curves._validate import check_choice, check_tangents, check_times, check_values
+from animkit.curves._validate import (
+    check_choice,
+    check_tangents,
+    check_times,
+    check_values,
+    curve_error,
+)
 from animkit.curves.base import Curve, Extrapolation, FloatArray
 from animkit.errors import CurveError
 
 __all__ = [
     "SPLINE_BCS",
     "PiecewiseCubic",
+    "StepCurve",
     "cardinal",
     "catmull_rom",
     "cubic_spline",
@@ -82,8 +89,6 @@ class PiecewiseCubic(Curve):
         k = self.times.shape[0]
         m = np.zeros((k, self.dim))
         m[: self._c.shape[0]] = self._c[:, 1]
-        if self.kind == "step":
-            m[:] = 0.0
         return m[:, 0] if self.is_scalar else m
 
     @property
@@ -91,10 +96,9 @@ class PiecewiseCubic(Curve):
         """Slope arriving at each key, shape (K,) or (K, D), per second (0 at the first)."""
         k = self.times.shape[0]
         m = np.zeros((k, self.dim))
-        if self.kind != "step":
-            h = np.diff(self.times)[:, None]
-            c = self._c[: k - 1]
-            m[1:] = c[:, 1] + h * (2.0 * c[:, 2] + 3.0 * h * c[:, 3])
+        h = np.diff(self.times)[:, None]
+        c = self._c[: k - 1]
+        m[1:] = c[:, 1] + h * (2.0 * c[:, 2] + 3.0 * h * c[:, 3])
         return m[:, 0] if self.is_scalar else m
 
     def to_ppoly(self) -> object:
@@ -118,9 +122,6 @@ class PiecewiseCubic(Curve):
         return super()._sample(t, order)
 
     def _end_slopes(self) -> tuple[FloatArray, FloatArray]:
-        if self.kind == "step":
-            z = np.zeros(self.dim)
-            return z, z
         c = self._c
         last = c.shape[0] - 1
         h = self._x[last + 1] - self._x[last]
@@ -149,6 +150,28 @@ class PiecewiseCubic(Curve):
         a = c[seg, :, comp]  # (M, 4)
         value = a[:, 0] + s * (a[:, 1] + s * (a[:, 2] + s * a[:, 3]))
         return seg.astype(np.intp), comp.astype(np.intp), self._x[seg] + s, value
+
+
+class StepCurve(PiecewiseCubic):
+    """A curve that holds each key's value until the next key (:func:`step`).
+
+    A piecewise cubic of constant segments whose value jumps at every key: its slopes
+    are zero everywhere, at the keys and for linear extrapolation too.
+    """
+
+    @property
+    def out_tangents(self) -> FloatArray:
+        """Zeros, shape (K,) or (K, D): a step curve is flat on every segment."""
+        return np.zeros_like(self.values)
+
+    @property
+    def in_tangents(self) -> FloatArray:
+        """Zeros, shape (K,) or (K, D): a step curve is flat on every segment."""
+        return np.zeros_like(self.values)
+
+    def _end_slopes(self) -> tuple[FloatArray, FloatArray]:
+        z = np.zeros(self.dim)
+        return z, z
 
 
 # --------------------------------------------------------------------------- builders
@@ -193,7 +216,7 @@ def step(times: ArrayLike, values: ArrayLike, extrapolation: Extrapolation = "co
     c = np.zeros((k, 4, v.shape[1]))
     c[:, 0] = v
     x = np.append(t, t[-1])  # a last, empty segment holds the last key's value
-    return PiecewiseCubic(t, v, x, c, scalar, "step", extrapolation)
+    return StepCurve(t, v, x, c, scalar, "step", extrapolation)
 
 
 def linear(times: ArrayLike, values: ArrayLike, extrapolation: Extrapolation = "constant") -> Curve:
@@ -241,14 +264,19 @@ def hermite(
     if tangents is not None:
         if in_tangents is not None or out_tangents is not None:
             raise CurveError(
-                "hermite: give either tangents or in_tangents and out_tangents, not both"
+                "hermite: give either tangents or in_tangents and out_tangents, not both",
+                field="tangents",
+                expected="tangents, or in_tangents and out_tangents",
+                found="both",
             )
         m = check_tangents(tangents, k, d, scalar, "tangents")
         return _from_slopes("hermite", t, v, scalar, m, None, extrapolation)
     if in_tangents is None or out_tangents is None:
         missing = "in_tangents" if in_tangents is None else "out_tangents"
         raise CurveError(
-            f"hermite: expected tangents, or both in_tangents and out_tangents; {missing} missing"
+            f"hermite: expected tangents, or both in_tangents and out_tangents; {missing} missing",
+            field=missing,
+            expected="tangents, or both in_tangents and out_tangents",
         )
     m_in = check_tangents(in_tangents, k, d, scalar, "in_tangents")
     m_out = check_tangents(out_tangents, k, d, scalar, "out_tangents")
@@ -281,7 +309,12 @@ def cubic_spline(
             where = "values[-1]" if scalar else f"values[-1][{j}]"
             raise CurveError(
                 f"{where}: a periodic spline must end where it starts: expected "
-                f"{v[0, j]:g} (the first key's value), found {v[-1, j]:g}"
+                f"{v[0, j]:g} (the first key's value), found {v[-1, j]:g}",
+                field="values",
+                index=k - 1,
+                component=None if scalar else j,
+                expected=f"{v[0, j]:g} (the first key's value)",
+                found=float(v[-1, j]),
             )
     h = np.diff(t)
     delta = np.diff(v, axis=0) / h[:, None]
@@ -349,9 +382,9 @@ def _check_parameter(name: str, value: float) -> float:
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise CurveError(f"{name}: expected a number, found {value!r}") from None
+        raise curve_error(name, f"expected a number, found {value!r}", "a number", value) from None
     if not np.isfinite(x):
-        raise CurveError(f"{name}: expected a finite number, found {x}")
+        raise curve_error(name, f"expected a finite number, found {x}", "a finite number", x)
     return x
 
 

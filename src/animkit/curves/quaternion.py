@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from animkit.curves._validate import check_choice, check_times, check_values
 from animkit.curves.base import Curve, Extrapolation, Overshoot
 from animkit.errors import CurveError
-from animkit.rotations import _canonical, _conj, _exp, _log, _mul, _rotate, squad_controls
+from animkit.rotations import qcanonical, qconj, qexp, qlog, qmul, qrotate, squad_controls
 
 __all__ = ["KINDS", "QuaternionCurve", "slerp", "squad"]
 
@@ -175,7 +175,7 @@ class QuaternionCurve(Curve):
         q = q / scale[:, None]
         q = q / np.linalg.norm(q, axis=1)[:, None]
         # Signs: the first key canonical, then each on the shorter arc from the previous.
-        q[0] = _canonical(q[0])
+        q[0] = qcanonical(q[0])
         flips = np.where(np.einsum("ki,ki->k", q[1:], q[:-1]) < 0, -1.0, 1.0)
         q[1:] *= np.cumprod(flips)[:, None]
         q.setflags(write=False)
@@ -191,18 +191,18 @@ class QuaternionCurve(Curve):
             return
         dt = np.diff(t)
         self._dt = dt
-        self._log = _log(_mul(_conj(q[:-1]), q[1:]))  # (K-1, 3), half-angle vectors
+        self._log = qlog(qmul(qconj(q[:-1]), q[1:]))  # (K-1, 3), half-angle vectors
         # Slerp's constant world angular velocity on each segment.
-        self._omega_seg = _rotate(q[:-1], 2.0 * self._log) / dt[:, None]
+        self._omega_seg = qrotate(q[:-1], 2.0 * self._log) / dt[:, None]
         if self._kind == "squad":
             after, before = squad_controls(q, t)
             self._after = after[:-1]
-            self._inner_log = _log(_mul(_conj(after[:-1]), before[1:]))  # (K-1, 3)
+            self._inner_log = qlog(qmul(qconj(after[:-1]), before[1:]))  # (K-1, 3)
         t0, t1 = np.array([t[0]]), np.array([t[-1]])
         self._omega_end = (self._eval(t0, 1)[0], self._eval(t1, 1)[0])
         # D = q_last q_first*, the world-frame turn from the first key to the last, kept as
         # half its rotation vector so that D**n = exp(n log D) for whole n.
-        self._turn_log = _log(_canonical(_mul(q[-1], _conj(q[0]))))
+        self._turn_log = qlog(qcanonical(qmul(q[-1], qconj(q[0]))))
 
     @property
     def kind(self) -> str:
@@ -252,7 +252,7 @@ class QuaternionCurve(Curve):
         if frame == "world":
             return world
         q = self.derivative(t, 0)
-        return _rotate(_conj(q), world)
+        return qrotate(qconj(q), world)
 
     # --------------------------------------------------------- inside the key range
     def _eval(self, u: FloatArray, order: int) -> FloatArray:
@@ -266,7 +266,7 @@ class QuaternionCurve(Curve):
         h = (u - self._times[seg]) / dt
         if self._kind == "slerp":
             if order == 0:
-                return _mul(q[seg], _exp(h[:, None] * self._log[seg]))
+                return qmul(q[seg], qexp(h[:, None] * self._log[seg]))
             return self._omega_seg[seg] if order == 1 else np.zeros((n, 3))
         return self._squad_eval(seg, h, dt, order)
 
@@ -276,18 +276,18 @@ class QuaternionCurve(Curve):
         """Squad on segments ``seg`` at fractions ``h``: value, or world omega / alpha."""
         a = self._log[seg]
         b = self._inner_log[seg]
-        outer = _mul(self._keys[seg], _exp(h[:, None] * a))  # A(h)
-        inner = _mul(self._after[seg], _exp(h[:, None] * b))  # B(h)
-        x0 = _mul(_conj(outer), inner)
+        outer = qmul(self._keys[seg], qexp(h[:, None] * a))  # A(h)
+        inner = qmul(self._after[seg], qexp(h[:, None] * b))  # B(h)
+        x0 = qmul(qconj(outer), inner)
         g = 2.0 * h * (1.0 - h)
         if order == 0:
-            return _mul(outer, _exp(g[:, None] * _log(x0)))
+            return qmul(outer, qexp(g[:, None] * qlog(x0)))
         a4, b4 = _pure(a), _pure(b)
         aa = _dot(a, a)[:, None]
         bb = _dot(b, b)[:, None]
         # X = A* B with A' = A a, B' = B b (a, b pure): X' = -a X + X b.
-        x1 = _mul(x0, b4) - _mul(a4, x0)
-        x2 = -(aa + bb) * x0 - 2.0 * _mul(a4, _mul(x0, b4))
+        x1 = qmul(x0, b4) - qmul(a4, x0)
+        x2 = -(aa + bb) * x0 - 2.0 * qmul(a4, qmul(x0, b4))
         y0, y1, y2 = _log_jets(x0, x1, x2)
         g1 = (2.0 - 4.0 * h)[:, None]
         gg = g[:, None]
@@ -295,14 +295,14 @@ class QuaternionCurve(Curve):
         z1 = g1 * y0 + gg * y1
         z2 = -4.0 * y0 + 2.0 * g1 * y1 + gg * y2
         p0, p1, p2 = _exp_jets(z0, z1, z2)
-        outer1 = _mul(outer, a4)
-        q0 = _mul(outer, p0)
-        qc = _conj(q0)
+        outer1 = qmul(outer, a4)
+        q0 = qmul(outer, p0)
+        qc = qconj(q0)
         if order == 1:
-            q1 = _mul(outer1, p0) + _mul(outer, p1)
-            return 2.0 * _mul(q1, qc)[:, 1:] / dt[:, None]
-        q2 = -aa * q0 + 2.0 * _mul(outer1, p1) + _mul(outer, p2)
-        return 2.0 * _mul(q2, qc)[:, 1:] / (dt * dt)[:, None]
+            q1 = qmul(outer1, p0) + qmul(outer, p1)
+            return 2.0 * qmul(q1, qc)[:, 1:] / dt[:, None]
+        q2 = -aa * q0 + 2.0 * qmul(outer1, p1) + qmul(outer, p2)
+        return 2.0 * qmul(q2, qc)[:, 1:] / (dt * dt)[:, None]
 
     def _end_slopes(self) -> tuple[FloatArray, FloatArray]:
         """World angular velocities (3,) at the first and the last key (rad/s)."""
@@ -323,10 +323,10 @@ class QuaternionCurve(Curve):
         if order == 0:
             if lin.any():
                 omega = np.where(m.below[lin, None], s0[None, :], s1[None, :])
-                out[lin] = _mul(_exp(0.5 * omega * m.linear_dt[lin, None]), out[lin])
+                out[lin] = qmul(qexp(0.5 * omega * m.linear_dt[lin, None]), out[lin])
             if cyc.any():
-                turn = _exp(m.cycles[cyc, None] * self._turn_log[None, :])
-                out[cyc] = _mul(turn, out[cyc])
+                turn = qexp(m.cycles[cyc, None] * self._turn_log[None, :])
+                out[cyc] = qmul(turn, out[cyc])
             return out
         # Derivatives: zero where held, the end velocity where linear, rotated by D**n
         # where cycled with offset, reversed (velocity only) on a backward mirror pass.
@@ -334,8 +334,8 @@ class QuaternionCurve(Curve):
         if order == 1 and lin.any():
             out[lin] = np.where(m.below[lin, None], s0[None, :], s1[None, :])
         if cyc.any():
-            turn = _exp(m.cycles[cyc, None] * self._turn_log[None, :])
-            out[cyc] = _rotate(turn, out[cyc])
+            turn = qexp(m.cycles[cyc, None] * self._turn_log[None, :])
+            out[cyc] = qrotate(turn, out[cyc])
         if order == 1:
             out[m.backward] *= -1.0
         return out

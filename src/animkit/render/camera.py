@@ -257,7 +257,7 @@ class Camera:
 
         For an orthographic camera: pixels per world unit, ``H / height``. Still camera only.
         """
-        h = _check_size(size)[1]
+        h = check_size(size)[1]
         if self.animated:
             raise InputError("camera: focal_pixels needs a still camera; use camera.at(frame)")
         if self.projection == "perspective":
@@ -279,7 +279,7 @@ class Camera:
         p = np.asarray(points, dtype=np.float64)
         if p.ndim < 1 or p.shape[-1] != 3:
             raise InputError(f"project: expected points of shape (..., 3), found {p.shape}")
-        w, h = _check_size(size)
+        w, h = check_size(size)
         f = self.focal_pixels(size)
         w2c = self.world_to_camera()
         cam = p @ w2c[:3, :3].T + w2c[:3, 3]
@@ -320,7 +320,7 @@ class Camera:
         p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
         if p.shape[0] == 0 or not np.isfinite(p).all():
             raise InputError("Camera.fit: expected at least one finite (x, y, z) point")
-        w, h = _check_size(size)
+        w, h = check_size(size)
         if not margin >= 1.0:
             raise InputError(f"Camera.fit: expected margin >= 1, found {margin}")
         back = np.asarray(direction, dtype=np.float64)
@@ -346,7 +346,7 @@ class Camera:
         return cls(centre + dist * back, centre, up, fov, projection, height=2.0 * extent * margin)
 
 
-def _check_size(size: object) -> tuple[int, int]:
+def check_size(size: object) -> tuple[int, int]:
     """``(W, H)`` as two positive ints; InputError otherwise."""
     wanted = "size: expected (width, height) as whole numbers of pixels in 1..16384"
     if not isinstance(size, tuple | list) or len(size) != 2:

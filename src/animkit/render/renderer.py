@@ -28,7 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import InputError
 from animkit.render import raster
-from animkit.render.camera import Camera, _check_size
+from animkit.render.camera import Camera, check_size
 from animkit.render.shapes import (
     Color,
     Drawable,
@@ -183,7 +183,7 @@ class Renderer:
     lighting: Lighting = field(default_factory=Lighting)
 
     def __post_init__(self) -> None:
-        self.size = _check_size(self.size)
+        self.size = check_size(self.size)
         s = self.supersample
         if not (isinstance(s, int | np.integer) and 1 <= int(s) <= 8):
             raise InputError(f"supersample: expected a whole number in 1..8, found {s!r}")
@@ -600,7 +600,7 @@ def render_frames(
         raise InputError(
             f"camera: expected an animkit.render.Camera, found {type(camera).__name__}"
         )
-    renderer = Renderer(_check_size(size), supersample, ground, sky, lighting)
+    renderer = Renderer(check_size(size), supersample, ground, sky, lighting)
     source, count = _frame_source(frames, parents, style)
     n_cam = camera.num_frames
     if n_cam is not None and count is not None and n_cam < count:
@@ -712,7 +712,7 @@ def render_motion(
     Returns the path written; nothing is left under ``path`` if rendering fails.
     """
     output_kind(path)  # refuse a bad path before any work
-    size = _check_size(size)
+    size = check_size(size)
     if not isinstance(frames, slice):
         raise InputError(f"frames: expected a slice of frame indices, found {frames!r}")
     try:

@@ -14,6 +14,7 @@ from typing import TypeAlias
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from animkit.curves._validate import check_choice, curve_error
 from animkit.easing import AUTO_MODES, KINDS
 from animkit.errors import CurveError
 
@@ -39,7 +40,6 @@ __all__ = [
     "check_choice",
     "check_key_list",
     "check_number",
-    "curve_error",
     "parse_keys",
 ]
 
@@ -138,38 +138,6 @@ class KeyTable:
     right: FloatArray
 
 
-def _field_of(where: str) -> tuple[str, int | None, int | None]:
-    """``keys[2].value[1]`` -> ("keys.value", 2, 1); ``smoothing`` -> ("smoothing", None, None)."""
-    parts = where.replace("]", "").split(".")
-    names: list[str] = []
-    index = component = None
-    for i, part in enumerate(parts):
-        name, *subs = part.split("[")
-        names.append(name)
-        if subs and i == 0:
-            index = int(subs[0])
-            subs = subs[1:]
-        if subs:
-            component = int(subs[0])
-    return ".".join(names), index, component
-
-
-def curve_error(
-    where: str, message: str, expected: str | None, found: object, sep: str = ": "
-) -> CurveError:
-    """A :class:`CurveError` "``where``: ``message``" with its structured fields
-    (``where`` is a place such as ``keys[2].time``)."""
-    field, index, component = _field_of(where)
-    return CurveError(
-        f"{where}{sep}{message}",
-        field=field,
-        index=index,
-        component=component,
-        expected=expected,
-        found=found,
-    )
-
-
 def _as_key(i: int, key: object) -> Key:
     if isinstance(key, Key):
         return key
@@ -206,14 +174,6 @@ def check_number(where: str, value: object, minimum: float | None = None) -> flo
         want = f"a number >= {minimum:g}"
         raise curve_error(where, f"expected {want}, found {v:g}", want, v)
     return v
-
-
-def check_choice(where: str, value: object, allowed: Sequence[str]) -> str:
-    """``value`` if it is one of ``allowed``, else a :class:`CurveError`."""
-    if not isinstance(value, str) or value not in allowed:
-        want = ", ".join(allowed)
-        raise curve_error(where, f"expected one of {want}; found {value!r}", want, value)
-    return value
 
 
 def _key_value(at: str, value: object, scalar: bool, d: int) -> FloatArray | float:
