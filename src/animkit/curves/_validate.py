@@ -11,7 +11,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import CurveError
 
-__all__ = ["check_choice", "check_tangents", "check_times", "check_values", "curve_error"]
+__all__ = [
+    "check_choice",
+    "check_tangents",
+    "check_times",
+    "check_values",
+    "curve_error",
+    "not_increasing",
+]
 
 
 _PLACE = re.compile(r"^(\w+)(?:\[(\d+)\])?((?:\.\w+)*)(?:\[(\d+)\])?(?:\[\d+\])*$")
@@ -70,6 +77,20 @@ def _first_non_finite(v: NDArray[np.float64]) -> int:
     return -1
 
 
+def not_increasing(t: NDArray[np.float64], i: int, place: str, noun: str) -> CurveError:
+    """The error for time ``t[i]`` not greater than ``t[i - 1]``; ``place`` formats an
+    index into the place (``"times[{}]"``, ``"keys[{}].time"``), ``noun`` names the times."""
+    what = "repeated" if t[i] == t[i - 1] else "out of order"
+    want = f"a value greater than {place.format(i - 1)} = {t[i - 1]:g}"
+    return curve_error(
+        place.format(i),
+        f"= {t[i]:g} is {what}: {noun} must be strictly increasing, expected {want}",
+        want,
+        float(t[i]),
+        sep=" ",
+    )
+
+
 def check_choice(name: str, value: object, allowed: Sequence[str]) -> str:
     """Return ``value`` if it is one of ``allowed``, else raise a :class:`CurveError`."""
     if not isinstance(value, str) or value not in allowed:
@@ -102,15 +123,7 @@ def check_times(times: ArrayLike, minimum: int = 1, kind: str = "curve") -> NDAr
             raise curve_error(
                 f"times[{i}]", f"expected a finite number, found {t[i]}", "a finite number", t[i]
             )
-        what = "repeated" if t[i] == t[i - 1] else "out of order"
-        want = f"a value greater than times[{i - 1}] = {t[i - 1]:g}"
-        raise curve_error(
-            f"times[{i}]",
-            f"= {t[i]:g} is {what}: times must be strictly increasing, expected {want}",
-            want,
-            float(t[i]),
-            sep=" ",
-        )
+        raise not_increasing(t, i, "times[{}]", "times")
     t.setflags(write=False)
     return t
 

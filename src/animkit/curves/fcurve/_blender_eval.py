@@ -32,14 +32,6 @@ _HALF_PI32 = _F(math.pi / 2.0)
 _POW_MIN32 = _F(0.0009765625)
 _POW_SCALE32 = _F1 / (_F1 - _F(0.0009765625))
 _CYCLE_MODES = ("cycle", "cycle_offset", "mirror")
-_SMALL32 = _F(-1.0e-10)
-_ONE_PLUS32 = _F(1.000001)
-_FLT_EPSILON32 = _F(np.finfo(np.float32).eps)
-_PI32 = _F(math.pi)
-_HALF_PI32 = _F(math.pi / 2.0)
-_POW_MIN32 = _F(0.0009765625)
-_POW_SCALE32 = _F1 / (_F1 - _F(0.0009765625))
-_CYCLE_MODES = ("cycle", "cycle_offset", "mirror")
 
 
 def _sqrt3d(d: NDArray[np.float64]) -> NDArray[np.float64]:

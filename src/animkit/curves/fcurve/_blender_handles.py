@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.curves.fcurve._handles import FLT_MAX
-from animkit.curves.fcurve._keys import ALIGNED, AUTO, AUTO_CLAMPED, FREE, VECTOR
+from animkit.curves.fcurve._keys import ALIGNED, AUTO, AUTO_CLAMPED, FREE, VECTOR, Column
 from animkit.curves.fcurve._limits import solve_with_limits
 
 __all__ = ["BlenderHandles"]
@@ -38,20 +38,10 @@ def _len32(dx: np.float32, dy: np.float32) -> np.float32:
     return _F(np.sqrt(dx * dx + dy * dy))
 
 
-def _solve32(
-    a: list[np.float32],
-    b: list[np.float32],
-    c: list[np.float32],
-    d: list[np.float32],
-    hmin: list[np.float32],
-    hmax: list[np.float32],
-) -> list[np.float32] | None:
-    """``tridiagonal_solve_with_limits`` on C floats."""
-
-    def f32(v: list[np.float32]) -> NDArray[np.float32]:
-        return np.array(v, dtype=np.float32)
-
-    h = solve_with_limits(f32(a), f32(b), f32(c), f32(d), f32(hmin), f32(hmax))
+def _solve32(*system: list[np.float32]) -> list[np.float32] | None:
+    """``tridiagonal_solve_with_limits`` on C floats: a, b, c, d, hmin, hmax."""
+    a, b, c, d, hmin, hmax = (np.array(v, dtype=np.float32) for v in system)
+    h = solve_with_limits(a, b, c, d, hmin, hmax)
     return None if h is None else [np.float32(v) for v in h]
 
 
@@ -62,27 +52,22 @@ class BlenderHandles:
     ``calchandleNurb_intern`` and ``BKE_nurb_handle_smooth_fcurve`` (curve.cc).
     """
 
-    def __init__(
-        self,
-        x: FloatArray,
-        y: FloatArray,
-        hl: FloatArray,
-        hr: FloatArray,
-        tl: NDArray[np.int8],
-        tr: NDArray[np.int8],
-    ) -> None:
-        self.k = x.size
-        self.x = [_F(v) for v in x]
-        self.y = [_F(v) for v in y]
-        self.hl = [[_F(p[0]), _F(p[1])] for p in hl]
-        self.hr = [[_F(p[0]), _F(p[1])] for p in hr]
-        self.tl = [int(v) for v in tl]
-        self.tr = [int(v) for v in tr]
+    def __init__(self, keys: Column) -> None:
+        """Reads ``keys`` as C floats; :meth:`store` writes the handles back into it."""
+        self.keys = keys
+        self.k = keys.x.size
+        self.x = [_F(v) for v in keys.x]
+        self.y = [_F(v) for v in keys.y]
+        self.hl = [[_F(p[0]), _F(p[1])] for p in keys.hl]
+        self.hr = [[_F(p[0]), _F(p[1])] for p in keys.hr]
+        self.tl = [int(v) for v in keys.tl]
+        self.tr = [int(v) for v in keys.tr]
         self.locked = [False] * self.k
 
-    def store(self, hl: FloatArray, hr: FloatArray) -> None:
-        hl[:] = np.array(self.hl, dtype=np.float32)
-        hr[:] = np.array(self.hr, dtype=np.float32)
+    def store(self) -> None:
+        """Write the recalculated handles into the keys' ``hl`` and ``hr``."""
+        self.keys.hl[:] = np.array(self.hl, dtype=np.float32)
+        self.keys.hr[:] = np.array(self.hr, dtype=np.float32)
 
     def _autoh(self, i: int) -> bool:
         return self.tl[i] in (AUTO, AUTO_CLAMPED) and self.tr[i] in (AUTO, AUTO_CLAMPED)

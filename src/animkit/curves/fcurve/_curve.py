@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from operator import attrgetter
 from typing import TypeAlias
 
 import numpy as np
@@ -84,16 +85,15 @@ class FCurve(Curve):
             self._extrapolation = tuple(  # type: ignore[assignment]
                 m if m in ("constant", "linear") else extend for m in (before, after)
             )
-        hl, hr, tl, tr = table.left, table.right, table.left_type, table.right_type
+        hl, hr = table.left, table.right
         smooth = smoothing == "cont_accel"
         for j in range(self.dim):
             if precision == "blender":
-                calc32 = BlenderHandles(times, values[:, j], hl[:, j], hr[:, j], tl[:, j], tr[:, j])
+                calc32 = BlenderHandles(table.column(j))
                 calc32.recalc(cyclic, extend_constant, smooth)
-                calc32.store(hl[:, j], hr[:, j])
+                calc32.store()
             else:
-                calc = Handles(times, values[:, j], hl[:, j], hr[:, j], tl[:, j], tr[:, j])
-                calc.recalc(cyclic, extend_constant, smooth)
+                Handles(table.column(j)).recalc(cyclic, extend_constant, smooth)
         self._hl, self._hr = hl, hr
         self._ipo, self._mode = table.ipo, table.mode
         self._back, self._amp, self._per = table.back, table.amplitude, table.period
@@ -172,20 +172,11 @@ class FCurve(Curve):
         """The keys as given (mappings turned into :class:`Key`)."""
         return self._key_list
 
-    @property
-    def smoothing(self) -> str:
-        """Auto-handle smoothing: "none" or "cont_accel"."""
-        return self._smoothing
-
-    @property
-    def precision(self) -> str:
-        """Arithmetic of the handles and values: "blender" or "float64"."""
-        return self._precision
-
-    @property
-    def key_snap(self) -> float:
-        """Times closer than this to a key evaluate to the key's value (time units)."""
-        return self._key_snap
+    smoothing = property(
+        attrgetter("_smoothing"), doc='Auto-handle smoothing: "none" or "cont_accel".'
+    )
+    precision = property(attrgetter("_precision"), doc='Arithmetic: "blender" or "float64".')
+    key_snap = property(attrgetter("_key_snap"), doc="Times this close to a key give its value.")
 
     @property
     def handle_left(self) -> FloatArray:

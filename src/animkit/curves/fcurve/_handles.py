@@ -15,7 +15,7 @@ from typing import TypeAlias
 import numpy as np
 from numpy.typing import NDArray
 
-from animkit.curves.fcurve._keys import ALIGNED, AUTO, AUTO_CLAMPED, FREE, VECTOR
+from animkit.curves.fcurve._keys import ALIGNED, AUTO, AUTO_CLAMPED, FREE, VECTOR, Column
 from animkit.curves.fcurve._limits import solve_with_limits
 
 __all__ = ["FLT_MAX", "Handles", "is_auto"]
@@ -34,19 +34,12 @@ def is_auto(t: NDArray[np.int8]) -> NDArray[np.bool_]:
 class Handles:
     """Blender's handle recalculation for one component (one F-curve)."""
 
-    def __init__(
-        self,
-        x: FloatArray,
-        y: FloatArray,
-        hl: FloatArray,
-        hr: FloatArray,
-        tl: NDArray[np.int8],
-        tr: NDArray[np.int8],
-    ) -> None:
-        self.x, self.y = x, y
-        self.hl, self.hr = hl, hr
-        self.tl, self.tr = tl, tr
-        self.locked = np.zeros(x.size, dtype=bool)
+    def __init__(self, keys: Column) -> None:
+        """Recalculates the handles of ``keys`` in place (its ``hl`` and ``hr``)."""
+        self.x, self.y = keys.x, keys.y
+        self.hl, self.hr = keys.hl, keys.hr
+        self.tl, self.tr = keys.tl, keys.tr
+        self.locked = np.zeros(keys.x.size, dtype=bool)
 
     # ---------------------------------------------------------------- local rule
     def recalc(self, cyclic_modifier: bool, extend_constant: bool, smooth: bool) -> None:

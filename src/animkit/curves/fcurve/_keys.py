@@ -14,7 +14,7 @@ from typing import TypeAlias
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from animkit.curves._validate import check_choice, curve_error
+from animkit.curves._validate import check_choice, curve_error, not_increasing
 from animkit.easing import AUTO_MODES, KINDS
 from animkit.errors import CurveError
 
@@ -35,6 +35,7 @@ __all__ = [
     "PRECISIONS",
     "SMOOTHINGS",
     "VECTOR",
+    "Column",
     "Key",
     "KeyTable",
     "check_choice",
@@ -107,6 +108,20 @@ _KEY_FIELDS = tuple(f.name for f in fields(Key))
 
 
 @dataclass(frozen=True)
+class Column:
+    """One component of the keys, what one Blender F-curve holds: times ``x`` (K,),
+    values ``y`` (K,), handle points ``hl``, ``hr`` (K, 2) and handle type codes ``tl``,
+    ``tr`` (K,); views into a :class:`KeyTable`, so handles written here land there."""
+
+    x: FloatArray
+    y: FloatArray
+    hl: FloatArray
+    hr: FloatArray
+    tl: NDArray[np.int8]
+    tr: NDArray[np.int8]
+
+
+@dataclass(frozen=True)
 class KeyTable:
     """The keys of a curve as arrays (K keys, D components), validated.
 
@@ -136,6 +151,17 @@ class KeyTable:
     right_type: NDArray[np.int8]
     left: FloatArray
     right: FloatArray
+
+    def column(self, j: int) -> Column:
+        """Component ``j`` as a :class:`Column` of views."""
+        return Column(
+            self.times,
+            self.values[:, j],
+            self.left[:, j],
+            self.right[:, j],
+            self.left_type[:, j],
+            self.right_type[:, j],
+        )
 
 
 def _as_key(i: int, key: object) -> Key:
@@ -340,15 +366,6 @@ def parse_keys(keys: Sequence[Key | Mapping[str, object]]) -> KeyTable:
     steps = np.diff(times)
     bad = np.flatnonzero(~(steps > 0.0))
     if bad.size:
-        i = int(bad[0]) + 1
-        what = "repeated" if times[i] == times[i - 1] else "out of order"
-        want = f"a value greater than keys[{i - 1}].time = {times[i - 1]:g}"
-        raise curve_error(
-            f"keys[{i}].time",
-            f"= {times[i]:g} is {what}: key times must be strictly increasing, expected {want}",
-            want,
-            float(times[i]),
-            sep=" ",
-        )
+        raise not_increasing(times, int(bad[0]) + 1, "keys[{}].time", "key times")
     times.setflags(write=False)
     return KeyTable(parsed, scalar, times, values, ipo, mode, back, amp, per, tl, tr, hl, hr)
