@@ -81,7 +81,7 @@ def test_golden_primitives():
         cylinder(0.4, 0.9, "#d0a030", top_radius=0.0).placed((1.7, 0.45, -0.5)),
         capsule(0.22, 0.7, "#9050c0").placed((-0.2, 1.6, -1.2)),
         plane((1.0, 0.7), "#e8e8e8").placed((0.2, 0.002, 1.4)),
-        *[m.placed((2.6, 0.0, -1.8)) for m in lamp(scale=0.7)],
+        lamp(scale=0.7).placed((2.6, 0.0, -1.8)),
     ]
     cam = Camera((2.5, 2.8, 6.0), (0.3, 0.6, -0.3))
     (image,) = render_frames([scene], cam, SIZE, ground=Ground(tile=0.5))

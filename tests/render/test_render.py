@@ -213,8 +213,9 @@ def test_culling_back_faces_of_closed_shapes_changes_no_pixel(drawable):
         faces = np.arange(tris.shape[0] * 3).reshape(-1, 3)
         two_sided = Mesh(tris.reshape(-1, 3), faces, "white")
     else:
-        culled = drawable.with_color("white")
-        two_sided = Mesh(culled.vertices, culled.faces, "white")
+        d = drawable.with_color("white")  # as built, at a fixed detail
+        culled = Mesh(d.vertices, d.faces, "white", normals=d.normals, closed=True)
+        two_sided = Mesh(d.vertices, d.faces, "white", normals=d.normals)
     r = Renderer((96, 72), 2, None)
     np.testing.assert_array_equal(r.render(culled, cam), r.render(two_sided, cam))
 
@@ -352,14 +353,17 @@ def test_transforms_motions_and_drawables_are_the_same_frames():
         np.testing.assert_array_equal(from_positions[i], from_motion[i])
 
 
-def test_a_lamp_is_composed_of_primitives_standing_on_the_floor():
-    parts = lamp()
-    assert len(parts) == 8 and all(isinstance(p, Mesh) for p in parts)
-    lowest = min(float(p.world_vertices()[:, 1].min()) for p in parts)
-    assert lowest == pytest.approx(0.0, abs=1e-12)
+def test_a_lamp_is_one_mesh_of_coloured_parts_standing_on_the_floor():
+    m = lamp(color="#d9d9dc", shade_color="#e0a030", bulb_color="#fff6c0")
+    assert isinstance(m, Mesh) and m.face_colors is not None
+    colours = {tuple(c) for c in np.round(m.face_colors * 255).astype(int).tolist()}
+    assert colours == {(217, 217, 220), (224, 160, 48), (255, 246, 192)}
+    assert float(m.world_vertices()[:, 1].min()) == pytest.approx(0.0, abs=1e-12)
     cam = Camera((1.5, 1.6, 4.0), (0.3, 0.8, 0.0))
-    img = next(render_frames([parts], cam, (64, 48), ground=None, sky=BLACK))
+    img = next(render_frames([m.placed((0.0, 0.0, 0.0))], cam, (64, 48), ground=None, sky=BLACK))
     assert (img.sum(axis=2) > 0).mean() > 0.05
+    shade = (img[..., 0].astype(int) - img[..., 2].astype(int)) > 60  # orange: the shade
+    assert shade.sum() > 10
 
 
 CAM = Camera((0.0, 1.0, 5.0), (0.0, 1.0, 0.0))

@@ -24,6 +24,7 @@ from numba import njit
 
 __all__ = [
     "apply_darkness",
+    "cast_shadow",
     "composite_ghost",
     "downsample",
     "downsample_tiles",
@@ -36,17 +37,19 @@ __all__ = [
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _fill(x0, y0, k0, x1, y1, k1, x2, y2, k2, r, g, b, cbuf, kbuf):
-    """Z-buffer one flat-coloured screen triangle ``(x, y, key)`` x 3 (samples).
+def _fill(x0, y0, k0, x1, y1, k1, x2, y2, k2, c, i0, i1, i2, smooth, cbuf, kbuf):
+    """Z-buffer one screen triangle ``(x, y, key)`` x 3 (samples).
 
-    A sample is inside when all three edge functions are >= 0 (after turning the
-    triangle counter-clockwise), so neighbours sharing an edge leave no gap.
+    Its colours are the rows ``i0, i1, i2`` of ``c`` (n, 3), one per corner, interpolated
+    over the triangle when ``smooth`` (Gouraud), else the first corner's everywhere. A
+    sample is inside when all three edge functions are >= 0 (after turning the triangle
+    counter-clockwise), so neighbours sharing an edge leave no gap.
     """
     area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
     if abs(area) < 1e-12:
         return
     if area < 0.0:
-        x1, y1, k1, x2, y2, k2 = x2, y2, k2, x1, y1, k1
+        x1, y1, k1, i1, x2, y2, k2, i2 = x2, y2, k2, i2, x1, y1, k1, i1
         area = -area
     h, w = kbuf.shape
     xmin = max(math.ceil(min(x0, x1, x2) - 0.5), 0)
@@ -56,6 +59,9 @@ def _fill(x0, y0, k0, x1, y1, k1, x2, y2, k2, r, g, b, cbuf, kbuf):
     if xmin > xmax or ymin > ymax:
         return
     inv = 1.0 / area
+    r0, g0, b0_ = c[i0, 0], c[i0, 1], c[i0, 2]
+    r1, g1, b1_ = c[i1, 0], c[i1, 1], c[i1, 2]
+    r2, g2, b2_ = c[i2, 0], c[i2, 1], c[i2, 2]
     # Edge functions e12, e20, e01 at the first sample of the box, and their steps in x, y.
     sx = xmin + 0.5
     sy = ymin + 0.5
@@ -77,9 +83,14 @@ def _fill(x0, y0, k0, x1, y1, k1, x2, y2, k2, r, g, b, cbuf, kbuf):
                 k = (e0 * k0 + e1 * k1 + e2 * k2) * inv
                 if k > kbuf[py, px]:
                     kbuf[py, px] = k
-                    cbuf[py, px, 0] = r
-                    cbuf[py, px, 1] = g
-                    cbuf[py, px, 2] = b
+                    if smooth:
+                        cbuf[py, px, 0] = (e0 * r0 + e1 * r1 + e2 * r2) * inv
+                        cbuf[py, px, 1] = (e0 * g0 + e1 * g1 + e2 * g2) * inv
+                        cbuf[py, px, 2] = (e0 * b0_ + e1 * b1_ + e2 * b2_) * inv
+                    else:
+                        cbuf[py, px, 0] = r0
+                        cbuf[py, px, 1] = g0
+                        cbuf[py, px, 2] = b0_
             e0 += a0
             e1 += a1
             e2 += a2
@@ -97,26 +108,61 @@ def _screen(p, proj):
     return proj[1] + f * p[0] / d, proj[2] - f * p[1] / d, 1.0 / d
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _shade(nx, ny, nz, px, py, pz, rough, light, ortho):
+    """Light reaching a surface of normal n (unit, camera space) at point p: the diffuse
+    factor (ambient + key + fill) and the specular term of a Blinn-Phong highlight whose
+    exponent follows the roughness (``2 / r^4 - 2``, the Beckmann match of Walter et al.,
+    "Microfacet Models for Refraction", EGSR 2007); a roughness of 1 has none."""
+    nl = nx * light[0] + ny * light[1] + nz * light[2]
+    diffuse = (
+        light[3]
+        + light[4] * max(0.0, nl)
+        + light[8] * max(0.0, nx * light[5] + ny * light[6] + nz * light[7])
+    )
+    spec = 0.0
+    if rough < 1.0 and nl > 0.0 and light[4] > 0.0:
+        if ortho:
+            vx, vy, vz = 0.0, 0.0, 1.0
+        else:
+            vl = math.sqrt(px * px + py * py + pz * pz)
+            vx, vy, vz = -px / vl, -py / vl, -pz / vl
+        hx, hy, hz = light[0] + vx, light[1] + vy, light[2] + vz
+        hl = math.sqrt(hx * hx + hy * hy + hz * hz)
+        if hl > 0.0:
+            nh = max(0.0, (nx * hx + ny * hy + nz * hz) / hl)
+            r = max(rough, 0.05)
+            power = 2.0 / (r * r * r * r) - 2.0
+            spec = light[4] * light[9] * (1.0 - rough) * nh**power
+    return diffuse, spec
+
+
 @njit(cache=True, nogil=True)
-def draw_triangles(tris, colors, n_closed, light, proj, cbuf, kbuf):
+def draw_triangles(tris, normals, colors, flags, n_closed, light, proj, cbuf, kbuf):
     """Shade and z-buffer camera-space triangles into a whole supersampled frame.
 
     Args:
         tris: (T, 3, 3) float64 vertices in camera space.
-        colors: (T, 3) float32 base colours in [0, 1].
+        normals: (T, 3, 3) float64 unit normals at the corners, camera space; read for
+            the triangles flagged smooth.
+        colors: (T, 4) float32 base colours in [0, 1] and roughness in [0, 1].
+        flags: (T,) uint8: 1 for a smooth (Gouraud-shaded) triangle, 0 for a flat one.
         n_closed: the first ``n_closed`` triangles belong to closed, outward-wound meshes
             and are skipped when they face away from the camera (back-face culling).
-        light: float64 ``[lx, ly, lz, ambient, diffuse, fx, fy, fz, fill]``: a key light
-            and a fill light, unit directions towards the lights in camera space.
+        light: float64 ``[lx, ly, lz, ambient, key, fx, fy, fz, fill, specular]``: a key
+            light and a fill light, unit directions towards the lights in camera space,
+            and the strength of the key light's highlight.
         proj: the projection (see the module notes).
         cbuf, kbuf: (H, W, 3) float32 colour and (H, W) float32 depth-key buffers.
 
-    Faces are flat-shaded and the open ones two-sided: the normal is turned towards the
-    camera, and the colour is ``base * (ambient + diffuse max(0, n.l) + fill max(0, n.f))``.
+    Open faces are two-sided: the normal is turned towards the camera. A corner's colour
+    is ``min(1, base * (ambient + key max(0, n.l) + fill max(0, n.f)) + highlight)``.
     """
     near = proj[4]
     ortho = proj[3] > 0.5
     poly = np.empty((4, 3))
+    corner = np.empty((3, 3))
+    pcol = np.empty((4, 3))
     for t in range(tris.shape[0]):
         v0 = tris[t, 0]
         v1 = tris[t, 1]
@@ -137,45 +183,88 @@ def draw_triangles(tris, colors, n_closed, light, proj, cbuf, kbuf):
         ny /= nn
         nz /= nn
         facing = nz if ortho else -(nx * v0[0] + ny * v0[1] + nz * v0[2])
+        sign = 1.0
         if facing < 0.0:
             if t < n_closed:
                 continue
             nx, ny, nz = -nx, -ny, -nz
-        shade = (
-            light[3]
-            + light[4] * max(0.0, nx * light[0] + ny * light[1] + nz * light[2])
-            + light[8] * max(0.0, nx * light[5] + ny * light[6] + nz * light[7])
-        )
-        r = min(1.0, colors[t, 0] * shade)
-        g = min(1.0, colors[t, 1] * shade)
-        b = min(1.0, colors[t, 2] * shade)
-        # Clip against the near plane (depth = -z >= near): a polygon of 0, 3 or 4 corners.
+            sign = -1.0
+        rough = colors[t, 3]
+        smooth = flags[t] == 1
+        if smooth:
+            for i in range(3):
+                p = tris[t, i]
+                diffuse, spec = _shade(
+                    sign * normals[t, i, 0],
+                    sign * normals[t, i, 1],
+                    sign * normals[t, i, 2],
+                    p[0],
+                    p[1],
+                    p[2],
+                    rough,
+                    light,
+                    ortho,
+                )
+                for ch in range(3):
+                    corner[i, ch] = min(1.0, colors[t, ch] * diffuse + spec)
+        else:
+            cx_ = (v0[0] + v1[0] + v2[0]) / 3.0
+            cy_ = (v0[1] + v1[1] + v2[1]) / 3.0
+            cz_ = (v0[2] + v1[2] + v2[2]) / 3.0
+            diffuse, spec = _shade(nx, ny, nz, cx_, cy_, cz_, rough, light, ortho)
+            for ch in range(3):
+                pcol[0, ch] = min(1.0, colors[t, ch] * diffuse + spec)
+        # Clip against the near plane (depth = -z >= near): a polygon of 0, 3 or 4 corners,
+        # the colours of smooth triangles interpolated along the clipped edges.
         n = 0
         for i in range(3):
+            j = (i + 1) % 3
             a = tris[t, i]
-            c = tris[t, (i + 1) % 3]
+            c = tris[t, j]
             da = -a[2] - near
             dc = -c[2] - near
             if da >= 0.0:
-                poly[n, 0] = a[0]
-                poly[n, 1] = a[1]
-                poly[n, 2] = a[2]
+                for q in range(3):
+                    poly[n, q] = a[q]
+                    if smooth:
+                        pcol[n, q] = corner[i, q]
                 n += 1
             if (da >= 0.0) != (dc >= 0.0):
                 s = da / (da - dc)
-                poly[n, 0] = a[0] + s * (c[0] - a[0])
-                poly[n, 1] = a[1] + s * (c[1] - a[1])
-                poly[n, 2] = a[2] + s * (c[2] - a[2])
+                for q in range(3):
+                    poly[n, q] = a[q] + s * (c[q] - a[q])
+                    if smooth:
+                        pcol[n, q] = corner[i, q] + s * (corner[j, q] - corner[i, q])
                 n += 1
         if n < 3:
             continue
         x0, y0, k0 = _screen(poly[0], proj)
         x1, y1, k1 = _screen(poly[1], proj)
         x2, y2, k2 = _screen(poly[2], proj)
-        _fill(x0, y0, k0, x1, y1, k1, x2, y2, k2, r, g, b, cbuf, kbuf)
+        i1, i2, i3 = (1, 2, 3) if smooth else (0, 0, 0)
+        _fill(x0, y0, k0, x1, y1, k1, x2, y2, k2, pcol, 0, i1, i2, smooth, cbuf, kbuf)
         if n == 4:
             x3, y3, k3 = _screen(poly[3], proj)
-            _fill(x0, y0, k0, x2, y2, k2, x3, y3, k3, r, g, b, cbuf, kbuf)
+            _fill(x0, y0, k0, x2, y2, k2, x3, y3, k3, pcol, 0, i2, i3, smooth, cbuf, kbuf)
+
+
+@njit(cache=True, nogil=True)
+def cast_shadow(tiles, tile, cbuf, mask, skey, darkness):
+    """``colour *= 1 - darkness`` on the ground samples of the marked tiles that a cast
+    shadow covers (``skey`` > -inf, drawn by :func:`draw_triangles`)."""
+    hs, ws = skey.shape
+    nty, ntx = tiles.shape
+    m = np.float32(1.0 - darkness)
+    for ty in range(nty):
+        for tx in range(ntx):
+            if tiles[ty, tx] == 0:
+                continue
+            for y in range(ty * tile, min(ty * tile + tile, hs)):
+                for x in range(tx * tile, min(tx * tile + tile, ws)):
+                    if mask[y, x] != 0 and skey[y, x] > -np.inf:
+                        cbuf[y, x, 0] *= m
+                        cbuf[y, x, 1] *= m
+                        cbuf[y, x, 2] *= m
 
 
 @njit(cache=True, nogil=True)

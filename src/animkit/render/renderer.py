@@ -95,17 +95,32 @@ class Sky:
 
 @dataclass(frozen=True)
 class Lighting:
-    """Two directional lights fixed to the camera, plus ambient light.
+    """One key light and an ambient term (and, if asked for, a fill light).
 
-    Directions point from the surface towards the light in camera space (``+x`` right,
-    ``+y`` up, ``+z`` towards the viewer); intensities multiply the base colour.
+    Attributes:
+        key: direction from the surface towards the key light, in world space (the sun
+            over the scene: it casts the shadows on the ground), or in camera space when
+            ``key_space`` is "camera" (``+x`` right, ``+y`` up, ``+z`` towards the viewer).
+        key_intensity: the key light's diffuse strength (Lambert's ``max(0, n.l)``).
+        ambient: light from everywhere, added to every surface.
+        specular: strength of the key light's highlight on materials of roughness < 1.
+        shadow: darkness in [0, 1] of the shadow that the key light casts on the ground
+            (0 casts none); the contact shadow right under an object is ``Ground.shadow``.
+        fill, fill_intensity: a second light, fixed to the camera (camera space); off (0)
+            by default.
+        key_space: "world" or "camera".
+
+    Intensities multiply the base colour; the highlight adds white.
     """
 
-    key: tuple[float, float, float] = (-0.45, 0.75, 0.5)
-    key_intensity: float = 0.62
+    key: tuple[float, float, float] = (-0.5, 1.0, 0.6)
+    key_intensity: float = 0.68
     fill: tuple[float, float, float] = (0.7, -0.2, 0.7)
-    fill_intensity: float = 0.22
-    ambient: float = 0.38
+    fill_intensity: float = 0.0
+    ambient: float = 0.4
+    specular: float = 0.5
+    shadow: float = 0.35
+    key_space: Literal["world", "camera"] = "world"
 
 
 @dataclass(frozen=True)
@@ -195,15 +210,22 @@ class Renderer:
             )
         self._ground_params, self._colors = self._pack_scene()
         li = self.lighting
-        key, fill = _direction(li.key, "lighting.key"), _direction(li.fill, "lighting.fill")
+        self._key = _direction(li.key, "lighting.key")
+        fill = _direction(li.fill, "lighting.fill")
+        if li.key_space not in ("world", "camera"):
+            raise InputError(
+                f"lighting.key_space: expected 'world' or 'camera', found {li.key_space!r}"
+            )
+        self._cast = _unit_interval(li.shadow, "lighting.shadow")
         self._light = np.array(
-            [*key, li.ambient, li.key_intensity, *fill, li.fill_intensity], dtype=np.float64
+            [*self._key, li.ambient, li.key_intensity, *fill, li.fill_intensity, li.specular],
+            dtype=np.float64,
         )
         hs, ws = h * s, w * s
         self._work_c = np.empty((hs, ws, 3), np.float32)
         self._work_k = np.empty((hs, ws), np.float32)
         self._ghost_c: NDArray[np.float32] | None = None  # allocated with the first ghost
-        self._ghost_k: NDArray[np.float32] | None = None
+        self._ghost_k: NDArray[np.float32] | None = None  # or the first cast shadow
         self._dark = np.empty((h, w), np.float32)
         self._tiles = np.zeros((-(-h // _TILE), -(-w // _TILE)), np.uint8)
         self._bg: _Background | None = None
@@ -294,20 +316,23 @@ class Renderer:
         bg = self._background(camera)
         s = self.supersample
         tile = _TILE * s
-        tris, cols, n_closed = _gather(items, bg.world_to_camera)
+        light = self._camera_light(bg.world_to_camera)
+        frame = _gather(items, bg.world_to_camera, bg.proj)
         ghost_sets = []
         for g in ghosts:
-            gt, gc, gn = _gather(_as_items(g.drawables, "ghost"), bg.world_to_camera)
-            if gt.shape[0]:
-                gc = (gc * (1.0 - g.amount) + g.tint * g.amount).astype(np.float32)
-                ghost_sets.append((gt, gc, gn, np.float32(g.alpha)))
+            gf = _gather(_as_items(g.drawables, "ghost"), bg.world_to_camera, bg.proj)
+            if gf.tris.shape[0]:
+                gf.colors[:, :3] = gf.colors[:, :3] * (1.0 - g.amount) + g.tint * g.amount
+                ghost_sets.append((gf, np.float32(g.alpha)))
         blobs, boxes = self._shadows(items, bg)
+        cast = self._cast_triangles(items, bg.world_to_camera, light)
         tiles = self._tiles
         tiles.fill(0)
-        raster.mark_triangles(tris, bg.proj, tiles, tile)
-        for gt, _, _, _ in ghost_sets:
-            raster.mark_triangles(gt, bg.proj, tiles, tile)
+        raster.mark_triangles(frame.tris, bg.proj, tiles, tile)
+        for gf, _ in ghost_sets:
+            raster.mark_triangles(gf.tris, bg.proj, tiles, tile)
         raster.mark_boxes(boxes, tiles, tile)
+        raster.mark_triangles(cast, bg.proj, tiles, tile)
         out = bg.final.copy()
         if not tiles.any():
             return out
@@ -320,18 +345,59 @@ class Renderer:
         if blobs.shape[0]:
             raster.shadow_blobs(blobs, boxes, s, bg.uv, bg.mask, self._dark)
             raster.apply_darkness(tiles, tile, s, cw, bg.mask, self._dark)
-        raster.draw_triangles(tris, cols, n_closed, self._light, bg.proj, cw, kw)
-        if ghost_sets and (self._ghost_c is None or self._ghost_k is None):
+        if (ghost_sets or cast.shape[0]) and (self._ghost_c is None or self._ghost_k is None):
             self._ghost_c = np.empty_like(cw)
             self._ghost_k = np.empty_like(kw)
-        for gt, gc, gn, alpha in ghost_sets:
+        if cast.shape[0]:
             assert self._ghost_c is not None and self._ghost_k is not None
             for y0, y1, x0, x1 in spans:
                 self._ghost_k[y0:y1, x0:x1] = -np.inf
-            raster.draw_triangles(gt, gc, gn, self._light, bg.proj, self._ghost_c, self._ghost_k)
+            flat = _Triangles.flat(cast)
+            flat.draw(light, bg.proj, self._ghost_c, self._ghost_k)
+            raster.cast_shadow(tiles, tile, cw, bg.mask, self._ghost_k, self._cast)
+        frame.draw(light, bg.proj, cw, kw)
+        for gf, alpha in ghost_sets:
+            assert self._ghost_c is not None and self._ghost_k is not None
+            for y0, y1, x0, x1 in spans:
+                self._ghost_k[y0:y1, x0:x1] = -np.inf
+            gf.draw(light, bg.proj, self._ghost_c, self._ghost_k)
             raster.composite_ghost(tiles, tile, cw, kw, self._ghost_c, self._ghost_k, alpha)
         raster.downsample_tiles(tiles, tile, cw, s, out)
         return out
+
+    def _camera_light(self, world_to_camera: FloatArray) -> FloatArray:
+        """The packed lights with the key's direction in camera space."""
+        if self.lighting.key_space == "camera":
+            return self._light
+        light = self._light.copy()
+        light[0:3] = world_to_camera[:3, :3] @ self._key
+        return light
+
+    def _cast_triangles(
+        self, items: Sequence[Drawable], world_to_camera: FloatArray, light: FloatArray
+    ) -> FloatArray:
+        """The shadow casters' triangles projected along the key light onto the ground
+        (camera space, (T, 3, 3)); none without a ground, a key light or casters."""
+        none = np.zeros((0, 3, 3))
+        g = self.ground
+        if g is None or self._cast <= 0.0 or self.lighting.key_intensity <= 0.0:
+            return none
+        rot, off = world_to_camera[:3, :3], world_to_camera[:3, 3]
+        n = rot @ self._ground_params[0:3]
+        d = float(self._ground_params[3]) + float(n @ off)  # the plane n . x = d
+        to_light = light[0:3]
+        rise = float(n @ to_light)
+        if rise < 0.05:  # the light at (or under) the horizon casts no usable shadow
+            return none
+        parts = [it.shadow_triangles(world_to_camera) for it in items]
+        parts = [p for p in parts if p.shape[0]]
+        if not parts:
+            return none
+        tris = np.concatenate(parts) if len(parts) > 1 else parts[0]
+        # each corner slides down the light's ray onto the plane (corners below it stay)
+        height = np.maximum(tris @ n - d, 0.0)
+        out: FloatArray = tris - (height / rise)[..., None] * to_light
+        return np.ascontiguousarray(out)
 
     def _shadows(
         self, items: Sequence[Drawable], bg: _Background
@@ -402,25 +468,66 @@ def _as_items(drawables: object, name: str) -> Sequence[Drawable]:
     )
 
 
+@dataclass
+class _Triangles:
+    """What :func:`raster.draw_triangles` draws: camera-space triangles (T, 3, 3), corner
+    normals (T, 3, 3) (or (0, 3, 3) when every face is flat), colours and roughness
+    (T, 4) float32, flags (T,) uint8 (1: smooth), and the count of closed ones first."""
+
+    tris: FloatArray
+    normals: FloatArray
+    colors: NDArray[np.float32]
+    flags: NDArray[np.uint8]
+    n_closed: int
+
+    @classmethod
+    def flat(cls, tris: FloatArray) -> _Triangles:
+        t = tris.shape[0]
+        colors = np.zeros((t, 4), np.float32)
+        colors[:, 3] = 1.0
+        return cls(tris, np.zeros((0, 3, 3)), colors, np.zeros(t, np.uint8), 0)
+
+    def draw(
+        self,
+        light: FloatArray,
+        proj: FloatArray,
+        cbuf: NDArray[np.float32],
+        kbuf: NDArray[np.float32],
+    ) -> None:
+        """Shade and z-buffer the triangles into the buffers (see :func:`raster.draw_triangles`)."""
+        t = self
+        raster.draw_triangles(
+            t.tris, t.normals, t.colors, t.flags, t.n_closed, light, proj, cbuf, kbuf
+        )
+
+
 def _gather(
-    items: Sequence[Drawable], world_to_camera: FloatArray
-) -> tuple[FloatArray, NDArray[np.float32], int]:
-    """Camera-space triangles (T, 3, 3) and colours (T, 3) of ``items``, closed meshes
-    first, and how many triangles belong to closed meshes."""
-    if not items:
-        return np.zeros((0, 3, 3)), np.zeros((0, 3), np.float32), 0
+    items: Sequence[Drawable], world_to_camera: FloatArray, proj: FloatArray | None = None
+) -> _Triangles:
+    """The triangles of ``items`` in camera space, closed meshes first, each mesh at the
+    detail that ``proj`` (the projection) needs."""
     order = sorted(items, key=lambda it: not it.closed)
-    parts = [it.camera_triangles(world_to_camera) for it in order]
-    n_closed = sum(p[0].shape[0] for p, it in zip(parts, order, strict=True) if it.closed)
-    if len(parts) == 1:
-        tris, cols = parts[0]
-    else:
-        tris = np.concatenate([p[0] for p in parts])
-        cols = np.concatenate([p[1] for p in parts])
-    return (
-        np.ascontiguousarray(tris, dtype=np.float64),
-        np.ascontiguousarray(cols, dtype=np.float32),
-        n_closed,
+    parts = [it.camera_mesh(world_to_camera, proj) for it in order]
+    if not parts:
+        return _Triangles.flat(np.zeros((0, 3, 3)))
+    counts = [p[0].shape[0] for p in parts]
+    n_closed = sum(c for c, it in zip(counts, order, strict=True) if it.closed)
+    tris = np.concatenate([p[0] for p in parts]) if len(parts) > 1 else parts[0][0]
+    total = tris.shape[0]
+    colors = np.empty((total, 4), np.float32)
+    flags = np.zeros(total, np.uint8)
+    smooth = any(p[1] is not None for p in parts)
+    normals = np.zeros((total if smooth else 0, 3, 3))
+    start = 0
+    for (_, n, c), count, it in zip(parts, counts, order, strict=True):
+        colors[start : start + count, :3] = c
+        colors[start : start + count, 3] = it.roughness
+        if n is not None:
+            normals[start : start + count] = n
+            flags[start : start + count] = 1
+        start += count
+    return _Triangles(
+        np.ascontiguousarray(tris, dtype=np.float64), normals, colors, flags, n_closed
     )
 
 
