@@ -49,12 +49,17 @@ def scene_frames(
     poses = scene.sample(times)
     # objects: the shape built once, placed per frame
     placed: list[tuple[Mesh, FloatArray, NDArray[np.bool_] | None]] = []
+    recolor: dict[int, FloatArray] = {}  # animated colours, by index into placed
     for name, obj in scene.objects.items():
-        builder = getattr(shapes, obj.shape)
+        builder = shapes.PRIMITIVES[obj.shape]
         kwargs = dict(obj.dimensions)
         if obj.color is not None:
             kwargs["color"] = tuple(obj.color)
         mesh = builder(**kwargs)
+        if "color" in obj.paths:
+            rgb = np.clip(np.asarray(poses[obj.paths["color"]]).reshape(-1, 3), 0.0, 1.0)
+            if rgb.shape[0] == times.shape[0] and np.ptp(rgb, axis=0).max() > 0.0:
+                recolor[len(placed)] = rgb
         matrices = scene.object_to_world(name, poses)
         visible = None
         if "visibility" in obj.paths:
@@ -102,9 +107,10 @@ def scene_frames(
     def frames() -> Iterator[list[object]]:
         for i in range(times.shape[0]):
             items: list[object] = []
-            for mesh, matrices, visible in placed:
+            for k, (mesh, matrices, visible) in enumerate(placed):
                 if visible is None or visible[i]:
-                    items.append(mesh.transformed(matrices[i]))
+                    m = mesh.transformed(matrices[i])
+                    items.append(m.with_color(recolor[k][i]) if k in recolor else m)
             for positions, parents, style in skeletons:
                 items.append(SkeletonPose(positions[i], parents, style))
             yield items

@@ -11,7 +11,7 @@ any colour string matplotlib knows (``"#e0a030"``, ``"tab:blue"``, ``"white"``).
 from __future__ import annotations
 
 import functools
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TypeAlias
 
@@ -23,6 +23,7 @@ from animkit.render._mesh import Color, Mesh, as_color, check_positive
 from animkit.render._primitives import box, capsule, cylinder, icosphere, lamp, plane, sphere
 
 __all__ = [
+    "PRIMITIVES",
     "Color",
     "Drawable",
     "Mesh",
@@ -249,6 +250,16 @@ class SkeletonPose:
 
 
 Drawable: TypeAlias = Mesh | SkeletonPose
+
+#: The primitive builders by the names scene files use (``shape: sphere``).
+PRIMITIVES: dict[str, Callable[..., Mesh]] = {
+    "sphere": sphere,
+    "box": box,
+    "cylinder": cylinder,
+    "capsule": capsule,
+    "plane": plane,
+    "lamp": lamp,
+}
 
 
 def check_parents(parents: ArrayLike, joints: int) -> NDArray[np.int64]:
