@@ -175,7 +175,9 @@ def test_every_object_casts_the_key_lights_shadow_on_the_ground(caster):
     centre = np.array([0.0, 1.5, 0.0])
     if caster == "skeleton":  # a joint of radius 0.3 at the centre
         pos = centre + np.array([[0, 0, 0], [0, 0.9, 0], [0.6, 0.9, 0], [-0.6, 0.9, 0]])
-        item: object = SkeletonPose(pos, [-1, 0, 1, 1], SkeletonStyle(joint_radius=0.3))
+        item: object = SkeletonPose(
+            pos, [-1, 0, 1, 1], SkeletonStyle(joint_radius=0.3, cast_shadow=True)
+        )
     else:
         item = {
             "box": lambda: box(0.8),
@@ -197,6 +199,20 @@ def test_every_object_casts_the_key_lights_shadow_on_the_ground(caster):
     toward[1] = 0.0
     u2, v2 = cam.project(toward, size)[0].astype(int)
     np.testing.assert_array_equal(img[v2, u2], ref[v2, u2])
+
+
+def test_a_skeleton_casts_the_key_lights_shadow_only_when_its_style_asks():
+    size = (60, 45)
+    cam = Camera((0.0, 6.0, 7.0), (0.0, 0.0, 0.0))
+    floor = Ground(colors=("#a0a0a0", "#a0a0a0"), shadow=0.0)
+    pos = np.array([[0.0, 1.0, 0.0], [0.0, 2.0, 0.0]])
+    images = [
+        Renderer(size, 2, floor, BLACK, Lighting(shadow=0.5)).render(
+            SkeletonPose(pos, [-1, 0], SkeletonStyle(joint_radius=0.2, cast_shadow=cast)), cam
+        )
+        for cast in (False, True)
+    ]
+    assert (images[1].astype(int) < images[0].astype(int) - 20).any()
 
 
 def test_a_mesh_that_casts_no_shadow_leaves_the_floor_lit():

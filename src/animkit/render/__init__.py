@@ -9,6 +9,7 @@ graph editor draws them (:func:`save_curve_plot`).
 
 from __future__ import annotations
 
+from animkit.render._motion import motion_style, render_motion
 from animkit.render.camera import Camera
 from animkit.render.plots import CurvePanel, PlottedCurve, handles, save_curve_plot
 from animkit.render.renderer import (
@@ -17,9 +18,7 @@ from animkit.render.renderer import (
     OnionSkin,
     Renderer,
     Sky,
-    motion_style,
     render_frames,
-    render_motion,
 )
 from animkit.render.shapes import (
     Mesh,

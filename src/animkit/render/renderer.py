@@ -13,33 +13,28 @@ in [0, 1] or colour strings. See :mod:`animkit.render.camera` for the camera con
 
 from __future__ import annotations
 
-import dataclasses
 import math
-import os
-import re
 from collections import deque
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Literal, TypeAlias
+from typing import Any, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import InputError
 from animkit.render import raster
+from animkit.render._settings import Ground, Lighting, OnionSkin, Sky, direction, unit_interval
+from animkit.render._triangles import Triangles, as_items, gather
 from animkit.render.camera import Camera, check_size
 from animkit.render.shapes import (
-    Color,
     Drawable,
-    Mesh,
     SkeletonPose,
     SkeletonStyle,
     as_color,
     check_parents,
     resolve_style,
 )
-from animkit.render.writers import output_kind, write_video
 
 __all__ = [
     "Ground",
@@ -47,101 +42,14 @@ __all__ = [
     "OnionSkin",
     "Renderer",
     "Sky",
-    "motion_style",
     "render_frames",
-    "render_motion",
 ]
 
 Image: TypeAlias = NDArray[np.uint8]
+_GROUND, _SKY, _LIGHTING = Ground(), Sky(), Lighting()  # the defaults (immutable)
 _TILE = 16  # output pixels per side of the tiles that a frame redraws
 FloatArray: TypeAlias = NDArray[np.float64]
 Frame: TypeAlias = Drawable | Sequence[Drawable]
-
-
-@dataclass(frozen=True)
-class Ground:
-    """An infinite (or square) ground plane ``up . x = height`` with a contact shadow.
-
-    Attributes:
-        height: the plane's offset along ``up``, world length unit.
-        up: the plane's normal (any length), world space.
-        kind: ``"checker"`` or ``"grid"``.
-        tile: edge of one checker square or grid cell, world length unit.
-        colors: the two checker colours (``grid``: the floor and the line colour).
-        line_width: grid lines' width as a fraction of a cell.
-        extent: half the side of the square of ground drawn around the origin, or None for
-            a plane to the horizon.
-        shadow: darkness of the contact shadow right under an object touching the ground,
-            in [0, 1] (0 draws none).
-    """
-
-    height: float = 0.0
-    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
-    kind: str = "checker"
-    tile: float = 1.0
-    colors: tuple[Color, Color] = ("#8f949b", "#7b8088")
-    line_width: float = 0.04
-    extent: float | None = None
-    shadow: float = 0.55
-
-
-@dataclass(frozen=True)
-class Sky:
-    """The background: a vertical gradient from ``top`` to ``horizon`` (the image's bottom)."""
-
-    top: Color = "#39404a"
-    horizon: Color = "#9aa3ad"
-
-
-@dataclass(frozen=True)
-class Lighting:
-    """One key light and an ambient term (and, if asked for, a fill light).
-
-    Attributes:
-        key: direction from the surface towards the key light, in world space (the sun
-            over the scene: it casts the shadows on the ground), or in camera space when
-            ``key_space`` is "camera" (``+x`` right, ``+y`` up, ``+z`` towards the viewer).
-        key_intensity: the key light's diffuse strength (Lambert's ``max(0, n.l)``).
-        ambient: light from everywhere, added to every surface.
-        specular: strength of the key light's highlight on materials of roughness < 1.
-        shadow: darkness in [0, 1] of the shadow that the key light casts on the ground
-            (0 casts none); the contact shadow right under an object is ``Ground.shadow``.
-        fill, fill_intensity: a second light, fixed to the camera (camera space); off (0)
-            by default.
-        key_space: "world" or "camera".
-
-    Intensities multiply the base colour; the highlight adds white.
-    """
-
-    key: tuple[float, float, float] = (-0.5, 1.0, 0.6)
-    key_intensity: float = 0.68
-    fill: tuple[float, float, float] = (0.7, -0.2, 0.7)
-    fill_intensity: float = 0.0
-    ambient: float = 0.4
-    specular: float = 0.5
-    shadow: float = 0.35
-    key_space: Literal["world", "camera"] = "world"
-
-
-@dataclass(frozen=True)
-class OnionSkin:
-    """Ghosts of neighbouring frames, fainter and tinted.
-
-    Attributes:
-        before, after: how many ghosts of earlier and of later frames.
-        step: frames between ghosts (1: the adjacent frames).
-        opacity: opacity of the nearest ghost in [0, 1]; farther ghosts fade linearly.
-        tint_before, tint_after: the colours that earlier and later ghosts lean towards.
-        tint: how far a ghost's colour leans towards its tint, in [0, 1].
-    """
-
-    before: int = 2
-    after: int = 0
-    step: int = 1
-    opacity: float = 0.45
-    tint_before: Color = "#ff7050"
-    tint_after: Color = "#50a0ff"
-    tint: float = 0.6
 
 
 @dataclass
@@ -164,24 +72,30 @@ class _Background:
     world_to_camera: FloatArray
 
 
-def _direction(v: ArrayLike, name: str) -> FloatArray:
-    a = np.asarray(v, dtype=np.float64)
-    n = float(np.linalg.norm(a)) if a.shape == (3,) else 0.0
-    if not (n > 0.0 and math.isfinite(n)):
-        raise InputError(f"{name}: expected a non-zero direction (x, y, z), found {v!r}")
-    return a / n
-
-
-def _unit_interval(v: float, name: str) -> float:
-    x = float(v)
-    if not 0.0 <= x <= 1.0:
-        raise InputError(f"{name}: expected a number in [0, 1], found {v!r}")
-    return x
-
-
 @dataclass
+class _Caches:
+    """What a renderer derives from its settings once, and the buffers it draws into."""
+
+    ground_params: FloatArray
+    colors: NDArray[np.float32]
+    key: FloatArray
+    cast: float
+    light: FloatArray
+    work_c: NDArray[np.float32]
+    work_k: NDArray[np.float32]
+    dark: NDArray[np.float32]
+    tiles: NDArray[np.uint8]
+    ghost_c: NDArray[np.float32] | None = None  # allocated with the first ghost
+    ghost_k: NDArray[np.float32] | None = None  # or the first cast shadow
+    bg: _Background | None = None
+
+
+@dataclass(frozen=True)
 class Renderer:
     """Renders frames of drawables at one image size; keeps the background between frames.
+
+    Immutable: its settings are fixed when it is made (what it derives from them and its
+    buffers are made then too).
 
     Attributes:
         size: the image ``(W, H)`` in pixels.
@@ -196,39 +110,45 @@ class Renderer:
     ground: Ground | None = field(default_factory=Ground)
     sky: Sky = field(default_factory=Sky)
     lighting: Lighting = field(default_factory=Lighting)
+    _c: _Caches = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        self.size = check_size(self.size)
+        object.__setattr__(self, "size", check_size(self.size))
         s = self.supersample
         if not (isinstance(s, int | np.integer) and 1 <= int(s) <= 8):
             raise InputError(f"supersample: expected a whole number in 1..8, found {s!r}")
-        self.supersample = int(s)
+        s = int(s)
+        object.__setattr__(self, "supersample", s)
         w, h = self.size
         if w * h * s * s > 64_000_000:
             raise InputError(
                 f"size {w}x{h} with supersample {s}: expected at most 64 million samples"
             )
-        self._ground_params, self._colors = self._pack_scene()
+        ground_params, colors = self._pack_scene()
         li = self.lighting
-        self._key = _direction(li.key, "lighting.key")
-        fill = _direction(li.fill, "lighting.fill")
+        key = direction(li.key, "lighting.key")
+        fill = direction(li.fill, "lighting.fill")
         if li.key_space not in ("world", "camera"):
             raise InputError(
                 f"lighting.key_space: expected 'world' or 'camera', found {li.key_space!r}"
             )
-        self._cast = _unit_interval(li.shadow, "lighting.shadow")
-        self._light = np.array(
-            [*self._key, li.ambient, li.key_intensity, *fill, li.fill_intensity, li.specular],
+        light = np.array(
+            [*key, li.ambient, li.key_intensity, *fill, li.fill_intensity, li.specular],
             dtype=np.float64,
         )
         hs, ws = h * s, w * s
-        self._work_c = np.empty((hs, ws, 3), np.float32)
-        self._work_k = np.empty((hs, ws), np.float32)
-        self._ghost_c: NDArray[np.float32] | None = None  # allocated with the first ghost
-        self._ghost_k: NDArray[np.float32] | None = None  # or the first cast shadow
-        self._dark = np.empty((h, w), np.float32)
-        self._tiles = np.zeros((-(-h // _TILE), -(-w // _TILE)), np.uint8)
-        self._bg: _Background | None = None
+        caches = _Caches(
+            ground_params,
+            colors,
+            key,
+            unit_interval(li.shadow, "lighting.shadow"),
+            light,
+            np.empty((hs, ws, 3), np.float32),
+            np.empty((hs, ws), np.float32),
+            np.empty((h, w), np.float32),
+            np.zeros((-(-h // _TILE), -(-w // _TILE)), np.uint8),
+        )
+        object.__setattr__(self, "_c", caches)
 
     def _pack_scene(self) -> tuple[FloatArray, NDArray[np.float32]]:
         g = self.ground
@@ -239,7 +159,7 @@ class Renderer:
             params[0:3] = (0.0, 1.0, 0.0)
             params[10] = 1.0
             return params, np.stack([sky_top, sky_hor, sky_hor, sky_hor, sky_hor])
-        n = _direction(g.up, "ground.up")
+        n = direction(g.up, "ground.up")
         ref = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
         t1 = ref - n * (ref @ n)
         t1 /= np.linalg.norm(t1)
@@ -254,8 +174,8 @@ class Renderer:
         extent = 0.0 if g.extent is None else float(g.extent)
         if g.extent is not None and not (extent > 0.0 and math.isfinite(extent)):
             raise InputError(f"ground.extent: expected a positive length, found {g.extent!r}")
-        line = _unit_interval(g.line_width, "ground.line_width")
-        _unit_interval(g.shadow, "ground.shadow")
+        line = unit_interval(g.line_width, "ground.line_width")
+        unit_interval(g.shadow, "ground.shadow")
         if len(g.colors) != 2:
             raise InputError(f"ground.colors: expected two colours, found {g.colors!r}")
         a = as_color(g.colors[0], "ground.colors[0]")
@@ -269,8 +189,8 @@ class Renderer:
     # ------------------------------------------------------------------ background
     def _background(self, camera: Camera) -> _Background:
         key = camera.key()
-        if self._bg is not None and self._bg.key == key:
-            return self._bg
+        if self._c.bg is not None and self._c.bg.key == key:
+            return self._c.bg
         w, h = self.size
         s = self.supersample
         right, up, fwd = camera.basis()
@@ -280,9 +200,9 @@ class Renderer:
              camera.near]
         )  # fmt: skip
         cam = np.stack([right, up, fwd, camera.position]).astype(np.float64)
-        if self._bg is not None:  # a moving camera: reuse the buffers
-            color, depth_key, uv = self._bg.color, self._bg.depth_key, self._bg.uv
-            mask, final = self._bg.mask, self._bg.final
+        if self._c.bg is not None:  # a moving camera: reuse the buffers
+            color, depth_key, uv = self._c.bg.color, self._c.bg.depth_key, self._c.bg.uv
+            mask, final = self._c.bg.mask, self._c.bg.final
         else:
             color = np.empty((h * s, w * s, 3), np.float32)
             depth_key = np.empty((h * s, w * s), np.float32)
@@ -290,13 +210,13 @@ class Renderer:
             mask = np.empty((h * s, w * s), np.uint8)
             final = np.empty((h, w, 3), np.uint8)
         raster.ground_and_sky(
-            cam, proj, self._ground_params, self._colors, color, depth_key, uv, mask
+            cam, proj, self._c.ground_params, self._c.colors, color, depth_key, uv, mask
         )
         raster.downsample(color, s, final)
-        self._bg = _Background(
+        self._c.bg = _Background(
             key, color, depth_key, uv, mask, final, proj, camera.world_to_camera()
         )
-        return self._bg
+        return self._c.bg
 
     # ---------------------------------------------------------------------- frame
     def render(
@@ -312,21 +232,21 @@ class Renderer:
         """
         if camera.animated:
             raise InputError("render: expected a still camera; use camera.at(frame)")
-        items = _as_items(drawables, "drawables")
+        items = as_items(drawables, "drawables")
         bg = self._background(camera)
         s = self.supersample
         tile = _TILE * s
         light = self._camera_light(bg.world_to_camera)
-        frame = _gather(items, bg.world_to_camera, bg.proj)
+        frame = gather(items, bg.world_to_camera, bg.proj)
         ghost_sets = []
         for g in ghosts:
-            gf = _gather(_as_items(g.drawables, "ghost"), bg.world_to_camera, bg.proj)
+            gf = gather(as_items(g.drawables, "ghost"), bg.world_to_camera, bg.proj)
             if gf.tris.shape[0]:
                 gf.colors[:, :3] = gf.colors[:, :3] * (1.0 - g.amount) + g.tint * g.amount
                 ghost_sets.append((gf, np.float32(g.alpha)))
         blobs, boxes = self._shadows(items, bg)
         cast = self._cast_triangles(items, bg.world_to_camera, light)
-        tiles = self._tiles
+        tiles = self._c.tiles
         tiles.fill(0)
         raster.mark_triangles(frame.tris, bg.proj, tiles, tile)
         for gf, _ in ghost_sets:
@@ -336,41 +256,41 @@ class Renderer:
         out = bg.final.copy()
         if not tiles.any():
             return out
-        cw, kw = self._work_c, self._work_k
+        cw, kw = self._c.work_c, self._c.work_k
         spans = _spans(tiles, tile, s)
         for y0, y1, x0, x1 in spans:
             np.copyto(cw[y0:y1, x0:x1], bg.color[y0:y1, x0:x1])
             np.copyto(kw[y0:y1, x0:x1], bg.depth_key[y0:y1, x0:x1])
-            self._dark[y0 // s : y1 // s, x0 // s : x1 // s] = 0.0
+            self._c.dark[y0 // s : y1 // s, x0 // s : x1 // s] = 0.0
         if blobs.shape[0]:
-            raster.shadow_blobs(blobs, boxes, s, bg.uv, bg.mask, self._dark)
-            raster.apply_darkness(tiles, tile, s, cw, bg.mask, self._dark)
-        if (ghost_sets or cast.shape[0]) and (self._ghost_c is None or self._ghost_k is None):
-            self._ghost_c = np.empty_like(cw)
-            self._ghost_k = np.empty_like(kw)
+            raster.shadow_blobs(blobs, boxes, s, bg.uv, bg.mask, self._c.dark)
+            raster.apply_darkness(tiles, tile, s, cw, bg.mask, self._c.dark)
+        if (ghost_sets or cast.shape[0]) and (self._c.ghost_c is None or self._c.ghost_k is None):
+            self._c.ghost_c = np.empty_like(cw)
+            self._c.ghost_k = np.empty_like(kw)
         if cast.shape[0]:
-            assert self._ghost_c is not None and self._ghost_k is not None
+            assert self._c.ghost_c is not None and self._c.ghost_k is not None
             for y0, y1, x0, x1 in spans:
-                self._ghost_k[y0:y1, x0:x1] = -np.inf
-            flat = _Triangles.flat(cast)
-            flat.draw(light, bg.proj, self._ghost_c, self._ghost_k)
-            raster.cast_shadow(tiles, tile, cw, bg.mask, self._ghost_k, self._cast)
+                self._c.ghost_k[y0:y1, x0:x1] = -np.inf
+            flat = Triangles.flat(cast)
+            flat.draw(light, bg.proj, self._c.ghost_c, self._c.ghost_k)
+            raster.cast_shadow(tiles, tile, cw, bg.mask, self._c.ghost_k, self._c.cast)
         frame.draw(light, bg.proj, cw, kw)
         for gf, alpha in ghost_sets:
-            assert self._ghost_c is not None and self._ghost_k is not None
+            assert self._c.ghost_c is not None and self._c.ghost_k is not None
             for y0, y1, x0, x1 in spans:
-                self._ghost_k[y0:y1, x0:x1] = -np.inf
-            gf.draw(light, bg.proj, self._ghost_c, self._ghost_k)
-            raster.composite_ghost(tiles, tile, cw, kw, self._ghost_c, self._ghost_k, alpha)
+                self._c.ghost_k[y0:y1, x0:x1] = -np.inf
+            gf.draw(light, bg.proj, self._c.ghost_c, self._c.ghost_k)
+            raster.composite_ghost(tiles, tile, cw, kw, self._c.ghost_c, self._c.ghost_k, alpha)
         raster.downsample_tiles(tiles, tile, cw, s, out)
         return out
 
     def _camera_light(self, world_to_camera: FloatArray) -> FloatArray:
         """The packed lights with the key's direction in camera space."""
         if self.lighting.key_space == "camera":
-            return self._light
-        light = self._light.copy()
-        light[0:3] = world_to_camera[:3, :3] @ self._key
+            return self._c.light
+        light = self._c.light.copy()
+        light[0:3] = world_to_camera[:3, :3] @ self._c.key
         return light
 
     def _cast_triangles(
@@ -380,11 +300,11 @@ class Renderer:
         (camera space, (T, 3, 3)); none without a ground, a key light or casters."""
         none = np.zeros((0, 3, 3))
         g = self.ground
-        if g is None or self._cast <= 0.0 or self.lighting.key_intensity <= 0.0:
+        if g is None or self._c.cast <= 0.0 or self.lighting.key_intensity <= 0.0:
             return none
         rot, off = world_to_camera[:3, :3], world_to_camera[:3, 3]
-        n = rot @ self._ground_params[0:3]
-        d = float(self._ground_params[3]) + float(n @ off)  # the plane n . x = d
+        n = rot @ self._c.ground_params[0:3]
+        d = float(self._c.ground_params[3]) + float(n @ off)  # the plane n . x = d
         to_light = light[0:3]
         rise = float(n @ to_light)
         if rise < 0.05:  # the light at (or under) the horizon casts no usable shadow
@@ -406,8 +326,8 @@ class Renderer:
         none = np.zeros((0, 4)), np.zeros((0, 4), np.int64)
         if g is None or g.shadow <= 0.0:
             return none
-        n = self._ground_params[0:3]
-        height = float(self._ground_params[3])
+        n = self._c.ground_params[0:3]
+        height = float(self._c.ground_params[3])
         parts = [it.shadow_casters(n, height) for it in items]
         if not parts:
             return none
@@ -424,8 +344,8 @@ class Renderer:
             return none
         centres, radius, clear, strength = centres[keep], radius[keep], clear[keep], strength[keep]
         radius = radius + 0.35 * clear
-        t1 = self._ground_params[4:7]
-        t2 = self._ground_params[7:10]
+        t1 = self._c.ground_params[4:7]
+        t2 = self._c.ground_params[7:10]
         u = centres @ t1
         v = centres @ t2
         blobs = np.stack([u, v, radius, strength], axis=1)
@@ -450,85 +370,6 @@ class Renderer:
         np.clip(boxes[:, 2:4], 0, hs, out=boxes[:, 2:4])
         visible = (boxes[:, 1] > boxes[:, 0]) & (boxes[:, 3] > boxes[:, 2])
         return np.ascontiguousarray(blobs[visible]), np.ascontiguousarray(boxes[visible])
-
-
-def _as_items(drawables: object, name: str) -> Sequence[Drawable]:
-    if isinstance(drawables, Mesh | SkeletonPose):
-        return (drawables,)
-    if isinstance(drawables, Sequence) and not isinstance(drawables, str):
-        for i, d in enumerate(drawables):
-            if not isinstance(d, Mesh | SkeletonPose):
-                raise InputError(
-                    f"{name}[{i}]: expected a Mesh or a SkeletonPose, found {type(d).__name__}"
-                )
-        return drawables
-    raise InputError(
-        f"{name}: expected a Mesh, a SkeletonPose or a sequence of them, "
-        f"found {type(drawables).__name__}"
-    )
-
-
-@dataclass
-class _Triangles:
-    """What :func:`raster.draw_triangles` draws: camera-space triangles (T, 3, 3), corner
-    normals (T, 3, 3) (or (0, 3, 3) when every face is flat), colours and roughness
-    (T, 4) float32, flags (T,) uint8 (1: smooth), and the count of closed ones first."""
-
-    tris: FloatArray
-    normals: FloatArray
-    colors: NDArray[np.float32]
-    flags: NDArray[np.uint8]
-    n_closed: int
-
-    @classmethod
-    def flat(cls, tris: FloatArray) -> _Triangles:
-        t = tris.shape[0]
-        colors = np.zeros((t, 4), np.float32)
-        colors[:, 3] = 1.0
-        return cls(tris, np.zeros((0, 3, 3)), colors, np.zeros(t, np.uint8), 0)
-
-    def draw(
-        self,
-        light: FloatArray,
-        proj: FloatArray,
-        cbuf: NDArray[np.float32],
-        kbuf: NDArray[np.float32],
-    ) -> None:
-        """Shade and z-buffer the triangles into the buffers (see :func:`raster.draw_triangles`)."""
-        t = self
-        raster.draw_triangles(
-            t.tris, t.normals, t.colors, t.flags, t.n_closed, light, proj, cbuf, kbuf
-        )
-
-
-def _gather(
-    items: Sequence[Drawable], world_to_camera: FloatArray, proj: FloatArray | None = None
-) -> _Triangles:
-    """The triangles of ``items`` in camera space, closed meshes first, each mesh at the
-    detail that ``proj`` (the projection) needs."""
-    order = sorted(items, key=lambda it: not it.closed)
-    parts = [it.camera_mesh(world_to_camera, proj) for it in order]
-    if not parts:
-        return _Triangles.flat(np.zeros((0, 3, 3)))
-    counts = [p[0].shape[0] for p in parts]
-    n_closed = sum(c for c, it in zip(counts, order, strict=True) if it.closed)
-    tris = np.concatenate([p[0] for p in parts]) if len(parts) > 1 else parts[0][0]
-    total = tris.shape[0]
-    colors = np.empty((total, 4), np.float32)
-    flags = np.zeros(total, np.uint8)
-    smooth = any(p[1] is not None for p in parts)
-    normals = np.zeros((total if smooth else 0, 3, 3))
-    start = 0
-    for (_, n, c), count, it in zip(parts, counts, order, strict=True):
-        colors[start : start + count, :3] = c
-        colors[start : start + count, 3] = it.roughness
-        if n is not None:
-            normals[start : start + count] = n
-            flags[start : start + count] = 1
-        start += count
-    return _Triangles(
-        np.ascontiguousarray(tris, dtype=np.float64), normals, colors, flags, n_closed
-    )
 
 
 def _spans(tiles: NDArray[np.uint8], tile: int, s: int) -> list[tuple[int, int, int, int]]:
@@ -663,8 +504,8 @@ def _check_onion(onion: OnionSkin) -> tuple[NDArray[np.float32], NDArray[np.floa
         lo = 1 if name == "step" else 0
         if not (isinstance(v, int) and lo <= v <= 1000):
             raise InputError(f"onion.{name}: expected a whole number in {lo}..1000, found {v!r}")
-    _unit_interval(onion.opacity, "onion.opacity")
-    _unit_interval(onion.tint, "onion.tint")
+    unit_interval(onion.opacity, "onion.opacity")
+    unit_interval(onion.tint, "onion.tint")
     return as_color(onion.tint_before, "onion.tint_before"), as_color(
         onion.tint_after, "onion.tint_after"
     )
@@ -678,9 +519,9 @@ def render_frames(
     parents: ArrayLike | None = None,
     style: SkeletonStyle | None = None,
     supersample: int = 2,
-    ground: Ground | None = Ground(),
-    sky: Sky = Sky(),
-    lighting: Lighting = Lighting(),
+    ground: Ground | None = _GROUND,
+    sky: Sky = _SKY,
+    lighting: Lighting = _LIGHTING,
     onion: OnionSkin | None = None,
 ) -> Iterator[Image]:
     """Render frames lazily: one (H, W, 3) uint8 RGB image per frame, row 0 at the top.
@@ -741,130 +582,10 @@ def _render_iter(
                 tint = tints[0] if offset < 0 else tints[1]
                 ghosts.append(
                     _Ghost(
-                        _as_items(g, f"frames[{i + offset * onion.step}]"), alpha, tint, onion.tint
+                        as_items(g, f"frames[{i + offset * onion.step}]"), alpha, tint, onion.tint
                     )
                 )
             yield renderer.render(frame, camera.at(i), ghosts=ghosts)
             n += 1
     if n == 0:
         raise InputError("frames: expected at least one frame, found none")
-
-
-# ------------------------------------------------------------------------ motions
-def _side(name: str) -> int:
-    """-1 for a left-side joint name, +1 for right, 0 for the middle (by name)."""
-    low = name.lower()
-    if "left" in low or re.match(r"^L[A-Z_]", name) or low.startswith("l_"):
-        return -1
-    if "right" in low or re.match(r"^R[A-Z_]", name) or low.startswith("r_"):
-        return 1
-    return 0
-
-
-def motion_style(joint_names: Sequence[str], base: SkeletonStyle | None = None) -> SkeletonStyle:
-    """A style that tells the sides apart: bones of left joints blue, right ones red.
-
-    A joint is on the left when its name contains "left" or starts with ``L`` followed by
-    a capital or an underscore (``LHipJoint``, ``l_knee``); likewise for the right.
-    """
-    st = base or SkeletonStyle()
-    palette = {-1: "#5b9bd5", 0: st.color, 1: "#e06c5a"}
-    colors = [palette[_side(n)] for n in joint_names]
-    return dataclasses.replace(st, bone_colors=colors)
-
-
-def _nice(x: float) -> float:
-    """The nearest of 1, 2, 5 times a power of ten below ``x`` (a tidy tile size)."""
-    if not x > 0.0:
-        return 1.0
-    e = math.floor(math.log10(x))
-    m = x / 10.0**e
-    return (5.0 if m >= 5 else 2.0 if m >= 2 else 1.0) * 10.0**e
-
-
-def render_motion(
-    motion: Any,
-    path: str | os.PathLike[str],
-    *,
-    size: tuple[int, int] = (640, 480),
-    fps: float | None = None,
-    frames: slice = slice(None),
-    camera: Camera | None = None,
-    style: SkeletonStyle | None = None,
-    ground: Ground | Literal["auto"] | None = "auto",
-    onion: OnionSkin | None = None,
-    supersample: int = 2,
-    progress: bool | None = None,
-    **writer_options: Any,
-) -> Path:
-    """Render a :class:`~animkit.Motion` to ``path`` (.mp4, .gif, or a folder of PNGs).
-
-    Args:
-        motion: a Motion (``.skeleton`` with ``fk``, ``parents`` and ``joint_names``,
-            ``.params`` (F, P), ``.frame_time`` seconds).
-        path: the output; its suffix chooses the writer.
-        size: ``(W, H)`` pixels.
-        fps: the output's frame rate. None: the motion's own, at most 30. Frames are
-            taken from the motion at the nearest time (no interpolation).
-        frames: which of the motion's frames to render (a slice of frame indices).
-        camera: None frames every selected frame from the front-right, slightly above
-            (see :meth:`Camera.fit`), with ``+y`` up as in BVH files.
-        style: how the skeleton looks; None colours left and right bones apart.
-        ground: "auto" puts a checker floor under the lowest joint with tiles of about a
-            quarter of the figure's height; None draws no ground.
-        onion, supersample: see :func:`render_frames`.
-        progress: see :func:`~animkit.render.writers.write_video`.
-        writer_options: passed to the writer (``quality``, ``loop``, ``compress_level``).
-
-    Returns the path written; nothing is left under ``path`` if rendering fails.
-    """
-    output_kind(path)  # refuse a bad path before any work
-    size = check_size(size)
-    if not isinstance(frames, slice):
-        raise InputError(f"frames: expected a slice of frame indices, found {frames!r}")
-    try:
-        sk = motion.skeleton
-        params = np.asarray(motion.params, dtype=np.float64)
-        frame_time = float(motion.frame_time)
-    except AttributeError as exc:
-        raise InputError(
-            f"motion: expected a Motion with skeleton, params and frame_time ({exc})"
-        ) from None
-    chosen = np.arange(params.shape[0])[frames]
-    if chosen.size == 0:
-        raise InputError(
-            f"frames: {frames} selects no frame of a motion with {params.shape[0]} frames"
-        )
-    source_fps = 1.0 / frame_time / abs(frames.step or 1)
-    out_fps = min(source_fps, 30.0) if fps is None else float(fps)
-    if not (out_fps > 0.0 and math.isfinite(out_fps)):
-        raise InputError(f"fps: expected a positive frame rate, found {fps!r}")
-    count = math.floor((chosen.size - 1) * out_fps / source_fps + 1e-9) + 1
-    picks = np.minimum(
-        np.rint(np.arange(count) * source_fps / out_fps).astype(np.int64), chosen.size - 1
-    )
-    positions = np.asarray(sk.fk(params[chosen[picks]])[..., :3, 3], dtype=np.float64)
-    parents = check_parents(sk.parents, positions.shape[1])
-    names = list(getattr(sk, "joint_names", getattr(sk, "names", ())))
-    st = (
-        style
-        if style is not None
-        else (motion_style(names) if len(names) == positions.shape[1] else SkeletonStyle())
-    )
-    if camera is None:
-        camera = Camera.fit(positions, size)
-    if ground == "auto":
-        first = positions[0]
-        height_of_figure = float(first[:, 1].max() - first[:, 1].min())
-        ground = Ground(height=float(positions[..., 1].min()), tile=_nice(height_of_figure / 4.0))
-    images = render_frames(
-        positions,
-        camera,
-        size,
-        parents=parents,
-        style=st,
-        supersample=supersample,
-        ground=ground,
-        onion=onion,
-    )
-    return write_video(path, images, out_fps, total=count, progress=progress, **writer_options)

@@ -17,8 +17,9 @@ from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.render import shapes
+from animkit.render._motion import motion_style
 from animkit.render.camera import Camera
-from animkit.render.renderer import Ground, OnionSkin, Sky, motion_style, render_frames
+from animkit.render.renderer import Ground, OnionSkin, Sky, render_frames
 from animkit.render.shapes import Mesh, SkeletonPose
 from animkit.render.writers import write_video
 

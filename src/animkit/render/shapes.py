@@ -56,7 +56,9 @@ class SkeletonStyle:
         max_bone_width: see ``bone_width``.
         bone_colors: optional (J, 3) colours, one per bone, indexed by the bone's child
             joint. joint_colors: optional (J, 3) colours per joint.
-        shadow: whether the skeleton casts a contact shadow.
+        shadow: whether the skeleton casts a contact shadow (soft blobs under its joints).
+        cast_shadow: whether it also casts the key light's shadow on the ground (off by
+            default: drawing it costs a quarter of a skeleton frame's time).
     """
 
     color: Color = "#e0a030"
@@ -67,6 +69,7 @@ class SkeletonStyle:
     bone_colors: Sequence[Color] | NDArray[np.floating] | None = None
     joint_colors: Sequence[Color] | NDArray[np.floating] | None = None
     shadow: bool = True
+    cast_shadow: bool = False
 
 
 def auto_joint_radius(positions: FloatArray, parents: NDArray[np.int64]) -> float:
@@ -182,9 +185,9 @@ class SkeletonPose:
         return tris, None, cols
 
     def shadow_triangles(self, world_to_camera: FloatArray) -> FloatArray:
-        """(T, 3, 3) camera-space triangles of the shadow it casts: the bones and coarse
-        joints (none when the style casts no shadow)."""
-        if not self.style.shadow:
+        """(T, 3, 3) camera-space triangles of the key light's shadow it casts: the bones
+        and coarse joints (none unless the style's ``cast_shadow``)."""
+        if not self.style.cast_shadow:
             return np.zeros((0, 3, 3))
         return self._triangles(world_to_camera, 0)[0]
 

@@ -1,0 +1,95 @@
+"""Gathering drawables into the triangle arrays that the raster loops draw."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TypeAlias
+
+import numpy as np
+from numpy.typing import NDArray
+
+from animkit.errors import InputError
+from animkit.render import raster
+from animkit.render.shapes import Drawable, Mesh, SkeletonPose
+
+__all__ = ["Triangles", "as_items", "gather"]
+
+FloatArray: TypeAlias = NDArray[np.float64]
+
+
+def as_items(drawables: object, name: str) -> Sequence[Drawable]:
+    if isinstance(drawables, Mesh | SkeletonPose):
+        return (drawables,)
+    if isinstance(drawables, Sequence) and not isinstance(drawables, str):
+        for i, d in enumerate(drawables):
+            if not isinstance(d, Mesh | SkeletonPose):
+                raise InputError(
+                    f"{name}[{i}]: expected a Mesh or a SkeletonPose, found {type(d).__name__}"
+                )
+        return drawables
+    raise InputError(
+        f"{name}: expected a Mesh, a SkeletonPose or a sequence of them, "
+        f"found {type(drawables).__name__}"
+    )
+
+
+@dataclass
+class Triangles:
+    """What :func:`raster.draw_triangles` draws: camera-space triangles (T, 3, 3), corner
+    normals (T, 3, 3) (or (0, 3, 3) when every face is flat), colours and roughness
+    (T, 4) float32, flags (T,) uint8 (1: smooth), and the count of closed ones first."""
+
+    tris: FloatArray
+    normals: FloatArray
+    colors: NDArray[np.float32]
+    flags: NDArray[np.uint8]
+    n_closed: int
+
+    @classmethod
+    def flat(cls, tris: FloatArray) -> Triangles:
+        t = tris.shape[0]
+        colors = np.zeros((t, 4), np.float32)
+        colors[:, 3] = 1.0
+        return cls(tris, np.zeros((0, 3, 3)), colors, np.zeros(t, np.uint8), 0)
+
+    def draw(
+        self,
+        light: FloatArray,
+        proj: FloatArray,
+        cbuf: NDArray[np.float32],
+        kbuf: NDArray[np.float32],
+    ) -> None:
+        """Shade and z-buffer the triangles into the buffers (see :func:`raster.draw_triangles`)."""
+        t = self
+        raster.draw_triangles(
+            t.tris, t.normals, t.colors, t.flags, t.n_closed, light, proj, cbuf, kbuf
+        )
+
+
+def gather(
+    items: Sequence[Drawable], world_to_camera: FloatArray, proj: FloatArray | None = None
+) -> Triangles:
+    """The triangles of ``items`` in camera space, closed meshes first, each mesh at the
+    detail that ``proj`` (the projection) needs."""
+    order = sorted(items, key=lambda it: not it.closed)
+    parts = [it.camera_mesh(world_to_camera, proj) for it in order]
+    if not parts:
+        return Triangles.flat(np.zeros((0, 3, 3)))
+    counts = [p[0].shape[0] for p in parts]
+    n_closed = sum(c for c, it in zip(counts, order, strict=True) if it.closed)
+    tris = np.concatenate([p[0] for p in parts]) if len(parts) > 1 else parts[0][0]
+    total = tris.shape[0]
+    colors = np.empty((total, 4), np.float32)
+    flags = np.zeros(total, np.uint8)
+    smooth = any(p[1] is not None for p in parts)
+    normals = np.zeros((total if smooth else 0, 3, 3))
+    start = 0
+    for (_, n, c), count, it in zip(parts, counts, order, strict=True):
+        colors[start : start + count, :3] = c
+        colors[start : start + count, 3] = it.roughness
+        if n is not None:
+            normals[start : start + count] = n
+            flags[start : start + count] = 1
+        start += count
+    return Triangles(np.ascontiguousarray(tris, dtype=np.float64), normals, colors, flags, n_closed)
