@@ -24,7 +24,6 @@ from numba import njit
 
 __all__ = [
     "apply_darkness",
-    "cast_shadow",
     "composite_ghost",
     "downsample",
     "downsample_tiles",
@@ -246,25 +245,6 @@ def draw_triangles(tris, normals, colors, flags, n_closed, light, proj, cbuf, kb
         if n == 4:
             x3, y3, k3 = _screen(poly[3], proj)
             _fill(x0, y0, k0, x2, y2, k2, x3, y3, k3, pcol, 0, i2, i3, smooth, cbuf, kbuf)
-
-
-@njit(cache=True, nogil=True)
-def cast_shadow(tiles, tile, cbuf, mask, skey, darkness):
-    """``colour *= 1 - darkness`` on the ground samples of the marked tiles that a cast
-    shadow covers (``skey`` > -inf, drawn by :func:`draw_triangles`)."""
-    hs, ws = skey.shape
-    nty, ntx = tiles.shape
-    m = np.float32(1.0 - darkness)
-    for ty in range(nty):
-        for tx in range(ntx):
-            if tiles[ty, tx] == 0:
-                continue
-            for y in range(ty * tile, min(ty * tile + tile, hs)):
-                for x in range(tx * tile, min(tx * tile + tile, ws)):
-                    if mask[y, x] != 0 and skey[y, x] > -np.inf:
-                        cbuf[y, x, 0] *= m
-                        cbuf[y, x, 1] *= m
-                        cbuf[y, x, 2] *= m
 
 
 @njit(cache=True, nogil=True)

@@ -85,8 +85,10 @@ class _Caches:
     work_k: NDArray[np.float32]
     dark: NDArray[np.float32]
     tiles: NDArray[np.uint8]
+    shadow_c: NDArray[np.float32]  # one sample per pixel: the cast shadow's coverage
+    shadow_k: NDArray[np.float32]
     ghost_c: NDArray[np.float32] | None = None  # allocated with the first ghost
-    ghost_k: NDArray[np.float32] | None = None  # or the first cast shadow
+    ghost_k: NDArray[np.float32] | None = None
     bg: _Background | None = None
 
 
@@ -147,6 +149,8 @@ class Renderer:
             np.empty((hs, ws), np.float32),
             np.empty((h, w), np.float32),
             np.zeros((-(-h // _TILE), -(-w // _TILE)), np.uint8),
+            np.empty((h, w, 3), np.float32),
+            np.empty((h, w), np.float32),
         )
         object.__setattr__(self, "_c", caches)
 
@@ -264,17 +268,13 @@ class Renderer:
             self._c.dark[y0 // s : y1 // s, x0 // s : x1 // s] = 0.0
         if blobs.shape[0]:
             raster.shadow_blobs(blobs, boxes, s, bg.uv, bg.mask, self._c.dark)
+        if cast.shape[0]:
+            self._cast_shadow(cast, light, bg.proj, spans, s)
+        if blobs.shape[0] or cast.shape[0]:
             raster.apply_darkness(tiles, tile, s, cw, bg.mask, self._c.dark)
-        if (ghost_sets or cast.shape[0]) and (self._c.ghost_c is None or self._c.ghost_k is None):
+        if ghost_sets and (self._c.ghost_c is None or self._c.ghost_k is None):
             self._c.ghost_c = np.empty_like(cw)
             self._c.ghost_k = np.empty_like(kw)
-        if cast.shape[0]:
-            assert self._c.ghost_c is not None and self._c.ghost_k is not None
-            for y0, y1, x0, x1 in spans:
-                self._c.ghost_k[y0:y1, x0:x1] = -np.inf
-            flat = Triangles.flat(cast)
-            flat.draw(light, bg.proj, self._c.ghost_c, self._c.ghost_k)
-            raster.cast_shadow(tiles, tile, cw, bg.mask, self._c.ghost_k, self._c.cast)
         frame.draw(light, bg.proj, cw, kw)
         for gf, alpha in ghost_sets:
             assert self._c.ghost_c is not None and self._c.ghost_k is not None
@@ -284,6 +284,27 @@ class Renderer:
             raster.composite_ghost(tiles, tile, cw, kw, self._c.ghost_c, self._c.ghost_k, alpha)
         raster.downsample_tiles(tiles, tile, cw, s, out)
         return out
+
+    def _cast_shadow(
+        self,
+        cast: FloatArray,
+        light: FloatArray,
+        proj: FloatArray,
+        spans: list[tuple[int, int, int, int]],
+        s: int,
+    ) -> None:
+        """Darken (in ``dark``, per output pixel) the ground that the projected casters
+        cover: drawn at one sample per pixel, as the contact shadows are."""
+        c = self._c
+        for y0, y1, x0, x1 in spans:
+            c.shadow_k[y0 // s : y1 // s, x0 // s : x1 // s] = -np.inf
+        pixel_proj = proj.copy()
+        pixel_proj[0:3] /= s
+        Triangles.flat(cast).draw(light, pixel_proj, c.shadow_c, c.shadow_k)
+        for y0, y1, x0, x1 in spans:
+            rows, cols = slice(y0 // s, y1 // s), slice(x0 // s, x1 // s)
+            covered = c.shadow_k[rows, cols] > -np.inf
+            np.maximum(c.dark[rows, cols], np.where(covered, c.cast, 0.0), out=c.dark[rows, cols])
 
     def _camera_light(self, world_to_camera: FloatArray) -> FloatArray:
         """The packed lights with the key's direction in camera space."""
