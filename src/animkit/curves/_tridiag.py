@@ -129,22 +129,13 @@ def _spline_slopes(x: FloatArray, y: FloatArray, bc: int) -> FloatArray:
     hp = x[k - 2] - x[k - 3]  # the one before it
     lower[0] = 0.0
     upper[k - 1] = 0.0
-    if bc == 0:  # natural
-        diag[0] = 2.0
-        upper[0] = 1.0
-        lower[k - 1] = 1.0
-        diag[k - 1] = 2.0
+    if bc < 2:  # natural (zero second derivative) or clamped (zero slope) ends
+        natural = 1.0 if bc == 0 else 0.0
+        diag[0] = diag[k - 1] = 1.0 + natural
+        upper[0] = lower[k - 1] = natural
         for j in range(d):
-            rhs[0, j] = 3.0 * (y[1, j] - y[0, j]) / h0
-            rhs[k - 1, j] = 3.0 * (y[k - 1, j] - y[k - 2, j]) / hl
-    elif bc == 1:  # clamped
-        diag[0] = 1.0
-        upper[0] = 0.0
-        lower[k - 1] = 0.0
-        diag[k - 1] = 1.0
-        for j in range(d):
-            rhs[0, j] = 0.0
-            rhs[k - 1, j] = 0.0
+            rhs[0, j] = natural * 3.0 * (y[1, j] - y[0, j]) / h0
+            rhs[k - 1, j] = natural * 3.0 * (y[k - 1, j] - y[k - 2, j]) / hl
     else:  # not-a-knot
         s0 = x[2] - x[0]
         diag[0] = h1

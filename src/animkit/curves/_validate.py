@@ -99,17 +99,35 @@ def check_choice(name: str, value: object, allowed: Sequence[str]) -> str:
     return value
 
 
+def _as_floats(name: str, value: ArrayLike) -> NDArray[np.float64]:
+    """``value`` as a new float64 array, else the error naming ``name``."""
+    try:
+        return np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise curve_error(
+            name, f"expected numbers, could not convert: {exc}", "numbers", value
+        ) from None
+
+
+def _finite(flat: NDArray[np.float64], name: str, scalar: bool) -> NDArray[np.float64]:
+    """``flat`` (K, D) if every entry is finite, else the error at the first one that is
+    not (``name[i]`` for scalar keys, ``name[i][j]`` otherwise)."""
+    first = int(_first_non_finite(flat.reshape(-1)))
+    if first >= 0:
+        i, j = divmod(first, flat.shape[1])
+        where = f"{name}[{i}]" if scalar else f"{name}[{i}][{j}]"
+        raise curve_error(
+            where, f"expected a finite number, found {flat[i, j]}", "a finite number", flat[i, j]
+        )
+    return np.ascontiguousarray(flat)
+
+
 def check_times(times: ArrayLike, minimum: int = 1, kind: str = "curve") -> NDArray[np.float64]:
     """Validate key times: shape (K,), finite, strictly increasing, K >= ``minimum``.
 
     Returns a new read-only float64 array (seconds).
     """
-    try:
-        t = np.array(times, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise curve_error(
-            "times", f"expected numbers, could not convert: {exc}", "numbers", times
-        ) from None
+    t = _as_floats("times", times)
     if t.ndim != 1:
         raise curve_error(
             "times", f"expected shape (K,), found shape {t.shape}", "shape (K,)", t.shape
@@ -134,12 +152,7 @@ def check_values(values: ArrayLike, k: int, name: str = "values") -> NDArray[np.
     Returns a float64 array of shape (K, D) (D = 1 for scalar curves) and does not keep
     a reference to the caller's array.
     """
-    try:
-        v = np.array(values, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise curve_error(
-            name, f"expected numbers, could not convert: {exc}", "numbers", values
-        ) from None
+    v = _as_floats(name, values)
     if v.ndim not in (1, 2) or v.shape[0] != k:
         want = f"shape ({k},) or ({k}, D) to match {k} key times"
         raise curve_error(name, f"expected {want}, found shape {v.shape}", want, v.shape)
@@ -150,27 +163,14 @@ def check_values(values: ArrayLike, k: int, name: str = "values") -> NDArray[np.
             "at least one component",
             v.shape,
         )
-    flat = v.reshape(k, -1)
-    first = int(_first_non_finite(flat.reshape(-1)))
-    if first >= 0:
-        i, j = divmod(first, flat.shape[1])
-        where = f"{name}[{i}]" if v.ndim == 1 else f"{name}[{i}][{j}]"
-        raise curve_error(
-            where, f"expected a finite number, found {flat[i, j]}", "a finite number", flat[i, j]
-        )
-    return np.ascontiguousarray(flat)
+    return _finite(v.reshape(k, -1), name, v.ndim == 1)
 
 
 def check_tangents(
     tangents: ArrayLike, k: int, d: int, scalar: bool, name: str
 ) -> NDArray[np.float64]:
     """Validate per-key tangents (value units per second) against K keys of D components."""
-    try:
-        m = np.array(tangents, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise curve_error(
-            name, f"expected numbers, could not convert: {exc}", "numbers", tangents
-        ) from None
+    m = _as_floats(name, tangents)
     expected = f"({k},)" if scalar else f"({k}, {d})"
     if (scalar and m.shape not in ((k,), (k, 1))) or (not scalar and m.shape != (k, d)):
         raise curve_error(
@@ -179,12 +179,4 @@ def check_tangents(
             f"shape {expected} like the values",
             m.shape,
         )
-    flat = m.reshape(k, d)
-    first = int(_first_non_finite(flat.reshape(-1)))
-    if first >= 0:
-        i, j = divmod(first, d)
-        where = f"{name}[{i}]" if scalar else f"{name}[{i}][{j}]"
-        raise curve_error(
-            where, f"expected a finite number, found {flat[i, j]}", "a finite number", flat[i, j]
-        )
-    return np.ascontiguousarray(flat)
+    return _finite(m.reshape(k, d), name, scalar)

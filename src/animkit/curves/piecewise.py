@@ -204,13 +204,9 @@ def _from_slopes(
 
 
 def step(times: ArrayLike, values: ArrayLike, extrapolation: Extrapolation = "constant") -> Curve:
-    """Hold each key's value until the next key (constant interpolation).
-
-    Args:
-        times: key times (K,), seconds, strictly increasing.
-        values: key values (K,) or (K, D).
-        extrapolation: mode, or (before, after) modes.
-    """
+    """Hold each key's value until the next key (constant interpolation): a
+    :class:`StepCurve` through key ``times`` (K,) and ``values`` (K,) or (K, D), with the
+    ``extrapolation`` mode or (before, after) modes, as :func:`linear` takes them."""
     t, v, scalar = _prepare(times, values, 1, "step curve")
     k = t.shape[0]
     c = np.zeros((k, 4, v.shape[1]))

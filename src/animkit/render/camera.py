@@ -149,13 +149,16 @@ class Camera:
                 f"camera.up: expected a direction not parallel to the view direction "
                 f"(frame {frame}), found up={upv if upv.ndim == 1 else upv[frame]}"
             )
-        object.__setattr__(self, "position", pos)
-        object.__setattr__(self, "target", tgt)
-        object.__setattr__(self, "up", upv)
-        object.__setattr__(self, "fov", fv)
-        object.__setattr__(self, "projection", projection)
-        object.__setattr__(self, "height", hgt)
-        object.__setattr__(self, "near", near_f)
+        for name, value in (
+            ("position", pos),
+            ("target", tgt),
+            ("up", upv),
+            ("fov", fv),
+            ("projection", projection),
+            ("height", hgt),
+            ("near", near_f),
+        ):
+            object.__setattr__(self, name, value)
 
     # ----------------------------------------------------------------------- frames
     @property

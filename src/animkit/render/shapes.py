@@ -146,12 +146,10 @@ class SkeletonPose:
         bone_rgb: NDArray[np.float32],
         joint_rgb: NDArray[np.float32],
     ) -> None:
-        object.__setattr__(self, "positions", pos)
-        object.__setattr__(self, "parents", par)
-        object.__setattr__(self, "joint_radius", radius)
-        object.__setattr__(self, "bone_rgb", bone_rgb)
-        object.__setattr__(self, "joint_rgb", joint_rgb)
-        object.__setattr__(self, "style", style)
+        fields = {"positions": pos, "parents": par, "joint_radius": radius, "style": style}
+        fields.update(bone_rgb=bone_rgb, joint_rgb=joint_rgb)
+        for name, value in fields.items():
+            object.__setattr__(self, name, value)
 
     @classmethod
     def _trusted(

@@ -21,6 +21,8 @@ from animkit.easing import KINDS
 __all__ = ["BlenderEvaluator"]
 
 FloatArray: TypeAlias = NDArray[np.float64]
+F32: TypeAlias = NDArray[np.float32]
+Wave: TypeAlias = tuple[NDArray[np.float32], NDArray[np.float32]]
 
 _F = np.float32
 _F0, _F1, _F2, _F3 = _F(0.0), _F(1.0), _F(2.0), _F(3.0)
@@ -156,16 +158,10 @@ def _bounce_in32(t: NDArray[np.float32], b: Any, c: Any, d: Any) -> NDArray[np.f
     return c - _bounce_out32(d - t, _F0, c, d) + b
 
 
-def _elastic32(
-    mode: str,
-    time: NDArray[np.float32],
-    begin: NDArray[np.float32],
-    change: NDArray[np.float32],
-    duration: NDArray[np.float32],
-    amplitude: NDArray[np.float32],
-    period: NDArray[np.float32],
-) -> NDArray[np.float32]:
-    """BLI_easing_elastic_ease_* with Blender's blend near the crossing (USE_ELASTIC_BLEND)."""
+def _elastic32(mode: str, time: F32, begin: F32, change: F32, duration: F32, shape: Wave) -> F32:
+    """BLI_easing_elastic_ease_* with Blender's blend near the crossing (USE_ELASTIC_BLEND);
+    ``shape`` is (amplitude, period)."""
+    amplitude, period = shape
     two_pi = _F2 * _PI32
     if mode == "in_out":
         t = time / (duration / _F2)
@@ -205,25 +201,16 @@ def _elastic32(
     return np.where(time == _F0, begin, out)
 
 
-def _easing32(
-    kind: str,
-    mode: str,
-    t: NDArray[np.float32],
-    b: NDArray[np.float32],
-    c: NDArray[np.float32],
-    d: NDArray[np.float32],
-    back: NDArray[np.float32],
-    amplitude: NDArray[np.float32],
-    period: NDArray[np.float32],
-) -> NDArray[np.float32]:
-    """Blender's BLI_easing functions in single precision ((n, D) arrays).
+def _easing32(kind: str, mode: str, t: F32, b: F32, c: F32, d: F32, back: F32, wave: Wave) -> F32:
+    """Blender's BLI_easing functions in single precision ((n, D) arrays); ``wave`` is
+    elastic's (amplitude, period).
 
     sinf, cosf, powf (of 2) and asinf are taken as correctly rounded: computed in double
     and rounded once.
     """
     half = _F2
     if kind == "elastic":
-        return _elastic32(mode, t, b, c, d, amplitude, period)
+        return _elastic32(mode, t, b, c, d, wave)
     if kind == "bounce":
         if mode == "in":
             return _bounce_in32(t, b, c, d)
@@ -520,8 +507,7 @@ class BlenderEvaluator:
                     change[idx],
                     np.broadcast_to(duration[idx], shape),
                     back,
-                    amp,
-                    per,
+                    (amp, per),
                 )
         # the key snap of the binary search (threshold 0.0001 frames), and the next key
         d0 = np.abs(e - x[seg])

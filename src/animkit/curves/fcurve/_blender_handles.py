@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from animkit.curves.fcurve._handles import FLT_MAX
 from animkit.curves.fcurve._keys import ALIGNED, AUTO, AUTO_CLAMPED, FREE, VECTOR, Column
-from animkit.curves.fcurve._limits import solve_with_limits
+from animkit.curves.fcurve._limits import join_cycle_ends, solve_with_limits
 
 __all__ = ["BlenderHandles"]
 
@@ -329,8 +329,7 @@ class BlenderHandles:
         solve_count = count
         if full:
             solve_count = count - 1
-            hmin[0] = max(hmin[0], hmin[count - 1])
-            hmax[0] = min(hmax[0], hmax[count - 1])
+            join_cycle_ends(hmin, hmax)
             solve_first = solve_last = True
             continuous(0)
         else:

@@ -62,9 +62,10 @@ class FCurve(Curve):
         self,
         keys: Sequence[Key | Mapping[str, object]],
         extrapolation: Extrapolation = "constant",
+        *,
+        precision: str = "blender",
         smoothing: str = DEFAULT_SMOOTHING,
         key_snap: float = KEY_SNAP,
-        precision: str = "blender",
     ) -> None:
         check_key_list(keys)
         smoothing = check_choice("smoothing", smoothing, SMOOTHINGS)
@@ -96,7 +97,7 @@ class FCurve(Curve):
                 Handles(table.column(j)).recalc(cyclic, extend_constant, smooth)
         self._hl, self._hr = hl, hr
         self._ipo, self._mode = table.ipo, table.mode
-        self._back, self._amp, self._per = table.back, table.amplitude, table.period
+        self._back, self._amp, self._per = table.easing
         self._prepare()
         self._blender: BlenderEvaluator | None = None
         if precision == "blender":

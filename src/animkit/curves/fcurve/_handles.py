@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.curves.fcurve._keys import ALIGNED, AUTO, AUTO_CLAMPED, FREE, VECTOR, Column
-from animkit.curves.fcurve._limits import solve_with_limits
+from animkit.curves.fcurve._limits import join_cycle_ends, solve_with_limits
 
 __all__ = ["FLT_MAX", "Handles", "is_auto"]
 
@@ -403,8 +403,7 @@ class Handles:
         first_adj = last_adj = 0.0
         if full:
             n = count - 1
-            hmin[0] = max(hmin[0], hmin[count - 1])
-            hmax[0] = min(hmax[0], hmax[count - 1])
+            join_cycle_ends(hmin, hmax)
             solve_first = solve_last = True
             continuous(0)
         else:

@@ -132,7 +132,7 @@ class KeyTable:
         values: (K, D) key values.
         ipo: (K,) interpolation codes (indices into INTERPOLATIONS).
         mode: (K,) easing modes resolved (indices into MODES; 0 for other kinds).
-        back, amplitude, period: (K,) easing parameters.
+        easing: the (K,) easing parameters back, amplitude and period.
         left_type, right_type: (K, D) handle type codes.
         left, right: (K, D, 2) handle points (time, value) as given, or where Blender
             puts a new key's handles (one time unit to the side, at the key's value).
@@ -144,9 +144,7 @@ class KeyTable:
     values: FloatArray
     ipo: NDArray[np.int64]
     mode: NDArray[np.int64]
-    back: FloatArray
-    amplitude: FloatArray
-    period: FloatArray
+    easing: tuple[FloatArray, FloatArray, FloatArray]
     left_type: NDArray[np.int8]
     right_type: NDArray[np.int8]
     left: FloatArray
@@ -368,4 +366,4 @@ def parse_keys(keys: Sequence[Key | Mapping[str, object]]) -> KeyTable:
     if bad.size:
         raise not_increasing(times, int(bad[0]) + 1, "keys[{}].time", "key times")
     times.setflags(write=False)
-    return KeyTable(parsed, scalar, times, values, ipo, mode, back, amp, per, tl, tr, hl, hr)
+    return KeyTable(parsed, scalar, times, values, ipo, mode, (back, amp, per), tl, tr, hl, hr)

@@ -18,9 +18,18 @@ from numpy.typing import NDArray
 
 from animkit.curves._tridiag import solve_cyclic
 
-__all__ = ["solve_with_limits"]
+__all__ = ["join_cycle_ends", "solve_with_limits"]
 
 F = TypeVar("F", bound=np.floating)
+
+
+def join_cycle_ends(
+    hmin: list[np.float32] | NDArray[F], hmax: list[np.float32] | NDArray[F]
+) -> None:
+    """In a full cycle the last key is the first one again: the first unknown takes the
+    tighter of the two ends' limits (in place; lists of C floats or arrays)."""
+    hmin[0] = max(hmin[0], hmin[-1])
+    hmax[0] = min(hmax[0], hmax[-1])
 
 
 def solve_with_limits(
