@@ -32,6 +32,22 @@ from typing import TypeAlias
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from animkit._quat import (
+    HUGE,
+    TINY,
+    as_floats,
+    as_quat,
+    as_unit,
+    as_vector,
+    check_tail,
+    place,
+    qcanonical,
+    qconj,
+    qexp,
+    qlog,
+    qmul,
+    qrotate,
+)
 from animkit.errors import InputError, UnknownNameError
 
 __all__ = [
@@ -84,70 +100,9 @@ EULER_ORDERS = (
 
 # Below this middle angle (and this close to pi) an Euler decomposition is in gimbal lock.
 _GIMBAL_EPS = 1e-7
-# Squared norms outside (_TINY, _HUGE) take the careful normalization path.
-_TINY = 1e-280
-_HUGE = 1e280
 
 
 # ------------------------------------------------------------------------------ checks
-def _as_float(x: ArrayLike, name: str) -> FloatArray:
-    try:
-        return np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name}: expected numbers, could not convert: {exc}") from None
-
-
-def _check_shape(x: FloatArray, tail: tuple[int, ...], name: str, what: str) -> None:
-    n = len(tail)
-    if x.ndim < n or x.shape[x.ndim - n :] != tail:
-        want = ", ".join(["..."] + [str(d) for d in tail])
-        raise InputError(f"{name}: expected shape ({want}) {what}, found shape {x.shape}")
-
-
-def _where(index: tuple[int, ...], name: str) -> str:
-    return f"{name}[{', '.join(str(int(i)) for i in index)}]" if index else name
-
-
-def _vector(x: ArrayLike, name: str, what: str = "(x, y, z)") -> FloatArray:
-    v = _as_float(x, name)
-    _check_shape(v, (3,), name, what)
-    return v
-
-
-def _quat(q: ArrayLike, name: str = "q") -> FloatArray:
-    """Shape-checked (..., 4) float array (not normalized)."""
-    a = _as_float(q, name)
-    _check_shape(a, (4,), name, "(w, x, y, z)")
-    return a
-
-
-def _unit(q: ArrayLike, name: str = "q") -> FloatArray:
-    """Validated unit quaternions (..., 4): zero and non-finite quaternions are refused."""
-    a = _quat(q, name)
-    n2 = np.einsum("...i,...i->...", a, a)
-    ok = (n2 > _TINY) & (n2 < _HUGE)
-    if ok.all():
-        return a / np.sqrt(n2)[..., None]
-    # The careful path: non-finite or zero input is refused; very small or very large
-    # quaternions are rescaled before normalizing, so that their squares neither
-    # underflow nor overflow.
-    finite = np.isfinite(a).all(axis=-1)
-    if not finite.all():
-        idx = tuple(np.argwhere(~finite)[0]) if finite.ndim else ()
-        bad = a[idx] if idx else a
-        raise InputError(f"{_where(idx, name)}: expected finite numbers (w, x, y, z), found {bad}")
-    scale = np.abs(a).max(axis=-1)
-    zero = scale == 0.0
-    if zero.any():
-        idx = tuple(np.argwhere(zero)[0]) if zero.ndim else ()
-        raise InputError(
-            f"{_where(idx, name)}: expected a non-zero quaternion (w, x, y, z), "
-            "found (0, 0, 0, 0), which is no rotation"
-        )
-    b = a / scale[..., None]
-    return b / np.sqrt(np.einsum("...i,...i->...", b, b))[..., None]
-
-
 def _parse_order(order: object) -> str:
     if isinstance(order, str) and order.upper() in EULER_ORDERS:
         return order.upper()
@@ -157,99 +112,31 @@ def _parse_order(order: object) -> str:
     )
 
 
-# ---------------------------------------------------------------- quaternion algebra
-# The unchecked kernels (q...): (..., 4) float arrays in, no validation, broadcasting.
-# Internal to animkit (the curves evaluate with them); users call the checked quat_* API.
-def qmul(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Hamilton product of (..., 4) arrays, broadcasting, no checks."""
-    aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
-    bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
-    return np.stack(
-        (
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ),
-        axis=-1,
-    )
-
-
-def qconj(q: FloatArray) -> FloatArray:
-    """Conjugate (w, -x, -y, -z) of (..., 4) arrays, no checks."""
-    out = -q
-    out[..., 0] = q[..., 0]
-    return out
-
-
-def qcanonical(q: FloatArray) -> FloatArray:
-    """Flip to w > 0; when w == 0, make the first non-zero of (x, y, z) positive."""
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    neg = (w < 0) | ((w == 0) & ((x < 0) | ((x == 0) & ((y < 0) | ((y == 0) & (z < 0))))))
-    return np.where(neg[..., None], -q, q)
-
-
-def qrotate(q: FloatArray, v: FloatArray) -> FloatArray:
-    """Rotate vectors (..., 3) by unit quaternions (..., 4), broadcasting, no checks.
-
-    ``v + w t + u x t`` with ``t = 2 u x v`` (u the vector part of q).
-    """
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    vx, vy, vz = v[..., 0], v[..., 1], v[..., 2]
-    tx = 2.0 * (y * vz - z * vy)
-    ty = 2.0 * (z * vx - x * vz)
-    tz = 2.0 * (x * vy - y * vx)
-    out = np.empty((*np.broadcast_shapes(q.shape[:-1], v.shape[:-1]), 3))
-    out[..., 0] = vx + w * tx + (y * tz - z * ty)
-    out[..., 1] = vy + w * ty + (z * tx - x * tz)
-    out[..., 2] = vz + w * tz + (x * ty - y * tx)
-    return out
-
-
-def qexp(v: FloatArray) -> FloatArray:
-    """Quaternion exponential of the pure quaternion (0, v): (cos|v|, sin|v| v/|v|)."""
-    theta = np.sqrt(np.einsum("...i,...i->...", v, v))
-    return np.concatenate((np.cos(theta)[..., None], v * np.sinc(theta / np.pi)[..., None]), -1)
-
-
-def qlog(q: FloatArray) -> FloatArray:
-    """Quaternion logarithm of unit quaternions: phi * axis with phi = atan2(|u|, w) in [0, pi].
-
-    Half the rotation vector when ``w >= 0``. At ``q = -1`` the axis is undefined and the
-    zero vector is returned.
-    """
-    u = q[..., 1:]
-    s = np.sqrt(np.einsum("...i,...i->...", u, u))
-    phi = np.arctan2(s, q[..., 0])
-    scale = np.divide(phi, s, out=np.ones_like(s), where=s > 0)
-    return u * scale[..., None]
-
-
 def quat_multiply(q1: ArrayLike, q2: ArrayLike) -> FloatArray:
     """Hamilton product ``q1 q2`` of (..., 4) quaternions; broadcasts; returns (..., 4).
 
     As rotations, ``q2`` is applied first, then ``q1``. Not normalized: the product of
     unit quaternions is a unit quaternion up to rounding.
     """
-    return qmul(_quat(q1, "q1"), _quat(q2, "q2"))
+    return qmul(as_quat(q1, "q1"), as_quat(q2, "q2"))
 
 
 def quat_conjugate(q: ArrayLike) -> FloatArray:
     """Conjugate ``(w, -x, -y, -z)`` of (..., 4) quaternions; the inverse of a unit one."""
-    return qconj(_quat(q))
+    return qconj(as_quat(q))
 
 
 def quat_inverse(q: ArrayLike) -> FloatArray:
     """Inverse ``q* / |q|**2`` of non-zero (..., 4) quaternions; zero is refused."""
-    a = _quat(q)
-    unit = _unit(a)  # refuses zero and non-finite input
+    a = as_quat(q)
+    unit = as_unit(a)  # refuses zero and non-finite input
     norm = np.sqrt(np.einsum("...i,...i->...", a, a))
     return qconj(unit) / norm[..., None]
 
 
 def quat_normalize(q: ArrayLike) -> FloatArray:
     """Unit quaternions (..., 4) from any non-zero, finite (..., 4); zero is refused."""
-    return _unit(q)
+    return as_unit(q)
 
 
 def quat_canonical(q: ArrayLike) -> FloatArray:
@@ -258,7 +145,7 @@ def quat_canonical(q: ArrayLike) -> FloatArray:
     When ``w == 0`` (a half turn) the first non-zero of ``x, y, z`` is made positive, so
     that ``q`` and ``-q`` always give the same result (SciPy's ``canonical=True`` rule).
     """
-    return qcanonical(_unit(q))
+    return qcanonical(as_unit(q))
 
 
 # --------------------------------------------------------------------------- matrices
@@ -283,7 +170,7 @@ def _matrix(q: FloatArray) -> FloatArray:
 
 def matrix_from_quat(q: ArrayLike) -> FloatArray:
     """Rotation matrices (..., 3, 3) from quaternions (..., 4) (normalized first)."""
-    return _matrix(_unit(q))
+    return _matrix(as_unit(q))
 
 
 def quat_from_matrix(matrix: ArrayLike) -> FloatArray:
@@ -296,18 +183,18 @@ def quat_from_matrix(matrix: ArrayLike) -> FloatArray:
     nearest rotation (polar decomposition by SVD). Matrices with a determinant <= 0
     (reflections, singular matrices) and non-finite ones are refused.
     """
-    r = _as_float(matrix, "matrix")
-    _check_shape(r, (3, 3), "matrix", "(a rotation matrix)")
+    r = as_floats(matrix, "matrix")
+    check_tail(r, (3, 3), "matrix", "(a rotation matrix)")
     finite = np.isfinite(r).all(axis=(-2, -1))
     if not finite.all():
         idx = tuple(np.argwhere(~finite)[0]) if finite.ndim else ()
-        raise InputError(f"{_where(idx, 'matrix')}: expected finite numbers, found {r[idx]}")
+        raise InputError(f"{place(idx, 'matrix')}: expected finite numbers, found {r[idx]}")
     det = _det3(r)
     bad = ~(det > 0)
     if bad.any():
         idx = tuple(np.argwhere(bad)[0]) if bad.ndim else ()
         raise InputError(
-            f"{_where(idx, 'matrix')}: expected a rotation matrix (determinant +1), found "
+            f"{place(idx, 'matrix')}: expected a rotation matrix (determinant +1), found "
             f"determinant {float(det[idx]):.6g} (a reflection or a singular matrix)"
         )
     gram = r @ np.swapaxes(r, -1, -2)
@@ -352,17 +239,17 @@ def quat_from_axis_angle(axis: ArrayLike, angle: ArrayLike) -> FloatArray:
 
     The axis is normalized; a zero axis is refused. Shapes broadcast.
     """
-    a = _vector(axis, "axis", "(an axis x, y, z)")
-    theta = _as_float(angle, "angle")
+    a = as_vector(axis, "axis", "(an axis x, y, z)")
+    theta = as_floats(angle, "angle")
     n2 = np.einsum("...i,...i->...", a, a)
-    bad = ~((n2 > _TINY) & (n2 < _HUGE))
+    bad = ~((n2 > TINY) & (n2 < HUGE))
     if bad.any():
         scale = np.abs(a).max(axis=-1)
         bad = ~((scale > 0) & np.isfinite(scale))
         if bad.any():
             idx = tuple(np.argwhere(bad)[0]) if bad.ndim else ()
             raise InputError(
-                f"{_where(idx, 'axis')}: expected a non-zero, finite axis, found {a[idx]}"
+                f"{place(idx, 'axis')}: expected a non-zero, finite axis, found {a[idx]}"
             )
         a = a / scale[..., None]
         n2 = np.einsum("...i,...i->...", a, a)
@@ -380,7 +267,7 @@ def axis_angle_from_quat(q: ArrayLike) -> tuple[FloatArray, FloatArray]:
 
     The identity has no axis: it gets ``(1, 0, 0)`` and angle 0.
     """
-    qc = qcanonical(_unit(q))
+    qc = qcanonical(as_unit(q))
     u = qc[..., 1:]
     s = np.sqrt(np.einsum("...i,...i->...", u, u))
     angle = 2.0 * np.arctan2(s, qc[..., 0])
@@ -395,7 +282,7 @@ def quat_from_rotvec(rotvec: ArrayLike) -> FloatArray:
     ``rotvec = angle * axis`` (radians). Accurate for tiny angles (no 0/0) and for any
     angle, including beyond pi.
     """
-    v = _vector(rotvec, "rotvec", "(a rotation vector angle * axis)")
+    v = as_vector(rotvec, "rotvec", "(a rotation vector angle * axis)")
     return qexp(0.5 * v)
 
 
@@ -405,12 +292,12 @@ def rotvec_from_quat(q: ArrayLike) -> FloatArray:
     ``q`` and ``-q`` give the same vector. The angle is ``2 atan2(|(x, y, z)|, |w|)``,
     accurate near zero and near a half turn (no ``arccos`` of a number close to 1).
     """
-    return 2.0 * qlog(qcanonical(_unit(q)))
+    return 2.0 * qlog(qcanonical(as_unit(q)))
 
 
 def quat_rotate(q: ArrayLike, v: ArrayLike) -> FloatArray:
     """Rotate vectors ``v`` (..., 3) by quaternions ``q`` (..., 4): ``q v q*``; broadcasts."""
-    return qrotate(_unit(q), _vector(v, "v"))
+    return qrotate(as_unit(q), as_vector(v, "v"))
 
 
 def angular_distance(q1: ArrayLike, q2: ArrayLike) -> FloatArray:
@@ -419,7 +306,7 @@ def angular_distance(q1: ArrayLike, q2: ArrayLike) -> FloatArray:
     The geodesic distance on SO(3); ``q`` and ``-q`` are at distance 0. Computed as
     ``2 atan2(|vec(r)|, |w(r)|)`` with ``r = q1* q2``, exact for tiny angles.
     """
-    r = qmul(qconj(_unit(q1, "q1")), _unit(q2, "q2"))
+    r = qmul(qconj(as_unit(q1, "q1")), as_unit(q2, "q2"))
     s = np.sqrt(np.einsum("...i,...i->...", r[..., 1:], r[..., 1:]))
     return 2.0 * np.arctan2(s, np.abs(r[..., 0]))
 
@@ -437,7 +324,7 @@ def random_quat(rng: np.random.Generator, shape: int | tuple[int, ...] = ()) -> 
         )
     dims = (shape,) if isinstance(shape, int | np.integer) else tuple(shape)
     g = rng.standard_normal((*dims, 4))
-    return qcanonical(_unit(g, "random draw"))
+    return qcanonical(as_unit(g, "random draw"))
 
 
 # ------------------------------------------------------------------------------ Euler
@@ -456,7 +343,7 @@ def quat_from_euler(angles: ArrayLike, order: str, *, extrinsic: bool = False) -
     ``q = q_C(a2) q_B(a1) q_A(a0)``.
     """
     seq = _parse_order(order)
-    a = _vector(angles, "angles", f"(three angles for order {seq})")
+    a = as_vector(angles, "angles", f"(three angles for order {seq})")
     axes = ["XYZ".index(c) for c in seq]
     q0 = _elementary(axes[0], a[..., 0])
     q1 = _elementary(axes[1], a[..., 1])
@@ -479,7 +366,7 @@ def euler_from_quat(q: ArrayLike, order: str, *, extrinsic: bool = False) -> Flo
     reading for all twelve orders, with ``atan2`` throughout.
     """
     seq = _parse_order(order)
-    qn = _unit(q)
+    qn = as_unit(q)
     # Work with the extrinsic sequence (i, j, k): q = q_k(t3) q_j(t2) q_i(t1).
     letters = seq if extrinsic else seq[::-1]
     i, j, k = (1 + "XYZ".index(c) for c in letters)
@@ -542,9 +429,9 @@ def slerp(q0: ArrayLike, q1: ArrayLike, s: ArrayLike, *, shortest: bool = True) 
     (used inside :func:`squad`). Computed as ``q0 exp(s log(q0* q1))``, accurate when the
     two are close. Values of ``s`` outside [0, 1] extrapolate along the same great circle.
     """
-    a = _unit(q0, "q0")
-    b = _unit(q1, "q1")
-    u = _as_float(s, "s")
+    a = as_unit(q0, "q0")
+    b = as_unit(q1, "q1")
+    u = as_floats(s, "s")
     r = qmul(qconj(a), b)
     if shortest:
         r = np.where((r[..., :1] < 0), -r, r)
@@ -560,7 +447,7 @@ def squad(q0: ArrayLike, a: ArrayLike, b: ArrayLike, q1: ArrayLike, s: ArrayLike
     keys whose neighbours are on the same side (:func:`continuous_signs`), as flipping
     an inner arc would break the join between segments. All arguments broadcast.
     """
-    u = _as_float(s, "s")
+    u = as_floats(s, "s")
     outer = slerp(q0, q1, u, shortest=False)
     inner = slerp(a, b, u, shortest=False)
     return slerp(outer, inner, 2.0 * u * (1.0 - u), shortest=False)
@@ -572,7 +459,7 @@ def continuous_signs(q: ArrayLike) -> FloatArray:
     ``q`` is (..., K, 4); the result is normalized, keeps the sign of the first key and
     has ``dot(q[k - 1], q[k]) >= 0`` for every k (q and -q are the same rotation).
     """
-    a = _unit(q)
+    a = as_unit(q)
     if a.ndim < 2:
         raise InputError(f"q: expected shape (..., K, 4) (a sequence of keys), found {a.shape}")
     dots = np.einsum("...i,...i->...", a[..., 1:, :], a[..., :-1, :])
@@ -601,7 +488,7 @@ def squad_controls(
     of every key. At the ends the tangent is the chord's (``after[0] = q[0]``,
     ``before[-1] = q[-1]``); ``before[0]`` and ``after[-1]`` are unused and equal the keys.
     """
-    q = _unit(quaternions, "quaternions")
+    q = as_unit(quaternions, "quaternions")
     if q.ndim < 2:
         raise InputError(
             f"quaternions: expected shape (..., K, 4) (a sequence of keys), found {q.shape}"
@@ -610,7 +497,7 @@ def squad_controls(
     if times is None:
         t = np.arange(k, dtype=np.float64)
     else:
-        t = _as_float(times, "times")
+        t = as_floats(times, "times")
         if t.shape != (k,):
             raise InputError(f"times: expected shape ({k},) to match {k} keys, found {t.shape}")
         nonfinite = np.flatnonzero(~np.isfinite(t))
@@ -641,9 +528,9 @@ def squad_controls(
 def transform_from_matrix(rotation: ArrayLike, translation: ArrayLike) -> FloatArray:
     """Homogeneous transforms (..., 4, 4) from rotation matrices (..., 3, 3) and
     translations (..., 3); the leading shapes broadcast. The matrices are used as given."""
-    r = _as_float(rotation, "rotation")
-    _check_shape(r, (3, 3), "rotation", "(a rotation matrix)")
-    p = _vector(translation, "translation")
+    r = as_floats(rotation, "rotation")
+    check_tail(r, (3, 3), "rotation", "(a rotation matrix)")
+    p = as_vector(translation, "translation")
     lead = np.broadcast_shapes(r.shape[:-2], p.shape[:-1])
     out = np.zeros((*lead, 4, 4))
     out[..., :3, :3] = r
@@ -664,8 +551,8 @@ def transform_inverse(transform: ArrayLike) -> FloatArray:
     Assumes the upper-left block is a rotation (use ``numpy.linalg.inv`` for transforms
     with scale or shear).
     """
-    m = _as_float(transform, "transform")
-    _check_shape(m, (4, 4), "transform", "(a homogeneous rigid transform)")
+    m = as_floats(transform, "transform")
+    check_tail(m, (4, 4), "transform", "(a homogeneous rigid transform)")
     rt = np.swapaxes(m[..., :3, :3], -1, -2)
     out = np.zeros(m.shape)
     out[..., :3, :3] = rt
