@@ -13,7 +13,7 @@ from animkit.errors import InputError
 from animkit.render import raster
 from animkit.render.shapes import Drawable, Mesh, SkeletonPose
 
-__all__ = ["Triangles", "as_items", "gather"]
+__all__ = ["Triangles", "as_items", "gather", "spans_of", "to_screen"]
 
 FloatArray: TypeAlias = NDArray[np.float64]
 
@@ -93,3 +93,41 @@ def gather(
             flags[start : start + count] = 1
         start += count
     return Triangles(np.ascontiguousarray(tris, dtype=np.float64), normals, colors, flags, n_closed)
+
+
+def spans_of(tiles: NDArray[np.uint8], tile: int, s: int) -> list[tuple[int, int, int, int]]:
+    """The marked tiles as rectangles ``(y0, y1, x0, x1)`` in samples: runs along each row
+    of tiles, merged with the run below when it spans the same columns."""
+    nty, ntx = tiles.shape
+    padded = np.zeros((nty, ntx + 2), np.int8)
+    padded[:, 1:-1] = tiles != 0
+    d = np.diff(padded, axis=1)
+    rows_s, cols_s = np.nonzero(d == 1)
+    _, cols_e = np.nonzero(d == -1)
+    rects: list[list[int]] = []
+    open_: dict[tuple[int, int], list[int]] = {}
+    for ty, a, b in zip(rows_s.tolist(), cols_s.tolist(), cols_e.tolist(), strict=True):
+        r = open_.get((a, b))
+        if r is not None and r[1] == ty:
+            r[1] = ty + 1
+        else:
+            r = [ty, ty + 1, a, b]
+            rects.append(r)
+            open_[(a, b)] = r
+    return [(r[0] * tile, r[1] * tile, r[2] * tile, r[3] * tile) for r in rects]
+
+
+def to_screen(pc: FloatArray, proj: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Camera-space points (..., 3) to supersampled screen (..., 2); and which are too near."""
+    depth = -pc[..., 2]
+    behind = depth < proj[4]
+    f = proj[0]
+    if proj[3] > 0.5:
+        x, y = pc[..., 0], pc[..., 1]
+    else:
+        safe = np.where(behind, 1.0, depth)
+        x, y = pc[..., 0] / safe, pc[..., 1] / safe
+    return np.stack([proj[1] + f * x, proj[2] - f * y], axis=-1), behind
+
+
+# --------------------------------------------------------------------- frame sources

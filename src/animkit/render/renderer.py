@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from animkit.errors import InputError
 from animkit.render import raster
 from animkit.render._settings import Ground, Lighting, OnionSkin, Sky, direction, unit_interval
-from animkit.render._triangles import Triangles, as_items, gather
+from animkit.render._triangles import Triangles, as_items, gather, spans_of, to_screen
 from animkit.render.camera import Camera, check_size
 from animkit.render.shapes import (
     Drawable,
@@ -261,7 +261,7 @@ class Renderer:
         if not tiles.any():
             return out
         cw, kw = self._c.work_c, self._c.work_k
-        spans = _spans(tiles, tile, s)
+        spans = spans_of(tiles, tile, s)
         for y0, y1, x0, x1 in spans:
             np.copyto(cw[y0:y1, x0:x1], bg.color[y0:y1, x0:x1])
             np.copyto(kw[y0:y1, x0:x1], bg.depth_key[y0:y1, x0:x1])
@@ -378,7 +378,7 @@ class Renderer:
         w2c = bg.world_to_camera
         cc = corners @ w2c[:3, :3].T + w2c[:3, 3]
         ws, hs = self.size[0] * self.supersample, self.size[1] * self.supersample
-        xy, behind = _to_screen(cc, bg.proj)
+        xy, behind = to_screen(cc, bg.proj)
         boxes = np.empty((blobs.shape[0], 4), np.int64)
         with np.errstate(invalid="ignore"):
             boxes[:, 0] = np.floor(np.clip(xy[..., 0].min(axis=1), -1, ws + 1)) - 1
@@ -393,42 +393,6 @@ class Renderer:
         return np.ascontiguousarray(blobs[visible]), np.ascontiguousarray(boxes[visible])
 
 
-def _spans(tiles: NDArray[np.uint8], tile: int, s: int) -> list[tuple[int, int, int, int]]:
-    """The marked tiles as rectangles ``(y0, y1, x0, x1)`` in samples: runs along each row
-    of tiles, merged with the run below when it spans the same columns."""
-    nty, ntx = tiles.shape
-    padded = np.zeros((nty, ntx + 2), np.int8)
-    padded[:, 1:-1] = tiles != 0
-    d = np.diff(padded, axis=1)
-    rows_s, cols_s = np.nonzero(d == 1)
-    _, cols_e = np.nonzero(d == -1)
-    rects: list[list[int]] = []
-    open_: dict[tuple[int, int], list[int]] = {}
-    for ty, a, b in zip(rows_s.tolist(), cols_s.tolist(), cols_e.tolist(), strict=True):
-        r = open_.get((a, b))
-        if r is not None and r[1] == ty:
-            r[1] = ty + 1
-        else:
-            r = [ty, ty + 1, a, b]
-            rects.append(r)
-            open_[(a, b)] = r
-    return [(r[0] * tile, r[1] * tile, r[2] * tile, r[3] * tile) for r in rects]
-
-
-def _to_screen(pc: FloatArray, proj: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """Camera-space points (..., 3) to supersampled screen (..., 2); and which are too near."""
-    depth = -pc[..., 2]
-    behind = depth < proj[4]
-    f = proj[0]
-    if proj[3] > 0.5:
-        x, y = pc[..., 0], pc[..., 1]
-    else:
-        safe = np.where(behind, 1.0, depth)
-        x, y = pc[..., 0] / safe, pc[..., 1] / safe
-    return np.stack([proj[1] + f * x, proj[2] - f * y], axis=-1), behind
-
-
-# --------------------------------------------------------------------- frame sources
 def _skeleton_frames(
     positions: FloatArray, parents: NDArray[np.int64], style: SkeletonStyle
 ) -> Iterator[Sequence[Drawable]]:
