@@ -24,7 +24,12 @@ from animkit.errors import InputError
 from animkit.render import Camera, Ground, OnionSkin, render_frames, write_video
 from animkit.render.shapes import Drawable
 from animkit.render.writers import output_kind
-from animkit.rotations import matrix_from_quat, quat_from_axis_angle, quat_from_euler
+from animkit.rotations import (
+    matrix_from_quat,
+    quat_from_axis_angle,
+    quat_from_euler,
+    transform_from_matrix,
+)
 
 __all__ = [
     "Euler",
@@ -187,14 +192,7 @@ def rotation_about(axis: ArrayLike, angle: ArrayLike) -> FloatArray:
 def transforms(rotation: ArrayLike, translation: ArrayLike) -> FloatArray:
     """(..., 4, 4) transforms from (..., 3, 3) matrices (any, not only rotations) and
     (..., 3) translations; leading shapes broadcast."""
-    r = np.asarray(rotation, dtype=np.float64)
-    p = np.asarray(translation, dtype=np.float64)
-    lead = np.broadcast_shapes(r.shape[:-2], p.shape[:-1])
-    out = np.zeros((*lead, 4, 4))
-    out[..., :3, :3] = r
-    out[..., :3, 3] = p
-    out[..., 3, 3] = 1.0
-    return out
+    return transform_from_matrix(rotation, translation)
 
 
 def about(matrix: ArrayLike, pivot: ArrayLike) -> FloatArray:
