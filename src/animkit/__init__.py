@@ -34,7 +34,9 @@ __all__ = [
     "skeleton",
 ]
 
-_SUBMODULES = {"curves", "easing", "io", "rotations", "skeleton", "render", "ik", "channels"}
+_SUBMODULES = {
+    "curves", "easing", "io", "rotations", "skeleton", "render", "ik", "channels", "dynamics"
+}  # fmt: skip
 _FROM_SKELETON = {"Skeleton", "Motion"}
 
 

@@ -347,6 +347,22 @@ class Skeleton:
             f"Skeleton({self.num_joints} joints, {self.dof} parameters, roots {list(self.roots)})"
         )
 
+    #: Inertial parameters (an :class:`animkit.dynamics.Bodies`), or None: see with_bodies.
+    bodies: Any = None
+
+    def with_bodies(self, bodies: Any) -> Skeleton:
+        """This figure carrying ``bodies`` (an :class:`animkit.dynamics.Bodies`: mass, centre
+        of mass and inertia per joint) for the dynamics; everything else is shared.
+
+        Raises:
+            UnknownNameError: for a body on a joint this skeleton does not have.
+        """
+        bodies.arrays(self.names)  # refuses unknown joint names here, at the edge
+        out = object.__new__(type(self))
+        out.__dict__.update(self.__dict__)
+        object.__setattr__(out, "bodies", bodies)
+        return out
+
     # --- names and layout ------------------------------------------------------------------
 
     @property

@@ -1,0 +1,408 @@
+"""Compiled (numba) rigid-body dynamics on the skeleton's kinematic tables.
+
+Every primitive of :class:`~animkit.skeleton.KinematicTables` is a one-degree-of-freedom
+virtual joint ("node" k); the frames between a joint's primitives are massless, and joint
+j's body hangs on the node of its last primitive (or, for a joint without primitives, on its
+nearest ancestor's: ``attach[j]``, -1 for the world). Node k's parent node is
+``node_parent[k]`` (-1 for the world), always ``< k``.
+
+Everything is expressed in the world frame (Featherstone's world-coordinate forms): a
+spatial motion vector is 6 numbers (angular ω, then the linear velocity of the body point at
+the world origin), a spatial force is (moment about the origin, force). In these coordinates
+velocities and composite inertias of a tree are plain sums, with no transforms between
+bodies. A body's spatial inertia is kept as mass m, first moment h = m c (c the world
+centre of mass) and the 3x3 rotational inertia about the origin I_O.
+
+Node k's motion subspace S_k (6,) is per unit of its parameter ``p[params[k]]`` (the scale
+of a mimic or negated axis folded in), so a node's velocity is v_parent + S_k ṗ[params[k]]
+and τ_p = Σ_{k: params[k] = p} S_k · F_k.
+
+Kernels take a batch (N, P) and write into caller-owned outputs; gravity is a (3,) world
+vector (the figure's acceleration of free fall).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from animkit.skeleton.tables import ROT, ROTX, ROTY, ROTZ
+
+_ROTATIONS = (ROT, ROTX, ROTY, ROTZ)
+_R0, _R1, _R2, _R3 = _ROTATIONS
+
+
+@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _is_rotation(kind: int) -> bool:
+    return kind in (_R0, _R1, _R2, _R3)
+
+
+@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def _frames(
+    p, parents, offsets, prim_start, kinds, axes, params, scales, biases,
+    attach, body_mass, body_com, body_inertia,
+    rot, org, motion, mass, first, inertia,
+):  # fmt: skip
+    """World frames of the joints, motion subspaces of the nodes, node inertias.
+
+    Writes rot (J, 3, 3), org (J, 3): joint_to_world; motion (K, 6): S_k; mass (K,),
+    first (K, 3), inertia (K, 3, 3): the bodies on each node, in world coordinates.
+    """
+    n_joints = parents.shape[0]
+    for k in range(mass.shape[0]):
+        mass[k] = 0.0
+        for a in range(3):
+            first[k, a] = 0.0
+            for b in range(3):
+                inertia[k, a, b] = 0.0
+    r = np.empty((3, 3))
+    t = np.empty((3, 3))
+    o = np.empty(3)
+    for j in range(n_joints):
+        par = parents[j]
+        for a in range(3):
+            for b in range(3):
+                if par < 0:
+                    r[a, b] = offsets[j, a, b]
+                else:
+                    r[a, b] = (
+                        rot[par, a, 0] * offsets[j, 0, b]
+                        + rot[par, a, 1] * offsets[j, 1, b]
+                        + rot[par, a, 2] * offsets[j, 2, b]
+                    )
+            if par < 0:
+                o[a] = offsets[j, a, 3]
+            else:
+                o[a] = (
+                    org[par, a]
+                    + rot[par, a, 0] * offsets[j, 0, 3]
+                    + rot[par, a, 1] * offsets[j, 1, 3]
+                    + rot[par, a, 2] * offsets[j, 2, 3]
+                )
+        for k in range(prim_start[j], prim_start[j + 1]):
+            s = scales[k]
+            value = s * p[params[k]] + biases[k]
+            ax, ay, az = axes[k, 0], axes[k, 1], axes[k, 2]
+            wx = r[0, 0] * ax + r[0, 1] * ay + r[0, 2] * az
+            wy = r[1, 0] * ax + r[1, 1] * ay + r[1, 2] * az
+            wz = r[2, 0] * ax + r[2, 1] * ay + r[2, 2] * az
+            if _is_rotation(kinds[k]):
+                motion[k, 0] = s * wx
+                motion[k, 1] = s * wy
+                motion[k, 2] = s * wz
+                motion[k, 3] = s * (o[1] * wz - o[2] * wy)
+                motion[k, 4] = s * (o[2] * wx - o[0] * wz)
+                motion[k, 5] = s * (o[0] * wy - o[1] * wx)
+                c = math.cos(value)
+                sn = math.sin(value)
+                v = 1.0 - c
+                # Rodrigues: rotation about the unit axis (ax, ay, az) in the current frame
+                q00 = c + ax * ax * v
+                q01 = ax * ay * v - az * sn
+                q02 = ax * az * v + ay * sn
+                q10 = ay * ax * v + az * sn
+                q11 = c + ay * ay * v
+                q12 = ay * az * v - ax * sn
+                q20 = az * ax * v - ay * sn
+                q21 = az * ay * v + ax * sn
+                q22 = c + az * az * v
+                for a in range(3):
+                    t[a, 0] = r[a, 0] * q00 + r[a, 1] * q10 + r[a, 2] * q20
+                    t[a, 1] = r[a, 0] * q01 + r[a, 1] * q11 + r[a, 2] * q21
+                    t[a, 2] = r[a, 0] * q02 + r[a, 1] * q12 + r[a, 2] * q22
+                for a in range(3):
+                    for b in range(3):
+                        r[a, b] = t[a, b]
+            else:
+                motion[k, 0] = 0.0
+                motion[k, 1] = 0.0
+                motion[k, 2] = 0.0
+                motion[k, 3] = s * wx
+                motion[k, 4] = s * wy
+                motion[k, 5] = s * wz
+                o[0] += wx * value
+                o[1] += wy * value
+                o[2] += wz * value
+        for a in range(3):
+            org[j, a] = o[a]
+            for b in range(3):
+                rot[j, a, b] = r[a, b]
+        node = attach[j]
+        m = body_mass[j]
+        if node < 0 or m == 0.0:
+            continue
+        c0 = o[0] + r[0, 0] * body_com[j, 0] + r[0, 1] * body_com[j, 1] + r[0, 2] * body_com[j, 2]
+        c1 = o[1] + r[1, 0] * body_com[j, 0] + r[1, 1] * body_com[j, 1] + r[1, 2] * body_com[j, 2]
+        c2 = o[2] + r[2, 0] * body_com[j, 0] + r[2, 1] * body_com[j, 1] + r[2, 2] * body_com[j, 2]
+        # t = R I R^T, the inertia about the centre of mass in world axes
+        for a in range(3):
+            for b in range(3):
+                acc = 0.0
+                for e in range(3):
+                    acc += (
+                        r[a, 0] * body_inertia[j, 0, e]
+                        + r[a, 1] * body_inertia[j, 1, e]
+                        + r[a, 2] * body_inertia[j, 2, e]
+                    ) * r[b, e]
+                t[a, b] = acc
+        cc = c0 * c0 + c1 * c1 + c2 * c2
+        cv = (c0, c1, c2)
+        mass[node] += m
+        for a in range(3):
+            first[node, a] += m * cv[a]
+            for b in range(3):
+                inertia[node, a, b] += t[a, b] + m * ((cc if a == b else 0.0) - cv[a] * cv[b])
+
+
+@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _crm(v, x, out):
+    """out = v ×_motion x for spatial motion vectors (6,)."""
+    out[0] = v[1] * x[2] - v[2] * x[1]
+    out[1] = v[2] * x[0] - v[0] * x[2]
+    out[2] = v[0] * x[1] - v[1] * x[0]
+    out[3] = v[1] * x[5] - v[2] * x[4] + v[4] * x[2] - v[5] * x[1]
+    out[4] = v[2] * x[3] - v[0] * x[5] + v[5] * x[0] - v[3] * x[2]
+    out[5] = v[0] * x[4] - v[1] * x[3] + v[3] * x[1] - v[4] * x[0]
+
+
+@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _crf_add(v, f, out):
+    """out += v ×_force f for a spatial motion v and force f (6,)."""
+    out[0] += v[1] * f[2] - v[2] * f[1] + v[4] * f[5] - v[5] * f[4]
+    out[1] += v[2] * f[0] - v[0] * f[2] + v[5] * f[3] - v[3] * f[5]
+    out[2] += v[0] * f[1] - v[1] * f[0] + v[3] * f[4] - v[4] * f[3]
+    out[3] += v[1] * f[5] - v[2] * f[4]
+    out[4] += v[2] * f[3] - v[0] * f[5]
+    out[5] += v[0] * f[4] - v[1] * f[3]
+
+
+@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _inertia_mul(m, h, io, x, out):
+    """out = I x: the momentum of a body (m, h, I_O) moving with spatial velocity x."""
+    w0, w1, w2, u0, u1, u2 = x[0], x[1], x[2], x[3], x[4], x[5]
+    out[0] = io[0, 0] * w0 + io[0, 1] * w1 + io[0, 2] * w2 + h[1] * u2 - h[2] * u1
+    out[1] = io[1, 0] * w0 + io[1, 1] * w1 + io[1, 2] * w2 + h[2] * u0 - h[0] * u2
+    out[2] = io[2, 0] * w0 + io[2, 1] * w1 + io[2, 2] * w2 + h[0] * u1 - h[1] * u0
+    out[3] = m * u0 + w1 * h[2] - w2 * h[1]
+    out[4] = m * u1 + w2 * h[0] - w0 * h[2]
+    out[5] = m * u2 + w0 * h[1] - w1 * h[0]
+
+
+@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
+def _dot6(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] + a[4] * b[4] + a[5] * b[5]
+
+
+@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def _rnea_one(
+    pd, pdd, gravity, node_parent, params, motion, mass, first, inertia, vel, acc, force, tmp,
+    tmp2, tau,
+):  # fmt: skip
+    """One RNEA pass over the nodes (frames already computed); writes vel, acc, force, tau."""
+    n_nodes = node_parent.shape[0]
+    for k in range(n_nodes):
+        par = node_parent[k]
+        qd = pd[params[k]]
+        qdd = pdd[params[k]]
+        for a in range(6):
+            tmp[a] = motion[k, a] * qd
+        if par < 0:
+            for a in range(6):
+                vel[k, a] = tmp[a]
+                acc[k, a] = motion[k, a] * qdd
+            acc[k, 3] -= gravity[0]
+            acc[k, 4] -= gravity[1]
+            acc[k, 5] -= gravity[2]
+        else:
+            for a in range(6):
+                vel[k, a] = vel[par, a] + tmp[a]
+                acc[k, a] = acc[par, a] + motion[k, a] * qdd
+        _crm(vel[k], tmp, tmp2)
+        for a in range(6):
+            acc[k, a] += tmp2[a]
+        if mass[k] != 0.0:
+            _inertia_mul(mass[k], first[k], inertia[k], acc[k], force[k])
+            _inertia_mul(mass[k], first[k], inertia[k], vel[k], tmp)
+            _crf_add(vel[k], tmp, force[k])
+        else:
+            for a in range(6):
+                force[k, a] = 0.0
+    for i in range(tau.shape[0]):
+        tau[i] = 0.0
+    for k in range(n_nodes - 1, -1, -1):
+        tau[params[k]] += _dot6(motion[k], force[k])
+        par = node_parent[k]
+        if par >= 0:
+            for a in range(6):
+                force[par, a] += force[k, a]
+
+
+@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def rnea_kernel(
+    p, pd, pdd, gravity, parents, offsets, prim_start, kinds, axes, params, scales, biases,
+    node_parent, attach, body_mass, body_com, body_inertia, tau,
+):  # fmt: skip
+    """τ (N, P) = RNEA(p, ṗ, p̈) for a batch of N states; gravity (N, 3)."""
+    n_joints = parents.shape[0]
+    n_nodes = node_parent.shape[0]
+    rot = np.empty((n_joints, 3, 3))
+    org = np.empty((n_joints, 3))
+    motion = np.empty((n_nodes, 6))
+    mass = np.empty(n_nodes)
+    first = np.empty((n_nodes, 3))
+    inertia = np.empty((n_nodes, 3, 3))
+    vel = np.empty((n_nodes, 6))
+    acc = np.empty((n_nodes, 6))
+    force = np.empty((n_nodes, 6))
+    tmp = np.empty(6)
+    tmp2 = np.empty(6)
+    for n in range(p.shape[0]):
+        _frames(
+            p[n], parents, offsets, prim_start, kinds, axes, params, scales, biases,
+            attach, body_mass, body_com, body_inertia, rot, org, motion, mass, first, inertia,
+        )  # fmt: skip
+        _rnea_one(
+            pd[n], pdd[n], gravity[n], node_parent, params, motion, mass, first, inertia,
+            vel, acc, force, tmp, tmp2, tau[n],
+        )  # fmt: skip
+
+
+@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def _crba_one(node_parent, params, motion, mass, first, inertia, col, out):
+    """M (P, P) by the composite-rigid-body algorithm; mass/first/inertia become composite."""
+    n_nodes = node_parent.shape[0]
+    for a in range(out.shape[0]):
+        for b in range(out.shape[1]):
+            out[a, b] = 0.0
+    for k in range(n_nodes - 1, -1, -1):
+        par = node_parent[k]
+        if par >= 0:
+            mass[par] += mass[k]
+            for a in range(3):
+                first[par, a] += first[k, a]
+                for b in range(3):
+                    inertia[par, a, b] += inertia[k, a, b]
+    for k in range(n_nodes - 1, -1, -1):
+        _inertia_mul(mass[k], first[k], inertia[k], motion[k], col)
+        pk = params[k]
+        out[pk, pk] += _dot6(motion[k], col)
+        node = node_parent[k]
+        while node >= 0:
+            value = _dot6(motion[node], col)
+            pl = params[node]
+            out[pk, pl] += value
+            out[pl, pk] += value
+            node = node_parent[node]
+
+
+@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def crba_kernel(
+    p, parents, offsets, prim_start, kinds, axes, params, scales, biases, node_parent, attach,
+    body_mass, body_com, body_inertia, out,
+):  # fmt: skip
+    """M (N, P, P), the joint-space mass matrix, for a batch of N poses."""
+    n_joints = parents.shape[0]
+    n_nodes = node_parent.shape[0]
+    rot = np.empty((n_joints, 3, 3))
+    org = np.empty((n_joints, 3))
+    motion = np.empty((n_nodes, 6))
+    mass = np.empty(n_nodes)
+    first = np.empty((n_nodes, 3))
+    inertia = np.empty((n_nodes, 3, 3))
+    col = np.empty(6)
+    for n in range(p.shape[0]):
+        _frames(
+            p[n], parents, offsets, prim_start, kinds, axes, params, scales, biases,
+            attach, body_mass, body_com, body_inertia, rot, org, motion, mass, first, inertia,
+        )  # fmt: skip
+        _crba_one(node_parent, params, motion, mass, first, inertia, col, out[n])
+
+
+@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def aba_kernel(
+    p, pd, tau, gravity, parents, offsets, prim_start, kinds, axes, params, scales, biases,
+    node_parent, attach, body_mass, body_com, body_inertia, pdd,
+):  # fmt: skip
+    """p̈ (N, P) by the articulated-body algorithm (one node per parameter)."""
+    n_joints = parents.shape[0]
+    n_nodes = node_parent.shape[0]
+    rot = np.empty((n_joints, 3, 3))
+    org = np.empty((n_joints, 3))
+    motion = np.empty((n_nodes, 6))
+    mass = np.empty(n_nodes)
+    first = np.empty((n_nodes, 3))
+    inertia = np.empty((n_nodes, 3, 3))
+    vel = np.empty((n_nodes, 6))
+    bias = np.empty((n_nodes, 6))  # c_k = v_k x S_k qd
+    art = np.empty((n_nodes, 6, 6))  # articulated inertia
+    art_force = np.empty((n_nodes, 6))
+    u_vec = np.empty((n_nodes, 6))
+    d_inv = np.empty(n_nodes)
+    u_scalar = np.empty(n_nodes)
+    node_acc = np.empty((n_nodes, 6))
+    tmp = np.empty(6)
+    ia = np.empty((6, 6))
+    for n in range(p.shape[0]):
+        _frames(
+            p[n], parents, offsets, prim_start, kinds, axes, params, scales, biases,
+            attach, body_mass, body_com, body_inertia, rot, org, motion, mass, first, inertia,
+        )  # fmt: skip
+        for k in range(n_nodes):
+            par = node_parent[k]
+            qd = pd[n, params[k]]
+            for a in range(6):
+                tmp[a] = motion[k, a] * qd
+                vel[k, a] = tmp[a] if par < 0 else vel[par, a] + tmp[a]
+            _crm(vel[k], tmp, bias[k])
+            # the body's spatial inertia as a 6x6 matrix, and its bias force v x* I v
+            m = mass[k]
+            h = first[k]
+            for a in range(3):
+                for b in range(3):
+                    art[k, a, b] = inertia[k, a, b]
+                    art[k, 3 + a, 3 + b] = m if a == b else 0.0
+            art[k, 0, 3], art[k, 0, 4], art[k, 0, 5] = 0.0, -h[2], h[1]
+            art[k, 1, 3], art[k, 1, 4], art[k, 1, 5] = h[2], 0.0, -h[0]
+            art[k, 2, 3], art[k, 2, 4], art[k, 2, 5] = -h[1], h[0], 0.0
+            for a in range(3):
+                for b in range(3):
+                    art[k, 3 + a, b] = art[k, b, 3 + a]
+            _inertia_mul(m, h, inertia[k], vel[k], tmp)
+            for a in range(6):
+                art_force[k, a] = 0.0
+            _crf_add(vel[k], tmp, art_force[k])
+        for k in range(n_nodes - 1, -1, -1):
+            s = motion[k]
+            for a in range(6):
+                acc_a = 0.0
+                for b in range(6):
+                    acc_a += art[k, a, b] * s[b]
+                u_vec[k, a] = acc_a
+            d_inv[k] = 1.0 / _dot6(s, u_vec[k])
+            u_scalar[k] = tau[n, params[k]] - _dot6(s, art_force[k])
+            par = node_parent[k]
+            if par < 0:
+                continue
+            for a in range(6):
+                for b in range(6):
+                    ia[a, b] = art[k, a, b] - u_vec[k, a] * u_vec[k, b] * d_inv[k]
+            for a in range(6):
+                acc_a = art_force[k, a] + u_vec[k, a] * u_scalar[k] * d_inv[k]
+                for b in range(6):
+                    acc_a += ia[a, b] * bias[k, b]
+                    art[par, a, b] += ia[a, b]
+                art_force[par, a] += acc_a
+        for k in range(n_nodes):
+            par = node_parent[k]
+            for a in range(6):
+                node_acc[k, a] = bias[k, a] if par < 0 else node_acc[par, a] + bias[k, a]
+            if par < 0:
+                node_acc[k, 3] -= gravity[n, 0]
+                node_acc[k, 4] -= gravity[n, 1]
+                node_acc[k, 5] -= gravity[n, 2]
+            qdd = (u_scalar[k] - _dot6(u_vec[k], node_acc[k])) * d_inv[k]
+            pdd[n, params[k]] = qdd
+            for a in range(6):
+                node_acc[k, a] += motion[k, a] * qdd

@@ -1,0 +1,170 @@
+"""The dynamics model of a skeleton: its kinematic tables plus node links and bodies.
+
+Built once per (tables, bodies) and kept inside the :class:`~.bodies.Bodies` object, so a
+figure's dynamics reuse it; nothing here re-checks what the skeleton and bodies checked.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from animkit.dynamics.bodies import Bodies
+from animkit.errors import InputError
+from animkit.skeleton import Skeleton
+from animkit.skeleton.tables import EXP
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+STANDARD_GRAVITY = 9.81  # m/s²
+
+_METRES_PER_UNIT = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "inch": 0.0254, "ft": 0.3048}
+_AXES = {"x": 0, "y": 1, "z": 2}
+
+
+class Model(NamedTuple):
+    """Arrays the kernels read (see :mod:`animkit.dynamics._kernels`)."""
+
+    parents: IntArray
+    offsets: FloatArray
+    prim_start: IntArray
+    kinds: IntArray
+    axes: FloatArray
+    params: IntArray
+    scales: FloatArray
+    biases: FloatArray
+    node_parent: IntArray  # (K,) parent node, -1 for the world
+    attach: IntArray  # (J,) node a joint's body hangs on, -1 for the world
+    body_mass: FloatArray
+    body_com: FloatArray
+    body_inertia: FloatArray
+
+
+class Compiled(NamedTuple):
+    model: Model
+    one_node_per_param: bool  # the articulated-body algorithm applies
+    massless_params: tuple[int, ...]  # parameters that move no mass (M is singular)
+    mass: float  # total mass of the bodies that hang on some node or on the world
+
+
+def compile_model(sk: Skeleton, bodies: Bodies) -> Compiled:
+    t = sk.tables
+    arrays = bodies.arrays(sk.names)
+    exp = np.flatnonzero(t.kinds == EXP)
+    if exp.size:
+        j = int(np.searchsorted(t.prim_start, exp[0], side="right") - 1)
+        raise InputError(
+            f"joint {sk.names[j]!r}: the dynamics do not support exp-map (BallExp) joints; "
+            "use a Ball joint"
+        )
+    n_nodes = t.num_primitives
+    node_parent = np.full(n_nodes, -1, dtype=np.int64)
+    attach = np.full(t.num_joints, -1, dtype=np.int64)
+    for j in range(t.num_joints):
+        par = int(t.parents[j])
+        above = attach[par] if par >= 0 else -1
+        k0, k1 = int(t.prim_start[j]), int(t.prim_start[j + 1])
+        for k in range(k0, k1):
+            node_parent[k] = above if k == k0 else k - 1
+        attach[j] = k1 - 1 if k1 > k0 else above
+    node_mass = np.zeros(n_nodes)
+    for j in range(t.num_joints):
+        if attach[j] >= 0:
+            node_mass[attach[j]] += arrays.mass[j]
+    for k in range(n_nodes - 1, -1, -1):
+        if node_parent[k] >= 0:
+            node_mass[node_parent[k]] += node_mass[k]
+    moved = np.zeros(t.num_params, dtype=bool)
+    np.logical_or.at(moved, t.params, node_mass > 0.0)
+    counts = np.bincount(t.params, minlength=t.num_params)
+    for a in (node_parent, attach):
+        a.flags.writeable = False
+    model = Model(
+        t.parents, t.offsets, t.prim_start, t.kinds, t.axes, t.params, t.scales, t.biases,
+        node_parent, attach, arrays.mass, arrays.com, arrays.inertia,
+    )  # fmt: skip
+    return Compiled(
+        model,
+        bool(np.all(counts == 1)),
+        tuple(int(i) for i in np.flatnonzero(~moved)),
+        float(arrays.mass.sum()),
+    )
+
+
+def compiled(sk: Skeleton) -> Compiled:
+    """The skeleton's dynamics model, built on first use and kept with its bodies."""
+    bodies = sk.bodies
+    if not isinstance(bodies, Bodies):
+        raise InputError(
+            "skeleton has no bodies: give it inertial parameters with sk.with_bodies(...) "
+            "(animkit.dynamics.urdf_bodies, anthropometric or bodies_from_bones)"
+        )
+    return bodies.memo(sk.tables, lambda: compile_model(sk, bodies))
+
+
+def gravity_vectors(sk: Skeleton, gravity: ArrayLike | None) -> FloatArray:
+    """The acceleration of free fall, (3,) or (..., 3), in the figure's frame and unit.
+
+    None: 9.81 m/s² in the figure's length unit against its up axis (``sk.up_axis``: "x",
+    "y", "z" with an optional sign, or a 3-vector; "z" when the figure does not say; the unit
+    from ``sk.length_unit``: "m", "cm", "mm", "in", "ft" or metres per unit, default metres).
+    """
+    if gravity is not None:
+        try:
+            g = np.asarray(gravity, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InputError(f"gravity: expected 3 numbers, found {gravity!r}") from None
+        if g.ndim == 0 or g.shape[-1] != 3 or not np.isfinite(g).all():
+            raise InputError(f"gravity: expected 3 finite numbers (or (..., 3)), found {g.shape}")
+        return g
+    up_attr = getattr(sk, "up_axis", "z")
+    if isinstance(up_attr, str):
+        text = up_attr.strip().lower()
+        sign = -1.0 if text.startswith("-") else 1.0
+        up = np.zeros(3)
+        up[_AXES[text.lstrip("+-")]] = sign
+    else:
+        up = np.asarray(up_attr, dtype=np.float64)
+        up = up / np.linalg.norm(up)
+    unit = getattr(sk, "length_unit", "m")
+    metres = _METRES_PER_UNIT.get(unit, 1.0) if isinstance(unit, str) else float(unit)
+    return -STANDARD_GRAVITY / metres * up
+
+
+def batch_states(
+    sk: Skeleton, arrays: dict[str, ArrayLike], gravity: FloatArray | None
+) -> tuple[list[FloatArray], FloatArray, tuple[int, ...]]:
+    """Broadcast state arrays (..., P) and gravity (..., 3) to one batch, flattened to (N, ·)."""
+    checked = {}
+    for name, value in arrays.items():
+        try:
+            a = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InputError(f"{name}: expected numbers of shape (..., {sk.dof})") from None
+        if a.ndim == 0 or a.shape[-1] != sk.dof:
+            raise InputError(
+                f"{name}: expected shape (..., {sk.dof}) (one value per parameter), found {a.shape}"
+            )
+        checked[name] = a
+    shapes = [a.shape[:-1] for a in checked.values()]
+    g = np.zeros(3) if gravity is None else gravity
+    try:
+        batch = np.broadcast_shapes(*shapes, g.shape[:-1])
+    except ValueError:
+        raise InputError(
+            "batch shapes do not broadcast: "
+            + ", ".join(f"{k} {a.shape}" for k, a in checked.items())
+            + f", gravity {g.shape}"
+        ) from None
+    n = math.prod(batch)
+    flat = [
+        np.ascontiguousarray(np.broadcast_to(a, (*batch, sk.dof)).reshape(n, sk.dof))
+        for a in checked.values()
+    ]
+    flat = [a if a.flags.writeable else a.copy() for a in flat]
+    g_flat = np.ascontiguousarray(np.broadcast_to(g, (*batch, 3)).reshape(n, 3)).copy()
+    return flat, g_flat, batch
