@@ -4,6 +4,7 @@ example-robot-data, at random states; parameters matched to Pinocchio's joints b
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import animkit.dynamics as dyn
@@ -74,3 +75,34 @@ def test_rnea_derivatives_agree_with_pinocchio(robot) -> None:
         exp_p, exp_pd = twin.rnea_derivatives(p[n], pd[n], pdd[n])
         assert _rel(dp[n], exp_p) < RTOL
         assert _rel(dpd[n], exp_pd) < RTOL
+
+
+def test_whole_figure_quantities_agree_with_pinocchio(robot) -> None:
+    """Pinocchio leaves out the base link (its universe body), which animkit counts: its
+    figures are compared after adding that body back."""
+    name, sk, twin = robot
+    base = twin.model.inertias[0]
+    m0, c0 = base.mass, np.array(base.lever)
+    total = dyn.total_mass(sk)
+    moving = total - m0
+    np.testing.assert_allclose(moving, sum(i.mass for i in twin.model.inertias[1:]), rtol=1e-14)
+    p, pd, _ = random_states(sk, 4, seed=len(name) + 4)
+    com = dyn.center_of_mass(sk, p)
+    jc = dyn.com_jacobian(sk, p)
+    h = dyn.centroidal_momentum(sk, p, pd)
+    kinetic, potential = dyn.energy(sk, p, pd)
+    for n in range(4):
+        q, v = twin.q(p[n]), twin.g @ pd[n]
+        c_pin = pin.centerOfMass(twin.model, twin.data, q).copy()
+        np.testing.assert_allclose(com[n], (moving * c_pin + m0 * c0) / total, atol=1e-12)
+        jc_pin = pin.jacobianCenterOfMass(twin.model, twin.data, q) @ twin.g
+        np.testing.assert_allclose(jc[n], moving / total * jc_pin, atol=1e-12)
+        hg = pin.computeCentroidalMomentum(twin.model, twin.data, q, v)
+        linear = np.array(hg.linear)
+        angular = np.array(hg.angular) + np.cross(c_pin - com[n], linear)
+        np.testing.assert_allclose(h[n], np.r_[linear, angular], atol=1e-11)
+        np.testing.assert_allclose(
+            kinetic[n], pin.computeKineticEnergy(twin.model, twin.data, q, v), rtol=1e-12
+        )
+        pin_potential = pin.computePotentialEnergy(twin.model, twin.data, q)
+        np.testing.assert_allclose(potential[n], pin_potential + m0 * 9.81 * c0[2], atol=1e-10)

@@ -24,17 +24,31 @@ from animkit.dynamics.algorithms import (
     mass_matrix,
 )
 from animkit.dynamics.bodies import Bodies, Body
+from animkit.dynamics.quantities import (
+    center_of_mass,
+    centroidal_momentum,
+    centroidal_momentum_matrix,
+    com_jacobian,
+    energy,
+    total_mass,
+)
 from animkit.dynamics.urdf import load_urdf_with_bodies, urdf_bodies
 
 __all__ = [
     "Bodies",
     "Body",
     "bias_forces",
+    "center_of_mass",
+    "centroidal_momentum",
+    "centroidal_momentum_matrix",
+    "com_jacobian",
+    "energy",
     "forward_dynamics",
     "gravity_vector",
     "inverse_dynamics",
     "inverse_dynamics_derivatives",
     "load_urdf_with_bodies",
     "mass_matrix",
+    "total_mass",
     "urdf_bodies",
 ]

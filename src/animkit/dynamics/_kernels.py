@@ -406,3 +406,48 @@ def aba_kernel(
             pdd[n, params[k]] = qdd
             for a in range(6):
                 node_acc[k, a] += motion[k, a] * qdd
+
+
+@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def momentum_kernel(
+    p, parents, offsets, prim_start, kinds, axes, params, scales, biases, node_parent, attach,
+    body_mass, body_com, body_inertia, out_matrix, out_first,
+):  # fmt: skip
+    """The momentum matrix about the world origin, (N, 6, P): rows 0-2 the linear momentum,
+    rows 3-5 the angular momentum about the origin, per unit ṗ; and Σ m c over the moving
+    bodies (N, 3)."""
+    n_joints = parents.shape[0]
+    n_nodes = node_parent.shape[0]
+    rot = np.empty((n_joints, 3, 3))
+    org = np.empty((n_joints, 3))
+    motion = np.empty((n_nodes, 6))
+    mass = np.empty(n_nodes)
+    first = np.empty((n_nodes, 3))
+    inertia = np.empty((n_nodes, 3, 3))
+    col = np.empty(6)
+    for n in range(p.shape[0]):
+        _frames(
+            p[n], parents, offsets, prim_start, kinds, axes, params, scales, biases,
+            attach, body_mass, body_com, body_inertia, rot, org, motion, mass, first, inertia,
+        )  # fmt: skip
+        for a in range(3):
+            out_first[n, a] = 0.0
+        for k in range(n_nodes):
+            for a in range(3):
+                out_first[n, a] += first[k, a]
+        for a in range(6):
+            for b in range(out_matrix.shape[2]):
+                out_matrix[n, a, b] = 0.0
+        for k in range(n_nodes - 1, -1, -1):
+            par = node_parent[k]
+            if par >= 0:
+                mass[par] += mass[k]
+                for a in range(3):
+                    first[par, a] += first[k, a]
+                    for b in range(3):
+                        inertia[par, a, b] += inertia[k, a, b]
+            _inertia_mul(mass[k], first[k], inertia[k], motion[k], col)
+            i = params[k]
+            for a in range(3):
+                out_matrix[n, a, i] += col[3 + a]
+                out_matrix[n, 3 + a, i] += col[a]
