@@ -23,6 +23,7 @@ from animkit.dynamics.algorithms import (
     inverse_dynamics_derivatives,
     mass_matrix,
 )
+from animkit.dynamics.anthropometry import anthropometric, bodies_from_bones
 from animkit.dynamics.bodies import Bodies, Body
 from animkit.dynamics.quantities import (
     center_of_mass,
@@ -37,7 +38,9 @@ from animkit.dynamics.urdf import load_urdf_with_bodies, urdf_bodies
 __all__ = [
     "Bodies",
     "Body",
+    "anthropometric",
     "bias_forces",
+    "bodies_from_bones",
     "center_of_mass",
     "centroidal_momentum",
     "centroidal_momentum_matrix",
