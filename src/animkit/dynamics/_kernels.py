@@ -62,25 +62,30 @@ def _frames(
     o = np.empty(3)
     for j in range(n_joints):
         par = parents[j]
+        turned = not (
+            offsets[j, 0, 0] == 1.0 and offsets[j, 1, 1] == 1.0 and offsets[j, 2, 2] == 1.0
+        )
         for a in range(3):
-            for b in range(3):
-                if par < 0:
+            if par < 0:
+                o[a] = offsets[j, a, 3]
+                for b in range(3):
                     r[a, b] = offsets[j, a, b]
-                else:
+                continue
+            o[a] = (
+                org[par, a]
+                + rot[par, a, 0] * offsets[j, 0, 3]
+                + rot[par, a, 1] * offsets[j, 1, 3]
+                + rot[par, a, 2] * offsets[j, 2, 3]
+            )
+            for b in range(3):
+                if turned:
                     r[a, b] = (
                         rot[par, a, 0] * offsets[j, 0, b]
                         + rot[par, a, 1] * offsets[j, 1, b]
                         + rot[par, a, 2] * offsets[j, 2, b]
                     )
-            if par < 0:
-                o[a] = offsets[j, a, 3]
-            else:
-                o[a] = (
-                    org[par, a]
-                    + rot[par, a, 0] * offsets[j, 0, 3]
-                    + rot[par, a, 1] * offsets[j, 1, 3]
-                    + rot[par, a, 2] * offsets[j, 2, 3]
-                )
+                else:  # a rotation with a unit diagonal is the identity
+                    r[a, b] = rot[par, a, b]
         for k in range(prim_start[j], prim_start[j + 1]):
             s = scales[k]
             value = s * p[params[k]] + biases[k]
@@ -97,24 +102,41 @@ def _frames(
                 motion[k, 5] = s * (o[0] * wy - o[1] * wx)
                 c = math.cos(value)
                 sn = math.sin(value)
-                v = 1.0 - c
-                # Rodrigues: rotation about the unit axis (ax, ay, az) in the current frame
-                q00 = c + ax * ax * v
-                q01 = ax * ay * v - az * sn
-                q02 = ax * az * v + ay * sn
-                q10 = ay * ax * v + az * sn
-                q11 = c + ay * ay * v
-                q12 = ay * az * v - ax * sn
-                q20 = az * ax * v - ay * sn
-                q21 = az * ay * v + ax * sn
-                q22 = c + az * az * v
-                for a in range(3):
-                    t[a, 0] = r[a, 0] * q00 + r[a, 1] * q10 + r[a, 2] * q20
-                    t[a, 1] = r[a, 0] * q01 + r[a, 1] * q11 + r[a, 2] * q21
-                    t[a, 2] = r[a, 0] * q02 + r[a, 1] * q12 + r[a, 2] * q22
-                for a in range(3):
-                    for b in range(3):
-                        r[a, b] = t[a, b]
+                kind = kinds[k]
+                if kind == _R1:  # about x: columns 1 and 2 turn
+                    for a in range(3):
+                        r1, r2 = r[a, 1], r[a, 2]
+                        r[a, 1] = c * r1 + sn * r2
+                        r[a, 2] = c * r2 - sn * r1
+                elif kind == _R2:  # about y
+                    for a in range(3):
+                        r0, r2 = r[a, 0], r[a, 2]
+                        r[a, 0] = c * r0 - sn * r2
+                        r[a, 2] = sn * r0 + c * r2
+                elif kind == _R3:  # about z
+                    for a in range(3):
+                        r0, r1 = r[a, 0], r[a, 1]
+                        r[a, 0] = c * r0 + sn * r1
+                        r[a, 1] = c * r1 - sn * r0
+                else:
+                    v = 1.0 - c
+                    # Rodrigues: rotation about the unit axis (ax, ay, az) in the current frame
+                    q00 = c + ax * ax * v
+                    q01 = ax * ay * v - az * sn
+                    q02 = ax * az * v + ay * sn
+                    q10 = ay * ax * v + az * sn
+                    q11 = c + ay * ay * v
+                    q12 = ay * az * v - ax * sn
+                    q20 = az * ax * v - ay * sn
+                    q21 = az * ay * v + ax * sn
+                    q22 = c + az * az * v
+                    for a in range(3):
+                        t[a, 0] = r[a, 0] * q00 + r[a, 1] * q10 + r[a, 2] * q20
+                        t[a, 1] = r[a, 0] * q01 + r[a, 1] * q11 + r[a, 2] * q21
+                        t[a, 2] = r[a, 0] * q02 + r[a, 1] * q12 + r[a, 2] * q22
+                    for a in range(3):
+                        for b in range(3):
+                            r[a, b] = t[a, b]
             else:
                 motion[k, 0] = 0.0
                 motion[k, 1] = 0.0
@@ -136,24 +158,28 @@ def _frames(
         c0 = o[0] + r[0, 0] * body_com[j, 0] + r[0, 1] * body_com[j, 1] + r[0, 2] * body_com[j, 2]
         c1 = o[1] + r[1, 0] * body_com[j, 0] + r[1, 1] * body_com[j, 1] + r[1, 2] * body_com[j, 2]
         c2 = o[2] + r[2, 0] * body_com[j, 0] + r[2, 1] * body_com[j, 1] + r[2, 2] * body_com[j, 2]
-        # t = R I R^T, the inertia about the centre of mass in world axes
+        # t = R I, then R I R^T: the inertia about the centre of mass in world axes
         for a in range(3):
             for b in range(3):
-                acc = 0.0
-                for e in range(3):
-                    acc += (
-                        r[a, 0] * body_inertia[j, 0, e]
-                        + r[a, 1] * body_inertia[j, 1, e]
-                        + r[a, 2] * body_inertia[j, 2, e]
-                    ) * r[b, e]
-                t[a, b] = acc
+                t[a, b] = (
+                    r[a, 0] * body_inertia[j, 0, b]
+                    + r[a, 1] * body_inertia[j, 1, b]
+                    + r[a, 2] * body_inertia[j, 2, b]
+                )
         cc = c0 * c0 + c1 * c1 + c2 * c2
-        cv = (c0, c1, c2)
         mass[node] += m
+        first[node, 0] += m * c0
+        first[node, 1] += m * c1
+        first[node, 2] += m * c2
         for a in range(3):
-            first[node, a] += m * cv[a]
-            for b in range(3):
-                inertia[node, a, b] += t[a, b] + m * ((cc if a == b else 0.0) - cv[a] * cv[b])
+            ca = c0 if a == 0 else (c1 if a == 1 else c2)
+            for b in range(a, 3):
+                cb = c0 if b == 0 else (c1 if b == 1 else c2)
+                value = t[a, 0] * r[b, 0] + t[a, 1] * r[b, 1] + t[a, 2] * r[b, 2]
+                value += m * ((cc if a == b else 0.0) - ca * cb)
+                inertia[node, a, b] += value
+                if b != a:
+                    inertia[node, b, a] += value
 
 
 @numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")

@@ -16,17 +16,6 @@ import numpy as np
 from animkit.dynamics._kernels import _crf_add, _crm, _dot6, _frames, _inertia_mul, _rnea_one
 
 
-@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
-def _moved_inertia_mul(m, h, io, dv, x, tmp, tmp2, out):
-    """out += δ(I) x for an inertia moved by the twist dv: dv ×* (I x) - I (dv × x)."""
-    _inertia_mul(m, h, io, x, tmp)
-    _crf_add(dv, tmp, out)
-    _crm(dv, x, tmp)
-    _inertia_mul(m, h, io, tmp, tmp2)
-    for a in range(6):
-        out[a] -= tmp2[a]
-
-
 @numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def rnea_derivatives_kernel(
     p, pd, pdd, gravity, parents, offsets, prim_start, kinds, axes, params, scales, biases,
@@ -51,6 +40,9 @@ def rnea_derivatives_kernel(
     d_acc = np.empty((n_nodes, 6))
     d_force = np.empty((n_nodes, 6))
     active = np.empty(n_nodes, dtype=np.bool_)
+    touched = np.empty(n_nodes, dtype=np.bool_)
+    mom_acc = np.empty((n_nodes, 6))  # I a
+    mom_vel = np.empty((n_nodes, 6))  # I v
     sq = np.empty(6)
     tmp = np.empty(6)
     tmp2 = np.empty(6)
@@ -64,6 +56,10 @@ def rnea_derivatives_kernel(
             pd[n], pdd[n], gravity[n], node_parent, params, motion, mass, first, inertia,
             vel, acc, force, tmp, tmp2, tau[n],
         )  # fmt: skip
+        for k in range(n_nodes):
+            if mass[k] != 0.0:
+                _inertia_mul(mass[k], first[k], inertia[k], acc[k], mom_acc[k])
+                _inertia_mul(mass[k], first[k], inertia[k], vel[k], mom_vel[k])
         for i in range(n_params):
             for j in range(n_params):
                 dtau_dp[n, i, j] = 0.0
@@ -111,25 +107,33 @@ def rnea_derivatives_kernel(
                     continue
                 h = first[k]
                 io = inertia[k]
-                _moved_inertia_mul(m, h, io, d_twist[k], acc[k], tmp, tmp2, d_force[k])
-                _inertia_mul(m, h, io, d_acc[k], tmp)
+                # δf = δV ×* (I a) + I (δa - δV × a) + δv ×* (I v)
+                #      + v ×* (δV ×* (I v) + I (δv - δV × v))
+                _crf_add(d_twist[k], mom_acc[k], d_force[k])
+                _crf_add(d_vel[k], mom_vel[k], d_force[k])
+                _crm(d_twist[k], acc[k], tmp)
                 for a in range(6):
-                    d_force[k, a] += tmp[a]
-                _inertia_mul(m, h, io, vel[k], tmp)
-                _crf_add(d_vel[k], tmp, d_force[k])
+                    tmp[a] = d_acc[k, a] - tmp[a]
+                _inertia_mul(m, h, io, tmp, tmp2)
                 for a in range(6):
-                    tmp3[a] = 0.0
-                _moved_inertia_mul(m, h, io, d_twist[k], vel[k], tmp, tmp2, tmp3)
-                _inertia_mul(m, h, io, d_vel[k], tmp)
+                    d_force[k, a] += tmp2[a]
+                _crm(d_twist[k], vel[k], tmp)
                 for a in range(6):
-                    tmp3[a] += tmp[a]
+                    tmp[a] = d_vel[k, a] - tmp[a]
+                _inertia_mul(m, h, io, tmp, tmp3)
+                _crf_add(d_twist[k], mom_vel[k], tmp3)
                 _crf_add(vel[k], tmp3, d_force[k])
+            for k in range(n_nodes):
+                touched[k] = active[k]
             for k in range(n_nodes - 1, -1, -1):
+                if not touched[k]:
+                    continue
                 dtau_dp[n, params[k], direction] += _dot6(d_motion[k], force[k]) + _dot6(
                     motion[k], d_force[k]
                 )
                 par = node_parent[k]
                 if par >= 0:
+                    touched[par] = True
                     for a in range(6):
                         d_force[par, a] += d_force[k, a]
             # --- with respect to pd[direction] ---
@@ -166,13 +170,17 @@ def rnea_derivatives_kernel(
                 h = first[k]
                 io = inertia[k]
                 _inertia_mul(m, h, io, d_acc[k], d_force[k])
-                _inertia_mul(m, h, io, vel[k], tmp)
-                _crf_add(d_vel[k], tmp, d_force[k])
+                _crf_add(d_vel[k], mom_vel[k], d_force[k])
                 _inertia_mul(m, h, io, d_vel[k], tmp)
                 _crf_add(vel[k], tmp, d_force[k])
+            for k in range(n_nodes):
+                touched[k] = active[k]
             for k in range(n_nodes - 1, -1, -1):
+                if not touched[k]:
+                    continue
                 dtau_dpd[n, params[k], direction] += _dot6(motion[k], d_force[k])
                 par = node_parent[k]
                 if par >= 0:
+                    touched[par] = True
                     for a in range(6):
                         d_force[par, a] += d_force[k, a]
