@@ -33,11 +33,14 @@ from animkit.dynamics.quantities import (
     energy,
     total_mass,
 )
+from animkit.dynamics.simulate import Ground, SimulatedMotion, simulate
 from animkit.dynamics.urdf import load_urdf_with_bodies, urdf_bodies
 
 __all__ = [
     "Bodies",
     "Body",
+    "Ground",
+    "SimulatedMotion",
     "anthropometric",
     "bias_forces",
     "bodies_from_bones",
@@ -52,6 +55,7 @@ __all__ = [
     "inverse_dynamics_derivatives",
     "load_urdf_with_bodies",
     "mass_matrix",
+    "simulate",
     "total_mass",
     "urdf_bodies",
 ]

@@ -477,3 +477,51 @@ def momentum_kernel(
             for a in range(3):
                 out_matrix[n, a, i] += col[3 + a]
                 out_matrix[n, 3 + a, i] += col[a]
+
+
+@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def lagrangian_gradient_kernel(
+    p, pd, gravity, parents, offsets, prim_start, kinds, axes, params, scales, biases,
+    node_parent, attach, body_mass, body_com, body_inertia, out,
+):  # fmt: skip
+    """∂L/∂p (N, P) at fixed ṗ, for L = T - V: the kinetic part ∂T/∂p_i is
+    Σ_k (v_parent(k) × S_k) · H_k over the primitives k of p_i (H_k the spatial momentum of
+    the subtree below node k: moving p_i carries that subtree rigidly along S_k); the
+    potential part is the gravity torque, subtracted."""
+    n_joints = parents.shape[0]
+    n_nodes = node_parent.shape[0]
+    rot = np.empty((n_joints, 3, 3))
+    org = np.empty((n_joints, 3))
+    motion = np.empty((n_nodes, 6))
+    mass = np.empty(n_nodes)
+    first = np.empty((n_nodes, 3))
+    inertia = np.empty((n_nodes, 3, 3))
+    vel = np.empty((n_nodes, 6))
+    momentum = np.empty((n_nodes, 6))
+    weight = np.empty((n_nodes, 6))
+    base = np.zeros(6)
+    tmp = np.empty(6)
+    zero = np.zeros(6)
+    for n in range(p.shape[0]):
+        _frames(
+            p[n], parents, offsets, prim_start, kinds, axes, params, scales, biases,
+            attach, body_mass, body_com, body_inertia, rot, org, motion, mass, first, inertia,
+        )  # fmt: skip
+        base[3], base[4], base[5] = -gravity[n, 0], -gravity[n, 1], -gravity[n, 2]
+        for k in range(n_nodes):
+            par = node_parent[k]
+            qd = pd[n, params[k]]
+            for a in range(6):
+                vel[k, a] = (vel[par, a] if par >= 0 else 0.0) + motion[k, a] * qd
+            _inertia_mul(mass[k], first[k], inertia[k], vel[k], momentum[k])
+            _inertia_mul(mass[k], first[k], inertia[k], base, weight[k])
+        for i in range(out.shape[1]):
+            out[n, i] = 0.0
+        for k in range(n_nodes - 1, -1, -1):
+            par = node_parent[k]
+            _crm(vel[par] if par >= 0 else zero, motion[k], tmp)
+            out[n, params[k]] += _dot6(tmp, momentum[k]) - _dot6(motion[k], weight[k])
+            if par >= 0:
+                for a in range(6):
+                    momentum[par, a] += momentum[k, a]
+                    weight[par, a] += weight[k, a]

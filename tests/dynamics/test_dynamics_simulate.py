@@ -1,0 +1,170 @@
+"""Simulation: energy and momentum of passive figures, resting and sliding contact, joint
+limits, bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import animkit.dynamics as dyn
+from animkit.errors import InputError
+from animkit.skeleton import Ball, Free, Prismatic, Revolute, SkeletonBuilder
+
+
+def _pendulum_chain():
+    sk = (
+        SkeletonBuilder()
+        .add("a", Revolute((1, 0, 0)), offset=(0, 0, 2))
+        .add("b", Ball("XYZ"), parent="a", offset=(0, 0.1, -0.5))
+        .add("c", Revolute((0.3, 1, 0)), parent="b", offset=(0, 0, -0.4))
+        .build()
+    )
+    return sk.with_bodies(dyn.Bodies({
+        "a": dyn.Body(1.0, (0, 0.1, -0.25), (0.02, 0.03, 0.01)),
+        "b": dyn.Body(0.7, (0, 0, -0.2), (0.01, 0.02, 0.015)),
+        "c": dyn.Body(0.4, (0.05, 0, -0.15), (0.01, 0.01, 0.005)),
+    }))  # fmt: skip
+
+
+def _energy_error(sk, p0, pd0, dt, duration=1.0):
+    motion = dyn.simulate(sk, p0, pd0, duration, dt=dt)
+    kinetic, potential = dyn.energy(sk, motion.params, motion.velocities)
+    total = kinetic + potential
+    return float(np.abs(total - total[0]).max() / kinetic.max())
+
+
+def test_passive_figure_keeps_its_energy() -> None:
+    """Relative to the largest kinetic energy (the energy that changes hands)."""
+    sk = _pendulum_chain()
+    p0, pd0 = np.array([1.0, 0.3, -0.2, 0.4, 0.5]), np.array([0.0, 1.0, 0.0, -0.5, 1.0])
+    assert _energy_error(sk, p0, pd0, dt=1e-4) < 1e-6
+    errors = [_energy_error(sk, p0, pd0, dt) for dt in (4e-3, 2e-3, 1e-3)]
+    # no worse than linear in dt (second order in fact): halving dt at least halves it
+    assert errors[1] < 0.5 * errors[0] and errors[2] < 0.5 * errors[1]
+
+
+def _floating_figure():
+    sk = (
+        SkeletonBuilder()
+        .add("root", Free("ZYX"), offset=(0, 0, 1))
+        .add("arm", Revolute((0, 1, 0)), parent="root", offset=(0.2, 0, 0.1))
+        .add("leg", Ball("XYZ"), parent="root", offset=(0, -0.1, -0.3))
+        .build()
+    )
+    return sk.with_bodies(dyn.Bodies({
+        "root": dyn.Body(5.0, (0, 0, 0), (0.2, 0.3, 0.25)),
+        "arm": dyn.Body(1.0, (0.2, 0, 0), (0.01, 0.03, 0.03)),
+        "leg": dyn.Body(2.0, (0, 0, -0.2), (0.04, 0.04, 0.01)),
+    }))  # fmt: skip
+
+
+def test_momentum_of_a_free_figure_in_flight() -> None:
+    sk = _floating_figure()
+    p0 = np.array([0, 0, 1.0, 0.1, 0.2, -0.1, 0.3, 0.2, -0.4, 0.1])
+    pd0 = np.array([0.5, -0.2, 2.0, 1.0, -0.5, 0.7, 2.0, -1.0, 0.5, 1.5])
+    motion = dyn.simulate(sk, p0, pd0, 0.5, dt=1e-3, gravity=(0, 0, -9.81))
+    h = dyn.centroidal_momentum(sk, motion.params, motion.velocities)
+    linear = h[:, :3]
+    mass = dyn.total_mass(sk)
+    expected = linear[0] + np.outer(motion.times, (0, 0, -9.81 * mass))
+    scale = np.abs(linear).max()
+    np.testing.assert_allclose(linear, expected, rtol=0, atol=1e-10 * scale)
+    # without gravity the angular momentum about the centre of mass is kept too (second
+    # order in dt: the Euler-angle coordinates are not its conjugates)
+    errors = []
+    for dt in (2e-3, 1e-3):
+        free = dyn.simulate(sk, p0, pd0, 0.5, dt=dt, gravity=(0, 0, 0))
+        k = dyn.centroidal_momentum(sk, free.params, free.velocities)
+        np.testing.assert_allclose(k[:, :3] - k[0, :3], 0.0, rtol=0, atol=1e-10 * scale)
+        errors.append(np.abs(k[:, 3:] - k[0, 3:]).max() / np.abs(k[0, 3:]).max())
+    assert errors[1] < 1e-5 and errors[1] < 0.3 * errors[0]
+
+
+def _block():
+    sk = (
+        SkeletonBuilder()
+        .add("x", Prismatic((1, 0, 0)))
+        .add("y", Prismatic((0, 1, 0)), parent="x")
+        .add("block", Prismatic((0, 0, 1)), parent="y")
+        .build()
+    )
+    return sk.with_bodies(dyn.Bodies({"block": dyn.Body(2.0, (0, 0, 0), (0.1, 0.1, 0.1))}))
+
+
+def test_a_point_mass_at_rest_on_the_ground_stays() -> None:
+    sk = _block()
+    ground = dyn.Ground(height=0.0, friction=0.5, points=["block"])
+    motion = dyn.simulate(sk, [0.3, -0.2, 0.0], [0, 0, 0], 1.0, contacts=ground)
+    np.testing.assert_allclose(motion.params, [[0.3, -0.2, 0.0]] * motion.num_frames, atol=1e-9)
+
+
+def test_a_falling_point_mass_lands_and_bounces() -> None:
+    sk = _block()
+    ground = dyn.Ground(friction=0.5, restitution=0.5, points=["block"])
+    motion = dyn.simulate(sk, [0, 0, 1.0], [0, 0, 0], 1.2, dt=1e-3, contacts=ground)
+    z, vz = motion.params[:, 2], motion.velocities[:, 2]
+    assert z.min() > -1e-3  # no penetration beyond a tolerance
+    bounce = int(np.argmax(vz > 0))  # the first frame moving up again
+    assert abs(motion.times[bounce] - math.sqrt(2 / 9.81)) < 2e-3
+    assert z[bounce] < 5e-3
+    assert vz[bounce] == pytest.approx(0.5 * math.sqrt(2 * 9.81), rel=0.02)
+
+
+@pytest.mark.parametrize("degrees", [15.0, 25.0, 30.0, 40.0])
+def test_a_block_on_a_slope_sticks_below_atan_mu_and_slides_above(degrees: float) -> None:
+    """The slope is the ground under gravity tilted by the slope's angle; μ = 0.5 (the
+    critical angle 26.57°). Sliding follows a = g (sin θ - μ cos θ)."""
+    sk = _block()
+    mu, theta = 0.5, math.radians(degrees)
+    gravity = 9.81 * np.array([math.sin(theta), 0.0, -math.cos(theta)])
+    ground = dyn.Ground(friction=mu, points=["block"])
+    motion = dyn.simulate(sk, [0, 0, 0], [0, 0, 0], 1.0, contacts=ground, gravity=gravity)
+    x = motion.params[:, 0]
+    np.testing.assert_allclose(motion.params[:, 2], 0.0, atol=1e-9)
+    if theta < math.atan(mu):
+        np.testing.assert_allclose(x, 0.0, atol=1e-9)
+    else:
+        a = 9.81 * (math.sin(theta) - mu * math.cos(theta))
+        np.testing.assert_allclose(x[-1], 0.5 * a * 1.0**2, rtol=0.02)
+
+
+def test_joint_limits_hold_a_falling_pendulum() -> None:
+    sk = SkeletonBuilder().add("arm", Revolute((1, 0, 0)), offset=(0, 0, 1)).build()
+    sk = SkeletonBuilder().add("arm", Revolute((1, 0, 0)), offset=(0, 0, 1)).build()
+    limited = type(sk)(sk.names, sk.parents, sk.offsets, sk.joints, lower=[-0.5], upper=[0.5])
+    limited = limited.with_bodies(dyn.Bodies({"arm": dyn.Body(1.0, (0, 0.3, 0), (0.01,) * 3)}))
+    motion = dyn.simulate(limited, [0.0], [0.0], 1.0, dt=1e-3)
+    angle = motion.params[:, 0]
+    assert angle.min() >= -0.5 - 1e-9 and angle.max() <= 0.5 + 1e-9
+    assert angle[-1] == pytest.approx(-0.5, abs=1e-6)  # it fell onto the limit and stays
+
+
+def test_damping_drains_energy_and_tau_drives() -> None:
+    sk = _pendulum_chain()
+    p0, pd0 = np.array([1.0, 0.3, -0.2, 0.4, 0.5]), np.zeros(5)
+    motion = dyn.simulate(sk, p0, pd0, 2.0, dt=2e-3, damping=0.5)
+    kinetic, potential = dyn.energy(sk, motion.params, motion.velocities)
+    total = kinetic + potential
+    assert np.all(np.diff(total) < 1e-9)
+    # a constant torque equal to gravity's holds the figure still
+    hold = dyn.inverse_dynamics(sk, p0, np.zeros(5), np.zeros(5))
+    still = dyn.simulate(sk, p0, pd0, 0.5, dt=2e-3, tau=hold)
+    np.testing.assert_allclose(still.params, np.tile(p0, (still.num_frames, 1)), atol=1e-10)
+    called = dyn.simulate(sk, p0, pd0, 0.1, tau=lambda t, p, pd: hold)
+    np.testing.assert_allclose(called.params[-1], p0, atol=1e-10)
+
+
+def test_bad_input_is_refused() -> None:
+    sk = _block()
+    with pytest.raises(InputError, match="duration"):
+        dyn.simulate(sk, [0, 0, 0], [0, 0, 0], -1.0)
+    with pytest.raises(InputError, match="p0: expected 3"):
+        dyn.simulate(sk, [0, 0], [0, 0, 0], 1.0)
+    with pytest.raises(InputError, match="restitution"):
+        dyn.Ground(restitution=2.0)
+    with pytest.raises(InputError, match="substeps"):
+        dyn.simulate(sk, [0, 0, 0], [0, 0, 0], 1.0, substeps=0)
+    with pytest.raises(InputError, match=r"tau\(0, p, pd\)"):
+        dyn.simulate(sk, [0, 0, 0], [0, 0, 0], 1.0, tau=lambda t, p, pd: [1.0])
