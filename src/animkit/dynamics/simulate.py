@@ -119,8 +119,7 @@ class _System:
             out = np.empty((1, p.shape[0]))
             _ABA(p[None], self._zero, momentum[None], self.no_gravity, *self.model, out)
             return out[0]
-        result: FloatArray = np.linalg.solve(self.mass(p), momentum)
-        return result
+        return np.asarray(np.linalg.solve(self.mass(p), momentum), dtype=np.float64)
 
 
 class _Contacts:
