@@ -33,6 +33,7 @@ from animkit.dynamics.quantities import (
     energy,
     total_mass,
 )
+from animkit.dynamics.secondary import secondary
 from animkit.dynamics.simulate import Ground, SimulatedMotion, simulate
 from animkit.dynamics.urdf import load_urdf_with_bodies, urdf_bodies
 
@@ -55,6 +56,7 @@ __all__ = [
     "inverse_dynamics_derivatives",
     "load_urdf_with_bodies",
     "mass_matrix",
+    "secondary",
     "simulate",
     "total_mass",
     "urdf_bodies",
