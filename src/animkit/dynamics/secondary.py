@@ -22,8 +22,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from animkit.curves import cubic_spline
-from animkit.dynamics.algorithms import inverse_dynamics, mass_matrix
 from animkit.dynamics._model import compiled, gravity_vectors
+from animkit.dynamics.algorithms import inverse_dynamics, mass_matrix
 from animkit.errors import InputError
 from animkit.skeleton import Motion
 
