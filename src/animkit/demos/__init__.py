@@ -14,6 +14,8 @@ clock       the course's clock: three hands driven by one parameter       clock.
 reach       an IK arm following a moving target                           reach.mp4
 walk        a procedural walk cycle, feet planted by IK                   walk.mp4
 curves      every interpolation through one set of keys                   curves.png
+ragdoll     a figure with anthropometric masses pushed off a ledge        ragdoll.mp4
+            (:mod:`animkit.demos.ragdoll`, :func:`animkit.dynamics.simulate`)
 ==========  ============================================================  ===============
 
 The video demos take ``-o`` as an ``.mp4`` or ``.gif`` file or a folder (PNG frames),
@@ -73,6 +75,12 @@ def _walk(out: Path, **options: Any) -> Path:
     return write_walk(out, **options)
 
 
+def _ragdoll(out: Path, **options: Any) -> Path:
+    from animkit.demos.ragdoll import write_ragdoll
+
+    return write_ragdoll(out, **options)
+
+
 #: name -> (default output file, function writing it, one-line description)
 DEMOS: dict[str, tuple[str, Callable[..., Path], str]] = {
     "luxo": (
@@ -99,6 +107,11 @@ DEMOS: dict[str, tuple[str, Callable[..., Path], str]] = {
         "walk.mp4",
         _walk,
         "a procedural walk cycle on a built skeleton, feet planted by IK",
+    ),
+    "ragdoll": (
+        "ragdoll.mp4",
+        _ragdoll,
+        "a figure with anthropometric masses pushed off a ledge, simulated onto the ground",
     ),
     "curves": (
         "curves.png",

@@ -97,14 +97,16 @@ def _bones(sk: Skeleton) -> FloatArray:
 
 
 def _slender_inertia(mass: float, bone: FloatArray, radii: tuple[float, float, float],
-                     floor: float) -> FloatArray:  # fmt: skip
+                     floor: float, segment_length: float) -> FloatArray:  # fmt: skip
+    """Radii of gyration as fractions of the whole segment's length, about the bone."""
     length = float(np.linalg.norm(bone))
+    size = max(segment_length, floor)
     if length < floor:
-        return np.eye(3) * mass * 0.4 * floor**2  # a small sphere
+        return np.eye(3) * mass * (radii[2] * size) ** 2  # a ball
     d = bone / length
     r_perp = 0.5 * (radii[0] + radii[1])
     along = np.outer(d, d)
-    return mass * length**2 * (radii[2] ** 2 * along + r_perp**2 * (np.eye(3) - along))
+    return mass * size**2 * (radii[2] ** 2 * along + r_perp**2 * (np.eye(3) - along))
 
 
 def _stature(sk: Skeleton) -> float:
@@ -120,8 +122,9 @@ def anthropometric(sk: Skeleton, total_mass: float = 70.0) -> Bodies:
     ``LeftArm`` upper arm, ``LeftShoulder`` clavicle unless there is a collar joint ...).
     Where one segment spans several joints (the trunk over the spine and clavicles, the head
     over the neck, the hand over the fingers, the foot over the toes), its mass is shared in
-    proportion to bone length, each piece a slender body with the segment's radii of
-    gyration; a single-joint segment gets its tabulated centre of mass.
+    proportion to bone length, each piece a body about its bone with the segment's radii of
+    gyration (fractions of the whole segment's length); a single-joint segment gets its
+    tabulated centre of mass.
 
     Args:
         sk: a humanoid skeleton (any length unit; inertias come out in kg x unit²).
@@ -153,12 +156,12 @@ def anthropometric(sk: Skeleton, total_mass: float = 70.0) -> Bodies:
         # paired segments (two thighs ...) each get the fraction; shared by bone length
         sides = 2 if seg not in ("head", "trunk") else 1
         share = weight[members] / weight[members].sum() * sides
+        segment_length = float(weight[members].sum()) / sides
         for j, part in zip(members, share, strict=True):
             mass = fraction * total_mass * part
             along = com_fraction if len(members) == sides else 0.5
-            out[sk.names[j]] = Body(
-                mass, along * bones[j], _slender_inertia(mass, bones[j], radii, floor)
-            )
+            inertia = _slender_inertia(mass, bones[j], radii, floor, segment_length)
+            out[sk.names[j]] = Body(mass, along * bones[j], inertia)
     return Bodies(out)
 
 

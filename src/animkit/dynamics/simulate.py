@@ -3,7 +3,8 @@ contact, returning a :class:`~animkit.skeleton.Motion`.
 
 The state is the parameters p and the generalized momentum π = M(p) ṗ. Each step of length
 h is the generalized leapfrog (Störmer-Verlet for a Lagrangian system, second order and
-symplectic; its implicit halves are solved by a few fixed-point sweeps):
+symplectic; its implicit halves are solved by Newton's method with the analytic
+Jacobians of the RNEA derivatives):
 
     π½ = π + h/2 (∂L/∂p (p, ṗ½) + τ - c ṗ½)         kick
     π½ += Gᵀ λ                                      constraint impulses (limits, contact)
@@ -28,10 +29,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from animkit.dynamics import _kernels as K
+from animkit.dynamics import _kernels_derivatives as KD
 from animkit.dynamics._model import compiled, gravity_vectors
 from animkit.errors import InputError
 from animkit.skeleton import Motion, Skeleton
@@ -41,17 +44,20 @@ __all__ = ["Ground", "SimulatedMotion", "simulate"]
 FloatArray = NDArray[np.float64]
 
 _GRADIENT: Any = K.lagrangian_gradient_kernel
+_DERIVATIVES: Any = KD.rnea_derivatives_kernel
 _ABA: Any = K.aba_kernel
 _CRBA: Any = K.crba_kernel
-_SWEEPS = 3  # fixed-point sweeps of each implicit half step
+_NEWTON = 2  # Newton iterations of each implicit half step
 _PGS_ITERATIONS = 60
-_PUSH_OUT = 0.2  # fraction of a penetration removed per step
+_PUSH_OUT = 0.2  # fraction of a penetration removed per step ...
+_PUSH_TIME = 0.05  # ... but taking at least this long (seconds), whatever the step
 _BOUNCE_SPEED = 1e-3  # impacts slower than this (length unit / s) do not bounce
 
 
 @dataclass(frozen=True)
 class Ground:
-    """A ground plane, normal to the figure's up axis, at ``height`` along it.
+    """A ground plane, normal to ``up`` (default the figure's up axis), at ``height`` along
+    it.
 
     Args:
         height: the plane's height (length unit).
@@ -59,18 +65,31 @@ class Ground:
         restitution: in [0, 1]; the normal speed kept after an impact.
         points: the contact points: None for every joint's origin, or a sequence of joint
             names or (joint, (x, y, z)) pairs with points in the joint's frame.
+        bounds: None for an endless plane, or ((x0, y0, z0), (x1, y1, z1)): the plane holds
+            only points inside this box's extent across the up axis (a ledge, a table top).
+        up: the plane's normal (3,), or None for the figure's up axis.
     """
 
     height: float = 0.0
     friction: float = 0.8
     restitution: float = 0.0
     points: Sequence[str | tuple[str, Sequence[float]]] | None = None
+    bounds: tuple[Sequence[float], Sequence[float]] | None = None
+    up: Sequence[float] | None = None
 
     def __post_init__(self) -> None:
         if not math.isfinite(self.height):
             raise InputError(f"Ground.height: expected a finite number, found {self.height!r}")
         if not (math.isfinite(self.friction) and self.friction >= 0):
             raise InputError(f"Ground.friction: expected a number >= 0, found {self.friction!r}")
+        if self.bounds is not None:
+            lo, hi = (np.asarray(b, dtype=np.float64) for b in self.bounds)
+            if lo.shape != (3,) or hi.shape != (3,) or np.isnan(lo).any() or (lo > hi).any():
+                raise InputError("Ground.bounds: expected ((x0, y0, z0), (x1, y1, z1)), x0 <= x1")
+        if self.up is not None:
+            u = np.asarray(self.up, dtype=np.float64)
+            if u.shape != (3,) or not np.isfinite(u).all() or np.linalg.norm(u) == 0:
+                raise InputError(f"Ground.up: expected a non-zero 3-vector, found {self.up!r}")
         if not (0.0 <= self.restitution <= 1.0):
             raise InputError(
                 f"Ground.restitution: expected a number in [0, 1], found {self.restitution!r}"
@@ -108,6 +127,16 @@ class _System:
         _GRADIENT(p[None], pd[None], self.gravity, *self.model, out)
         return out[0]
 
+    def momentum_derivative(self, p: FloatArray, pd: FloatArray) -> FloatArray:
+        """D = ∂(M(p) ṗ)/∂p at fixed ṗ (P, P): both implicit halves' Jacobians come from it
+        (∂(∂T/∂p)/∂ṗ = Dᵀ)."""
+        n = p.shape[0]
+        tau = np.empty((1, n))
+        dp = np.empty((1, n, n))
+        dpd = np.empty((1, n, n))
+        _DERIVATIVES(p[None], self._zero, pd[None], self.no_gravity, *self.model, tau, dp, dpd)
+        return dp[0]
+
     def mass(self, p: FloatArray) -> FloatArray:
         out = np.empty((1, p.shape[0], p.shape[0]))
         _CRBA(p[None], *self.model, out)
@@ -123,13 +152,19 @@ class _System:
 
 
 class _Contacts:
-    """Contact points of a ground, resolved to joints, and joint-limit rows."""
+    """The contact points of one ground, resolved to joints, and its frame."""
 
     def __init__(self, sk: Skeleton, ground: Ground | None, up: FloatArray) -> None:
         self.ground = ground
+        if ground is not None and ground.up is not None:
+            up = np.asarray(ground.up, dtype=np.float64)
+            up = up / np.linalg.norm(up)
         self.up = up
         self.joints: list[int] = []
         self.points: list[FloatArray] = []
+        self.bounds = None
+        if ground is not None and ground.bounds is not None:
+            self.bounds = tuple(np.asarray(b, dtype=np.float64) for b in ground.bounds)
         if ground is not None:
             if ground.points is None:
                 movers = _moving_joints(sk)
@@ -143,9 +178,22 @@ class _Contacts:
                         raise InputError(f"Ground.points[{i}]: expected 3 finite numbers")
                     self.joints.append(sk.joint_index(name))
                     self.points.append(pt)
+        self.joint_array = np.array(self.joints, dtype=np.int64)
+        self.point_array = np.array(self.points, dtype=np.float64).reshape(-1, 3)
+        self.along_up = np.abs(self.up) >= 0.5
+        tangent1 = np.cross(self.up, (1.0, 0.0, 0.0) if abs(self.up[0]) < 0.9 else (0.0, 1.0, 0.0))
+        tangent1 /= np.linalg.norm(tangent1)
+        self.tangents = (tangent1, np.cross(self.up, tangent1))
+
+
+class _Constraints:
+    """The joint limits and the grounds of one simulation."""
+
+    def __init__(self, sk: Skeleton, grounds: Sequence[Ground], up: FloatArray) -> None:
         self.lower = sk.lower
         self.upper = sk.upper
         self.limited = np.flatnonzero(np.isfinite(sk.lower) | np.isfinite(sk.upper))
+        self.grounds = [_Contacts(sk, g, up) for g in grounds]
 
 
 def _moving_joints(sk: Skeleton) -> NDArray[np.bool_]:
@@ -157,10 +205,89 @@ def _moving_joints(sk: Skeleton) -> NDArray[np.bool_]:
     return moves
 
 
+@numba.njit(cache=True)
+def _projected_gauss_seidel(delassus, velocity, targets, kinds, friction, lam, iterations):
+    """Impulses lam (R,): one-sided rows (kind 0) with G ṗ + A lam >= target, friction
+    pairs (kinds 1, 2) inside the disc of radius μ times the normal impulse before them."""
+    n = lam.shape[0]
+    for _ in range(iterations):
+        for r in range(n):
+            kind = kinds[r]
+            if kind == 2:
+                continue
+            if kind == 0:
+                v = velocity[r]
+                for c in range(n):
+                    v += delassus[r, c] * lam[c]
+                d = max(delassus[r, r], 1e-300)
+                lam[r] = max(0.0, lam[r] + (targets[r] - v) / d)
+                continue
+            bound = friction[r] * lam[r - 1]
+            for s in (r, r + 1):
+                v = velocity[s]
+                for c in range(n):
+                    v += delassus[s, c] * lam[c]
+                lam[s] -= v / max(delassus[s, s], 1e-300)
+            norm = math.hypot(lam[r], lam[r + 1])
+            if norm > bound:
+                scale = bound / norm if norm > 0 else 0.0
+                lam[r] *= scale
+                lam[r + 1] *= scale
+
+
+_PGS: Any = _projected_gauss_seidel
+
+
+def _push_out(gap: float, h: float) -> float:
+    """The speed that removes a penetration ``-gap`` (> 0) gently."""
+    return -gap / max(h / _PUSH_OUT, _PUSH_TIME)
+
+
+def _ground_rows(
+    sk: Skeleton,
+    contacts: _Contacts,
+    p: FloatArray,
+    pd: FloatArray,
+    h: float,
+    rows: list[FloatArray],
+    targets: list[float],
+    kinds: list[int],
+    friction: list[float],
+) -> None:
+    """Append the normal and two friction rows of every contact point near one ground."""
+    ground = contacts.ground
+    if ground is None or not contacts.joints:
+        return
+    up = contacts.up
+    world = sk.fk(p)[contacts.joint_array]
+    x = np.einsum("cab,cb->ca", world[:, :3, :3], contacts.point_array) + world[:, :3, 3]
+    gap = x @ up - ground.height
+    reach = 10.0 * h * (np.abs(pd).sum() + 1.0) + 1e-9  # a cheap test before the Jacobians
+    near = gap <= reach
+    if contacts.bounds is not None:
+        lo, hi = contacts.bounds
+        inside = ((x >= lo) | contacts.along_up) & ((x <= hi) | contacts.along_up)
+        near &= inside.all(axis=1)
+    for c in np.flatnonzero(near):
+        j, pt = contacts.joints[c], contacts.points[c]
+        jac = sk.jacobian(p, j, pt)[:3]
+        normal_row = up @ jac
+        vn = float(normal_row @ pd)
+        if gap[c] > h * max(-vn, 0.0) + 1e-9:
+            continue
+        target = -gap[c] / h if gap[c] > 0 else _push_out(float(gap[c]), h)
+        if vn < -_BOUNCE_SPEED and ground.restitution > 0:
+            target = max(target, -ground.restitution * vn)
+        rows += [normal_row, contacts.tangents[0] @ jac, contacts.tangents[1] @ jac]
+        targets += [float(target), 0.0, 0.0]
+        kinds += [0, 1, 2]
+        friction += [ground.friction] * 3
+
+
 def _impulses(
     sk: Skeleton,
     system: _System,
-    contacts: _Contacts,
+    contacts: _Constraints,
     p: FloatArray,
     pd: FloatArray,
     h: float,
@@ -176,33 +303,11 @@ def _impulses(
                 row = np.zeros(sk.dof)
                 row[i] = sign
                 rows.append(row)
-                targets.append(-gap / h if gap > 0 else -_PUSH_OUT * gap / h)
+                targets.append(-gap / h if gap > 0 else _push_out(gap, h))
                 kinds.append(0)
                 friction.append(0.0)
-    ground = contacts.ground
-    if ground is not None and contacts.joints:
-        up = contacts.up
-        tangent1 = np.cross(up, (1.0, 0.0, 0.0) if abs(up[0]) < 0.9 else (0.0, 1.0, 0.0))
-        tangent1 /= np.linalg.norm(tangent1)
-        tangent2 = np.cross(up, tangent1)
-        world = sk.fk(p)
-        for j, pt in zip(contacts.joints, contacts.points, strict=True):
-            x = world[j, :3, :3] @ pt + world[j, :3, 3]
-            gap = float(up @ x - ground.height)
-            if gap > 0.5 * h * (np.abs(pd).sum() + 1.0) * 4.0 + 1e-9:
-                continue  # far from the ground: cheap test before the Jacobian
-            jac = sk.jacobian(p, j, pt)[:3]
-            normal_row = up @ jac
-            vn = float(normal_row @ pd)
-            if gap > h * max(-vn, 0.0) + 1e-9:
-                continue
-            target = -gap / h if gap > 0 else -_PUSH_OUT * gap / h
-            if vn < -_BOUNCE_SPEED and ground.restitution > 0:
-                target = max(target, -ground.restitution * vn)
-            rows += [normal_row, tangent1 @ jac, tangent2 @ jac]
-            targets += [target, 0.0, 0.0]
-            kinds += [0, 1, 2]
-            friction += [ground.friction] * 3
+    for ground_contacts in contacts.grounds:
+        _ground_rows(sk, ground_contacts, p, pd, h, rows, targets, kinds, friction)
     if not rows:
         return None
     g = np.array(rows)
@@ -211,22 +316,8 @@ def _impulses(
     delassus = g @ minv_gt
     velocity = g @ pd
     lam = np.zeros(len(rows))
-    diag = np.maximum(np.diag(delassus), 1e-300)
-    for _ in range(_PGS_ITERATIONS):
-        for r in range(len(rows)):
-            if kinds[r] == 0:
-                v = velocity[r] + delassus[r] @ lam
-                lam[r] = max(0.0, lam[r] + (targets[r] - v) / diag[r])
-            elif kinds[r] == 1:
-                bound = friction[r] * lam[r - 1]
-                for s in (r, r + 1):
-                    v = velocity[s] + delassus[s] @ lam
-                    lam[s] -= v / diag[s]
-                norm = math.hypot(lam[r], lam[r + 1])
-                if norm > bound:
-                    scale = bound / norm if norm > 0 else 0.0
-                    lam[r] *= scale
-                    lam[r + 1] *= scale
+    _PGS(delassus, velocity, np.array(targets), np.array(kinds), np.array(friction), lam,
+         _PGS_ITERATIONS)  # fmt: skip
     impulse: FloatArray = g.T @ lam
     return impulse
 
@@ -260,11 +351,11 @@ def simulate(
     duration: float,
     dt: float = 1 / 240,
     tau: ArrayLike | Callable[[float, FloatArray, FloatArray], ArrayLike] | None = None,
-    contacts: Ground | None = None,
+    contacts: Ground | Sequence[Ground] | None = None,
     damping: float = 0.0,
     substeps: int = 1,
     gravity: ArrayLike | None = None,
-) -> Motion:
+) -> SimulatedMotion:
     """Simulate a figure with bodies from (p0, ṗ0) for ``duration`` seconds.
 
     Args:
@@ -274,7 +365,7 @@ def simulate(
         dt: seconds between output frames; each frame is ``substeps`` integration steps.
         tau: generalized forces (P,), or ``tau(t, p, pd) -> (P,)``; None for a passive
             figure.
-        contacts: a :class:`Ground`, or None.
+        contacts: a :class:`Ground` (or several: a floor and a ledge), or None.
         damping: viscous joint damping c >= 0 (τ = -c ṗ).
         gravity: (3,); None for 9.81 against the figure's up axis.
 
@@ -302,7 +393,16 @@ def simulate(
     up_g = gravity_vectors(sk, None)
     up = -up_g / np.linalg.norm(up_g)
     system = _System(sk, g, damping)
-    limits = _Contacts(sk, contacts, up)
+    if contacts is None:
+        grounds: list[Ground] = []
+    elif isinstance(contacts, Ground):
+        grounds = [contacts]
+    else:
+        grounds = list(contacts)
+        for i, g_ in enumerate(grounds):
+            if not isinstance(g_, Ground):
+                raise InputError(f"contacts[{i}]: expected a Ground, found {g_!r}")
+    limits = _Constraints(sk, grounds, up)
     force = _torque(tau, sk.dof)
     frames = round(duration / dt)
     h = dt / substeps
@@ -328,7 +428,7 @@ def simulate(
 
 def _step(
     system: _System,
-    contacts: _Contacts,
+    contacts: _Constraints,
     force: Callable[[float, FloatArray, FloatArray], FloatArray],
     t: float,
     p: FloatArray,
@@ -338,18 +438,29 @@ def _step(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     c = system.damping
     tau0 = force(t, p, pd)
+    eye = np.eye(p.shape[0])
+    # kick: solve K(π½) = π½ - π - h/2 (∂L/∂p(p, M⁻¹π½) + τ - c M⁻¹π½) = 0 by Newton
     half = momentum + 0.5 * h * (system.gradient(p, pd) + tau0 - c * pd)
-    for _ in range(_SWEEPS):
+    m_start = system.mass(p)
+    for _ in range(_NEWTON):
         v = system.velocity(p, half)
-        half = momentum + 0.5 * h * (system.gradient(p, v) + tau0 - c * v)
+        residual = half - momentum - 0.5 * h * (system.gradient(p, v) + tau0 - c * v)
+        d = system.momentum_derivative(p, v)
+        jac = eye - 0.5 * h * np.linalg.solve(m_start.T, d - c * eye).T
+        half = half - np.linalg.solve(jac, residual)
     v_start = system.velocity(p, half)
     impulse = _impulses(system.sk, system, contacts, p, v_start, h)
     if impulse is not None:
         half = half + impulse
         v_start = system.velocity(p, half)
+    # drift: solve p' = p + h/2 (M(p)⁻¹ + M(p')⁻¹) π½ by Newton (∂(M⁻¹π)/∂p = -M⁻¹ D)
     p_new = p + h * v_start
-    for _ in range(_SWEEPS):
-        p_new = p + 0.5 * h * (v_start + system.velocity(p_new, half))
+    for _ in range(_NEWTON):
+        v_new = system.velocity(p_new, half)
+        residual = p_new - p - 0.5 * h * (v_start + v_new)
+        d = system.momentum_derivative(p_new, v_new)
+        jac = eye + 0.5 * h * np.linalg.solve(system.mass(p_new), d)
+        p_new = p_new - np.linalg.solve(jac, residual)
     v_end = system.velocity(p_new, half)
     tau1 = force(t + h, p_new, v_end)
     new_momentum = half + 0.5 * h * (system.gradient(p_new, v_end) + tau1 - c * v_end)
