@@ -33,6 +33,7 @@ from animkit.dynamics.quantities import (
     energy,
     total_mass,
 )
+from animkit.dynamics.report import MotionDynamics, motion_dynamics, save_dynamics_plot
 from animkit.dynamics.secondary import secondary
 from animkit.dynamics.simulate import Ground, SimulatedMotion, simulate
 from animkit.dynamics.urdf import load_urdf_with_bodies, urdf_bodies
@@ -41,6 +42,7 @@ __all__ = [
     "Bodies",
     "Body",
     "Ground",
+    "MotionDynamics",
     "SimulatedMotion",
     "anthropometric",
     "bias_forces",
@@ -56,6 +58,8 @@ __all__ = [
     "inverse_dynamics_derivatives",
     "load_urdf_with_bodies",
     "mass_matrix",
+    "motion_dynamics",
+    "save_dynamics_plot",
     "secondary",
     "simulate",
     "total_mass",
