@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 import animkit.dynamics as dyn
+from animkit.dynamics import _kernels_derivatives as KD
 from animkit.dynamics import _reference as ref
+from animkit.dynamics._model import compiled
 from animkit.errors import InputError, UnknownNameError
 from animkit.skeleton import (
     Ball,
@@ -87,6 +89,21 @@ def test_derivatives_match_finite_differences() -> None:
     np.testing.assert_allclose(dpd, fd_pd, rtol=0, atol=1e-7 * np.abs(fd_pd).max())
     fd_pdd = central_difference(lambda x: dyn.inverse_dynamics(FIGURE, p, pd, x), pdd, h=1e-3)
     np.testing.assert_allclose(dyn.mass_matrix(FIGURE, p), fd_pdd, atol=1e-9)
+
+
+def test_the_two_derivative_kernels_agree() -> None:
+    """The composite-inertia form (the library's) against forward-mode differentiation."""
+    p, pd, pdd = _states(4, 5)
+    g = np.tile([0.3, -9.0, 1.0], (4, 1))
+    model = compiled(FIGURE).model
+    outs = []
+    for kernel in (KD.rnea_derivatives_kernel, KD.rnea_derivatives_composite_kernel):
+        out = (np.empty_like(p), np.empty((4, FIGURE.dof, FIGURE.dof)),
+               np.empty((4, FIGURE.dof, FIGURE.dof)))  # fmt: skip
+        kernel(p, pd, pdd, g, *model, *out)
+        outs.append(out)
+    for a, b in zip(outs[0], outs[1], strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(a).max())
 
 
 def test_batches_broadcast_and_match_single_calls() -> None:

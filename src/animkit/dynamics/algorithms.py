@@ -36,7 +36,7 @@ FloatArray = NDArray[np.float64]
 _RNEA: Any = K.rnea_kernel
 _CRBA: Any = K.crba_kernel
 _ABA: Any = K.aba_kernel
-_RNEA_DERIVATIVES: Any = KD.rnea_derivatives_kernel
+_RNEA_DERIVATIVES: Any = KD.rnea_derivatives_composite_kernel
 
 
 def gravity_vector(sk: Skeleton, gravity: ArrayLike | None = None) -> FloatArray:

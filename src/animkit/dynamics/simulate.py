@@ -44,7 +44,7 @@ __all__ = ["Ground", "SimulatedMotion", "simulate"]
 FloatArray = NDArray[np.float64]
 
 _GRADIENT: Any = K.lagrangian_gradient_kernel
-_DERIVATIVES: Any = KD.rnea_derivatives_kernel
+_DERIVATIVES: Any = KD.rnea_derivatives_composite_kernel
 _ABA: Any = K.aba_kernel
 _CRBA: Any = K.crba_kernel
 _NEWTON = 2  # Newton iterations of each implicit half step
