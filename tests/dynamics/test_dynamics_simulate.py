@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import animkit.dynamics as dyn
+from animkit import channels as ch
 from animkit.errors import InputError
 from animkit.skeleton import Ball, Free, Prismatic, Revolute, SkeletonBuilder
 
@@ -154,6 +155,11 @@ def test_damping_drains_energy_and_tau_drives() -> None:
     np.testing.assert_allclose(still.params, np.tile(p0, (still.num_frames, 1)), atol=1e-10)
     called = dyn.simulate(sk, p0, pd0, 0.1, tau=lambda t, p, pd: hold)
     np.testing.assert_allclose(called.params[-1], p0, atol=1e-10)
+    # a clip of torques over time, by parameter name (those not driven get none)
+    clip = ch.Clip({"skeletons/arm/a.angle": ch.expression("2*sin(3*t)")})
+    by_clip = dyn.simulate(sk, p0, pd0, 0.3, tau=clip)
+    by_hand = dyn.simulate(sk, p0, pd0, 0.3, tau=lambda t, p, pd: [2 * np.sin(3 * t), 0, 0, 0, 0])
+    np.testing.assert_allclose(by_clip.params, by_hand.params, atol=1e-12)
 
 
 def test_bad_input_is_refused() -> None:

@@ -33,6 +33,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from animkit.channels.clip import Animation
 from animkit.dynamics import _kernels as K
 from animkit.dynamics import _kernels_derivatives as KD
 from animkit.dynamics._model import compiled, gravity_vectors
@@ -322,12 +323,13 @@ def _impulses(
     return impulse
 
 
-def _torque(
-    tau: ArrayLike | Callable[[float, FloatArray, FloatArray], ArrayLike] | None, dof: int
-) -> Callable[[float, FloatArray, FloatArray], FloatArray]:
+def _torque(tau: object, sk: Skeleton) -> Callable[[float, FloatArray, FloatArray], FloatArray]:
+    dof = sk.dof
     if tau is None:
         zero = np.zeros(dof)
         return lambda t, p, pd: zero
+    if hasattr(tau, "sample") and hasattr(tau, "targets"):  # a Clip or a layer stack
+        return _clip_torque(tau, sk)
     if callable(tau):
         fn = tau
 
@@ -338,10 +340,36 @@ def _torque(
             return out
 
         return call
-    const = np.asarray(tau, dtype=np.float64)
+    try:
+        const = np.asarray(tau, dtype=np.float64)
+    except (TypeError, ValueError):
+        const = np.zeros(0)
     if const.shape != (dof,) or not np.isfinite(const).all():
-        raise InputError(f"tau: expected {dof} finite numbers or a callable(t, p, pd)")
+        raise InputError(
+            f"tau: expected {dof} finite numbers, a callable(t, p, pd) or a Clip of "
+            "skeletons/<name>/<parameter> channels"
+        )
     return lambda t, p, pd: const
+
+
+def _clip_torque(
+    clip: Animation, sk: Skeleton
+) -> Callable[[float, FloatArray, FloatArray], FloatArray]:
+    """Torques from a clip's ``skeletons/<name>/<parameter>`` channels (others zero)."""
+    names = {path.split("/")[1] for path in clip.targets if path.startswith("skeletons/")}
+    if len(names) != 1:
+        raise InputError(
+            "tau: expected a Clip driving the parameters of one skeleton "
+            f"(skeletons/<name>/<parameter>), found skeletons {sorted(names)}"
+        )
+    (name,) = names
+    clip.sample(np.zeros(1)).skeleton_params(name, sk.param_names)  # names checked here
+
+    def call(t: float, p: FloatArray, pd: FloatArray) -> FloatArray:
+        out = clip.sample(np.array([t])).skeleton_params(name, sk.param_names)[0]
+        return np.asarray(out, dtype=np.float64)
+
+    return call
 
 
 def simulate(
@@ -350,7 +378,7 @@ def simulate(
     pd0: ArrayLike,
     duration: float,
     dt: float = 1 / 240,
-    tau: ArrayLike | Callable[[float, FloatArray, FloatArray], ArrayLike] | None = None,
+    tau: ArrayLike | Callable[[float, FloatArray, FloatArray], ArrayLike] | Animation | None = None,
     contacts: Ground | Sequence[Ground] | None = None,
     damping: float = 0.0,
     substeps: int = 1,
@@ -363,8 +391,10 @@ def simulate(
         p0, pd0: (P,) the start state.
         duration: seconds (> 0).
         dt: seconds between output frames; each frame is ``substeps`` integration steps.
-        tau: generalized forces (P,), or ``tau(t, p, pd) -> (P,)``; None for a passive
-            figure.
+        tau: generalized forces (P,), ``tau(t, p, pd) -> (P,)``, or a
+            :class:`~animkit.channels.Clip` whose ``skeletons/<name>/<parameter>`` channels
+            give them over time (parameters it does not drive get none); None for a
+            passive figure.
         contacts: a :class:`Ground` (or several: a floor and a ledge), or None.
         damping: viscous joint damping c >= 0 (τ = -c ṗ).
         gravity: (3,); None for 9.81 against the figure's up axis.
@@ -403,7 +433,7 @@ def simulate(
             if not isinstance(g_, Ground):
                 raise InputError(f"contacts[{i}]: expected a Ground, found {g_!r}")
     limits = _Constraints(sk, grounds, up)
-    force = _torque(tau, sk.dof)
+    force = _torque(tau, sk)
     frames = round(duration / dt)
     h = dt / substeps
     out = np.empty((frames + 1, sk.dof))
