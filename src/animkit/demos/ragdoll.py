@@ -88,7 +88,7 @@ class Ragdoll:
 
     def camera(self) -> Camera:
         """A still camera beside the ledge, looking at where the figure lands."""
-        return Camera((1.2, 1.6, 4.8), (0.9, 0.6, 0.0), fov=math.radians(45.0))
+        return Camera((1.6, 2.2, 6.4), (0.8, 1.0, 0.0), fov=math.radians(45.0))
 
 
 def ragdoll(fps: float = 24.0, duration: float = DURATION) -> Ragdoll:
