@@ -9,7 +9,8 @@ figure's weight at the primary pose, so a figure that does not move keeps its po
 
 (q = (b, s), q_p the primary pose, g_s the gravity torque on s). The chain lags when the
 figure accelerates, overshoots when it stops and settles with the damping d. Steps are of a
-fixed length in time (at most ``max_step``), whatever the frame rate, and the result is
+fixed length in time (at most ``max_step``), whatever the frame rate, semi-implicit with
+the spring and damper taken at the step's end (stable however stiff), and the result is
 sampled at the primary's frames.
 """
 
@@ -106,15 +107,16 @@ def secondary(
             q[s_index], qd[s_index], qdd[s_index] = s, sd, 0.0
             hold = inverse_dynamics(sk, q_p, zero, zero, g)[s_index]
             bias = inverse_dynamics(sk, q, qd, qdd, g)[s_index]
-            spring = -k * (s - q_p[s_index]) - d * (sd - qd_p[s_index])
             m_ss = mass_matrix(sk, q)[np.ix_(s_index, s_index)]
-            sdd = np.linalg.solve(m_ss, hold + spring - bias)
-            sd = sd + h * sdd  # semi-implicit Euler
+            # semi-implicit Euler with the spring and damper taken at the new state:
+            # (M + h d + h² k) ṡ' = M ṡ + h (g_s(q_p) - bias - k (s - s_p) + d ṡ_p)
+            lhs = m_ss + np.diag(h * d + h * h * k)
+            rhs = m_ss @ sd + h * (hold - bias - k * (s - q_p[s_index]) + d * qd_p[s_index])
+            sd = np.linalg.solve(lhs, rhs)
             s = s + h * sd
         if not np.isfinite(s).all():
             raise InputError(
-                f"secondary: the chain left the finite numbers at frame {frame} (lower "
-                "max_step or stiffness)"
+                f"secondary: the chain left the finite numbers at frame {frame} (lower max_step)"
             )
         out[frame, s_index] = s
     return Motion(sk, out, motion.frame_time, motion.start_time)
