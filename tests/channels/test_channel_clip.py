@@ -9,6 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
 import animkit as ak
+import animkit.io.scenefile.paths
 from animkit.channels import ChannelError, Clip, bouncing_ball, expression, frame_times, parse_path
 from animkit.errors import UnknownNameError
 
@@ -129,7 +130,7 @@ def test_skeleton_parameters_and_ik_targets():
     np.testing.assert_allclose(poses["camera/fov"], math.radians(35.0))
     with pytest.raises(
         UnknownNameError,
-        match=r"skeletons/walker/LeftKnee\.x: skeleton 'walker' has no parameter "
+        match=r"skeletons/walker/LeftKnee\.x: skeletons/walker has no parameter "
         r"'LeftKnee\.x'; known: Hips\.tx, LeftHip\.z",
     ):
         poses.skeleton_params("walker", ["Hips.tx", "LeftHip.z"])

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation, Slerp
 
 import animkit as ak
+import animkit.io.scenefile.paths
 from animkit.channels import ChannelError, Clip, Layer, LayerStack, expression
 
 

@@ -705,8 +705,8 @@ def test_error_unknown_field_with_a_suggestion(tmp_path: Path) -> None:
 def test_error_unknown_shape_lists_the_known_ones(tmp_path: Path) -> None:
     msg = _refused(tmp_path, BALL.replace("shape: sphere", "shape: cube"))
     assert msg == (
-        f"{tmp_path / 'scene.yaml'}:6: objects[0].shape: unknown shape 'cube'; "
-        "known: sphere, box, cylinder, capsule, plane, lamp"
+        f"{tmp_path / 'scene.yaml'}:6: objects[0].shape: unknown shape 'cube' "
+        "(did you mean 'box'?); known: sphere, box, cylinder, capsule, plane, lamp"
     )
 
 

@@ -1,27 +1,13 @@
 """Clips: channels bound to targets by path, sampled over a whole frame range at once.
 
-A *path* names what a channel drives (the names are the scene files'):
-
-===============================================  ========  ==========================
-path                                             value     default when not bound
-===============================================  ========  ==========================
-``objects/<name>/position``                      (3,)      (0, 0, 0)
-``objects/<name>/rotation``                      (4,)      (1, 0, 0, 0): quaternion w x y z
-``objects/<name>/scale``                         (3,)      (1, 1, 1)
-``objects/<name>/color``                         (3,)      (1, 1, 1): RGB in [0, 1]
-``objects/<name>/visibility``                    ()        1: visible when >= 0.5
-``objects/<name>/stretch``                       (3, 3)    identity (squash and stretch)
-``camera/position``, ``camera/look_at``          (3,)      (0, 0, 0)
-``camera/fov``                                   ()        40 degrees (in radians)
-``skeletons/<name>/<parameter>``                 ()        0, e.g. ``.../LeftKnee.x``
-``skeletons/<name>/ik/<joint>/position``         (3,)      (0, 0, 0): an IK target
-``skeletons/<name>/ik/<joint>/orientation``      (4,)      (1, 0, 0, 0)
-===============================================  ========  ==========================
-
-One component of a vector property is bound by a suffix: ``.x .y .z`` (position, scale,
-look_at, IK positions) or ``.r .g .b`` (color), e.g. ``objects/ball/position.y``; it takes
-a scalar channel and overrides that component of the whole-vector channel, if any.
-Orientations (quaternions) are bound whole.
+A *path* names what a channel drives, ``root/...``; its first segment picks a resolver
+that the layer defining those names registers with :func:`register_root` (the scene
+files' names, ``objects/<name>/position``, ``camera/fov``, ``skeletons/<name>/<param>``
+..., are registered by :mod:`animkit.io.scenefile.paths`). A resolver turns a path into
+a :class:`Target`: its shape, how it blends (one of :data:`KINDS`), its default value,
+and, for ``name.c`` paths, the one component bound (:func:`property_target` does this
+from a table of :class:`Property`). A component takes a scalar channel and overrides
+that component of the whole-vector channel, if any.
 
 :meth:`Clip.sample` returns :class:`Poses`: property path -> values ``t.shape + shape``
 (quaternions normalized), for every property the clip binds.
@@ -29,8 +15,7 @@ Orientations (quaternions) are bound whole.
 
 from __future__ import annotations
 
-import math
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -48,7 +33,19 @@ from animkit.channels.protocol import (
 )
 from animkit.errors import InputError, UnknownNameError
 
-__all__ = ["KINDS", "Animation", "Clip", "Poses", "Target", "parse_path"]
+__all__ = [
+    "KINDS",
+    "Animation",
+    "Clip",
+    "Poses",
+    "Property",
+    "Resolver",
+    "Target",
+    "parse_path",
+    "path_error",
+    "property_target",
+    "register_root",
+]
 
 #: How properties blend in layers: "vector" (lerp / add), "scale" (lerp / multiply),
 #: "rotation" (slerp / quaternion product), "visibility" (lerp; no additive),
@@ -57,32 +54,20 @@ KINDS = ("vector", "scale", "rotation", "visibility", "matrix")
 
 
 @dataclass(frozen=True)
-class _Prop:
+class Property:
+    """A named property of a path vocabulary.
+
+    Attributes:
+        kind: how it blends, one of :data:`KINDS`.
+        shape: shape of its value.
+        components: one letter per bindable component (``"xyz"``), or "" (bound whole).
+        default: the value when nothing is bound, flattened.
+    """
+
     kind: str
     shape: tuple[int, ...]
     components: str
     default: tuple[float, ...]
-
-
-_OBJECT = {
-    "position": _Prop("vector", (3,), "xyz", (0.0, 0.0, 0.0)),
-    "rotation": _Prop("rotation", (4,), "", (1.0, 0.0, 0.0, 0.0)),
-    "scale": _Prop("scale", (3,), "xyz", (1.0, 1.0, 1.0)),
-    "color": _Prop("vector", (3,), "rgb", (1.0, 1.0, 1.0)),
-    "visibility": _Prop("visibility", (), "", (1.0,)),
-    "stretch": _Prop("matrix", (3, 3), "", tuple(np.eye(3).ravel())),
-}
-_CAMERA = {
-    "position": _Prop("vector", (3,), "xyz", (0.0, 0.0, 0.0)),
-    "look_at": _Prop("vector", (3,), "xyz", (0.0, 0.0, 0.0)),
-    "fov": _Prop("vector", (), "", (math.radians(40.0),)),
-}
-_IK = {
-    "position": _Prop("vector", (3,), "xyz", (0.0, 0.0, 0.0)),
-    "orientation": _Prop("rotation", (4,), "", (1.0, 0.0, 0.0, 0.0)),
-}
-_PARAM = _Prop("vector", (), "", (0.0,))
-_ROOTS = ("objects", "camera", "skeletons")
 
 
 @dataclass(frozen=True)
@@ -117,16 +102,32 @@ class Target:
         )
 
 
-def _fail(path: str, reason: str, known: Sequence[str] | None = None) -> InputError:
+#: A resolver: (the whole path, its segments) -> the :class:`Target` it names.
+Resolver = Callable[[str, list[str]], "Target"]
+_ROOTS: dict[str, Resolver] = {}
+
+
+def register_root(root: str, resolve: Resolver) -> None:
+    """Let paths ``root/...`` be bound: ``resolve(path, segments)`` names their target or
+    raises :func:`path_error`. Registering a root again replaces its resolver."""
+    if not root or "/" in root:
+        raise ChannelError(f"root: expected one path segment, found {root!r}")
+    _ROOTS[root] = resolve
+
+
+def path_error(path: str, reason: str, known: Sequence[str] | None = None) -> InputError:
+    """The error for a path that names nothing: ``path: reason; known: ...``."""
     if known is not None:
-        return UnknownNameError(f"{path}: {reason}; known: {', '.join(known)}")
+        return UnknownNameError(f"{path}: {reason}; known: {', '.join(known) or 'none'}")
     return ChannelError(f"{path}: {reason}")
 
 
-def _property(path: str, owner: str, segment: str, table: Mapping[str, _Prop]) -> Target:
+def property_target(path: str, owner: str, segment: str, table: Mapping[str, Property]) -> Target:
+    """The target of ``segment`` (``"position"`` or ``"position.y"``) among the properties
+    ``table`` of ``owner`` (the path up to the segment, e.g. ``"objects/ball"``)."""
     name, dot, comp = segment.partition(".")
     if name not in table:
-        raise _fail(path, f"unknown property {name!r}", list(table))
+        raise path_error(path, f"unknown property {name!r}", list(table))
     prop = table[name]
     whole = f"{owner}/{name}"
     default = np.array(prop.default, dtype=np.float64).reshape(prop.shape)
@@ -134,9 +135,9 @@ def _property(path: str, owner: str, segment: str, table: Mapping[str, _Prop]) -
     if not dot:
         return Target(path, whole, prop.kind, prop.shape, None, default)
     if not prop.components:
-        raise _fail(path, f"{name} is bound whole; it has no components")
+        raise path_error(path, f"{name} is bound whole; it has no components")
     if comp not in prop.components:
-        raise _fail(path, f"unknown component {comp!r} of {name}", list(prop.components))
+        raise path_error(path, f"unknown component {comp!r} of {name}", list(prop.components))
     return Target(path, whole, prop.kind, prop.shape, prop.components.index(comp), default)
 
 
@@ -151,29 +152,11 @@ def parse_path(path: str) -> Target:
         raise ChannelError(f"path: expected a non-empty string, found {path!r}")
     parts = path.split("/")
     if any(not p for p in parts):
-        raise _fail(path, "empty path segment (a doubled or trailing '/')")
-    root = parts[0]
-    if root == "objects":
-        if len(parts) != 3:
-            raise _fail(path, "expected objects/<name>/<property>")
-        return _property(path, f"objects/{parts[1]}", parts[2], _OBJECT)
-    if root == "camera":
-        if len(parts) != 2:
-            raise _fail(path, "expected camera/<property>")
-        return _property(path, "camera", parts[1], _CAMERA)
-    if root == "skeletons":
-        if len(parts) == 3:
-            default = np.zeros(())
-            default.setflags(write=False)
-            return Target(path, path, _PARAM.kind, (), None, default)
-        if len(parts) == 5 and parts[2] == "ik":
-            return _property(path, "/".join(parts[:4]), parts[4], _IK)
-        raise _fail(
-            path,
-            "expected skeletons/<name>/<parameter> or skeletons/<name>/ik/<joint>/"
-            "position|orientation",
-        )
-    raise _fail(path, f"unknown target {root!r}", _ROOTS)
+        raise path_error(path, "empty path segment (a doubled or trailing '/')")
+    resolve = _ROOTS.get(parts[0])
+    if resolve is None:
+        raise path_error(path, f"unknown target {parts[0]!r}", list(_ROOTS))
+    return resolve(path, parts)
 
 
 # -------------------------------------------------------------------------- poses
@@ -223,32 +206,38 @@ class Poses(Mapping[str, FloatArray]):
     def __repr__(self) -> str:
         return f"Poses(times={self.times.shape}, paths={list(self._values)})"
 
-    def skeleton_params(
-        self, skeleton: str, param_names: Sequence[str], rest: ArrayLike | None = None
-    ) -> FloatArray:
-        """The pose vectors ``p`` of a skeleton: ``times.shape + (P,)`` in ``param_names`` order.
+    def gather(self, owner: str, names: Sequence[str], rest: ArrayLike | None = None) -> FloatArray:
+        """Scalar properties ``<owner>/<name>`` side by side: ``times.shape + (N,)`` in
+        ``names`` order (a skeleton's pose vectors ``p`` from ``owner="skeletons/walker"``).
 
-        Parameters not bound take ``rest`` (P,) (default zeros). A bound parameter that
-        is not among ``param_names`` is refused, listing the known names.
+        Names not bound take ``rest`` (N,) (default zeros). A bound scalar directly
+        under ``owner`` that is not among ``names`` is refused, listing the known names.
         """
-        names = list(param_names)
-        prefix = f"skeletons/{skeleton}/"
+        names = list(names)
+        prefix = f"{owner}/"
+        depth = prefix.count("/")
         r = np.zeros(len(names)) if rest is None else np.asarray(rest, dtype=np.float64)
         if r.shape != (len(names),):
             raise ChannelError(f"rest: expected shape ({len(names)},), found {r.shape}")
         index = {n: i for i, n in enumerate(names)}
         out = np.broadcast_to(r, (*self.times.shape, len(names))).copy()
         for path, value in self._values.items():
-            if not path.startswith(prefix) or path.count("/") != 2:
+            if not path.startswith(prefix) or path.count("/") != depth:
                 continue
             pname = path[len(prefix) :]
             if pname not in index:
                 raise UnknownNameError(
-                    f"{path}: skeleton {skeleton!r} has no parameter {pname!r}; known: "
-                    f"{', '.join(names)}"
+                    f"{path}: {owner} has no parameter {pname!r}; known: {', '.join(names)}"
                 )
             out[..., index[pname]] = value
         return out
+
+    def skeleton_params(
+        self, skeleton: str, param_names: Sequence[str], rest: ArrayLike | None = None
+    ) -> FloatArray:
+        """``gather("skeletons/<skeleton>", param_names, rest)``: a scene skeleton's pose
+        vectors ``times.shape + (P,)``."""
+        return self.gather(f"skeletons/{skeleton}", param_names, rest)
 
 
 class Animation(Protocol):

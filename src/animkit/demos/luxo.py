@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+import animkit.io.scenefile.paths  # noqa: F401  (registers the scene paths of clips)
 from animkit import channels as ch
 from animkit.curves import hermite
 from animkit.demos._common import (

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+import animkit.io.scenefile.paths  # noqa: F401  (registers the scene paths of clips)
 from animkit import channels as ch
 from animkit.curves import Curve, cubic_spline, hermite, linear, monotone
 from animkit.demos._common import Euler, FloatArray, Stack, render_to, video_options

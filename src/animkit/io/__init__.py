@@ -14,9 +14,9 @@ if TYPE_CHECKING:
     from animkit.io.conversion import convert
     from animkit.io.gltf import GLTFAnimation, SkeletonAnimation, load_gltf, save_gltf
     from animkit.io.scene import (
-        Problem,
         Scene,
         SceneError,
+        SceneProblem,
         load_scene,
         parse_scene,
         save_scene,
@@ -26,9 +26,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "GLTFAnimation",
-    "Problem",
     "Scene",
     "SceneError",
+    "SceneProblem",
     "SkeletonAnimation",
     "convert",
     "load_bvh",
@@ -57,7 +57,7 @@ _WHERE = {
     "scene_json_schema": "scene",
     "Scene": "scene",
     "SceneError": "scene",
-    "Problem": "scene",
+    "SceneProblem": "scene",
 }
 
 

@@ -512,6 +512,7 @@ class GLTFAnimation:
         return self._clip
 
     def _make_clip(self) -> Clip:
+        import animkit.io.scenefile.paths  # noqa: F401  (registers objects/<node>/... paths)
         from animkit.channels import Clip
         from animkit.curves import hermite, linear, slerp, step
 

@@ -1,0 +1,226 @@
+"""Building a :class:`~animkit.io.scene.Scene` from scene data, one section at a time.
+
+:func:`build` validates the data with the schema (:mod:`animkit.io._scene_schema`),
+checks what a schema cannot (key order and counts, value sizes, names of channels,
+parameters and joints, expressions, files, the frame range), turns every part into
+library objects (curves, channels, modifiers, skeletons, a clip) and samples every
+channel over the frame range once, so that a scene that loads also plays. Every problem
+found is collected; if there is any, one :class:`SceneError` lists them all and nothing
+is returned.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+from pydantic import ValidationError
+
+import animkit.io.scenefile.paths  # noqa: F401  (registers the clip paths)
+from animkit.channels import Clip, frame_times
+from animkit.errors import InputError
+from animkit.io import _scene_schema as S
+from animkit.io._scene_text import TextProblem
+from animkit.io.scenefile.camera import CameraSection
+from animkit.io.scenefile.channels import ChannelSection
+from animkit.io.scenefile.context import CAMERA_SLOTS, OBJECT_SLOTS, Context, Section
+from animkit.io.scenefile.document import plain
+from animkit.io.scenefile.messages import (
+    DataPath,
+    clean_loc,
+    error_message,
+    format_path,
+    found,
+)
+from animkit.io.scenefile.model import Scene
+from animkit.io.scenefile.modifiers import ModifierSection
+from animkit.io.scenefile.objects import ObjectSection
+from animkit.io.scenefile.settings import SceneError, SceneProblem
+from animkit.io.scenefile.skeletons import SkeletonSection
+
+__all__ = ["MAX_FRAMES", "build"]
+
+#: Most frames in a frame range.
+MAX_FRAMES = 1_000_000
+
+
+class _Sections(Section):
+    """The section builders of one build, sharing its context."""
+
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(ctx)
+        self.channels = ChannelSection(ctx)
+        modifiers = ModifierSection(ctx)
+        self.camera = CameraSection(ctx, self.channels)
+        self.objects = ObjectSection(ctx, self.channels, modifiers)
+        self.skeletons = SkeletonSection(ctx, self.channels, modifiers)
+
+
+def _salvage(b: _Sections, data: dict[str, Any]) -> tuple[Any, ...]:
+    """The parts of a document that validate on their own (the rest was reported)."""
+
+    def field(key: str, default: Any) -> tuple[Any, bool]:
+        if key not in data:
+            return default, True
+        try:
+            return getattr(S.SceneSpec.model_validate({key: data[key]}), key), True
+        except ValidationError:
+            return default, False
+
+    fps, _ = field("fps", 24.0)
+    frame_range, fr_ok = field("frame_range", None)
+    camera = None
+    if isinstance(data.get("camera"), dict):
+        try:
+            camera = S.CameraSpec.model_validate(data["camera"])
+        except ValidationError:
+            b.channels.salvage(data["camera"], ("camera",), CAMERA_SLOTS, "camera property")
+    objects: list[tuple[int, S.ObjectSpec]] = []
+    if isinstance(data.get("objects"), list):
+        for i, item in enumerate(data["objects"]):
+            try:
+                objects.append((i, S.ObjectSpec.model_validate(item)))
+            except ValidationError:
+                b.channels.salvage(item, ("objects", i), OBJECT_SLOTS, "object property")
+    skeletons: list[tuple[int, S.SkeletonSpec]] = []
+    if isinstance(data.get("skeletons"), list):
+        for i, item in enumerate(data["skeletons"]):
+            with contextlib.suppress(ValidationError):
+                skeletons.append((i, S.SkeletonSpec.model_validate(item)))
+    render, _ = field("render", S.RenderSpec.model_validate({}))
+    description, _ = field("description", None)
+    return fps, frame_range, not fr_ok, camera, objects, skeletons, render, description
+
+
+def build(
+    data: Any,
+    name: str,
+    base_dir: Path,
+    path: Path | None,
+    line_of: Callable[[DataPath], int | None] | None,
+    text_problems: Sequence[TextProblem],
+    allow_outside: bool,
+) -> Scene:
+    """Validate scene data and build the :class:`Scene`, or raise one :class:`SceneError`."""
+    b = _Sections(Context(name, base_dir, allow_outside))
+    for tp in text_problems:
+        b.add(tp.path, tp.message, tp.line)
+    if not isinstance(data, dict):
+        b.add(
+            (),
+            "expected a mapping of scene fields (fps, frame_range, objects, ...), found "
+            f"{found(data)}",
+            1,
+        )
+        _raise(b, name, line_of)
+    # the validator's parse of the mutable document must not be altered later
+    try:
+        spec = S.SceneSpec.model_validate(data)
+        parts: tuple[Any, ...] = (
+            spec.fps,
+            spec.frame_range,
+            False,
+            spec.camera,
+            list(enumerate(spec.objects)),
+            list(enumerate(spec.skeletons)),
+            spec.render,
+            spec.description,
+        )
+    except ValidationError as exc:
+        for err in exc.errors():
+            b.add(clean_loc(err["loc"]), error_message(err))
+        parts = _salvage(b, data)
+    (
+        fps,
+        frame_range,
+        fr_failed,
+        camera_spec,
+        object_specs,
+        skeleton_specs,
+        render_spec,
+        description,
+    ) = parts
+    b.ctx.fps = float(fps)
+    camera = b.camera.camera(camera_spec) if camera_spec is not None else None
+    seen: dict[str, int] = {}
+    objects = {}
+    for i, o in object_specs:
+        so = b.objects.scene_object(i, o, seen)
+        if so is not None:
+            objects[so.name] = so
+    seen = {}
+    skeletons = {}
+    for i, s in skeleton_specs:
+        ss = b.skeletons.skeleton(i, s, seen)
+        if ss is not None:
+            skeletons[ss.name] = ss
+    render = b.camera.render(render_spec)
+    first = last = 0
+    if frame_range is None:
+        if not fr_failed:
+            if b.ctx.last_time is None:
+                b.add(
+                    ("frame_range",),
+                    "missing: give [first, last] frames (nothing in the scene has keys or a "
+                    "file's motion to take the range from)",
+                )
+            else:
+                last = max(0, math.ceil(b.ctx.last_time * b.ctx.fps - 1e-6))
+    else:
+        first, last = frame_range
+        if first > last:
+            b.add(
+                ("frame_range",),
+                f"the first frame {first} is after the last frame {last}: expected "
+                "[first, last] with first <= last",
+            )
+        elif last - first + 1 > MAX_FRAMES:
+            b.add(("frame_range",), f"{last - first + 1} frames: at most {MAX_FRAMES}")
+    if b.ctx.problems:
+        _raise(b, name, line_of)
+    try:
+        clip = Clip(b.ctx.bindings)
+    except InputError as exc:
+        b.add((), str(exc))
+        _raise(b, name, line_of)
+    times = frame_times(first, last, b.ctx.fps)
+    b.camera.sample_check(times, first)
+    if b.ctx.problems:
+        _raise(b, name, line_of)
+    return Scene(
+        path=path,
+        base_dir=base_dir,
+        fps=b.ctx.fps,
+        frame_range=(first, last),
+        camera=camera,
+        objects=objects,
+        skeletons=skeletons,
+        render=render,
+        clip=clip,
+        curves=b.ctx.curves,
+        document=plain(data),
+        description=description,
+    )
+
+
+def _raise(b: _Sections, name: str, line_of: Callable[[DataPath], int | None] | None) -> NoReturn:
+    seen: set[tuple[DataPath, str]] = set()
+    problems: list[tuple[int, int, SceneProblem]] = []
+    for order, (p, message, line) in enumerate(b.ctx.problems):
+        if (p, message) in seen:
+            continue
+        seen.add((p, message))
+        if line is None and line_of is not None:
+            line = line_of(p)
+        problems.append(
+            (
+                line if line is not None else 0,
+                order,
+                SceneProblem(name, line, format_path(p), message),
+            )
+        )
+    problems.sort(key=lambda x: (x[0], x[1]))
+    raise SceneError([p for _, _, p in problems])

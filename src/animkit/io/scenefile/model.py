@@ -1,0 +1,246 @@
+"""The loaded scene: an immutable object that samples its clip (see :mod:`animkit.io.scene`)."""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from animkit.channels import Channel, Clip, Poses, frame_times
+from animkit.errors import InputError, UnknownNameError
+from animkit.io.scenefile.document import plain, rebase
+from animkit.io.scenefile.settings import (
+    CameraFrames,
+    CameraSettings,
+    FloatArray,
+    RenderSettings,
+    SceneObject,
+    SceneSkeleton,
+)
+from animkit.rotations import matrix_from_quat
+from animkit.skeleton import Motion
+
+if TYPE_CHECKING:
+    from animkit.curves import Curve
+    from animkit.ik import Constraint
+
+__all__ = ["Scene"]
+
+
+@dataclass(frozen=True, kw_only=True, repr=False, eq=False)
+class Scene:
+    """A loaded scene: settings, objects, skeletons and the clip that animates them.
+
+    Immutable: built once by :func:`~animkit.io.load_scene` (its mappings are read-only).
+
+    Attributes:
+        path: the scene file, or None.
+        base_dir: the folder that the file's references are relative to.
+        fps: frames per second (> 0).
+        frame_range: (first, last) frames, inclusive; frame f is at f / fps seconds.
+        camera: :class:`CameraSettings`, or None when the file gives no camera.
+        objects: name -> :class:`SceneObject`, in file order.
+        skeletons: name -> :class:`SceneSkeleton`, in file order.
+        render: :class:`RenderSettings`.
+        clip: the :class:`~animkit.channels.Clip` binding every channel: object
+            properties (``objects/<name>/position`` ...; constants where not animated),
+            ``camera/position``, ``camera/look_at``, ``camera/fov`` (radians),
+            ``skeletons/<name>/<parameter>`` and IK targets
+            ``skeletons/<name>/ik/<joint>/position|orientation``.
+        curves: clip path -> the :class:`~animkit.curves.Curve` built from the keys of
+            that channel (before modifiers; angles in radians): what a graph editor draws.
+        document: the validated document as plain data (what :func:`save_scene` writes;
+            read it through :meth:`to_dict`, which copies).
+        description: the file's description, or None.
+    """
+
+    path: Path | None
+    base_dir: Path
+    fps: float
+    frame_range: tuple[int, int]
+    camera: CameraSettings | None
+    objects: Mapping[str, SceneObject]
+    skeletons: Mapping[str, SceneSkeleton]
+    render: RenderSettings
+    clip: Clip
+    curves: Mapping[str, Curve]
+    document: Mapping[str, Any]
+    description: str | None
+
+    def __post_init__(self) -> None:
+        for name in ("objects", "skeletons", "curves", "document"):
+            object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
+
+    def __repr__(self) -> str:
+        first, last = self.frame_range
+        return (
+            f"Scene({str(self.path) if self.path else '<text>'!r}, fps={self.fps:g}, "
+            f"frames={first}..{last}, objects={list(self.objects)}, "
+            f"skeletons={list(self.skeletons)})"
+        )
+
+    # --------------------------------------------------------------------- time
+    @property
+    def times(self) -> FloatArray:
+        """Times (F,) in seconds of every frame of :attr:`frame_range`."""
+        return frame_times(self.frame_range[0], self.frame_range[1], self.fps)
+
+    @property
+    def num_frames(self) -> int:
+        """F, the number of frames in :attr:`frame_range`."""
+        return self.frame_range[1] - self.frame_range[0] + 1
+
+    def render_times(self) -> FloatArray:
+        """Times (N,) in seconds to render: every frame, or at ``render.fps`` when set,
+        over the same span (first / fps .. last / fps)."""
+        rate = self.render.fps
+        if rate is None or rate == self.fps:
+            return self.times
+        first, last = self.frame_range
+        span = (last - first) / self.fps
+        n = math.floor(span * rate + 1e-9) + 1
+        return first / self.fps + np.arange(n, dtype=np.float64) / rate
+
+    @property
+    def channels(self) -> dict[str, Channel]:
+        """Clip path -> the channel bound there (after modifiers)."""
+        return {path: ch for path, (_, ch) in self.clip.bindings.items()}
+
+    # ----------------------------------------------------------------- sampling
+    def sample(self, t: ArrayLike) -> Poses:
+        """Every bound property at times ``t`` (seconds, any shape) -> :class:`Poses`."""
+        return self.clip.sample(t)
+
+    def sample_frames(self, frames: ArrayLike | None = None) -> Poses:
+        """Every bound property at frame numbers ``frames`` (any shape, may be fractional;
+        default every frame of :attr:`frame_range`) -> :class:`Poses`."""
+        if frames is None:
+            return self.clip.sample(self.times)
+        return self.clip.sample(np.asarray(frames, dtype=np.float64) / self.fps)
+
+    def object_to_world(self, name: str, poses: Poses) -> FloatArray:
+        """Placement of object ``name`` in ``poses``: ``times.shape + (4, 4)``.
+
+        ``T @ M @ R @ S @ O``: the translation, the squash-and-stretch matrix (when a
+        modifier drives it), the rotation, the scale and the shape's offset. Apply it to
+        the shape built around its own origin (``animkit.render.sphere(**dimensions)``).
+        """
+        obj = self._object(name)
+        pos = poses[obj.paths["position"]]
+        rot = matrix_from_quat(poses[obj.paths["rotation"]])
+        scale = poses[obj.paths["scale"]]
+        linear = rot * scale[..., None, :]
+        if "stretch" in obj.paths:
+            linear = poses[obj.paths["stretch"]] @ linear
+        out = np.zeros((*pos.shape[:-1], 4, 4))
+        out[..., :3, :3] = linear
+        out[..., :3, 3] = pos + linear @ obj.offset
+        out[..., 3, 3] = 1.0
+        return out
+
+    def camera_frames(self, poses: Poses) -> CameraFrames:
+        """The camera in ``poses`` (its position, look_at and fov may be animated)."""
+        cam = self.camera
+        if cam is None:
+            raise InputError("camera: this scene gives no camera")
+        return CameraFrames(
+            poses["camera/position"],
+            poses["camera/look_at"],
+            cam.up,
+            poses["camera/fov"],
+            cam.projection,
+            cam.height,
+            cam.near,
+        )
+
+    # --------------------------------------------------------------- skeletons
+    def _object(self, name: str) -> SceneObject:
+        if name not in self.objects:
+            raise UnknownNameError(f"object {name!r}: known: {', '.join(self.objects) or 'none'}")
+        return self.objects[name]
+
+    def _skeleton(self, name: str) -> SceneSkeleton:
+        if name not in self.skeletons:
+            raise UnknownNameError(
+                f"skeleton {name!r}: known: {', '.join(self.skeletons) or 'none'}"
+            )
+        return self.skeletons[name]
+
+    def skeleton_params(self, name: str, poses: Poses) -> FloatArray:
+        """Pose vectors of skeleton ``name`` in ``poses``: ``times.shape + (P,)``
+        (parameters no channel drives are at the skeleton's rest pose)."""
+        sk = self._skeleton(name).skeleton
+        return poses.skeleton_params(name, sk.param_names, sk.rest)
+
+    def motion(self, name: str) -> Motion:
+        """Skeleton ``name`` over every frame, driven by its channels (forward kinematics;
+        IK is :meth:`solve_ik`): a :class:`~animkit.Motion` of :attr:`num_frames` frames."""
+        entry = self._skeleton(name)
+        params = self.skeleton_params(name, self.sample_frames())
+        first = self.frame_range[0]
+        return Motion(entry.skeleton, params, 1.0 / self.fps, start_time=first / self.fps)
+
+    def ik_constraints(self, name: str, t: ArrayLike | None = None) -> list[Constraint]:
+        """The IK constraints of skeleton ``name`` as :mod:`animkit.ik` objects.
+
+        Their targets are the scene's channels (time-varying); with ``t`` (seconds, any
+        shape) they are sampled there (:meth:`animkit.ik.Constraint.at`).
+        """
+        from animkit.channels.adapters import PoseTarget
+        from animkit.ik import Orientation, Pose, Position
+
+        entry = self._skeleton(name)
+        out: list[Constraint] = []
+        for spec in entry.ik:
+            c: Constraint
+            if spec.kind == "position":
+                assert spec.position_path is not None
+                target = self.clip[spec.position_path]
+                c = Position(spec.joint, target, spec.point, weight=spec.weight)
+            elif spec.kind == "orientation":
+                assert spec.orientation_path is not None
+                c = Orientation(spec.joint, self.clip[spec.orientation_path], weight=spec.weight)
+            else:
+                assert spec.position_path is not None and spec.orientation_path is not None
+                target = PoseTarget(self.clip[spec.position_path], self.clip[spec.orientation_path])
+                c = Pose(spec.joint, target, spec.point, weight=spec.weight)
+            out.append(c if t is None else c.at(t))
+        return out
+
+    def solve_ik(self, name: str, **options: Any) -> Motion:
+        """Skeleton ``name`` over every frame with its IK constraints solved.
+
+        Each frame is solved from the previous one (:func:`animkit.ik.solve_motion`),
+        the first from the channel-driven pose (:meth:`motion`), with the skeleton's
+        ``ik_method``; ``options`` go to :func:`animkit.ik.solve_motion`.
+        """
+        from animkit.ik import solve_motion
+
+        entry = self._skeleton(name)
+        if not entry.ik:
+            raise InputError(f"skeleton {name!r}: has no ik constraints to solve")
+        if self.num_frames < 2:
+            raise InputError("frame_range: solving IK over time needs 2 frames or more")
+        start = self.motion(name)
+        options.setdefault("method", entry.ik_method)
+        result: Motion = solve_motion(
+            entry.skeleton, self.ik_constraints(name), self.times, p0=start.params[0], **options
+        )
+        return result
+
+    # ------------------------------------------------------------------- saving
+    def to_dict(self, folder: str | os.PathLike[str] | None = None) -> dict[str, Any]:
+        """The document as plain data; with ``folder``, the relative references to input
+        files (``bvh``, ``urdf``) rewritten to be relative to it (``render.output`` stays
+        relative to wherever the scene is saved)."""
+        data = plain(dict(self.document))
+        if folder is not None:
+            rebase(data, self.base_dir, Path(folder))
+        return data

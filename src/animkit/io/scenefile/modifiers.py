@@ -1,0 +1,176 @@
+"""The modifiers of a scene: the principles of animation and retiming, applied in order."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from animkit.channels import (
+    Channel,
+    Constant,
+    anticipation,
+    ease_between,
+    follow_through,
+    hold,
+    retime_keys,
+    squash_stretch,
+    timing_chart,
+)
+from animkit.channels.adapters import Assembled
+from animkit.errors import InputError
+from animkit.io import _scene_schema as S
+from animkit.io.scenefile.context import COMPONENTS, SCALAR, Section, Slot
+from animkit.io.scenefile.messages import DataPath, known_list, suggest
+from animkit.io.scenefile.settings import FloatArray
+
+__all__ = ["ModifierSection"]
+
+
+class ModifierSection(Section):
+    """Applies an owner's modifiers to its channels (property -> channel), in place."""
+
+    def apply(
+        self,
+        mods: Sequence[Any],
+        path: DataPath,
+        chans: dict[str, Channel],
+        slots: dict[str, Slot],
+        owner: str,
+        base: Mapping[str, FloatArray] | None = None,
+    ) -> None:
+        """Apply the modifiers, in order, to ``chans`` (property -> channel), in place."""
+        kinds = list(type(mods[0]).model_fields) if mods else []
+        for j, m in enumerate(mods):
+            mp = (*path, j)
+            given = [name for name in kinds if getattr(m, name) is not None]
+            if len(given) != 1:
+                self.add(
+                    mp,
+                    f"expected one modifier per entry, one of {', '.join(kinds)}; found "
+                    f"{', '.join(given) or 'none'}",
+                )
+                continue
+            kind = given[0]
+            spec = getattr(m, kind)
+            kp = (*mp, kind)
+            try:
+                if kind == "squash_stretch":
+                    self.squash(spec, kp, chans, base or {})
+                elif kind in ("anticipation", "follow_through"):
+                    target = spec.channel
+                    if target not in chans:
+                        self.add(
+                            (*kp, "channel"),
+                            f"unknown channel {target!r}{suggest(target, list(chans))}; the "
+                            f"{owner}'s channels: {known_list(list(chans))}",
+                        )
+                        continue
+                    if slots.get(target, SCALAR).kind == "rotation":
+                        self.add((*kp, "channel"), f"{kind} moves values, not rotations")
+                        continue
+                    if kind == "anticipation":
+                        chans[target] = anticipation(
+                            chans[target], spec.start, spec.end, spec.amount, spec.duration
+                        )
+                    else:
+                        chans[target] = follow_through(
+                            chans[target],
+                            spec.start,
+                            spec.end,
+                            spec.amount,
+                            spec.duration,
+                            spec.bounces,
+                            spec.damping,
+                        )
+                else:
+                    self.timing(spec, kp, chans, owner)
+            except InputError as exc:
+                self.add(kp, str(exc))
+
+    def squash(
+        self,
+        spec: S.SquashStretchSpec,
+        path: DataPath,
+        chans: dict[str, Channel],
+        base: Mapping[str, FloatArray],
+    ) -> None:
+        motion = spec.motion
+        allowed = ["position", "position.x", "position.y", "position.z"]
+        if motion not in allowed:
+            self.add(
+                (*path, "motion"),
+                f"unknown motion {motion!r}{suggest(motion, allowed)}; known: {', '.join(allowed)}",
+            )
+            return
+        if motion == "position":
+            if not any(k in chans for k in allowed):
+                self.add(
+                    path, "the object's position is not animated: nothing to squash or stretch"
+                )
+                return
+            driver = self.assembled(chans, "position", base["position"])
+        else:
+            if motion not in chans:
+                self.add(
+                    (*path, "motion"), f"{motion} is not animated: nothing to squash or stretch"
+                )
+                return
+            driver = chans[motion]
+        chans["stretch"] = squash_stretch(
+            driver,
+            strength=spec.strength,
+            reference_speed=spec.reference_speed,
+            up=spec.up,
+            ground=spec.ground,
+            contact=spec.contact,
+        )
+
+    def assembled(self, chans: Mapping[str, Channel], prop: str, base: FloatArray) -> Channel:
+        whole = chans.get(prop) or Constant(base)
+        parts = {
+            i: chans[f"{prop}.{c}"]
+            for i, c in enumerate(COMPONENTS[prop])
+            if f"{prop}.{c}" in chans
+        }
+        return Assembled(whole, parts, len(base)) if parts else whole
+
+    def timing(
+        self, spec: S.TimingSpec, path: DataPath, chans: dict[str, Channel], owner: str
+    ) -> None:
+        chosen = [n for n in ("hold", "ease", "retime_keys") if getattr(spec, n) is not None]
+        if len(chosen) != 1:
+            self.add(
+                path,
+                f"expected one of hold, ease, retime_keys; found {', '.join(chosen) or 'none'}",
+            )
+            return
+        if spec.channel is not None and spec.channel not in chans:
+            self.add(
+                (*path, "channel"),
+                f"unknown channel {spec.channel!r}{suggest(spec.channel, list(chans))}; the "
+                f"{owner}'s channels: {known_list(list(chans))}",
+            )
+            return
+        targets = [spec.channel] if spec.channel is not None else list(chans)
+        if not targets:
+            self.add(path, f"the {owner} has no channels to retime")
+            return
+        for name in targets:
+            c = chans[name]
+            if spec.hold is not None:
+                chans[name] = hold(c, spec.hold.time, spec.hold.duration)
+            elif spec.ease is not None:
+                e = spec.ease
+                chans[name] = ease_between(c, e.start, e.end, mode=e.mode, kind=e.kind)
+            else:
+                r = spec.retime_keys
+                assert r is not None
+                charts = None
+                if r.charts is not None:
+                    charts = [
+                        timing_chart(x.inbetweens, x.spacing, x.mode)
+                        if isinstance(x, S.ChartSpec)
+                        else x
+                        for x in r.charts
+                    ]
+                chans[name] = retime_keys(c, r.key_times, r.new_times, charts)
