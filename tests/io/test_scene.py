@@ -34,7 +34,6 @@ from animkit.channels import squash_stretch
 from animkit.curves import EXTRAPOLATIONS, SPLINE_BCS, Key, fcurve
 from animkit.curves.fcurve import HANDLE_TYPES, INTERPOLATIONS
 from animkit.errors import FileFormatError, InputError
-from animkit.io import _scene_schema as schema_models
 from animkit.io import _scene_text
 from animkit.io import scene as scene_module
 from animkit.io.scene import (
@@ -45,6 +44,7 @@ from animkit.io.scene import (
     save_scene,
     scene_json_schema,
 )
+from animkit.io.scenefile import schema as schema_models
 from animkit.skeleton.joints import EULER_ORDERS
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -407,6 +407,9 @@ def load_bvh(
     path: str | os.PathLike[str],
     *,
     position_channels: Literal["replace", "add"] = "replace",
+    up_axis: str = "y",
+    scale: float = 1.0,
+    unit: str | None = None,
 ) -> Motion:
     """Read a BVH file into a :class:`~animkit.skeleton.motion.Motion`.
 
@@ -415,6 +418,10 @@ def load_bvh(
         position_channels: ``"replace"`` (default; Blender, bvhio): a joint's position channels
             replace its OFFSET, so the joint sits at the channel values (0 along an axis with no
             channel). ``"add"`` (three.js): the values are added to the OFFSET.
+        up_axis: the capture's up axis, recorded as ``skeleton.up_axis`` (BVH: ``"y"``).
+        scale: multiplies every length (0.01: centimetres to metres).
+        unit: the name of the length unit after ``scale`` (``"m"``), recorded as
+            ``skeleton.unit``; default None (the file does not say).
 
     Returns:
         A motion whose skeleton has one joint per BVH joint and per End Site, in file order:
@@ -475,8 +482,10 @@ def load_bvh(
         offsets,
         types,
         rest=np.array(rest, dtype=np.float64),
+        up_axis=up_axis,
     )
-    return Motion(skeleton, params, parsed.frame_time)
+    motion = Motion(skeleton, params, parsed.frame_time)
+    return motion.scaled(scale, unit)
 
 
 @dataclass

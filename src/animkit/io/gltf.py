@@ -430,7 +430,9 @@ class GLTFAnimation:
                 offset=p.offset,
                 rest=rest if rest.size else None,
             )
-        return b.build()
+        from animkit.skeleton.frames import with_frame
+
+        return with_frame(b.build(), up_axis="y", unit="m")  # glTF 2.0 section 3.4
 
     def _rest_local(self, n: int) -> FloatArray:
         node = self._scene.nodes[n]

@@ -284,7 +284,7 @@ def scene_json_schema() -> dict[str, Any]:
     It checks structure (types, required and unknown fields, ranges, names from fixed
     lists); :func:`load_scene` checks more (key order, joint and channel names, files).
     """
-    from animkit.io._scene_schema import SceneSpec
+    from animkit.io.scenefile.schema import SceneSpec
 
     schema = SceneSpec.model_json_schema(by_alias=True)
     return {"$schema": "https://json-schema.org/draft/2020-12/schema", **schema}

@@ -330,20 +330,41 @@ def parse_urdf(data: bytes | str, source: str = "<string>") -> Skeleton:
             upper.append(pj.upper)
     try:
         return Skeleton(
-            order, parents, offsets, types, lower=lower, upper=upper, param_names=param_names
+            order,
+            parents,
+            offsets,
+            types,
+            lower=lower,
+            upper=upper,
+            param_names=param_names,
+            up_axis="z",
+            unit="m",
         )
     except InputError as e:
         raise doc.error(None, str(e)) from None
 
 
-def load_urdf(path: str | os.PathLike[str]) -> Skeleton:
+def load_urdf(
+    path: str | os.PathLike[str],
+    *,
+    up_axis: str = "z",
+    scale: float = 1.0,
+    unit: str | None = None,
+) -> Skeleton:
     """Read a URDF file into a :class:`Skeleton` (one joint per link, parameters named by
     URDF joints). See :mod:`animkit.io.urdf`.
+
+    The skeleton records ``up_axis="z"`` and ``unit="m"`` (ROS REP 103); ``up_axis``
+    overrides the first for a model authored otherwise, ``scale`` multiplies every
+    length (``unit`` then names the new unit, default None unless ``scale`` is 1).
 
     Raises:
         FileFormatError: ``file:line: ...`` for anything the file gets wrong or animkit does
             not support.
         OSError: when the file cannot be read.
     """
+    from animkit.skeleton.frames import scaled, with_frame
+
     p = Path(path)
-    return parse_urdf(p.read_bytes(), str(p))
+    sk = with_frame(parse_urdf(p.read_bytes(), str(p)), up_axis=up_axis)
+    return sk if scale == 1.0 and unit is None else scaled(sk, scale, unit)

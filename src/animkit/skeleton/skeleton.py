@@ -109,6 +109,12 @@ class Skeleton:
         rest: (P,) rest pose; default zeros.
         param_names: (P,) unique parameter names; default ``f"{joint}.{suffix}"`` with the
             joint type's suffixes ("x", "tx", "angle", "rx", ...).
+        up_axis: the axis that points up in the figure's own frame, ``"x"``, ``"y"``
+            (default) or ``"z"``: loaders record their format's (URDF ``"z"``; BVH and
+            glTF ``"y"``). :meth:`fk` keeps this frame; scenes, the renderer and glTF
+            export turn it to +Y (:func:`animkit.skeleton.frames.up_to_y`).
+        unit: the length unit of offsets and translations (``"m"`` for URDF and glTF), or
+            None when the file does not say (BVH: its own unit).
 
     Parameters are laid out joint by joint in order; :meth:`param_slice` gives a joint's.
     A :class:`~animkit.skeleton.Mimic` joint owns no parameter and follows others by name.
@@ -132,6 +138,8 @@ class Skeleton:
     joints: tuple[JointType, ...]
     param_joint: IntArray
     tables: KinematicTables
+    up_axis: str
+    unit: str | None
 
     def __init__(
         self,
@@ -144,7 +152,13 @@ class Skeleton:
         upper: ArrayLike | None = None,
         rest: ArrayLike | None = None,
         param_names: Sequence[str] | None = None,
+        up_axis: str = "y",
+        unit: str | None = None,
     ) -> None:
+        if up_axis not in ("x", "y", "z"):
+            raise InputError(f"up_axis: expected 'x', 'y' or 'z', found {up_axis!r}")
+        if unit is not None and (not isinstance(unit, str) or not unit):
+            raise InputError(f"unit: expected a unit name such as 'm' or None, found {unit!r}")
         names_t = self._check_names(names)
         n = len(names_t)
         parents_a = self._check_parents(parents, names_t)
@@ -258,6 +272,8 @@ class Skeleton:
         init(self, "rest", _readonly(rest_a))
         init(self, "offsets", _readonly(offsets_a))
         init(self, "joints", joints_t)
+        init(self, "up_axis", up_axis)
+        init(self, "unit", unit)
         init(self, "param_joint", _readonly(param_joint))
         init(self, "_starts", _readonly(starts))
         init(self, "_joint_lookup", {name: j for j, name in enumerate(names_t)})

@@ -22,8 +22,8 @@ from pydantic import ValidationError
 import animkit.io.scenefile.paths  # noqa: F401  (registers the clip paths)
 from animkit.channels import Clip, frame_times
 from animkit.errors import InputError
-from animkit.io import _scene_schema as S
 from animkit.io._scene_text import TextProblem
+from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.camera import CameraSection
 from animkit.io.scenefile.channels import ChannelSection
 from animkit.io.scenefile.context import CAMERA_SLOTS, OBJECT_SLOTS, Context, Section

@@ -10,7 +10,7 @@ import numpy as np
 
 from animkit.channels import Constant, ExpressionError, channel_shape
 from animkit.errors import InputError
-from animkit.io import _scene_schema as S
+from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.channels import ChannelSection
 from animkit.io.scenefile.context import CAMERA_SLOTS, COMPONENTS, Context, Section
 from animkit.io.scenefile.messages import DataPath, format_path

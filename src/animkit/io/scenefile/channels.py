@@ -25,7 +25,7 @@ from animkit.channels import (
 from animkit.channels.adapters import AxisAngle, Scaled
 from animkit.curves.hermite_bezier import bezier_handle, fill_tangents
 from animkit.errors import InputError
-from animkit.io import _scene_schema as S
+from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.context import SCALAR, Section, Slot
 from animkit.io.scenefile.messages import DataPath, format_path, known_list, suggest
 from animkit.io.scenefile.settings import FloatArray

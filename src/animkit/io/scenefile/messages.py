@@ -7,8 +7,8 @@ import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from animkit.io import _scene_schema as S
 from animkit.io._scene_text import TextProblem
+from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.settings import SceneProblem
 
 __all__ = [

@@ -18,7 +18,7 @@ from animkit.channels import (
 )
 from animkit.channels.adapters import Assembled
 from animkit.errors import InputError
-from animkit.io import _scene_schema as S
+from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.context import COMPONENTS, SCALAR, Section, Slot
 from animkit.io.scenefile.messages import DataPath, known_list, suggest
 from animkit.io.scenefile.settings import FloatArray

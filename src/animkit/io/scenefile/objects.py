@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from animkit.channels import Constant
-from animkit.io import _scene_schema as S
+from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.channels import ChannelSection
 from animkit.io.scenefile.context import COMPONENTS, OBJECT_SLOTS, Context, Section
 from animkit.io.scenefile.messages import DataPath, found

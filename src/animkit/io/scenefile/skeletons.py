@@ -13,7 +13,7 @@ import numpy as np
 from animkit import curves
 from animkit.channels import Channel, Constant
 from animkit.errors import InputError
-from animkit.io import _scene_schema as S
+from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.channels import ChannelSection
 from animkit.io.scenefile.context import ROTATION, SCALAR, VECTOR3, Context, Section, Slot
 from animkit.io.scenefile.messages import DataPath, known_list, suggest

@@ -1,44 +1,73 @@
-"""The scene file schema: pydantic models of what a scene file may say.
+"""The scene file schema, part one: value types, channels and modifiers (pydantic models).
 
-These models check the structure of a scene file (types, required and unknown fields,
-ranges, names from fixed lists); :mod:`animkit.io.scene` checks the rest (key order,
-channel and joint names, files) and builds the library objects. Every model refuses
-unknown fields and converts nothing silently (strict: a quoted ``"1.5"`` is not a
-number, ``true`` is not 1).
-
-Where a value may take one of several forms (a number or a list, a constant or a
-channel), the form is chosen from the value's own type, so an error names the one form
-meant. Those choices appear in pydantic's error locations as ``<tag>`` parts, which the
-loader drops from the paths it reports.
-
-Units: seconds; radians for angles (a channel may say ``unit: degrees``); degrees for
-the camera's ``fov``; lengths in the scene's own unit.
+See :mod:`animkit.io.scenefile.schema` for the rules every model keeps (strict, no
+unknown fields, one form chosen per value by its own type).
 """
 
 from __future__ import annotations
 
-import types
 import typing
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 
 __all__ = [
+    "CHANNEL_KINDS",
     "EXTRAPOLATION_NAMES",
     "INTERPOLATION_NAMES",
+    "ONE_KIND",
     "SHAPE_NAMES",
-    "CameraSpec",
+    "AnticipationSpec",
+    "AxisAngleChannel",
+    "BouncingBallChannel",
+    "BouncingBallParams",
     "ChannelSpec",
+    "Chart",
+    "ChartSpec",
+    "ClockChannel",
+    "ClockParams",
+    "Color",
+    "ConstantChannel",
+    "EaseSpec",
+    "EasingName",
+    "EulerOrder",
+    "ExpressionChannel",
+    "Extrapolation",
+    "ExtrapolationName",
+    "FollowThroughSpec",
+    "Fraction",
+    "HandlePoint",
+    "HandleType",
+    "HoldSpec",
+    "InterpolationName",
+    "JointTypeName",
     "KeySpec",
-    "ObjectSpec",
-    "RenderSpec",
-    "SceneSpec",
-    "SkeletonSpec",
-    "fields_at",
+    "KeyedChannel",
+    "Name",
+    "NonNegative",
+    "Number",
+    "NumberOrList",
+    "ObjectModifier",
+    "ParamValue",
+    "Positive",
+    "Quat",
+    "QuatOrChannel",
+    "RetimeSpec",
+    "ScaleValue",
+    "ShapeName",
+    "SkeletonModifier",
+    "SquashStretchSpec",
+    "StrictModel",
+    "TimingSpec",
+    "Unit",
+    "Vec3",
+    "Vec3OrChannel",
+    "is_number",
+    "number_or_list",
 ]
 
 
-class _Model(BaseModel):
+class StrictModel(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, populate_by_name=False)
 
 
@@ -102,21 +131,21 @@ EulerOrder = Literal[
 JointTypeName = Literal["fixed", "revolute", "prismatic", "universal", "ball", "ball_exp", "free"]
 
 
-def _is_number(v: object) -> bool:
+def is_number(v: object) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool)
 
 
-def _number_or_list(v: object) -> str:
+def number_or_list(v: object) -> str:
     return "<list>" if isinstance(v, list) else "<number>"
 
 
 NumberOrList = Annotated[
     Union[Annotated[Number, Tag("<number>")], Annotated[list[Number], Tag("<list>")]],  # noqa: UP007
-    Discriminator(_number_or_list),
+    Discriminator(number_or_list),
 ]
 ScaleValue = Annotated[
     Union[Annotated[Positive, Tag("<number>")], Annotated[Vec3, Tag("<list>")]],  # noqa: UP007
-    Discriminator(_number_or_list),
+    Discriminator(number_or_list),
 ]
 
 
@@ -187,7 +216,7 @@ def _channel_form(v: object) -> str | None:
     return found.pop() if len(found) == 1 else None
 
 
-class KeySpec(_Model):
+class KeySpec(StrictModel):
     """One key: a time (or frame), a value, and how the curve leaves it."""
 
     model_config = ConfigDict(
@@ -213,7 +242,7 @@ class KeySpec(_Model):
     period: Number | None = Field(None, description="period of 'elastic' easing, seconds")
 
 
-class KeyedChannel(_Model):
+class KeyedChannel(StrictModel):
     """A curve through keys."""
 
     keys: list[KeySpec] = Field(min_length=1)
@@ -246,7 +275,7 @@ ParamValue = Annotated[
 ]
 
 
-class ExpressionChannel(_Model):
+class ExpressionChannel(StrictModel):
     """A formula of t (seconds) and named parameters, e.g. ``abs(sin(omega*t))``."""
 
     expression: str = Field(max_length=1000)
@@ -256,40 +285,40 @@ class ExpressionChannel(_Model):
     unit: Unit | None = Field(None, description="of the expression's values (angles)")
 
 
-class ConstantChannel(_Model):
+class ConstantChannel(StrictModel):
     """A value that does not change."""
 
     value: NumberOrList
     unit: Unit | None = None
 
 
-class BouncingBallParams(_Model):
+class BouncingBallParams(StrictModel):
     omega: ParamValue = Field(description="angular frequency, rad/s: a bounce every pi/omega s")
     theta0: ParamValue = Field(0.0, description="phase at t = 0, radians")
     k: ParamValue = Field(0.0, description="decay per second")
     height: ParamValue = Field(1.0, description="height of the first arch")
 
 
-class BouncingBallChannel(_Model):
+class BouncingBallChannel(StrictModel):
     """height * abs(sin(omega t + theta0)) * exp(-k t)."""
 
     bouncing_ball: BouncingBallParams
 
 
-class ClockParams(_Model):
+class ClockParams(StrictModel):
     hand: Literal["hour", "minute", "second"]
     seconds: ParamValue | None = Field(
         None, description="the time the clock shows, s after 12:00 (default: t)"
     )
 
 
-class ClockChannel(_Model):
+class ClockChannel(StrictModel):
     """The angle (radians, clockwise from 12) of one hand of a clock."""
 
     clock: ClockParams
 
 
-class AxisAngleChannel(_Model):
+class AxisAngleChannel(StrictModel):
     """A rotation about a fixed axis by an angle (radians) that may be animated."""
 
     axis: Vec3
@@ -328,7 +357,7 @@ QuatOrChannel = Annotated[
 
 
 # ---------------------------------------------------------------------------- modifiers
-class SquashStretchSpec(_Model):
+class SquashStretchSpec(StrictModel):
     """Volume-preserving stretch along the motion, squash on impact (drives 'stretch')."""
 
     motion: str = Field("position", description="the channel that moves: position or position.y")
@@ -339,7 +368,7 @@ class SquashStretchSpec(_Model):
     contact: NonNegative = Field(0.05, description="distance above ground where squash acts")
 
 
-class AnticipationSpec(_Model):
+class AnticipationSpec(StrictModel):
     """A counter-movement before the action from start to end (seconds)."""
 
     channel: str
@@ -349,7 +378,7 @@ class AnticipationSpec(_Model):
     duration: Positive = 0.25
 
 
-class FollowThroughSpec(_Model):
+class FollowThroughSpec(StrictModel):
     """An overshoot after the action and a damped settle."""
 
     channel: str
@@ -361,16 +390,16 @@ class FollowThroughSpec(_Model):
     damping: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] = 0.4
 
 
-class HoldSpec(_Model):
+class HoldSpec(StrictModel):
     time: Number
     duration: Positive
 
 
 def _ease_kind_form(v: object) -> str:
-    return "<power>" if _is_number(v) else "<name>"
+    return "<power>" if is_number(v) else "<name>"
 
 
-class EaseSpec(_Model):
+class EaseSpec(StrictModel):
     start: Number
     end: Number
     mode: Literal["in", "out", "in_out"] = "in_out"
@@ -383,7 +412,7 @@ class EaseSpec(_Model):
     ] = "quad"
 
 
-class ChartSpec(_Model):
+class ChartSpec(StrictModel):
     """A timing chart: where n inbetweens fall between two keys."""
 
     inbetweens: Annotated[int, Field(ge=0, le=1000)]
@@ -413,13 +442,13 @@ Chart = Annotated[
 ]
 
 
-class RetimeSpec(_Model):
+class RetimeSpec(StrictModel):
     key_times: list[Number] = Field(min_length=2, description="the keys' times now, seconds")
     new_times: list[Number] = Field(min_length=2, description="their new times, seconds")
     charts: list[Chart] | None = Field(None, description="one per interval: null, fractions")
 
 
-class TimingSpec(_Model):
+class TimingSpec(StrictModel):
     """Retime channels: hold a pose, ease between two times, or move keys by charts."""
 
     model_config = ConfigDict(
@@ -438,13 +467,13 @@ class TimingSpec(_Model):
     retime_keys: RetimeSpec | None = None
 
 
-_ONE = ConfigDict(json_schema_extra={"minProperties": 1, "maxProperties": 1})
+ONE_KIND = ConfigDict(json_schema_extra={"minProperties": 1, "maxProperties": 1})
 
 
-class ObjectModifier(_Model):
+class ObjectModifier(StrictModel):
     """One modifier: a mapping with one of its kinds."""
 
-    model_config = _ONE
+    model_config = ONE_KIND
 
     squash_stretch: SquashStretchSpec | None = None
     anticipation: AnticipationSpec | None = None
@@ -452,277 +481,11 @@ class ObjectModifier(_Model):
     timing: TimingSpec | None = None
 
 
-class SkeletonModifier(_Model):
+class SkeletonModifier(StrictModel):
     """One modifier of skeleton parameter channels."""
 
-    model_config = _ONE
+    model_config = ONE_KIND
 
     anticipation: AnticipationSpec | None = None
     follow_through: FollowThroughSpec | None = None
     timing: TimingSpec | None = None
-
-
-# ------------------------------------------------------------------------------ objects
-class TransformSpec(_Model):
-    """Where the object is; the shape turns and scales about the object's origin."""
-
-    position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
-    rotation: Quat = Field(default_factory=lambda: [1.0, 0.0, 0.0, 0.0])
-    scale: ScaleValue = 1.0
-    offset: Vec3 = Field(
-        default_factory=lambda: [0.0, 0.0, 0.0],
-        description="the shape's centre in the object's own frame (a clock hand's "
-        "half-length, so that it turns about one end)",
-    )
-
-
-class ObjectSpec(_Model):
-    """A primitive shape with a transform, channels and modifiers."""
-
-    name: Name
-    shape: ShapeName
-    size: NumberOrList | None = Field(
-        None,
-        description="sphere: radius; box: edge or [x, y, z]; cylinder: radius or "
-        "[radius, height]; capsule: radius or [radius, length]; plane: edge or [x, z]; "
-        "lamp: scale",
-    )
-    color: Color | None = None
-    transform: TransformSpec = Field(default_factory=TransformSpec)
-    visible: bool = True
-    shadow: bool = True
-    channels: dict[str, ChannelSpec] = Field(
-        default_factory=dict,
-        description="position, rotation, scale, color, visibility, or one component such "
-        "as position.y or color.r",
-    )
-    modifiers: list[ObjectModifier] = Field(default_factory=list)
-
-
-# ---------------------------------------------------------------------------- skeletons
-class JointSpec(_Model):
-    """One joint of an inline skeleton (offsets in length units, limits in radians)."""
-
-    name: Name
-    parent: str | None = None
-    type: JointTypeName = "fixed"
-    axis: Vec3 | None = Field(None, description="revolute, prismatic")
-    axis1: Vec3 | None = Field(None, description="universal")
-    axis2: Vec3 | None = Field(None, description="universal")
-    order: EulerOrder | None = Field(None, description="ball (default ZXY), free (default ZYX)")
-    offset: Vec3 = Field(
-        default_factory=lambda: [0.0, 0.0, 0.0], description="rest position in the parent"
-    )
-    lower: NumberOrList | None = None
-    upper: NumberOrList | None = None
-    rest: NumberOrList | None = None
-
-
-class IKPositionSpec(_Model):
-    joint: str
-    target: Vec3OrChannel
-    point: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
-    weight: Positive = 1.0
-
-
-class IKOrientationSpec(_Model):
-    joint: str
-    target: QuatOrChannel
-    weight: Positive = 1.0
-
-
-class IKPoseSpec(_Model):
-    joint: str
-    position: Vec3OrChannel
-    orientation: QuatOrChannel
-    point: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
-    weight: Positive = 1.0
-
-
-class IKEntry(_Model):
-    """One IK constraint: a mapping with one of position, orientation, pose."""
-
-    model_config = _ONE
-
-    position: IKPositionSpec | None = None
-    orientation: IKOrientationSpec | None = None
-    pose: IKPoseSpec | None = None
-
-
-class SkeletonSpec(_Model):
-    """An articulated figure from a BVH file, a URDF file, or joints written inline."""
-
-    model_config = ConfigDict(
-        json_schema_extra={
-            "oneOf": [{"required": ["bvh"]}, {"required": ["urdf"]}, {"required": ["joints"]}]
-        }
-    )
-
-    name: Name
-    bvh: str | None = Field(None, description="a .bvh file, relative to the scene file")
-    urdf: str | None = Field(None, description="a .urdf file, relative to the scene file")
-    joints: list[JointSpec] | None = None
-    motion: bool = Field(True, description="play the BVH file's own motion")
-    position_channels: Literal["replace", "add"] = Field("replace", description="BVH reading")
-    channels: dict[str, ChannelSpec] = Field(
-        default_factory=dict, description="parameter name (e.g. LeftKnee.x) -> channel"
-    )
-    modifiers: list[SkeletonModifier] = Field(default_factory=list)
-    ik: list[IKEntry] = Field(default_factory=list)
-    ik_method: Literal["differential", "penalty", "sqp"] = "differential"
-
-
-# --------------------------------------------------------------------- camera, render
-class CameraSpec(_Model):
-    """A look-at camera; position, look_at and fov may be animated by channels."""
-
-    position: Vec3
-    look_at: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
-    up: Vec3 = Field(default_factory=lambda: [0.0, 1.0, 0.0])
-    fov: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = Field(
-        40.0, description="vertical field of view, degrees"
-    )
-    projection: Literal["perspective", "orthographic"] = "perspective"
-    height: Positive | None = Field(None, description="orthographic view height")
-    near: Positive = 1e-3
-    channels: dict[str, ChannelSpec] = Field(
-        default_factory=dict, description="position, look_at, fov (degrees), or position.x ..."
-    )
-
-
-class OnionSkinSpec(_Model):
-    before: Annotated[int, Field(ge=0, le=100)] = 2
-    after: Annotated[int, Field(ge=0, le=100)] = 0
-    step: Annotated[int, Field(ge=1, le=1000)] = 1
-    opacity: Fraction = 0.45
-    tint_before: Color | None = None
-    tint_after: Color | None = None
-
-
-class GroundSpec(_Model):
-    height: Number = 0.0
-    kind: Literal["checker", "grid"] = "checker"
-    tile: Positive = 1.0
-    colors: Annotated[list[Color], Field(min_length=2, max_length=2)] | None = None
-    shadow: Fraction = 0.55
-
-
-class SkySpec(_Model):
-    top: Color
-    horizon: Color
-
-
-def _switch_form(v: object) -> str:
-    return "<settings>" if isinstance(v, dict) else "<switch>"
-
-
-def _background_form(v: object) -> str:
-    return "<gradient>" if isinstance(v, dict) else "<color>"
-
-
-class RenderSpec(_Model):
-    """How frames are drawn and where they go."""
-
-    size: Annotated[
-        list[Annotated[int, Field(ge=1, le=16384)]], Field(min_length=2, max_length=2)
-    ] = Field(default_factory=lambda: [640, 480], description="[width, height] in pixels")
-    fps: Positive | None = Field(None, description="render at this rate instead of the scene's")
-    background: (
-        Annotated[
-            Union[Annotated[Color, Tag("<color>")], Annotated[SkySpec, Tag("<gradient>")]],  # noqa: UP007
-            Discriminator(_background_form),
-        ]
-        | None
-    ) = None
-    ground: Annotated[
-        Union[Annotated[bool, Tag("<switch>")], Annotated[GroundSpec, Tag("<settings>")]],  # noqa: UP007
-        Discriminator(_switch_form),
-    ] = True
-    onion_skin: Annotated[
-        Union[Annotated[bool, Tag("<switch>")], Annotated[OnionSkinSpec, Tag("<settings>")]],  # noqa: UP007
-        Discriminator(_switch_form),
-    ] = False
-    output: str | None = Field(None, description=".mp4, .gif or a folder, relative to the scene")
-    supersample: Annotated[int, Field(ge=1, le=4)] = 2
-
-
-class SceneSpec(_Model):
-    """An animkit scene."""
-
-    model_config = ConfigDict(title="animkit scene")
-
-    schema_: str | None = Field(None, alias="$schema", description="a JSON Schema for editors")
-    description: str | None = None
-    fps: Annotated[float, Field(gt=0, le=1000, allow_inf_nan=False)] = 24.0
-    frame_range: Annotated[list[int], Field(min_length=2, max_length=2)] | None = Field(
-        None, description="[first, last] frames, inclusive (default: to the last key)"
-    )
-    camera: CameraSpec | None = None
-    objects: list[ObjectSpec] = Field(default_factory=list)
-    skeletons: list[SkeletonSpec] = Field(default_factory=list)
-    render: RenderSpec = Field(default_factory=lambda: RenderSpec.model_validate({}))
-
-
-ExpressionChannel.model_rebuild()
-BouncingBallParams.model_rebuild()
-ClockParams.model_rebuild()
-AxisAngleChannel.model_rebuild()
-SceneSpec.model_rebuild()
-
-
-# --------------------------------------------------------------------- field lookup
-def _members(tp: Any) -> list[tuple[Any, tuple[Any, ...]]]:
-    """(type, metadata) pairs of the members of a union (or the type itself)."""
-    meta: tuple[Any, ...] = ()
-    while typing.get_origin(tp) is Annotated:
-        args = typing.get_args(tp)
-        tp, meta = args[0], meta + tuple(args[1:])
-    if typing.get_origin(tp) in (Union, types.UnionType):
-        out = []
-        for arg in typing.get_args(tp):
-            out.extend(_members(arg))
-        return out
-    return [(tp, meta)]
-
-
-def _resolve(tp: Any) -> Any:
-    if isinstance(tp, typing.ForwardRef | str):
-        name = tp.__forward_arg__ if isinstance(tp, typing.ForwardRef) else tp
-        return globals()[name]
-    return tp
-
-
-def _step(tp: Any, part: str | int) -> Any | None:
-    """The type found one location part below ``tp``, or None."""
-    candidates = _members(_resolve(tp))
-    if isinstance(part, str) and part.startswith("<"):
-        for member, meta in candidates:
-            if any(isinstance(m, Tag) and m.tag == part for m in meta):
-                return member
-        return None
-    for member, _ in candidates:
-        member = _resolve(member)
-        origin = typing.get_origin(member)
-        if isinstance(member, type) and issubclass(member, BaseModel):
-            for name, info in member.model_fields.items():
-                if part in (name, info.alias):
-                    return info.annotation
-        elif origin is list and isinstance(part, int):
-            return typing.get_args(member)[0]
-        elif origin is dict and isinstance(part, str):
-            return typing.get_args(member)[1]
-    return None
-
-
-def fields_at(loc: tuple[str | int, ...]) -> list[str] | None:
-    """The field names allowed in the mapping at pydantic location ``loc``, or None."""
-    tp: Any = SceneSpec
-    for part in loc:
-        tp = _step(tp, part)
-        if tp is None:
-            return None
-    for member, _ in _members(_resolve(tp)):
-        member = _resolve(member)
-        if isinstance(member, type) and issubclass(member, BaseModel):
-            return [info.alias or name for name, info in member.model_fields.items()]
-    return None
