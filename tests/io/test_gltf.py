@@ -442,8 +442,10 @@ def test_round_trip_through_bvh_writer_is_possible_for_a_urdf(tmp_path: Path) ->
     names = anim.skeleton.names
     ours = motion.skeleton.fk(motion.params)[..., :3, 3]
     index = [motion.skeleton.joint_index(n) for n in names]
-    ref = rig_positions(anim, t)
+    # the Z-up robot stands up in the Y-up file: (x, y, z) -> (x, z, -y)
+    ref = rig_positions(anim, t) @ np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0.0]])
     # exact channels agree at any time; sampled ones at the frames (which these are)
     np.testing.assert_allclose(ours[:, index], ref, atol=1e-6)
+    assert anim.skeleton.up_axis == "z" and motion.skeleton.up_axis == "y"
     save_bvh(tmp_path / "p.bvh", motion)
     assert load_bvh(tmp_path / "p.bvh").num_frames == motion.num_frames

@@ -377,10 +377,14 @@ def test_urdf_skeleton_and_pose_target() -> None:
     np.testing.assert_allclose(params[:, 1], 0.5 * np.sin(np.pi * t), atol=1e-15)
     (pose,) = scene.ik_constraints("robot", t=np.array([1.0]))
     assert isinstance(pose, ak.ik.Pose)
-    want = np.eye(4)
-    want[:3, :3] = Rotation.from_rotvec([0, 0.6, 0]).as_matrix()
-    want[:3, 3] = [0.3, 0, 0.7]
-    np.testing.assert_allclose(pose.target[0], want, atol=1e-12)
+    # the targets are in the scene's Y-up frame; the constraint is in the robot's Z-up one
+    world = np.eye(4)
+    world[:3, :3] = Rotation.from_rotvec([0, 0, -0.6]).as_matrix()
+    world[:3, 3] = [0.3, 0.7, 0]
+    z_up_to_y_up = np.array([[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1.0]])
+    np.testing.assert_allclose(scene.skeleton_to_world("robot"), z_up_to_y_up, atol=1e-15)
+    np.testing.assert_allclose(pose.target[0], z_up_to_y_up.T @ world, atol=1e-12)
+    np.testing.assert_allclose(pose.target[0][:3, 3], [0.3, 0, 0.7], atol=1e-12)
 
 
 def test_modifiers_are_the_library_functions_applied_in_order(tmp_path: Path) -> None:

@@ -4,7 +4,8 @@
 - :class:`Assembled`: a vector whose components come from scalar channels
   (``position`` with ``position.y`` bound over it);
 - :class:`AxisAngle`: a rotation about a fixed axis by an animated angle;
-- :class:`PoseTarget`: rigid transforms (4, 4) from a position and a rotation channel.
+- :class:`PoseTarget`: rigid transforms (4, 4) from a position and a rotation channel;
+- :class:`InFrame`: a position or rotation channel seen from another frame.
 """
 
 from __future__ import annotations
@@ -16,9 +17,14 @@ from numpy.typing import ArrayLike
 
 from animkit.channels.protocol import Channel, ChannelBase, FloatArray, derivative_of
 from animkit.errors import InputError
-from animkit.rotations import matrix_from_quat, quat_from_axis_angle
+from animkit.rotations import (
+    matrix_from_quat,
+    quat_from_axis_angle,
+    quat_from_matrix,
+    quat_multiply,
+)
 
-__all__ = ["Assembled", "AxisAngle", "PoseTarget", "Scaled"]
+__all__ = ["Assembled", "AxisAngle", "InFrame", "PoseTarget", "Scaled"]
 
 
 class Scaled(ChannelBase):
@@ -101,3 +107,39 @@ class PoseTarget(ChannelBase):
         out[..., :3, 3] = p
         out[..., 3, 3] = 1.0
         return out
+
+
+class InFrame(ChannelBase):
+    """A position (3,) or rotation (4,) channel given in one frame, seen from another:
+    ``frame_from_source`` (4, 4), a rigid transform times a uniform scale, maps points
+    (``T p``) or turns rotations (``R q``, the scale ignored). What a scene uses to give a
+    figure IK targets in world coordinates when the figure stands in its own frame."""
+
+    def __init__(self, source: Channel, frame_from_source: FloatArray, rotation: bool) -> None:
+        m = np.asarray(frame_from_source, dtype=np.float64)
+        self.source = source
+        self.matrix = m
+        self.rotation = rotation
+        self.shape = (4,) if rotation else (3,)
+        linear = m[:3, :3]
+        s = float(np.cbrt(np.linalg.det(linear)))
+        self._q = quat_from_matrix(linear / s)
+
+    def sample(self, t: ArrayLike) -> FloatArray:
+        v = np.asarray(self.source.sample(t), dtype=np.float64)
+        if self.rotation:
+            return quat_multiply(self._q, v)
+        out: FloatArray = v @ self.matrix[:3, :3].T + self.matrix[:3, 3]
+        return out
+
+    def derivative(self, t: ArrayLike, order: int = 1) -> FloatArray:
+        d = derivative_of(self.source, t, order)
+        if self.rotation:
+            if order == 0:
+                return self.sample(t)
+            out: FloatArray = d @ matrix_from_quat(self._q).T  # angular rates turn with the frame
+            return out
+        if order == 0:
+            return self.sample(t)
+        lin: FloatArray = d @ self.matrix[:3, :3].T
+        return lin

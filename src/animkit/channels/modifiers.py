@@ -100,9 +100,9 @@ class SquashStretch(ChannelBase):
         vel = self._velocity(tt)
         speed = np.linalg.norm(vel, axis=-1)
         up = self.up
-        # approach velocity (backward difference): is it coming down onto the ground?
-        approach = (pos - self._positions(tt - self.step)) / self.step
-        impact = np.maximum(0.0, -(approach @ up))
+        # the speed into or out of the ground: a frame just after a bounce (rising, at
+        # the ground) squashes as the frame just before it does; a body at rest does not
+        impact = np.abs(vel @ up)
         height = pos @ up - self.ground
         if self.contact > 0.0:
             x = np.clip(height / self.contact, 0.0, 1.0)
@@ -155,9 +155,9 @@ def squash_stretch(
     stretch grows with speed and is at most ``exp(strength)``). Squash on impact: where
     the height ``dot(position, up) - ground`` is within ``contact`` of the ground (a
     smoothstep weight c, 1 on the ground), the axis turns to ``up`` and ``a`` to
-    ``-strength * tanh(impact / reference_speed)``, ``impact`` being the downward speed
-    with which the motion arrives (a backward difference over ``step``); a body resting
-    on the ground is not squashed. Between, the two blend with c.
+    ``-strength * tanh(impact / reference_speed)``, ``impact`` being the speed towards or
+    away from the ground (so the sampled frames on either side of a bounce both squash);
+    a body resting on the ground is not squashed. Between, the two blend with c.
 
     Args:
         motion: position channel (3,) (length units, seconds), or a scalar height channel

@@ -17,6 +17,7 @@ if TYPE_CHECKING:
         Scene,
         SceneError,
         SceneProblem,
+        SceneWarning,
         load_scene,
         parse_scene,
         save_scene,
@@ -29,6 +30,7 @@ __all__ = [
     "Scene",
     "SceneError",
     "SceneProblem",
+    "SceneWarning",
     "SkeletonAnimation",
     "convert",
     "load_bvh",
@@ -58,6 +60,7 @@ _WHERE = {
     "Scene": "scene",
     "SceneError": "scene",
     "SceneProblem": "scene",
+    "SceneWarning": "scene",
 }
 
 

@@ -427,12 +427,31 @@ class Exporter:
         return len(self.nodes) - 1
 
     def add_skeleton(
-        self, name: str, sk: Skeleton, pose: FloatArray, bind: FloatArray, bones: bool = True
+        self,
+        name: str,
+        sk: Skeleton,
+        pose: FloatArray,
+        bind: FloatArray,
+        bones: bool = True,
+        to_world: FloatArray | None = None,
     ) -> list[int]:
         """Nodes for the joints of ``sk`` (default TRS at ``pose`` (P,)), a skin bound at the
-        ``bind`` pose (P,), and a skinned bone mesh. Returns the joints' node indices."""
+        ``bind`` pose (P,), and a skinned bone mesh. Returns the joints' node indices.
+
+        ``to_world`` (4, 4), a rigid transform times a uniform scale, places the figure's
+        own frame in the file's world (its up axis turned to +Y): a node
+        ``<name>_frame`` above its roots; None or the identity adds none."""
         local = sk.local_transforms(pose)
         nodes: list[int] = []
+        frame = -1
+        if to_world is not None and not np.allclose(to_world, np.eye(4), rtol=0, atol=1e-15):
+            m = np.asarray(to_world, dtype=np.float64)
+            s = float(np.cbrt(np.linalg.det(m[:3, :3])))
+            rigid = m.copy()
+            rigid[:3, :3] /= s
+            frame = self.add_node(
+                f"{name}_frame", -1, rigid, scale=None if abs(s - 1.0) < 1e-15 else np.full(3, s)
+            )
         for j in range(sk.num_joints):
             parent = int(sk.parents[j])
             extras: dict[str, Any] = {"skeleton": name, "joint": sk.names[j]}
@@ -442,7 +461,7 @@ class Exporter:
             nodes.append(
                 self.add_node(
                     sk.names[j],
-                    nodes[parent] if parent >= 0 else -1,
+                    nodes[parent] if parent >= 0 else frame,
                     local[j],
                     extras={"animkit": extras},
                 )

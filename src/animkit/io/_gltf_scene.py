@@ -119,7 +119,13 @@ class _ObjectItem:
             values = np.asarray(only.channel(times))
         return Track(node, path, "CUBICSPLINE", times, values, t_in, t_out)
 
-    def add_to(self, ex: Exporter, fps: float, time_range: tuple[float, float] | None) -> None:
+    def add_to(
+        self,
+        ex: Exporter,
+        fps: float,
+        time_range: tuple[float, float] | None,
+        place: Any = None,
+    ) -> None:
         obj = self.scene.objects[self.name]
         start, end = time_range if time_range is not None else (0.0, 0.0)
         grid = frame_grid(start, end, fps)
@@ -213,13 +219,22 @@ class _ObjectItem:
 class _MotionItem:
     name: str
     motion: Any
+    to_world: Any = None
 
-    def add_to(self, ex: Exporter, fps: float, time_range: tuple[float, float] | None) -> None:
+    def add_to(
+        self,
+        ex: Exporter,
+        fps: float,
+        time_range: tuple[float, float] | None,
+        place: Any = None,
+    ) -> None:
         from animkit.io._gltf_export import check_start
 
         sk = self.motion.skeleton
         check_start(float(self.motion.start_time), f"{self.name}: the motion")
-        nodes = ex.add_skeleton(self.name, sk, np.asarray(sk.rest), np.asarray(sk.rest))
+        to_world = self.to_world if place is None else place(sk, self.to_world)
+        rest = np.asarray(sk.rest)
+        nodes = ex.add_skeleton(self.name, sk, rest, rest, to_world=to_world)
         ex.tracks.extend(motion_tracks(sk, self.motion.params, self.motion.times, nodes))
 
 
@@ -240,8 +255,8 @@ def scene_items(scene: Any) -> tuple[list[Any], float, tuple[float, float] | Non
     items: list[Any] = [_ObjectItem(scene, name) for name in scene.objects]
     for name, entry in scene.skeletons.items():
         if entry.ik:
-            items.append(_MotionItem(name, scene.solve_ik(name)))
+            items.append(_MotionItem(name, scene.solve_ik(name), entry.to_world))
         else:
             channels = {param: scene.clip[path] for param, path in entry.paths.items()}
-            items.append(SkeletonAnimation(entry.skeleton, channels, name))
+            items.append(SkeletonAnimation(entry.skeleton, channels, name, entry.to_world))
     return items, fps, time_range

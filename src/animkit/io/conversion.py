@@ -22,6 +22,8 @@ def convert(
     out_path: str | os.PathLike[str],
     *,
     fps: float | None = None,
+    up_axis: str | None = None,
+    scale: float = 1.0,
 ) -> None:
     """Convert a file by its suffixes; the output is written atomically (temporary file,
     then rename), so a failure never leaves a broken output.
@@ -34,6 +36,11 @@ def convert(
     - scene (``.yaml``, ``.yml``, ``.json``) -> ``.glb`` / ``.gltf``: objects and skeletons,
       curves kept exactly where glTF can (see :func:`animkit.io.save_gltf`); ``fps`` overrides
       the scene's frame rate for what is sampled.
+
+    glTF is Y-up: a figure that is not (a URDF's Z-up, recorded as ``sk.up_axis``) is
+    turned up on the way out. ``up_axis`` overrides the figures' recorded up axis and
+    ``scale`` multiplies their lengths (0.01: centimetres to metres), as in
+    :func:`animkit.io.save_gltf`; into BVH, ``scale`` multiplies the motion's lengths.
 
     Raises:
         InputError: a pair of suffixes not in :data:`CONVERSIONS`, or the same file for
@@ -48,7 +55,7 @@ def convert(
         from animkit.io.bvh import load_bvh
         from animkit.io.gltf import save_gltf
 
-        save_gltf(dst, load_bvh(src), fps=fps)
+        save_gltf(dst, load_bvh(src), fps=fps, up_axis=up_axis, scale=scale)
     elif a in _GLTF and b in _BVH + _GLTF:
         from animkit.io.gltf import load_gltf
 
@@ -56,16 +63,16 @@ def convert(
         if b in _BVH:
             from animkit.io.bvh import save_bvh
 
-            save_bvh(dst, motion)
+            save_bvh(dst, motion.scaled(scale))
         else:
             from animkit.io.gltf import save_gltf
 
-            save_gltf(dst, motion)
+            save_gltf(dst, motion, up_axis=up_axis, scale=scale)
     elif a in _SCENE and b in _GLTF:
         from animkit.io.gltf import save_gltf
         from animkit.io.scene import load_scene
 
-        save_gltf(dst, load_scene(src), fps=fps)
+        save_gltf(dst, load_scene(src), fps=fps, up_axis=up_axis, scale=scale)
     else:
         pairs = "; ".join(f"{'/'.join(i)} -> {'/'.join(o)}" for i, o in CONVERSIONS)
         raise InputError(

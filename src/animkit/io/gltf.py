@@ -57,6 +57,7 @@ from animkit.io import _gltf_import as imp
 from animkit.io._gltf_export import Exporter, check_start, motion_tracks, skeleton_tracks
 from animkit.rotations import euler_from_quat, matrix_from_quat, quat_from_matrix
 from animkit.skeleton import Channels, Fixed, JointType, Motion, Skeleton, SkeletonBuilder
+from animkit.skeleton.frames import up_to_y, with_frame
 
 if TYPE_CHECKING:
     from animkit.channels import Clip
@@ -78,11 +79,15 @@ class SkeletonAnimation:
             ``sample(t)``), or a number. Parameters without a channel stay at
             ``skeleton.rest``. Radians and the skeleton's length unit.
         name: the name of the skeleton in the file (its skin and bone mesh).
+        to_world: (4, 4) where the figure's own frame stands in the file's Y-up world (a
+            rigid transform times a uniform scale), or None: its up axis turned to +Y
+            (:func:`animkit.skeleton.frames.up_to_y`).
     """
 
     skeleton: Skeleton
     channels: Mapping[str, Any] = field(default_factory=dict)
     name: str = "skeleton"
+    to_world: Any = None
 
 
 def _key_range(channels: Sequence[Any]) -> tuple[float, float] | None:
@@ -130,6 +135,7 @@ def _add_animation(
     fps: float,
     time_range: tuple[float, float] | None,
     bones: bool,
+    place: Any = None,
 ) -> dict[str, int]:
     if not isinstance(anim.skeleton, Skeleton):
         raise InputError(
@@ -145,13 +151,16 @@ def _add_animation(
                 )
             time_range = (0.0, 0.0)
     check_start(time_range[0], f"{anim.name}: the animation")
-    nodes = ex.add_skeleton(anim.name, anim.skeleton, base, np.asarray(anim.skeleton.rest), bones)
+    to_world = place(anim.skeleton, anim.to_world) if place is not None else anim.to_world
+    nodes = ex.add_skeleton(
+        anim.name, anim.skeleton, base, np.asarray(anim.skeleton.rest), bones, to_world
+    )
     tracks, counts = skeleton_tracks(anim.skeleton, bound, base, nodes, time_range, fps)
     ex.tracks.extend(tracks)
     return counts
 
 
-def _add_motion(ex: Exporter, motion: Motion, name: str, bones: bool) -> None:
+def _add_motion(ex: Exporter, motion: Motion, name: str, bones: bool, to_world: Any = None) -> None:
     sk = motion.skeleton
     params = np.asarray(motion.params, dtype=np.float64)
     if params.ndim != 2 or params.shape[1] != sk.dof or params.shape[0] < 1:
@@ -161,7 +170,7 @@ def _add_motion(ex: Exporter, motion: Motion, name: str, bones: bool) -> None:
         raise InputError(f"motion.params[{frame}]: expected finite numbers")
     _positive(motion.frame_time, "motion.frame_time")
     check_start(float(motion.start_time), "motion.start_time")
-    nodes = ex.add_skeleton(name, sk, np.asarray(sk.rest), np.asarray(sk.rest), bones)
+    nodes = ex.add_skeleton(name, sk, np.asarray(sk.rest), np.asarray(sk.rest), bones, to_world)
     ex.tracks.extend(motion_tracks(sk, params, motion.times, nodes))
 
 
@@ -180,8 +189,13 @@ def save_gltf(
     time_range: tuple[float, float] | None = None,
     animation: str | None = None,
     bones: bool = True,
+    up_axis: str | None = None,
+    scale: float = 1.0,
 ) -> None:
     """Write a motion, an animated skeleton, several of them, or a scene as glTF 2.0.
+
+    glTF is Y-up (section 3.4): a figure whose own frame is not (a URDF's Z-up) stands
+    under a ``<name>_frame`` node that turns it up, so it stands in any glTF viewer.
 
     The file is written to a temporary file beside ``path`` and renamed over it.
 
@@ -196,6 +210,9 @@ def save_gltf(
             else from the first to the last key of the channels. Start >= 0.
         animation: the glTF animation's name; default the file name's stem.
         bones: write the skin's bone mesh (default True).
+        up_axis: the figures' up axis, overriding what each skeleton records
+            (``sk.up_axis``); scenes place their skeletons themselves.
+        scale: multiplies the figures' lengths (0.01: centimetres shown as metres).
 
     Raises:
         InputError: an unknown suffix, a parameter name the skeleton does not have (an
@@ -227,15 +244,25 @@ def save_gltf(
             )
         time_range = (t0, t1)
         check_start(t0, "time_range" if scene_fps is None else "the scene's frame_range")
+    factor = _positive(scale, "scale")
+
+    def place(sk: Skeleton, given: Any = None) -> Any:
+        if given is not None and up_axis is None:
+            m = np.array(given, dtype=np.float64)
+        else:
+            m = up_to_y(sk.up_axis if up_axis is None else up_axis)
+        m[:3, :] *= factor
+        return m
+
     motions = [m for m in items if isinstance(m, Motion)]
     for k, item in enumerate(items):
         if isinstance(item, Motion):
             name = stem if len(motions) == 1 else f"{stem}_{k}"
-            _add_motion(ex, item, name, bones)
+            _add_motion(ex, item, name, bones, place(item.skeleton))
         elif isinstance(item, SkeletonAnimation):
-            _add_animation(ex, item, rate, time_range, bones)
+            _add_animation(ex, item, rate, time_range, bones, place)
         elif hasattr(item, "add_to"):
-            item.add_to(ex, rate, time_range)
+            item.add_to(ex, rate, time_range, place)
         else:
             raise InputError(
                 f"source[{k}]: expected a Motion or a SkeletonAnimation, found "
@@ -430,8 +457,6 @@ class GLTFAnimation:
                 offset=p.offset,
                 rest=rest if rest.size else None,
             )
-        from animkit.skeleton.frames import with_frame
-
         return with_frame(b.build(), up_axis="y", unit="m")  # glTF 2.0 section 3.4
 
     def _rest_local(self, n: int) -> FloatArray:

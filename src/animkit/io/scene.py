@@ -93,6 +93,7 @@ from animkit.io.scenefile.settings import (
     SceneObject,
     SceneProblem,
     SceneSkeleton,
+    SceneWarning,
 )
 
 __all__ = [
@@ -109,6 +110,7 @@ __all__ = [
     "SceneObject",
     "SceneProblem",
     "SceneSkeleton",
+    "SceneWarning",
     "load_scene",
     "parse_scene",
     "save_scene",

@@ -78,7 +78,7 @@ def scene_frames(
             )
         else:
             params = scene.skeleton_params(name, poses)
-        positions = sk.fk(params)[..., :3, 3]
+        positions = scene.joint_to_world(name, params)[..., :3, 3]  # the scene's Y-up frame
         skeletons.append((positions, np.asarray(sk.parents), motion_style(list(sk.names))))
 
     if scene.camera is not None:

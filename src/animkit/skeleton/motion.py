@@ -121,6 +121,8 @@ class Motion:
         :func:`animkit.skeleton.frames.scaled`, translation parameters likewise)."""
         from animkit.skeleton.frames import scaled, translation_params
 
+        if factor == 1.0 and unit is None:
+            return self
         sk = scaled(self.skeleton, factor, unit)
         params = np.array(self.params, dtype=np.float64)
         params[:, translation_params(sk)] *= float(factor)

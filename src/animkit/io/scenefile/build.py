@@ -11,8 +11,8 @@ is returned.
 
 from __future__ import annotations
 
-import contextlib
 import math
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
@@ -38,7 +38,7 @@ from animkit.io.scenefile.messages import (
 from animkit.io.scenefile.model import Scene
 from animkit.io.scenefile.modifiers import ModifierSection
 from animkit.io.scenefile.objects import ObjectSection
-from animkit.io.scenefile.settings import SceneError, SceneProblem
+from animkit.io.scenefile.settings import SceneError, SceneProblem, SceneWarning
 from animkit.io.scenefile.skeletons import SkeletonSection
 
 __all__ = ["MAX_FRAMES", "build"]
@@ -59,6 +59,32 @@ class _Sections(Section):
         self.skeletons = SkeletonSection(ctx, self.channels, modifiers)
 
 
+#: Fields that a part can do without, at their defaults, so that the rest of it is still
+#: checked when one of them is wrong (dropping any other field could cause false errors).
+_SPARE = {
+    "camera": ("fov", "up", "near", "projection", "height", "look_at"),
+    "objects": ("color", "size", "transform", "visible", "shadow"),
+    "skeletons": ("ik_method", "up_axis", "transform", "position_channels", "motion"),
+}
+
+
+def _validate_part(model: Any, item: object, part: str) -> Any | None:
+    """``item`` validated as ``model``; when it fails only in fields of :data:`_SPARE`,
+    validated without them (they were reported); else None."""
+    try:
+        return model.model_validate(item)
+    except ValidationError as exc:
+        if not isinstance(item, dict):
+            return None
+        bad = {err["loc"][0] for err in exc.errors() if err["loc"]}
+        if not bad or not bad <= set(_SPARE[part]):
+            return None
+    try:
+        return model.model_validate({k: v for k, v in item.items() if k not in bad})
+    except ValidationError:
+        return None
+
+
 def _salvage(b: _Sections, data: dict[str, Any]) -> tuple[Any, ...]:
     """The parts of a document that validate on their own (the rest was reported)."""
 
@@ -74,22 +100,26 @@ def _salvage(b: _Sections, data: dict[str, Any]) -> tuple[Any, ...]:
     frame_range, fr_ok = field("frame_range", None)
     camera = None
     if isinstance(data.get("camera"), dict):
-        try:
-            camera = S.CameraSpec.model_validate(data["camera"])
-        except ValidationError:
+        camera = _validate_part(S.CameraSpec, data["camera"], "camera")
+        if camera is None:
             b.channels.salvage(data["camera"], ("camera",), CAMERA_SLOTS, "camera property")
     objects: list[tuple[int, S.ObjectSpec]] = []
     if isinstance(data.get("objects"), list):
         for i, item in enumerate(data["objects"]):
-            try:
-                objects.append((i, S.ObjectSpec.model_validate(item)))
-            except ValidationError:
+            obj = _validate_part(S.ObjectSpec, item, "objects")
+            if obj is not None:
+                objects.append((i, obj))
+            else:
+                b.ctx.times_unknown = True
                 b.channels.salvage(item, ("objects", i), OBJECT_SLOTS, "object property")
     skeletons: list[tuple[int, S.SkeletonSpec]] = []
     if isinstance(data.get("skeletons"), list):
         for i, item in enumerate(data["skeletons"]):
-            with contextlib.suppress(ValidationError):
-                skeletons.append((i, S.SkeletonSpec.model_validate(item)))
+            sk = _validate_part(S.SkeletonSpec, item, "skeletons")
+            if sk is not None:
+                skeletons.append((i, sk))
+            else:
+                b.ctx.times_unknown = True
     render, _ = field("render", S.RenderSpec.model_validate({}))
     description, _ = field("description", None)
     return fps, frame_range, not fr_ok, camera, objects, skeletons, render, description
@@ -144,6 +174,8 @@ def build(
         description,
     ) = parts
     b.ctx.fps = float(fps)
+    if frame_range is not None and frame_range[0] <= frame_range[1]:
+        b.ctx.frame_range = (int(frame_range[0]), int(frame_range[1]))
     camera = b.camera.camera(camera_spec) if camera_spec is not None else None
     seen: dict[str, int] = {}
     objects = {}
@@ -161,14 +193,14 @@ def build(
     first = last = 0
     if frame_range is None:
         if not fr_failed:
-            if b.ctx.last_time is None:
+            if b.ctx.last_time is not None:
+                last = max(0, math.ceil(b.ctx.last_time * b.ctx.fps - 1e-6))
+            elif not b.ctx.times_unknown:
                 b.add(
                     ("frame_range",),
                     "missing: give [first, last] frames (nothing in the scene has keys or a "
                     "file's motion to take the range from)",
                 )
-            else:
-                last = max(0, math.ceil(b.ctx.last_time * b.ctx.fps - 1e-6))
     else:
         first, last = frame_range
         if first > last:
@@ -190,6 +222,11 @@ def build(
     b.camera.sample_check(times, first)
     if b.ctx.problems:
         _raise(b, name, line_of)
+    for p, message in b.ctx.warnings:
+        line = line_of(p) if line_of is not None else None
+        warnings.warn(
+            SceneWarning(str(SceneProblem(name, line, format_path(p), message))), stacklevel=4
+        )
     return Scene(
         path=path,
         base_dir=base_dir,

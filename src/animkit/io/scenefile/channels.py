@@ -47,7 +47,10 @@ _BLENDER_FIELDS = (
     "back",
     "amplitude",
     "period",
+    "period_frames",
 )
+#: Blender's default period of elastic easing, in frames (its time unit).
+BLENDER_PERIOD_FRAMES = 4.1
 _CHANNEL_ADAPTER: TypeAdapter[Any] = TypeAdapter(S.ChannelSpec)
 
 
@@ -152,6 +155,9 @@ class ChannelSection(Section):
                 times.append(None)
             else:
                 times.append(k.time if k.time is not None else float(k.frame or 0.0) / self.ctx.fps)
+        known = [t for t in times if t is not None]
+        if known:  # the frame range may come from these keys even if the channel fails
+            self.note_time(max(known))
         prev: int | None = None
         for i, t in enumerate(times):
             if t is None:
@@ -376,6 +382,12 @@ class ChannelSection(Section):
             for f in ("easing", "back", "amplitude", "period"):
                 if getattr(k, f) is not None:
                     entry[f] = getattr(k, f)
+            if k.period is not None and k.period_frames is not None:
+                self.add(kpath[i], "give period (seconds) or period_frames, not both")
+            elif k.period_frames is not None:
+                entry["period"] = k.period_frames / self.ctx.fps
+            elif k.period is None and kind == "elastic":
+                entry["period"] = BLENDER_PERIOD_FRAMES / self.ctx.fps
             for side in ("left", "right"):
                 point = getattr(k, f"handle_{side}")
                 htype = getattr(k, f"handle_{side}_type")
@@ -465,6 +477,17 @@ class ChannelSection(Section):
             c = self.channel(cspec, cp, slot, None if check_only else f"{prefix}/{key}")
             if c is not None:
                 chans[key], slots[key], origins[key] = c, slot, cp
+        for key in specs:
+            whole, dot, comp = key.partition(".")
+            if dot and whole in specs and whole in table and table[whole].kind == "vector":
+                self.ctx.warnings.append(
+                    (
+                        (*path, key),
+                        f"overrides the {comp} of {whole}, which is bound too: the {comp} "
+                        f"values of {whole} are not used (bind {whole} alone, or its "
+                        "components one by one)",
+                    )
+                )
         return chans, slots, origins
 
     def salvage(self, item: object, path: DataPath, table: Mapping[str, Slot], what: str) -> None:

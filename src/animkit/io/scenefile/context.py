@@ -8,6 +8,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -15,6 +16,7 @@ from animkit import curves
 from animkit.channels import Channel
 from animkit.io.scenefile.messages import DataPath
 from animkit.io.scenefile.settings import RGB, FloatArray
+from animkit.rotations import quat_from_axis_angle, quat_from_euler
 
 __all__ = [
     "CAMERA_SLOTS",
@@ -78,17 +80,21 @@ CAMERA_SLOTS: dict[str, Slot] = {
 class Context:
     """The state of one build: every problem found (path, message, line), the channels
     bound so far (clip path -> channel, and the field path each came from), the curves
-    built from keys, and the latest key time seen (for a default frame range)."""
+    built from keys, the latest key time seen (for a default frame range), and the frame
+    range when the file gives a valid one (for defaults taken from the motion)."""
 
     file: str
     base_dir: Path
     allow_outside: bool
     fps: float = 24.0
     problems: list[tuple[DataPath, str, int | None]] = field(default_factory=list)
+    warnings: list[tuple[DataPath, str]] = field(default_factory=list)
     bindings: dict[str, Channel] = field(default_factory=dict)
     origins: dict[str, DataPath] = field(default_factory=dict)
     curves: dict[str, curves.Curve] = field(default_factory=dict)
     last_time: float | None = None
+    frame_range: tuple[int, int] | None = None
+    times_unknown: bool = False  # a part that could carry keys failed: no range from keys
 
 
 class Section:
@@ -136,9 +142,27 @@ class Section:
             a = a / n
         return a
 
-    def quaternion(self, q: list[float], path: DataPath) -> FloatArray:
-        a = self.value(q, path, ROTATION)
-        return np.array([1.0, 0.0, 0.0, 0.0]) if a is None else a
+    def quaternion(self, q: Any, path: DataPath) -> FloatArray:
+        """A static rotation (w, x, y, z) from any of the schema's forms: a quaternion list,
+        ``{quaternion}``, ``{euler, order, degrees, extrinsic}`` or ``{axis, angle,
+        degrees}``; the identity (problem added) when it is not one."""
+        identity = np.array([1.0, 0.0, 0.0, 0.0])
+        if isinstance(q, list):
+            a = self.value(q, path, ROTATION)
+            return identity if a is None else a
+        if hasattr(q, "quaternion"):
+            return self.quaternion(q.quaternion, (*path, "quaternion"))
+        if hasattr(q, "euler"):
+            angles = np.array(q.euler, dtype=np.float64)
+            if q.degrees:
+                angles = np.radians(angles)
+            return quat_from_euler(angles, q.order, extrinsic=q.extrinsic)
+        axis = np.array(q.axis, dtype=np.float64)
+        if not np.linalg.norm(axis) > 0.0:
+            self.add((*path, "axis"), "expected a non-zero axis, found 0 0 0")
+            return identity
+        angle = math.radians(q.angle) if q.degrees else float(q.angle)
+        return quat_from_axis_angle(axis / np.linalg.norm(axis), angle)
 
     def unit_factor(self, unit: str | None, path: DataPath, slot: Slot) -> float:
         if unit is not None and slot.kind != "scalar":

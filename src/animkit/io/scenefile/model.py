@@ -179,6 +179,18 @@ class Scene:
         sk = self._skeleton(name).skeleton
         return poses.skeleton_params(name, sk.param_names, sk.rest)
 
+    def skeleton_to_world(self, name: str) -> FloatArray:
+        """Where skeleton ``name`` stands in the scene: (4, 4), its ``transform`` after its
+        up axis is turned to +Y (see :attr:`SceneSkeleton.to_world`)."""
+        return np.array(self._skeleton(name).to_world)
+
+    def joint_to_world(self, name: str, params: ArrayLike) -> FloatArray:
+        """Joints of skeleton ``name`` in the scene's (Y-up) frame at poses ``params``
+        ``(..., P)``: ``(..., J, 4, 4)`` (``sk.fk`` keeps the figure's own frame)."""
+        entry = self._skeleton(name)
+        out: FloatArray = entry.to_world @ entry.skeleton.fk(params)
+        return out
+
     def motion(self, name: str) -> Motion:
         """Skeleton ``name`` over every frame, driven by its channels (forward kinematics;
         IK is :meth:`solve_ik`): a :class:`~animkit.Motion` of :attr:`num_frames` frames."""

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
+
+import numpy as np
 
 from animkit.channels import (
     Channel,
@@ -116,14 +119,56 @@ class ModifierSection(Section):
                 )
                 return
             driver = chans[motion]
+        reference, ground, contact = self.squash_defaults(driver, spec)
         chans["stretch"] = squash_stretch(
             driver,
             strength=spec.strength,
-            reference_speed=spec.reference_speed,
+            reference_speed=reference,
             up=spec.up,
-            ground=spec.ground,
-            contact=spec.contact,
+            ground=ground,
+            contact=contact,
         )
+
+    def squash_defaults(
+        self, driver: Channel, spec: S.SquashStretchSpec
+    ) -> tuple[float, float, float]:
+        """(reference_speed, ground, contact) as given, or from the motion over the frame
+        range: its top speed, its lowest height, and half again the height it covers in
+        one frame at its fastest vertical speed (so the frame nearest each contact lies in
+        the contact zone, however the bounce falls between frames)."""
+        given = (spec.reference_speed, spec.ground, spec.contact)
+        if all(v is not None for v in given):
+            return given  # type: ignore[return-value]
+        fallback = (1.0, 0.0, 0.05)  # the library's defaults, when the motion cannot tell
+        span = self.ctx.frame_range
+        if span is None and self.ctx.last_time is not None:
+            span = (0, max(1, math.ceil(self.ctx.last_time * self.ctx.fps)))
+        out = [g if g is not None else f for g, f in zip(given, fallback, strict=True)]
+        if span is None or span[1] <= span[0]:
+            return out[0], out[1], out[2]
+        fps = self.ctx.fps
+        per_frame = 16
+        t = np.arange(span[0] * per_frame, span[1] * per_frame + 1) / (fps * per_frame)
+        up = np.asarray(spec.up, dtype=np.float64)
+        up = up / np.linalg.norm(up) if np.linalg.norm(up) > 0 else np.array([0.0, 1.0, 0.0])
+        try:
+            p = np.asarray(driver.sample(t), dtype=np.float64)
+        except InputError:
+            return out[0], out[1], out[2]  # the channel's own problem is reported later
+        if not np.isfinite(p).all():
+            return out[0], out[1], out[2]
+        pos = p[..., None] * up if p.ndim == 1 else p
+        vel = np.gradient(pos, t, axis=0)
+        height = pos @ up
+        speed = float(np.linalg.norm(vel, axis=-1).max())
+        vertical = float(np.abs(vel @ up).max())
+        if spec.reference_speed is None and speed > 0.0:
+            out[0] = speed
+        if spec.ground is None:
+            out[1] = float(height.min())
+        if spec.contact is None and vertical > 0.0:
+            out[2] = 1.5 * vertical / fps
+        return out[0], out[1], out[2]
 
     def assembled(self, chans: Mapping[str, Channel], prop: str, base: FloatArray) -> Channel:
         whole = chans.get(prop) or Constant(base)

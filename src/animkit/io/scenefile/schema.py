@@ -52,7 +52,6 @@ from animkit.io.scenefile.schema_channels import (
     ObjectModifier,
     Positive,
     Quat,
-    QuatOrChannel,
     ScaleValue,
     ShapeName,
     SkeletonModifier,
@@ -60,7 +59,6 @@ from animkit.io.scenefile.schema_channels import (
     StrictModel,
     TimingSpec,
     Vec3,
-    Vec3OrChannel,
 )
 
 __all__ = [
@@ -87,12 +85,58 @@ __all__ = [
 ]
 
 
+# ---------------------------------------------------------------------------- rotations
+class EulerRotation(StrictModel):
+    """Euler angles about the axes of ``order`` (intrinsic unless ``extrinsic``)."""
+
+    euler: Vec3
+    order: EulerOrder = "XYZ"
+    degrees: bool = Field(False, description="angles in degrees (default radians)")
+    extrinsic: bool = Field(False, description="about the fixed axes (Blender's Euler modes)")
+
+
+class AxisAngleRotation(StrictModel):
+    """A turn by ``angle`` about ``axis``."""
+
+    axis: Vec3
+    angle: Number
+    degrees: bool = Field(False, description="the angle in degrees (default radians)")
+
+
+class QuaternionRotation(StrictModel):
+    quaternion: Quat
+
+
+def _rotation_form(v: object) -> str:
+    if isinstance(v, dict):
+        for key, tag in (("euler", "<euler>"), ("axis", "<axis_angle>"), ("angle", "<axis_angle>")):
+            if key in v:
+                return tag
+        return "<quaternion>"
+    return "<list>"
+
+
+Rotation = Annotated[
+    Union[  # noqa: UP007
+        Annotated[Quat, Tag("<list>")],
+        Annotated[EulerRotation, Tag("<euler>")],
+        Annotated[AxisAngleRotation, Tag("<axis_angle>")],
+        Annotated[QuaternionRotation, Tag("<quaternion>")],
+    ],
+    Discriminator(_rotation_form),
+    Field(
+        description="a quaternion [w, x, y, z], {euler: [..], order: XYZ, degrees: true}, "
+        "{axis: [x, y, z], angle: a, degrees: true} or {quaternion: [w, x, y, z]}"
+    ),
+]
+
+
 # ------------------------------------------------------------------------------ objects
 class TransformSpec(StrictModel):
     """Where the object is; the shape turns and scales about the object's origin."""
 
     position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
-    rotation: Quat = Field(default_factory=lambda: [1.0, 0.0, 0.0, 0.0])
+    rotation: Rotation = Field(default_factory=lambda: [1.0, 0.0, 0.0, 0.0])
     scale: ScaleValue = 1.0
     offset: Vec3 = Field(
         default_factory=lambda: [0.0, 0.0, 0.0],
@@ -141,25 +185,62 @@ class JointSpec(StrictModel):
     lower: NumberOrList | None = None
     upper: NumberOrList | None = None
     rest: NumberOrList | None = None
+    degrees: bool = Field(False, description="angle limits and rest in degrees")
+
+
+class SkeletonTransformSpec(StrictModel):
+    """Where the figure stands in the scene: ``T(position) R(rotation) S(scale)`` applied
+    after its up axis is turned to +Y."""
+
+    position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    rotation: Rotation = Field(default_factory=lambda: [1.0, 0.0, 0.0, 0.0])
+    scale: Positive = Field(1.0, description="uniform: 0.01 shows centimetres as metres")
+
+
+def _ik_target_form(v: object) -> str:
+    if isinstance(v, str):
+        return "<object>"
+    return "<channel>" if isinstance(v, dict) else "<value>"
+
+
+ObjectRef = Annotated[
+    str, Field(pattern=r"^objects/[^/]+$", description="objects/<name>: follow that object")
+]
+Vec3Target = Annotated[
+    Union[  # noqa: UP007
+        Annotated[Vec3, Tag("<value>")],
+        Annotated[ChannelSpec, Tag("<channel>")],
+        Annotated[ObjectRef, Tag("<object>")],
+    ],
+    Discriminator(_ik_target_form),
+]
+QuatTarget = Annotated[
+    Union[  # noqa: UP007
+        Annotated[Quat, Tag("<value>")],
+        Annotated[ChannelSpec, Tag("<channel>")],
+        Annotated[ObjectRef, Tag("<object>")],
+    ],
+    Discriminator(_ik_target_form),
+]
 
 
 class IKPositionSpec(StrictModel):
     joint: str
-    target: Vec3OrChannel
+    target: Vec3Target
     point: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     weight: Positive = 1.0
 
 
 class IKOrientationSpec(StrictModel):
     joint: str
-    target: QuatOrChannel
+    target: QuatTarget
     weight: Positive = 1.0
 
 
 class IKPoseSpec(StrictModel):
     joint: str
-    position: Vec3OrChannel
-    orientation: QuatOrChannel
+    position: Vec3Target
+    orientation: QuatTarget
     point: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     weight: Positive = 1.0
 
@@ -187,6 +268,12 @@ class SkeletonSpec(StrictModel):
     bvh: str | None = Field(None, description="a .bvh file, relative to the scene file")
     urdf: str | None = Field(None, description="a .urdf file, relative to the scene file")
     joints: list[JointSpec] | None = None
+    up_axis: Literal["x", "y", "z"] | None = Field(
+        None, description="the figure's up axis (default its file's: URDF z, BVH y)"
+    )
+    transform: SkeletonTransformSpec = Field(
+        default_factory=lambda: SkeletonTransformSpec.model_validate({})
+    )
     motion: bool = Field(True, description="play the BVH file's own motion")
     position_channels: Literal["replace", "add"] = Field("replace", description="BVH reading")
     channels: dict[str, ChannelSpec] = Field(
@@ -194,7 +281,11 @@ class SkeletonSpec(StrictModel):
     )
     modifiers: list[SkeletonModifier] = Field(default_factory=list)
     ik: list[IKEntry] = Field(default_factory=list)
-    ik_method: Literal["differential", "penalty", "sqp"] = "differential"
+    ik_method: Literal["differential", "penalty", "sqp"] = Field(
+        "differential",
+        description="differential (least-norm steps), penalty (optimization of the "
+        "constraint error) or sqp (Lagrange multipliers)",
+    )
 
 
 # --------------------------------------------------------------------- camera, render
@@ -204,8 +295,8 @@ class CameraSpec(StrictModel):
     position: Vec3
     look_at: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     up: Vec3 = Field(default_factory=lambda: [0.0, 1.0, 0.0])
-    fov: Annotated[float, Field(gt=0, lt=180, allow_inf_nan=False)] = Field(
-        40.0, description="vertical field of view, degrees"
+    fov: Annotated[float, Field(ge=1, le=179, allow_inf_nan=False)] = Field(
+        40.0, description="vertical field of view, degrees (1 to 179)"
     )
     projection: Literal["perspective", "orthographic"] = "perspective"
     height: Positive | None = Field(None, description="orthographic view height")

@@ -239,7 +239,12 @@ class KeySpec(StrictModel):
     handle_right_type: HandleType | None = None
     back: Number | None = Field(None, description="overshoot of 'back' easing")
     amplitude: NonNegative | None = Field(None, description="amplitude of 'elastic' easing")
-    period: Number | None = Field(None, description="period of 'elastic' easing, seconds")
+    period: Positive | None = Field(
+        None, description="period of 'elastic' easing, seconds (default 4.1 frames)"
+    )
+    period_frames: Positive | None = Field(
+        None, description="period of 'elastic' easing in frames (Blender's unit)"
+    )
 
 
 class KeyedChannel(StrictModel):
@@ -362,10 +367,22 @@ class SquashStretchSpec(StrictModel):
 
     motion: str = Field("position", description="the channel that moves: position or position.y")
     strength: NonNegative = 0.5
-    reference_speed: Positive = Field(1.0, description="length units per second")
+    reference_speed: Positive | None = Field(
+        None,
+        description="length units per second that give the full stretch (default: the "
+        "motion's own top speed over the frame range)",
+    )
     up: Vec3 = Field(default_factory=lambda: [0.0, 1.0, 0.0])
-    ground: Number = Field(0.0, description="height of the moving point at contact")
-    contact: NonNegative = Field(0.05, description="distance above ground where squash acts")
+    ground: Number | None = Field(
+        None,
+        description="height of the moving point at contact (default: its lowest height "
+        "over the frame range)",
+    )
+    contact: NonNegative | None = Field(
+        None,
+        description="distance above ground where squash acts (default: what the motion "
+        "travels in about one frame near the ground)",
+    )
 
 
 class AnticipationSpec(StrictModel):

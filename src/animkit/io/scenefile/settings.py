@@ -30,6 +30,7 @@ __all__ = [
     "SceneObject",
     "SceneProblem",
     "SceneSkeleton",
+    "SceneWarning",
 ]
 
 #: Largest scene file (and file it references) read, in bytes.
@@ -60,6 +61,12 @@ class SceneProblem:
     def __str__(self) -> str:
         where = f"{self.file}:{self.line}" if self.line is not None else self.file
         return f"{where}: {self.path}: {self.message}" if self.path else f"{where}: {self.message}"
+
+
+class SceneWarning(UserWarning):
+    """Something a scene says that loads but is likely not what was meant (e.g. a vector
+    channel and one of its components bound together); the message names the place as a
+    :class:`SceneProblem` does."""
 
 
 class SceneError(FileFormatError):
@@ -187,6 +194,11 @@ class SceneSkeleton:
         ik: the IK constraints over time.
         ik_method: ``"differential"``, ``"penalty"`` or ``"sqp"``.
         paths: parameter name -> clip path, for the parameters the clip drives.
+        to_world: (4, 4) where the figure stands: the scene's ``transform``
+            (``T R s``) after its up axis is turned to +Y
+            (:func:`animkit.skeleton.frames.up_to_y`); ``to_world @ skeleton.fk(p)`` are
+            its joints in the scene. IK targets are given in the scene's frame and solved
+            in the skeleton's own.
     """
 
     name: str
@@ -197,6 +209,7 @@ class SceneSkeleton:
     ik: tuple[IKConstraintSpec, ...]
     ik_method: str
     paths: dict[str, str]
+    to_world: FloatArray = field(default_factory=lambda: np.eye(4))
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,7 @@ parameter channels, modifiers and IK constraints."""
 
 from __future__ import annotations
 
+import math
 import stat
 from collections.abc import Sequence
 from pathlib import Path
@@ -12,13 +13,20 @@ import numpy as np
 
 from animkit import curves
 from animkit.channels import Channel, Constant
+from animkit.channels.adapters import Assembled, InFrame
 from animkit.errors import InputError
 from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.channels import ChannelSection
 from animkit.io.scenefile.context import ROTATION, SCALAR, VECTOR3, Context, Section, Slot
 from animkit.io.scenefile.messages import DataPath, known_list, suggest
 from animkit.io.scenefile.modifiers import ModifierSection
-from animkit.io.scenefile.settings import MAX_FILE_BYTES, IKConstraintSpec, SceneSkeleton
+from animkit.io.scenefile.settings import (
+    MAX_FILE_BYTES,
+    FloatArray,
+    IKConstraintSpec,
+    SceneSkeleton,
+)
+from animkit.rotations import matrix_from_quat
 from animkit.skeleton import (
     Ball,
     BallExp,
@@ -32,6 +40,7 @@ from animkit.skeleton import (
     SkeletonBuilder,
     Universal,
 )
+from animkit.skeleton.frames import up_to_y, with_frame
 
 __all__ = ["SkeletonSection"]
 
@@ -120,6 +129,41 @@ class SkeletonSection(Section):
             self.add(path, str(exc))
             return None
 
+    def joint_angles(self, js: S.JointSpec, path: DataPath, jt: JointType) -> dict[str, Any] | None:
+        """``lower``, ``upper``, ``rest`` of an inline joint, angles in radians: converted
+        from degrees when the joint says ``degrees: true``; refused beyond 2 pi otherwise
+        (a limit of 90 in a radians field is a degree meant)."""
+        angle = np.ones(jt.dof, dtype=bool)
+        for prim in jt.primitives:
+            if prim.kind == "translate":
+                angle[prim.param] = False
+        out: dict[str, Any] = {}
+        ok = True
+        for name in ("lower", "upper", "rest"):
+            raw = getattr(js, name)
+            if raw is None or jt.dof == 0:
+                out[name] = raw
+                continue
+            values = np.array(raw, dtype=np.float64).reshape(-1)
+            if values.size not in (1, jt.dof):
+                out[name] = raw  # the skeleton builder says what is wrong
+                continue
+            values = np.broadcast_to(values, (jt.dof,)).copy()
+            if js.degrees:
+                values[angle] = np.radians(values[angle])
+            else:
+                big = angle & (np.abs(values) > 2.0 * math.pi + 1e-9)
+                if big.any():
+                    v = float(values[np.flatnonzero(big)[0]])
+                    self.add(
+                        (*path, name),
+                        f"{v:g} is beyond 2 pi radians: it looks like degrees; write "
+                        "'degrees: true' on the joint, or give radians",
+                    )
+                    ok = False
+            out[name] = values if isinstance(raw, list) or jt.dof > 1 else float(values[0])
+        return out if ok else None
+
     def inline_skeleton(self, joints: Sequence[S.JointSpec], path: DataPath) -> Skeleton | None:
         start = self.count()
         names: dict[str, int] = {}
@@ -141,18 +185,13 @@ class SkeletonSection(Section):
                     f"known joints: {known_list(list(names))}",
                 )
             jt = self.joint_type(js, jp)
-            if jt is None or self.count() > start:
+            if jt is None:
+                continue
+            limits = self.joint_angles(js, jp, jt)
+            if limits is None or self.count() > start:
                 continue
             try:
-                builder.add(
-                    js.name,
-                    jt,
-                    parent=js.parent,
-                    offset=js.offset,
-                    lower=js.lower,
-                    upper=js.upper,
-                    rest=js.rest,
-                )
+                builder.add(js.name, jt, parent=js.parent, offset=js.offset, **limits)
             except InputError as exc:
                 self.add(jp, str(exc))
         if self.count() > start:
@@ -167,6 +206,10 @@ class SkeletonSection(Section):
             return None
 
     def target(self, value: Any, path: DataPath, slot: Slot, clip_path: str) -> Channel | None:
+        """An IK target: a constant, a channel, or ``objects/<name>`` (that object's
+        position or rotation, as the clip binds them)."""
+        if isinstance(value, str):
+            return self.object_target(value, path, slot)
         if isinstance(value, list):
             v = self.value(value, path, slot)
             return None if v is None else Constant(v)
@@ -214,7 +257,11 @@ class SkeletonSection(Section):
                 except (InputError, OSError) as exc:
                     self.add((*path, source), str(exc))
         if sk is None:
+            self.ctx.times_unknown = self.ctx.times_unknown or source == "bvh"
             return None
+        if spec.up_axis is not None:
+            sk = with_frame(sk, up_axis=spec.up_axis)
+        to_world = self.placement(spec.transform, (*path, "transform"), sk)
         params = list(sk.param_names)
         bad = [p for p in params if "/" in p]
         if bad:
@@ -248,10 +295,48 @@ class SkeletonSection(Section):
         for p, c in chans.items():
             paths[p] = f"skeletons/{name}/{p}"
             self.bind(paths[p], c, origins[p])
-        ik = self.ik(spec, path, sk)
-        return SceneSkeleton(name, sk, source, file, motion, tuple(ik), spec.ik_method, paths)
+        ik = self.ik(spec, path, sk, np.asarray(np.linalg.inv(to_world), dtype=np.float64))
+        return SceneSkeleton(
+            name, sk, source, file, motion, tuple(ik), spec.ik_method, paths, to_world
+        )
 
-    def ik(self, spec: S.SkeletonSpec, path: DataPath, sk: Skeleton) -> list[IKConstraintSpec]:
+    def object_target(self, ref: str, path: DataPath, slot: Slot) -> Channel | None:
+        name = ref.split("/", 1)[1]
+        prop = "rotation" if slot.kind == "rotation" else "position"
+        whole = f"objects/{name}/{prop}"
+        if whole not in self.ctx.bindings:
+            known = sorted({p.split("/")[1] for p in self.ctx.bindings if p.startswith("objects/")})
+            self.add(
+                path,
+                f"unknown object {name!r}{suggest(name, known)}; known objects: "
+                f"{known_list(known)}",
+            )
+            return None
+        base = self.ctx.bindings[whole]
+        if prop == "rotation":
+            return base
+        parts = {
+            i: self.ctx.bindings[f"{whole}.{c}"]
+            for i, c in enumerate("xyz")
+            if f"{whole}.{c}" in self.ctx.bindings
+        }
+        return Assembled(base, parts, 3) if parts else base
+
+    def placement(self, tr: S.SkeletonTransformSpec, path: DataPath, sk: Skeleton) -> FloatArray:
+        """``T R s U``: the figure's frame in the scene (4, 4) (U turns its up to +Y)."""
+        out = np.eye(4)
+        out[:3, :3] = matrix_from_quat(self.quaternion(tr.rotation, (*path, "rotation"))) * float(
+            tr.scale
+        )
+        out[:3, 3] = tr.position
+        result: FloatArray = out @ up_to_y(sk.up_axis)
+        return result
+
+    def ik(
+        self, spec: S.SkeletonSpec, path: DataPath, sk: Skeleton, from_world: FloatArray
+    ) -> list[IKConstraintSpec]:
+        """The IK constraints; their targets (in the scene's frame) bound in the skeleton's
+        own frame through ``from_world`` (4, 4)."""
         out: list[IKConstraintSpec] = []
         joints = list(sk.joint_names)
         name = spec.name
@@ -301,6 +386,8 @@ class SkeletonSection(Section):
                 if chan is None:
                     ok = False
                     continue
+                if not np.allclose(from_world, np.eye(4), rtol=0.0, atol=1e-15):
+                    chan = InFrame(chan, from_world, rotation=prop == "orientation")
                 self.bind(cp, chan, (*kp, field))
                 if prop == "position":
                     pos_path = cp
