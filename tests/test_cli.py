@@ -120,11 +120,12 @@ def test_info_lists_joints_and_frames(tmp_path, data_dir):
     ("args", "message"),
     [
         (["info", "missing.bvh"], "missing.bvh: No such file or directory"),
-        (["info", "notes.txt"], "notes.txt: expected a scene (.yaml, .yml, .json), .bvh or"),
+        (["info", "notes.txt"], "notes.txt: expected a scene (.yaml, .yml, .json), .bvh, .glb,"),
         (["render", "x.bvh", "-o", "o.mp4", "--size", "64x"], "--size: expected WIDTHxHEIGHT"),
         (["render", "x.bvh", "-o", "o.mp4", "--frames", "5:2"], "--frames: expected 0 <= FIRST"),
         (["render", "x.bvh", "-o", "o.mp4", "--frames", "a:b"], "--frames: expected FIRST:LAST"),
-        (["render", "x.bvh"], "the following arguments are required: -o/--output"),
+        (["render", "x.bvh"], "x.bvh: give -o OUT (.mp4, .gif or a folder of PNGs)"),
+        (["plot", "x.urdf", "-o", "x.png"], "x.urdf: expected a scene (.yaml, .yml, .json), .bvh"),
     ],
 )
 def test_render_and_info_refuse_bad_input(tmp_path, args, message):

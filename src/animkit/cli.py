@@ -9,7 +9,9 @@ from __future__ import annotations
 import argparse
 import sys
 import traceback
+import warnings
 from collections.abc import Sequence
+from typing import Any
 
 from animkit import __version__
 from animkit.errors import AnimkitError, InputError
@@ -72,25 +74,40 @@ def _frames(text: str) -> slice:
     return slice(start, stop)
 
 
-def _load_motion(path: str) -> object:
-    """A Motion from a motion file (BVH), refusing what cannot be animated."""
+_SCENE_SUFFIXES = (".yaml", ".yml", ".json")
+_MOTION_SUFFIXES = (".bvh", ".glb", ".gltf", ".urdf")
+_EVERY_FORMAT = "a scene (.yaml, .yml, .json), .bvh, .glb, .gltf or .urdf file"
+
+
+def _load_motion(path: str, fps: float | None = None) -> Any:
+    """A Motion from a motion or model file: BVH, glTF (its first animation, sampled at
+    ``fps`` or the file's rate) or URDF (one second at rest), refusing other suffixes."""
     from pathlib import Path
 
+    import numpy as np
+
     from animkit import io
+    from animkit.skeleton import Motion
 
     suffix = Path(path).suffix.lower()
     if suffix == ".bvh":
         return io.load_bvh(path)
-    raise InputError(f"{path}: expected a .bvh motion file, found {suffix or 'no suffix'}")
-
-
-_SCENE_SUFFIXES = (".yaml", ".yml", ".json")
+    if suffix in (".glb", ".gltf"):
+        return io.load_gltf(path).motion(fps)
+    if suffix == ".urdf":
+        sk = io.load_urdf(path)
+        rate = fps or 24.0
+        frames = round(rate) + 1
+        return Motion(sk, np.broadcast_to(sk.rest, (frames, sk.dof)).copy(), 1.0 / rate)
+    raise InputError(f"{path}: expected {_EVERY_FORMAT}, found {suffix or 'no suffix'}")
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from animkit.render import render_motion
+    from animkit.skeleton import Motion
+    from animkit.skeleton.frames import stand_up
 
     size = _size(args.size) if args.size else None
     frames = _frames(args.frames) if args.frames else None
@@ -101,6 +118,11 @@ def _cmd_render(args: argparse.Namespace) -> int:
         from animkit.render.scene import render_scene
 
         scene = load_scene(args.input)
+        if args.output is None and scene.render.output is None:
+            raise InputError(
+                f"{args.input}: no output: give -o OUT (.mp4, .gif or a folder) or "
+                "render.output in the scene"
+            )
         if frames is not None:  # frame numbers of the scene -> indices of rendered frames
             rate = args.fps or scene.render.fps or scene.fps
             offset = scene.frame_range[0]
@@ -110,12 +132,22 @@ def _cmd_render(args: argparse.Namespace) -> int:
             frames = slice(None if start is None else max(start, 0), stop)
         out = render_scene(scene, args.output, size=size, fps=args.fps, frames=frames)
     else:
-        motion = _load_motion(args.input)
+        if args.output is None:
+            raise InputError(f"{args.input}: give -o OUT (.mp4, .gif or a folder of PNGs)")
+        motion = _load_motion(args.input, args.fps)
+        # drawn Y-up, as scenes are; and at the file's own rate when it is close to the
+        # 30 fps cap, so that FIRST:LAST keeps every frame of a rounded frame time
+        motion = Motion(
+            stand_up(motion.skeleton), motion.params, motion.frame_time, motion.start_time
+        )
+        rate = args.fps
+        if rate is None:
+            rate = motion.fps if motion.fps <= 30.0 * (1.0 + 1e-3) else 30.0
         out = render_motion(
             motion,
             args.output,
             size=size or (640, 480),
-            fps=args.fps,
+            fps=rate,
             frames=frames or slice(None),
         )
     print(f"wrote {out}")
@@ -123,12 +155,24 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from animkit.io import load_scene
-    from animkit.render.plots import save_scene_plot
+    from pathlib import Path
+
+    from animkit.render.plots import save_motion_plot, save_scene_plot
 
     if not args.output.lower().endswith(".png"):
         raise InputError(f"{args.output}: expected a .png output file")
-    save_scene_plot(load_scene(args.input), args.output)
+    suffix = Path(args.input).suffix.lower()
+    if suffix in _SCENE_SUFFIXES:
+        from animkit.io import load_scene
+
+        save_scene_plot(load_scene(args.input), args.output, quaternions=args.quaternions)
+    elif suffix in (".bvh", ".glb", ".gltf"):
+        save_motion_plot(_load_motion(args.input), args.output, quaternions=args.quaternions)
+    else:
+        raise InputError(
+            f"{args.input}: expected a scene (.yaml, .yml, .json), .bvh, .glb or .gltf file, "
+            f"found {suffix or 'no suffix'}"
+        )
     print(f"wrote {args.output}")
     return 0
 
@@ -143,48 +187,10 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
-    from pathlib import Path
+    from animkit._cli_info import describe
 
-    from animkit import io
-
-    path = Path(args.input)
-    suffix = path.suffix.lower()
-    if suffix in _SCENE_SUFFIXES:
-        scene = io.load_scene(path)
-        first, last = scene.frame_range
-        print(f"{path}: scene")
-        print(f"  frames: {first}..{last} at {scene.fps:g} fps ({scene.num_frames} frames)")
-        for name, obj in scene.objects.items():
-            print(f"  object {name}: {obj.shape}")
-        for name, entry in scene.skeletons.items():
-            ik = f", IK on {', '.join(c.joint for c in entry.ik)}" if entry.ik else ""
-            print(
-                f"  skeleton {name} ({entry.source}): {entry.skeleton.num_joints} joints, "
-                f"{entry.skeleton.dof} parameters, {len(entry.paths)} driven{ik}"
-            )
-        print(f"  keyed channels: {len(scene.curves)}")
-        for channel in sorted(scene.curves):
-            print(f"    {channel}")
-        return 0
-    if suffix == ".bvh":
-        motion = io.load_bvh(path)
-        sk = motion.skeleton
-        print(f"{path}: BVH motion")
-        length = motion.num_frames * motion.frame_time
-        print(f"  frames: {motion.num_frames} at {motion.fps:g} fps ({length:g} s)")
-    elif suffix == ".urdf":
-        sk = io.load_urdf(path)
-        print(f"{path}: URDF model")
-    else:
-        raise InputError(
-            f"{path}: expected a scene (.yaml, .yml, .json), .bvh or .urdf file, "
-            f"found {suffix or 'no suffix'}"
-        )
-    print(f"  joints: {sk.num_joints}, parameters: {sk.dof}")
-    for j, name in enumerate(sk.names):
-        depth = len(sk.ancestors(j)) - 1
-        params = sk.param_names[sk.param_slice(j)]
-        print(f"  {'  ' * depth}{name}" + (f"  [{', '.join(params)}]" if params else ""))
+    for line in describe(args.input):
+        print(line)
     return 0
 
 
@@ -193,7 +199,8 @@ def _cmd_convert(args: argparse.Namespace) -> int:
 
     if args.fps is not None and not args.fps > 0:
         raise InputError(f"--fps: expected a positive number, found {args.fps}")
-    convert(args.input, args.output, fps=args.fps)
+    scale = 1.0 if args.scale is None else args.scale
+    convert(args.input, args.output, fps=args.fps, up_axis=args.up_axis, scale=scale)
     print(f"wrote {args.output}")
     return 0
 
@@ -252,33 +259,44 @@ def _build_parser() -> argparse.ArgumentParser:
         "  animkit render walk.bvh -o frames/ --size 320x240 --frames 0:120",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    render.add_argument("input", help="a scene (.yaml, .yml, .json) or a .bvh motion file")
-    render.add_argument("-o", "--output", required=True, help="OUT.mp4, OUT.gif or a folder")
+    render.add_argument("input", help=_EVERY_FORMAT)
+    render.add_argument(
+        "-o", "--output", help="OUT.mp4, OUT.gif or a folder (default: a scene's render.output)"
+    )
     render.add_argument("--size", help="WIDTHxHEIGHT in pixels (default 640x480)")
     render.add_argument("--fps", type=float, help="frames per second of the output")
-    render.add_argument("--frames", help="FIRST:LAST frame numbers, inclusive")
+    render.add_argument("--frames", help="FIRST:LAST frame numbers, both included")
     render.set_defaults(func=_cmd_render)
 
     conv = sub.add_parser("convert", help="convert .bvh <-> .glb/.gltf, scene -> .glb/.gltf")
     conv.add_argument("input", help="a .bvh, .glb, .gltf or scene (.yaml, .yml, .json) file")
     conv.add_argument("output", help="a .glb, .gltf or .bvh file")
     conv.add_argument("--fps", type=float, help="sampling rate for what is resampled")
+    conv.add_argument(
+        "--up-axis", choices=("x", "y", "z"), help="the figure's up axis (default: its file's)"
+    )
+    conv.add_argument("--scale", type=float, help="multiply lengths (0.01: cm to metres)")
     conv.set_defaults(func=_cmd_convert)
 
     info = sub.add_parser(
-        "info", help="describe a scene, BVH or URDF file: objects, joints, channels, frames"
+        "info", help="describe a file: objects, joints and their limits, channels, frames"
     )
-    info.add_argument("input", help="a scene (.yaml, .yml, .json), .bvh or .urdf file")
+    info.add_argument("input", help=_EVERY_FORMAT)
     info.set_defaults(func=_cmd_info)
 
     plot = sub.add_parser(
         "plot",
-        help="draw a scene's channels as a graph editor does, with a timing chart",
+        help="draw the channels of a scene, BVH or glTF file as they play (graph editor)",
         epilog="example:\n  animkit plot examples/scenes/bounce.yaml -o curves.png",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    plot.add_argument("input", help="a scene (.yaml, .yml, .json)")
+    plot.add_argument("input", help="a scene (.yaml, .yml, .json), .bvh, .glb or .gltf file")
     plot.add_argument("-o", "--output", required=True, help="OUT.png")
+    plot.add_argument(
+        "--quaternions",
+        action="store_true",
+        help="draw rotations as quaternion components (default: Euler angles in degrees)",
+    )
     plot.set_defaults(func=_cmd_plot)
 
     view = sub.add_parser(
@@ -287,7 +305,7 @@ def _build_parser() -> argparse.ArgumentParser:
         epilog="example:\n  animkit view walk.bvh --port 8080   # then open http://127.0.0.1:8080/",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    view.add_argument("input", help="a scene (.yaml, .yml, .json), .bvh, .glb/.gltf or .urdf")
+    view.add_argument("input", help=_EVERY_FORMAT)
     view.add_argument("--host", default="127.0.0.1", help="address to serve on (default local)")
     view.add_argument("--port", type=int, default=8080, help="port (default 8080; 0: any free)")
     view.set_defaults(func=_cmd_view)
@@ -297,10 +315,22 @@ def _build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    line: str | None = None,
+) -> str:
+    return f"animkit: warning: {message}\n"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
+    if not debug:  # a warning is one line naming the place, as errors are
+        warnings.formatwarning = _one_line_warning
     try:
         parser = _build_parser()
         args = parser.parse_args(argv)

@@ -25,12 +25,15 @@ __all__ = [
     "IK_METHODS",
     "CurvePanel",
     "PlottedCurve",
+    "add_legend",
     "draw_curve",
     "handles",
     "ik_convergence",
     "save_curve_plot",
     "save_ik_convergence_plot",
+    "save_motion_plot",
     "save_scene_plot",
+    "style_axes",
     "timing_chart",
 ]
 
@@ -154,7 +157,7 @@ def save_curve_plot(
     FigureCanvasAgg(fig)
     axes = fig.subplots(len(panels), 1, squeeze=False)[:, 0]
     for ax, panel in zip(axes, panels, strict=True):
-        _style(ax, panel.title, panel.xlabel, panel.ylabel)
+        style_axes(ax, panel.title, panel.xlabel, panel.ylabel)
         lo = min(float(p.curve.times[0]) for p in panel.curves)
         hi = max(float(p.curve.times[-1]) for p in panel.curves)
         time_range = panel.time_range or (lo, hi)
@@ -174,7 +177,7 @@ def save_curve_plot(
                 color=TEXT,
                 fontsize=7,
             )
-        _legend(ax, "upper left")
+        add_legend(ax, "upper left")
     if title:
         fig.suptitle(title, color=TEXT, fontsize=12)
     fig.tight_layout()
@@ -208,38 +211,22 @@ def timing_chart(ax: Axes, curve: Curve, times: NDArray[np.float64], component: 
     ax.set_yticklabels([f"key {k} → {k + 1}" for k in range(keys_t.shape[0] - 1)])
 
 
-def save_scene_plot(scene: object, path: str | os.PathLike[str], *, dpi: int = 100) -> None:
-    """The graph editor of a scene: every keyed channel's curve with keys and tangent
-    handles, one panel per channel (components in colours), every procedural channel
-    sampled at the scene's frames, the IK convergence of every skeleton with IK at the
-    first frame (f per iteration for each method), and the timing chart of the first keyed
-    channel at the scene's frame rate. Written as a PNG at ``path``."""
-    from animkit.channels import Constant
+def save_scene_plot(
+    scene: object, path: str | os.PathLike[str], *, quaternions: bool = False, dpi: int = 100
+) -> None:
+    """The graph editor of a scene, as it plays: every animated property after its
+    modifiers over the frame range (:func:`animkit.render.graph.scene_panels`: keys
+    marked, handles where the curve has tangents, rotations in Euler degrees or, with
+    ``quaternions``, as components), the IK convergence of every skeleton with IK at the
+    first frame, and the timing chart of the first keyed channel at the scene's frame rate.
+    Written as a PNG at ``path``."""
+    from animkit.render.graph import draw_panel, scene_panels
 
-    curves = dict(getattr(scene, "curves", {}))
-    times = np.asarray(getattr(scene, "times", np.zeros(0)), dtype=np.float64)
-    procedural = {
-        name: ch
-        for name, ch in dict(getattr(scene, "channels", {})).items()
-        if name not in curves and not isinstance(ch, Constant | Curve)
-    }
-    if not curves and not (procedural and times.size > 1):
-        raise InputError("plot: the scene has no animated channels to plot")
     if not str(path).lower().endswith(".png"):
         raise InputError(f"{path}: expected a .png output file")
-    panels: list[CurvePanel] = []
-    for name, curve in curves.items():
-        items = [
-            PlottedCurve(
-                curve,
-                f"{name}[{comp}]" if curve.dim > 1 else name,
-                _PALETTE[comp % len(_PALETTE)],
-                handles=curve.times.shape[0] <= 40,
-                component=comp,
-            )
-            for comp in range(curve.dim if curve.dim <= 4 else 4)
-        ]
-        panels.append(CurvePanel(title=name, curves=items))
+    panels = scene_panels(scene, quaternions=quaternions)
+    curves = dict(getattr(scene, "curves", {}))
+    times = np.asarray(getattr(scene, "times", np.zeros(0)), dtype=np.float64)
     fps = float(getattr(scene, "fps", 24.0))
     convergence: list[tuple[str, dict[str, NDArray[np.float64]]]] = []
     for name, entry in dict(getattr(scene, "skeletons", {})).items():
@@ -248,44 +235,45 @@ def save_scene_plot(scene: object, path: str | os.PathLike[str], *, dpi: int = 1
             constraints = scene.ik_constraints(name, times[0])  # type: ignore[attr-defined]
             start = scene.skeleton_params(name, scene.sample(times[0]))  # type: ignore[attr-defined]
             convergence.append((name, ik_convergence(sk, constraints, start)))
-    rows = len(panels) + len(procedural) + len(convergence) + (1 if curves else 0)
-    fig = Figure(figsize=(11.0, 3.0 * rows), facecolor=BACKGROUND)
+    rows = len(panels) + len(convergence) + (1 if curves else 0)
+    fig = Figure(figsize=(11.0, 2.8 * rows), facecolor=BACKGROUND)
     FigureCanvasAgg(fig)
     axes = fig.subplots(rows, 1, squeeze=False)[:, 0]
-    for ax, (name, channel) in zip(axes[len(panels) :], procedural.items(), strict=False):
-        _style(ax, f"{name} (procedural)", "time (s)", "value")
-        v = np.asarray(channel.sample(times)).reshape(times.shape[0], -1)
-        for comp in range(min(v.shape[1], 4)):
-            ax.plot(times, v[:, comp], color=_PALETTE[comp % len(_PALETTE)], lw=1.8)
-        ax.set_xlim(float(times[0]), float(times[-1]))
     for ax, panel in zip(axes, panels, strict=False):
-        _style(ax, panel.title, panel.xlabel, panel.ylabel)
-        lo, hi = float(panel.curves[0].curve.times[0]), float(panel.curves[0].curve.times[-1])
-        if hi <= lo:
-            hi = lo + 1.0
-        for item in panel.curves:
-            draw_curve(ax, item, (lo, hi))
-        ax.set_xlim(lo, hi)
-        _legend(ax, "upper left")
-    for ax, (name, conv) in zip(axes[len(panels) + len(procedural) :], convergence, strict=False):
+        draw_panel(ax, panel)
+    for ax, (name, conv) in zip(axes[len(panels) :], convergence, strict=False):
         _draw_convergence(ax, conv, f"IK convergence: skeleton {name}, first frame")
     if curves:
         first_name, first = next(iter(curves.items()))
         frames = np.arange(first.times[0], first.times[-1] + 0.5 / fps, 1.0 / fps)
-        _style(axes[-1], f"timing chart: {first_name} at {fps:g} fps", "fraction of the way", "")
+        style_axes(
+            axes[-1], f"timing chart: {first_name} at {fps:g} fps", "fraction of the way", ""
+        )
         timing_chart(axes[-1], first, frames)
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=dpi, facecolor=BACKGROUND)
 
 
-def _legend(ax: Axes, loc: Literal["upper left", "upper right"]) -> None:
+def save_motion_plot(
+    motion: object, path: str | os.PathLike[str], *, quaternions: bool = False, dpi: int = 100
+) -> None:
+    """A motion's parameters over its frames, one panel per joint (angles in degrees),
+    as a PNG at ``path`` (:func:`animkit.render.graph.motion_panels`)."""
+    from animkit.render.graph import motion_panels, save_panels
+
+    save_panels(motion_panels(motion, quaternions=quaternions), path, dpi=dpi)
+
+
+def add_legend(ax: Axes, loc: Literal["upper left", "upper right"]) -> None:
+    """The legend in the plots' style."""
     legend = ax.legend(loc=loc, fontsize=7, facecolor="#2a2a2a", edgecolor=GRID)
     for text in legend.get_texts():
         text.set_color(TEXT)
 
 
-def _style(ax: Axes, title: str, xlabel: str, ylabel: str) -> None:
+def style_axes(ax: Axes, title: str, xlabel: str, ylabel: str) -> None:
+    """Axes in the plots' dark graph-editor style."""
     ax.set_facecolor("#3a3a3a")
     ax.grid(True, color=GRID, lw=0.6)
     for spine in ax.spines.values():
@@ -366,7 +354,7 @@ def save_ik_convergence_plot(
 
 
 def _draw_convergence(ax: Axes, convergence: dict[str, NDArray[np.float64]], title: str) -> None:
-    _style(ax, title, "iteration", "f = Σ w |C(p)|²")
+    style_axes(ax, title, "iteration", "f = Σ w |C(p)|²")
     floor = 1e-16
     for i, (label, values) in enumerate(convergence.items()):
         ax.semilogy(
@@ -377,4 +365,4 @@ def _draw_convergence(ax: Axes, convergence: dict[str, NDArray[np.float64]], tit
             color=_PALETTE[i % len(_PALETTE)],
             label=label,
         )
-    _legend(ax, "upper right")
+    add_legend(ax, "upper right")

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from animkit.errors import InputError
 from animkit.skeleton.skeleton import Skeleton
 
-__all__ = ["UP_AXES", "scaled", "translation_params", "up_to_y", "with_frame"]
+__all__ = ["UP_AXES", "scaled", "stand_up", "translation_params", "up_to_y", "with_frame"]
 
 FloatArray = NDArray[np.float64]
 
@@ -108,3 +108,16 @@ def scaled(sk: Skeleton, factor: float, unit: str | None = None) -> Skeleton:
     for a in (lower, upper, rest):
         a[lengths] *= f
     return _rebuild(sk, offsets, lower, upper, rest, sk.up_axis, unit)
+
+
+def stand_up(sk: Skeleton) -> Skeleton:
+    """``sk`` in a Y-up frame: its roots' rest transforms premultiplied by
+    :func:`up_to_y` (``stand_up(sk).fk(p) == up_to_y(sk.up_axis) @ sk.fk(p)``, the same
+    parameters), recording ``up_axis="y"``. For drawing a Z-up figure where +Y is up."""
+    if sk.up_axis == "y":
+        return sk
+    turn = up_to_y(sk.up_axis)
+    offsets = np.array(sk.offsets, dtype=np.float64)
+    roots = np.flatnonzero(np.asarray(sk.parents) < 0)
+    offsets[roots] = turn @ offsets[roots]
+    return _rebuild(sk, offsets, sk.lower.copy(), sk.upper.copy(), sk.rest.copy(), "y", sk.unit)
