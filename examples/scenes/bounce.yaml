@@ -23,7 +23,7 @@ objects:
         params: {radius: 0.25, height: 1.8, omega: 3.2, theta0: 1.5707963, k: 0.45}
     modifiers:
       # volume-preserving: stretched along the motion at speed, squashed on contact
-      - squash_stretch: {strength: 0.35, reference_speed: 4.0, ground: 0.25, contact: 0.08}
+      - squash_stretch: {strength: 0.35}   # reference speed, ground and contact: from the motion
 
   - name: floor_mark           # a still object: a thin tile where the ball lands midway
     shape: box

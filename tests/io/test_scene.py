@@ -174,8 +174,20 @@ def test_bounce_follows_the_closed_form() -> None:
             xx = CubicHermiteSpline([0.0, 4.0], [-3.0, 3.0], [2.0, 0.6])(tt)
             return np.stack([xx, yy, np.zeros_like(tt)], axis=-1)
 
+    # the file sets only the strength: ground, contact and reference speed come from the
+    # motion (its lowest height, the radius; its top speed)
+    made = scene.channels["objects/ball/stretch"]
+    assert made.ground == pytest.approx(r, abs=1e-4)
+    fine = np.linspace(0.0, 4.0, 20001)
+    top = np.linalg.norm(np.gradient(Motion2D().sample(fine), fine, axis=0), axis=1).max()
+    assert made.reference_speed == pytest.approx(top, rel=0.02)
+    assert 0.0 < made.contact < 0.5
     direct = squash_stretch(
-        Motion2D(), strength=0.35, reference_speed=4.0, ground=0.25, contact=0.08
+        Motion2D(),
+        strength=0.35,
+        reference_speed=made.reference_speed,
+        ground=made.ground,
+        contact=made.contact,
     )
     np.testing.assert_allclose(stretch, direct.sample(t), atol=1e-6)
     # the matrix acts on the ball: object_to_world = T @ M @ R @ S

@@ -164,8 +164,20 @@ class ModifierSection(Section):
         vertical = float(np.abs(vel @ up).max())
         if spec.reference_speed is None and speed > 0.0:
             out[0] = speed
-        if spec.ground is None:
-            out[1] = float(height.min())
+        if spec.ground is None:  # the lowest height, refined between the samples
+            dt = float(t[1] - t[0])
+            at = float(t[int(np.argmin(height))])
+            low = float(height.min())
+            for _ in range(3):
+                tt = np.linspace(at - dt, at + dt, 65)
+                try:
+                    hh = np.asarray(driver.sample(tt), dtype=np.float64)
+                except InputError:
+                    break
+                hh = hh if hh.ndim == 1 else hh @ up
+                k = int(np.argmin(hh))
+                at, dt, low = float(tt[k]), dt / 32.0, min(low, float(hh[k]))
+            out[1] = low
         if spec.contact is None and vertical > 0.0:
             out[2] = 1.5 * vertical / fps
         return out[0], out[1], out[2]
