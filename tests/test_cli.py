@@ -238,3 +238,116 @@ def test_help_shows_examples(tmp_path):
     assert "animkit demo" in proc.stdout
     for command in ("demo", "render", "plot", "convert", "view", "info", "schema"):
         assert command in proc.stdout
+
+
+# ------------------------------------------------------------ every command, every format
+ROUNDED_BVH = """\
+HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT Chest
+  {
+    OFFSET 0 10 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 10 0
+    }
+  }
+}
+MOTION
+Frames: 20
+Frame Time: 0.0333330
+"""
+
+
+def rounded_bvh(folder: Path) -> Path:
+    rows = [f"0 90 0 0 {2 * k} 0 {k} 0 0" for k in range(20)]
+    path = folder / "rounded.bvh"
+    path.write_text(ROUNDED_BVH + "\n".join(rows) + "\n")
+    return path
+
+
+def in_process(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    from animkit.cli import main
+
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_render_writes_to_the_scene_s_render_output_without_o(tmp_path, capsys, monkeypatch):
+    text = (SCENES / "bounce.yaml").read_text().replace("output: bounce.mp4", "output: out/")
+    text = text.replace("size: [640, 360]", "size: [64, 36]")
+    (tmp_path / "b.yaml").write_text(text)
+    monkeypatch.chdir(tmp_path)
+    code, _, err = in_process(capsys, "render", "b.yaml", "--frames", "0:2")
+    assert code == 0, err
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
+        "frame_000000.png",
+        "frame_000001.png",
+        "frame_000002.png",
+    ]
+
+
+def test_frames_are_inclusive_for_a_rounded_bvh_frame_time(tmp_path, capsys):
+    path = rounded_bvh(tmp_path)
+    out = tmp_path / "frames"
+    code, _, err = in_process(
+        capsys, "render", str(path), "-o", str(out), "--frames", "0:10", "--size", "32x24"
+    )
+    assert code == 0, err
+    assert len(list(out.iterdir())) == 11
+
+
+def test_render_info_and_plot_take_urdf_and_gltf(tmp_path, capsys):
+    urdf = Path(__file__).parent / "io" / "scenes" / "arm.urdf"
+    code, out, err = in_process(capsys, "info", str(urdf))
+    assert code == 0, err
+    assert "up axis: z, lengths in m" in out
+    assert (
+        "upper (revolute about (0, 1, 0))  [shoulder: [-1.5, 1.5] rad ([-85.9, 85.9] deg)]" in out
+    )
+    code, _, err = in_process(
+        capsys, "render", str(urdf), "-o", str(tmp_path / "u"), "--frames", "0:0", "--size", "32x24"
+    )
+    assert code == 0, err
+    assert len(list((tmp_path / "u").iterdir())) == 1
+    bvh = rounded_bvh(tmp_path)
+    code, _, err = in_process(capsys, "convert", str(bvh), str(tmp_path / "r.glb"))
+    assert code == 0, err
+    code, out, err = in_process(capsys, "info", str(tmp_path / "r.glb"))
+    assert code == 0, err
+    assert "glTF animation" in out and "Chest" in out
+    for source in (bvh, tmp_path / "r.glb"):
+        png = tmp_path / f"{source.suffix[1:]}.png"
+        code, _, err = in_process(capsys, "plot", str(source), "-o", str(png))
+        assert code == 0, err
+        with Image.open(png) as img:
+            assert img.format == "PNG"
+
+
+def test_info_lists_procedural_channels_and_render_output(capsys):
+    code, out, err = in_process(capsys, "info", str(SCENES / "bounce.yaml"))
+    assert code == 0, err
+    assert (
+        "objects/ball/position.y = radius + height * abs(sin(omega*t + theta0)) * exp(-k*t)" in out
+    )
+    assert "objects/ball/stretch: squash and stretch (strength 0.35" in out
+    assert f"render.output: {SCENES / 'bounce.mp4'}" in out
+
+
+def test_a_scene_warning_is_one_line_naming_the_place(tmp_path):
+    (tmp_path / "w.yaml").write_text(
+        "frame_range: [0, 2]\nobjects:\n  - name: b\n    shape: box\n    channels:\n"
+        "      position: {value: [0, 1, 0]}\n      position.y: {expression: 't'}\n"
+    )
+    proc = run("info", "w.yaml", cwd=tmp_path)
+    assert proc.returncode == 0
+    assert proc.stderr == (
+        "animkit: warning: w.yaml:7: objects[0].channels.position.y: overrides "
+        "the y of position, which is bound too: the y values of position are not used (bind "
+        "position alone, or its components one by one)\n"
+    )

@@ -328,9 +328,17 @@ def _one_line_warning(
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    debug = "--debug" in argv
-    if not debug:  # a warning is one line naming the place, as errors are
+    shown = warnings.formatwarning
+    if "--debug" not in argv:  # a warning is one line naming the place, as errors are
         warnings.formatwarning = _one_line_warning
+    try:
+        return _run(argv)
+    finally:
+        warnings.formatwarning = shown
+
+
+def _run(argv: list[str]) -> int:
+    debug = "--debug" in argv
     try:
         parser = _build_parser()
         args = parser.parse_args(argv)

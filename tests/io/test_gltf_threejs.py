@@ -85,3 +85,35 @@ def test_scene_objects_match_three_js(three: ThreeSampler) -> None:
         [scene.object_to_world(name, poses)[:, :3, 3] for name in scene.objects], axis=1
     )
     assert np.abs(got - expected).max() < 1e-5
+
+
+def test_a_panda_stands_up_in_three_js(three: ThreeSampler, tmp_path: Path) -> None:
+    """The Z-up robot, from a scene and from its URDF alone, stands in the Y-up glTF: its
+    hand is more than half a metre above three.js's ground, where animkit's scene has it."""
+    from animkit.io.scene import parse_scene
+    from animkit.io.urdf import load_urdf
+    from animkit.skeleton import Motion
+    from tests.io.test_gltf import robots_dir
+
+    urdf = robots_dir() / "panda_description/urdf/panda.urdf"
+    scene = parse_scene(
+        f"fps: 10\nframe_range: [0, 10]\nskeletons: [{{name: robot, urdf: {urdf}, "
+        "transform: {position: [0.5, 0, 0]}, channels: {panda_joint2: {interpolation: "
+        "linear, keys: [{time: 0, value: 0}, {time: 1, value: 0.6}]}}}]\n"
+    )
+    path = three.files / "panda_scene.glb"
+    save_gltf(path, scene)
+    times = scene.times[::5]
+    (hand,) = _node_indices(path, ("panda_hand",))
+    got = np.array(three.sample(path, [hand], times.tolist())["positions"])[:, 0]
+    sk = scene.skeletons["robot"].skeleton
+    params = scene.skeleton_params("robot", scene.sample(times))
+    expected = scene.joint_to_world("robot", params)[:, sk.joint_index("panda_hand"), :3, 3]
+    assert np.abs(got - expected).max() < 1e-5
+    assert (got[:, 1] > 0.5).all()
+    sk = load_urdf(urdf)
+    path = three.files / "panda_rest.glb"
+    save_gltf(path, Motion(sk, np.stack([sk.rest, sk.rest]), 0.5))
+    (hand,) = _node_indices(path, ("panda_hand",))
+    rest = np.array(three.sample(path, [hand], [0.0, 0.5])["positions"])[:, 0]
+    assert (rest[:, 1] > 0.5).all()

@@ -165,7 +165,9 @@ def test_ik_targets_are_in_the_scene_s_frame_and_may_name_an_object() -> None:
             size: 0.05
             transform: {position: [0, 0, 0.2]}
             channels:
-              position.x: {interpolation: linear, keys: [{time: 0, value: 1.2}, {time: 1, value: 0.8}]}
+              position.x:
+                interpolation: linear
+                keys: [{time: 0, value: 1.2}, {time: 1, value: 0.8}]
               position.y: {expression: "0.6 + 0.6*t"}
         skeletons:
           - name: arm

@@ -79,6 +79,20 @@ def _dense(t0: float, t1: float, fps: float, frames: FloatArray) -> FloatArray:
     return np.union1d(np.linspace(t0, t1, n), frames)
 
 
+def _near_extrema(t: FloatArray, values: FloatArray) -> FloatArray:
+    """Times near the sampled local extrema of ``values`` (N, C) at ``t`` (N,), where a
+    contact or a turn falls between samples: two more levels of samples around each."""
+    flat = values.reshape(values.shape[0], -1)
+    mid = flat[1:-1]
+    turn = ((mid < flat[:-2]) & (mid < flat[2:])) | ((mid > flat[:-2]) & (mid > flat[2:]))
+    at = np.flatnonzero(turn.any(axis=1)) + 1
+    if at.size == 0 or at.size > 2000:
+        return np.zeros(0)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    offsets = np.concatenate([np.linspace(-dt, dt, 17), np.linspace(-dt / 8, dt / 8, 17)])
+    return (t[at][:, None] + offsets).ravel()
+
+
 def _components(kind: str, value: FloatArray, quaternions: bool) -> tuple[FloatArray, list[str]]:
     """(N, C) values to draw and their suffixes for a property of ``kind``."""
     from animkit.rotations import euler_from_quat
@@ -123,6 +137,15 @@ def scene_panels(scene: Any, *, quaternions: bool = False) -> list[Panel]:
         t1 = t0 + 1.0 / scene.fps
     t = _dense(t0, t1, scene.fps, frames)
     poses = scene.sample(t)
+    extra = [
+        _near_extrema(t, np.asarray(poses[prop], dtype=np.float64))
+        for prop, target in scene.clip.targets.items()
+        if target.kind in ("vector", "scale")
+    ]
+    if extra:
+        more = np.concatenate(extra)
+        t = np.union1d(t, more[(more >= t0) & (more <= t1)])
+        poses = scene.sample(t)
     curves = dict(scene.curves)
     by_property: dict[str, list[tuple[str, Any]]] = {}
     for path, (target, channel) in scene.clip.bindings.items():
