@@ -1,28 +1,49 @@
-"""The README's tour runs as written (the blocks that need no files)."""
+"""The README's tour runs exactly as printed, from the repository root."""
 
 from __future__ import annotations
 
 import re
+import shutil
 from pathlib import Path
 
 import numpy as np
+import pytest
 
-README = Path(__file__).resolve().parents[1] / "README.md"
-
-
-def python_blocks() -> list[str]:
-    return re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
 
 
-def test_the_curve_and_channel_tours_run():
-    blocks = python_blocks()
-    curves = next(b for b in blocks if "cubic_spline" in b)
-    channels = next(b for b in blocks if "squash_stretch" in b)
+def python_blocks(path: Path) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", path.read_text(), flags=re.S)
+
+
+@pytest.fixture
+def repository_copy(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """The working directory the README assumes, with its files, writable elsewhere."""
+    shutil.copytree(ROOT / "examples", tmp_path / "examples")
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def test_every_python_block_of_the_readme_runs_as_printed(repository_copy: Path) -> None:
+    blocks = python_blocks(README)
+    assert len(blocks) >= 3
     namespace: dict[str, object] = {}
-    exec(compile(curves, "README.md (curves)", "exec"), namespace)
-    exec(compile("import animkit as ak\n" + channels, "README.md (channels)", "exec"), namespace)
+    for k, block in enumerate(blocks):  # in order, one session, nothing added
+        exec(compile(block, f"README.md (python block {k + 1})", "exec"), namespace)
     c = namespace["c"]
     assert np.asarray(c(np.linspace(0, 3, 7))).shape == (7,)  # type: ignore[operator]
     stretch = namespace["stretch"]
     m = stretch.sample(np.linspace(0, 2, 9))  # type: ignore[attr-defined]
     np.testing.assert_allclose(np.linalg.det(m), 1.0, atol=1e-9)
+    motion = namespace["motion"]
+    assert namespace["first"].num_frames == 25  # type: ignore[attr-defined]
+    assert namespace["between"].shape == (2, motion.skeleton.dof)  # type: ignore[attr-defined]
+    assert namespace["J"].shape == (6, namespace["sk"].dof)  # type: ignore[attr-defined]
+    assert (repository_copy / "out.bvh").is_file() and (repository_copy / "walk.glb").is_file()
+
+
+def test_the_example_scenes_readme_runs_as_printed(repository_copy: Path) -> None:
+    (block,) = python_blocks(ROOT / "examples" / "scenes" / "README.md")
+    exec(compile(block, "examples/scenes/README.md", "exec"), {})
+    assert (repository_copy / "my_bounce.yaml").is_file()

@@ -126,6 +126,9 @@ def _skeleton(sk: Any) -> list[str]:
         depth = len(sk.ancestors(j)) - 1
         kind = _joint_kind(sk.joints[j])
         limits = _limits(sk, j)
+        sl = sk.param_slice(j)
+        if kind.startswith("revolute") and np.isinf(sk.upper[sl]).all():
+            kind = "continuous" + kind.removeprefix("revolute")
         params = sk.param_names[sk.param_slice(j)]
         detail = limits or (", ".join(params) if params else "")
         shown = "" if kind == "channels" else f" ({kind})"

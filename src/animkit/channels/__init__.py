@@ -15,6 +15,7 @@ curves and constants into channels. On top of it:
 Example::
 
     import animkit as ak
+    import animkit.io.scenefile.paths              # the scene files' path names
     ch = ak.channels
     y = ch.bouncing_ball(omega=6.0, theta0=0.3, k=0.8)
     clip = ch.Clip({"objects/ball/position.y": y,
