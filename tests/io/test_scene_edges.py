@@ -322,3 +322,19 @@ def test_elastic_period_is_in_seconds_or_named_frames() -> None:
     np.testing.assert_allclose(curve(", period_frames: 4.1")(t), default(t), atol=1e-6)
     np.testing.assert_allclose(curve(f", period: {4.1 / 24!r}")(t), default(t), atol=1e-6)
     assert crossings(curve(", period: 4.1")) <= 1  # 4.1 seconds: no wobble in 1 s
+
+
+def test_blender_stands_the_panda_of_a_scene_up(tmp_path: Path) -> None:
+    """Blender's own glTF importer puts the hand of the scene's Panda above its ground."""
+    from tests.reference.blender import run_blender
+
+    scene = _panda_scene(tmp_path)
+    path = tmp_path / "panda.glb"
+    ak.io.save_gltf(path, scene)
+    answer = run_blender("blender_gltf.py", {"path": str(path), "names": ["panda_hand"]})
+    hand = answer["positions"]["panda_hand"]
+    assert hand is not None
+    sk = scene.skeletons["robot"].skeleton
+    want = scene.joint_to_world("robot", sk.rest)[sk.joint_index("panda_hand"), :3, 3]
+    assert hand[2] > 0.5  # Blender is Z-up: its z is the file's y
+    np.testing.assert_allclose(hand, [want[0], -want[2], want[1]], atol=1e-4)
