@@ -22,6 +22,8 @@ A scene file says (names fixed by the design; see :func:`scene_json_schema` for 
     skeletons:
       - {name: walker, bvh: walk.bvh, channels: {"LeftKnee.x": {keys: [...]}},
          ik: [{position: {joint: LeftHand, target: {keys: [...]}}}]}
+      - {name: robot, urdf: arm.urdf, ik: [{position: {joint: tool, target: objects/ball}}],
+         transform: {position: [1, 0, 0], rotation: {euler: [0, 90, 0], degrees: true}}}
     render: {size: [640, 480], onion_skin: {before: 2}, output: bounce.mp4}
 
 Channels
@@ -33,7 +35,9 @@ Channels
     (seconds) or ``frame``; ``value``; optionally their own ``interpolation`` (of the
     segment that starts there), ``tangent`` or ``in_tangent``/``out_tangent`` (slopes
     per second, for hermite and bezier keys), and Blender's ``easing``, ``handle_left``/
-    ``handle_right`` (with ``*_type``), ``back``, ``amplitude``, ``period``. A channel
+    ``handle_right`` (with ``*_type``), ``back`` (the overshoot, no unit),
+    ``amplitude`` (value units), ``period`` (seconds; or ``period_frames``; default
+    Blender's 4.1 frames at the scene's fps). A channel
     whose keys all share one kind is that library curve (:func:`animkit.curves.hermite`,
     ``cubic_spline``, ``catmull_rom`` ...); one that mixes kinds or uses Blender's key
     fields is an :func:`animkit.curves.fcurve`, hermite segments becoming Bézier segments
@@ -42,10 +46,32 @@ Channels
     rotations. Hermite keys without tangents take Catmull-Rom slopes; a key with only one
     of ``in_tangent``/``out_tangent`` uses it on both sides.
 
-Units
-    Seconds; radians for angles (a scalar channel may say ``unit: degrees``); the camera's
-    ``fov`` (and its channel) in degrees; lengths in the scene's unit; rotations as
-    quaternions ``(w, x, y, z)``; colours ``(r, g, b)`` in [0, 1], ``"#rrggbb"`` or a name.
+Units and frames
+    Seconds; radians for angles (a scalar channel may say ``unit: degrees``, an inline
+    joint ``degrees: true`` for its limits and rest); the camera's ``fov`` (and its
+    channel) in degrees, 1 to 179; lengths in the scene's unit; colours ``(r, g, b)`` in
+    [0, 1], ``"#rrggbb"`` or a name. A static rotation (``transform.rotation``) is a
+    quaternion ``[w, x, y, z]``, ``{quaternion: [...]}``, ``{euler: [a, b, c], order: XYZ,
+    degrees: true, extrinsic: false}`` or ``{axis: [x, y, z], angle: a, degrees: true}``.
+    The scene is Y-up. A skeleton keeps its file's frame (``sk.up_axis``: URDF ``z``,
+    BVH ``y``; ``up_axis:`` overrides it) and stands in the scene at ``transform``
+    (position, rotation, uniform scale) after its up axis is turned to +Y
+    (:attr:`SceneSkeleton.to_world`, :meth:`Scene.joint_to_world`). IK targets are given
+    in the scene's frame (a value, a channel, or ``objects/<name>``: that object's
+    position or rotation) and solved in the skeleton's own.
+
+Parameter names
+    A skeleton's parameters are ``<joint>.<suffix>`` wherever animkit names them (inline
+    joints, BVH, glTF): ``tx ty tz`` for translations, ``x y z`` for rotations about those
+    axes (BVH and glTF channels, ball joints), ``angle`` and ``offset`` for one-axis
+    revolute and prismatic joints; a URDF's are its moving joints' own names, as ROS tools
+    name them. ``animkit info FILE`` lists them.
+
+Defaults from the motion
+    ``squash_stretch`` with only ``strength`` takes its ``reference_speed`` (the motion's
+    top speed), ``ground`` (its lowest height) and ``contact`` (the height it covers in
+    about one frame at its fastest vertical speed) from the motion over the frame range,
+    so the frame nearest each contact squashes.
 
 Files
     ``bvh:``, ``urdf:`` and ``render.output`` are relative to the scene file's folder (or
@@ -61,7 +87,12 @@ Errors
     (listing the known ones), keys out of order or too few for their interpolation,
     unknown channel, parameter and joint names, expressions outside the safe whitelist
     (with the column), missing or unreadable files, a bad frame range, and channels whose
-    values are not finite over the frame range. Nothing is built or written then.
+    values are not finite over the frame range. Nothing is built or written then. Parts
+    with a mistake are still checked for the rest (a wrong ``ik_method`` does not hide a
+    skeleton's joints), and a part that could not be read causes no further error (no
+    "missing frame_range" for keys that were unreadable). What loads but is likely not
+    meant (a vector channel and one of its components both bound) is a
+    :class:`SceneWarning` naming the place.
 
 Safety
     YAML is read with safe-load semantics (plain data only: no Python or custom tags),
