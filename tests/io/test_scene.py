@@ -73,7 +73,7 @@ def _same_rotation(q1: np.ndarray, q2: np.ndarray, atol: float = 1e-12) -> None:
 
 # ====================================================================== the examples
 def test_examples_are_there() -> None:
-    assert EXAMPLE_FILES == ["bounce.yaml", "clock.yaml", "mocap.yaml", "reach.json"]
+    assert EXAMPLE_FILES == ["bounce.yaml", "clock.yaml", "mocap.yaml", "reach.json", "robot.yaml"]
 
 
 @pytest.mark.parametrize("name", EXAMPLE_FILES)
@@ -621,7 +621,7 @@ def test_save_and_load_again_gives_the_same_animation(
     again = load_scene(out)
     for sk in again.skeletons.values():  # file references follow the new folder
         if sk.file is not None:
-            assert sk.file == (EXAMPLES / "mocap.bvh").resolve()
+            assert sk.file == scene.skeletons[sk.name].file
     # the output stays next to the scene file
     assert again.render.output == out.parent / scene.document["render"]["output"]
     a, b = scene.sample_frames(), again.sample_frames()

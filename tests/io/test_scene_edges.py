@@ -338,3 +338,15 @@ def test_blender_stands_the_panda_of_a_scene_up(tmp_path: Path) -> None:
     want = scene.joint_to_world("robot", sk.rest)[sk.joint_index("panda_hand"), :3, 3]
     assert hand[2] > 0.5  # Blender is Z-up: its z is the file's y
     np.testing.assert_allclose(hand, [want[0], -want[2], want[1]], atol=1e-4)
+
+
+def test_convert_stands_a_urdf_up_in_its_gltf(tmp_path: Path) -> None:
+    ak.io.convert(PANDA, tmp_path / "panda.glb")
+    back = ak.io.load_gltf(tmp_path / "panda.glb")
+    motion = back.motion()
+    hand = motion.positions()[0, motion.skeleton.joint_index("panda_hand")]
+    assert hand[1] > 0.5  # glTF's +Y is up
+    flat = tmp_path / "flat.glb"
+    ak.io.convert(PANDA, flat, up_axis="y")  # told the file is Y-up: it lies down
+    lying = ak.io.load_gltf(flat).motion()
+    assert lying.positions()[0, lying.skeleton.joint_index("panda_hand"), 1] < 0.2

@@ -25,7 +25,7 @@ Example::
 
 from __future__ import annotations
 
-from animkit.channels.clip import KINDS, Animation, Clip, Poses, Target, parse_path
+from animkit.channels.clip import BLEND_KINDS, Animation, Clip, Poses, Target, parse_path
 from animkit.channels.expression import (
     CONSTANTS,
     FUNCTIONS,
@@ -65,10 +65,10 @@ from animkit.channels.timing import (
 )
 
 __all__ = [
+    "BLEND_KINDS",
     "BLEND_MODES",
     "CONSTANTS",
     "FUNCTIONS",
-    "KINDS",
     "Animation",
     "Channel",
     "ChannelBase",

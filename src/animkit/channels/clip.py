@@ -4,7 +4,7 @@ A *path* names what a channel drives, ``root/...``; its first segment picks a re
 that the layer defining those names registers with :func:`register_root` (the scene
 files' names, ``objects/<name>/position``, ``camera/fov``, ``skeletons/<name>/<param>``
 ..., are registered by :mod:`animkit.io.scenefile.paths`). A resolver turns a path into
-a :class:`Target`: its shape, how it blends (one of :data:`KINDS`), its default value,
+a :class:`Target`: its shape, how it blends (one of :data:`BLEND_KINDS`), its default value,
 and, for ``name.c`` paths, the one component bound (:func:`property_target` does this
 from a table of :class:`Property`). A component takes a scalar channel and overrides
 that component of the whole-vector channel, if any.
@@ -34,7 +34,7 @@ from animkit.channels.protocol import (
 from animkit.errors import InputError, UnknownNameError
 
 __all__ = [
-    "KINDS",
+    "BLEND_KINDS",
     "Animation",
     "Clip",
     "Poses",
@@ -50,7 +50,7 @@ __all__ = [
 #: How properties blend in layers: "vector" (lerp / add), "scale" (lerp / multiply),
 #: "rotation" (slerp / quaternion product), "visibility" (lerp; no additive),
 #: "matrix" (lerp / matrix product).
-KINDS = ("vector", "scale", "rotation", "visibility", "matrix")
+BLEND_KINDS = ("vector", "scale", "rotation", "visibility", "matrix")
 
 
 @dataclass(frozen=True)
@@ -58,7 +58,7 @@ class Property:
     """A named property of a path vocabulary.
 
     Attributes:
-        kind: how it blends, one of :data:`KINDS`.
+        kind: how it blends, one of :data:`BLEND_KINDS`.
         shape: shape of its value.
         components: one letter per bindable component (``"xyz"``), or "" (bound whole).
         default: the value when nothing is bound, flattened.
@@ -77,7 +77,7 @@ class Target:
     Attributes:
         path: the path as given (``"objects/ball/position.y"``).
         property_path: the whole property's path (``"objects/ball/position"``).
-        kind: how it blends, one of :data:`KINDS`.
+        kind: how it blends, one of :data:`BLEND_KINDS`.
         shape: shape of the property's value (``(3,)``).
         component: index of the bound component, or None for the whole value.
         default: the value when nothing is bound, shape ``shape``.

@@ -12,9 +12,10 @@ __all__ = ["CONVERSIONS", "convert"]
 _BVH = (".bvh",)
 _GLTF = (".glb", ".gltf")
 _SCENE = (".yaml", ".yml", ".json")
+_URDF = (".urdf",)
 
 #: (input suffixes, output suffixes) pairs that :func:`convert` handles.
-CONVERSIONS = ((_BVH, _GLTF), (_GLTF, _BVH), (_GLTF, _GLTF), (_SCENE, _GLTF))
+CONVERSIONS = ((_BVH, _GLTF), (_GLTF, _BVH), (_GLTF, _GLTF), (_SCENE, _GLTF), (_URDF, _GLTF))
 
 
 def convert(
@@ -33,6 +34,7 @@ def convert(
       file's own rate); joints keep the BVH channel layout that animkit stored, others get
       Z, Y, X rotations and X, Y, Z positions.
     - ``.glb`` / ``.gltf`` -> ``.glb`` / ``.gltf``: the first animation as a motion.
+    - ``.urdf`` -> ``.glb`` / ``.gltf``: the robot at rest, standing up (one frame).
     - scene (``.yaml``, ``.yml``, ``.json``) -> ``.glb`` / ``.gltf``: objects and skeletons,
       curves kept exactly where glTF can (see :func:`animkit.io.save_gltf`); ``fps`` overrides
       the scene's frame rate for what is sampled.
@@ -68,6 +70,13 @@ def convert(
             from animkit.io.gltf import save_gltf
 
             save_gltf(dst, motion, up_axis=up_axis, scale=scale)
+    elif a in _URDF and b in _GLTF:
+        from animkit.io.gltf import save_gltf
+        from animkit.io.urdf import load_urdf
+        from animkit.skeleton import Motion
+
+        sk = load_urdf(src)
+        save_gltf(dst, Motion(sk, sk.rest[None].copy(), 1.0 / 24.0), up_axis=up_axis, scale=scale)
     elif a in _SCENE and b in _GLTF:
         from animkit.io.gltf import save_gltf
         from animkit.io.scene import load_scene
