@@ -350,3 +350,44 @@ def test_convert_stands_a_urdf_up_in_its_gltf(tmp_path: Path) -> None:
     ak.io.convert(PANDA, flat, up_axis="y")  # told the file is Y-up: it lies down
     lying = ak.io.load_gltf(flat).motion()
     assert lying.positions()[0, lying.skeleton.joint_index("panda_hand"), 1] < 0.2
+
+
+def test_a_bad_channel_yields_no_errors_about_what_uses_it() -> None:
+    text = """\
+        frame_range: [0, 24]
+        objects:
+          - name: box
+            shape: box
+            channels:
+              position.x:
+                interpolation: hermite
+                keys: [{time: 0, value: 0}, {time: 0.5, value: [1, 2]}]
+            modifiers:
+              - anticipation: {channel: position.x, start: 0.2, end: 0.5}
+              - squash_stretch: {motion: position.x}
+              - timing: {channel: position.x, hold: {time: 0.1, duration: 0.2}}
+        skeletons:
+          - name: arm
+            joints:
+              - {name: root, type: revolute, axis: [0, 0, 1]}
+              - {name: hand, parent: root, offset: [1, 0, 0]}
+            channels:
+              root.angle: {keys: [{time: 0, value: 0}, {time: 0.5, value: 1, tangent: [1, 2]}]}
+            modifiers: [{follow_through: {channel: root.angle, start: 0, end: 0.5}}]
+            ik: [{position: {joint: hnd, target: [1, 0, 0]}}]
+    """
+    assert problems_of(text) == [
+        "<scene>:8: objects[0].channels.position.x.keys[1].value: expected a number (a "
+        "scalar channel), found a list of 2",
+        "<scene>:19: skeletons[0].channels.root.angle.keys[1].tangent: expected a number (a "
+        "scalar channel), found a list of 2",
+        "<scene>:21: skeletons[0].ik[0].position.joint: unknown joint 'hnd' of skeleton 'arm' "
+        "(did you mean 'hand'?); known: root, hand",
+    ]
+    # a modifier of a channel the file does not give is still an error
+    wrong = problems_of(
+        text.replace("anticipation: {channel: position.x", "anticipation: {channel: position.z")
+    )
+    assert any(
+        "modifiers[0].anticipation.channel: unknown channel 'position.z'" in p for p in wrong
+    )

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -22,7 +22,7 @@ from animkit.channels import (
 from animkit.channels.adapters import Assembled
 from animkit.errors import InputError
 from animkit.io.scenefile import schema as S
-from animkit.io.scenefile.context import COMPONENTS, SCALAR, Section, Slot
+from animkit.io.scenefile.context import COMPONENTS, SCALAR, Context, Section, Slot
 from animkit.io.scenefile.messages import DataPath, known_list, suggest
 from animkit.io.scenefile.settings import FloatArray
 
@@ -32,6 +32,10 @@ __all__ = ["ModifierSection"]
 class ModifierSection(Section):
     """Applies an owner's modifiers to its channels (property -> channel), in place."""
 
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(ctx)
+        self.declared: set[str] = set()  # the channels the owner's file gives
+
     def apply(
         self,
         mods: Sequence[Any],
@@ -40,8 +44,14 @@ class ModifierSection(Section):
         slots: dict[str, Slot],
         owner: str,
         base: Mapping[str, FloatArray] | None = None,
+        declared: Collection[str] = (),
     ) -> None:
-        """Apply the modifiers, in order, to ``chans`` (property -> channel), in place."""
+        """Apply the modifiers, in order, to ``chans`` (property -> channel), in place.
+
+        ``declared`` names the channels the file gives: one of them missing from ``chans``
+        failed (its problem is reported), so a modifier of it is skipped without another.
+        """
+        self.declared = set(declared)
         kinds = list(type(mods[0]).model_fields) if mods else []
         for j, m in enumerate(mods):
             mp = (*path, j)
@@ -61,6 +71,8 @@ class ModifierSection(Section):
                     self.squash(spec, kp, chans, base or {})
                 elif kind in ("anticipation", "follow_through"):
                     target = spec.channel
+                    if target not in chans and target in self.declared:
+                        continue  # the channel's own problem is reported
                     if target not in chans:
                         self.add(
                             (*kp, "channel"),
@@ -105,6 +117,8 @@ class ModifierSection(Section):
                 f"unknown motion {motion!r}{suggest(motion, allowed)}; known: {', '.join(allowed)}",
             )
             return
+        if not any(k in chans for k in allowed) and self.declared & set(allowed):
+            return  # the motion's channels failed: their problems are reported
         if motion == "position":
             if not any(k in chans for k in allowed):
                 self.add(
@@ -202,6 +216,8 @@ class ModifierSection(Section):
             )
             return
         if spec.channel is not None and spec.channel not in chans:
+            if spec.channel in self.declared:
+                return  # the channel's own problem is reported
             self.add(
                 (*path, "channel"),
                 f"unknown channel {spec.channel!r}{suggest(spec.channel, list(chans))}; the "

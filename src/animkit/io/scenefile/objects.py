@@ -102,7 +102,9 @@ class ObjectSection(Section):
         chans, slots, origins = self.channels.table(
             spec.channels, (*path, "channels"), OBJECT_SLOTS, f"objects/{name}", "object property"
         )
-        self.modifiers.apply(spec.modifiers, (*path, "modifiers"), chans, slots, "object", base)
+        self.modifiers.apply(
+            spec.modifiers, (*path, "modifiers"), chans, slots, "object", base, spec.channels
+        )
         for j, m in enumerate(spec.modifiers):
             for kind in ("squash_stretch", "anticipation", "follow_through", "timing"):
                 if getattr(m, kind) is not None:

@@ -285,7 +285,9 @@ class SkeletonSection(Section):
                     chans[pname] = curves.linear(times, motion.params[:, col])
                     slots[pname] = SCALAR
                     origins[pname] = (*path, source)
-        self.modifiers.apply(spec.modifiers, (*path, "modifiers"), chans, slots, "skeleton")
+        self.modifiers.apply(
+            spec.modifiers, (*path, "modifiers"), chans, slots, "skeleton", None, spec.channels
+        )
         for j, m in enumerate(spec.modifiers):
             for kind in ("anticipation", "follow_through", "timing"):
                 sub = getattr(m, kind)
