@@ -269,8 +269,8 @@ def draw_panel(ax: Any, panel: Panel) -> None:
         BACKGROUND,
         HANDLE_COLOR,
         KEY_COLOR,
-        TEXT,
         add_legend,
+        add_notes,
         style_axes,
     )
 
@@ -289,17 +289,7 @@ def draw_panel(ax: Any, panel: Panel) -> None:
                 ax.plot(xs[::2], ys[::2], "o", ms=3, mfc=BACKGROUND, mec=HANDLE_COLOR, zorder=5)
         ax.plot(*line.keys[inside].T, "D", ms=5, color=KEY_COLOR, mec="black", zorder=6)
     ax.set_xlim(lo, hi)
-    for i, note in enumerate(panel.notes):
-        ax.text(
-            0.995,
-            0.95 - 0.08 * i,
-            note,
-            transform=ax.transAxes,
-            ha="right",
-            va="top",
-            color=TEXT,
-            fontsize=7,
-        )
+    add_notes(ax, panel.notes)
     add_legend(ax, "upper left")
 
 

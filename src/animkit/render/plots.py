@@ -26,6 +26,7 @@ __all__ = [
     "CurvePanel",
     "PlottedCurve",
     "add_legend",
+    "add_notes",
     "draw_curve",
     "handles",
     "ik_convergence",
@@ -166,17 +167,7 @@ def save_curve_plot(
         ax.set_xlim(*time_range)
         if panel.value_range is not None:
             ax.set_ylim(*panel.value_range)
-        for i, note in enumerate(panel.notes):
-            ax.text(
-                0.995,
-                0.95 - 0.07 * i,
-                note,
-                transform=ax.transAxes,
-                ha="right",
-                va="top",
-                color=TEXT,
-                fontsize=7,
-            )
+        add_notes(ax, panel.notes)
         add_legend(ax, "upper left")
     if title:
         fig.suptitle(title, color=TEXT, fontsize=12)
@@ -263,6 +254,21 @@ def save_motion_plot(
     from animkit.render.graph import motion_panels, save_panels
 
     save_panels(motion_panels(motion, quaternions=quaternions), path, dpi=dpi)
+
+
+def add_notes(ax: Axes, notes: Sequence[str]) -> None:
+    """Small notes in the top right corner of ``ax``, one per line."""
+    for i, note in enumerate(notes):
+        ax.text(
+            0.995,
+            0.95 - 0.07 * i,
+            note,
+            transform=ax.transAxes,
+            ha="right",
+            va="top",
+            color=TEXT,
+            fontsize=7,
+        )
 
 
 def add_legend(ax: Axes, loc: Literal["upper left", "upper right"]) -> None:
