@@ -34,7 +34,6 @@ from animkit.channels import squash_stretch
 from animkit.curves import EXTRAPOLATIONS, SPLINE_BCS, Key, fcurve
 from animkit.curves.fcurve import HANDLE_TYPES, INTERPOLATIONS
 from animkit.errors import FileFormatError, InputError
-from animkit.io import _scene_schema as schema_models
 from animkit.io import _scene_text
 from animkit.io import scene as scene_module
 from animkit.io.scene import (
@@ -45,6 +44,7 @@ from animkit.io.scene import (
     save_scene,
     scene_json_schema,
 )
+from animkit.io.scenefile import schema as schema_models
 from animkit.skeleton.joints import EULER_ORDERS
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -73,7 +73,7 @@ def _same_rotation(q1: np.ndarray, q2: np.ndarray, atol: float = 1e-12) -> None:
 
 # ====================================================================== the examples
 def test_examples_are_there() -> None:
-    assert EXAMPLE_FILES == ["bounce.yaml", "clock.yaml", "mocap.yaml", "reach.json"]
+    assert EXAMPLE_FILES == ["bounce.yaml", "clock.yaml", "mocap.yaml", "reach.json", "robot.yaml"]
 
 
 @pytest.mark.parametrize("name", EXAMPLE_FILES)
@@ -174,8 +174,20 @@ def test_bounce_follows_the_closed_form() -> None:
             xx = CubicHermiteSpline([0.0, 4.0], [-3.0, 3.0], [2.0, 0.6])(tt)
             return np.stack([xx, yy, np.zeros_like(tt)], axis=-1)
 
+    # the file sets only the strength: ground, contact and reference speed come from the
+    # motion (its lowest height, the radius; its top speed)
+    made = scene.channels["objects/ball/stretch"]
+    assert made.ground == pytest.approx(r, abs=1e-4)
+    fine = np.linspace(0.0, 4.0, 20001)
+    top = np.linalg.norm(np.gradient(Motion2D().sample(fine), fine, axis=0), axis=1).max()
+    assert made.reference_speed == pytest.approx(top, rel=0.02)
+    assert 0.0 < made.contact < 0.5
     direct = squash_stretch(
-        Motion2D(), strength=0.35, reference_speed=4.0, ground=0.25, contact=0.08
+        Motion2D(),
+        strength=0.35,
+        reference_speed=made.reference_speed,
+        ground=made.ground,
+        contact=made.contact,
     )
     np.testing.assert_allclose(stretch, direct.sample(t), atol=1e-6)
     # the matrix acts on the ball: object_to_world = T @ M @ R @ S
@@ -377,10 +389,14 @@ def test_urdf_skeleton_and_pose_target() -> None:
     np.testing.assert_allclose(params[:, 1], 0.5 * np.sin(np.pi * t), atol=1e-15)
     (pose,) = scene.ik_constraints("robot", t=np.array([1.0]))
     assert isinstance(pose, ak.ik.Pose)
-    want = np.eye(4)
-    want[:3, :3] = Rotation.from_rotvec([0, 0.6, 0]).as_matrix()
-    want[:3, 3] = [0.3, 0, 0.7]
-    np.testing.assert_allclose(pose.target[0], want, atol=1e-12)
+    # the targets are in the scene's Y-up frame; the constraint is in the robot's Z-up one
+    world = np.eye(4)
+    world[:3, :3] = Rotation.from_rotvec([0, 0, -0.6]).as_matrix()
+    world[:3, 3] = [0.3, 0.7, 0]
+    z_up_to_y_up = np.array([[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1.0]])
+    np.testing.assert_allclose(scene.skeleton_to_world("robot"), z_up_to_y_up, atol=1e-15)
+    np.testing.assert_allclose(pose.target[0], z_up_to_y_up.T @ world, atol=1e-12)
+    np.testing.assert_allclose(pose.target[0][:3, 3], [0.3, 0, 0.7], atol=1e-12)
 
 
 def test_modifiers_are_the_library_functions_applied_in_order(tmp_path: Path) -> None:
@@ -605,7 +621,7 @@ def test_save_and_load_again_gives_the_same_animation(
     again = load_scene(out)
     for sk in again.skeletons.values():  # file references follow the new folder
         if sk.file is not None:
-            assert sk.file == (EXAMPLES / "mocap.bvh").resolve()
+            assert sk.file == scene.skeletons[sk.name].file
     # the output stays next to the scene file
     assert again.render.output == out.parent / scene.document["render"]["output"]
     a, b = scene.sample_frames(), again.sample_frames()
@@ -705,8 +721,8 @@ def test_error_unknown_field_with_a_suggestion(tmp_path: Path) -> None:
 def test_error_unknown_shape_lists_the_known_ones(tmp_path: Path) -> None:
     msg = _refused(tmp_path, BALL.replace("shape: sphere", "shape: cube"))
     assert msg == (
-        f"{tmp_path / 'scene.yaml'}:6: objects[0].shape: unknown shape 'cube'; "
-        "known: sphere, box, cylinder, capsule, plane, lamp"
+        f"{tmp_path / 'scene.yaml'}:6: objects[0].shape: unknown shape 'cube' "
+        "(did you mean 'box'?); known: sphere, box, cylinder, capsule, plane, lamp"
     )
 
 

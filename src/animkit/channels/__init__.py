@@ -15,6 +15,7 @@ curves and constants into channels. On top of it:
 Example::
 
     import animkit as ak
+    import animkit.io.scenefile.paths              # the scene files' path names
     ch = ak.channels
     y = ch.bouncing_ball(omega=6.0, theta0=0.3, k=0.8)
     clip = ch.Clip({"objects/ball/position.y": y,
@@ -24,7 +25,7 @@ Example::
 
 from __future__ import annotations
 
-from animkit.channels.clip import KINDS, Animation, Clip, Poses, Target, parse_path
+from animkit.channels.clip import BLEND_KINDS, Animation, Clip, Poses, Target, parse_path
 from animkit.channels.expression import (
     CONSTANTS,
     FUNCTIONS,
@@ -64,10 +65,10 @@ from animkit.channels.timing import (
 )
 
 __all__ = [
+    "BLEND_KINDS",
     "BLEND_MODES",
     "CONSTANTS",
     "FUNCTIONS",
-    "KINDS",
     "Animation",
     "Channel",
     "ChannelBase",

@@ -1,0 +1,249 @@
+"""The modifiers of a scene: the principles of animation and retiming, applied in order."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Collection, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from animkit.channels import (
+    Channel,
+    Constant,
+    anticipation,
+    ease_between,
+    follow_through,
+    hold,
+    retime_keys,
+    squash_stretch,
+    timing_chart,
+)
+from animkit.channels.adapters import Assembled
+from animkit.errors import InputError
+from animkit.io.scenefile import schema as S
+from animkit.io.scenefile.context import COMPONENTS, SCALAR, Context, Section, Slot
+from animkit.io.scenefile.messages import DataPath, known_list, suggest
+from animkit.io.scenefile.settings import FloatArray
+
+__all__ = ["ModifierSection"]
+
+
+class ModifierSection(Section):
+    """Applies an owner's modifiers to its channels (property -> channel), in place."""
+
+    def __init__(self, ctx: Context) -> None:
+        super().__init__(ctx)
+        self.declared: set[str] = set()  # the channels the owner's file gives
+
+    def apply(
+        self,
+        mods: Sequence[Any],
+        path: DataPath,
+        chans: dict[str, Channel],
+        slots: dict[str, Slot],
+        owner: str,
+        base: Mapping[str, FloatArray] | None = None,
+        declared: Collection[str] = (),
+    ) -> None:
+        """Apply the modifiers, in order, to ``chans`` (property -> channel), in place.
+
+        ``declared`` names the channels the file gives: one of them missing from ``chans``
+        failed (its problem is reported), so a modifier of it is skipped without another.
+        """
+        self.declared = set(declared)
+        kinds = list(type(mods[0]).model_fields) if mods else []
+        for j, m in enumerate(mods):
+            mp = (*path, j)
+            given = [name for name in kinds if getattr(m, name) is not None]
+            if len(given) != 1:
+                self.add(
+                    mp,
+                    f"expected one modifier per entry, one of {', '.join(kinds)}; found "
+                    f"{', '.join(given) or 'none'}",
+                )
+                continue
+            kind = given[0]
+            spec = getattr(m, kind)
+            kp = (*mp, kind)
+            try:
+                if kind == "squash_stretch":
+                    self.squash(spec, kp, chans, base or {})
+                elif kind in ("anticipation", "follow_through"):
+                    target = spec.channel
+                    if target not in chans and target in self.declared:
+                        continue  # the channel's own problem is reported
+                    if target not in chans:
+                        self.add(
+                            (*kp, "channel"),
+                            f"unknown channel {target!r}{suggest(target, list(chans))}; the "
+                            f"{owner}'s channels: {known_list(list(chans))}",
+                        )
+                        continue
+                    if slots.get(target, SCALAR).kind == "rotation":
+                        self.add((*kp, "channel"), f"{kind} moves values, not rotations")
+                        continue
+                    if kind == "anticipation":
+                        chans[target] = anticipation(
+                            chans[target], spec.start, spec.end, spec.amount, spec.duration
+                        )
+                    else:
+                        chans[target] = follow_through(
+                            chans[target],
+                            spec.start,
+                            spec.end,
+                            spec.amount,
+                            spec.duration,
+                            spec.bounces,
+                            spec.damping,
+                        )
+                else:
+                    self.timing(spec, kp, chans, owner)
+            except InputError as exc:
+                self.add(kp, str(exc))
+
+    def squash(
+        self,
+        spec: S.SquashStretchSpec,
+        path: DataPath,
+        chans: dict[str, Channel],
+        base: Mapping[str, FloatArray],
+    ) -> None:
+        motion = spec.motion
+        allowed = ["position", "position.x", "position.y", "position.z"]
+        if motion not in allowed:
+            self.add(
+                (*path, "motion"),
+                f"unknown motion {motion!r}{suggest(motion, allowed)}; known: {', '.join(allowed)}",
+            )
+            return
+        if not any(k in chans for k in allowed) and self.declared & set(allowed):
+            return  # the motion's channels failed: their problems are reported
+        if motion == "position":
+            if not any(k in chans for k in allowed):
+                self.add(
+                    path, "the object's position is not animated: nothing to squash or stretch"
+                )
+                return
+            driver = self.assembled(chans, "position", base["position"])
+        else:
+            if motion not in chans:
+                self.add(
+                    (*path, "motion"), f"{motion} is not animated: nothing to squash or stretch"
+                )
+                return
+            driver = chans[motion]
+        reference, ground, contact = self.squash_defaults(driver, spec)
+        chans["stretch"] = squash_stretch(
+            driver,
+            strength=spec.strength,
+            reference_speed=reference,
+            up=spec.up,
+            ground=ground,
+            contact=contact,
+        )
+
+    def squash_defaults(
+        self, driver: Channel, spec: S.SquashStretchSpec
+    ) -> tuple[float, float, float]:
+        """(reference_speed, ground, contact) as given, or from the motion over the frame
+        range: its top speed, its lowest height, and half again the height it covers in
+        one frame at its fastest vertical speed (so the frame nearest each contact lies in
+        the contact zone, however the bounce falls between frames)."""
+        given = (spec.reference_speed, spec.ground, spec.contact)
+        if all(v is not None for v in given):
+            return given  # type: ignore[return-value]
+        fallback = (1.0, 0.0, 0.05)  # the library's defaults, when the motion cannot tell
+        span = self.ctx.frame_range
+        if span is None and self.ctx.last_time is not None:
+            span = (0, max(1, math.ceil(self.ctx.last_time * self.ctx.fps)))
+        out = [g if g is not None else f for g, f in zip(given, fallback, strict=True)]
+        if span is None or span[1] <= span[0]:
+            return out[0], out[1], out[2]
+        fps = self.ctx.fps
+        per_frame = 16
+        t = np.arange(span[0] * per_frame, span[1] * per_frame + 1) / (fps * per_frame)
+        up = np.asarray(spec.up, dtype=np.float64)
+        up = up / np.linalg.norm(up) if np.linalg.norm(up) > 0 else np.array([0.0, 1.0, 0.0])
+        try:
+            p = np.asarray(driver.sample(t), dtype=np.float64)
+        except InputError:
+            return out[0], out[1], out[2]  # the channel's own problem is reported later
+        if not np.isfinite(p).all():
+            return out[0], out[1], out[2]
+        pos = p[..., None] * up if p.ndim == 1 else p
+        vel = np.gradient(pos, t, axis=0)
+        height = pos @ up
+        speed = float(np.linalg.norm(vel, axis=-1).max())
+        vertical = float(np.abs(vel @ up).max())
+        if spec.reference_speed is None and speed > 0.0:
+            out[0] = speed
+        if spec.ground is None:  # the lowest height, refined between the samples
+            dt = float(t[1] - t[0])
+            at = float(t[int(np.argmin(height))])
+            low = float(height.min())
+            for _ in range(3):
+                tt = np.linspace(at - dt, at + dt, 65)
+                try:
+                    hh = np.asarray(driver.sample(tt), dtype=np.float64)
+                except InputError:
+                    break
+                hh = hh if hh.ndim == 1 else hh @ up
+                k = int(np.argmin(hh))
+                at, dt, low = float(tt[k]), dt / 32.0, min(low, float(hh[k]))
+            out[1] = low
+        if spec.contact is None and vertical > 0.0:
+            out[2] = 1.5 * vertical / fps
+        return out[0], out[1], out[2]
+
+    def assembled(self, chans: Mapping[str, Channel], prop: str, base: FloatArray) -> Channel:
+        whole = chans.get(prop) or Constant(base)
+        parts = {
+            i: chans[f"{prop}.{c}"]
+            for i, c in enumerate(COMPONENTS[prop])
+            if f"{prop}.{c}" in chans
+        }
+        return Assembled(whole, parts, len(base)) if parts else whole
+
+    def timing(
+        self, spec: S.TimingSpec, path: DataPath, chans: dict[str, Channel], owner: str
+    ) -> None:
+        chosen = [n for n in ("hold", "ease", "retime_keys") if getattr(spec, n) is not None]
+        if len(chosen) != 1:
+            self.add(
+                path,
+                f"expected one of hold, ease, retime_keys; found {', '.join(chosen) or 'none'}",
+            )
+            return
+        if spec.channel is not None and spec.channel not in chans:
+            if spec.channel in self.declared:
+                return  # the channel's own problem is reported
+            self.add(
+                (*path, "channel"),
+                f"unknown channel {spec.channel!r}{suggest(spec.channel, list(chans))}; the "
+                f"{owner}'s channels: {known_list(list(chans))}",
+            )
+            return
+        targets = [spec.channel] if spec.channel is not None else list(chans)
+        if not targets:
+            self.add(path, f"the {owner} has no channels to retime")
+            return
+        for name in targets:
+            c = chans[name]
+            if spec.hold is not None:
+                chans[name] = hold(c, spec.hold.time, spec.hold.duration)
+            elif spec.ease is not None:
+                e = spec.ease
+                chans[name] = ease_between(c, e.start, e.end, mode=e.mode, kind=e.kind)
+            else:
+                r = spec.retime_keys
+                assert r is not None
+                charts = None
+                if r.charts is not None:
+                    charts = [
+                        timing_chart(x.inbetweens, x.spacing, x.mode)
+                        if isinstance(x, S.ChartSpec)
+                        else x
+                        for x in r.charts
+                    ]
+                chans[name] = retime_keys(c, r.key_times, r.new_times, charts)
