@@ -3,8 +3,6 @@ gradients and Hessians against finite differences (tests/fd.py), bad input."""
 
 from __future__ import annotations
 
-import importlib
-
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -15,8 +13,6 @@ from animkit.ik import _kernel
 from animkit.ik.problem import skeleton_problem
 from tests.fd import assert_derivative
 from tests.ik.helpers import random_inside
-
-solve_module = importlib.import_module("animkit.ik.solve")
 
 
 def _targets(sk, rng, joint, n=4):
@@ -97,15 +93,17 @@ def test_compiled_residuals_equal_the_numpy_constraints(which, request, rng):
         ak.ik.Orientation(joint, t[:, :3, :3], weight=0.5),
     ]
     p = random_inside(sk, rng, 5)
-    setup = solve_module._prepare(sk, cons, p, None, None)
-    lay = solve_module._kernel_layout(setup)
+    solver = ak.ik.Solver(sk, cons)
+    batch = solver._batch(None, p)
+    lay = solver.compiled_layout
     r, jac, errs = _kernel.evaluate(
-        lay["tables"], lay["con_i"], lay["con_f"], lay["anc"], lay["colmap"],
-        setup.free.size, lay["rows"], setup.base, np.concatenate(setup.targets, axis=1),
+        lay.tables, lay.con_i, lay.con_f, lay.anc, lay.colmap, solver.free.size, lay.rows,
+        batch.base, np.concatenate(batch.targets, axis=1),
     )  # fmt: skip
-    _, model = skeleton_problem(sk, setup.constraints, setup.targets, setup.base, setup.free, None)
-    c, jc = model.value_and_jacobian(setup.base[:, setup.free])
-    sw = np.sqrt(model.weights)
+    _, model = skeleton_problem(sk, cons, batch.targets, batch.base, solver.free, None)
+    c, jc = model.value_and_jacobian(batch.base[:, solver.free])
+    # the compiled rows are dimensionless: position rows divided by the characteristic length
+    sw = np.sqrt(model.weights) * solver.rows
     np.testing.assert_allclose(r, c * sw, atol=1e-10)
     np.testing.assert_allclose(jac, jc * sw[:, None], atol=1e-10)
     pos, ori = model.errors(c)
@@ -115,12 +113,12 @@ def test_compiled_residuals_equal_the_numpy_constraints(which, request, rng):
 
 def test_parameters_outside_the_chains_are_not_variables(panda):
     t = panda.joint_to_world(np.zeros(panda.dof), "panda_hand_tcp")
-    setup = solve_module._prepare(panda, [ak.ik.Pose("panda_hand_tcp", t)], None, None, None)
-    assert panda.param_names[setup.free[-1]] == "panda_joint7"  # no finger
-    setup = solve_module._prepare(
-        panda, [ak.ik.Pose("panda_hand_tcp", t)], None, None, ["panda_joint2", "panda_link4"]
+    solver = ak.ik.Solver(panda, [ak.ik.Pose("panda_hand_tcp", t)])
+    assert panda.param_names[solver.free[-1]] == "panda_joint7"  # no finger
+    solver = ak.ik.Solver(
+        panda, [ak.ik.Pose("panda_hand_tcp", t)], locked=["panda_joint2", "panda_link4"]
     )
-    assert [panda.param_names[i] for i in setup.free] == [
+    assert [panda.param_names[i] for i in solver.free] == [
         "panda_joint1",
         "panda_joint3",
         "panda_joint5",

@@ -58,7 +58,10 @@ def test_step_is_the_closed_form_with_a_full_metric(every_joint, rng):
     jac = np.concatenate([c.jacobian(sk, p) for c in cons])  # (9, 16)
     assert np.linalg.matrix_rank(jac) == 9
     dv = -np.concatenate([c.value(sk, p) for c in cons])
-    np.testing.assert_allclose(new - p, _closed_form(jac, dv, np.linalg.inv(m)), atol=1e-10)
+    # M counts lengths in characteristic lengths: in the file's units it is D^-1 M D^-1
+    d = np.where(sk.length_params, sk.characteristic_length, 1.0)
+    m_inv = np.linalg.inv(m / np.outer(d, d))
+    np.testing.assert_allclose(new - p, _closed_form(jac, dv, m_inv), atol=1e-10)
 
 
 def test_stiff_joints_move_less(panda, rng):
@@ -108,7 +111,7 @@ def test_damping_keeps_a_singular_step_finite_and_small():
     assert np.isfinite(new).all()
     assert np.linalg.norm(new) < 1.0
     assert abs(sk.points(new, "tip")[1] - 0.2) < 0.2  # it still turns toward the target
-    with pytest.raises(np.linalg.LinAlgError):
+    with pytest.raises(InputError, match="singular"):
         ak.ik.differential_step(sk, p, [con], damping=0.0)  # undamped: singular system
 
 

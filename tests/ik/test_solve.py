@@ -184,11 +184,13 @@ def test_restarts_are_seeded_and_independent_of_batch_order(panda, rng):
 def test_restarts_rescue_what_a_single_attempt_misses(panda, rng):
     q = random_inside(panda, rng, 30)
     t = panda.joint_to_world(q, "panda_hand_tcp")
-    once = ak.ik.solve(panda, [ak.ik.Pose("panda_hand_tcp", t)])
+    once = ak.ik.solve(panda, [ak.ik.Pose("panda_hand_tcp", t)], restarts=0)
     many = ak.ik.solve(panda, [ak.ik.Pose("panda_hand_tcp", t)], restarts=30)
     assert not once.converged.all()
     assert many.converged.all()
-    np.testing.assert_array_equal(many.attempts[once.converged], 1)
+    # with restarts to follow, an attempt stops early at a stall: nearly all problems that
+    # converge alone still converge at the first attempt
+    assert (many.attempts[once.converged] == 1).mean() >= 0.9
 
 
 @pytest.mark.parametrize("method", ["differential", "penalty", "sqp"])
@@ -251,7 +253,9 @@ def test_reachable_position_targets_are_reached(panda, seed):
     target = panda.points(q, "panda_hand_tcp")
     res = ak.ik.solve(panda, [ak.ik.Position("panda_hand_tcp", target)], restarts=20, seed=seed)
     assert res.converged
-    assert np.linalg.norm(panda.points(res.params, "panda_hand_tcp") - target) < 1e-6
+    # the default tolerance: 1e-7 characteristic lengths
+    error = np.linalg.norm(panda.points(res.params, "panda_hand_tcp") - target)
+    assert error < 1e-7 * panda.characteristic_length
     assert inside_limits(panda, res.params)
 
 

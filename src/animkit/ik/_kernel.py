@@ -7,8 +7,8 @@ least-norm step with limit clamping, Levenberg-Marquardt control of the damping,
 Batches run in parallel over problems. The numpy path stays the reference: the tests
 compare the two.
 
-Tables (built by :func:`build_tables` from the skeleton's public description: its joint
-types' primitives, offsets, parents and parameter layout):
+Tables (gathered by :func:`build_tables` from the skeleton's read-only
+:class:`~animkit.skeleton.KinematicTables`, ``sk.tables``):
 
 - slots: the joints on the constraints' chains, in topological order. ``slot_parent`` (S,)
   (slot index, -1 for a root), ``slot_offset`` (S, 3, 4) child_to_parent rest transforms,
@@ -17,8 +17,13 @@ types' primitives, offsets, parents and parameter layout):
   scale, bias: the primitive's value is ``scale * p[param] + bias`` (an exp-map primitive
   reads p[param:param + 3]).
 - constraints: ``con_i`` (C, 4) kind (0 position, 1 orientation, 2 pose), slot, first row,
-  first target number; ``con_f`` (C, 4) point (3) and sqrt(weight); ``anc`` (C, S) 1 where
-  slot s is on constraint c's chain.
+  first target number; ``con_f`` (C, 5) point (3), sqrt(weight) (the orientation rows) and
+  sqrt(weight) / L (the position rows, L the characteristic length: the rows are
+  dimensionless, see :mod:`animkit.ik.scaling`); ``anc`` (C, S) 1 where slot s is on
+  constraint c's chain.
+
+Errors that are NaN (a pose whose forward kinematics is not finite) stay NaN, so that such
+a pose never counts as converged.
 """
 
 from __future__ import annotations
@@ -32,7 +37,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.ik._random import problem_key_one, uniform_one
-from animkit.skeleton import Mimic, Skeleton
+from animkit.ik.constraints import ORIENTATION, POSE, POSITION
+from animkit.skeleton import Skeleton
 from animkit.skeleton._kernels import _exp_coefficients
 
 __all__ = ["KernelTables", "build_tables", "evaluate", "solve_batch"]
@@ -47,9 +53,6 @@ TX = 6
 TY = 7
 TZ = 8
 
-POSITION = 0
-ORIENTATION = 1
-POSE = 2
 
 STALL_WINDOW = 4
 STALL_RATIO = 5e-2
@@ -79,51 +82,34 @@ class KernelTables:
 
 
 def build_tables(sk: Skeleton, joints: list[int]) -> KernelTables:
-    """Tables of the chains from the roots to ``joints`` (joint indices)."""
-    needed = sorted({a for j in joints for a in sk.ancestors(j)})
-    slot_of = {j: s for s, j in enumerate(needed)}
-    parents = np.array(
-        [slot_of[int(sk.parents[j])] if sk.parents[j] >= 0 else -1 for j in needed],
-        dtype=np.int64,
-    ).reshape(-1)
-    offsets = np.ascontiguousarray(np.asarray(sk.offsets)[needed][:, :3, :]).reshape(-1, 3, 4)
-    prim_i: list[tuple[int, int, int]] = []
-    prim_f: list[tuple[float, float, float, float, float]] = []
-    starts = [0]
-    coords = {"rotate": (ROTX, ROTY, ROTZ), "translate": (TX, TY, TZ)}
-    for s, j in enumerate(needed):
-        jt = sk.joints[j]
-        first = sk.param_slice(j).start
-        for prim in jt.primitives:
-            if prim.kind == "exp":
-                prim_i.append((EXP, first + prim.param, s))
-                prim_f.append((0.0, 0.0, 0.0, 1.0, 0.0))
-                continue
-            if isinstance(jt, Mimic):
-                index = sk.param_index(jt.master[prim.param])
-                scale, bias = jt.multiplier[prim.param], jt.offset[prim.param]
-            else:
-                index, scale, bias = first + prim.param, 1.0, 0.0
-            axis = tuple(float(a) for a in prim.axis)
-            kind = ROT if prim.kind == "rotate" else TRANS
-            for c in range(3):
-                if abs(abs(axis[c]) - 1.0) < 1e-15 and all(
-                    axis[d] == 0.0 for d in range(3) if d != c
-                ):
-                    kind = coords[prim.kind][c]
-                    if axis[c] < 0.0:
-                        scale, bias = -scale, -bias
-                    axis = tuple(float(d == c) for d in range(3))
-            prim_i.append((kind, index, s))
-            prim_f.append((axis[0], axis[1], axis[2], scale, bias))
-        starts.append(len(prim_i))
+    """The slots of the chains from the roots to ``joints`` (joint indices), gathered from
+    the skeleton's :class:`~animkit.skeleton.KinematicTables` (``sk.tables``)."""
+    t = sk.tables
+    mark = np.zeros(t.num_joints, dtype=bool)
+    for j in joints:
+        mark[list(sk.ancestors(j))] = True
+    needed = np.flatnonzero(mark)
+    slot = np.full(t.num_joints, -1, dtype=np.int64)
+    slot[needed] = np.arange(needed.size)
+    par = t.parents[needed]
+    parents = np.where(par >= 0, slot[np.maximum(par, 0)], -1).astype(np.int64)
+    counts = t.prim_start[needed + 1] - t.prim_start[needed]
+    starts = np.concatenate(([0], np.cumsum(counts))).astype(np.int64)
+    prims = np.repeat(t.prim_start[needed] - starts[:-1], counts) + np.arange(starts[-1])
+    prim_slot = np.repeat(np.arange(needed.size), counts)
     return KernelTables(
         slot_parent=parents,
-        slot_offset=offsets,
-        prim_start=np.array(starts, dtype=np.int64),
-        prim_i=np.array(prim_i, dtype=np.int64).reshape(-1, 3),
-        prim_f=np.array(prim_f, dtype=np.float64).reshape(-1, 5),
-        slot_of_joint=slot_of,
+        slot_offset=np.ascontiguousarray(t.offsets[needed][:, :3, :]),
+        prim_start=starts,
+        prim_i=np.ascontiguousarray(
+            np.stack((t.kinds[prims], t.params[prims], prim_slot), axis=1).astype(np.int64)
+        ).reshape(-1, 3),
+        prim_f=np.ascontiguousarray(
+            np.concatenate(
+                (t.axes[prims], t.scales[prims, None], t.biases[prims, None]), axis=1
+            ).reshape(-1, 5)
+        ),
+        slot_of_joint={int(j): s for s, j in enumerate(needed)},
     )
 
 
@@ -404,6 +390,7 @@ def _evaluate(
         py = con_f[ci, 1]
         pz = con_f[ci, 2]
         sw = con_f[ci, 3]
+        swp = con_f[ci, 4]
         x0 = w[0, 0] * px + w[0, 1] * py + w[0, 2] * pz + w[0, 3]
         x1 = w[1, 0] * px + w[1, 1] * py + w[1, 2] * pz + w[1, 3]
         x2 = w[2, 0] * px + w[2, 1] * py + w[2, 2] * pz + w[2, 3]
@@ -413,11 +400,11 @@ def _evaluate(
             d1 = x1 - target[toff + 1]
             d2 = x2 - target[toff + 2]
             err = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-            if err > errs[0]:
+            if not err <= errs[0]:  # NaN propagates
                 errs[0] = err
-            r[row] = sw * d0
-            r[row + 1] = sw * d1
-            r[row + 2] = sw * d2
+            r[row] = swp * d0
+            r[row + 1] = swp * d1
+            r[row + 2] = swp * d2
             orow = row + 3
         if kind != POSITION:
             rt = target[toff + 3 : toff + 12] if kind == POSE else target[toff : toff + 9]
@@ -427,7 +414,7 @@ def _evaluate(
                         w[i, 0] * rt[3 * c] + w[i, 1] * rt[3 * c + 1] + w[i, 2] * rt[3 * c + 2]
                     )
             angle = _rotation_log(rot, e)
-            if angle > errs[1]:
+            if not angle <= errs[1]:
                 errs[1] = angle
             for i in range(3):
                 r[orow + i] = sw * e[i]
@@ -443,7 +430,7 @@ def _evaluate(
                     col = colmap[first]
                     if col < 0 or kind == ORIENTATION:
                         continue
-                    s = sw * prim_f[k, 3]
+                    s = swp * prim_f[k, 3]
                     for i in range(3):
                         jac[row + i, col] += s * waxis[k, 0, i]
                     continue
@@ -460,7 +447,7 @@ def _evaluate(
                     a1 = waxis[k, c, 1]
                     a2 = waxis[k, c, 2]
                     if kind != ORIENTATION:
-                        s = sw * sc
+                        s = swp * sc
                         jac[row, col] += s * (a1 * d2 - a2 * d1)
                         jac[row + 1, col] += s * (a2 * d0 - a0 * d2)
                         jac[row + 2, col] += s * (a0 * d1 - a1 * d0)
@@ -855,7 +842,7 @@ def _solve_one(
                 check = energy
                 since = 0
         total += it
-        if (conv and not best_conv) or (conv == best_conv and energy < best_e):
+        if attempt == 0 or (conv and not best_conv) or (conv == best_conv and energy < best_e):
             best_e = energy
             best_pos = errs[0]
             best_ori = errs[1]

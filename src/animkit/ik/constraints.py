@@ -31,7 +31,12 @@ from animkit.ik._rotation import left_jacobian_inverse, rotation_log
 from animkit.rotations import matrix_from_quat, quat_from_matrix
 from animkit.skeleton import Skeleton
 
-__all__ = ["Constraint", "Orientation", "Pose", "Position"]
+__all__ = ["ORIENTATION", "POSE", "POSITION", "Constraint", "Orientation", "Pose", "Position"]
+
+# Kinds of constraint the compiled solver evaluates (Constraint.kernel_kind).
+POSITION = 0
+ORIENTATION = 1
+POSE = 2
 
 FloatArray = NDArray[np.float64]
 
@@ -134,8 +139,13 @@ class Constraint:
         weight: > 0, multiplies the constraint's squared residual in the penalty and
             least-squares objectives (rows are scaled by sqrt(weight)).
         size: number of residual rows.
-        has_position, has_orientation: which error measures the constraint contributes.
+        has_position, has_orientation: which error measures the constraint contributes
+            (a position's rows come first).
+        kernel_kind: the compiled solver's kind (``POSITION``, ``ORIENTATION``, ``POSE``),
+            or None for a constraint it does not evaluate.
     """
+
+    kernel_kind: ClassVar[int | None] = None
 
     size: ClassVar[int]
     has_position: ClassVar[bool]
@@ -286,6 +296,7 @@ class Position(Constraint):
     has_position = True
     has_orientation = False
     packed_size = 3
+    kernel_kind = POSITION
 
     def __init__(
         self,
@@ -370,6 +381,7 @@ class Orientation(Constraint):
     has_position = False
     has_orientation = True
     packed_size = 9
+    kernel_kind = ORIENTATION
 
     def __init__(self, joint: str | int, rotation: Any, *, weight: float = 1.0) -> None:
         self._init(joint, rotation, _ORIGIN, weight)
@@ -412,6 +424,7 @@ class Pose(Constraint):
     has_position = True
     has_orientation = True
     packed_size = 12
+    kernel_kind = POSE
 
     def __init__(
         self,

@@ -27,6 +27,7 @@ The compiled solver of :mod:`animkit.ik._kernel` runs the same algorithm.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,6 +41,7 @@ from animkit.ik._kernel import (
     STALL_RATIO,
     STALL_WINDOW,
 )
+from animkit.ik.options import SolverOptions, check_number
 from animkit.ik.problem import Problem
 
 __all__ = [
@@ -57,25 +59,31 @@ IntArray = NDArray[np.int64]
 
 
 @dataclass(frozen=True)
-class DifferentialOptions:
-    """Settings of the iterated differential solve.
+class DifferentialOptions(SolverOptions):
+    """Settings of the iterated differential solve: those of
+    :class:`~animkit.ik.options.SolverOptions` and
 
     Attributes:
-        max_iterations: per attempt.
         alpha: step fraction, dv = -alpha c, in (0, 1].
-        nullspace_gain: gain of the pull toward the objective's minimum (0: none).
-        damping: initial lam of the damping mu = lam * E + min_damping.
-        min_damping: floor of mu (keeps the system solvable at a singularity).
-        position_tolerance: length unit; orientation_tolerance: radians.
+        nullspace_gain: gain of the pull toward the objective's minimum (0: none), >= 0.
+        damping_factor: lam0 > 0, the initial factor of the Levenberg-Marquardt damping
+            mu = lam * E + min_damping (E the dimensionless residual energy).
+        min_damping: floor of mu (keeps the system solvable at a singularity), > 0.
     """
 
-    max_iterations: int = 100
+    method: ClassVar[str] = "differential"
+
     alpha: float = 1.0
     nullspace_gain: float = 0.1
-    damping: float = 0.3
+    damping_factor: float = 0.3
     min_damping: float = 1e-12
-    position_tolerance: float = 1e-6
-    orientation_tolerance: float = 1e-6
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_number(self.alpha, "alpha", high=1.0, high_open=False)
+        check_number(self.nullspace_gain, "nullspace_gain", low_open=False)
+        check_number(self.damping_factor, "damping_factor")
+        check_number(self.min_damping, "min_damping")
 
 
 @dataclass
@@ -200,15 +208,16 @@ def iterate(
     (when a restart follows). Returns the last accepted pose of each problem.
     """
     o = options
+    tol_p, tol_o = o.tolerances
     sqrt_w = np.sqrt(problem.constraint.weights)
     z = problem.clip(np.array(z0, dtype=np.float64))
     c, jac, energy, pos, ori = _evaluate(problem, z, sqrt_w)
     n_batch = z.shape[0]
-    lam = np.full(n_batch, o.damping)
+    lam = np.full(n_batch, o.damping_factor)
     iterations = np.zeros(n_batch, dtype=np.int64)
     check = energy.copy()
     since = np.zeros(n_batch, dtype=np.int64)
-    converged = (pos <= o.position_tolerance) & (ori <= o.orientation_tolerance)
+    converged = (pos <= tol_p) & (ori <= tol_o)
     done = converged.copy()
     for _ in range(o.max_iterations):
         idx = np.flatnonzero(~done)
@@ -238,7 +247,7 @@ def iterate(
         lam[a] = np.maximum(lam[a] * LAM_DOWN, LAM_MIN)
         r = idx[~acc]
         lam[r] = np.minimum(lam[r] * LAM_UP, LAM_MAX)
-        converged[idx] = (pos[idx] <= o.position_tolerance) & (ori[idx] <= o.orientation_tolerance)
+        converged[idx] = (pos[idx] <= tol_p) & (ori[idx] <= tol_o)
         since[idx] += 1
         full = idx[since[idx] >= STALL_WINDOW]
         stalled = full[energy[full] > (1.0 - STALL_RATIO) * check[full]] if stall else full[:0]

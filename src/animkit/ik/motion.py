@@ -16,7 +16,9 @@ from numpy.typing import ArrayLike
 from animkit.errors import InputError
 from animkit.ik.constraints import Constraint
 from animkit.ik.objectives import Objective
-from animkit.ik.solve import _prepare, _run
+from animkit.ik.options import SolverOptions
+from animkit.ik.solve import solver_options
+from animkit.ik.solver import Solver
 from animkit.skeleton import Motion, Skeleton
 
 __all__ = ["solve_motion"]
@@ -51,8 +53,13 @@ def solve_motion(
     objective: Objective | None = None,
     restarts: int = 0,
     *,
+    M: ArrayLike | None = None,
+    locked: Sequence[str | int] | ArrayLike | None = None,
+    seed: int = 0,
+    backend: str = "auto",
+    options: SolverOptions | None = None,
     return_result: bool = False,
-    **options: Any,
+    **keywords: Any,
 ) -> Any:
     """Solve IK at every frame time, each frame warm-started from the previous one.
 
@@ -63,8 +70,9 @@ def solve_motion(
             fixed targets.
         times: (F,) equally spaced frame times, seconds (F >= 2).
         p0: (P,) start pose of the first frame; default the rest pose.
-        method, objective, restarts, **options: as for :func:`animkit.ik.solve`.
-            Restarts apply to frames that did not converge from the warm start.
+        method, objective, restarts, M, locked, seed, backend, options, **keywords: as
+            for :func:`animkit.ik.solve`. Restarts (default none) apply to frames that did
+            not converge from the warm start.
         return_result: also return the :class:`~animkit.ik.IKResult` (fields of shape (F,)).
 
     Returns:
@@ -103,7 +111,14 @@ def solve_motion(
         frames = np.broadcast_to(first, (t.size, first.shape[0]))
     except (TypeError, ValueError):
         raise InputError(f"p0: expected {sk.dof} numbers, found {p0!r}") from None
-    setup = _prepare(sk, sampled, frames, objective, options.pop("locked", None))
-    result = _run(setup, method, restarts, sequential=True, **options)
+    if options is None:
+        options = solver_options(method, **keywords)
+    elif keywords:
+        raise InputError(f"options: given with option keywords {', '.join(sorted(keywords))}")
+    solver = Solver(
+        sk, sampled, options, objective=objective, M=M, locked=locked, restarts=restarts,
+        seed=seed, backend=backend,
+    )  # fmt: skip
+    result = solver.solve(frames, warm_start=True)
     motion = Motion(sk, result.params, frame_time=step, start_time=float(t[0]))
     return (motion, result) if return_result else motion

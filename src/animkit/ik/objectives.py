@@ -77,7 +77,9 @@ class NaturalPose(Objective):
     Args:
         p_bar: (P,) the natural pose; None: the skeleton's rest pose (at :meth:`bind`).
         M: None (identity), (P,) per-parameter stiffness (a diagonal, >= 0) or (P, P)
-            symmetric positive semi-definite.
+            symmetric positive semi-definite. For length parameters it applies to the
+            length divided by the figure's characteristic length (see :meth:`bind`), as
+            the solvers see it.
         weight: >= 0.
 
     Raises:
@@ -94,6 +96,7 @@ class NaturalPose(Objective):
         if not (np.isfinite(w) and w >= 0.0):
             raise InputError(f"NaturalPose.weight: expected a finite number >= 0, found {weight!r}")
         self.weight = w
+        self._bound = False
         sizes = {a.shape[0] for a in (self.p_bar, self.M) if a is not None}
         if len(sizes) > 1:
             raise InputError(
@@ -106,6 +109,12 @@ class NaturalPose(Objective):
         return f"NaturalPose(M={kind}, weight={self.weight:g})"
 
     def bind(self, sk: Skeleton) -> NaturalPose:
+        """The objective in the skeleton's units: p_bar resolved, and M (given for lengths
+        in characteristic lengths) divided by L^2 on length parameters (L the figure's
+        :attr:`~animkit.Skeleton.characteristic_length`), so that the balance of
+        translations against rotations does not depend on the unit of length."""
+        if self._bound:
+            return self
         p_bar = sk.rest if self.p_bar is None else self.p_bar
         if p_bar.shape != (sk.dof,):
             raise InputError(
@@ -117,7 +126,18 @@ class NaturalPose(Objective):
                 f"NaturalPose.M: expected shape ({sk.dof},) or ({sk.dof}, {sk.dof}), "
                 f"found {self.M.shape}"
             )
-        return NaturalPose(p_bar, self.M, weight=self.weight)
+        m = self.M
+        if sk.length_params.any():
+            inv = np.where(sk.length_params, 1.0 / sk.characteristic_length, 1.0)
+            if m is None:
+                m = inv * inv
+            elif m.ndim == 1:
+                m = m * inv * inv
+            else:
+                m = m * inv[:, None] * inv
+        out = NaturalPose(p_bar, m, weight=self.weight)
+        out._bound = True
+        return out
 
     def _matrix(self, n: int) -> FloatArray:
         if self.M is None:

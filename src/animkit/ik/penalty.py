@@ -18,16 +18,21 @@ has a strictly smaller f than the one before; the history of f is returned):
 
 A problem stops when the constraints meet their tolerances (without an objective, the
 minimum of f is where they do), when the projected gradient is below
-``gradient_tolerance``, or when no decrease can be found; after ``max_iterations``.
+``gradient_tolerance``, when no decrease can be found or an accepted step lowers f by less
+than a relative 1e-12 (rounding level); after ``max_iterations``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
+from animkit.errors import InputError
+from animkit.ik.options import SolverOptions, check_number
 from animkit.ik.problem import Problem
 
 __all__ = ["OPTIMIZERS", "PenaltyOptions", "PenaltyRun", "minimize"]
@@ -40,26 +45,41 @@ OPTIMIZERS = ("gradient", "newton", "bfgs")
 _ARMIJO = 1e-4
 _MAX_HALVINGS = 40
 _MAX_DAMPING_TRIES = 12
+_GRADIENT_ITERATIONS = 1000
+_STALL = 1e-12  # relative decrease of f below which a problem stops
 
 
 @dataclass(frozen=True)
-class PenaltyOptions:
-    """Settings of the penalty solve.
+class PenaltyOptions(SolverOptions):
+    """Settings of the penalty solve: those of :class:`~animkit.ik.options.SolverOptions`
+    (``max_iterations`` counts accepted steps; None: 100, 1000 for "gradient") and
 
     Attributes:
         optimizer: "gradient", "newton" or "bfgs".
-        max_iterations: accepted steps per attempt.
-        gradient_tolerance: stop when the projected gradient's norm is below.
-        damping: initial mu of the damped Newton step (relative to the mean diagonal of H).
-        position_tolerance, orientation_tolerance: when the constraints count as met.
+        gradient_tolerance: stop when the projected gradient's norm is below
+            (dimensionless).
+        damping_factor: initial mu of the damped Newton step, relative to the mean
+            diagonal of H.
     """
 
+    method: ClassVar[str] = "penalty"
+
+    max_iterations: int | None = None  # type: ignore[assignment]
     optimizer: str = "newton"
-    max_iterations: int = 100
     gradient_tolerance: float = 1e-10
-    damping: float = 1e-3
-    position_tolerance: float = 1e-6
-    orientation_tolerance: float = 1e-6
+    damping_factor: float = 1e-3
+
+    def __post_init__(self) -> None:
+        if self.optimizer not in OPTIMIZERS:
+            raise InputError(
+                f"optimizer: expected one of {', '.join(OPTIMIZERS)}, found {self.optimizer!r}"
+            )
+        if self.max_iterations is None:
+            its = _GRADIENT_ITERATIONS if self.optimizer == "gradient" else 100
+            object.__setattr__(self, "max_iterations", its)
+        super().__post_init__()
+        check_number(self.gradient_tolerance, "gradient_tolerance")
+        check_number(self.damping_factor, "damping_factor")
 
 
 @dataclass
@@ -112,11 +132,17 @@ def _projected_gradient(
     return np.where(_held(z, grad, lower, upper), 0.0, grad)
 
 
-def minimize(problem: Problem, z0: FloatArray, options: PenaltyOptions) -> PenaltyRun:
-    """Minimize the penalty function from z0 (N, n), one attempt (see the module docstring)."""
+def minimize(
+    problem: Problem,
+    z0: FloatArray,
+    options: PenaltyOptions,
+    report: Callable[[FloatArray, FloatArray], FloatArray] | None = None,
+) -> PenaltyRun:
+    """Minimize the penalty function from z0 (N, n), one attempt (see the module docstring).
+
+    ``report(z, c)`` (N,): the value the history records (default f itself)."""
     o = options
-    if o.optimizer not in OPTIMIZERS:
-        raise ValueError(f"optimizer: expected one of {OPTIMIZERS}, found {o.optimizer!r}")
+    tol_p, tol_o = o.tolerances
     lower, upper = problem.lower, problem.upper
     z = problem.clip(np.array(z0, dtype=np.float64))
     n_batch, n = z.shape
@@ -124,19 +150,19 @@ def minimize(problem: Problem, z0: FloatArray, options: PenaltyOptions) -> Penal
     want_h = o.optimizer == "newton"
     f, c, grad, hess = pen.f_grad(z, want_h)
     pos, ori = problem.constraint.errors(c)
-    history = [f.copy()]
+    history = [f.copy() if report is None else report(z, c)]
     iterations = np.zeros(n_batch, dtype=np.int64)
     step = np.full(n_batch, 1.0)  # gradient: last accepted t; newton: mu
     if o.optimizer == "gradient":
         step = 1.0 / np.maximum(np.linalg.norm(grad, axis=-1), 1e-12)
     elif o.optimizer == "newton" and hess is not None:
         scale = np.einsum("nii->n", hess) / n
-        step = o.damping * np.maximum(scale, 1e-12)
+        step = o.damping_factor * np.maximum(scale, 1e-12)
     inv_h = np.broadcast_to(np.eye(n), (n_batch, n, n)).copy()
     has_objective = problem.objective is not None
-    converged = (pos <= o.position_tolerance) & (ori <= o.orientation_tolerance)
+    converged = (pos <= tol_p) & (ori <= tol_o)
     done = converged & (not has_objective)
-    for _ in range(o.max_iterations):
+    for _ in range(int(o.max_iterations or 0)):
         pg = _projected_gradient(z, grad, lower, upper)
         done |= np.linalg.norm(pg, axis=-1) <= o.gradient_tolerance
         idx = np.flatnonzero(~done)
@@ -160,16 +186,18 @@ def minimize(problem: Problem, z0: FloatArray, options: PenaltyOptions) -> Penal
             fa, ca, ga, ha = sub_a.f_grad(z_new[accepted], want_h)
             if o.optimizer == "bfgs":
                 inv_h[a] = _bfgs_update(inv_h[a], z_new[accepted] - z[a], ga - grad[a])
+            # a decrease at the level of rounding: a minimum (stop before rounding decides)
+            done[a] |= f[a] - fa <= _STALL * np.abs(f[a])
             z[a], f[a], c[a], grad[a] = z_new[accepted], fa, ca, ga
             if ha is not None and hess is not None:
                 hess[a] = ha
             iterations[a] += 1
             pa, oa = problem.constraint.errors(ca)
             pos[a], ori[a] = pa, oa
-            converged[a] = (pa <= o.position_tolerance) & (oa <= o.orientation_tolerance)
+            converged[a] = (pa <= tol_p) & (oa <= tol_o)
             if not has_objective:
                 done[a] |= converged[a]
-        history.append(f.copy())
+        history.append(f.copy() if report is None else report(z, c))
     return PenaltyRun(z, c, f, np.stack(history, axis=-1), iterations, converged, pos, ori)
 
 

@@ -24,10 +24,12 @@ A problem has converged when the constraints meet their tolerances and the KKT r
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
+from animkit.ik.options import SolverOptions, check_number
 from animkit.ik.problem import Problem
 
 __all__ = ["SQPOptions", "SQPRun", "kkt_residual", "minimize"]
@@ -41,18 +43,27 @@ _ARMIJO = 1e-4
 _MAX_HALVINGS = 30
 _CLAMP_PASSES = 3
 _MAX_STABILIZATION = 1e-2
-_MAX_STEP = 1.0  # largest |dz|_inf of one iteration (radians, length unit)
+_MAX_STEP = 1.0  # largest |dz|_inf of one iteration (radians, characteristic lengths)
 _MAX_FAILURES = 2  # line searches in a row that find no decrease before a problem stops
 
 
 @dataclass(frozen=True)
-class SQPOptions:
-    """Settings of the SQP solve (tolerances: length unit, radians, gradient units)."""
+class SQPOptions(SolverOptions):
+    """Settings of the SQP solve: those of :class:`~animkit.ik.options.SolverOptions` and
 
-    max_iterations: int = 100
+    Attributes:
+        kkt_tolerance: bound on the KKT residual for convergence (dimensionless: gradients
+            with respect to parameters whose lengths are divided by the characteristic
+            length).
+    """
+
+    method: ClassVar[str] = "sqp"
+
     kkt_tolerance: float = 1e-6
-    position_tolerance: float = 1e-6
-    orientation_tolerance: float = 1e-6
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_number(self.kkt_tolerance, "kkt_tolerance")
 
 
 @dataclass
@@ -191,12 +202,10 @@ def minimize(problem: Problem, z0: FloatArray, options: SQPOptions) -> SQPRun:
     pos, ori = model.errors(c)
     kkt = kkt_residual(grad_g, jac, lam, z, lower, upper)
 
+    tol_p, tol_o = o.tolerances
+
     def is_converged(idx: IntArray | slice) -> BoolArray:
-        return (
-            (pos[idx] <= o.position_tolerance)
-            & (ori[idx] <= o.orientation_tolerance)
-            & (kkt[idx] <= o.kkt_tolerance)
-        )
+        return (pos[idx] <= tol_p) & (ori[idx] <= tol_o) & (kkt[idx] <= o.kkt_tolerance)
 
     converged = is_converged(slice(None))
     done = converged.copy()

@@ -114,6 +114,13 @@ class Skeleton:
     A :class:`~animkit.skeleton.Mimic` joint owns no parameter and follows others by name.
     The skeleton is immutable: its arrays are read-only.
 
+    Attributes:
+        characteristic_length: the figure's size in its length unit, the longest path of
+            rest offsets from a root to a joint (1 when every offset is zero); the solvers
+            measure lengths against it, so that a figure behaves the same at any unit.
+        length_params: (P,) True for the parameters that are lengths (translations),
+            False for angles and exp-map components.
+
     Raises:
         InputError: on a bad shape, an out-of-order or unknown parent, a duplicate name, a
             non-rigid offset, lower > upper, a NaN limit or a non-finite rest value.
@@ -132,6 +139,8 @@ class Skeleton:
     joints: tuple[JointType, ...]
     param_joint: IntArray
     tables: KinematicTables
+    characteristic_length: float
+    length_params: NDArray[np.bool_]
 
     def __init__(
         self,
@@ -247,6 +256,18 @@ class Skeleton:
             prim_start[j + 1] = len(kinds)
 
         param_joint = np.repeat(np.arange(n, dtype=np.int64), np.diff(starts))
+        # The figure's size: the longest path of rest offsets from a root to a joint.
+        reach = np.zeros(n)
+        link = np.linalg.norm(offsets_a[:, :3, 3], axis=-1)
+        for j in range(n):
+            reach[j] = link[j] + (reach[parents_a[j]] if parents_a[j] >= 0 else 0.0)
+        longest = float(reach.max(initial=0.0))
+        length_params = np.zeros(p_count, dtype=bool)
+        for j, jt in enumerate(joints_t):
+            if not isinstance(jt, Mimic):
+                for prim in jt.primitives:
+                    if prim.kind == "translate":
+                        length_params[int(starts[j]) + prim.param] = True
         init = object.__setattr__
         init(self, "names", names_t)
         init(self, "parents", _readonly(parents_a))
@@ -259,6 +280,8 @@ class Skeleton:
         init(self, "offsets", _readonly(offsets_a))
         init(self, "joints", joints_t)
         init(self, "param_joint", _readonly(param_joint))
+        init(self, "characteristic_length", longest if 0.0 < longest < math.inf else 1.0)
+        init(self, "length_params", _readonly(length_params))
         init(self, "_starts", _readonly(starts))
         init(self, "_joint_lookup", {name: j for j, name in enumerate(names_t)})
         init(self, "_param_lookup", first_seen)

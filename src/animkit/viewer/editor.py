@@ -133,9 +133,10 @@ class _FigureState:
         frames = np.unique([0, n // 2, n - 1])
         x = sk.fk(figure.params[frames])[..., :3, 3].reshape(-1, 3)
         size = max(float(np.linalg.norm(x.max(axis=0) - x.min(axis=0))), 1e-6)
-        # Orientation rows (radians) are weighted by L^2, L a tenth of the figure's size, so
-        # that a radian counts like a length L: the rows then have comparable scales, and
-        # the step's damping (which grows as J M^-1 J^T nears singular) stays off.
+        # Orientation rows (radians) are weighted so that a radian counts like a tenth of
+        # the figure's size (the solver divides position rows by the characteristic
+        # length): the rows then have comparable scales, and the step's damping (which
+        # grows as J M^-1 J^T nears singular) stays off.
         return cls(
             figure.params[0].copy(),
             {},
@@ -143,7 +144,7 @@ class _FigureState:
             hands[0] if hands else leaves[-1],
             leaves,
             size,
-            (0.1 * size) ** 2,
+            (0.1 * size / sk.characteristic_length) ** 2,
         )
 
 
@@ -428,7 +429,11 @@ class Editor:
             raise InputError(f"steps: expected a whole number >= 1, found {steps!r}")
         cons = self.constraints(position, rotation)
         sk = self.skeleton
-        objective = NaturalPose(self.natural_pose(), self._state.stiffness)
+        # the solvers count lengths in characteristic lengths: this metric is M in the file's
+        # units, diag(stiffness)
+        unit = np.where(sk.length_params, sk.characteristic_length, 1.0) ** 2
+        metric = self._state.stiffness * unit
+        objective = NaturalPose(self.natural_pose(), metric)
         locked = [sk.names[r] for r in sk.roots] if self.lock_root else None
         p = self._state.pose
         seconds = 0.0
@@ -438,7 +443,7 @@ class Editor:
                 sk,
                 p,
                 cons,
-                M=self._state.stiffness,
+                M=metric,
                 objective=objective,
                 nullspace_gain=self.nullspace_gain,
                 locked=locked,

@@ -1,0 +1,112 @@
+"""The bridge from :class:`animkit.ik.Solver` to the compiled differential solver
+(:mod:`animkit.ik._kernel`): the constraint layout, built once per solver, and the call."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from animkit.ik import _kernel
+from animkit.ik.result import Outcome
+
+if TYPE_CHECKING:
+    from animkit.ik.solver import Batch, Solver
+
+__all__ = ["Layout", "layout", "solve"]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+
+class Layout(NamedTuple):
+    """The compiled solver's view of a solver's constraints (see :mod:`animkit.ik._kernel`)."""
+
+    tables: _kernel.KernelTables
+    con_i: IntArray
+    con_f: FloatArray
+    anc: NDArray[np.int8]
+    colmap: IntArray
+    rows: int
+    g_rows: FloatArray
+    h_free: FloatArray
+
+
+def layout(solver: Solver) -> Layout:
+    """The tables of the solver's chains and constraints."""
+    sk = solver.sk
+    tables = _kernel.build_tables(sk, sorted(set(solver.joints)))
+    n_cons = len(solver.constraints)
+    con_i = np.empty((n_cons, 4), dtype=np.int64)
+    con_f = np.empty((n_cons, 5))
+    anc = np.zeros((n_cons, tables.slot_parent.shape[0]), dtype=np.int8)
+    row = toff = 0
+    for k, (c, j) in enumerate(zip(solver.constraints, solver.joints, strict=True)):
+        assert c.kernel_kind is not None
+        con_i[k] = (c.kernel_kind, tables.slot_of_joint[j], row, toff)
+        con_f[k, :3] = c.point
+        con_f[k, 3] = math.sqrt(c.weight)
+        con_f[k, 4] = math.sqrt(c.weight) / solver.length
+        for a in sk.ancestors(j):
+            anc[k, tables.slot_of_joint[a]] = 1
+        row += c.size
+        toff += c.packed_size
+    colmap = np.full(sk.dof, -1, dtype=np.int64)
+    colmap[solver.free] = np.arange(solver.free.size)
+    quad = None if solver.objective is None else solver.objective.quadratic()
+    if quad is None:
+        g_rows, h_free = np.zeros((0, sk.dof)), np.zeros(solver.free.size)
+    else:
+        g_rows = np.ascontiguousarray(quad[0][solver.free])
+        h_free = np.ascontiguousarray(quad[1][solver.free])
+    return Layout(tables, con_i, con_f, anc, colmap, row, g_rows, h_free)
+
+
+def solve(solver: Solver, batch: Batch, warm_start: bool) -> tuple[FloatArray, Outcome]:
+    """Run the compiled solver on a batch: (params (N, P), outcome)."""
+    lay = solver.compiled_layout
+    options = solver.options
+    free = solver.free
+    targets = batch.targets[0] if len(batch.targets) == 1 else np.concatenate(batch.targets, axis=1)
+    targets = np.ascontiguousarray(targets)
+    if not targets.flags.writeable:
+        targets = targets.copy()
+    tol_p, tol_o = options.tolerances
+    opt_f = np.array(
+        [
+            options.alpha,
+            options.nullspace_gain,
+            options.damping_factor,
+            options.min_damping,
+            tol_p,
+            tol_o,
+        ]
+    )
+    opt_i = np.array(
+        [
+            options.max_iterations,
+            solver.restarts,
+            0 if lay.g_rows.shape[0] == 0 else 1,
+            solver.seed,
+            int(solver.metric_is_diagonal),
+        ],
+        dtype=np.int64,
+    )
+    params, out_f, out_i = _kernel.solve_batch(
+        lay.tables, lay.con_i, lay.con_f, lay.anc, lay.colmap, free, lay.rows, batch.base,
+        targets, solver.lower, solver.upper, solver.span, solver.m_inv, lay.g_rows,
+        lay.h_free, opt_f, opt_i, warm_start,
+    )  # fmt: skip
+    outcome = Outcome(
+        params[:, free] / solver.cols,
+        out_f[:, 0],
+        out_i[:, 2].astype(bool),
+        out_i[:, 0],
+        out_i[:, 1],
+        out_f[:, 1],
+        out_f[:, 2],
+        {},
+    )
+    return params, outcome

@@ -1,0 +1,194 @@
+"""Checks and preparation of an IK call: constraints, locked parameters, start poses, targets.
+
+Everything a solver is given is checked here once, with errors that name the argument:
+constraints (kinds, joints, fixed targets), locked joints, start poses (finite, of sane
+magnitude) and targets (of sane magnitude: positions within ``MAX_LENGTHS`` characteristic
+lengths of the origin, so that no residual overflows).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from animkit.errors import InputError, UnknownNameError
+from animkit.ik.constraints import Constraint
+from animkit.skeleton import Skeleton
+
+__all__ = [
+    "MAX_LENGTHS",
+    "as_constraints",
+    "check_joints",
+    "check_reach",
+    "locked_mask",
+    "prepare",
+]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+BoolArray = NDArray[np.bool_]
+
+MAX_LENGTHS = 1e15  # largest |target position| and |p0| in characteristic lengths (radians)
+_MAX_ABSOLUTE = 1e150  # and in absolute value (their squares stay finite)
+
+
+def as_constraints(constraints: Constraint | Sequence[Constraint]) -> tuple[Constraint, ...]:
+    """The constraints as a tuple, checked (at least one, fixed targets)."""
+    items = (constraints,) if isinstance(constraints, Constraint) else tuple(constraints)
+    if not items:
+        raise InputError("constraints: expected at least one constraint, found none")
+    for i, c in enumerate(items):
+        if not isinstance(c, Constraint):
+            raise InputError(
+                f"constraints[{i}]: expected a Position, Orientation or Pose, found {c!r}"
+            )
+        if c.time_varying:
+            raise InputError(
+                f"constraints[{i}] {c!r}: the target varies in time; sample it with .at(t) "
+                "or use animkit.ik.solve_motion"
+            )
+    return items
+
+
+def check_joints(sk: Skeleton, constraints: Sequence[Constraint]) -> list[int]:
+    """The constrained joints' indices."""
+    joints = []
+    for i, c in enumerate(constraints):
+        try:
+            joints.append(sk.joint_index(c.joint))
+        except UnknownNameError as exc:
+            raise UnknownNameError(f"constraints[{i}]: {exc}") from None
+        except InputError as exc:
+            raise InputError(f"constraints[{i}]: {exc}") from None
+    return joints
+
+
+def check_reach(
+    sk: Skeleton, constraints: Sequence[Constraint], joints: Sequence[int], free: IntArray
+) -> None:
+    """Refuse a position constraint that no free parameter can move: its chain (rest
+    offsets and point) has zero length and no free translation."""
+    moving = np.zeros(sk.dof, dtype=bool)
+    moving[free] = True
+    for i, (c, j) in enumerate(zip(constraints, joints, strict=True)):
+        if not c.has_position:
+            continue
+        chain = sk.ancestors(j)
+        reach = float(np.linalg.norm(np.asarray(sk.offsets)[list(chain), :3, 3], axis=-1).sum())
+        reach += float(np.linalg.norm(c.point))
+        if reach > 0.0:
+            continue
+        slides = any(
+            (moving[sk.param_slice(a)] & sk.length_params[sk.param_slice(a)]).any() for a in chain
+        )
+        if not slides:
+            raise InputError(
+                f"constraints[{i}] {c!r}: no free parameter moves the point (the chain from "
+                "the root has zero length and no translation)"
+            )
+
+
+def locked_mask(sk: Skeleton, locked: Sequence[str | int] | ArrayLike | None) -> BoolArray:
+    """(P,) True for the locked parameters."""
+    mask = np.zeros(sk.dof, dtype=bool)
+    if locked is None:
+        return mask
+    if isinstance(locked, np.ndarray) and locked.dtype == bool:
+        if locked.shape != (sk.dof,):
+            raise InputError(f"locked: expected a mask of shape ({sk.dof},), found {locked.shape}")
+        return locked.copy()
+    items = [locked] if isinstance(locked, str | int) else list(locked)  # type: ignore[arg-type]
+    for k, item in enumerate(items):
+        if isinstance(item, str):
+            if item in sk.param_names:
+                mask[sk.param_index(item)] = True
+            elif item in sk.names:
+                mask[sk.param_slice(item)] = True
+            else:
+                raise UnknownNameError(
+                    f"locked[{k}]: unknown joint or parameter {item!r}; parameters: "
+                    f"{', '.join(sk.param_names[:40])}{' ...' if sk.dof > 40 else ''}"
+                )
+        elif isinstance(item, int | np.integer) and not isinstance(item, bool):
+            if not 0 <= int(item) < sk.dof:
+                raise InputError(
+                    f"locked[{k}]: expected a parameter index 0..{sk.dof - 1}, found {item}"
+                )
+            mask[int(item)] = True
+        else:
+            raise InputError(
+                f"locked[{k}]: expected a joint or parameter name or index, found {item!r}"
+            )
+    return mask
+
+
+def _start(sk: Skeleton, p0: Any, length: float) -> FloatArray:
+    if p0 is None:
+        return np.clip(sk.rest, sk.lower, sk.upper)
+    try:
+        start = np.asarray(p0, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"p0: expected numbers of shape (..., {sk.dof}), found {p0!r}") from None
+    if start.ndim == 0 or start.shape[-1] != sk.dof:
+        raise InputError(
+            f"p0: expected shape (..., {sk.dof}) (one value per parameter), found {start.shape}"
+        )
+    unit = np.where(sk.length_params, length, 1.0)
+    bound = np.minimum(MAX_LENGTHS * unit, _MAX_ABSOLUTE)
+    bad = ~(np.abs(start) <= bound)
+    if bad.any():
+        index = np.argwhere(bad)[0].tolist()
+        raise InputError(
+            f"p0: expected finite numbers of sane magnitude (|p| <= {MAX_LENGTHS:g} radians or "
+            f"characteristic lengths), found {start[tuple(index)]} at index {index}"
+        )
+    return np.minimum(np.maximum(start, sk.lower), sk.upper)
+
+
+def _check_targets(cons: Sequence[Constraint], length: float) -> None:
+    bound = min(MAX_LENGTHS * length, _MAX_ABSOLUTE)
+    for i, c in enumerate(cons):
+        if not c.has_position:
+            continue
+        far = np.abs(c.packed[..., :3]).max(initial=0.0)
+        if not far <= bound:
+            raise InputError(
+                f"constraints[{i}] {c!r}: expected target positions of sane magnitude "
+                f"(within {bound:g}, {MAX_LENGTHS:g} characteristic lengths of {length:g}), "
+                f"found {far:g}"
+            )
+
+
+def prepare(
+    sk: Skeleton, cons: Sequence[Constraint], p0: Any, length: float
+) -> tuple[tuple[int, ...], list[FloatArray], FloatArray]:
+    """(batch shape B, packed targets per constraint (N, T), start poses (N, P)): p0 and the
+    targets broadcast together, checked."""
+    start = _start(sk, p0, length)
+    _check_targets(cons, length)
+    shapes = [start.shape[:-1]] + [c.batch_shape for c in cons]
+    shape = shapes[0] if all(s == shapes[0] for s in shapes) else None
+    if shape is None:
+        try:
+            shape = np.broadcast_shapes(*shapes)
+        except ValueError:
+            listed = ", ".join(f"constraints[{i}]: {c.batch_shape}" for i, c in enumerate(cons))
+            raise InputError(
+                f"batch shapes do not broadcast: p0: {start.shape[:-1]}, {listed}"
+            ) from None
+    n = math.prod(shape)
+    if start.shape[:-1] == shape:
+        base = np.array(start.reshape(n, sk.dof), dtype=np.float64, order="C")
+    else:
+        base = np.ascontiguousarray(np.broadcast_to(start, (*shape, sk.dof)).reshape(n, sk.dof))
+    targets = [
+        c.packed.reshape(n, c.packed_size)
+        if c.batch_shape == shape
+        else np.broadcast_to(c.packed, (*shape, c.packed_size)).reshape(n, c.packed_size)
+        for c in cons
+    ]
+    return shape, targets, base
