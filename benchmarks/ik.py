@@ -9,7 +9,8 @@ joint limits -- judged here, by animkit's forward kinematics of the returned joi
 
 Rows: Franka Panda full pose, Panda position only, the human model's left hand (full pose,
 the pelvis is the fixed root). Per solver: success rate, median and p95 wall time of a
-single call (everything included: building the target, the call, reading the answer), and
+single call (everything included: building the target, the call, reading the answer; animkit
+calls a held ``ak.ik.Solver`` with the new target, and reports ``ak.ik.solve``'s median), and
 the time per target in batch mode (animkit: one call with every target; the peers have no
 batch mode, so their figure is the mean of their single calls).
 
@@ -38,7 +39,10 @@ import animkit as ak
 POS_TOL = 1e-4
 ORI_TOL = 1e-3
 LIMIT_SLACK = 1e-9
-RESTARTS = 50  # animkit's restarts (RTB: slimit 100 searches)
+# animkit runs with its defaults: ak.ik.solve(sk, constraint, p0) -- method "differential",
+# restarts=None (up to ak.ik.AUTO_RESTARTS = 50 for the targets that did not converge),
+# position tolerance 1e-7 characteristic lengths, orientation 1e-6 rad, 100 iterations an
+# attempt. (RTB: slimit 100 searches.)
 
 
 def robots_dir() -> Path:
@@ -144,14 +148,21 @@ def bench_animkit(sk, row, targets, p0, batch_targets) -> list[Outcome]:
             return ak.ik.Pose(row.tip, t)
         return ak.ik.Position(row.tip, t[..., :3, 3])
 
+    solver = ak.ik.Solver(sk, constraint(targets[0]))  # held across calls, new targets each
+
     def one(t):
-        return ak.ik.solve(sk, constraint(t), p0, restarts=RESTARTS).params
+        return solver.solve(p0, constraint(t)).params
+
+    def one_call(t):
+        return ak.ik.solve(sk, constraint(t), p0).params
 
     answers, times = run_single(one, targets)
     ok = success(sk, row, answers, targets)
-    ak.ik.solve(sk, constraint(batch_targets[:100]), p0, restarts=RESTARTS)  # warm-up
+    face, face_times = run_single(one_call, targets)
+    assert np.array_equal(face, answers)
+    ak.ik.solve(sk, constraint(batch_targets[:100]), p0)  # warm-up
     t0 = time.perf_counter()
-    res = ak.ik.solve(sk, constraint(batch_targets), p0, restarts=RESTARTS)
+    res = ak.ik.solve(sk, constraint(batch_targets), p0)
     batch = (time.perf_counter() - t0) / batch_targets.shape[0] * 1e6
     ok_batch = success(sk, row, res.params, batch_targets)
     from animkit.ik import _kernel
@@ -159,7 +170,7 @@ def bench_animkit(sk, row, targets, p0, batch_targets) -> list[Outcome]:
     every = _kernel.PARALLEL_FROM
     _kernel.PARALLEL_FROM = 1 << 62  # the same batch on one thread
     t0 = time.perf_counter()
-    ak.ik.solve(sk, constraint(batch_targets), p0, restarts=RESTARTS)
+    ak.ik.solve(sk, constraint(batch_targets), p0)
     one_thread = (time.perf_counter() - t0) / batch_targets.shape[0] * 1e6
     _kernel.PARALLEL_FROM = every
     out = [
@@ -168,14 +179,15 @@ def bench_animkit(sk, row, targets, p0, batch_targets) -> list[Outcome]:
             ok,
             times,
             batch,
-            f"batch of {batch_targets.shape[0]}: {ok_batch.mean():.1%} solved; "
-            f"{one_thread:.1f} µs/target on one thread",
+            f"single calls on a held Solver; ak.ik.solve per call: median "
+            f"{np.median(face_times) * 1e3:.3f} ms; batch of {batch_targets.shape[0]}: "
+            f"{ok_batch.mean():.1%} solved; {one_thread:.1f} µs/target on one thread",
         )
     ]
     # the numpy reference path, batch mode on the first targets (for the record)
     n_ref = min(200, targets.shape[0])
     t0 = time.perf_counter()
-    ref = ak.ik.solve(sk, constraint(targets[:n_ref]), p0, restarts=RESTARTS, backend="numpy")
+    ref = ak.ik.solve(sk, constraint(targets[:n_ref]), p0, backend="numpy")
     ref_us = (time.perf_counter() - t0) / n_ref * 1e6
     ok_ref = success(sk, row, ref.params, targets[:n_ref])
     out.append(

@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from animkit.ik import _kernel
 from animkit.ik.result import Outcome
+from animkit.skeleton.tables import ChainTables
 
 if TYPE_CHECKING:
     from animkit.ik.solver import Batch, Solver
@@ -24,7 +25,7 @@ IntArray = NDArray[np.int64]
 class Layout(NamedTuple):
     """The compiled solver's view of a solver's constraints (see :mod:`animkit.ik._kernel`)."""
 
-    tables: _kernel.KernelTables
+    tables: ChainTables
     con_i: IntArray
     con_f: FloatArray
     anc: NDArray[np.int8]
@@ -32,27 +33,27 @@ class Layout(NamedTuple):
     rows: int
     g_rows: FloatArray
     h_free: FloatArray
+    opt_f: FloatArray  # alpha, gain, lam0, min damping, position and orientation tolerances
+    opt_i: IntArray  # max iterations, restarts, has objective, seed, diagonal metric
 
 
 def layout(solver: Solver) -> Layout:
     """The tables of the solver's chains and constraints."""
     sk = solver.sk
-    tables = _kernel.build_tables(sk, sorted(set(solver.joints)))
+    tables = solver.chains
     n_cons = len(solver.constraints)
     con_i = np.empty((n_cons, 4), dtype=np.int64)
     con_f = np.empty((n_cons, 5))
-    anc = np.zeros((n_cons, tables.slot_parent.shape[0]), dtype=np.int8)
     row = toff = 0
     for k, (c, j) in enumerate(zip(solver.constraints, solver.joints, strict=True)):
         assert c.kernel_kind is not None
-        con_i[k] = (c.kernel_kind, tables.slot_of_joint[j], row, toff)
+        con_i[k] = (c.kernel_kind, tables.slot_of[j], row, toff)
         con_f[k, :3] = c.point
         con_f[k, 3] = math.sqrt(c.weight)
         con_f[k, 4] = math.sqrt(c.weight) / solver.length
-        for a in sk.ancestors(j):
-            anc[k, tables.slot_of_joint[a]] = 1
         row += c.size
         toff += c.packed_size
+    anc = np.ascontiguousarray(tables.on_chain[np.searchsorted(tables.joints, solver.joints)])
     colmap = np.full(sk.dof, -1, dtype=np.int64)
     colmap[solver.free] = np.arange(solver.free.size)
     quad = None if solver.objective is None else solver.objective.quadratic()
@@ -61,43 +62,34 @@ def layout(solver: Solver) -> Layout:
     else:
         g_rows = np.ascontiguousarray(quad[0][solver.free])
         h_free = np.ascontiguousarray(quad[1][solver.free])
-    return Layout(tables, con_i, con_f, anc, colmap, row, g_rows, h_free)
-
-
-def solve(solver: Solver, batch: Batch, warm_start: bool) -> tuple[FloatArray, Outcome]:
-    """Run the compiled solver on a batch: (params (N, P), outcome)."""
-    lay = solver.compiled_layout
-    options = solver.options
-    free = solver.free
-    targets = batch.targets[0] if len(batch.targets) == 1 else np.concatenate(batch.targets, axis=1)
-    targets = np.ascontiguousarray(targets)
-    if not targets.flags.writeable:
-        targets = targets.copy()
-    tol_p, tol_o = options.tolerances
-    opt_f = np.array(
-        [
-            options.alpha,
-            options.nullspace_gain,
-            options.damping_factor,
-            options.min_damping,
-            tol_p,
-            tol_o,
-        ]
-    )
+    o = solver.options
+    tol_p, tol_o = o.tolerances
+    opt_f = np.array([o.alpha, o.nullspace_gain, o.damping_factor, o.min_damping, tol_p, tol_o])
     opt_i = np.array(
         [
-            options.max_iterations,
+            o.max_iterations,
             solver.restarts,
-            0 if lay.g_rows.shape[0] == 0 else 1,
+            0 if g_rows.shape[0] == 0 else 1,
             solver.seed,
             int(solver.metric_is_diagonal),
         ],
         dtype=np.int64,
     )
+    return Layout(tables, con_i, con_f, anc, colmap, row, g_rows, h_free, opt_f, opt_i)
+
+
+def solve(solver: Solver, batch: Batch, warm_start: bool) -> tuple[FloatArray, Outcome]:
+    """Run the compiled solver on a batch: (params (N, P), outcome)."""
+    lay = solver.compiled_layout
+    free = solver.free
+    targets = batch.targets[0] if len(batch.targets) == 1 else np.concatenate(batch.targets, axis=1)
+    targets = np.ascontiguousarray(targets)
+    if not targets.flags.writeable:
+        targets = targets.copy()
     params, out_f, out_i = _kernel.solve_batch(
         lay.tables, lay.con_i, lay.con_f, lay.anc, lay.colmap, free, lay.rows, batch.base,
         targets, solver.lower, solver.upper, solver.span, solver.m_inv, lay.g_rows,
-        lay.h_free, opt_f, opt_i, warm_start,
+        lay.h_free, lay.opt_f, lay.opt_i, warm_start,
     )  # fmt: skip
     outcome = Outcome(
         params[:, free] / solver.cols,

@@ -7,8 +7,8 @@ least-norm step with limit clamping, Levenberg-Marquardt control of the damping,
 Batches run in parallel over problems. The numpy path stays the reference: the tests
 compare the two.
 
-Tables (gathered by :func:`build_tables` from the skeleton's read-only
-:class:`~animkit.skeleton.KinematicTables`, ``sk.tables``):
+Tables: the skeleton's read-only :class:`~animkit.skeleton.tables.ChainTables` of the
+constrained joints (``sk.chains(joints)``, gathered once from ``sk.tables``):
 
 - slots: the joints on the constraints' chains, in topological order. ``slot_parent`` (S,)
   (slot index, -1 for a root), ``slot_offset`` (S, 3, 4) child_to_parent rest transforms,
@@ -29,7 +29,6 @@ a pose never counts as converged.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import numba
@@ -38,10 +37,10 @@ from numpy.typing import NDArray
 
 from animkit.ik._random import problem_key_one, uniform_one
 from animkit.ik.constraints import ORIENTATION, POSE, POSITION
-from animkit.skeleton import Skeleton
 from animkit.skeleton._kernels import _exp_coefficients
+from animkit.skeleton.tables import ChainTables
 
-__all__ = ["KernelTables", "build_tables", "evaluate", "solve_batch"]
+__all__ = ["evaluate", "solve_batch"]
 
 ROT = 0
 TRANS = 1
@@ -67,50 +66,6 @@ _SERIES = 1e-3  # J_l^-1 series below this angle (as animkit.ik._rotation)
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
-
-
-@dataclass(frozen=True)
-class KernelTables:
-    """The flattened description of the chains, for the kernel (see module docstring)."""
-
-    slot_parent: IntArray
-    slot_offset: FloatArray
-    prim_start: IntArray
-    prim_i: IntArray
-    prim_f: FloatArray
-    slot_of_joint: dict[int, int]
-
-
-def build_tables(sk: Skeleton, joints: list[int]) -> KernelTables:
-    """The slots of the chains from the roots to ``joints`` (joint indices), gathered from
-    the skeleton's :class:`~animkit.skeleton.KinematicTables` (``sk.tables``)."""
-    t = sk.tables
-    mark = np.zeros(t.num_joints, dtype=bool)
-    for j in joints:
-        mark[list(sk.ancestors(j))] = True
-    needed = np.flatnonzero(mark)
-    slot = np.full(t.num_joints, -1, dtype=np.int64)
-    slot[needed] = np.arange(needed.size)
-    par = t.parents[needed]
-    parents = np.where(par >= 0, slot[np.maximum(par, 0)], -1).astype(np.int64)
-    counts = t.prim_start[needed + 1] - t.prim_start[needed]
-    starts = np.concatenate(([0], np.cumsum(counts))).astype(np.int64)
-    prims = np.repeat(t.prim_start[needed] - starts[:-1], counts) + np.arange(starts[-1])
-    prim_slot = np.repeat(np.arange(needed.size), counts)
-    return KernelTables(
-        slot_parent=parents,
-        slot_offset=np.ascontiguousarray(t.offsets[needed][:, :3, :]),
-        prim_start=starts,
-        prim_i=np.ascontiguousarray(
-            np.stack((t.kinds[prims], t.params[prims], prim_slot), axis=1).astype(np.int64)
-        ).reshape(-1, 3),
-        prim_f=np.ascontiguousarray(
-            np.concatenate(
-                (t.axes[prims], t.scales[prims, None], t.biases[prims, None]), axis=1
-            ).reshape(-1, 5)
-        ),
-        slot_of_joint={int(j): s for s, j in enumerate(needed)},
-    )
 
 
 # --------------------------------------------------------------------------- kinematics
@@ -949,7 +904,7 @@ PARALLEL_FROM = 64  # batches at least this large run in parallel
 
 
 def solve_batch(
-    tables: KernelTables,
+    tables: ChainTables,
     con_i: IntArray,
     con_f: FloatArray,
     anc: NDArray[np.int8],
@@ -1020,7 +975,7 @@ def _evaluate_many(
 
 
 def evaluate(
-    tables: KernelTables,
+    tables: ChainTables,
     con_i: IntArray,
     con_f: FloatArray,
     anc: NDArray[np.int8],

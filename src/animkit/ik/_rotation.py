@@ -20,8 +20,14 @@ _SERIES = 1e-3  # below this angle the coefficient of J_l^-1 uses its series
 
 
 def rotation_log(r: FloatArray) -> FloatArray:
-    """Rotation vectors (..., 3), angle in [0, pi], of rotation matrices (..., 3, 3)."""
-    return rotvec_from_quat(quat_from_matrix(r))
+    """Rotation vectors (..., 3), angle in [0, pi], of rotation matrices (..., 3, 3); NaN
+    for a matrix that is not finite (a pose whose forward kinematics overflowed)."""
+    finite = np.isfinite(r).all(axis=(-2, -1))
+    if finite.all():
+        return rotvec_from_quat(quat_from_matrix(r))
+    out = np.full(r.shape[:-1], np.nan)
+    out[finite] = rotvec_from_quat(quat_from_matrix(r[finite]))
+    return out
 
 
 def skew(v: FloatArray) -> FloatArray:

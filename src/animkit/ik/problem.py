@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from animkit.ik.constraints import Constraint
 from animkit.ik.objectives import Objective
-from animkit.skeleton import Mimic, Skeleton
+from animkit.skeleton import Skeleton
 
 __all__ = [
     "ConstraintModel",
@@ -264,16 +264,8 @@ class SkeletonObjective:
 
 def involved_parameters(sk: Skeleton, joints: Sequence[int]) -> IntArray:
     """Sorted indices of the parameters that move any of ``joints`` (their ancestors'
-    parameters, and the masters of Mimic joints among them)."""
-    params: set[int] = set()
-    for j in joints:
-        for a in sk.ancestors(j):
-            s = sk.param_slice(a)
-            params.update(range(s.start, s.stop))
-            jt = sk.joints[a]
-            if isinstance(jt, Mimic):
-                params.update(sk.param_index(m) for m in jt.master)
-    return np.array(sorted(params), dtype=np.int64)
+    parameters, and the masters of Mimic joints among them): ``sk.chains(joints).params``."""
+    return np.asarray(sk.chains(joints).params, dtype=np.int64)
 
 
 def skeleton_problem(

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from animkit.errors import InputError, UnknownNameError
 from animkit.ik.constraints import Constraint
 from animkit.skeleton import Skeleton
+from animkit.skeleton.tables import ChainTables
 
 __all__ = [
     "MAX_LENGTHS",
@@ -26,6 +27,7 @@ __all__ = [
     "check_reach",
     "locked_mask",
     "prepare",
+    "start_bound",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -68,24 +70,21 @@ def check_joints(sk: Skeleton, constraints: Sequence[Constraint]) -> list[int]:
 
 
 def check_reach(
-    sk: Skeleton, constraints: Sequence[Constraint], joints: Sequence[int], free: IntArray
+    sk: Skeleton,
+    constraints: Sequence[Constraint],
+    joints: Sequence[int],
+    free: IntArray,
+    chains: ChainTables,
 ) -> None:
     """Refuse a position constraint that no free parameter can move: its chain (rest
     offsets and point) has zero length and no free translation."""
-    moving = np.zeros(sk.dof, dtype=bool)
-    moving[free] = True
-    for i, (c, j) in enumerate(zip(constraints, joints, strict=True)):
-        if not c.has_position:
+    rows = np.searchsorted(chains.joints, joints)
+    for i, (c, r) in enumerate(zip(constraints, rows, strict=True)):
+        if not c.has_position or chains.reach[r] > 0.0 or np.abs(c.point).max() > 0.0:
             continue
-        chain = sk.ancestors(j)
-        reach = float(np.linalg.norm(np.asarray(sk.offsets)[list(chain), :3, 3], axis=-1).sum())
-        reach += float(np.linalg.norm(c.point))
-        if reach > 0.0:
-            continue
-        slides = any(
-            (moving[sk.param_slice(a)] & sk.length_params[sk.param_slice(a)]).any() for a in chain
-        )
-        if not slides:
+        slots = chains.slot_of[sk.param_joint[free]]
+        on = np.where(slots >= 0, chains.on_chain[r, np.maximum(slots, 0)], 0) > 0
+        if not (on & sk.length_params[free]).any():
             raise InputError(
                 f"constraints[{i}] {c!r}: no free parameter moves the point (the chain from "
                 "the root has zero length and no translation)"
@@ -126,7 +125,13 @@ def locked_mask(sk: Skeleton, locked: Sequence[str | int] | ArrayLike | None) ->
     return mask
 
 
-def _start(sk: Skeleton, p0: Any, length: float) -> FloatArray:
+def start_bound(sk: Skeleton, length: float) -> FloatArray:
+    """(P,) the largest |p0| accepted per parameter."""
+    unit = np.where(sk.length_params, length, 1.0)
+    return np.asarray(np.minimum(MAX_LENGTHS * unit, _MAX_ABSOLUTE), dtype=np.float64)
+
+
+def _start(sk: Skeleton, p0: Any, bound: FloatArray) -> FloatArray:
     if p0 is None:
         return np.clip(sk.rest, sk.lower, sk.upper)
     try:
@@ -137,8 +142,8 @@ def _start(sk: Skeleton, p0: Any, length: float) -> FloatArray:
         raise InputError(
             f"p0: expected shape (..., {sk.dof}) (one value per parameter), found {start.shape}"
         )
-    unit = np.where(sk.length_params, length, 1.0)
-    bound = np.minimum(MAX_LENGTHS * unit, _MAX_ABSOLUTE)
+    if np.abs(start).max(initial=0.0) <= bound.min(initial=np.inf):
+        return np.minimum(np.maximum(start, sk.lower), sk.upper)
     bad = ~(np.abs(start) <= bound)
     if bad.any():
         index = np.argwhere(bad)[0].tolist()
@@ -164,11 +169,11 @@ def _check_targets(cons: Sequence[Constraint], length: float) -> None:
 
 
 def prepare(
-    sk: Skeleton, cons: Sequence[Constraint], p0: Any, length: float
+    sk: Skeleton, cons: Sequence[Constraint], p0: Any, length: float, bound: FloatArray
 ) -> tuple[tuple[int, ...], list[FloatArray], FloatArray]:
     """(batch shape B, packed targets per constraint (N, T), start poses (N, P)): p0 and the
-    targets broadcast together, checked."""
-    start = _start(sk, p0, length)
+    targets broadcast together, checked (``bound``: :func:`start_bound`)."""
+    start = _start(sk, p0, bound)
     _check_targets(cons, length)
     shapes = [start.shape[:-1]] + [c.batch_shape for c in cons]
     shape = shapes[0] if all(s == shapes[0] for s in shapes) else None

@@ -41,10 +41,17 @@ from animkit.ik.differential import (
 )
 from animkit.ik.objectives import NaturalPose, Objective, _metric
 from animkit.ik.options import SolverOptions, StepOptions, check_int
-from animkit.ik.problem import involved_parameters, skeleton_problem
+from animkit.ik.problem import skeleton_problem
 from animkit.ik.result import IKResult, Outcome
 from animkit.ik.scaling import scaled_problem
-from animkit.ik.setup import as_constraints, check_joints, check_reach, locked_mask, prepare
+from animkit.ik.setup import (
+    as_constraints,
+    check_joints,
+    check_reach,
+    locked_mask,
+    prepare,
+    start_bound,
+)
 from animkit.skeleton import Skeleton
 
 __all__ = ["AUTO_RESTARTS", "BACKENDS", "Batch", "Solver"]
@@ -126,9 +133,10 @@ class Solver:
         self.length = sk.characteristic_length
         self.options: Any = options.resolved(self.length)
         self.joints = check_joints(sk, self.constraints)
-        free = involved_parameters(sk, self.joints)
-        self.free: IntArray = free[~locked_mask(sk, locked)[free]]
-        check_reach(sk, self.constraints, self.joints, self.free)
+        self.chains = sk.chains(self.joints)
+        free = self.chains.params
+        self.free: IntArray = free[~locked_mask(sk, locked)[free]] if locked is not None else free
+        check_reach(sk, self.constraints, self.joints, self.free, self.chains)
         self.lower = np.ascontiguousarray(sk.lower[self.free])
         self.upper = np.ascontiguousarray(sk.upper[self.free])
         lengths = sk.length_params[self.free]
@@ -147,11 +155,14 @@ class Solver:
             raise InputError(f"objective: expected an animkit.ik Objective, found {objective!r}")
         self.objective = None if objective is None else objective.bind(sk)
         self.m_inv = self._metric_inverse(M)
-        self.metric_is_diagonal = not np.any(self.m_inv - np.diag(np.diagonal(self.m_inv)))
+        self.metric_is_diagonal = M is None or np.ndim(M) == 1
+        if not self.metric_is_diagonal:
+            self.metric_is_diagonal = not np.any(self.m_inv - np.diag(np.diagonal(self.m_inv)))
         self.restarts = AUTO_RESTARTS if restarts is None else check_int(restarts, "restarts", 0)
         self.seed = check_int(seed, "seed", 0)
         self.compiled = self._use_compiled(backend)
         self._structure = _structure(self.constraints)
+        self._start_bound = start_bound(sk, self.length)
         self._layout: _compiled.Layout | None = None
 
     def __repr__(self) -> str:
@@ -212,7 +223,7 @@ class Solver:
                     f"weights ({', '.join(map(repr, self.constraints))}), found "
                     f"{', '.join(map(repr, cons))}"
                 )
-        shape, targets, base = prepare(self.sk, cons, p0, self.length)
+        shape, targets, base = prepare(self.sk, cons, p0, self.length, self._start_bound)
         return Batch(shape, targets, base)
 
     # ------------------------------------------------------------------- solving
@@ -255,10 +266,11 @@ class Solver:
                 (pos <= tol_p) & (ori <= tol_o), zeros, zeros + 1, pos, ori, {},
             )  # fmt: skip
             return self._result(batch, batch.base.copy(), out)
-        if warm_start:
-            out = self._solve_sequence(batch)
-        else:
-            out = self._solve_numpy(batch, np.arange(batch.base.shape[0]))
+        with np.errstate(all="ignore"):  # a pose whose FK overflows is never accepted
+            if warm_start:
+                out = self._solve_sequence(batch)
+            else:
+                out = self._solve_numpy(batch, np.arange(batch.base.shape[0]))
         params = model.expand(out.z * self.cols)
         return self._result(batch, np.clip(params, self.sk.lower, self.sk.upper), out)
 
@@ -297,8 +309,10 @@ class Solver:
         history = out.extras.get("history")
         multipliers = out.extras.get("multipliers")
         kkt = out.extras.get("kkt")
-        pos = np.where(np.isnan(out.position_error), np.inf, out.position_error)
-        ori = np.where(np.isnan(out.orientation_error), np.inf, out.orientation_error)
+        pos, ori = out.position_error, out.orientation_error
+        if np.isnan(pos).any() or np.isnan(ori).any():  # forward kinematics overflowed
+            pos = np.where(np.isnan(pos), np.inf, pos)
+            ori = np.where(np.isnan(ori), np.inf, ori)
         return IKResult(
             params=params.reshape(*shape, sk.dof),
             converged=out.converged.reshape(shape),
@@ -351,7 +365,12 @@ class Solver:
             sp = scaled_problem(problem, self.rows, self.cols)
             m_inv = self.m_inv / (self.cols[:, None] * self.cols)
             z = batch.base[:, self.free] / self.cols
-            c, jac = sp.constraint.value_and_jacobian(z)
+            with np.errstate(all="ignore"):
+                c, jac = sp.constraint.value_and_jacobian(z)
+            # a pose whose forward kinematics is not finite stays where it is
+            ok = np.isfinite(c).all(axis=-1) & np.isfinite(jac).all(axis=(-2, -1))
+            if not ok.all():
+                sp, z, c, jac = sp.take(np.flatnonzero(ok)), z[ok], c[ok], jac[ok]
             sqrt_w = np.sqrt(sp.constraint.weights)
             jw = jac * sqrt_w[:, None]
             if o.damping is None:
@@ -375,7 +394,7 @@ class Solver:
                 raise InputError(
                     f"damping={o.damping!r}: the step is not finite at p; use damping=None"
                 )
-            out[:, self.free] = np.clip(new * self.cols, self.lower, self.upper)
+            out[np.ix_(ok, self.free)] = np.clip(new * self.cols, self.lower, self.upper)
         return out.reshape(*batch.shape, self.sk.dof)
 
 

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from animkit.errors import InputError, UnknownNameError
 from animkit.skeleton import _kernels as K
 from animkit.skeleton.joints import JointType, Mimic
-from animkit.skeleton.tables import KinematicTables
+from animkit.skeleton.tables import ChainTables, KinematicTables, chain_tables
 
 __all__ = ["Skeleton"]
 
@@ -258,9 +258,10 @@ class Skeleton:
         param_joint = np.repeat(np.arange(n, dtype=np.int64), np.diff(starts))
         # The figure's size: the longest path of rest offsets from a root to a joint.
         reach = np.zeros(n)
-        link = np.linalg.norm(offsets_a[:, :3, 3], axis=-1)
-        for j in range(n):
-            reach[j] = link[j] + (reach[parents_a[j]] if parents_a[j] >= 0 else 0.0)
+        with np.errstate(over="ignore"):  # offsets near the float limit: no finite size
+            link = np.linalg.norm(offsets_a[:, :3, 3], axis=-1)
+            for j in range(n):
+                reach[j] = link[j] + (reach[parents_a[j]] if parents_a[j] >= 0 else 0.0)
         longest = float(reach.max(initial=0.0))
         length_params = np.zeros(p_count, dtype=bool)
         for j, jt in enumerate(joints_t):
@@ -308,6 +309,7 @@ class Skeleton:
             ),
         )
         init(self, "_chains", {})
+        init(self, "_chain_tables", {})
         init(self, "_no_parents", _readonly(np.full(n, -1, dtype=np.int64)))
 
     # --- construction checks ---------------------------------------------------------------
@@ -431,6 +433,20 @@ class Skeleton:
             chain = _readonly(np.array(out[::-1], dtype=np.int64))
             chains[j] = chain
         return chain
+
+    def chains(self, joints: Sequence[str | int]) -> ChainTables:
+        """The read-only sub-tables of the chains from the roots to ``joints`` (names or
+        indices), gathered from :attr:`tables` once and kept (the skeleton is immutable):
+        what a solver on those joints walks. See :class:`~animkit.skeleton.tables.ChainTables`."""
+        key = tuple(sorted({self.joint_index(j) for j in joints}))
+        cache: dict[tuple[int, ...], ChainTables] = self._chain_tables  # type: ignore[attr-defined]
+        hit = cache.get(key)
+        if hit is None:
+            if len(cache) >= 256:
+                cache.clear()
+            hit = chain_tables(self.tables, key, [self._chain(j) for j in key], self.dof)
+            cache[key] = hit
+        return hit
 
     def clip(self, p: ArrayLike) -> FloatArray:
         """``p`` (..., P) clipped into [lower, upper]."""

@@ -30,7 +30,9 @@ __all__ = [
     "TX",
     "TY",
     "TZ",
+    "ChainTables",
     "KinematicTables",
+    "chain_tables",
 ]
 
 ROT = 0  # rotation about an arbitrary unit axis
@@ -96,3 +98,83 @@ class KinematicTables(NamedTuple):
     def num_params(self) -> int:
         """P, the number of parameters."""
         return int(self.param_start[-1])
+
+
+class ChainTables(NamedTuple):
+    """The sub-tables of the chains from the roots to some joints (:meth:`Skeleton.chains`),
+    gathered from :class:`KinematicTables`: what a solver on those joints walks.
+
+    Attributes:
+        joints: (R,) the requested joints, sorted.
+        slots: (S,) the joints on their chains, in topological order; slot s is joint
+            ``slots[s]``.
+        slot_of: (J,) int64 slot of each joint, -1 off the chains.
+        slot_parent: (S,) slot of the parent, -1 for a root.
+        slot_offset: (S, 3, 4) the rigid child_to_parent rest transforms (upper rows).
+        prim_start: (S + 1,) slot s owns primitives ``prim_start[s]:prim_start[s + 1]``.
+        prim_i: (K, 3) int64 kind, parameter index (``params`` of the skeleton's tables),
+            slot.
+        prim_f: (K, 5) float64 axis (3), scale, bias.
+        params: (n,) sorted indices of the parameters that move the requested joints
+            (their chains' own parameters and the masters of mimic joints on them).
+        on_chain: (R, S) int8, 1 where slot s is on the chain of requested joint r.
+        reach: (R,) the largest |rest offset| on each requested joint's chain.
+    """
+
+    joints: NDArray[np.int64]
+    slots: NDArray[np.int64]
+    slot_of: NDArray[np.int64]
+    slot_parent: NDArray[np.int64]
+    slot_offset: NDArray[np.float64]
+    prim_start: NDArray[np.int64]
+    prim_i: NDArray[np.int64]
+    prim_f: NDArray[np.float64]
+    params: NDArray[np.int64]
+    on_chain: NDArray[np.int8]
+    reach: NDArray[np.float64]
+
+
+def chain_tables(
+    t: KinematicTables, joints: tuple[int, ...], chains: list[NDArray[np.int64]], dof: int
+) -> ChainTables:
+    """The :class:`ChainTables` of ``joints`` (sorted, unique) whose root-to-joint chains
+    (joint indices) are ``chains``."""
+    mark = np.zeros(t.num_joints, dtype=bool)
+    for chain in chains:
+        mark[chain] = True
+    slots = np.flatnonzero(mark).astype(np.int64)
+    slot_of = np.full(t.num_joints, -1, dtype=np.int64)
+    slot_of[slots] = np.arange(slots.size)
+    par = t.parents[slots]
+    slot_parent = np.where(par >= 0, slot_of[np.maximum(par, 0)], -1).astype(np.int64)
+    counts = t.prim_start[slots + 1] - t.prim_start[slots]
+    starts = np.concatenate(([0], np.cumsum(counts))).astype(np.int64)
+    prims = np.repeat(t.prim_start[slots] - starts[:-1], counts) + np.arange(starts[-1])
+    prim_slot = np.repeat(np.arange(slots.size), counts)
+    prim_i = np.stack((t.kinds[prims], t.params[prims], prim_slot), axis=1).astype(np.int64)
+    prim_f = np.concatenate((t.axes[prims], t.scales[prims, None], t.biases[prims, None]), axis=1)
+    moves = np.zeros(dof, dtype=bool)
+    for s in slots:
+        moves[t.param_start[s] : t.param_start[s + 1]] = True
+    moves[t.params[prims]] = True  # a mimic primitive reads its master parameter
+    on_chain = np.zeros((len(joints), slots.size), dtype=np.int8)
+    reach = np.zeros(len(joints))
+    for r, chain in enumerate(chains):
+        on_chain[r, slot_of[chain]] = 1
+        reach[r] = float(np.abs(t.offsets[chain, :3, 3]).max(initial=0.0))
+    out = ChainTables(
+        np.array(joints, dtype=np.int64),
+        slots,
+        slot_of,
+        slot_parent,
+        np.ascontiguousarray(t.offsets[slots][:, :3, :]),
+        starts,
+        np.ascontiguousarray(prim_i.reshape(-1, 3)),
+        np.ascontiguousarray(prim_f.reshape(-1, 5)),
+        np.flatnonzero(moves).astype(np.int64),
+        on_chain,
+        reach,
+    )
+    for a in out:
+        a.flags.writeable = False
+    return out
