@@ -28,14 +28,14 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from animkit._files import atomic_path
 from animkit.errors import InputError
-from animkit.ik import Constraint, NaturalPose, Orientation, Position, differential_step
+from animkit.ik import Constraint, NaturalPose, Orientation, Position, Solver, StepOptions
 from animkit.rotations import matrix_from_quat
 from animkit.skeleton import Skeleton
 from animkit.viewer.document import Document, Figure
@@ -59,7 +59,7 @@ class StepReport:
         pin_error: the largest position error of a pinned effector (0 without pins).
         pin_orientation_error: the largest orientation error of a pin, radians (0 when pins
             hold positions only).
-        seconds: wall time spent in :func:`animkit.ik.differential_step`.
+        seconds: wall time spent in the differential steps (:meth:`animkit.ik.Solver.step`).
     """
 
     steps: int
@@ -182,6 +182,7 @@ class Editor:
         self._frame = 0
         self._dirty = False
         self._backed_up = False
+        self._solver: tuple[Any, Solver] | None = None
         self.last_report: StepReport | None = None
 
     @property
@@ -433,21 +434,28 @@ class Editor:
         # units, diag(stiffness)
         unit = np.where(sk.length_params, sk.characteristic_length, 1.0) ** 2
         metric = self._state.stiffness * unit
-        objective = NaturalPose(self.natural_pose(), metric)
-        locked = [sk.names[r] for r in sk.roots] if self.lock_root else None
+        natural = self.natural_pose()
+        # one Solver per figure, constraint layout, natural pose and locking: held across
+        # drag events, which bring new targets
+        key = (
+            self._active,
+            tuple((type(c), c.joint, c.point.tobytes(), c.weight) for c in cons),
+            natural.tobytes(),
+            metric.tobytes(),
+            self.lock_root,
+        )
+        if self._solver is None or self._solver[0] != key:
+            locked = [sk.names[r] for r in sk.roots] if self.lock_root else None
+            objective = NaturalPose(natural, metric)
+            solver = Solver(sk, cons, objective=objective, M=metric, locked=locked, restarts=0)
+            self._solver = (key, solver)
+        solver = self._solver[1]
+        options = StepOptions(nullspace_gain=self.nullspace_gain)
         p = self._state.pose
         seconds = 0.0
         for _ in range(steps):
             start = time.perf_counter()
-            p = differential_step(
-                sk,
-                p,
-                cons,
-                M=metric,
-                objective=objective,
-                nullspace_gain=self.nullspace_gain,
-                locked=locked,
-            )
+            p = solver.step(p, cons, options)
             seconds += time.perf_counter() - start
         self._state.pose = np.asarray(p, dtype=np.float64)
         report = self._report(cons, steps, seconds)
