@@ -37,7 +37,13 @@ from numpy.typing import NDArray
 
 from animkit.ik._random import problem_key_one, uniform_one
 from animkit.ik.constraints import ORIENTATION, POSE, POSITION
-from animkit.skeleton._kernels import _exp_coefficients
+from animkit.skeleton.primitives import (
+    axis_angle,
+    exp_coefficients,
+    left_jacobian_inverse,
+    rotation_log,
+    skew_series,
+)
 from animkit.skeleton.tables import ChainTables
 
 __all__ = ["evaluate", "solve_batch"]
@@ -62,7 +68,6 @@ LAM_UP = 4.0  # lam *= LAM_UP after a rejected one
 ATTEMPT_ITERATIONS = 1000000  # iterations of an attempt that a restart follows
 CLAMP_PASSES = 3
 
-_SERIES = 1e-3  # J_l^-1 series below this angle (as animkit.ik._rotation)
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -184,39 +189,20 @@ def _forward(
                         waxis[k, 0, 0] = m00 * x + m01 * y + m02 * z
                         waxis[k, 0, 1] = m10 * x + m11 * y + m12 * z
                         waxis[k, 0, 2] = m20 * x + m21 * y + m22 * z
-                    c = math.cos(q)
-                    sn = math.sin(q)
-                    t = 1.0 - c
-                    r00, r11, r22 = c + t * x * x, c + t * y * y, c + t * z * z
-                    r01, r10 = t * x * y - sn * z, t * x * y + sn * z
-                    r02, r20 = t * x * z + sn * y, t * x * z - sn * y
-                    r12, r21 = t * y * z - sn * x, t * y * z + sn * x
+                    r00, r01, r02, r10, r11, r12, r20, r21, r22 = axis_angle(
+                        x, y, z, math.cos(q), math.sin(q)
+                    )
                 else:  # EXP: rotation by the vector p[first:first + 3]
                     x, y, z = p[first], p[first + 1], p[first + 2]
-                    a, b, cc = _exp_coefficients(x * x + y * y + z * z)
-                    if want:  # world axes: R_m @ J_l(r)
+                    a, b, cc = exp_coefficients(x * x + y * y + z * z)
+                    if want:  # world axes: R_m @ J_l(r), J_l(r) = I + b [r]x + cc [r]x^2
+                        jl = skew_series(x, y, z, b, cc)
                         for col in range(3):
-                            if col == 0:  # column col of J_l(r) = I + b [r]x + cc [r]x^2
-                                j0 = 1.0 - cc * (y * y + z * z)
-                                j1 = cc * x * y + b * z
-                                j2 = cc * x * z - b * y
-                            elif col == 1:
-                                j0 = cc * x * y - b * z
-                                j1 = 1.0 - cc * (x * x + z * z)
-                                j2 = cc * y * z + b * x
-                            else:
-                                j0 = cc * x * z + b * y
-                                j1 = cc * y * z - b * x
-                                j2 = 1.0 - cc * (x * x + y * y)
+                            j0, j1, j2 = jl[col], jl[3 + col], jl[6 + col]
                             waxis[k, col, 0] = m00 * j0 + m01 * j1 + m02 * j2
                             waxis[k, col, 1] = m10 * j0 + m11 * j1 + m12 * j2
                             waxis[k, col, 2] = m20 * j0 + m21 * j1 + m22 * j2
-                    r00 = 1.0 - b * (y * y + z * z)
-                    r11 = 1.0 - b * (x * x + z * z)
-                    r22 = 1.0 - b * (x * x + y * y)
-                    r01, r10 = b * x * y - a * z, b * x * y + a * z
-                    r02, r20 = b * x * z + a * y, b * x * z - a * y
-                    r12, r21 = b * y * z - a * x, b * y * z + a * x
+                    r00, r01, r02, r10, r11, r12, r20, r21, r22 = skew_series(x, y, z, a, b)
                 m00, m01, m02 = (
                     m00 * r00 + m01 * r10 + m02 * r20,
                     m00 * r01 + m01 * r11 + m02 * r21,
@@ -236,68 +222,6 @@ def _forward(
         w[0, 0], w[0, 1], w[0, 2], w[0, 3] = m00, m01, m02, m03
         w[1, 0], w[1, 1], w[1, 2], w[1, 3] = m10, m11, m12, m13
         w[2, 0], w[2, 1], w[2, 2], w[2, 3] = m20, m21, m22, m23
-
-
-@numba.njit(cache=True, fastmath={"contract"})
-def _rotation_log(r: np.ndarray, out: np.ndarray) -> float:
-    """out = log(r) (world rotation vector, angle in [0, pi]) by Shepperd's quaternion;
-    returns the angle."""
-    m00 = r[0, 0]
-    m11 = r[1, 1]
-    m22 = r[2, 2]
-    trace = m00 + m11 + m22
-    d21 = r[2, 1] - r[1, 2]
-    d02 = r[0, 2] - r[2, 0]
-    d10 = r[1, 0] - r[0, 1]
-    s01 = r[0, 1] + r[1, 0]
-    s02 = r[0, 2] + r[2, 0]
-    s12 = r[1, 2] + r[2, 1]
-    if trace >= m00 and trace >= m11 and trace >= m22:
-        w, x, y, z = 1.0 + trace, d21, d02, d10
-    elif m00 >= m11 and m00 >= m22:
-        w, x, y, z = d21, 1.0 + m00 - m11 - m22, s01, s02
-    elif m11 >= m22:
-        w, x, y, z = d02, s01, 1.0 - m00 + m11 - m22, s12
-    else:
-        w, x, y, z = d10, s02, s12, 1.0 - m00 - m11 + m22
-    norm = math.sqrt(w * w + x * x + y * y + z * z)
-    if w < 0.0:
-        norm = -norm
-    w /= norm
-    x /= norm
-    y /= norm
-    z /= norm
-    s = math.sqrt(x * x + y * y + z * z)
-    angle = 2.0 * math.atan2(s, w)
-    f = angle / s if s > 0.0 else 2.0
-    out[0] = f * x
-    out[1] = f * y
-    out[2] = f * z
-    return angle
-
-
-@numba.njit(cache=True, fastmath={"contract"})
-def _jl_inverse(e: np.ndarray, out: np.ndarray) -> None:
-    """out = J_l(e)^-1 = I - [e]x/2 + c [e]x^2."""
-    theta2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
-    theta = math.sqrt(theta2)
-    if theta < _SERIES:
-        c = 1.0 / 12.0 + theta2 / 720.0 + theta2 * theta2 / 30240.0
-    else:
-        h = 0.5 * theta
-        c = (1.0 - h * math.cos(h) / math.sin(h)) / theta2
-    x = e[0]
-    y = e[1]
-    z = e[2]
-    out[0, 0] = 1.0 - c * (y * y + z * z)
-    out[1, 1] = 1.0 - c * (x * x + z * z)
-    out[2, 2] = 1.0 - c * (x * x + y * y)
-    out[0, 1] = 0.5 * z + c * x * y
-    out[1, 0] = -0.5 * z + c * x * y
-    out[0, 2] = -0.5 * y + c * x * z
-    out[2, 0] = 0.5 * y + c * x * z
-    out[1, 2] = 0.5 * x + c * y * z
-    out[2, 1] = -0.5 * x + c * y * z
 
 
 @numba.njit(cache=True, fastmath={"contract"})
@@ -368,13 +292,13 @@ def _evaluate(
                     rot[i, c] = (
                         w[i, 0] * rt[3 * c] + w[i, 1] * rt[3 * c + 1] + w[i, 2] * rt[3 * c + 2]
                     )
-            angle = _rotation_log(rot, e)
+            angle = rotation_log(rot, e)
             if not angle <= errs[1]:
                 errs[1] = angle
             for i in range(3):
                 r[orow + i] = sw * e[i]
             if want:
-                _jl_inverse(e, jli)
+                left_jacobian_inverse(e, jli)
         if want:
             for k in range(n_prims):
                 if anc[ci, prim_i[k, 2]] == 0:

@@ -22,6 +22,7 @@ import math
 import numba
 import numpy as np
 
+from animkit.skeleton.primitives import axis_angle, exp_coefficients, skew_series
 from animkit.skeleton.tables import EXP, ROT, ROTX, ROTY, ROTZ, TRANS, TX, TY, TZ
 
 __all__ = ["EXP", "ROT", "ROTX", "ROTY", "ROTZ", "TRANS", "TX", "TY", "TZ"]
@@ -42,8 +43,6 @@ _S = tuple((-1.0) ** n / math.factorial(2 * n + 1) for n in range(1, 9))
 _C = tuple((-1.0) ** n / math.factorial(2 * n) for n in range(1, 10))
 _S1, _S2, _S3, _S4, _S5, _S6, _S7, _S8 = _S
 _C1, _C2, _C3, _C4, _C5, _C6, _C7, _C8, _C9 = _C
-
-_SMALL = 1e-2  # below this angle (radians) the exp-map coefficients use their series
 
 
 @numba.njit(cache=True, fastmath={"contract"}, inline="always")
@@ -83,33 +82,14 @@ def sincos_array(x: np.ndarray, s: np.ndarray, c: np.ndarray) -> None:
 
 
 @numba.njit(cache=True, fastmath={"contract"}, inline="always")
-def _exp_coefficients(theta2: float) -> tuple[float, float, float]:
-    """sin(t)/t, (1 - cos t)/t**2, (t - sin t)/t**3 for t = sqrt(theta2), series near 0."""
-    if theta2 < _SMALL * _SMALL:
-        a = 1.0 - theta2 / 6.0 * (1.0 - theta2 / 20.0 * (1.0 - theta2 / 42.0))
-        b = 0.5 - theta2 / 24.0 * (1.0 - theta2 / 30.0 * (1.0 - theta2 / 56.0))
-        c = 1.0 / 6.0 - theta2 / 120.0 * (1.0 - theta2 / 42.0 * (1.0 - theta2 / 72.0))
-        return a, b, c
-    t = math.sqrt(theta2)
-    s = math.sin(t)
-    h = math.sin(0.5 * t)
-    return s / t, 2.0 * h * h / theta2, (t - s) / (theta2 * t)
-
-
-@numba.njit(cache=True, fastmath={"contract"}, inline="always")
 def _skew_series(
     rx: float, ry: float, rz: float, b1: float, b2: float, out: np.ndarray, i: int
 ) -> None:
     """out[0:9, i] = I + b1 [r]x + b2 [r]x^2, row-major."""
-    out[0, i] = 1.0 - b2 * (ry * ry + rz * rz)
-    out[4, i] = 1.0 - b2 * (rx * rx + rz * rz)
-    out[8, i] = 1.0 - b2 * (rx * rx + ry * ry)
-    out[1, i] = b2 * rx * ry - b1 * rz
-    out[3, i] = b2 * rx * ry + b1 * rz
-    out[2, i] = b2 * rx * rz + b1 * ry
-    out[6, i] = b2 * rx * rz - b1 * ry
-    out[5, i] = b2 * ry * rz - b1 * rx
-    out[7, i] = b2 * ry * rz + b1 * rx
+    (
+        out[0, i], out[1, i], out[2, i], out[3, i], out[4, i], out[5, i], out[6, i],
+        out[7, i], out[8, i],
+    ) = skew_series(rx, ry, rz, b1, b2)  # fmt: skip
 
 
 @numba.njit(cache=True, fastmath={"contract"}, inline="always")
@@ -162,7 +142,7 @@ def _apply(
             rx = pt[first, i]
             ry = pt[first + 1, i]
             rz = pt[first + 2, i]
-            a, b, _ = _exp_coefficients(rx * rx + ry * ry + rz * rz)
+            a, b, _ = exp_coefficients(rx * rx + ry * ry + rz * rz)
             _skew_series(rx, ry, rz, a, b, work, i)
         _rotate_by(w, work, nb)
         return
@@ -189,18 +169,10 @@ def _apply(
         y = axis[1]
         z = axis[2]
         for i in range(nb):
-            ci = c[i]
-            si = s[i]
-            t = 1.0 - ci
-            work[0, i] = ci + t * x * x
-            work[4, i] = ci + t * y * y
-            work[8, i] = ci + t * z * z
-            work[1, i] = t * x * y - si * z
-            work[3, i] = t * x * y + si * z
-            work[2, i] = t * x * z + si * y
-            work[6, i] = t * x * z - si * y
-            work[5, i] = t * y * z - si * x
-            work[7, i] = t * y * z + si * x
+            (
+                work[0, i], work[1, i], work[2, i], work[3, i], work[4, i], work[5, i],
+                work[6, i], work[7, i], work[8, i],
+            ) = axis_angle(x, y, z, c[i], s[i])  # fmt: skip
         _rotate_by(w, work, nb)
         return
     # Coordinate rotations: columns (u, v) become (c u + s v, c v - s u).
@@ -386,7 +358,7 @@ def chain_kernel(
                             rx = pt[first, i]
                             ry = pt[first + 1, i]
                             rz = pt[first + 2, i]
-                            _, b, cc = _exp_coefficients(rx * rx + ry * ry + rz * rz)
+                            _, b, cc = exp_coefficients(rx * rx + ry * ry + rz * rz)
                             _skew_series(rx, ry, rz, b, cc, work, i)
                         for sub in range(3):  # world axis = R_frame @ J_l[:, sub]
                             for d in range(3):
