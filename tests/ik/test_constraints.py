@@ -97,9 +97,8 @@ def test_compiled_residuals_equal_the_numpy_constraints(which, request, rng):
     batch = solver._batch(None, p)
     lay = solver.compiled_layout
     r, jac, errs = _kernel.evaluate(
-        lay.tables, lay.con_i, lay.con_f, lay.anc, lay.colmap, solver.free.size, lay.rows,
-        batch.base, np.concatenate(batch.targets, axis=1),
-    )  # fmt: skip
+        solver.chains, lay, batch.base, np.concatenate(batch.targets, axis=1)
+    )
     _, model = skeleton_problem(sk, cons, batch.targets, batch.base, solver.free, None)
     c, jc = model.value_and_jacobian(batch.base[:, solver.free])
     # the compiled rows are dimensionless: position rows divided by the characteristic length

@@ -1,43 +1,28 @@
 """The bridge from :class:`animkit.ik.Solver` to the compiled differential solver
-(:mod:`animkit.ik._kernel`): the constraint layout, built once per solver, and the call."""
+(:mod:`animkit.ik._kernel`): its :class:`~animkit.ik._kernel.KernelProblem`, built once per
+solver, and the call, which also reads the skeleton's chain tables (``sk.chains``)."""
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from animkit.ik import _kernel
 from animkit.ik.result import Outcome
-from animkit.skeleton.tables import ChainTables
 
 if TYPE_CHECKING:
     from animkit.ik.solver import Batch, Solver
 
-__all__ = ["Layout", "layout", "solve"]
+__all__ = ["layout", "solve"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 
-class Layout(NamedTuple):
-    """The compiled solver's view of a solver's constraints (see :mod:`animkit.ik._kernel`)."""
-
-    tables: ChainTables
-    con_i: IntArray
-    con_f: FloatArray
-    anc: NDArray[np.int8]
-    colmap: IntArray
-    rows: int
-    g_rows: FloatArray
-    h_free: FloatArray
-    opt_f: FloatArray  # alpha, gain, lam0, min damping, position and orientation tolerances
-    opt_i: IntArray  # max iterations, restarts, has objective, seed, diagonal metric
-
-
-def layout(solver: Solver) -> Layout:
+def layout(solver: Solver) -> _kernel.KernelProblem:
     """The tables of the solver's chains and constraints."""
     sk = solver.sk
     tables = solver.chains
@@ -75,7 +60,10 @@ def layout(solver: Solver) -> Layout:
         ],
         dtype=np.int64,
     )
-    return Layout(tables, con_i, con_f, anc, colmap, row, g_rows, h_free, opt_f, opt_i)
+    return _kernel.KernelProblem(
+        con_i, con_f, anc, colmap, solver.free, solver.lower, solver.upper, solver.span,
+        np.ascontiguousarray(solver.m_inv), g_rows, h_free, opt_f, opt_i, row,
+    )  # fmt: skip
 
 
 def solve(solver: Solver, batch: Batch, warm_start: bool) -> tuple[FloatArray, Outcome]:
@@ -86,11 +74,7 @@ def solve(solver: Solver, batch: Batch, warm_start: bool) -> tuple[FloatArray, O
     targets = np.ascontiguousarray(targets)
     if not targets.flags.writeable:
         targets = targets.copy()
-    params, out_f, out_i = _kernel.solve_batch(
-        lay.tables, lay.con_i, lay.con_f, lay.anc, lay.colmap, free, lay.rows, batch.base,
-        targets, solver.lower, solver.upper, solver.span, solver.m_inv, lay.g_rows,
-        lay.h_free, lay.opt_f, lay.opt_i, warm_start,
-    )  # fmt: skip
+    params, out_f, out_i = _kernel.solve_batch(solver.chains, lay, batch.base, targets, warm_start)
     outcome = Outcome(
         params[:, free] / solver.cols,
         out_f[:, 0],

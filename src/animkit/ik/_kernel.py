@@ -29,7 +29,7 @@ a pose never counts as converged.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
@@ -46,7 +46,7 @@ from animkit.skeleton.primitives import (
 )
 from animkit.skeleton.tables import ChainTables
 
-__all__ = ["evaluate", "solve_batch"]
+__all__ = ["KernelProblem", "evaluate", "solve_batch"]
 
 ROT = 0
 TRANS = 1
@@ -73,17 +73,46 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 
+class KernelProblem(NamedTuple):
+    """The compiled solver's view of a problem on a chain (see the module docstring).
+
+    Attributes:
+        con_i: (C, 4) kind, slot, first row, first target number per constraint.
+        con_f: (C, 5) point (3), sqrt(weight), sqrt(weight) / L.
+        anc: (C, S) int8, 1 where slot s is on constraint c's chain.
+        colmap: (P,) column of each parameter among the variables, -1 if not one.
+        free: (n,) the variables' parameter indices.
+        lower, upper, span: (n,) bounds and restart spreads (file units).
+        m_inv: (n, n) inverse metric (file units).
+        g_rows, h_free: the quadratic objective's rows (n, P) and (n,), or (0, P) and zeros.
+        opt_f: alpha, null-space gain, lam0, min damping, position and orientation tolerances.
+        opt_i: max iterations, restarts, has objective (0/1), seed, diagonal metric (0/1).
+        rows: m, the number of residual rows.
+    """
+
+    con_i: IntArray
+    con_f: FloatArray
+    anc: NDArray[np.int8]
+    colmap: IntArray
+    free: IntArray
+    lower: FloatArray
+    upper: FloatArray
+    span: FloatArray
+    m_inv: FloatArray
+    g_rows: FloatArray
+    h_free: FloatArray
+    opt_f: FloatArray
+    opt_i: IntArray
+    rows: int
+
+
 # --------------------------------------------------------------------------- kinematics
 
 
 @numba.njit(cache=True, fastmath={"contract"})
 def _forward(
     p: np.ndarray,
-    slot_parent: np.ndarray,
-    slot_offset: np.ndarray,
-    prim_start: np.ndarray,
-    prim_i: np.ndarray,
-    prim_f: np.ndarray,
+    chain: ChainTables,
     world: np.ndarray,
     waxis: np.ndarray,
     worigin: np.ndarray,
@@ -93,6 +122,8 @@ def _forward(
     waxis[k] (3 axes for exp-map, else 1) and world origin worigin[k] when ``want``.
 
     The running transform is kept in twelve scalars (much faster than a scratch array)."""
+    slot_parent, slot_offset, prim_start = chain.slot_parent, chain.slot_offset, chain.prim_start
+    prim_i, prim_f = chain.prim_i, chain.prim_f
     for s in range(slot_parent.shape[0]):
         par = slot_parent[s]
         o = slot_offset[s]
@@ -227,15 +258,8 @@ def _forward(
 @numba.njit(cache=True, fastmath={"contract"})
 def _evaluate(
     p: np.ndarray,
-    slot_parent: np.ndarray,
-    slot_offset: np.ndarray,
-    prim_start: np.ndarray,
-    prim_i: np.ndarray,
-    prim_f: np.ndarray,
-    con_i: np.ndarray,
-    con_f: np.ndarray,
-    anc: np.ndarray,
-    colmap: np.ndarray,
+    chain: ChainTables,
+    prob: KernelProblem,
     target: np.ndarray,
     r: np.ndarray,
     jac: np.ndarray,
@@ -250,7 +274,9 @@ def _evaluate(
     """Weighted residual r (m,), weighted Jacobian jac (m, n) when ``want``; errs[0], errs[1]
     = position and orientation errors (max over constraints). Returns E = |r|^2 / 2.
     s33 (2, 3, 3) and e (3,) are scratch."""
-    _forward(p, slot_parent, slot_offset, prim_start, prim_i, prim_f, world, waxis, worigin, want)
+    _forward(p, chain, world, waxis, worigin, want)
+    prim_i, prim_f = chain.prim_i, chain.prim_f
+    con_i, con_f, anc, colmap = prob.con_i, prob.con_f, prob.anc, prob.colmap
     rot = s33[0]
     jli = s33[1]
     n_cons = con_i.shape[0]
@@ -557,25 +583,8 @@ def _solve_one(
     start: np.ndarray,
     targets: np.ndarray,
     bits: np.ndarray,
-    slot_parent: np.ndarray,
-    slot_offset: np.ndarray,
-    prim_start: np.ndarray,
-    prim_i: np.ndarray,
-    prim_f: np.ndarray,
-    con_i: np.ndarray,
-    con_f: np.ndarray,
-    anc: np.ndarray,
-    colmap: np.ndarray,
-    free: np.ndarray,
-    m: int,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    span: np.ndarray,
-    m_inv: np.ndarray,
-    g_rows: np.ndarray,
-    h_free: np.ndarray,
-    opt_f: np.ndarray,
-    opt_i: np.ndarray,
+    chain: ChainTables,
+    prob: KernelProblem,
     out_p: np.ndarray,
     out_f: np.ndarray,
     out_i: np.ndarray,
@@ -587,6 +596,15 @@ def _solve_one(
     out_f[i]: E, position error, orientation error; out_i[i]: iterations, attempts,
     converged (0/1). The algorithm is animkit.ik.differential.iterate's, attempt by attempt.
     """
+    free, lower, upper, span = prob.free, prob.lower, prob.upper, prob.span
+    m_inv, g_rows, h_free, opt_f, opt_i = (
+        prob.m_inv,
+        prob.g_rows,
+        prob.h_free,
+        prob.opt_f,
+        prob.opt_i,
+    )
+    m = prob.rows
     alpha = opt_f[0]
     gain = opt_f[1]
     lam0 = opt_f[2]
@@ -599,13 +617,13 @@ def _solve_one(
     diag = opt_i[4] != 0
     n = free.shape[0]
     dof = start.shape[0]
-    n_prims = max(prim_i.shape[0], 1)
+    n_prims = max(chain.prim_i.shape[0], 1)
     key = np.uint64(0)
     if restarts > 0:
         key = problem_key_one(np.uint64(opt_i[3]), bits[i])
     target = targets[i]
     # scratch
-    world = np.empty((slot_parent.shape[0], 3, 4))
+    world = np.empty((chain.slot_parent.shape[0], 3, 4))
     waxis = np.empty((n_prims, 3, 3))
     worigin = np.empty((n_prims, 3))
     s33 = np.empty((2, 3, 3))
@@ -650,9 +668,8 @@ def _solve_one(
             z[j] = min(max(v, lower[j]), upper[j])
             p[free[j]] = z[j]
         energy = _evaluate(
-            p, slot_parent, slot_offset, prim_start, prim_i, prim_f, con_i, con_f, anc,
-            colmap, target, r, jac, True, world, waxis, worigin, errs, s33, e3,
-        )  # fmt: skip
+            p, chain, prob, target, r, jac, True, world, waxis, worigin, errs, s33, e3
+        )
         stall = attempt < restarts
         limit = min(max_iter, ATTEMPT_ITERATIONS) if stall else max_iter
         lam = lam0
@@ -700,9 +717,8 @@ def _solve_one(
                 zt[j] = min(max(z[j] + dz[j], lower[j]), upper[j])
                 pt[free[j]] = zt[j]
             e_t = _evaluate(
-                pt, slot_parent, slot_offset, prim_start, prim_i, prim_f, con_i, con_f, anc,
-                colmap, target, rt, jt, True, world, waxis, worigin, errs_t, s33, e3,
-            )  # fmt: skip
+                pt, chain, prob, target, rt, jt, True, world, waxis, worigin, errs_t, s33, e3
+            )
             if e_t < energy:  # accept: the trial's buffers become the current ones
                 energy = e_t
                 z, zt = zt, z
@@ -745,25 +761,8 @@ def _solve_serial(
     starts: np.ndarray,
     targets: np.ndarray,
     bits: np.ndarray,
-    slot_parent: np.ndarray,
-    slot_offset: np.ndarray,
-    prim_start: np.ndarray,
-    prim_i: np.ndarray,
-    prim_f: np.ndarray,
-    con_i: np.ndarray,
-    con_f: np.ndarray,
-    anc: np.ndarray,
-    colmap: np.ndarray,
-    free: np.ndarray,
-    m: int,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    span: np.ndarray,
-    m_inv: np.ndarray,
-    g_rows: np.ndarray,
-    h_free: np.ndarray,
-    opt_f: np.ndarray,
-    opt_i: np.ndarray,
+    chain: ChainTables,
+    prob: KernelProblem,
     sequential: bool,
     out_p: np.ndarray,
     out_f: np.ndarray,
@@ -771,6 +770,7 @@ def _solve_serial(
 ) -> None:
     """Every problem in turn; ``sequential``: problem i starts from problem i - 1's answer
     (its free variables), as IK over time does."""
+    free = prob.free
     start = np.empty(starts.shape[1])
     for i in range(starts.shape[0]):
         for j in range(starts.shape[1]):
@@ -778,11 +778,7 @@ def _solve_serial(
         if sequential and i > 0:
             for j in range(free.shape[0]):
                 start[free[j]] = out_p[i - 1, free[j]]
-        _solve_one(
-            i, start, targets, bits, slot_parent, slot_offset, prim_start, prim_i, prim_f,
-            con_i, con_f, anc, colmap, free, m, lower, upper, span, m_inv, g_rows, h_free,
-            opt_f, opt_i, out_p, out_f, out_i,
-        )  # fmt: skip
+        _solve_one(i, start, targets, bits, chain, prob, out_p, out_f, out_i)
 
 
 @numba.njit(cache=True, fastmath={"contract"}, parallel=True)
@@ -790,36 +786,15 @@ def _solve_parallel(
     starts: np.ndarray,
     targets: np.ndarray,
     bits: np.ndarray,
-    slot_parent: np.ndarray,
-    slot_offset: np.ndarray,
-    prim_start: np.ndarray,
-    prim_i: np.ndarray,
-    prim_f: np.ndarray,
-    con_i: np.ndarray,
-    con_f: np.ndarray,
-    anc: np.ndarray,
-    colmap: np.ndarray,
-    free: np.ndarray,
-    m: int,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    span: np.ndarray,
-    m_inv: np.ndarray,
-    g_rows: np.ndarray,
-    h_free: np.ndarray,
-    opt_f: np.ndarray,
-    opt_i: np.ndarray,
+    chain: ChainTables,
+    prob: KernelProblem,
     out_p: np.ndarray,
     out_f: np.ndarray,
     out_i: np.ndarray,
 ) -> None:
     """Every problem, in parallel over problems."""
     for i in numba.prange(starts.shape[0]):
-        _solve_one(
-            i, starts[i].copy(), targets, bits, slot_parent, slot_offset, prim_start, prim_i,
-            prim_f, con_i, con_f, anc, colmap, free, m, lower, upper, span, m_inv, g_rows,
-            h_free, opt_f, opt_i, out_p, out_f, out_i,
-        )  # fmt: skip
+        _solve_one(i, starts[i].copy(), targets, bits, chain, prob, out_p, out_f, out_i)
 
 
 _SERIAL: Any = _solve_serial
@@ -828,23 +803,10 @@ PARALLEL_FROM = 64  # batches at least this large run in parallel
 
 
 def solve_batch(
-    tables: ChainTables,
-    con_i: IntArray,
-    con_f: FloatArray,
-    anc: NDArray[np.int8],
-    colmap: IntArray,
-    free: IntArray,
-    m_size: int,
+    chain: ChainTables,
+    prob: KernelProblem,
     starts: FloatArray,
     targets: FloatArray,
-    lower: FloatArray,
-    upper: FloatArray,
-    span: FloatArray,
-    m_inv: FloatArray,
-    g_rows: FloatArray,
-    h_free: FloatArray,
-    opt_f: FloatArray,
-    opt_i: IntArray,
     sequential: bool = False,
 ) -> tuple[FloatArray, FloatArray, IntArray]:
     """Run the compiled solver on N problems: starts (N, P), packed targets (N, T).
@@ -855,15 +817,11 @@ def solve_batch(
     out_p = np.empty((n_batch, dof))
     out_f = np.empty((n_batch, 3))
     out_i = np.empty((n_batch, 3), dtype=np.int64)
-    args = (
-        starts, targets, targets.view(np.uint64), tables.slot_parent, tables.slot_offset,
-        tables.prim_start, tables.prim_i, tables.prim_f, con_i, con_f, anc, colmap, free,
-        m_size, lower, upper, span, m_inv, g_rows, h_free, opt_f, opt_i,
-    )  # fmt: skip
+    bits = targets.view(np.uint64)
     if sequential or n_batch < PARALLEL_FROM:
-        _SERIAL(*args, sequential, out_p, out_f, out_i)
+        _SERIAL(starts, targets, bits, chain, prob, sequential, out_p, out_f, out_i)
     else:
-        _PARALLEL(*args, out_p, out_f, out_i)
+        _PARALLEL(starts, targets, bits, chain, prob, out_p, out_f, out_i)
     return out_p, out_f, out_i
 
 
@@ -871,54 +829,36 @@ def solve_batch(
 def _evaluate_many(
     p: np.ndarray,
     targets: np.ndarray,
-    slot_parent: np.ndarray,
-    slot_offset: np.ndarray,
-    prim_start: np.ndarray,
-    prim_i: np.ndarray,
-    prim_f: np.ndarray,
-    con_i: np.ndarray,
-    con_f: np.ndarray,
-    anc: np.ndarray,
-    colmap: np.ndarray,
+    chain: ChainTables,
+    prob: KernelProblem,
     out_r: np.ndarray,
     out_j: np.ndarray,
     out_e: np.ndarray,
 ) -> None:
-    n_prims = max(prim_i.shape[0], 1)
-    world = np.empty((slot_parent.shape[0], 3, 4))
+    n_prims = max(chain.prim_i.shape[0], 1)
+    world = np.empty((chain.slot_parent.shape[0], 3, 4))
     waxis = np.empty((n_prims, 3, 3))
     worigin = np.empty((n_prims, 3))
     s33 = np.empty((2, 3, 3))
     e3 = np.empty(3)
     for i in range(p.shape[0]):
         _evaluate(
-            p[i], slot_parent, slot_offset, prim_start, prim_i, prim_f, con_i, con_f, anc,
-            colmap, targets[i], out_r[i], out_j[i], True, world, waxis, worigin, out_e[i], s33,
-            e3,
+            p[i], chain, prob, targets[i], out_r[i], out_j[i], True, world, waxis, worigin,
+            out_e[i], s33, e3,
         )  # fmt: skip
 
 
 def evaluate(
-    tables: ChainTables,
-    con_i: IntArray,
-    con_f: FloatArray,
-    anc: NDArray[np.int8],
-    colmap: IntArray,
-    n_free: int,
-    m_size: int,
-    p: FloatArray,
-    targets: FloatArray,
+    chain: ChainTables, prob: KernelProblem, p: FloatArray, targets: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The compiled residuals (N, m) and Jacobians (N, m, n) (rows scaled by sqrt(weight))
-    and errors (N, 2) (position, orientation) at poses p (N, P): what the solver sees,
-    for the tests to compare with the numpy constraints."""
+    """The compiled residuals (N, m) and Jacobians (N, m, n) (rows scaled by sqrt(weight),
+    position rows also by 1 / L) and errors (N, 2) (position, orientation) at poses p
+    (N, P): what the solver sees, for the tests to compare with the numpy constraints."""
     n_batch = p.shape[0]
-    out_r = np.empty((n_batch, m_size))
-    out_j = np.empty((n_batch, m_size, n_free))
+    out_r = np.empty((n_batch, prob.rows))
+    out_j = np.empty((n_batch, prob.rows, prob.free.shape[0]))
     out_e = np.empty((n_batch, 2))
     _evaluate_many(
-        np.ascontiguousarray(p), np.ascontiguousarray(targets), tables.slot_parent,
-        tables.slot_offset, tables.prim_start, tables.prim_i, tables.prim_f, con_i, con_f, anc,
-        colmap, out_r, out_j, out_e,
-    )  # fmt: skip
+        np.ascontiguousarray(p), np.ascontiguousarray(targets), chain, prob, out_r, out_j, out_e
+    )
     return out_r, out_j, out_e

@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import InputError
 from animkit.ik import _batch, _compiled
+from animkit.ik._kernel import KernelProblem
 from animkit.ik._random import problem_keys
 from animkit.ik.constraints import Constraint
 from animkit.ik.differential import (
@@ -135,7 +136,10 @@ class Solver:
         self.joints = check_joints(sk, self.constraints)
         self.chains = sk.chains(self.joints)
         free = self.chains.params
-        self.free: IntArray = free[~locked_mask(sk, locked)[free]] if locked is not None else free
+        # (a fresh writable array either way: the compiled solver sees one array type)
+        self.free: IntArray = np.array(
+            free[~locked_mask(sk, locked)[free]] if locked is not None else free
+        )
         check_reach(sk, self.constraints, self.joints, self.free, self.chains)
         self.lower = np.ascontiguousarray(sk.lower[self.free])
         self.upper = np.ascontiguousarray(sk.upper[self.free])
@@ -163,7 +167,7 @@ class Solver:
         self.compiled = self._use_compiled(backend)
         self._structure = _structure(self.constraints)
         self._start_bound = start_bound(sk, self.length)
-        self._layout: _compiled.Layout | None = None
+        self._layout: KernelProblem | None = None
 
     def __repr__(self) -> str:
         return (
@@ -207,7 +211,7 @@ class Solver:
         return ok
 
     @property
-    def compiled_layout(self) -> _compiled.Layout:
+    def compiled_layout(self) -> KernelProblem:
         """The compiled solver's tables (built at the first compiled solve)."""
         if self._layout is None:
             self._layout = _compiled.layout(self)

@@ -23,7 +23,18 @@ import numba
 import numpy as np
 
 from animkit.skeleton.primitives import axis_angle, exp_coefficients, skew_series
-from animkit.skeleton.tables import EXP, ROT, ROTX, ROTY, ROTZ, TRANS, TX, TY, TZ
+from animkit.skeleton.tables import (
+    EXP,
+    ROT,
+    ROTX,
+    ROTY,
+    ROTZ,
+    TRANS,
+    TX,
+    TY,
+    TZ,
+    KinematicTables,
+)
 
 __all__ = ["EXP", "ROT", "ROTX", "ROTY", "ROTZ", "TRANS", "TX", "TY", "TZ"]
 
@@ -227,22 +238,12 @@ def _transpose_in(p: np.ndarray, b0: int, nb: int, pt: np.ndarray) -> None:
 
 
 @numba.njit(cache=True, fastmath={"contract"})
-def fk_kernel(
-    p: np.ndarray,
-    parents: np.ndarray,
-    offsets: np.ndarray,
-    prim_start: np.ndarray,
-    kinds: np.ndarray,
-    axes: np.ndarray,
-    params: np.ndarray,
-    scales: np.ndarray,
-    biases: np.ndarray,
-    out: np.ndarray,
-) -> None:
-    """out[n, j] = joint_to_world of joint j at pose p[n]; p (N, P), out (N, J, 4, 4).
-
-    With every parent set to -1, out holds the local (child_to_parent) transforms instead.
+def fk_kernel(p: np.ndarray, t: KinematicTables, local: bool, out: np.ndarray) -> None:
+    """out[n, j] = joint_to_world of joint j at pose p[n]; p (N, P), out (N, J, 4, 4),
+    from the skeleton's tables t. ``local``: the local (child_to_parent) transforms instead.
     """
+    parents, offsets, prim_start = t.parents, t.offsets, t.prim_start
+    kinds, axes, params, scales, biases = t.kinds, t.axes, t.params, t.scales, t.biases
     n_poses = p.shape[0]
     n_joints = parents.shape[0]
     pt = np.empty((max(p.shape[1], 1), BLOCK))
@@ -256,7 +257,7 @@ def fk_kernel(
         _transpose_in(p, b0, nb, pt)
         for j in range(n_joints):
             w = world[j]
-            par = parents[j]
+            par = -1 if local else parents[j]
             if par < 0:
                 _set_offset(offsets[j], w, nb)
             else:
@@ -281,13 +282,7 @@ def fk_kernel(
 def chain_kernel(
     p: np.ndarray,
     chain: np.ndarray,
-    offsets: np.ndarray,
-    prim_start: np.ndarray,
-    kinds: np.ndarray,
-    axes: np.ndarray,
-    params: np.ndarray,
-    scales: np.ndarray,
-    biases: np.ndarray,
+    tables: KinematicTables,
     point: np.ndarray,
     out_transform: np.ndarray,
     out_point: np.ndarray,
@@ -296,7 +291,8 @@ def chain_kernel(
 ) -> None:
     """Transform, point and Jacobian of one joint along its chain of ancestors.
 
-    p (N, P); chain (C,) the joint indices from a root down to the joint; point (N, 3) in
+    p (N, P); chain (C,) the joint indices from a root down to the joint; tables the
+    skeleton's; point (N, 3) in
     the joint's frame. Writes out_transform (N, 4, 4) joint_to_world, out_point (N, 3) the
     world point x, and, when want_jacobian, out_jacobian (N, 6, P): the linear rows dx/dp
     then the angular rows (world angular velocity per unit dp).
@@ -307,6 +303,9 @@ def chain_kernel(
     (J_l the left Jacobian of SO(3)). Each column is scaled by the primitive's scale (a
     Mimic's multiplier) and added to its parameter's column.
     """
+    offsets, prim_start = tables.offsets, tables.prim_start
+    kinds, axes, params = tables.kinds, tables.axes, tables.params
+    scales, biases = tables.scales, tables.biases
     n_poses = p.shape[0]
     n_params = p.shape[1]
     n_chain = chain.shape[0]

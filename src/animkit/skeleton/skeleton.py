@@ -310,7 +310,6 @@ class Skeleton:
         )
         init(self, "_chains", {})
         init(self, "_chain_tables", {})
-        init(self, "_no_parents", _readonly(np.full(n, -1, dtype=np.int64)))
 
     # --- construction checks ---------------------------------------------------------------
 
@@ -483,7 +482,7 @@ class Skeleton:
         """
         flat, batch = self._poses(p)
         out = np.empty((flat.shape[0], self.num_joints, 4, 4))
-        _FK_KERNEL(flat, self.parents, self.offsets, *self._tables, out)  # type: ignore[attr-defined]
+        _FK_KERNEL(flat, self.tables, False, out)
         return out.reshape(*batch, self.num_joints, 4, 4)
 
     def _chain_eval(
@@ -526,8 +525,7 @@ class Skeleton:
         _CHAIN_KERNEL(
             flat,
             self._chain(j),
-            self.offsets,
-            *self._tables,  # type: ignore[attr-defined]
+            self.tables,
             pts,
             out_t,
             out_x,
@@ -589,11 +587,5 @@ class Skeleton:
         """child_to_parent of every joint at pose(s) p (..., P): (..., J, 4, 4)."""
         flat, batch = self._poses(p)
         out = np.empty((flat.shape[0], self.num_joints, 4, 4))
-        _FK_KERNEL(
-            flat,
-            self._no_parents,  # type: ignore[attr-defined]
-            self.offsets,
-            *self._tables,  # type: ignore[attr-defined]
-            out,
-        )
+        _FK_KERNEL(flat, self.tables, True, out)
         return out.reshape(*batch, self.num_joints, 4, 4)
