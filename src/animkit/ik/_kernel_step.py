@@ -1,0 +1,217 @@
+"""The compiled damped least-norm step with limit clamping (see
+:func:`animkit.ik.differential.least_norm_step`, the numpy reference)."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+__all__ = ["CLAMP_PASSES", "cholesky_solve", "damped_step"]
+
+CLAMP_PASSES = 3
+
+
+@numba.njit(cache=True, fastmath={"contract"})
+def cholesky_solve(a: np.ndarray, b: np.ndarray, k: int) -> bool:
+    """Solve a[:k, :k] y = b[:k] in place (b becomes y) by Cholesky; a is overwritten.
+    Returns False (b untouched beyond use) when a is not numerically positive definite."""
+    for j in range(k):
+        d = a[j, j]
+        for t in range(j):
+            d -= a[j, t] * a[j, t]
+        if not d > 0.0:
+            return False
+        d = math.sqrt(d)
+        a[j, j] = d
+        for i in range(j + 1, k):
+            v = a[i, j]
+            for t in range(j):
+                v -= a[i, t] * a[j, t]
+            a[i, j] = v / d
+    for i in range(k):
+        v = b[i]
+        for t in range(i):
+            v -= a[i, t] * b[t]
+        b[i] = v / a[i, i]
+    for i in range(k - 1, -1, -1):
+        v = b[i]
+        for t in range(i + 1, k):
+            v -= a[t, i] * b[t]
+        b[i] = v / a[i, i]
+    return True
+
+
+@numba.njit(cache=True, fastmath={"contract"})
+def _step_diagonal(
+    jac: np.ndarray,
+    rhs: np.ndarray,
+    m_inv: np.ndarray,
+    mu: float,
+    dz0: np.ndarray,
+    z: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    dz: np.ndarray,
+    amat: np.ndarray,
+    y: np.ndarray,
+    mb: np.ndarray,
+    locked: np.ndarray,
+    d_lock: np.ndarray,
+) -> None:
+    """:func:`_step` for a diagonal metric D: a locked variable drops out of the system (its
+    column moves to the right-hand side), which stays m x m. The same step as the extra
+    rows of the general case, since D is diagonal."""
+    m = jac.shape[0]
+    n = jac.shape[1]
+    for it in range(CLAMP_PASSES + 1):
+        for j in range(n):  # mb = D_free J^T
+            d = 0.0 if locked[j] else m_inv[j, j]
+            for i in range(m):
+                mb[j, i] = d * jac[i, j]
+        for i in range(m):
+            for c in range(i + 1):
+                v = 0.0
+                for t in range(n):
+                    v += jac[i, t] * mb[t, c]
+                amat[i, c] = v
+                amat[c, i] = v
+            amat[i, i] += mu
+            v = rhs[i]
+            for j in range(n):
+                if locked[j]:
+                    v -= jac[i, j] * (d_lock[j] - dz0[j])
+            y[i] = v
+        if not cholesky_solve(amat, y, m):
+            for j in range(n):
+                dz[j] = 0.0
+            return
+        for j in range(n):
+            if locked[j]:
+                dz[j] = d_lock[j]
+                continue
+            v = dz0[j]
+            for i in range(m):
+                v += mb[j, i] * y[i]
+            dz[j] = v
+        if it == CLAMP_PASSES:
+            break
+        new = 0
+        for i in range(n):
+            if locked[i]:
+                continue
+            t = z[i] + dz[i]
+            if t > upper[i]:
+                locked[i] = True
+                d_lock[i] = upper[i] - z[i]
+                new += 1
+            elif t < lower[i]:
+                locked[i] = True
+                d_lock[i] = lower[i] - z[i]
+                new += 1
+        if new == 0:
+            break
+
+
+@numba.njit(cache=True, fastmath={"contract"})
+def damped_step(
+    jac: np.ndarray,
+    rhs: np.ndarray,
+    m_inv: np.ndarray,
+    mu: float,
+    dz0: np.ndarray,
+    z: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    dz: np.ndarray,
+    bmat: np.ndarray,
+    amat: np.ndarray,
+    y: np.ndarray,
+    mb: np.ndarray,
+    locked: np.ndarray,
+    d_lock: np.ndarray,
+    diag: bool,
+) -> None:
+    """The damped least-norm step with limit clamping (see differential.least_norm_step).
+
+    rhs (m,) = dv - J dz0; ``diag``: m_inv is diagonal. Writes dz (n,)."""
+    m = jac.shape[0]
+    n = jac.shape[1]
+    for i in range(n):
+        locked[i] = False
+    if diag:
+        _step_diagonal(jac, rhs, m_inv, mu, dz0, z, lower, upper, dz, amat, y, mb, locked, d_lock)
+        return
+    n_locked = 0
+    for it in range(CLAMP_PASSES + 1):
+        k = m + n_locked
+        # rows of B: J, then unit rows of the locked variables (in index order)
+        b = jac
+        if n_locked:
+            b = bmat
+            for i in range(m):
+                for j in range(n):
+                    bmat[i, j] = jac[i, j]
+            row = m
+            for i in range(n):
+                if locked[i]:
+                    for j in range(n):
+                        bmat[row, j] = 0.0
+                    bmat[row, i] = 1.0
+                    row += 1
+        # mb = M^-1 B^T (n, k); A = B M^-1 B^T
+        if diag:
+            for j in range(n):
+                d = m_inv[j, j]
+                for i in range(k):
+                    mb[j, i] = d * b[i, j]
+        else:
+            for j in range(n):
+                for i in range(k):
+                    v = 0.0
+                    for t in range(n):
+                        v += m_inv[j, t] * b[i, t]
+                    mb[j, i] = v
+        for i in range(k):
+            for c in range(i + 1):
+                v = 0.0
+                for t in range(n):
+                    v += b[i, t] * mb[t, c]
+                amat[i, c] = v
+                amat[c, i] = v
+        for i in range(m):
+            amat[i, i] += mu
+            y[i] = rhs[i]
+        row = m
+        for i in range(n):
+            if locked[i]:
+                y[row] = d_lock[i] - dz0[i]
+                row += 1
+        if not cholesky_solve(amat, y, k):
+            for j in range(n):
+                dz[j] = 0.0
+            return
+        for j in range(n):
+            v = dz0[j]
+            for i in range(k):
+                v += mb[j, i] * y[i]
+            dz[j] = v
+        if it == CLAMP_PASSES:
+            break
+        new = 0
+        for i in range(n):
+            if locked[i]:
+                continue
+            t = z[i] + dz[i]
+            if t > upper[i]:
+                locked[i] = True
+                d_lock[i] = upper[i] - z[i]
+                new += 1
+            elif t < lower[i]:
+                locked[i] = True
+                d_lock[i] = lower[i] - z[i]
+                new += 1
+        if new == 0:
+            break
+        n_locked += new
