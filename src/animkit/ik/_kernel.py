@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from animkit.ik._kernel_residuals import KernelProblem, evaluate, residuals
 from animkit.ik._kernel_step import CLAMP_PASSES, damped_step
 from animkit.ik._random import problem_key_one, uniform_one
+from animkit.skeleton.compiling import first_call
 from animkit.skeleton.tables import ChainTables
 
 __all__ = ["CLAMP_PASSES", "KernelProblem", "evaluate", "solve_batch"]
@@ -277,7 +278,7 @@ def solve_batch(
     out_i = np.empty((n_batch, 3), dtype=np.int64)
     bits = targets.view(np.uint64)
     if sequential or n_batch < PARALLEL_FROM:
-        _SERIAL(starts, targets, bits, chain, prob, sequential, out_p, out_f, out_i)
+        first_call(_SERIAL, starts, targets, bits, chain, prob, sequential, out_p, out_f, out_i)
     else:
-        _PARALLEL(starts, targets, bits, chain, prob, out_p, out_f, out_i)
+        first_call(_PARALLEL, starts, targets, bits, chain, prob, out_p, out_f, out_i)
     return out_p, out_f, out_i

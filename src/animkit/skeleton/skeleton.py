@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import InputError, UnknownNameError
 from animkit.skeleton import _kernels as K
+from animkit.skeleton.compiling import first_call
 from animkit.skeleton.joints import JointType, Mimic
 from animkit.skeleton.tables import ChainTables, KinematicTables, chain_tables
 
@@ -482,7 +483,7 @@ class Skeleton:
         """
         flat, batch = self._poses(p)
         out = np.empty((flat.shape[0], self.num_joints, 4, 4))
-        _FK_KERNEL(flat, self.tables, False, out)
+        first_call(_FK_KERNEL, flat, self.tables, False, out)
         return out.reshape(*batch, self.num_joints, 4, 4)
 
     def _chain_eval(
@@ -522,7 +523,8 @@ class Skeleton:
         out_t = np.empty((n, 4, 4))
         out_x = np.empty((n, 3))
         out_j = np.zeros((n if want_jacobian else 0, 6, self.dof))
-        _CHAIN_KERNEL(
+        first_call(
+            _CHAIN_KERNEL,
             flat,
             self._chain(j),
             self.tables,
@@ -587,5 +589,5 @@ class Skeleton:
         """child_to_parent of every joint at pose(s) p (..., P): (..., J, 4, 4)."""
         flat, batch = self._poses(p)
         out = np.empty((flat.shape[0], self.num_joints, 4, 4))
-        _FK_KERNEL(flat, self.tables, True, out)
+        first_call(_FK_KERNEL, flat, self.tables, True, out)
         return out.reshape(*batch, self.num_joints, 4, 4)

@@ -1,0 +1,43 @@
+"""A line on stderr while the compiled kernels compile (the first run on an empty cache).
+
+Numba compiles a kernel at its first call and caches the machine code; a later run loads
+it in a fraction of a second. :func:`first_call` runs a kernel and, when the call is the
+dispatcher's first and it has not returned after ``NOTICE_AFTER`` seconds (so it is
+compiling, not loading), says so once per process, so that a fresh install does not sit
+silent for half a minute.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+from typing import Any
+
+__all__ = ["NOTICE_AFTER", "first_call"]
+
+NOTICE_AFTER = 2.0  # seconds
+_said = threading.Event()
+
+
+def _notice() -> None:
+    if not _said.is_set():
+        _said.set()
+        print(
+            "animkit: compiling the numerical kernels (first run only; later runs load them "
+            "from the cache)...",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
+def first_call(dispatcher: Any, *args: Any) -> Any:
+    """``dispatcher(*args)``, announcing a long compilation on stderr."""
+    if getattr(dispatcher, "signatures", True) or _said.is_set():
+        return dispatcher(*args)
+    timer = threading.Timer(NOTICE_AFTER, _notice)
+    timer.daemon = True
+    timer.start()
+    try:
+        return dispatcher(*args)
+    finally:
+        timer.cancel()
