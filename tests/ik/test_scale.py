@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 import animkit as ak
-from animkit.rotations import quat_from_axis_angle
 from animkit.skeleton import Free, Prismatic, Revolute, SkeletonBuilder
 
 SCALES = (0.001, 0.01, 1.0, 100.0, 1000.0)
@@ -108,14 +107,19 @@ def test_pose_targets_with_a_slider_at_any_unit(method, backend):
 def test_solve_motion_at_any_unit():
     times = np.linspace(0.0, 1.0, 11)
     keys = np.linspace(0.0, 1.0, 5)
-    path = np.stack([1.2 + 0.3 * np.cos(3 * keys), 0.4 * np.sin(3 * keys), 0.8 + 0.2 * keys], -1)
+    sk1 = slider_arm(1.0)
+    # reachable targets: the hand's pose along a smooth joint-space path
+    q = 0.4 * np.sin(np.outer(keys + 0.5, np.arange(1, sk1.dof + 1)))
+    q = np.clip(q, sk1.lower + 0.01, sk1.upper - 0.01)
     results = []
     for s in SCALES:
         sk = slider_arm(s)
-        curve = ak.curves.cubic_spline(keys, path * s)
-        axis = quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), 0.3)
-        cons = [ak.ik.Position("tip", curve), ak.ik.Orientation("hand", axis, weight=0.1)]
-        _, res = ak.ik.solve_motion(sk, cons, times, return_result=True, max_iterations=200)
+        scale = np.where(sk.length_params, s, 1.0)
+        hand = sk.joint_to_world(q * scale, "tip")
+        curve = ak.curves.cubic_spline(keys, hand[:, :3, 3])
+        cons = [ak.ik.Position("tip", curve)]
+        _, res = ak.ik.solve_motion(sk, cons, times, return_result=True)
+        assert res.converged.sum() >= 9, (s, res.position_error / s)
         results.append(res)
     _check_alike(results, list(SCALES), "solve_motion")
 

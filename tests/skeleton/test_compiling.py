@@ -27,7 +27,7 @@ def test_a_long_first_call_is_announced_once(monkeypatch, capsys):
     kernel = _Dispatcher()
     assert compiling.first_call(kernel, 21) == 42
     err = capsys.readouterr().err
-    assert err.count("compiling the numerical kernels") == 1
+    assert err.count("preparing the compiled kernels") == 1
     assert compiling.first_call(kernel, 1) == 2  # compiled: no timer, no line
     assert capsys.readouterr().err == ""
 

@@ -23,8 +23,8 @@ def _notice() -> None:
     if not _said.is_set():
         _said.set()
         print(
-            "animkit: compiling the numerical kernels (first run only; later runs load them "
-            "from the cache)...",
+            "animkit: preparing the compiled kernels (the first run compiles them, later runs "
+            "load them from the cache)...",
             file=sys.stderr,
             flush=True,
         )
