@@ -8,22 +8,22 @@ from animkit.skeleton import compiling
 
 
 class _Dispatcher:
-    """Stands for a numba dispatcher: no signatures until its first call returns."""
+    """Stands for a numba dispatcher whose first call compiles."""
 
     def __init__(self) -> None:
-        self.signatures: list[str] = []
+        self.calls = 0
 
     def __call__(self, x: int) -> int:
-        # "compiling": wait until the notice went out (bounded), then return
-        said = compiling._said.wait(timeout=10.0)
-        assert said
-        self.signatures.append("int64")
+        if self.calls == 0:  # "compiling": wait until the notice went out (bounded)
+            assert compiling._said.wait(timeout=10.0)
+        self.calls += 1
         return 2 * x
 
 
 def test_a_long_first_call_is_announced_once(monkeypatch, capsys):
     monkeypatch.setattr(compiling, "NOTICE_AFTER", 0.0)
     monkeypatch.setattr(compiling, "_said", compiling.threading.Event())
+    monkeypatch.setattr(compiling, "_warm", set())
     kernel = _Dispatcher()
     assert compiling.first_call(kernel, 21) == 42
     err = capsys.readouterr().err
@@ -32,14 +32,16 @@ def test_a_long_first_call_is_announced_once(monkeypatch, capsys):
     assert capsys.readouterr().err == ""
 
 
-def test_a_compiled_kernel_is_called_directly(monkeypatch, capsys):
+def test_a_warm_kernel_is_called_directly(monkeypatch, capsys):
     monkeypatch.setattr(compiling, "_said", compiling.threading.Event())
+    monkeypatch.setattr(compiling, "NOTICE_AFTER", 0.0)
 
     def kernel(x: int) -> int:
         return x + 1
 
-    kernel.signatures = ["int64"]  # type: ignore[attr-defined]
+    monkeypatch.setattr(compiling, "_warm", {kernel})
     assert compiling.first_call(kernel, 1) == 2
     assert capsys.readouterr().err == ""
+    assert not compiling._said.is_set()
     with pytest.raises(TypeError):
         compiling.first_call(kernel)

@@ -16,7 +16,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from animkit.ik._kernel_residuals import KernelProblem, evaluate, residuals
+from animkit.ik._kernel_residuals import KernelChain, KernelProblem, evaluate, residuals
 from animkit.ik._kernel_step import CLAMP_PASSES, damped_step
 from animkit.ik._random import problem_key_one, uniform_one
 from animkit.skeleton.compiling import first_call
@@ -42,7 +42,7 @@ def _solve_one(
     start: np.ndarray,
     targets: np.ndarray,
     bits: np.ndarray,
-    chain: ChainTables,
+    chain: ChainTables | KernelChain,
     prob: KernelProblem,
     out_p: np.ndarray,
     out_f: np.ndarray,
@@ -215,21 +215,44 @@ def _solve_one(
     out_i[i, 2] = 1 if best_conv else 0
 
 
+# The entry points take the tables' arrays one by one (numba types a lone array far faster
+# than a tuple of them) and pack them into the table objects the kernels read.
 @numba.njit(cache=True, fastmath={"contract"})
 def _solve_serial(
     starts: np.ndarray,
     targets: np.ndarray,
     bits: np.ndarray,
-    chain: ChainTables,
-    prob: KernelProblem,
     sequential: bool,
     out_p: np.ndarray,
     out_f: np.ndarray,
     out_i: np.ndarray,
+    slot_parent: np.ndarray,
+    slot_offset: np.ndarray,
+    prim_start: np.ndarray,
+    prim_i: np.ndarray,
+    prim_f: np.ndarray,
+    con_i: np.ndarray,
+    con_f: np.ndarray,
+    anc: np.ndarray,
+    colmap: np.ndarray,
+    free: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    span: np.ndarray,
+    m_inv: np.ndarray,
+    g_rows: np.ndarray,
+    h_free: np.ndarray,
+    opt_f: np.ndarray,
+    opt_i: np.ndarray,
+    rows: int,
 ) -> None:
     """Every problem in turn; ``sequential``: problem i starts from problem i - 1's answer
     (its free variables), as IK over time does."""
-    free = prob.free
+    chain = KernelChain(slot_parent, slot_offset, prim_start, prim_i, prim_f)
+    prob = KernelProblem(
+        con_i, con_f, anc, colmap, free, lower, upper, span, m_inv, g_rows, h_free, opt_f,
+        opt_i, rows,
+    )  # fmt: skip
     start = np.empty(starts.shape[1])
     for i in range(starts.shape[0]):
         for j in range(starts.shape[1]):
@@ -245,13 +268,35 @@ def _solve_parallel(
     starts: np.ndarray,
     targets: np.ndarray,
     bits: np.ndarray,
-    chain: ChainTables,
-    prob: KernelProblem,
     out_p: np.ndarray,
     out_f: np.ndarray,
     out_i: np.ndarray,
+    slot_parent: np.ndarray,
+    slot_offset: np.ndarray,
+    prim_start: np.ndarray,
+    prim_i: np.ndarray,
+    prim_f: np.ndarray,
+    con_i: np.ndarray,
+    con_f: np.ndarray,
+    anc: np.ndarray,
+    colmap: np.ndarray,
+    free: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    span: np.ndarray,
+    m_inv: np.ndarray,
+    g_rows: np.ndarray,
+    h_free: np.ndarray,
+    opt_f: np.ndarray,
+    opt_i: np.ndarray,
+    rows: int,
 ) -> None:
     """Every problem, in parallel over problems."""
+    chain = KernelChain(slot_parent, slot_offset, prim_start, prim_i, prim_f)
+    prob = KernelProblem(
+        con_i, con_f, anc, colmap, free, lower, upper, span, m_inv, g_rows, h_free, opt_f,
+        opt_i, rows,
+    )  # fmt: skip
     for i in numba.prange(starts.shape[0]):
         _solve_one(i, starts[i].copy(), targets, bits, chain, prob, out_p, out_f, out_i)
 
@@ -277,8 +322,9 @@ def solve_batch(
     out_f = np.empty((n_batch, 3))
     out_i = np.empty((n_batch, 3), dtype=np.int64)
     bits = targets.view(np.uint64)
+    tables = (chain.slot_parent, chain.slot_offset, chain.prim_start, chain.prim_i, chain.prim_f)
     if sequential or n_batch < PARALLEL_FROM:
-        first_call(_SERIAL, starts, targets, bits, chain, prob, sequential, out_p, out_f, out_i)
+        first_call(_SERIAL, starts, targets, bits, sequential, out_p, out_f, out_i, *tables, *prob)
     else:
-        first_call(_PARALLEL, starts, targets, bits, chain, prob, out_p, out_f, out_i)
+        first_call(_PARALLEL, starts, targets, bits, out_p, out_f, out_i, *tables, *prob)
     return out_p, out_f, out_i

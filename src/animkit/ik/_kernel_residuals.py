@@ -40,10 +40,21 @@ from animkit.skeleton.primitives import (
 )
 from animkit.skeleton.tables import EXP, ROT, ROTX, ROTY, ROTZ, TRANS, TX, TY, TZ, ChainTables
 
-__all__ = ["KernelProblem", "evaluate", "forward_chain", "residuals"]
+__all__ = ["KernelChain", "KernelProblem", "evaluate", "forward_chain", "residuals"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
+
+
+class KernelChain(NamedTuple):
+    """The fields of :class:`~animkit.skeleton.tables.ChainTables` that the kernels walk
+    (any object with these attributes serves)."""
+
+    slot_parent: IntArray
+    slot_offset: FloatArray
+    prim_start: IntArray
+    prim_i: IntArray
+    prim_f: FloatArray
 
 
 class KernelProblem(NamedTuple):
@@ -82,7 +93,7 @@ class KernelProblem(NamedTuple):
 @numba.njit(cache=True, fastmath={"contract"})
 def forward_chain(
     p: np.ndarray,
-    chain: ChainTables,
+    chain: ChainTables | KernelChain,
     world: np.ndarray,
     waxis: np.ndarray,
     worigin: np.ndarray,
@@ -228,7 +239,7 @@ def forward_chain(
 @numba.njit(cache=True, fastmath={"contract"})
 def residuals(
     p: np.ndarray,
-    chain: ChainTables,
+    chain: ChainTables | KernelChain,
     prob: KernelProblem,
     target: np.ndarray,
     r: np.ndarray,

@@ -2,9 +2,9 @@
 
 Numba compiles a kernel at its first call and caches the machine code; a later run loads
 it in a fraction of a second. :func:`first_call` runs a kernel and, when the call is the
-dispatcher's first and it has not returned after ``NOTICE_AFTER`` seconds (so it is
-compiling, not loading), says so once per process, so that a fresh install does not sit
-silent for half a minute.
+dispatcher's first in this process and it has not returned after ``NOTICE_AFTER`` seconds
+(so it is compiling, not loading), says so once per process, so that a fresh install does
+not sit silent for half a minute.
 """
 
 from __future__ import annotations
@@ -30,14 +30,19 @@ def _notice() -> None:
         )
 
 
+_warm: set[Any] = set()  # the dispatchers called once in this process
+
+
 def first_call(dispatcher: Any, *args: Any) -> Any:
     """``dispatcher(*args)``, announcing a long compilation on stderr."""
-    if getattr(dispatcher, "signatures", True) or _said.is_set():
+    if dispatcher in _warm or _said.is_set():
         return dispatcher(*args)
     timer = threading.Timer(NOTICE_AFTER, _notice)
     timer.daemon = True
     timer.start()
     try:
-        return dispatcher(*args)
+        out = dispatcher(*args)
     finally:
         timer.cancel()
+    _warm.add(dispatcher)
+    return out
