@@ -33,7 +33,6 @@ from animkit.skeleton.tables import (
     TX,
     TY,
     TZ,
-    KinematicTables,
 )
 
 __all__ = ["EXP", "ROT", "ROTX", "ROTY", "ROTZ", "TRANS", "TX", "TY", "TZ"]
@@ -238,12 +237,25 @@ def _transpose_in(p: np.ndarray, b0: int, nb: int, pt: np.ndarray) -> None:
 
 
 @numba.njit(cache=True, fastmath={"contract"})
-def fk_kernel(p: np.ndarray, t: KinematicTables, local: bool, out: np.ndarray) -> None:
-    """out[n, j] = joint_to_world of joint j at pose p[n]; p (N, P), out (N, J, 4, 4),
-    from the skeleton's tables t. ``local``: the local (child_to_parent) transforms instead.
+def fk_kernel(
+    p: np.ndarray,
+    local: bool,
+    out: np.ndarray,
+    parents: np.ndarray,
+    offsets: np.ndarray,
+    prim_start: np.ndarray,
+    kinds: np.ndarray,
+    axes: np.ndarray,
+    params: np.ndarray,
+    scales: np.ndarray,
+    biases: np.ndarray,
+    param_start: np.ndarray,
+) -> None:
+    """out[n, j] = joint_to_world of joint j at pose p[n]; p (N, P), out (N, J, 4, 4); the
+    tables are the fields of :class:`KinematicTables` in order (``*sk.tables``: numba types
+    lone arrays much faster than a tuple of them). ``local``: the local (child_to_parent)
+    transforms instead.
     """
-    parents, offsets, prim_start = t.parents, t.offsets, t.prim_start
-    kinds, axes, params, scales, biases = t.kinds, t.axes, t.params, t.scales, t.biases
     n_poses = p.shape[0]
     n_joints = parents.shape[0]
     pt = np.empty((max(p.shape[1], 1), BLOCK))
@@ -282,17 +294,25 @@ def fk_kernel(p: np.ndarray, t: KinematicTables, local: bool, out: np.ndarray) -
 def chain_kernel(
     p: np.ndarray,
     chain: np.ndarray,
-    tables: KinematicTables,
     point: np.ndarray,
     out_transform: np.ndarray,
     out_point: np.ndarray,
     out_jacobian: np.ndarray,
     want_jacobian: bool,
+    parents: np.ndarray,
+    offsets: np.ndarray,
+    prim_start: np.ndarray,
+    kinds: np.ndarray,
+    axes: np.ndarray,
+    params: np.ndarray,
+    scales: np.ndarray,
+    biases: np.ndarray,
+    param_start: np.ndarray,
 ) -> None:
     """Transform, point and Jacobian of one joint along its chain of ancestors.
 
-    p (N, P); chain (C,) the joint indices from a root down to the joint; tables the
-    skeleton's; point (N, 3) in
+    p (N, P); chain (C,) the joint indices from a root down to the joint; the tables as for
+    :func:`fk_kernel`; point (N, 3) in
     the joint's frame. Writes out_transform (N, 4, 4) joint_to_world, out_point (N, 3) the
     world point x, and, when want_jacobian, out_jacobian (N, 6, P): the linear rows dx/dp
     then the angular rows (world angular velocity per unit dp).
@@ -303,9 +323,6 @@ def chain_kernel(
     (J_l the left Jacobian of SO(3)). Each column is scaled by the primitive's scale (a
     Mimic's multiplier) and added to its parameter's column.
     """
-    offsets, prim_start = tables.offsets, tables.prim_start
-    kinds, axes, params = tables.kinds, tables.axes, tables.params
-    scales, biases = tables.scales, tables.biases
     n_poses = p.shape[0]
     n_params = p.shape[1]
     n_chain = chain.shape[0]

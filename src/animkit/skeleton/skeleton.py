@@ -483,7 +483,7 @@ class Skeleton:
         """
         flat, batch = self._poses(p)
         out = np.empty((flat.shape[0], self.num_joints, 4, 4))
-        first_call(_FK_KERNEL, flat, self.tables, False, out)
+        first_call(_FK_KERNEL, flat, False, out, *self.tables)
         return out.reshape(*batch, self.num_joints, 4, 4)
 
     def _chain_eval(
@@ -524,16 +524,9 @@ class Skeleton:
         out_x = np.empty((n, 3))
         out_j = np.zeros((n if want_jacobian else 0, 6, self.dof))
         first_call(
-            _CHAIN_KERNEL,
-            flat,
-            self._chain(j),
-            self.tables,
-            pts,
-            out_t,
-            out_x,
-            out_j,
-            want_jacobian,
-        )
+            _CHAIN_KERNEL, flat, self._chain(j), pts, out_t, out_x, out_j, want_jacobian,
+            *self.tables,
+        )  # fmt: skip
         return out_t, out_x, out_j, shape
 
     def joint_to_world(self, p: ArrayLike, joint: str | int) -> FloatArray:
@@ -589,5 +582,5 @@ class Skeleton:
         """child_to_parent of every joint at pose(s) p (..., P): (..., J, 4, 4)."""
         flat, batch = self._poses(p)
         out = np.empty((flat.shape[0], self.num_joints, 4, 4))
-        first_call(_FK_KERNEL, flat, self.tables, True, out)
+        first_call(_FK_KERNEL, flat, True, out, *self.tables)
         return out.reshape(*batch, self.num_joints, 4, 4)
