@@ -64,7 +64,7 @@ def test_damping_factor_and_its_former_name(panda, rng):
     b = ak.ik.solve(panda, con, restarts=0, damping=0.05)
     c = ak.ik.solve(panda, con, restarts=0)
     np.testing.assert_array_equal(a.params, b.params)
-    assert not np.array_equal(a.iterations, c.iterations) or not np.array_equal(a.params, c.params)
+    assert not np.array_equal(a.params, c.params)  # the factor is used
 
 
 def test_the_caller_s_objective_is_left_alone(panda, rng):
