@@ -8,7 +8,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["CLAMP_PASSES", "cholesky_solve", "damped_step"]
+__all__ = ["CLAMP_PASSES", "cholesky_solve", "damped_step", "lock_crossings"]
 
 CLAMP_PASSES = 3
 
@@ -41,6 +41,33 @@ def cholesky_solve(a: np.ndarray, b: np.ndarray, k: int) -> bool:
             v -= a[t, i] * b[t]
         b[i] = v / a[i, i]
     return True
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def lock_crossings(
+    z: np.ndarray,
+    dz: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    locked: np.ndarray,
+    d_lock: np.ndarray,
+) -> int:
+    """Lock the free variables whose step crosses a bound (d_lock: the step to the bound);
+    returns how many were locked."""
+    new = 0
+    for i in range(z.shape[0]):
+        if locked[i]:
+            continue
+        t = z[i] + dz[i]
+        if t > upper[i]:
+            locked[i] = True
+            d_lock[i] = upper[i] - z[i]
+            new += 1
+        elif t < lower[i]:
+            locked[i] = True
+            d_lock[i] = lower[i] - z[i]
+            new += 1
+    return new
 
 
 @numba.njit(cache=True, fastmath={"contract"})
@@ -97,19 +124,7 @@ def _step_diagonal(
             dz[j] = v
         if it == CLAMP_PASSES:
             break
-        new = 0
-        for i in range(n):
-            if locked[i]:
-                continue
-            t = z[i] + dz[i]
-            if t > upper[i]:
-                locked[i] = True
-                d_lock[i] = upper[i] - z[i]
-                new += 1
-            elif t < lower[i]:
-                locked[i] = True
-                d_lock[i] = lower[i] - z[i]
-                new += 1
+        new = lock_crossings(z, dz, lower, upper, locked, d_lock)
         if new == 0:
             break
 
@@ -199,19 +214,7 @@ def damped_step(
             dz[j] = v
         if it == CLAMP_PASSES:
             break
-        new = 0
-        for i in range(n):
-            if locked[i]:
-                continue
-            t = z[i] + dz[i]
-            if t > upper[i]:
-                locked[i] = True
-                d_lock[i] = upper[i] - z[i]
-                new += 1
-            elif t < lower[i]:
-                locked[i] = True
-                d_lock[i] = lower[i] - z[i]
-                new += 1
+        new = lock_crossings(z, dz, lower, upper, locked, d_lock)
         if new == 0:
             break
         n_locked += new
