@@ -22,7 +22,18 @@ import math
 import numba
 import numpy as np
 
-from animkit.skeleton.tables import EXP, ROT, ROTX, ROTY, ROTZ, TRANS, TX, TY, TZ
+from animkit.skeleton.primitives import axis_angle, exp_coefficients, skew_series
+from animkit.skeleton.tables import (
+    EXP,
+    ROT,
+    ROTX,
+    ROTY,
+    ROTZ,
+    TRANS,
+    TX,
+    TY,
+    TZ,
+)
 
 __all__ = ["EXP", "ROT", "ROTX", "ROTY", "ROTZ", "TRANS", "TX", "TY", "TZ"]
 
@@ -42,8 +53,6 @@ _S = tuple((-1.0) ** n / math.factorial(2 * n + 1) for n in range(1, 9))
 _C = tuple((-1.0) ** n / math.factorial(2 * n) for n in range(1, 10))
 _S1, _S2, _S3, _S4, _S5, _S6, _S7, _S8 = _S
 _C1, _C2, _C3, _C4, _C5, _C6, _C7, _C8, _C9 = _C
-
-_SMALL = 1e-2  # below this angle (radians) the exp-map coefficients use their series
 
 
 @numba.njit(cache=True, fastmath={"contract"}, inline="always")
@@ -83,33 +92,14 @@ def sincos_array(x: np.ndarray, s: np.ndarray, c: np.ndarray) -> None:
 
 
 @numba.njit(cache=True, fastmath={"contract"}, inline="always")
-def _exp_coefficients(theta2: float) -> tuple[float, float, float]:
-    """sin(t)/t, (1 - cos t)/t**2, (t - sin t)/t**3 for t = sqrt(theta2), series near 0."""
-    if theta2 < _SMALL * _SMALL:
-        a = 1.0 - theta2 / 6.0 * (1.0 - theta2 / 20.0 * (1.0 - theta2 / 42.0))
-        b = 0.5 - theta2 / 24.0 * (1.0 - theta2 / 30.0 * (1.0 - theta2 / 56.0))
-        c = 1.0 / 6.0 - theta2 / 120.0 * (1.0 - theta2 / 42.0 * (1.0 - theta2 / 72.0))
-        return a, b, c
-    t = math.sqrt(theta2)
-    s = math.sin(t)
-    h = math.sin(0.5 * t)
-    return s / t, 2.0 * h * h / theta2, (t - s) / (theta2 * t)
-
-
-@numba.njit(cache=True, fastmath={"contract"}, inline="always")
 def _skew_series(
     rx: float, ry: float, rz: float, b1: float, b2: float, out: np.ndarray, i: int
 ) -> None:
     """out[0:9, i] = I + b1 [r]x + b2 [r]x^2, row-major."""
-    out[0, i] = 1.0 - b2 * (ry * ry + rz * rz)
-    out[4, i] = 1.0 - b2 * (rx * rx + rz * rz)
-    out[8, i] = 1.0 - b2 * (rx * rx + ry * ry)
-    out[1, i] = b2 * rx * ry - b1 * rz
-    out[3, i] = b2 * rx * ry + b1 * rz
-    out[2, i] = b2 * rx * rz + b1 * ry
-    out[6, i] = b2 * rx * rz - b1 * ry
-    out[5, i] = b2 * ry * rz - b1 * rx
-    out[7, i] = b2 * ry * rz + b1 * rx
+    (
+        out[0, i], out[1, i], out[2, i], out[3, i], out[4, i], out[5, i], out[6, i],
+        out[7, i], out[8, i],
+    ) = skew_series(rx, ry, rz, b1, b2)  # fmt: skip
 
 
 @numba.njit(cache=True, fastmath={"contract"}, inline="always")
@@ -162,7 +152,7 @@ def _apply(
             rx = pt[first, i]
             ry = pt[first + 1, i]
             rz = pt[first + 2, i]
-            a, b, _ = _exp_coefficients(rx * rx + ry * ry + rz * rz)
+            a, b, _ = exp_coefficients(rx * rx + ry * ry + rz * rz)
             _skew_series(rx, ry, rz, a, b, work, i)
         _rotate_by(w, work, nb)
         return
@@ -189,18 +179,10 @@ def _apply(
         y = axis[1]
         z = axis[2]
         for i in range(nb):
-            ci = c[i]
-            si = s[i]
-            t = 1.0 - ci
-            work[0, i] = ci + t * x * x
-            work[4, i] = ci + t * y * y
-            work[8, i] = ci + t * z * z
-            work[1, i] = t * x * y - si * z
-            work[3, i] = t * x * y + si * z
-            work[2, i] = t * x * z + si * y
-            work[6, i] = t * x * z - si * y
-            work[5, i] = t * y * z - si * x
-            work[7, i] = t * y * z + si * x
+            (
+                work[0, i], work[1, i], work[2, i], work[3, i], work[4, i], work[5, i],
+                work[6, i], work[7, i], work[8, i],
+            ) = axis_angle(x, y, z, c[i], s[i])  # fmt: skip
         _rotate_by(w, work, nb)
         return
     # Coordinate rotations: columns (u, v) become (c u + s v, c v - s u).
@@ -257,6 +239,8 @@ def _transpose_in(p: np.ndarray, b0: int, nb: int, pt: np.ndarray) -> None:
 @numba.njit(cache=True, fastmath={"contract"})
 def fk_kernel(
     p: np.ndarray,
+    local: bool,
+    out: np.ndarray,
     parents: np.ndarray,
     offsets: np.ndarray,
     prim_start: np.ndarray,
@@ -265,11 +249,12 @@ def fk_kernel(
     params: np.ndarray,
     scales: np.ndarray,
     biases: np.ndarray,
-    out: np.ndarray,
+    param_start: np.ndarray,
 ) -> None:
-    """out[n, j] = joint_to_world of joint j at pose p[n]; p (N, P), out (N, J, 4, 4).
-
-    With every parent set to -1, out holds the local (child_to_parent) transforms instead.
+    """out[n, j] = joint_to_world of joint j at pose p[n]; p (N, P), out (N, J, 4, 4); the
+    tables are the fields of :class:`KinematicTables` in order (``*sk.tables``: numba types
+    lone arrays much faster than a tuple of them). ``local``: the local (child_to_parent)
+    transforms instead.
     """
     n_poses = p.shape[0]
     n_joints = parents.shape[0]
@@ -284,7 +269,7 @@ def fk_kernel(
         _transpose_in(p, b0, nb, pt)
         for j in range(n_joints):
             w = world[j]
-            par = parents[j]
+            par = -1 if local else parents[j]
             if par < 0:
                 _set_offset(offsets[j], w, nb)
             else:
@@ -309,6 +294,12 @@ def fk_kernel(
 def chain_kernel(
     p: np.ndarray,
     chain: np.ndarray,
+    point: np.ndarray,
+    out_transform: np.ndarray,
+    out_point: np.ndarray,
+    out_jacobian: np.ndarray,
+    want_jacobian: bool,
+    parents: np.ndarray,
     offsets: np.ndarray,
     prim_start: np.ndarray,
     kinds: np.ndarray,
@@ -316,15 +307,12 @@ def chain_kernel(
     params: np.ndarray,
     scales: np.ndarray,
     biases: np.ndarray,
-    point: np.ndarray,
-    out_transform: np.ndarray,
-    out_point: np.ndarray,
-    out_jacobian: np.ndarray,
-    want_jacobian: bool,
+    param_start: np.ndarray,
 ) -> None:
     """Transform, point and Jacobian of one joint along its chain of ancestors.
 
-    p (N, P); chain (C,) the joint indices from a root down to the joint; point (N, 3) in
+    p (N, P); chain (C,) the joint indices from a root down to the joint; the tables as for
+    :func:`fk_kernel`; point (N, 3) in
     the joint's frame. Writes out_transform (N, 4, 4) joint_to_world, out_point (N, 3) the
     world point x, and, when want_jacobian, out_jacobian (N, 6, P): the linear rows dx/dp
     then the angular rows (world angular velocity per unit dp).
@@ -386,7 +374,7 @@ def chain_kernel(
                             rx = pt[first, i]
                             ry = pt[first + 1, i]
                             rz = pt[first + 2, i]
-                            _, b, cc = _exp_coefficients(rx * rx + ry * ry + rz * rz)
+                            _, b, cc = exp_coefficients(rx * rx + ry * ry + rz * rz)
                             _skew_series(rx, ry, rz, b, cc, work, i)
                         for sub in range(3):  # world axis = R_frame @ J_l[:, sub]
                             for d in range(3):

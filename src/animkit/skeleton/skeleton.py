@@ -20,8 +20,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import InputError, UnknownNameError
 from animkit.skeleton import _kernels as K
+from animkit.skeleton.compiling import first_call
 from animkit.skeleton.joints import JointType, Mimic
-from animkit.skeleton.tables import KinematicTables
+from animkit.skeleton.tables import ChainTables, KinematicTables, chain_tables
 
 __all__ = ["Skeleton"]
 
@@ -120,6 +121,13 @@ class Skeleton:
     A :class:`~animkit.skeleton.Mimic` joint owns no parameter and follows others by name.
     The skeleton is immutable: its arrays are read-only.
 
+    Attributes:
+        characteristic_length: the figure's size in its length unit, the longest path of
+            rest offsets from a root to a joint (1 when every offset is zero); the solvers
+            measure lengths against it, so that a figure behaves the same at any unit.
+        length_params: (P,) True for the parameters that are lengths (translations),
+            False for angles and exp-map components.
+
     Raises:
         InputError: on a bad shape, an out-of-order or unknown parent, a duplicate name, a
             non-rigid offset, lower > upper, a NaN limit or a non-finite rest value.
@@ -140,6 +148,8 @@ class Skeleton:
     tables: KinematicTables
     up_axis: str
     unit: str | None
+    characteristic_length: float
+    length_params: NDArray[np.bool_]
 
     def __init__(
         self,
@@ -261,6 +271,19 @@ class Skeleton:
             prim_start[j + 1] = len(kinds)
 
         param_joint = np.repeat(np.arange(n, dtype=np.int64), np.diff(starts))
+        # The figure's size: the longest path of rest offsets from a root to a joint.
+        reach = np.zeros(n)
+        with np.errstate(over="ignore"):  # offsets near the float limit: no finite size
+            link = np.linalg.norm(offsets_a[:, :3, 3], axis=-1)
+            for j in range(n):
+                reach[j] = link[j] + (reach[parents_a[j]] if parents_a[j] >= 0 else 0.0)
+        longest = float(reach.max(initial=0.0))
+        length_params = np.zeros(p_count, dtype=bool)
+        for j, jt in enumerate(joints_t):
+            if not isinstance(jt, Mimic):
+                for prim in jt.primitives:
+                    if prim.kind == "translate":
+                        length_params[int(starts[j]) + prim.param] = True
         init = object.__setattr__
         init(self, "names", names_t)
         init(self, "parents", _readonly(parents_a))
@@ -275,6 +298,8 @@ class Skeleton:
         init(self, "up_axis", up_axis)
         init(self, "unit", unit)
         init(self, "param_joint", _readonly(param_joint))
+        init(self, "characteristic_length", longest if 0.0 < longest < math.inf else 1.0)
+        init(self, "length_params", _readonly(length_params))
         init(self, "_starts", _readonly(starts))
         init(self, "_joint_lookup", {name: j for j, name in enumerate(names_t)})
         init(self, "_param_lookup", first_seen)
@@ -301,7 +326,7 @@ class Skeleton:
             ),
         )
         init(self, "_chains", {})
-        init(self, "_no_parents", _readonly(np.full(n, -1, dtype=np.int64)))
+        init(self, "_chain_tables", {})
 
     # --- construction checks ---------------------------------------------------------------
 
@@ -441,6 +466,20 @@ class Skeleton:
             chains[j] = chain
         return chain
 
+    def chains(self, joints: Sequence[str | int]) -> ChainTables:
+        """The read-only sub-tables of the chains from the roots to ``joints`` (names or
+        indices), gathered from :attr:`tables` once and kept (the skeleton is immutable):
+        what a solver on those joints walks. See :class:`~animkit.skeleton.tables.ChainTables`."""
+        key = tuple(sorted({self.joint_index(j) for j in joints}))
+        cache: dict[tuple[int, ...], ChainTables] = self._chain_tables  # type: ignore[attr-defined]
+        hit = cache.get(key)
+        if hit is None:
+            if len(cache) >= 256:
+                cache.clear()
+            hit = chain_tables(self.tables, key, [self._chain(j) for j in key], self.dof)
+            cache[key] = hit
+        return hit
+
     def clip(self, p: ArrayLike) -> FloatArray:
         """``p`` (..., P) clipped into [lower, upper]."""
         return np.clip(self._poses(p)[0], self.lower, self.upper).reshape(np.shape(p))
@@ -476,7 +515,7 @@ class Skeleton:
         """
         flat, batch = self._poses(p)
         out = np.empty((flat.shape[0], self.num_joints, 4, 4))
-        _FK_KERNEL(flat, self.parents, self.offsets, *self._tables, out)  # type: ignore[attr-defined]
+        first_call(_FK_KERNEL, flat, False, out, *self.tables)
         return out.reshape(*batch, self.num_joints, 4, 4)
 
     def _chain_eval(
@@ -516,17 +555,10 @@ class Skeleton:
         out_t = np.empty((n, 4, 4))
         out_x = np.empty((n, 3))
         out_j = np.zeros((n if want_jacobian else 0, 6, self.dof))
-        _CHAIN_KERNEL(
-            flat,
-            self._chain(j),
-            self.offsets,
-            *self._tables,  # type: ignore[attr-defined]
-            pts,
-            out_t,
-            out_x,
-            out_j,
-            want_jacobian,
-        )
+        first_call(
+            _CHAIN_KERNEL, flat, self._chain(j), pts, out_t, out_x, out_j, want_jacobian,
+            *self.tables,
+        )  # fmt: skip
         return out_t, out_x, out_j, shape
 
     def joint_to_world(self, p: ArrayLike, joint: str | int) -> FloatArray:
@@ -582,11 +614,5 @@ class Skeleton:
         """child_to_parent of every joint at pose(s) p (..., P): (..., J, 4, 4)."""
         flat, batch = self._poses(p)
         out = np.empty((flat.shape[0], self.num_joints, 4, 4))
-        _FK_KERNEL(
-            flat,
-            self._no_parents,  # type: ignore[attr-defined]
-            self.offsets,
-            *self._tables,  # type: ignore[attr-defined]
-            out,
-        )
+        first_call(_FK_KERNEL, flat, True, out, *self.tables)
         return out.reshape(*batch, self.num_joints, 4, 4)

@@ -28,14 +28,14 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from animkit._files import atomic_path
 from animkit.errors import InputError
-from animkit.ik import Constraint, NaturalPose, Orientation, Position, differential_step
+from animkit.ik import Constraint, NaturalPose, Orientation, Position, Solver, StepOptions
 from animkit.rotations import matrix_from_quat
 from animkit.skeleton import Skeleton
 from animkit.viewer.document import Document, Figure
@@ -59,7 +59,7 @@ class StepReport:
         pin_error: the largest position error of a pinned effector (0 without pins).
         pin_orientation_error: the largest orientation error of a pin, radians (0 when pins
             hold positions only).
-        seconds: wall time spent in :func:`animkit.ik.differential_step`.
+        seconds: wall time spent in the differential steps (:meth:`animkit.ik.Solver.step`).
     """
 
     steps: int
@@ -133,9 +133,10 @@ class _FigureState:
         frames = np.unique([0, n // 2, n - 1])
         x = sk.fk(figure.params[frames])[..., :3, 3].reshape(-1, 3)
         size = max(float(np.linalg.norm(x.max(axis=0) - x.min(axis=0))), 1e-6)
-        # Orientation rows (radians) are weighted by L^2, L a tenth of the figure's size, so
-        # that a radian counts like a length L: the rows then have comparable scales, and
-        # the step's damping (which grows as J M^-1 J^T nears singular) stays off.
+        # Orientation rows (radians) are weighted so that a radian counts like a tenth of
+        # the figure's size (the solver divides position rows by the characteristic
+        # length): the rows then have comparable scales, and the step's damping (which
+        # grows as J M^-1 J^T nears singular) stays off.
         return cls(
             figure.params[0].copy(),
             {},
@@ -143,7 +144,7 @@ class _FigureState:
             hands[0] if hands else leaves[-1],
             leaves,
             size,
-            (0.1 * size) ** 2,
+            (0.1 * size / sk.characteristic_length) ** 2,
         )
 
 
@@ -181,6 +182,7 @@ class Editor:
         self._frame = 0
         self._dirty = False
         self._backed_up = False
+        self._solver: tuple[Any, Solver] | None = None
         self.last_report: StepReport | None = None
 
     @property
@@ -428,21 +430,32 @@ class Editor:
             raise InputError(f"steps: expected a whole number >= 1, found {steps!r}")
         cons = self.constraints(position, rotation)
         sk = self.skeleton
-        objective = NaturalPose(self.natural_pose(), self._state.stiffness)
-        locked = [sk.names[r] for r in sk.roots] if self.lock_root else None
+        # the solvers count lengths in characteristic lengths: this metric is M in the file's
+        # units, diag(stiffness)
+        unit = np.where(sk.length_params, sk.characteristic_length, 1.0) ** 2
+        metric = self._state.stiffness * unit
+        natural = self.natural_pose()
+        # one Solver per figure, constraint layout, natural pose and locking: held across
+        # drag events, which bring new targets
+        key = (
+            self._active,
+            tuple((type(c), c.joint, c.point.tobytes(), c.weight) for c in cons),
+            natural.tobytes(),
+            metric.tobytes(),
+            self.lock_root,
+        )
+        if self._solver is None or self._solver[0] != key:
+            locked = [sk.names[r] for r in sk.roots] if self.lock_root else None
+            objective = NaturalPose(natural, metric)
+            solver = Solver(sk, cons, objective=objective, M=metric, locked=locked, restarts=0)
+            self._solver = (key, solver)
+        solver = self._solver[1]
+        options = StepOptions(nullspace_gain=self.nullspace_gain)
         p = self._state.pose
         seconds = 0.0
         for _ in range(steps):
             start = time.perf_counter()
-            p = differential_step(
-                sk,
-                p,
-                cons,
-                M=self._state.stiffness,
-                objective=objective,
-                nullspace_gain=self.nullspace_gain,
-                locked=locked,
-            )
+            p = solver.step(p, cons, options)
             seconds += time.perf_counter() - start
         self._state.pose = np.asarray(p, dtype=np.float64)
         report = self._report(cons, steps, seconds)

@@ -1,0 +1,47 @@
+"""The first (compiling) call of a kernel says so on stderr; later calls say nothing."""
+
+from __future__ import annotations
+
+import pytest
+
+from animkit.skeleton import compiling
+
+
+class _Dispatcher:
+    """Stands for a numba dispatcher whose first call compiles."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def __call__(self, x: int) -> int:
+        if self.calls == 0:  # "compiling": wait until the notice went out (bounded)
+            assert compiling._said.wait(timeout=10.0)
+        self.calls += 1
+        return 2 * x
+
+
+def test_a_long_first_call_is_announced_once(monkeypatch, capsys):
+    monkeypatch.setattr(compiling, "NOTICE_AFTER", 0.0)
+    monkeypatch.setattr(compiling, "_said", compiling.threading.Event())
+    monkeypatch.setattr(compiling, "_warm", set())
+    kernel = _Dispatcher()
+    assert compiling.first_call(kernel, 21) == 42
+    err = capsys.readouterr().err
+    assert err.count("preparing the compiled kernels") == 1
+    assert compiling.first_call(kernel, 1) == 2  # compiled: no timer, no line
+    assert capsys.readouterr().err == ""
+
+
+def test_a_warm_kernel_is_called_directly(monkeypatch, capsys):
+    monkeypatch.setattr(compiling, "_said", compiling.threading.Event())
+    monkeypatch.setattr(compiling, "NOTICE_AFTER", 0.0)
+
+    def kernel(x: int) -> int:
+        return x + 1
+
+    monkeypatch.setattr(compiling, "_warm", {kernel})
+    assert compiling.first_call(kernel, 1) == 2
+    assert capsys.readouterr().err == ""
+    assert not compiling._said.is_set()
+    with pytest.raises(TypeError):
+        compiling.first_call(kernel)
