@@ -95,7 +95,7 @@ def viewer(walk_bvh: Path, tmp_path: Path) -> Iterator[tuple[str, subprocess.Pop
             assert time.monotonic() < deadline, "the viewer did not start in 90 s"
             time.sleep(0.2)
         url = out.read_text().split()[2]
-        assert url == f"http://127.0.0.1:{port}/"
+        assert re.fullmatch(rf"http://127\.0\.0\.1:{port}/[A-Za-z0-9_-]{{32,}}/", url), url
         yield url, proc, err
     finally:
         if proc.poll() is None:
@@ -246,8 +246,9 @@ def test_the_viewer_in_a_browser(
     assert proc.wait(20) == 0
 
     # the browser talked to the viewer only
-    ws = url.replace("http://", "ws://")
-    local = (url, ws, f"blob:{url}", "data:")
+    ws = url.replace("http://", "ws://").rstrip("/")
+    origin = url.split("/", 3)[:3]
+    local = (url, ws, f"blob:{'/'.join(origin)}/", "data:")
     elsewhere = [u for u in requests if not u.startswith(local)]
     assert requests and not elsewhere, elsewhere
 

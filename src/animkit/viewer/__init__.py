@@ -12,8 +12,10 @@
 - :mod:`~animkit.viewer.document`: reading a file (BVH, URDF) into a :class:`Document`.
 - :mod:`~animkit.viewer.editor`: :class:`Editor`, the state and operations (timeline,
   effectors, pins, IK drags, keys, saving), testable without a browser.
-- :mod:`~animkit.viewer.app`: the viser layer (:class:`ViewerApp`, :func:`serve`,
-  :func:`main`); ``python -m animkit.viewer FILE [--host H] [--port N]``.
+- :mod:`~animkit.viewer.app`: the viser layer (:class:`ViewerApp`).
+- :mod:`~animkit.viewer.server`: :func:`serve` and :func:`main`, a server that only the
+  browser given its printed address (a per-launch token) can drive;
+  ``python -m animkit.viewer FILE [--host H] [--port N]``.
 
 viser is imported only when a viewer is served.
 """
@@ -26,7 +28,8 @@ from animkit.viewer.document import Document, Figure, load_document
 from animkit.viewer.editor import Editor, StepReport
 
 if TYPE_CHECKING:
-    from animkit.viewer.app import ViewerApp, main, serve
+    from animkit.viewer.app import ViewerApp
+    from animkit.viewer.server import main, serve
 
 __all__ = [
     "Document",
@@ -41,8 +44,12 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    if name in ("ViewerApp", "main", "serve"):
+    if name == "ViewerApp":
         from animkit.viewer import app
 
-        return getattr(app, name)
+        return app.ViewerApp
+    if name in ("main", "serve"):
+        from animkit.viewer import server
+
+        return getattr(server, name)
     raise AttributeError(f"module 'animkit.viewer' has no attribute {name!r}")

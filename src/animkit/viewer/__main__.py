@@ -25,11 +25,13 @@ def run(argv: Sequence[str] | None = None) -> int:
         "effector runs differential IK.",
     )
     parser.add_argument("file", help="a .bvh or .urdf file")
-    parser.add_argument("--host", default="127.0.0.1", help="address to serve on")
+    parser.add_argument(
+        "--host", default="127.0.0.1", help="address to serve on (default: this machine only)"
+    )
     parser.add_argument("--port", type=int, default=8080, help="port (0: any free port)")
     try:
         args = parser.parse_args(argv)
-        from animkit.viewer.app import main
+        from animkit.viewer.server import main
 
         main(args.file, args.host, args.port)
         return 0

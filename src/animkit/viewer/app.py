@@ -2,18 +2,12 @@
 
 This layer holds no editing logic: it forwards browser events to an
 :class:`~animkit.viewer.editor.Editor` (under one lock, since viser calls back from worker
-threads) and draws what the editor reports. :func:`main` serves a file and blocks.
+threads) and draws what the editor reports. :mod:`animkit.viewer.server` starts the server
+(and guards it) and serves a file.
 """
 
 from __future__ import annotations
 
-import contextlib
-import errno
-import io
-import os
-import signal
-import socket
-import sys
 import threading
 import time
 from typing import Any
@@ -21,13 +15,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from animkit.errors import AnimkitError, InputError
+from animkit.errors import InputError
 from animkit.rotations import matrix_from_quat, quat_from_matrix
 from animkit.viewer._drawing import bone_instances, unit_cylinder, unit_sphere
-from animkit.viewer.document import load_document
 from animkit.viewer.editor import Editor, StepReport
 
-__all__ = ["ViewerApp", "main", "serve"]
+__all__ = ["ViewerApp"]
 
 FloatArray = NDArray[np.float64]
 
@@ -569,104 +562,3 @@ class ViewerApp:
     def stop(self) -> None:
         """Make :meth:`run` return."""
         self._stop.set()
-
-
-def _check_port(host: str, port: int) -> None:
-    """Refuse a host that cannot be served or a port already in use (viser would quietly
-    move to the next free port)."""
-    if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
-        raise InputError(f"--port: expected a whole number from 0 to 65535, found {port!r}")
-    try:
-        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
-    except socket.gaierror as exc:
-        raise InputError(f"--host: cannot serve on {host!r}: {exc.strerror}") from None
-    family, kind, proto, _, address = infos[0]
-    with socket.socket(family, kind, proto) as probe:
-        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            probe.bind(address)
-        except OSError as exc:
-            if exc.errno == errno.EADDRINUSE:
-                raise InputError(f"--port: port {port} on {host} is in use") from None
-            raise InputError(f"--host: cannot serve on {host}:{port}: {exc.strerror}") from None
-
-
-def _local_server(host: str, port: int) -> Any:
-    """A viser server whose share link (a tunnel to a public relay) is switched off, so the
-    viewer is reachable only where ``host`` says; viser's start-up banner is not shown."""
-    try:
-        import viser
-    except ImportError:
-        raise AnimkitError(
-            "animkit view needs the viser package: pip install 'viser>=1.1'"
-        ) from None
-
-    class LocalServer(viser.ViserServer):
-        def request_share_url(self, verbose: bool = True) -> None:
-            """Refused: the viewer serves only on its own host."""
-            return None
-
-    with contextlib.redirect_stdout(io.StringIO()):
-        return LocalServer(host=host, port=port, verbose=False)
-
-
-def serve(editor: Editor, host: str = "127.0.0.1", port: int = 8080) -> tuple[Any, ViewerApp]:
-    """Start a viser server for ``editor`` on ``host:port`` (port 0: any free port).
-
-    Returns:
-        (server, app); the server's ``get_port()`` is the port it serves on.
-
-    Raises:
-        InputError: the host cannot be served or the port is in use.
-    """
-    _check_port(host, port)
-    server = _local_server(host, port)
-    if port != 0 and server.get_port() != port:
-        server.stop()
-        raise InputError(f"--port: port {port} on {host} is in use")
-    try:
-        app = ViewerApp(editor, server)
-    except BaseException:
-        server.stop()
-        raise
-    return server, app
-
-
-def main(
-    path: str | os.PathLike[str],
-    host: str = "127.0.0.1",
-    port: int = 8080,
-    *,
-    out: Any = None,
-) -> None:
-    """Serve the viewer for a file until interrupted (Ctrl+C); blocks.
-
-    Args:
-        path: a ``.bvh`` or ``.urdf`` file.
-        host: the address to serve on; only this machine by default.
-        port: the port (0: any free port); a port in use is an error.
-        out: where the address is announced (default: stdout), one line:
-            ``animkit view: http://HOST:PORT/ FILE``.
-
-    Raises:
-        InputError: a file that cannot be read, a bad host or a port in use.
-    """
-    doc = load_document(path)
-    editor = Editor(doc)
-    server, app = serve(editor, host, port)
-    stream = sys.stdout if out is None else out
-    shown = f"[{host}]" if ":" in host else host
-    print(f"animkit view: http://{shown}:{server.get_port()}/ {doc.path}", file=stream, flush=True)
-    previous = None
-    if threading.current_thread() is threading.main_thread():
-        previous = signal.signal(signal.SIGTERM, lambda *_: app.stop())
-    try:
-        app.run()
-    except KeyboardInterrupt:
-        pass
-    finally:
-        app.stop()
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(Exception):
-            server.stop()
