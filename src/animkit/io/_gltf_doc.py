@@ -16,15 +16,15 @@ from __future__ import annotations
 import base64
 import json
 import struct
-import urllib.parse
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from animkit.errors import FileFormatError
+from animkit.errors import FileFormatError, InputError
+from animkit.io._gltf_files import MAX_FILE_BYTES, MAX_VALUES, parse_json, read_file, resolve_uri
 
 __all__ = ["Builder", "Document", "encode"]
 
@@ -64,6 +64,26 @@ def _f32_list(a: NDArray[Any]) -> list[float]:
     return [float(v) for v in np.asarray(a, dtype=np.float32).ravel()]
 
 
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def check_float32(
+    values: NDArray[Any], where: str, row: Callable[[int], str] = lambda r: f"row {r}"
+) -> None:
+    """Refuse values that are not finite in float32 (glTF's only float type): an InputError
+    ``"<where> <row(k)>: <value> does not fit glTF's float32 ..."``."""
+    a = np.asarray(values, dtype=np.float64)
+    rows = a.reshape(a.shape[0], -1) if a.ndim else a.reshape(1, 1)
+    bad = ~(np.abs(rows) <= FLOAT32_MAX)
+    if bad.any():
+        r, c = (int(k) for k in np.argwhere(bad)[0])
+        place = f"{where} {row(r)}" if a.ndim else where
+        raise InputError(
+            f"{place}: {rows[r, c]:g} does not fit glTF's float32 (finite, magnitude at most "
+            f"{FLOAT32_MAX:.4g})"
+        )
+
+
 class Builder:
     """A glTF document being written: JSON objects plus one binary buffer."""
 
@@ -95,14 +115,18 @@ class Builder:
         target: int | None = None,
         min_max: bool = False,
         normalized: bool = False,
+        where: str = "accessor",
     ) -> int:
         """An accessor over ``values`` (N,) or (N, W), in a buffer view of its own.
 
-        Float data is written as float32; ``min_max`` adds the exact per-component bounds of
-        what is stored (the validator compares them with the data).
+        Float data is written as float32 (values beyond it raise InputError naming
+        ``where`` and the row); ``min_max`` adds the exact per-component bounds of what is
+        stored (the validator compares them with the data).
         """
         a = np.asarray(values)
         width = 1 if a.ndim == 1 else int(a.shape[1])
+        if component == FLOAT:
+            check_float32(a, where)
         stored = np.ascontiguousarray(
             a.reshape(a.shape[0], width), dtype=_COMPONENT_DTYPE[component]
         )
@@ -180,20 +204,14 @@ class Document:
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self.name = str(path)
-        try:
-            raw = self.path.read_bytes()
-        except OSError as e:
-            raise FileFormatError(f"{self.name}: cannot read the file: {e.strerror}") from None
+        raw = read_file(self.path, "the file", "", self.error)
         self._glb_bin: bytes | None = None
         text = self._read_glb(raw) if raw[:4] == b"glTF" else raw
         try:
-            doc = json.loads(text.decode("utf-8"))
+            decoded = text.decode("utf-8")
         except UnicodeDecodeError:
             raise self.error("", "expected UTF-8 JSON text or a GLB container") from None
-        except json.JSONDecodeError as e:
-            raise self.error(
-                "", f"not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})"
-            ) from None
+        doc = parse_json(decoded, self.error)
         if not isinstance(doc, dict):
             raise self.error("", f"expected a JSON object at the top, found {_kind(doc)}")
         self.json: dict[str, Any] = doc
@@ -210,6 +228,7 @@ class Document:
             )
         self._buffers: dict[int, bytes] = {}
         self._accessors: dict[int, FloatArray] = {}
+        self._decoded = 0  # accessor values decoded so far (bounded by MAX_VALUES)
 
     # ------------------------------------------------------------------------ helpers
     def error(self, where: str, message: str) -> FileFormatError:
@@ -262,6 +281,14 @@ class Document:
             raise self.error(where, "expected finite numbers")
         return out
 
+    def check_images(self) -> None:
+        """Refuse an image URI that names a file outside the glTF's folder (images are
+        never read; a missing image is no error)."""
+        for i, _ in enumerate(self.items("images")):
+            uri = self.item("images", i).get("uri")
+            if isinstance(uri, str) and not uri.startswith("data:"):
+                resolve_uri(self.path.parent, uri, f"images[{i}].uri", self.error, must_exist=False)
+
     # ------------------------------------------------------------------------- GLB
     def _read_glb(self, raw: bytes) -> bytes:
         if len(raw) < 20:
@@ -299,6 +326,10 @@ class Document:
         where = f"buffers[{i}]"
         buf = self.item("buffers", i)
         length = self.integer(f"{where}.byteLength", buf.get("byteLength"), 1)
+        if length > MAX_FILE_BYTES:
+            raise self.error(
+                f"{where}.byteLength", f"{length} bytes, more than the limit of {MAX_FILE_BYTES}"
+            )
         uri = buf.get("uri")
         if uri is None:
             if i != 0 or self._glb_bin is None:
@@ -314,18 +345,16 @@ class Document:
             head, comma, body = uri.partition(",")
             if not comma or not head.endswith(";base64"):
                 raise self.error(f"{where}.uri", "expected a base64 data URI")
+            needed = body[: 4 * -(-length // 3)]  # the characters that hold byteLength bytes
             try:
-                data = base64.b64decode(body, validate=True)
+                data = base64.b64decode(needed, validate=True)
             except ValueError:
                 raise self.error(f"{where}.uri", "the data URI is not valid base64") from None
         else:
-            file = self.path.parent / urllib.parse.unquote(uri)
-            try:
-                data = file.read_bytes()
-            except OSError:
-                raise self.error(
-                    f"{where}.uri", f"buffer file {uri!r} not found (looked for {file})"
-                ) from None
+            file = resolve_uri(
+                self.path.parent, uri, f"{where}.uri", self.error, what="buffer file"
+            )
+            data = read_file(file, f"buffer file {uri[:60]!r}", f"{where}.uri", self.error)
         if len(data) < length:
             raise self.error(
                 f"{where}.byteLength", f"says {length} bytes, the data has only {len(data)}"
@@ -352,6 +381,13 @@ class Document:
             )
         width = TYPE_WIDTH[kind]
         count = self.integer(f"{at}.count", acc.get("count"), 1)
+        if count * width > MAX_VALUES - self._decoded:
+            raise self.error(
+                f"{at}.count",
+                f"{count} {kind} elements: more values than the limit of {MAX_VALUES} read "
+                "from one file",
+            )
+        self._decoded += count * width
         dtype = _COMPONENT_DTYPE[comp]
         if "bufferView" in acc:
             vi = self.index(f"{at}.bufferView", acc["bufferView"], "bufferViews")
@@ -404,6 +440,10 @@ class Document:
     ) -> FloatArray:
         sp = self.obj(f"{at}.sparse", sparse)
         n = self.integer(f"{at}.sparse.count", sp.get("count"), 1)
+        if n > values.shape[0]:
+            raise self.error(
+                f"{at}.sparse.count", f"{n} sparse elements in an accessor of {values.shape[0]}"
+            )
         out = values.copy()
         idx_spec = self.obj(f"{at}.sparse.indices", sp.get("indices"))
         val_spec = self.obj(f"{at}.sparse.values", sp.get("values"))

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.io import _gltf_mesh as meshes
+from animkit.io._gltf_animation import animation_json
 from animkit.io._gltf_doc import (
     ARRAY_BUFFER,
     ELEMENT_ARRAY_BUFFER,
@@ -27,6 +28,7 @@ from animkit.io._gltf_doc import (
     UNSIGNED_INT,
     UNSIGNED_SHORT,
     Builder,
+    check_float32,
     encode,
 )
 from animkit.rotations import continuous_signs, quat_from_matrix
@@ -389,13 +391,15 @@ def skeleton_tracks(
 
 
 # ------------------------------------------------------------------------ exporter
-def _unique(name: str, taken: set[str]) -> str:
+def _unique(name: str, taken: set[str], tried: dict[str, int]) -> str:
+    """``name``, or ``name.NNN`` with the first free suffix after those tried before."""
     if name not in taken:
         taken.add(name)
         return name
-    k = 1
+    k = tried.get(name, 0) + 1
     while f"{name}.{k:03d}" in taken:
         k += 1
+    tried[name] = k
     out = f"{name}.{k:03d}"
     taken.add(out)
     return out
@@ -410,6 +414,7 @@ class Exporter:
         self.skins: list[_Skin] = []
         self.tracks: list[Track] = []
         self._names: set[str] = set()
+        self._tried: dict[str, int] = {}
 
     def add_node(
         self,
@@ -422,7 +427,7 @@ class Exporter:
     ) -> int:
         t, q = _decompose(local)
         self.nodes.append(
-            _Node(_unique(name, self._names), parent, t, q, scale=scale, extras=extras)
+            _Node(_unique(name, self._names, self._tried), parent, t, q, scale=scale, extras=extras)
         )
         return len(self.nodes) - 1
 
@@ -513,8 +518,12 @@ class Exporter:
                     },
                 )
             attributes = {
-                "POSITION": b.accessor(m.positions, FLOAT, target=ARRAY_BUFFER, min_max=True),
-                "NORMAL": b.accessor(m.normals, FLOAT, target=ARRAY_BUFFER),
+                "POSITION": b.accessor(
+                    m.positions, FLOAT, target=ARRAY_BUFFER, min_max=True, where=f"mesh {m.name!r}"
+                ),
+                "NORMAL": b.accessor(
+                    m.normals, FLOAT, target=ARRAY_BUFFER, where=f"mesh {m.name!r} normals"
+                ),
             }
             if m.joints is not None and m.skin is not None:
                 skin = self.skins[m.skin]
@@ -537,7 +546,9 @@ class Exporter:
             ibm = np.ascontiguousarray(np.swapaxes(s.inverse_bind, -1, -2)).reshape(-1, 16)
             skin_json: dict[str, Any] = {
                 "name": s.name,
-                "inverseBindMatrices": b.accessor(ibm, FLOAT),
+                "inverseBindMatrices": b.accessor(
+                    ibm, FLOAT, where=f"skin {s.name!r}: the inverse bind matrix of joint"
+                ),
                 "joints": s.joints,
             }
             if s.root is not None:
@@ -547,6 +558,10 @@ class Exporter:
             node: dict[str, Any] = {"name": n.name}
             if i in children:
                 node["children"] = children[i]
+            for what, v in (("translation", n.translation), ("rotation", n.rotation)):
+                check_float32(v, f"nodes[{i}] ({n.name!r}).{what}")
+            if n.scale is not None:
+                check_float32(n.scale, f"nodes[{i}] ({n.name!r}).scale")
             if np.abs(n.translation).max() > 0.0:
                 node["translation"] = [float(v) for v in n.translation]
             q = n.rotation / np.linalg.norm(n.rotation)
@@ -564,50 +579,10 @@ class Exporter:
         b.add("scenes", {"name": "Scene", "nodes": children.get(-1, [])})
         b.json["scene"] = 0
         if self.tracks:
-            b.add("animations", self._animation(b, animation, extras))
+            names = [n.name for n in self.nodes]
+            b.add("animations", animation_json(b, names, self.tracks, animation, extras))
         doc, data = b.finish()
         return encode(doc, data, binary)
-
-    def _animation(self, b: Builder, name: str, extras: dict[str, Any] | None) -> dict[str, Any]:
-        inputs: dict[bytes, int] = {}
-        samplers: list[dict[str, Any]] = []
-        channels: list[dict[str, Any]] = []
-        for tr in self.tracks:
-            keep = _kept_keys(tr.times)
-            times = tr.times[keep]
-            key = times.astype(np.float32).tobytes()
-            if key not in inputs:
-                inputs[key] = b.accessor(times, FLOAT, min_max=True)
-            values = tr.values[keep]
-            if tr.path == "rotation":
-                values = values[:, [1, 2, 3, 0]]
-            if tr.interpolation == "CUBICSPLINE":
-                assert tr.in_tangents is not None and tr.out_tangents is not None
-                a, c = tr.in_tangents[keep], tr.out_tangents[keep]
-                if tr.path == "rotation":
-                    a, c = a[:, [1, 2, 3, 0]], c[:, [1, 2, 3, 0]]
-                values = np.stack([a, values, c], axis=1).reshape(-1, values.shape[1])
-            samplers.append(
-                {
-                    "input": inputs[key],
-                    "output": b.accessor(values, FLOAT),
-                    "interpolation": tr.interpolation,
-                }
-            )
-            channels.append(
-                {"sampler": len(samplers) - 1, "target": {"node": tr.node, "path": tr.path}}
-            )
-        anim: dict[str, Any] = {"name": name, "samplers": samplers, "channels": channels}
-        if extras:
-            anim["extras"] = {"animkit": extras}
-        return anim
-
-
-def _kept_keys(times: FloatArray) -> NDArray[np.intp]:
-    """Keys kept so that the float32 times strictly increase (of equal ones, the last)."""
-    t32 = times.astype(np.float32)
-    last_of_run = np.append(t32[1:] != t32[:-1], True)
-    return np.flatnonzero(last_of_run)
 
 
 def check_start(time: float, what: str) -> None:

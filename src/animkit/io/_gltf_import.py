@@ -70,14 +70,23 @@ class Scene:
 
 
 def _unique_names(raw: list[str]) -> list[str]:
-    taken: set[str] = set()
+    """``raw`` with repeats renamed ``name.001``, ``name.002``... (linear time: each base
+    name remembers the last suffix it tried)."""
+    taken = set(raw)
+    seen: set[str] = set()
+    tried: dict[str, int] = {}
     out = []
     for name in raw:
+        if name not in seen:
+            seen.add(name)
+            out.append(name)
+            continue
+        k = tried.get(name, 0)
         n = name
-        k = 0
         while n in taken:
             k += 1
             n = f"{name}.{k:03d}"
+        tried[name] = k
         taken.add(n)
         out.append(n)
     return out
@@ -314,6 +323,7 @@ def _read_tracks(doc: Document, a: int, nodes: list[Node]) -> list[Track]:
 def read(path: str | Path, animation: int | str | None = None) -> Scene:
     """Read the nodes, skins and one animation (index, name, or None for the first)."""
     doc = Document(path)
+    doc.check_images()
     nodes, order = _read_nodes(doc)
     skins = _read_skins(doc)
     a = _choose_animation(doc, animation)

@@ -55,6 +55,7 @@ from animkit._files import atomic_path
 from animkit.errors import InputError
 from animkit.io import _gltf_import as imp
 from animkit.io._gltf_export import Exporter, check_start, motion_tracks, skeleton_tracks
+from animkit.io._gltf_files import MAX_FRAMES, MAX_VALUES
 from animkit.rotations import euler_from_quat, matrix_from_quat, quat_from_matrix
 from animkit.skeleton import Channels, Fixed, JointType, Motion, Skeleton, SkeletonBuilder
 
@@ -228,27 +229,32 @@ def save_gltf(
         time_range = (t0, t1)
         check_start(t0, "time_range" if scene_fps is None else "the scene's frame_range")
     motions = [m for m in items if isinstance(m, Motion)]
-    for k, item in enumerate(items):
-        if isinstance(item, Motion):
-            name = stem if len(motions) == 1 else f"{stem}_{k}"
-            _add_motion(ex, item, name, bones)
-        elif isinstance(item, SkeletonAnimation):
-            _add_animation(ex, item, rate, time_range, bones)
-        elif hasattr(item, "add_to"):
-            item.add_to(ex, rate, time_range)
+    # values beyond float32 become inf on the way: refused by name when written, not warned
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        for k, item in enumerate(items):
+            if isinstance(item, Motion):
+                name = stem if len(motions) == 1 else f"{stem}_{k}"
+                _add_motion(ex, item, name, bones)
+            elif isinstance(item, SkeletonAnimation):
+                _add_animation(ex, item, rate, time_range, bones)
+            elif hasattr(item, "add_to"):
+                item.add_to(ex, rate, time_range)
+            else:
+                raise InputError(
+                    f"source[{k}]: expected a Motion or a SkeletonAnimation, found "
+                    f"{type(item).__name__}"
+                )
+        if motions and len(motions) == len(items):
+            extras = {
+                "frame_time": float(motions[0].frame_time),
+                "fps": 1.0 / float(motions[0].frame_time),
+            }
         else:
-            raise InputError(
-                f"source[{k}]: expected a Motion or a SkeletonAnimation, found "
-                f"{type(item).__name__}"
-            )
-    if motions and len(motions) == len(items):
-        extras = {
-            "frame_time": float(motions[0].frame_time),
-            "fps": 1.0 / float(motions[0].frame_time),
-        }
-    else:
-        extras = {"fps": rate, "frame_time": 1.0 / rate}
-    data = ex.encode(suffix == ".glb", animation or stem, extras)
+            extras = {"fps": rate, "frame_time": 1.0 / rate}
+        try:
+            data = ex.encode(suffix == ".glb", animation or stem, extras)
+        except InputError as exc:
+            raise InputError(f"{target}: {exc}") from None
     with atomic_path(target) as tmp:
         tmp.write_bytes(data)
 
@@ -342,11 +348,15 @@ class GLTFAnimation:
         extras = self._scene.extras
         ft = extras.get("frame_time")
         if isinstance(ft, int | float) and not isinstance(ft, bool) and ft > 0:
-            return 1.0 / float(ft)
+            rate = 1.0 / float(ft)
+            if math.isfinite(rate):
+                return rate
         longest = max(self._scene.tracks, key=lambda tr: tr.times.shape[0])
         if longest.times.shape[0] < 2:
             return 30.0
         fps = 1.0 / float(np.median(np.diff(longest.times)))
+        if not math.isfinite(fps):
+            return 30.0
         if abs(fps - round(fps)) < 1e-3 * fps:
             fps = float(round(fps))
         return fps if fps >= 24.0 else 30.0
@@ -363,15 +373,12 @@ class GLTFAnimation:
             or np.abs(self._by_node.get(n, {}).get("scale", _NO_SCALE).values - 1.0).max() > 1e-6
         }
 
-        def under_scale(n: int) -> bool:
-            while n >= 0:
-                if n in scaling:
-                    return True
-                n = nodes[n].parent
-            return False
-
+        under_scale = [False] * len(nodes)  # the node or an ancestor scales
+        for n in self._scene.order:  # parents first
+            parent = nodes[n].parent
+            under_scale[n] = n in scaling or (parent >= 0 and under_scale[parent])
         for n in self._by_node:
-            if n not in wanted and not under_scale(n):
+            if n not in wanted and not under_scale[n]:
                 wanted.add(n)  # scaling objects stay in the clip, out of the rigid skeleton
         closed: set[int] = set()
         for n in wanted:
@@ -461,19 +468,24 @@ class GLTFAnimation:
         tt = np.atleast_1d(np.asarray(t, dtype=np.float64)).ravel()
         nodes = self._scene.nodes
         out = np.empty((tt.shape[0], len(nodes), 4, 4))
-        for n, node in enumerate(nodes):
-            props = self._by_node.get(n, {})
-            tr = imp.sample(props["translation"], tt, snap) if "translation" in props else None
-            ro = imp.sample(props["rotation"], tt, snap) if "rotation" in props else None
-            sc = imp.sample(props["scale"], tt, snap) if "scale" in props else None
-            rot = matrix_from_quat(ro) if ro is not None else matrix_from_quat(node.rotation)
-            scale = sc if sc is not None else node.scale
-            m = np.zeros((tt.shape[0], 4, 4))
-            m[:, :3, :3] = rot * np.reshape(scale, (-1, 1, 3))
-            m[:, :3, 3] = tr if tr is not None else node.translation
-            m[:, 3, 3] = 1.0
-            out[:, n] = m
+        for n in range(len(nodes)):
+            out[:, n] = self._local_of(n, tt, snap)
         return out
+
+    def _local_of(self, n: int, tt: FloatArray, snap: float) -> FloatArray:
+        """Local transforms (N, 4, 4) of node ``n`` at times ``tt`` (N,)."""
+        node = self._scene.nodes[n]
+        props = self._by_node.get(n, {})
+        tr = imp.sample(props["translation"], tt, snap) if "translation" in props else None
+        ro = imp.sample(props["rotation"], tt, snap) if "rotation" in props else None
+        sc = imp.sample(props["scale"], tt, snap) if "scale" in props else None
+        rot = matrix_from_quat(ro) if ro is not None else matrix_from_quat(node.rotation)
+        scale = sc if sc is not None else node.scale
+        m = np.zeros((tt.shape[0], 4, 4))
+        m[:, :3, :3] = rot * np.reshape(scale, (-1, 1, 3))
+        m[:, :3, 3] = tr if tr is not None else node.translation
+        m[:, 3, 3] = 1.0
+        return m
 
     def node_to_world(self, t: ArrayLike) -> FloatArray:
         """World transforms of every node at times ``t`` (N,): (N, num_nodes, 4, 4)."""
@@ -494,13 +506,30 @@ class GLTFAnimation:
         rate = self.fps if fps is None else _positive(fps, "fps")
         frame_time = 1.0 / rate
         extras_ft = self._scene.extras.get("frame_time")
-        if fps is None and isinstance(extras_ft, int | float) and not isinstance(extras_ft, bool):
+        if (
+            fps is None
+            and isinstance(extras_ft, int | float)
+            and not isinstance(extras_ft, bool)
+            and 0.0 < extras_ft < math.inf
+        ):
             frame_time = float(extras_ft)
-        n = max(round((self.end_time - self.start_time) / frame_time), 0)
-        times = self.start_time + frame_time * np.arange(n + 1)
+        span = (self.end_time - self.start_time) / frame_time if frame_time > 0 else math.inf
+        if not span < MAX_FRAMES:
+            raise InputError(
+                f"{self._path}: the animation runs from {self.start_time:g} to "
+                f"{self.end_time:g} s: {span + 1:.4g} frames at {1.0 / frame_time:.6g} fps, "
+                f"more than the limit of {MAX_FRAMES} frames"
+            )
+        n = max(round(span), 0)
+        joints = max(len(self._plans), 1)
+        if (n + 1) * joints > MAX_VALUES:
+            raise InputError(
+                f"{self._path}: {n + 1} frames of {joints} joints: {(n + 1) * joints} samples, "
+                f"more than the limit of {MAX_VALUES}"
+            )
+        times = self.start_time + frame_time * np.arange(n + 1, dtype=np.float64)
         snap = 4.0 * float(np.spacing(np.float32(max(abs(self.end_time), 1.0))))
-        local = self.node_local(times, snap)
-        cols = [self._params_of(p, local[:, p.node]) for p in self._plans]
+        cols = [self._params_of(p, self._local_of(p.node, times, snap)) for p in self._plans]
         params = np.concatenate(cols, axis=1) if cols else np.zeros((times.shape[0], 0))
         return Motion(self.skeleton, params, frame_time, self.start_time)
 
