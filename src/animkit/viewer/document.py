@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from animkit._files import atomic_path
 from animkit.errors import InputError
 from animkit.skeleton import Motion, Skeleton
 
@@ -217,7 +218,8 @@ class Document:
 
     def write(self, path: Path) -> None:
         """Write the document's current animation to ``path`` (atomically: a temporary
-        file beside it, renamed when complete).
+        file beside it, renamed when complete, with the old file's mode and owner; a
+        symlink is followed and kept).
 
         Raises:
             InputError: the document cannot be saved (``save_refusal``) or its motion
@@ -235,7 +237,9 @@ class Document:
         if self.kind == "bvh":
             from animkit.io import save_bvh
 
-            save_bvh(path, motion, precision=int(self._extras.get("precision", 6)))
+            # through atomic_path: the file keeps its mode and owner, a symlink its target
+            with atomic_path(path) as tmp:
+                save_bvh(tmp, motion, precision=int(self._extras.get("precision", 6)))
             return
         from animkit.io import save_gltf
 

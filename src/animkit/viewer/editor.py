@@ -545,10 +545,12 @@ class Editor:
     def save(self) -> Path:
         """Write the keyed animation to the file it came from.
 
-        The first save keeps the original (the bytes read at open) as ``FILE.bak``; every
-        save writes a temporary file beside the file and renames it over it, so a crash
-        never leaves a broken file. Unkeyed edits are not saved (set a key first); with no
-        key set since the last save nothing is written.
+        The first save keeps the original (the bytes read at open) as ``FILE.bak``, with
+        the file's mode and owner; every save writes a temporary file beside the file and
+        renames it over it, so a crash never leaves a broken file, keeping the file's mode
+        and owner (a symlink FILE: the file it points to is written, the link stays).
+        Unkeyed edits are not saved (set a key first); with no key set since the last save
+        nothing is written.
 
         Returns:
             The path written.
@@ -562,7 +564,7 @@ class Editor:
         if not self._dirty:
             return doc.path
         if not self._backed_up:
-            with atomic_path(doc.backup_path) as tmp:
+            with atomic_path(doc.backup_path, like=doc.path) as tmp:
                 tmp.write_bytes(doc.original)
             self._backed_up = True
         doc.write(doc.path)
