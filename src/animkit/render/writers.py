@@ -14,7 +14,9 @@ suffix (or an existing folder) for a folder of ``frame_000000.png``, ``frame_000
 
 from __future__ import annotations
 
+import collections
 import contextlib
+import fractions
 import importlib
 import io
 import math
@@ -22,9 +24,9 @@ import os
 import re
 import shutil
 import struct
-import sys
+import subprocess
 import tempfile
-import time
+import threading
 import zlib
 from collections.abc import Iterable
 from pathlib import Path
@@ -34,7 +36,9 @@ from typing import IO, Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from animkit._files import keep_attributes, write_target
 from animkit.errors import AnimkitError, InputError
+from animkit.render.progress import Progress
 
 __all__ = [
     "FrameWriter",
@@ -92,74 +96,6 @@ def encode_png(
     return (
         b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", idat) + chunk(b"IEND", b"")
     )
-
-
-# ------------------------------------------------------------------------- progress
-class Progress:
-    """A one-line progress bar on stderr: ``rendering  42/120 [====    ] 35% 58.1 fps``.
-
-    ``enabled=None`` shows it only when the stream is a terminal; a bar appears only once
-    the work has taken longer than ``delay`` seconds, so short renders print nothing.
-    """
-
-    def __init__(
-        self,
-        total: int | None,
-        enabled: bool | None = None,
-        *,
-        label: str = "rendering",
-        stream: IO[str] | None = None,
-        delay: float = 0.5,
-    ) -> None:
-        self.stream = stream if stream is not None else sys.stderr
-        if enabled is None:
-            isatty = getattr(self.stream, "isatty", None)
-            enabled = bool(isatty()) if callable(isatty) else False
-        self.enabled = enabled
-        self.total = total
-        self.label = label
-        self.delay = delay
-        self.done = 0
-        self.shown = False
-        self._start = time.perf_counter()
-        self._last = 0.0
-        self._drawn = -1
-
-    def update(self, n: int = 1) -> None:
-        """Count ``n`` more frames; redraw at most ten times a second."""
-        self.done += n
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if now - self._start < self.delay or (now - self._last < 0.1 and self.done != self.total):
-            return
-        self._last = now
-        self._draw(now)
-
-    def _draw(self, now: float) -> None:
-        elapsed = max(now - self._start, 1e-9)
-        rate = self.done / elapsed
-        if self.total:
-            frac = min(self.done / self.total, 1.0)
-            bar = "=" * int(24 * frac)
-            text = (
-                f"\r{self.label} {self.done}/{self.total} [{bar:<24}] {100 * frac:3.0f}% "
-                f"{rate:.1f} fps"
-            )
-        else:
-            text = f"\r{self.label} {self.done} frames {rate:.1f} fps"
-        self.stream.write(text)
-        self.stream.flush()
-        self.shown = True
-        self._drawn = self.done
-
-    def close(self) -> None:
-        """Finish the line (only if a bar was shown)."""
-        if self.shown:
-            if self._drawn != self.done:
-                self._draw(time.perf_counter())
-            self.stream.write("\n")
-            self.stream.flush()
 
 
 # -------------------------------------------------------------------------- writers
@@ -298,18 +234,23 @@ class _TempFile(FrameWriter):
 
     def __init__(self, path: str | os.PathLike[str], fps: float) -> None:
         super().__init__(path, fps)
-        folder = _parent(self.path)
+        _parent(self.path)
         if self.path.is_dir():
             raise InputError(f"{self.path}: expected a file name, found a folder")
+        self.target = write_target(self.path)  # a symlink: the file it points to
         fd, tmp = tempfile.mkstemp(
-            prefix=f".{self.path.name}.", suffix=self.path.suffix, dir=folder
+            prefix=f".{self.target.name}.", suffix=self.path.suffix, dir=_parent(self.target)
         )
         os.close(fd)
-        self.tmp = Path(tmp)
-        os.chmod(self.tmp, 0o666 & ~_umask())  # mkstemp makes it private; give it a file's mode
+        self.tmp = Path(tmp)  # private (0600) until it is complete
 
     def _move(self) -> None:
-        os.replace(self.tmp, self.path)
+        try:
+            old: os.stat_result | None = self.target.stat()
+        except FileNotFoundError:
+            old = None
+        keep_attributes(self.tmp, old)  # the mode (and owner) of the file it replaces
+        os.replace(self.tmp, self.target)
 
     def _discard(self) -> None:
         self.tmp.unlink(missing_ok=True)
@@ -423,9 +364,13 @@ class GifWriter(_TempFile):
         self._move()
 
     def _discard(self) -> None:
-        if self._fh is not None:
-            self._fh.close()
-        super()._discard()
+        fh, self._fh = self._fh, None
+        try:
+            if fh is not None:
+                with contextlib.suppress(OSError):  # a failed flush: the file goes anyway
+                    fh.close()
+        finally:
+            super()._discard()
 
 
 def _gif_image_block(data: bytes) -> bytes:
@@ -471,11 +416,15 @@ def _gif_image_block(data: bytes) -> bytes:
 
 class Mp4Writer(_TempFile):
     """An H.264 MP4 (yuv420p, playable everywhere), encoded by the ffmpeg binary that the
-    ``imageio-ffmpeg`` wheel ships; frames are piped to it as they come.
+    ``imageio-ffmpeg`` wheel ships (or ``$IMAGEIO_FFMPEG_EXE``); frames are piped to it
+    as they come.
 
     Args:
         quality: 0 (smallest) .. 10 (best), imageio-ffmpeg's scale.
-    H.264 in yuv420p needs an even width and height; other sizes are refused.
+    H.264 in yuv420p needs an even width and height; other sizes are refused. The video
+    is moved onto its name only when ffmpeg exits with success: a failure to finish it
+    (a full disk: "Error writing trailer") raises AnimkitError with ffmpeg's last message
+    and leaves the old file as it was.
     """
 
     def __init__(
@@ -490,7 +439,20 @@ class Mp4Writer(_TempFile):
             raise AnimkitError("MP4 output needs the imageio-ffmpeg package") from None
         super().__init__(path, fps)
         self.quality = q
-        self._gen: Any = None
+        self._proc: subprocess.Popen[bytes] | None = None
+        self._log: collections.deque[str] = collections.deque(maxlen=20)
+        self._reader: threading.Thread | None = None
+
+    def _command(self, width: int, height: int) -> list[str]:
+        rate = fractions.Fraction(self.fps).limit_denominator(1_000_000)
+        crf = int((1.0 - self.quality / 10.0) * 51)  # libx264: 0 best .. 51 worst
+        return [
+            self._ffmpeg.get_ffmpeg_exe(),
+            "-y", "-f", "rawvideo", "-vcodec", "rawvideo", "-s", f"{width}x{height}",
+            "-pix_fmt", "rgb24", "-r", str(rate), "-i", "-", "-an",
+            "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-crf", str(crf),
+            "-v", "error", "-movflags", "+faststart", str(self.tmp),
+        ]  # fmt: skip
 
     def _begin(self, height: int, width: int) -> None:
         if width % 2 or height % 2:
@@ -498,33 +460,73 @@ class Mp4Writer(_TempFile):
                 f"{self.path}: MP4 (H.264, yuv420p) expected an even width and height, "
                 f"found {width}x{height}"
             )
-        self._gen = self._ffmpeg.write_frames(
-            str(self.tmp),
-            (width, height),
-            pix_fmt_in="rgb24",
-            pix_fmt_out="yuv420p",
-            fps=self.fps,
-            quality=self.quality,
-            codec="libx264",
-            macro_block_size=1,
-            ffmpeg_log_level="error",
-            output_params=["-movflags", "+faststart"],
-        )
-        self._gen.send(None)
+        try:
+            self._proc = subprocess.Popen(
+                self._command(width, height),
+                stdin=subprocess.PIPE,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.PIPE,
+                process_group=0,  # the terminal's Ctrl-C is ours to handle, not ffmpeg's
+            )
+        except (OSError, RuntimeError) as exc:
+            raise AnimkitError(f"{self.path}: cannot start ffmpeg: {exc}") from None
+        self._reader = threading.Thread(target=self._read_log, daemon=True)
+        self._reader.start()
+
+    def _read_log(self) -> None:
+        assert self._proc is not None and self._proc.stderr is not None
+        for line in self._proc.stderr:
+            text = line.decode("utf-8", "replace").strip()
+            if text:
+                self._log.append(text)
+
+    def _end_log(self, proc: subprocess.Popen[bytes]) -> None:
+        """After ffmpeg exited: the rest of its messages read, its pipe closed."""
+        if self._reader is not None:
+            self._reader.join(timeout=5.0)
+            self._reader = None
+        if proc.stderr is not None:
+            proc.stderr.close()
+
+    def _failure(self, what: str) -> AnimkitError:
+        errors = [m for m in self._log if "rror" in m and not m.startswith("Conversion failed")]
+        said = f": {(errors or list(self._log))[-1]}" if self._log else ""
+        return AnimkitError(f"{self.path}: {what}{said}; the video was not written")
 
     def _write(self, frame: NDArray[np.uint8]) -> None:
-        self._gen.send(frame)
+        assert self._proc is not None and self._proc.stdin is not None
+        try:
+            self._proc.stdin.write(frame.data)
+        except OSError:
+            proc, self._proc = self._proc, None
+            code = proc.wait()
+            with contextlib.suppress(OSError):
+                if proc.stdin is not None:
+                    proc.stdin.close()
+            self._end_log(proc)
+            raise self._failure(f"ffmpeg stopped (exit status {code})") from None
 
     def _commit(self) -> None:
-        gen, self._gen = self._gen, None
-        gen.close()
+        proc, self._proc = self._proc, None
+        assert proc is not None and proc.stdin is not None
+        with contextlib.suppress(OSError):  # it stopped reading: its exit status says why
+            proc.stdin.close()
+        code = proc.wait()
+        self._end_log(proc)
+        if code != 0:
+            raise self._failure(f"ffmpeg could not finish the video (exit status {code})")
         self._move()
 
     def _discard(self) -> None:
-        gen, self._gen = self._gen, None
-        if gen is not None:
-            with contextlib.suppress(Exception):  # the output is thrown away anyway
-                gen.close()
+        proc, self._proc = self._proc, None
+        if proc is not None:
+            with contextlib.suppress(OSError):
+                proc.kill()
+            with contextlib.suppress(OSError):
+                if proc.stdin is not None:
+                    proc.stdin.close()
+            proc.wait()
+            self._end_log(proc)
         super()._discard()
 
 
