@@ -219,7 +219,7 @@ def _build_parser() -> argparse.ArgumentParser:
         "  animkit render examples/scenes/bounce.yaml -o bounce.mp4\n"
         "  animkit plot examples/scenes/bounce.yaml -o curves.png\n"
         "  animkit convert walk.bvh walk.glb\n"
-        "  animkit view walk.bvh                          # http://127.0.0.1:8080/\n"
+        "  animkit view walk.bvh                          # prints the address to open\n"
         "  animkit info walk.bvh\n"
         "  animkit schema > scene.schema.json\n"
         "\n'animkit COMMAND --help' describes each command.",
@@ -286,7 +286,8 @@ def _build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser(
         "view",
         help="open a scene, BVH, glTF or URDF in the browser viewer; drag effectors to run IK",
-        epilog="example:\n  animkit view walk.bvh --port 8080   # then open http://127.0.0.1:8080/",
+        epilog="example:\n  animkit view walk.bvh --port 8080   # then open the address it prints\n"
+        "(http://127.0.0.1:8080/TOKEN/: the token, new at each launch, is required)",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     view.add_argument("input", help="a scene (.yaml, .yml, .json), .bvh, .glb/.gltf or .urdf")

@@ -277,8 +277,10 @@ class Document:
         ):
             raise self.error(where, f"expected {count} numbers, found {json.dumps(seq)[:80]}")
         out = np.array(seq, dtype=np.float64)
-        if not np.isfinite(out).all():
-            raise self.error(where, "expected finite numbers")
+        if not (np.abs(out) <= FLOAT32_MAX).all():
+            raise self.error(
+                where, f"expected finite numbers within glTF's float32 (at most {FLOAT32_MAX:.4g})"
+            )
         return out
 
     def check_images(self) -> None:
