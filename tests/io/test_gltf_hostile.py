@@ -378,3 +378,37 @@ def test_an_export_near_the_float32_limit_passes_the_validator(tmp_path: Path) -
     save_gltf(tmp_path / "again.glb", motion)
     report = validate([tmp_path / "again.glb"])[0]
     assert report["issues"]["numErrors"] == 0, report["issues"]
+
+
+@pytest.mark.parametrize(
+    ("edit", "where"),
+    [
+        (lambda d: d["animations"][0]["channels"][0]["target"].update(path=[1]), "target.path"),
+        (
+            lambda d: d["accessors"][1].update(componentType=[5126]),
+            r"samplers\[0\]\.output",
+        ),
+        (lambda d: d["accessors"][1].update(type={"VEC3": 1}), r"samplers\[0\]\.output"),
+        (lambda d: d["accessors"][1].update(count=True), r"accessors\[1\]\.count"),
+        (lambda d: d["nodes"][0].update(translation=[1e300, 0, 0]), r"nodes\[0\]\.translation"),
+        (lambda d: d["buffers"][0].update(uri=["walk.bin"]), r"buffers\[0\]\.uri"),
+    ],
+)
+def test_values_of_the_wrong_kind_are_located(tmp_path: Path, edit: Any, where: str) -> None:
+    doc, data = _doc([0.0, 1.0], np.arange(6.0))
+    _embedded(doc, data)
+    edit(doc)
+    (tmp_path / "d.gltf").write_text(json.dumps(doc))
+    with pytest.raises(FileFormatError, match=rf"d\.gltf: .*{where}"):
+        load_gltf(tmp_path / "d.gltf")
+
+
+def test_bad_channel_hints_fall_back_to_the_default_layout(tmp_path: Path) -> None:
+    doc, data = _doc([0.0, 1.0], np.arange(6.0))
+    _embedded(doc, data)
+    doc["nodes"][0]["extras"] = {"animkit": {"channels": ["", "Xrotation", 3]}}
+    (tmp_path / "d.gltf").write_text(json.dumps(doc))
+    assert load_gltf(tmp_path / "d.gltf").skeleton.dof == 3
+    doc["nodes"][0]["extras"] = {"animkit": {"channels": ["", "Yrotation", "Xrotation"]}}
+    (tmp_path / "d.gltf").write_text(json.dumps(doc))
+    assert load_gltf(tmp_path / "d.gltf").skeleton.dof == 3

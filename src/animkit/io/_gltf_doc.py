@@ -372,12 +372,12 @@ class Document:
         at = f"accessors[{i}]"
         acc = self.item("accessors", i)
         comp = acc.get("componentType")
-        if comp not in _COMPONENT_DTYPE:
+        if not isinstance(comp, int) or comp not in _COMPONENT_DTYPE:
             raise self.error(
                 f"{at}.componentType", f"expected a glTF component type, found {comp!r}"
             )
         kind = acc.get("type")
-        if kind not in TYPE_WIDTH:
+        if not isinstance(kind, str) or kind not in TYPE_WIDTH:
             raise self.error(
                 f"{at}.type", f"expected one of {', '.join(TYPE_WIDTH)}, found {kind!r}"
             )

@@ -241,7 +241,7 @@ def _read_tracks(doc: Document, a: int, nodes: list[Node]) -> list[Track]:
                 "morph target weights are not supported (animkit reads translation, rotation "
                 "and scale channels)",
             )
-        if path not in _WIDTH:
+        if not isinstance(path, str) or path not in _WIDTH:
             raise doc.error(
                 f"{cat}.target.path",
                 f"expected translation, rotation or scale, found {path!r}"

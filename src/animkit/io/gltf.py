@@ -271,7 +271,7 @@ def _joint_layout(
     if isinstance(hint, list) and all(isinstance(c, str) for c in hint):
         pos = [c for c in hint if c in _POSITION_CHANNELS]
         rot = [c for c in hint if c not in _POSITION_CHANNELS]
-        letters = "".join(c[0] for c in rot)
+        letters = "".join(c[:1] for c in rot)
         good = (
             hint == pos + rot
             and len(pos) in (0, 3)
