@@ -412,3 +412,33 @@ def test_bad_channel_hints_fall_back_to_the_default_layout(tmp_path: Path) -> No
     doc["nodes"][0]["extras"] = {"animkit": {"channels": ["", "Yrotation", "Xrotation"]}}
     (tmp_path / "d.gltf").write_text(json.dumps(doc))
     assert load_gltf(tmp_path / "d.gltf").skeleton.dof == 3
+
+
+def test_export_limits_match_what_import_reads(
+    tmp_path: Path, data_dir: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import animkit as ak
+    from animkit.io import _gltf_doc
+    from animkit.io.gltf import SkeletonAnimation
+
+    walk = load_bvh(data_dir / "bvh" / "cmu_05_20_mb.bvh")
+    sk = walk.skeleton
+    # a sampled curve over a range that fans out: refused before sampling
+    wave = ak.curves.lagrange([0.0, 1.0, 2.0], [0.0, 1.0, 0.0])
+    anim = SkeletonAnimation(sk, {sk.param_names[3]: wave})
+    with pytest.raises(InputError, match=rf"0\.\.1e\+07 s at 30 fps: .* limit of {MAX_FRAMES}"):
+        save_gltf(tmp_path / "long.glb", anim, time_range=(0.0, 1e7), fps=30)
+    # no file is written that the reader would refuse for its size
+    monkeypatch.setattr(_gltf_doc, "MAX_VALUES", 20_000)
+    short = Motion(sk, walk.params[:5], walk.frame_time)
+    long = Motion(sk, walk.params[:200], walk.frame_time)
+    save_gltf(tmp_path / "short.glb", short, bones=False)
+    assert load_gltf(tmp_path / "short.glb").motion().num_frames == 5
+    with pytest.raises(InputError, match=r"more than 20000 accessor values"):
+        save_gltf(tmp_path / "long.glb", long, bones=False)
+    assert sorted(os.listdir(tmp_path)) == ["short.glb"]
+    monkeypatch.setattr(_gltf_doc, "MAX_VALUES", 200_000)
+    save_gltf(tmp_path / "long.glb", long, bones=False)
+    monkeypatch.setattr(_gltf_doc, "MAX_VALUES", 20_000)
+    with pytest.raises(FileFormatError, match=r"limit of 20000 read from one file"):
+        load_gltf(tmp_path / "long.glb")

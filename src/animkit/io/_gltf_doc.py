@@ -91,6 +91,7 @@ class Builder:
         self.json: dict[str, Any] = {"asset": {"version": "2.0", "generator": generator}}
         self._bin = bytearray()
         self._views: dict[int | None, list[int]] = {}
+        self._values = 0  # accessor values written (bounded by MAX_VALUES)
 
     def add(self, kind: str, obj: Mapping[str, Any]) -> int:
         """Append ``obj`` to the top-level array ``kind``; returns its index."""
@@ -127,6 +128,12 @@ class Builder:
         width = 1 if a.ndim == 1 else int(a.shape[1])
         if component == FLOAT:
             check_float32(a, where)
+        self._values += a.size
+        if self._values > MAX_VALUES:
+            raise InputError(
+                f"{where}: the file would hold more than {MAX_VALUES} accessor values, the "
+                "most that animkit reads back from one file"
+            )
         stored = np.ascontiguousarray(
             a.reshape(a.shape[0], width), dtype=_COMPONENT_DTYPE[component]
         )

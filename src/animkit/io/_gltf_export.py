@@ -31,6 +31,7 @@ from animkit.io._gltf_doc import (
     check_float32,
     encode,
 )
+from animkit.io._gltf_files import MAX_FRAMES
 from animkit.rotations import continuous_signs, quat_from_matrix
 from animkit.skeleton import Channels, Mimic, Skeleton
 
@@ -109,8 +110,12 @@ class _Skin:
 
 
 def frame_grid(start: float, end: float, fps: float) -> FloatArray:
-    """Times from ``start`` to ``end`` (seconds) at ``fps``; ``end`` is always included."""
-    n = max(math.ceil((end - start) * fps - 1e-6), 0)
+    """Times from ``start`` to ``end`` (seconds) at ``fps``; ``end`` is always included.
+    More than :data:`MAX_FRAMES` frames are refused (InputError) before any is made."""
+    if not (span := (end - start) * fps) < MAX_FRAMES:
+        at = f"sampling {start:g}..{end:g} s at {fps:g} fps: {span + 1:.4g} frames"
+        raise InputError(f"{at}, more than the limit of {MAX_FRAMES} frames")
+    n = max(math.ceil(span - 1e-6), 0)
     times = start + np.arange(n + 1, dtype=np.float64) / fps
     times[-1] = max(end, start) if n > 0 else start
     return times
