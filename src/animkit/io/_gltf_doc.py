@@ -363,7 +363,9 @@ class Document:
             file = resolve_uri(
                 self.path.parent, uri, f"{where}.uri", self.error, what="buffer file"
             )
-            data = read_file(file, f"buffer file {uri[:60]!r}", f"{where}.uri", self.error)
+            data = read_file(
+                file, f"buffer file {uri[:60]!r}", f"{where}.uri", self.error, follow=False
+            )
         if len(data) < length:
             raise self.error(
                 f"{where}.byteLength", f"says {length} bytes, the data has only {len(data)}"

@@ -55,15 +55,18 @@ def _kind(mode: int) -> str | None:
     return "not a regular file"
 
 
-def read_file(path: Path, shown: str, where: str, error: ErrorFactory) -> bytes:
-    """The bytes of the regular file ``path`` (``shown`` names it in messages).
+def read_file(
+    path: Path, shown: str, where: str, error: ErrorFactory, *, follow: bool = True
+) -> bytes:
+    """The bytes of the regular file ``path`` (``shown`` names it in messages);
+    ``follow=False`` for a resolved path, which must not have become a symlink since.
 
     Raises:
         FileFormatError: at ``where``: missing, not a regular file, larger than
             :data:`MAX_FILE_BYTES`, or unreadable.
     """
     try:
-        info = os.stat(path)
+        info = os.stat(path) if follow else os.lstat(path)
     except (OSError, ValueError) as exc:
         reason = getattr(exc, "strerror", None) or "not a file name"
         raise error(where, f"cannot read {shown}: {reason}") from None
@@ -73,6 +76,8 @@ def read_file(path: Path, shown: str, where: str, error: ErrorFactory) -> bytes:
     if info.st_size > MAX_FILE_BYTES:
         raise error(where, f"{shown} is too large: {info.st_size} bytes, at most {MAX_FILE_BYTES}")
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
+    if not follow:
+        flags |= getattr(os, "O_NOFOLLOW", 0)
     try:
         fd = os.open(path, flags)
     except OSError as exc:

@@ -129,7 +129,8 @@ class Access:
         else:  # a wildcard: any name or address of this machine
             names = loopback_names | {socket.gethostname().lower(), socket.getfqdn().lower()}
             own = name in names or (ip is not None and _bindable(ip))
-        self._own[name] = own
+        if len(self._own) < 64:  # names a client sends are remembered, a few of them
+            self._own[name] = own
         return own
 
     def _own_host(self, value: str) -> bool:
@@ -173,7 +174,7 @@ class Access:
         page server) with the token taken off the path."""
 
         async def process_request(connection: Any, request: Any) -> Any:
-            upgrade = str(request.headers.get("Upgrade") or "").lower() == "websocket"
+            upgrade = any(v.lower() == "websocket" for v in _values(request.headers, "Upgrade"))
             refusal, path = self.check(request.path, request.headers, upgrade)
             if refusal is not None:
                 return connection.respond(http.HTTPStatus.FORBIDDEN, f"animkit view: {refusal}\n")
