@@ -442,3 +442,23 @@ def test_export_limits_match_what_import_reads(
     monkeypatch.setattr(_gltf_doc, "MAX_VALUES", 20_000)
     with pytest.raises(FileFormatError, match=r"limit of 20000 read from one file"):
         load_gltf(tmp_path / "long.glb")
+
+
+def test_a_cubic_rotation_through_zero_stays_a_rotation(tmp_path: Path) -> None:
+    doc, _ = _doc([0.0, 1.0], np.zeros(6))
+    # CUBICSPLINE (in-tangent, value, out-tangent) per key, x y z w: q, then -q, no tangents
+    rot = np.array([[0, 0, 0, 0], [0, 0, 0, 1], [0, 0, 0, 0]] * 2, np.float32)
+    rot[4, 3] = -1.0
+    times = np.array([0.0, 1.0], np.float32)
+    data = times.tobytes() + rot.tobytes()
+    doc["buffers"] = [{"byteLength": len(data)}]
+    doc["bufferViews"][1] = {"buffer": 0, "byteOffset": 8, "byteLength": rot.nbytes}
+    doc["accessors"][1] = {"bufferView": 1, "componentType": 5126, "count": 6, "type": "VEC4"}
+    doc["animations"][0]["samplers"][0]["interpolation"] = "CUBICSPLINE"
+    doc["animations"][0]["channels"][0]["target"]["path"] = "rotation"
+    (tmp_path / "c.gltf").write_text(json.dumps(_embedded(doc, data)))
+    anim = load_gltf(tmp_path / "c.gltf")
+    local = anim.node_local(np.linspace(0.0, 1.0, 9))  # passes through 0 at t = 0.5
+    assert np.isfinite(local).all()
+    np.testing.assert_allclose(local[:, 0, :3, :3], np.broadcast_to(np.eye(3), (9, 3, 3)))
+    assert np.isfinite(anim.motion(fps=8).params).all()

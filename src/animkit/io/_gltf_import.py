@@ -386,4 +386,9 @@ def sample(track: Track, t: FloatArray, snap: float = 0.0) -> FloatArray:
         + h01[:, None] * track.values[i + 1]
         + (td * h11)[:, None] * track.in_tangents[i + 1]
     )
-    return _normalize(v) if track.path == "rotation" else v
+    if track.path != "rotation":
+        return v
+    # a spline through q and -q passes through zero: there, the nearer key's rotation
+    nearer = track.values[np.where(s < 0.5, i, i + 1)]
+    degenerate = np.linalg.norm(v, axis=-1) < 1e-12 * np.linalg.norm(nearer, axis=-1)
+    return _normalize(np.where(degenerate[:, None], nearer, v))
