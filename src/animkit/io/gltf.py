@@ -323,6 +323,8 @@ class GLTFAnimation:
 
     def __init__(self, scene: imp.Scene, path: str, euler_order: str) -> None:
         self._scene = scene
+        rotations = np.array([n.rotation for n in scene.nodes]).reshape(-1, 4)
+        self._rest_rot = matrix_from_quat(rotations)  # (N, 3, 3) of every node, at once
         self._path = path
         self.name = scene.animation
         self.node_names = tuple(n.name for n in scene.nodes)
@@ -366,11 +368,13 @@ class GLTFAnimation:
         wanted: set[int] = set()
         for joints in self._scene.skins:
             wanted.update(joints)
-        scaling = {
+        scales = np.array([node.scale for node in nodes]).reshape(-1, 3)
+        rest_scales = np.abs(scales - 1.0).max(axis=1, initial=0.0) > 1e-6  # (N,), at once
+        turned = np.abs(self._rest_rot - np.eye(3)).max(axis=(1, 2), initial=0.0) > 1e-12
+        scaling = set(np.flatnonzero(rest_scales).tolist()) | {
             n
-            for n, node in enumerate(nodes)
-            if np.abs(node.scale - 1.0).max() > 1e-6
-            or np.abs(self._by_node.get(n, {}).get("scale", _NO_SCALE).values - 1.0).max() > 1e-6
+            for n, props in self._by_node.items()
+            if np.abs(props.get("scale", _NO_SCALE).values - 1.0).max() > 1e-6
         }
 
         under_scale = [False] * len(nodes)  # the node or an ancestor scales
@@ -393,7 +397,7 @@ class GLTFAnimation:
                 continue
             node = nodes[n]
             where = f"{self._path}: nodes[{n}] ({node.name!r})"
-            if np.abs(node.scale - 1.0).max() > 1e-6:
+            if rest_scales[n]:
                 raise InputError(
                     f"{where}.scale: {node.scale.tolist()}: a skeleton joint must not scale "
                     "(animkit skeletons are rigid)"
@@ -406,10 +410,10 @@ class GLTFAnimation:
                 )
             props = self._by_node.get(n, {})
             translates = "translation" in props
-            rest_rot = matrix_from_quat(node.rotation)
+            rest_rot = self._rest_rot[n]
             # a joint that turns at rest gets rotation parameters too (constant ones when it
             # is not animated), so that its offset stays a translation, as BVH needs
-            rotates = "rotation" in props or np.abs(rest_rot - np.eye(3)).max() > 1e-12
+            rotates = "rotation" in props or bool(turned[n])
             channels, order = _joint_layout(node, translates, rotates, euler_order)
             offset = np.eye(4)
             if not translates:
@@ -442,7 +446,7 @@ class GLTFAnimation:
     def _rest_local(self, n: int) -> FloatArray:
         node = self._scene.nodes[n]
         m = np.eye(4)
-        m[:3, :3] = matrix_from_quat(node.rotation) * node.scale
+        m[:3, :3] = self._rest_rot[n] * node.scale
         m[:3, 3] = node.translation
         return m
 
@@ -479,7 +483,7 @@ class GLTFAnimation:
         tr = imp.sample(props["translation"], tt, snap) if "translation" in props else None
         ro = imp.sample(props["rotation"], tt, snap) if "rotation" in props else None
         sc = imp.sample(props["scale"], tt, snap) if "scale" in props else None
-        rot = matrix_from_quat(ro) if ro is not None else matrix_from_quat(node.rotation)
+        rot = matrix_from_quat(ro) if ro is not None else self._rest_rot[n]
         scale = sc if sc is not None else node.scale
         m = np.zeros((tt.shape[0], 4, 4))
         m[:, :3, :3] = rot * np.reshape(scale, (-1, 1, 3))
@@ -505,14 +509,9 @@ class GLTFAnimation:
         """
         rate = self.fps if fps is None else _positive(fps, "fps")
         frame_time = 1.0 / rate
-        extras_ft = self._scene.extras.get("frame_time")
-        if (
-            fps is None
-            and isinstance(extras_ft, int | float)
-            and not isinstance(extras_ft, bool)
-            and 0.0 < extras_ft < math.inf
-        ):
-            frame_time = float(extras_ft)
+        ft = self._scene.extras.get("frame_time")
+        if fps is None and isinstance(ft, int | float) and not isinstance(ft, bool):
+            frame_time = float(ft) if 0.0 < ft < math.inf else frame_time
         span = (self.end_time - self.start_time) / frame_time if frame_time > 0 else math.inf
         if not span < MAX_FRAMES:
             raise InputError(
