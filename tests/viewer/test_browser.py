@@ -104,7 +104,7 @@ def viewer(walk_bvh: Path, tmp_path: Path) -> Iterator[tuple[str, subprocess.Pop
 
 
 def _shot(page, path: Path) -> np.ndarray:  # type: ignore[no-untyped-def]
-    page.screenshot(path=str(path))
+    page.screenshot(path=str(path), timeout=180_000)  # software WebGL on a busy machine
     return np.asarray(Image.open(path).convert("RGB")).astype(np.int64)
 
 
@@ -176,7 +176,7 @@ def test_the_viewer_in_a_browser(
                 joints = int(((b - r > 45) & (b - g > 20) & (b > 120) & (r > 60)).sum())
                 return (not_white, joints) if not_white > 0.02 and joints > 800 else None
 
-            _wait(page, drawn, "the skeleton to be drawn")
+            _wait(page, drawn, "the skeleton to be drawn", 180)
 
             # timeline: play, pause, scrub by a click on the slider
             page.get_by_role("button", name="Play").click()
