@@ -7,7 +7,9 @@ anything else; a traceback only with ``--debug``.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 import traceback
 import warnings
 from collections.abc import Sequence
@@ -224,7 +226,7 @@ def _build_parser() -> argparse.ArgumentParser:
         "  animkit render examples/scenes/bounce.yaml -o bounce.mp4\n"
         "  animkit plot examples/scenes/bounce.yaml -o curves.png\n"
         "  animkit convert walk.bvh walk.glb\n"
-        "  animkit view walk.bvh                          # http://127.0.0.1:8080/\n"
+        "  animkit view walk.bvh                          # prints the address to open\n"
         "  animkit info walk.bvh\n"
         "  animkit schema > scene.schema.json\n"
         "\n'animkit COMMAND --help' describes each command.",
@@ -302,7 +304,8 @@ def _build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser(
         "view",
         help="open a scene, BVH, glTF or URDF in the browser viewer; drag effectors to run IK",
-        epilog="example:\n  animkit view walk.bvh --port 8080   # then open http://127.0.0.1:8080/",
+        epilog="example:\n  animkit view walk.bvh --port 8080   # then open the address it prints\n"
+        "(http://127.0.0.1:8080/TOKEN/: the token, new at each launch, is required)",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     view.add_argument("input", help=_EVERY_FORMAT)
@@ -325,8 +328,40 @@ def _one_line_warning(
     return f"animkit: warning: {message}\n"
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP: unwinds like Ctrl-C, so that partial outputs are removed."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _terminate(signum: int, frame: object) -> None:
+    for s in _SIGNALS:  # a second signal must not cut the clean-up short
+        signal.signal(s, signal.SIG_IGN)
+    raise _Terminated(signum)
+
+
+_SIGNALS = tuple(getattr(signal, n) for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
+    """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code.
+
+    SIGTERM and SIGHUP are handled as Ctrl-C is: what was being written is removed, and
+    the exit status is 128 plus the signal's number.
+    """
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+        previous = {s: signal.signal(s, _terminate) for s in _SIGNALS}
+    try:
+        return _main(argv)
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     shown = warnings.formatwarning
     if "--debug" not in argv:  # a warning is one line naming the place, as errors are
@@ -367,6 +402,9 @@ def _run(argv: list[str]) -> int:
         print(f"animkit: error: {where}{exc.strerror or exc}", file=sys.stderr)
         missing = (FileNotFoundError, IsADirectoryError, NotADirectoryError)
         return 2 if isinstance(exc, missing) else 1
+    except _Terminated as exc:
+        print(f"animkit: stopped by {signal.Signals(exc.signum).name}", file=sys.stderr)
+        return 128 + exc.signum
     except KeyboardInterrupt:
         print("animkit: interrupted", file=sys.stderr)
         return 130

@@ -70,14 +70,23 @@ class Scene:
 
 
 def _unique_names(raw: list[str]) -> list[str]:
-    taken: set[str] = set()
+    """``raw`` with repeats renamed ``name.001``, ``name.002``... (linear time: each base
+    name remembers the last suffix it tried)."""
+    taken = set(raw)
+    seen: set[str] = set()
+    tried: dict[str, int] = {}
     out = []
     for name in raw:
+        if name not in seen:
+            seen.add(name)
+            out.append(name)
+            continue
+        k = tried.get(name, 0)
         n = name
-        k = 0
         while n in taken:
             k += 1
             n = f"{name}.{k:03d}"
+        tried[name] = k
         taken.add(n)
         out.append(n)
     return out
@@ -232,7 +241,7 @@ def _read_tracks(doc: Document, a: int, nodes: list[Node]) -> list[Track]:
                 "morph target weights are not supported (animkit reads translation, rotation "
                 "and scale channels)",
             )
-        if path not in _WIDTH:
+        if not isinstance(path, str) or path not in _WIDTH:
             raise doc.error(
                 f"{cat}.target.path",
                 f"expected translation, rotation or scale, found {path!r}"
@@ -314,6 +323,7 @@ def _read_tracks(doc: Document, a: int, nodes: list[Node]) -> list[Track]:
 def read(path: str | Path, animation: int | str | None = None) -> Scene:
     """Read the nodes, skins and one animation (index, name, or None for the first)."""
     doc = Document(path)
+    doc.check_images()
     nodes, order = _read_nodes(doc)
     skins = _read_skins(doc)
     a = _choose_animation(doc, animation)
@@ -376,4 +386,9 @@ def sample(track: Track, t: FloatArray, snap: float = 0.0) -> FloatArray:
         + h01[:, None] * track.values[i + 1]
         + (td * h11)[:, None] * track.in_tangents[i + 1]
     )
-    return _normalize(v) if track.path == "rotation" else v
+    if track.path != "rotation":
+        return v
+    # a spline through q and -q passes through zero: there, the nearer key's rotation
+    nearer = track.values[np.where(s < 0.5, i, i + 1)]
+    degenerate = np.linalg.norm(v, axis=-1) < 1e-12 * np.linalg.norm(nearer, axis=-1)
+    return _normalize(np.where(degenerate[:, None], nearer, v))

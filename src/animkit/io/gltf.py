@@ -55,6 +55,7 @@ from animkit._files import atomic_path
 from animkit.errors import InputError
 from animkit.io import _gltf_import as imp
 from animkit.io._gltf_export import Exporter, check_start, motion_tracks, skeleton_tracks
+from animkit.io._gltf_files import MAX_FRAMES, MAX_VALUES
 from animkit.rotations import euler_from_quat, matrix_from_quat, quat_from_matrix
 from animkit.skeleton import Channels, Fixed, JointType, Motion, Skeleton, SkeletonBuilder
 from animkit.skeleton.frames import up_to_y, with_frame
@@ -255,27 +256,32 @@ def save_gltf(
         return m
 
     motions = [m for m in items if isinstance(m, Motion)]
-    for k, item in enumerate(items):
-        if isinstance(item, Motion):
-            name = stem if len(motions) == 1 else f"{stem}_{k}"
-            _add_motion(ex, item, name, bones, place(item.skeleton))
-        elif isinstance(item, SkeletonAnimation):
-            _add_animation(ex, item, rate, time_range, bones, place)
-        elif hasattr(item, "add_to"):
-            item.add_to(ex, rate, time_range, place)
+    # values beyond float32 become inf on the way: refused by name when written, not warned
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        for k, item in enumerate(items):
+            if isinstance(item, Motion):
+                name = stem if len(motions) == 1 else f"{stem}_{k}"
+                _add_motion(ex, item, name, bones, place(item.skeleton))
+            elif isinstance(item, SkeletonAnimation):
+                _add_animation(ex, item, rate, time_range, bones, place)
+            elif hasattr(item, "add_to"):
+                item.add_to(ex, rate, time_range, place)
+            else:
+                raise InputError(
+                    f"source[{k}]: expected a Motion or a SkeletonAnimation, found "
+                    f"{type(item).__name__}"
+                )
+        if motions and len(motions) == len(items):
+            extras = {
+                "frame_time": float(motions[0].frame_time),
+                "fps": 1.0 / float(motions[0].frame_time),
+            }
         else:
-            raise InputError(
-                f"source[{k}]: expected a Motion or a SkeletonAnimation, found "
-                f"{type(item).__name__}"
-            )
-    if motions and len(motions) == len(items):
-        extras = {
-            "frame_time": float(motions[0].frame_time),
-            "fps": 1.0 / float(motions[0].frame_time),
-        }
-    else:
-        extras = {"fps": rate, "frame_time": 1.0 / rate}
-    data = ex.encode(suffix == ".glb", animation or stem, extras)
+            extras = {"fps": rate, "frame_time": 1.0 / rate}
+        try:
+            data = ex.encode(suffix == ".glb", animation or stem, extras)
+        except InputError as exc:
+            raise InputError(f"{target}: {exc}") from None
     with atomic_path(target) as tmp:
         tmp.write_bytes(data)
 
@@ -292,7 +298,7 @@ def _joint_layout(
     if isinstance(hint, list) and all(isinstance(c, str) for c in hint):
         pos = [c for c in hint if c in _POSITION_CHANNELS]
         rot = [c for c in hint if c not in _POSITION_CHANNELS]
-        letters = "".join(c[0] for c in rot)
+        letters = "".join(c[:1] for c in rot)
         good = (
             hint == pos + rot
             and len(pos) in (0, 3)
@@ -344,6 +350,8 @@ class GLTFAnimation:
 
     def __init__(self, scene: imp.Scene, path: str, euler_order: str) -> None:
         self._scene = scene
+        rotations = np.array([n.rotation for n in scene.nodes]).reshape(-1, 4)
+        self._rest_rot = matrix_from_quat(rotations)  # (N, 3, 3) of every node, at once
         self._path = path
         self.name = scene.animation
         self.node_names = tuple(n.name for n in scene.nodes)
@@ -369,11 +377,15 @@ class GLTFAnimation:
         extras = self._scene.extras
         ft = extras.get("frame_time")
         if isinstance(ft, int | float) and not isinstance(ft, bool) and ft > 0:
-            return 1.0 / float(ft)
+            rate = 1.0 / float(ft)
+            if math.isfinite(rate):
+                return rate
         longest = max(self._scene.tracks, key=lambda tr: tr.times.shape[0])
         if longest.times.shape[0] < 2:
             return 30.0
         fps = 1.0 / float(np.median(np.diff(longest.times)))
+        if not math.isfinite(fps):
+            return 30.0
         if abs(fps - round(fps)) < 1e-3 * fps:
             fps = float(round(fps))
         return fps if fps >= 24.0 else 30.0
@@ -383,22 +395,21 @@ class GLTFAnimation:
         wanted: set[int] = set()
         for joints in self._scene.skins:
             wanted.update(joints)
-        scaling = {
+        scales = np.array([node.scale for node in nodes]).reshape(-1, 3)
+        rest_scales = np.abs(scales - 1.0).max(axis=1, initial=0.0) > 1e-6  # (N,), at once
+        turned = np.abs(self._rest_rot - np.eye(3)).max(axis=(1, 2), initial=0.0) > 1e-12
+        scaling = set(np.flatnonzero(rest_scales).tolist()) | {
             n
-            for n, node in enumerate(nodes)
-            if np.abs(node.scale - 1.0).max() > 1e-6
-            or np.abs(self._by_node.get(n, {}).get("scale", _NO_SCALE).values - 1.0).max() > 1e-6
+            for n, props in self._by_node.items()
+            if np.abs(props.get("scale", _NO_SCALE).values - 1.0).max() > 1e-6
         }
 
-        def under_scale(n: int) -> bool:
-            while n >= 0:
-                if n in scaling:
-                    return True
-                n = nodes[n].parent
-            return False
-
+        under_scale = [False] * len(nodes)  # the node or an ancestor scales
+        for n in self._scene.order:  # parents first
+            parent = nodes[n].parent
+            under_scale[n] = n in scaling or (parent >= 0 and under_scale[parent])
         for n in self._by_node:
-            if n not in wanted and not under_scale(n):
+            if n not in wanted and not under_scale[n]:
                 wanted.add(n)  # scaling objects stay in the clip, out of the rigid skeleton
         closed: set[int] = set()
         for n in wanted:
@@ -413,7 +424,7 @@ class GLTFAnimation:
                 continue
             node = nodes[n]
             where = f"{self._path}: nodes[{n}] ({node.name!r})"
-            if np.abs(node.scale - 1.0).max() > 1e-6:
+            if rest_scales[n]:
                 raise InputError(
                     f"{where}.scale: {node.scale.tolist()}: a skeleton joint must not scale "
                     "(animkit skeletons are rigid)"
@@ -426,10 +437,10 @@ class GLTFAnimation:
                 )
             props = self._by_node.get(n, {})
             translates = "translation" in props
-            rest_rot = matrix_from_quat(node.rotation)
+            rest_rot = self._rest_rot[n]
             # a joint that turns at rest gets rotation parameters too (constant ones when it
             # is not animated), so that its offset stays a translation, as BVH needs
-            rotates = "rotation" in props or np.abs(rest_rot - np.eye(3)).max() > 1e-12
+            rotates = "rotation" in props or bool(turned[n])
             channels, order = _joint_layout(node, translates, rotates, euler_order)
             offset = np.eye(4)
             if not translates:
@@ -462,7 +473,7 @@ class GLTFAnimation:
     def _rest_local(self, n: int) -> FloatArray:
         node = self._scene.nodes[n]
         m = np.eye(4)
-        m[:3, :3] = matrix_from_quat(node.rotation) * node.scale
+        m[:3, :3] = self._rest_rot[n] * node.scale
         m[:3, 3] = node.translation
         return m
 
@@ -488,19 +499,24 @@ class GLTFAnimation:
         tt = np.atleast_1d(np.asarray(t, dtype=np.float64)).ravel()
         nodes = self._scene.nodes
         out = np.empty((tt.shape[0], len(nodes), 4, 4))
-        for n, node in enumerate(nodes):
-            props = self._by_node.get(n, {})
-            tr = imp.sample(props["translation"], tt, snap) if "translation" in props else None
-            ro = imp.sample(props["rotation"], tt, snap) if "rotation" in props else None
-            sc = imp.sample(props["scale"], tt, snap) if "scale" in props else None
-            rot = matrix_from_quat(ro) if ro is not None else matrix_from_quat(node.rotation)
-            scale = sc if sc is not None else node.scale
-            m = np.zeros((tt.shape[0], 4, 4))
-            m[:, :3, :3] = rot * np.reshape(scale, (-1, 1, 3))
-            m[:, :3, 3] = tr if tr is not None else node.translation
-            m[:, 3, 3] = 1.0
-            out[:, n] = m
+        for n in range(len(nodes)):
+            out[:, n] = self._local_of(n, tt, snap)
         return out
+
+    def _local_of(self, n: int, tt: FloatArray, snap: float) -> FloatArray:
+        """Local transforms (N, 4, 4) of node ``n`` at times ``tt`` (N,)."""
+        node = self._scene.nodes[n]
+        props = self._by_node.get(n, {})
+        tr = imp.sample(props["translation"], tt, snap) if "translation" in props else None
+        ro = imp.sample(props["rotation"], tt, snap) if "rotation" in props else None
+        sc = imp.sample(props["scale"], tt, snap) if "scale" in props else None
+        rot = matrix_from_quat(ro) if ro is not None else self._rest_rot[n]
+        scale = sc if sc is not None else node.scale
+        m = np.zeros((tt.shape[0], 4, 4))
+        m[:, :3, :3] = rot * np.reshape(scale, (-1, 1, 3))
+        m[:, :3, 3] = tr if tr is not None else node.translation
+        m[:, 3, 3] = 1.0
+        return m
 
     def node_to_world(self, t: ArrayLike) -> FloatArray:
         """World transforms of every node at times ``t`` (N,): (N, num_nodes, 4, 4)."""
@@ -520,14 +536,26 @@ class GLTFAnimation:
         """
         rate = self.fps if fps is None else _positive(fps, "fps")
         frame_time = 1.0 / rate
-        extras_ft = self._scene.extras.get("frame_time")
-        if fps is None and isinstance(extras_ft, int | float) and not isinstance(extras_ft, bool):
-            frame_time = float(extras_ft)
-        n = max(round((self.end_time - self.start_time) / frame_time), 0)
-        times = self.start_time + frame_time * np.arange(n + 1)
+        ft = self._scene.extras.get("frame_time")
+        if fps is None and isinstance(ft, int | float) and not isinstance(ft, bool):
+            frame_time = float(ft) if 0.0 < ft < math.inf else frame_time
+        span = (self.end_time - self.start_time) / frame_time if frame_time > 0 else math.inf
+        if not span < MAX_FRAMES:
+            raise InputError(
+                f"{self._path}: the animation runs from {self.start_time:g} to "
+                f"{self.end_time:g} s: {span + 1:.4g} frames at {1.0 / frame_time:.6g} fps, "
+                f"more than the limit of {MAX_FRAMES} frames"
+            )
+        n = max(round(span), 0)
+        joints = max(len(self._plans), 1)
+        if (n + 1) * joints > MAX_VALUES:
+            raise InputError(
+                f"{self._path}: {n + 1} frames of {joints} joints: {(n + 1) * joints} samples, "
+                f"more than the limit of {MAX_VALUES}"
+            )
+        times = self.start_time + frame_time * np.arange(n + 1, dtype=np.float64)
         snap = 4.0 * float(np.spacing(np.float32(max(abs(self.end_time), 1.0))))
-        local = self.node_local(times, snap)
-        cols = [self._params_of(p, local[:, p.node]) for p in self._plans]
+        cols = [self._params_of(p, self._local_of(p.node, times, snap)) for p in self._plans]
         params = np.concatenate(cols, axis=1) if cols else np.zeros((times.shape[0], 0))
         return Motion(self.skeleton, params, frame_time, self.start_time)
 
