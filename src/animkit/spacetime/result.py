@@ -1,0 +1,212 @@
+"""Solving a spacetime problem and reading the motion back, at the knots or at any time."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from animkit.errors import InputError
+from animkit.skeleton import Motion
+from animkit.spacetime.problem import Problem
+from animkit.spacetime.solver import SolverOptions, interior_point
+from animkit.spacetime.transcription import Transcription
+
+__all__ = ["Result", "Sample", "initial_guess", "solve"]
+
+Array = NDArray[Any]
+
+
+@dataclass(frozen=True)
+class Sample:
+    """The motion at times t (shape S): p, pd, pdd, tau (S + (P,)), forces S + (K, 2) (x, z)
+    of every contact point (zero where it does not touch)."""
+
+    t: Array
+    p: Array
+    pd: Array
+    pdd: Array
+    tau: Array
+    forces: Array
+
+
+@dataclass
+class Result:
+    """A solved (or not) spacetime problem.
+
+    Attributes:
+        problem: the problem.
+        converged: KKT residual <= tolerance and constraints met.
+        kkt_residual: final scaled optimality error (as IPOPT measures it).
+        violation: largest constraint violation, in the scaled units (lengths / L).
+        iterations: SQP iterations.
+        history: per iteration: objective, violation, kkt, mu, alpha.
+        times: (R,) s, the collocation times (knots and midpoints, phase by phase).
+        params, rates, accelerations, torques: (R, P) at the collocation times.
+        contact_forces: (R, K, 2) newtons on every contact point.
+        phase_times: (phases + 1,) s, the optimized phase boundaries (take-off, landing).
+        objective: the effort integral in physical units.
+    """
+
+    problem: Problem
+    converged: bool
+    kkt_residual: float
+    violation: float
+    iterations: int
+    history: list[dict[str, float]]
+    times: Array
+    params: Array
+    rates: Array
+    accelerations: Array
+    torques: Array
+    contact_forces: Array
+    phase_times: Array
+    objective: float
+    x: Array = field(repr=False)
+    transcription: Transcription = field(repr=False)
+
+    @property
+    def knots(self) -> Array:
+        """Indices of the knot rows (every other collocation row, phase ends included)."""
+        return np.flatnonzero(self.transcription.row_local % 2 == 0)
+
+    def sample(self, t: ArrayLike) -> Sample:
+        """p, pd, pdd, tau and contact forces at times t (any shape), by the collocation
+        polynomials: a and f quadratic on each interval, pd and p its exact integrals."""
+        tr = self.transcription
+        ta = np.asarray(t, dtype=np.float64)
+        flat = ta.reshape(-1)
+        bounds = self.phase_times
+        if (flat < bounds[0] - 1e-9).any() or (flat > bounds[-1] + 1e-9).any():
+            raise InputError(f"sample: expected times in [{bounds[0]}, {bounds[-1]}] s")
+        ph = np.clip(np.searchsorted(bounds, flat, side="right") - 1, 0, tr.nT - 1)
+        nint = np.array(tr.nint)
+        h = (bounds[1:] - bounds[:-1])[ph] / nint[ph]
+        u = (flat - bounds[ph]) / h
+        i = np.clip(np.floor(u).astype(np.int64), 0, nint[ph] - 1)
+        s = u - i
+        r0 = np.array(tr.phase_row0)[ph] + 2 * i
+        Z, _ = tr.unscale(self.x)
+        zk, zm, zk1 = Z[r0], Z[r0 + 1], Z[r0 + 2]
+        P = tr.P
+        s_ = s[:, None]
+        b0, bm, b1 = 2 * s_**2 - 3 * s_ + 1, 4 * s_ - 4 * s_**2, 2 * s_**2 - s_
+        # integrals of the Lagrange basis: once (i1) and twice (i2), in units of h, h^2
+        i1 = (
+            2 * s_**3 / 3 - 1.5 * s_**2 + s_,
+            2 * s_**2 - 4 * s_**3 / 3,
+            2 * s_**3 / 3 - s_**2 / 2,
+        )
+        i2 = (s_**4 / 6 - s_**3 / 2 + s_**2 / 2, 2 * s_**3 / 3 - s_**4 / 3, s_**4 / 6 - s_**3 / 6)
+        A = [zk[:, 2 * P : 3 * P], zm[:, 2 * P : 3 * P], zk1[:, 2 * P : 3 * P]]
+        hh = h[:, None]
+        pdd = b0 * A[0] + bm * A[1] + b1 * A[2]
+        pd = zk[:, P : 2 * P] + hh * sum(c * a for c, a in zip(i1, A, strict=True))
+        p = (
+            zk[:, :P]
+            + hh * s_ * zk[:, P : 2 * P]
+            + hh**2 * sum(c * a for c, a in zip(i2, A, strict=True))
+        )
+        F = [zk[:, 3 * P :], zm[:, 3 * P :], zk1[:, 3 * P :]]
+        f = b0 * F[0] + bm * F[1] + b1 * F[2]
+        zz = np.concatenate([p, pd, pdd, f], axis=-1)
+        Y, _ = tr.rows(zz)
+        shape = ta.shape
+        return Sample(
+            ta,
+            p.reshape(*shape, P),
+            pd.reshape(*shape, P),
+            pdd.reshape(*shape, P),
+            Y[:, :P].reshape(*shape, P),
+            f.reshape(*shape, tr.ncp, 2),
+        )
+
+    def motion(self, fps: float = 60.0) -> Motion:
+        """The motion sampled at ``fps`` frames per second, as a :class:`Motion`."""
+        t = np.arange(0.0, self.phase_times[-1] + 1e-9, 1.0 / fps)
+        return Motion(self.problem.skeleton, self.sample(t).p, 1.0 / fps)
+
+
+def initial_guess(prob: Problem, tr: Transcription) -> Array:
+    """A standing guess: the pose at t = 0 slid linearly to the pose at the end, at rest
+    otherwise, with the weight shared by the contact points of each stance."""
+    sk = prob.skeleton
+    start = np.array(sk.rest, dtype=np.float64)
+    end = start.copy()
+    for t in prob.targets:
+        if t.kind == "pose":
+            (start if t.time <= 1e-12 else end)[t.params] = t.values
+            if t.time <= 1e-12 and not any(
+                u.kind == "pose" and u.time >= prob.duration - 1e-12 for u in prob.targets
+            ):
+                end[t.params] = t.values
+    starts = np.concatenate([[0.0], np.cumsum(tr.spans0)])
+    times = starts[tr.row_phase] + tr.row_local / 2 * (tr.spans0 / np.array(tr.nint))[tr.row_phase]
+    w = (times / prob.duration)[:, None]
+    Z = np.zeros((tr.R, tr.nz))
+    P = tr.P
+    Z[:, :P] = (1 - w) * start + w * end
+    Z[:, P : 2 * P] = (end - start) / prob.duration
+    weight = prob.model.total_mass * prob.model.gravity
+    for r in range(tr.R):
+        k = np.flatnonzero(tr.active_cp[r])
+        if k.size:
+            Z[r, 3 * P + 2 * k + 1] = weight / k.size
+    return tr.scale(Z, tr.spans0.copy())
+
+
+def solve(
+    prob: Problem,
+    initial: Result | ArrayLike | None = None,
+    max_iterations: int = 200,
+    tolerance: float = 1e-6,
+    callback: Callable[[int, dict[str, float]], None] | None = None,
+) -> Result:
+    """Solve ``prob`` by sparse interior-point SQP; ``initial`` is a previous
+    :class:`Result` (continuation: an easier problem's answer), (R, nz) rows, or None for
+    the standing guess. Never raises on non-convergence: read ``converged``."""
+    tr = Transcription(prob)
+    y0 = z0 = None
+    if initial is None:
+        x0 = initial_guess(prob, tr)
+    elif isinstance(initial, Result):
+        old = initial.transcription
+        Zo, To = old.unscale(initial.x)
+        if Zo.shape[0] == tr.R and To.shape == (tr.nT,):
+            Z = np.zeros((tr.R, tr.nz))
+            k = min(Zo.shape[1], tr.nz)
+            Z[:, :k] = Zo[:, :k]
+            x0 = tr.scale(Z, To)
+        else:
+            x0 = initial_guess(prob, tr)
+    else:
+        x0 = np.asarray(initial, dtype=np.float64)
+    opts = SolverOptions(max_iterations=max_iterations, tolerance=tolerance)
+    out = interior_point(tr, x0, opts, callback, y0, z0)
+    Z, T = tr.unscale(out.x)
+    Y, _ = tr.rows(Z)
+    P = tr.P
+    bounds = np.concatenate([[0.0], np.cumsum(T)])
+    times = bounds[tr.row_phase] + tr.row_local / 2 * (T / np.array(tr.nint))[tr.row_phase]
+    f_val, _, _ = tr.functions(out.x)
+    return Result(
+        prob,
+        out.converged,
+        out.kkt_residual,
+        out.violation,
+        out.iterations,
+        out.history,
+        times,
+        Z[:, :P],
+        Z[:, P : 2 * P],
+        Z[:, 2 * P : 3 * P],
+        Y[:, :P],
+        Z[:, 3 * P :].reshape(tr.R, tr.ncp, 2),
+        bounds,
+        f_val * tr.f_scale,
+        out.x,
+        tr,
+    )

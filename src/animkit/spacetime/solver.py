@@ -1,0 +1,269 @@
+"""A sparse primal-dual interior-point SQP for the collocation NLP.
+
+    minimize f(x)  subject to  c(x) = 0,  g(x) >= 0
+
+Each iteration is one Newton (SQP) step on the barrier problem with slacks s > 0:
+the KKT system
+
+    [ H + G^T (Z/S) G + dw I   A^T  ] [dx]   [ -r_d + G^T (r_c - Z r_g) / S ]
+    [ A                       -dc I ] [dy] = [ -c                           ]
+
+(H the Hessian of the Lagrangian f + y.c - z.g, exact to rounding) is banded by the
+time grid and solved by a sparse LU. Steps keep s and z inside the positive orthant
+(fraction to the boundary) and are accepted by a filter line search on (violation,
+barrier objective); the barrier parameter falls superlinearly once the barrier problem
+is solved well enough. Curvature is checked on the step (an inertia-free test) and the
+Hessian shifted where it is not positive enough.
+
+The KKT residual is the scaled optimality error of the primal-dual point (dual
+infeasibility scaled by the multipliers' size, as IPOPT scales it; primal infeasibility;
+complementarity), so a tolerance here means what it means to IPOPT.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from numpy.typing import NDArray
+
+_DEBUG = bool(os.environ.get("ANIMKIT_SPACETIME_DEBUG"))
+_NO_CURV = bool(os.environ.get("ANIMKIT_NO_CURV"))
+
+__all__ = ["NLP", "SolverOptions", "SolverResult", "interior_point"]
+
+Array = NDArray[Any]
+
+
+class NLP(Protocol):
+    """What the solver needs of a problem (a :class:`Transcription` is one)."""
+
+    n: int
+    m_eq: int
+    m_in: int
+
+    def functions(self, x: Array) -> tuple[float, Array, Array]: ...
+
+    def derivatives(self, x: Array) -> tuple[Array, sp.csr_matrix, sp.csr_matrix]: ...
+
+    def hessian(self, x: Array, y: Array, z: Array) -> sp.csr_matrix: ...
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Settings of :func:`interior_point`.
+
+    Attributes:
+        max_iterations: Newton steps at most.
+        tolerance: KKT residual (scaled optimality error) to stop at.
+        constraint_tolerance: largest equality or inequality violation accepted at the end
+            (in the problem's scaled units).
+        mu_init: initial barrier parameter.
+    """
+
+    max_iterations: int = 200
+    tolerance: float = 1e-6
+    constraint_tolerance: float = 1e-8
+    mu_init: float = 0.1
+
+
+@dataclass
+class SolverResult:
+    """The final primal-dual point and how the solve went.
+
+    Attributes:
+        x, y, z, s: variables (n,), equality multipliers (m_eq,), inequality multipliers
+            (m_in,), slacks (m_in,).
+        converged: the KKT residual and violation reached their tolerances.
+        iterations: Newton steps taken.
+        kkt_residual: the final scaled optimality error.
+        violation: the final largest constraint violation.
+        history: one dict per iteration (objective, violation, kkt, mu, alpha).
+    """
+
+    x: Array
+    y: Array
+    z: Array
+    s: Array
+    converged: bool
+    iterations: int
+    kkt_residual: float
+    violation: float
+    history: list[dict[str, float]] = field(default_factory=list)
+
+
+def _fraction_to_boundary(v: Array, dv: Array, tau: float) -> float:
+    neg = dv < 0
+    if not neg.any():
+        return 1.0
+    return float(min(1.0, np.min(-tau * v[neg] / dv[neg])))
+
+
+def interior_point(
+    nlp: NLP,
+    x0: Array,
+    options: SolverOptions | None = None,
+    callback: Callable[[int, dict[str, float]], None] | None = None,
+    y0: Array | None = None,
+    z0: Array | None = None,
+) -> SolverResult:
+    """Solve ``nlp`` from ``x0`` (n,); never raises on non-convergence (see ``converged``)."""
+    opt = options or SolverOptions()
+    n, me, mi = nlp.n, nlp.m_eq, nlp.m_in
+    x = np.array(x0, dtype=np.float64)
+    f, c, g = nlp.functions(x)
+    mu = opt.mu_init
+    s = np.maximum(g, 1e-2)
+    z = mu / s if z0 is None else np.maximum(np.asarray(z0, dtype=np.float64), 1e-8)
+    y = np.zeros(me) if y0 is None else np.asarray(y0, dtype=np.float64).copy()
+    theta_max = 1e4 * max(1.0, float(np.abs(c).sum() + np.abs(g - s).sum()))
+    filt: list[tuple[float, float]] = []
+    history: list[dict[str, float]] = []
+    dw_last = 0.0
+    kkt = math.inf
+    viol = math.inf
+    converged = False
+    it = 0
+    for it in range(opt.max_iterations + 1):
+        grad, A, G = nlp.derivatives(x)
+        rd = grad + A.T @ y - G.T @ z
+        sd = max(100.0, (np.abs(y).sum() + np.abs(z).sum()) / max(me + mi, 1)) / 100.0
+        sc = max(100.0, np.abs(z).sum() / max(mi, 1)) / 100.0
+        viol = float(max(np.abs(c).max(initial=0.0), np.maximum(-g, 0.0).max(initial=0.0)))
+        primal = float(max(np.abs(c).max(initial=0.0), np.abs(g - s).max(initial=0.0)))
+        dual = float(np.abs(rd).max(initial=0.0)) / sd
+        kkt = float(max(dual, primal, float(np.abs(s * z).max(initial=0.0)) / sc))
+        rec = {"objective": f, "violation": viol, "kkt": kkt, "mu": mu}
+        if kkt <= opt.tolerance and viol <= opt.constraint_tolerance:
+            converged = True
+            history.append(rec)
+            if callback:
+                callback(it, rec)
+            break
+        if it == opt.max_iterations:
+            history.append(rec)
+            break
+        # barrier update
+        while mu > opt.tolerance / 10:
+            e_mu = max(dual, primal, float(np.abs(s * z - mu).max(initial=0.0)) / sc)
+            if e_mu > 10.0 * mu:
+                break
+            mu = max(opt.tolerance / 10, min(0.2 * mu, mu**1.5))
+            filt = []
+        H = nlp.hessian(x, y, z)
+        sigma = z / s
+        rg = g - s
+        rc = mu - s * z
+        rhs = np.concatenate([-rd + G.T @ ((rc - z * rg) / s), -c])
+        K11 = H + G.T @ sp.diags(sigma) @ G
+        # Inertia correction: factor with the symmetric ordering and diagonal pivots (an
+        # LDL^T in LU clothing: the signs of U's diagonal are the inertia), and shift the
+        # Hessian until it has n positive and m_eq negative eigenvalues.
+        dw = 0.0
+        dc = 1e-10
+        dx = dy = np.zeros(0)
+        for _attempt in range(30):
+            K = sp.bmat(
+                [[K11 + dw * sp.eye(n), A.T], [A, -dc * sp.eye(me) if me else None]],
+                format="csc",
+            )
+            try:
+                lu = spla.splu(
+                    K,
+                    permc_spec="MMD_AT_PLUS_A",
+                    diag_pivot_thresh=0.0,
+                    options={"SymmetricMode": True},
+                )
+                d = lu.U.diagonal()
+                neg = int((d < 0).sum())
+                ok = neg == me and bool((d != 0).all())
+            except RuntimeError:
+                ok = False
+            if ok:
+                sol = lu.solve(rhs)
+                # iterative refinement against the unregularized system
+                shift = np.concatenate([np.zeros(n), np.full(me, dc)])
+                K0 = K + sp.diags(shift)
+                for _ in range(3):
+                    res_k = rhs - K0 @ sol
+                    if np.abs(res_k).max() <= 1e-14 * max(1.0, np.abs(rhs).max()):
+                        break
+                    sol = sol + lu.solve(res_k)
+                if np.isfinite(sol).all():
+                    dx, dy = sol[:n], sol[n:]
+                    break
+            if dw == 0.0:
+                dw = 1e-4 if dw_last == 0.0 else max(1e-20, dw_last / 3.0)
+            else:
+                dw *= 8.0 if dw_last > 0.0 else 100.0
+        dw_last = dw
+        if _DEBUG:
+            res_lin = np.abs(K @ np.concatenate([dx, dy]) - rhs).max()
+            print(
+                f"   dw={dw:.2e} dc={dc:.2e} linres={res_lin:.2e} |dx|={np.abs(dx).max():.2e}"
+                f" primal={primal:.2e} dual={dual:.2e} argdx={int(np.abs(dx).argmax())}"
+                f" argc={int(np.abs(c).argmax())} argg={int(np.abs(g - s).argmax())}"
+            )
+        ds = G @ dx + rg
+        dz = (rc - z * ds) / s
+        tau = max(0.99, 1.0 - mu)
+        a_p = _fraction_to_boundary(s, ds, tau)
+        a_d = _fraction_to_boundary(z, dz, tau)
+        # filter line search
+        theta = float(np.abs(c).sum() + np.abs(g - s).sum())
+        phi = f - mu * float(np.log(s).sum())
+        gphi = float(grad @ dx - mu * (ds / s).sum())
+        alpha = a_p
+        accepted = False
+        trial: tuple[Array, Array, float, Array, Array] | None = None
+        for _ls in range(40):
+            xt, st = x + alpha * dx, s + alpha * ds
+            ft, ct, gt = nlp.functions(xt)
+            if not (np.isfinite(ft) and np.isfinite(ct).all() and np.isfinite(gt).all()):
+                alpha *= 0.5
+                continue
+            th_t = float(np.abs(ct).sum() + np.abs(gt - st).sum())
+            ph_t = ft - mu * float(np.log(st).sum())
+            switching = gphi < 0 and alpha * (-gphi) ** 2.3 > theta**1.1
+            if th_t > theta_max:
+                ok, armijo = False, False
+            elif switching and theta <= 1e-4 * max(1.0, theta_max / 1e4):
+                ok = ph_t <= phi + 1e-4 * alpha * gphi
+                armijo = True
+            else:
+                ok = th_t <= (1 - 1e-5) * theta or ph_t <= phi - 1e-5 * theta
+                armijo = False
+            if ok:
+                ok = not any(th_t >= tf and ph_t >= pf for tf, pf in filt)
+            if ok:
+                if not armijo:
+                    filt.append(((1 - 1e-5) * theta, phi - 1e-5 * theta))
+                trial = (xt, st, ft, ct, gt)
+                accepted = True
+                break
+            alpha *= 0.5
+            if alpha < 1e-10:
+                break
+        if not accepted:
+            # take a short step anyway and forget the filter (a cheap restoration)
+            alpha = min(a_p, 1e-2)
+            xt, st = x + alpha * dx, s + alpha * ds
+            ft, ct, gt = nlp.functions(xt)
+            trial = (xt, st, ft, ct, gt)
+            filt = []
+        assert trial is not None
+        x, s, f, c, g = trial
+        y = y + alpha * dy
+        z = z + a_d * dz
+        z = np.clip(z, mu / (1e10 * s), 1e10 * mu / s)
+        rec["alpha"] = alpha
+        history.append(rec)
+        if callback:
+            callback(it, rec)
+    return SolverResult(x, y, z, s, converged, it, kkt, viol, history)

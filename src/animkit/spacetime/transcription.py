@@ -1,0 +1,582 @@
+"""Direct collocation of a spacetime problem: the nonlinear program the solver sees.
+
+Every phase is cut into n intervals of length h = T / n (T, the phase duration, is a
+variable). On each interval the acceleration a(t) is the quadratic through its values at
+the two knots and the midpoint; the rate and the pose are its exact integrals, so the
+collocation rows
+
+    v_m  = v_k + h (5 a_k + 8 a_m - a_k1) / 24
+    v_k1 = v_k + h (a_k + 4 a_m + a_k1) / 6
+    p_m  = p_k + h v_k / 2 + h^2 (7 a_k + 6 a_m - a_k1) / 96
+    p_k1 = p_k + h v_k + h^2 (a_k + 2 a_m) / 6
+
+make p(t) a C2 piecewise quartic (Hermite-Simpson for the second-order system). At every
+knot and midpoint ("row") the equations of motion hold: tau = ID(p, v, a) - J_c^T f with
+tau = 0 on the unactuated root. Rows carry z = (p, v, a, f) with f the contact forces of
+the phase's active contacts; phases meet with p and v continuous (a and f may jump).
+
+The effort integral is Simpson's rule on each interval. Internally every quantity is made
+dimensionless by the figure's length L, mass M and time sqrt(L / g), so the solver's
+tolerances mean the same for a lamp and a giant.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from animkit.spacetime.problem import Problem
+
+__all__ = ["Transcription"]
+
+Array = NDArray[Any]
+_CSTEP = 1e-30
+
+
+class _Triplets:
+    """Rows of a sparse matrix, appended as (row, column, value)."""
+
+    def __init__(self) -> None:
+        self.r: list[int] = []
+        self.c: list[int] = []
+        self.v: list[float] = []
+        self.b: list[float] = []
+        self.scale: list[float] = []
+
+    def row(self, entries: list[tuple[int, float]], rhs: float = 0.0, scale: float = 1.0) -> None:
+        i = len(self.b)
+        for c, v in entries:
+            self.r.append(i)
+            self.c.append(c)
+            self.v.append(v)
+        self.b.append(rhs)
+        self.scale.append(scale)
+
+    def matrix(self, ncols: int) -> sp.csr_matrix:
+        return sp.csr_matrix((self.v, (self.r, self.c)), shape=(len(self.b), ncols))
+
+    @property
+    def count(self) -> int:
+        return len(self.b)
+
+
+class Transcription:
+    """The collocation NLP of a :class:`~animkit.spacetime.Problem` (scaled variables).
+
+    ``functions(x)`` gives (objective, equalities c, inequalities g >= 0);
+    ``derivatives(x)`` their gradient and sparse Jacobians; ``hessian(x, y, z)`` the sparse
+    Hessian of f + y.c - z.g. ``x`` is the scaled variable vector of length ``n``.
+    """
+
+    def __init__(self, prob: Problem) -> None:
+        self.prob = prob
+        model = prob.model
+        self.model = model
+        sk = prob.skeleton
+        P = self.P = model.dof
+        phases = prob.phases()
+        nint = prob.knots_per_phase()
+        self.phases, self.nint = phases, nint
+        contacts = prob.contacts
+        # contact points, globally numbered
+        cp_contact, cp_joint, cp_off = [], [], []
+        for ci, c in enumerate(contacts):
+            for pt in c.points:
+                cp_contact.append(ci)
+                cp_joint.append(sk.joint_index(c.joint))
+                cp_off.append((pt[0], pt[2]))
+        self.ncp = ncp = len(cp_contact)
+        self.contact_points = model.point_set(cp_joint, np.array(cp_off).reshape(-1, 2))
+        nz = self.nz = 3 * P + 2 * ncp
+        # points tracked in Y: clearance points, then contact points, then target points
+        qj = [j for j, _ in prob.clearance_points]
+        qo = [o for _, o in prob.clearance_points]
+        self.q_clear = list(range(len(qj)))
+        self.q_contact = list(range(len(qj), len(qj) + ncp))
+        qj += cp_joint
+        qo += cp_off
+        self.q_target: dict[int, int] = {}
+        for ti, t in enumerate(prob.targets):
+            if t.kind == "position":
+                self.q_target[ti] = len(qj)
+                qj.append(t.joint)
+                qo.append(t.point)
+        self.points = model.point_set(qj, np.array(qo).reshape(-1, 2))
+        Q = self.Q = len(qj)
+        self.qv = 2 * ncp  # contact point velocities follow the positions in Y
+        self.nY = nY = 2 * P + 2 * Q + self.qv
+
+        # scales: length, mass, time
+        reach = np.abs(model.coms.term_vec).sum(-1)
+        length = max(float(reach.max(initial=0.0)), 1e-3)
+        if self.points.count:
+            pts = self.points.positions(sk.rest)
+            length = max(length, float(np.ptp(pts, axis=0).max(initial=0.0)))
+        self.L, self.M = length, model.total_mass
+        self.g = model.gravity if model.gravity > 0 else 9.81
+        self.ts = math.sqrt(self.L / self.g)
+        unit_p = np.where(model.root_translation, self.L, 1.0)
+        self.unit_p = unit_p
+        self.unit_f = self.M * self.g
+        unit_tau = np.where(model.root_translation, self.M * self.g, self.M * self.g * self.L)
+        self.unit_tau = unit_tau
+        self.f_scale = (self.M * self.g * self.L) ** 2 * self.ts
+
+        # rows
+        row_phase, row_local = [], []
+        self.phase_row0 = []
+        for ph, n in enumerate(nint):
+            self.phase_row0.append(len(row_phase))
+            row_phase += [ph] * (2 * n + 1)
+            row_local += list(range(2 * n + 1))
+        self.R = R = len(row_phase)
+        self.row_phase = np.array(row_phase)
+        self.row_local = np.array(row_local)
+        nint_a = np.array(nint, dtype=np.float64)
+        # Simpson weights per row, in units of h
+        w = np.where(self.row_local % 2 == 1, 4.0 / 6.0, 2.0 / 6.0)
+        ends = (self.row_local == 0) | (self.row_local == 2 * nint_a[self.row_phase])
+        self.row_weight = np.where(ends, 1.0 / 6.0, w)
+
+        # variables: masked row entries, then phase durations
+        mask = np.zeros((R, nz), dtype=bool)
+        mask[:, : 3 * P] = True
+        active_cp = np.zeros((R, ncp), dtype=bool)
+        for r in range(R):
+            act = phases[row_phase[r]][2]
+            for k in range(ncp):
+                if cp_contact[k] in act:
+                    active_cp[r, k] = True
+                    mask[r, 3 * P + 2 * k : 3 * P + 2 * k + 2] = True
+        self.active_cp = active_cp
+        self.mask = mask
+        vi = -np.ones((R, nz), dtype=np.int64)
+        vi[mask] = np.arange(int(mask.sum()))
+        self.var_index = vi
+        self.nzv = int(mask.sum())
+        self.nT = len(phases)
+        self.n = n_all = self.nzv + self.nT
+        tcol = self.nzv  # first phase-duration column
+        zunit = np.concatenate(
+            [unit_p, unit_p / self.ts, unit_p / self.ts**2, np.full(2 * ncp, self.unit_f)]
+        )
+        self.D = np.concatenate([np.broadcast_to(zunit, (R, nz))[mask], np.full(self.nT, self.ts)])
+
+        def zi(r: int, block: int, j: int) -> int:
+            return int(vi[r, block * P + j])
+
+        # collocation (linear in z with h-dependent coefficients)
+        col: list[_Triplets] = [_Triplets(), _Triplets(), _Triplets()]
+        col_phase: list[int] = []
+        for ph, n in enumerate(nint):
+            r0 = self.phase_row0[ph]
+            for i in range(n):
+                k, m, k1 = r0 + 2 * i, r0 + 2 * i + 1, r0 + 2 * i + 2
+                for j in range(P):
+                    pk, pm, pk1 = zi(k, 0, j), zi(m, 0, j), zi(k1, 0, j)
+                    vk, vm, vk1 = zi(k, 1, j), zi(m, 1, j), zi(k1, 1, j)
+                    ak, am, ak1 = zi(k, 2, j), zi(m, 2, j), zi(k1, 2, j)
+                    su, sv = unit_p[j], unit_p[j] / self.ts
+                    rows = [
+                        (
+                            [(vm, 1.0), (vk, -1.0)],
+                            [(ak, -5 / 24), (am, -8 / 24), (ak1, 1 / 24)],
+                            [],
+                            sv,
+                        ),
+                        (
+                            [(vk1, 1.0), (vk, -1.0)],
+                            [(ak, -1 / 6), (am, -4 / 6), (ak1, -1 / 6)],
+                            [],
+                            sv,
+                        ),
+                        (
+                            [(pm, 1.0), (pk, -1.0)],
+                            [(vk, -0.5)],
+                            [(ak, -7 / 96), (am, -6 / 96), (ak1, 1 / 96)],
+                            su,
+                        ),
+                        ([(pk1, 1.0), (pk, -1.0)], [(vk, -1.0)], [(ak, -1 / 6), (am, -2 / 6)], su),
+                    ]
+                    for e0, e1, e2, s in rows:
+                        col[0].row(e0, scale=s)
+                        col[1].row(e1, scale=s)
+                        col[2].row(e2, scale=s)
+                        col_phase.append(ph)
+        self.col_A = [t.matrix(n_all) for t in col]
+        self.col_phase = np.array(col_phase, dtype=np.int64)
+        self.col_scale = np.array(col[0].scale)
+
+        # linear equalities: continuity, pose and velocity targets, timing
+        lin = _Triplets()
+        for ph in range(len(nint) - 1):
+            a_end = self.phase_row0[ph + 1] - 1
+            b0 = self.phase_row0[ph + 1]
+            for block in (0, 1):
+                for j in range(P):
+                    s = unit_p[j] / self.ts**block
+                    lin.row([(zi(a_end, block, j), 1.0), (zi(b0, block, j), -1.0)], scale=s)
+        self.target_rows: list[int] = []
+        for t in prob.targets:
+            r = self.row_at(t.time)
+            self.target_rows.append(r)
+            if t.kind in ("pose", "velocity"):
+                block = 0 if t.kind == "pose" else 1
+                for j, v in zip(t.params, t.values, strict=True):
+                    s = unit_p[j] / self.ts**block
+                    lin.row([(zi(r, block, int(j)), 1.0)], rhs=float(v), scale=s)
+        spans = [b - a for a, b, _ in phases]
+        if prob.free_timing:
+            lin.row([(tcol + i, 1.0) for i in range(self.nT)], rhs=prob.duration, scale=self.ts)
+        else:
+            for i, s in enumerate(spans):
+                lin.row([(tcol + i, 1.0)], rhs=s, scale=self.ts)
+        self.lin_A = lin.matrix(n_all)
+        self.lin_b = np.array(lin.b)
+        self.lin_scale = np.array(lin.scale)
+
+        # equalities linear in Y: root dynamics, contacts, position targets
+        ey = _Triplets()
+        root = np.flatnonzero(model.root_params)
+        for r in range(R):
+            for j in root:
+                ey.row([(r * nY + int(j), 1.0)], scale=float(unit_tau[j]))
+        qy = P  # first point coordinate in Y
+        for ph, (_, _, act) in enumerate(phases):
+            r0 = self.phase_row0[ph]
+            qvel = P + 2 * Q
+            for ci in act:
+                ks = [k for k in range(ncp) if cp_contact[k] == ci]
+                # a rigid body is held by x of its first point and z of its first and last
+                held = [(ks[0], 0), (ks[0], 1)] + ([(ks[-1], 1)] if len(ks) > 1 else [])
+                height = contacts[ci].height
+                # held at the knots and the first midpoint, at rest at the knots: this
+                # pins the point at every collocation row without a redundant equation
+                for k, d in held:
+                    q = self.q_contact[k]
+                    for r in range(r0, r0 + 2 * nint[ph] + 1, 2):
+                        ey.row([(r * nY + qvel + 2 * k + d, 1.0)], scale=self.L / self.ts)
+                    for r in [r0, r0 + 1, *range(r0 + 2, r0 + 2 * nint[ph] + 1, 2)]:
+                        if d == 1:
+                            ey.row([(r * nY + qy + 2 * q + 1, 1.0)], rhs=height, scale=self.L)
+                        elif r > r0:
+                            ey.row(
+                                [(r * nY + qy + 2 * q, 1.0), (r0 * nY + qy + 2 * q, -1.0)],
+                                scale=self.L,
+                            )
+        for ti, q in self.q_target.items():
+            t = prob.targets[ti]
+            r = self.target_rows[ti]
+            for d in t.params:
+                ey.row([(r * nY + qy + 2 * q + d, 1.0)], rhs=float(t.values[d]), scale=self.L)
+        self.ey_A = ey.matrix(R * nY)
+        self.ey_b = np.array(ey.b)
+        self.ey_scale = np.array(ey.scale)
+
+        # inequalities linear in x: friction cone, joint limits, phase durations
+        gl = _Triplets()
+        for r in range(R):
+            for k in range(ncp):
+                if not active_cp[r, k]:
+                    continue
+                mu = contacts[cp_contact[k]].friction
+                fx, fz = int(vi[r, 3 * P + 2 * k]), int(vi[r, 3 * P + 2 * k + 1])
+                gl.row([(fz, 1.0)], scale=self.unit_f)
+                gl.row([(fz, mu), (fx, -1.0)], scale=self.unit_f)
+                gl.row([(fz, mu), (fx, 1.0)], scale=self.unit_f)
+            for j in range(P):
+                if math.isfinite(sk.lower[j]):
+                    gl.row([(zi(r, 0, j), 1.0)], rhs=float(sk.lower[j]), scale=unit_p[j])
+                if math.isfinite(sk.upper[j]):
+                    gl.row([(zi(r, 0, j), -1.0)], rhs=-float(sk.upper[j]), scale=unit_p[j])
+        if prob.free_timing:
+            for i in range(self.nT):
+                gl.row([(tcol + i, 1.0)], rhs=prob.min_phase, scale=self.ts)
+        self.gl_A = gl.matrix(n_all)
+        self.gl_b = np.array(gl.b)
+        self.gl_scale = np.array(gl.scale)
+
+        # inequalities linear in Y: clearance above the ground, torque limits
+        gy = _Triplets()
+        contact_joints = {
+            ph: {sk.joint_index(contacts[c].joint) for c in act}
+            for ph, (_, _, act) in enumerate(phases)
+        }
+        for r in range(R):
+            ph = int(row_phase[r])
+            for q, (j, _) in enumerate(prob.clearance_points):
+                if j in contact_joints[ph]:
+                    continue
+                gy.row([(r * nY + qy + 2 * q + 1, 1.0)], scale=self.L)
+            for k in range(ncp):
+                c = contacts[cp_contact[k]]
+                first_last = k in (
+                    cp_contact.index(cp_contact[k]),
+                    len(cp_contact) - 1 - cp_contact[::-1].index(cp_contact[k]),
+                )
+                if not active_cp[r, k] or not first_last:
+                    gy.row(
+                        [(r * nY + qy + 2 * self.q_contact[k] + 1, 1.0)],
+                        rhs=c.height if active_cp[r, k] else 0.0,
+                        scale=self.L,
+                    )
+            if prob.torque_limit is not None:
+                for j in np.flatnonzero(model.actuated):
+                    lim = float(prob.torque_limit[j])
+                    if math.isfinite(lim):
+                        gy.row([(r * nY + int(j), -1.0)], rhs=-lim, scale=float(unit_tau[j]))
+                        gy.row([(r * nY + int(j), 1.0)], rhs=-lim, scale=float(unit_tau[j]))
+        self.gy_A = gy.matrix(R * nY)
+        self.gy_b = np.array(gy.b)
+        self.gy_scale = np.array(gy.scale)
+
+        # obstacles: (x - cx)^2 + (z - cz)^2 - r^2 >= 0 for clearance points
+        obs = [(r, q, o) for r in range(R) for o in prob.obstacles for q in self.q_clear]
+        self.obs_row = np.array([o[0] for o in obs], dtype=np.int64)
+        self.obs_q = np.array([o[1] for o in obs], dtype=np.int64)
+        self.obs_c = np.array([o[2].center for o in obs]).reshape(-1, 2)
+        self.obs_r = np.array([o[2].radius for o in obs])
+        self.m_eq = self.col_A[0].shape[0] + self.lin_A.shape[0] + self.ey_A.shape[0]
+        self.m_in = self.gl_A.shape[0] + self.gy_A.shape[0] + len(obs)
+        self.c_scale = np.concatenate([self.col_scale, self.lin_scale, self.ey_scale])
+        self.g_scale = np.concatenate([self.gl_scale, self.gy_scale, np.full(len(obs), self.L**2)])
+        # Jacobian pattern of Y in x: row r*nY + i, columns var_index[r, mask]
+        cols_r = [vi[r, mask[r]] for r in range(R)]
+        counts = np.array([c.size for c in cols_r])
+        self._jy_indices = np.concatenate([np.tile(c, nY) for c in cols_r])
+        self._jy_indptr = np.concatenate([[0], np.cumsum(np.repeat(counts, nY))])
+        self._jy_select = [np.flatnonzero(mask[r]) for r in range(R)]
+        # The tangential forces of one body's points on a flat ground act only through
+        # their sum, so their split is free: a quadratic on the spread about the mean
+        # (zero for an equal split) makes it unique without touching the motion.
+        spread = _Triplets()
+        for r in range(R):
+            for ci in range(len(contacts)):
+                ks = [k for k in range(ncp) if cp_contact[k] == ci and active_cp[r, k]]
+                for k in ks if len(ks) > 1 else []:
+                    spread.row(
+                        [(int(vi[r, 3 * P + 2 * m]), float(m == k) - 1.0 / len(ks)) for m in ks]
+                    )
+        Cs = spread.matrix(n_all)
+        self.force_reg = (Cs.T @ Cs / R).tocsr()
+        self._cache_key: bytes | None = None
+        self._cache: tuple[Array, Array] | None = None
+        self.spans0 = np.array(spans)
+
+    # --- layout helpers -----------------------------------------------------------------------
+
+    def row_at(self, t: float) -> int:
+        """The knot row nearest to time t (at the initial phase times)."""
+        for ph, (a, b, _) in enumerate(self.phases):
+            if a - 1e-12 <= t <= b + 1e-12:
+                n = self.nint[ph]
+                k = round((t - a) / (b - a) * n)
+                return self.phase_row0[ph] + 2 * min(max(k, 0), n)
+        return self.R - 1
+
+    def unscale(self, x: Array) -> tuple[Array, Array]:
+        """Rows z (R, nz) in physical units and phase durations (nT,) s from scaled x."""
+        xu = x * self.D
+        Z = np.zeros((self.R, self.nz))
+        Z[self.mask] = xu[: self.nzv]
+        return Z, xu[self.nzv :]
+
+    def scale(self, Z: Array, T: Array) -> Array:
+        """Scaled x from rows (R, nz) and phase durations (nT,)."""
+        return np.concatenate([Z[self.mask], T]) / self.D
+
+    def row_h(self, T: Array) -> Array:
+        return T[self.row_phase] / np.array(self.nint)[self.row_phase]
+
+    # --- row functions --------------------------------------------------------------------
+
+    def rows(self, Z: Array) -> tuple[Array, Array]:
+        """Y (..., nY) = (tau, point positions, v) and dY/dz (..., nY, nz) for rows z."""
+        P, ncp = self.P, self.ncp
+        p, v, a = Z[..., :P], Z[..., P : 2 * P], Z[..., 2 * P : 3 * P]
+        f = Z[..., 3 * P :].reshape(*Z.shape[:-1], ncp, 2)
+        tau, d_p, d_v, d_a = self.model.inverse_dynamics_derivatives(p, v, a)
+        gen, g_p, g_f = self.contact_points.force_terms(p, f)
+        pos, jac = self.points.jacobians(p)
+        vel, vel_p, vel_v = self.contact_points.velocity_jacobians(p, v)
+        lead = Z.shape[:-1]
+        Y = np.concatenate([tau - gen, pos.reshape(*lead, -1), vel.reshape(*lead, -1), v], axis=-1)
+        dY = np.zeros((*lead, self.nY, self.nz), dtype=Z.dtype)
+        dY[..., :P, :P] = d_p - g_p
+        dY[..., :P, P : 2 * P] = d_v
+        dY[..., :P, 2 * P : 3 * P] = d_a
+        dY[..., :P, 3 * P :] = -g_f.reshape(*lead, P, 2 * ncp)
+        dY[..., P : P + 2 * self.Q, :P] = jac.reshape(*lead, 2 * self.Q, P)
+        o = P + 2 * self.Q
+        dY[..., o : o + self.qv, :P] = vel_p.reshape(*lead, self.qv, P)
+        dY[..., o : o + self.qv, P : 2 * P] = vel_v.reshape(*lead, self.qv, P)
+        dY[..., o + self.qv :, P : 2 * P] = np.eye(P)
+        return Y, dY
+
+    def _rows_at(self, x: Array) -> tuple[Array, Array, Array, Array]:
+        key = x.tobytes()
+        if key != self._cache_key or self._cache is None:
+            Z, _ = self.unscale(x)
+            self._cache = self.rows(Z)
+            self._cache_key = key
+        Z, T = self.unscale(x)
+        return Z, T, *self._cache
+
+    def _objective_terms(self, Y: Array) -> tuple[Array, Array, Array]:
+        """phi (R,), d phi / dY (R, nY), d2 phi / dY2 (R, nY, nY) of the effort integrand."""
+        P, prob = self.P, self.prob
+        act = self.model.actuated
+        tau, v = Y[:, :P] * act, Y[:, -P:]
+        phi = prob.effort * (tau * tau).sum(-1)
+        grad = np.zeros_like(Y)
+        hess = np.zeros((Y.shape[0], self.nY, self.nY))
+        grad[:, :P] = 2.0 * prob.effort * tau
+        idx = np.flatnonzero(act)
+        hess[:, idx, idx] = 2.0 * prob.effort
+        if prob.power > 0:
+            pw = tau * v
+            phi = phi + prob.power * (pw * pw).sum(-1)
+            grad[:, :P] += 2.0 * prob.power * pw * v
+            grad[:, -P:] += 2.0 * prob.power * pw * tau
+            iv = idx + self.nY - P
+            hess[:, idx, idx] += 2.0 * prob.power * (v * v)[:, idx]
+            hess[:, iv, iv] += 2.0 * prob.power * (tau * tau)[:, idx]
+            hess[:, idx, iv] += 4.0 * prob.power * pw[:, idx]
+            hess[:, iv, idx] += 4.0 * prob.power * pw[:, idx]
+        return phi, grad, hess
+
+    def _obstacle_values(self, Y: Array) -> tuple[Array, Array]:
+        base = self.P + 2 * self.obs_q
+        pts = np.stack([Y[self.obs_row, base], Y[self.obs_row, base + 1]], axis=-1)
+        d = pts - self.obs_c
+        return (d * d).sum(-1) - self.obs_r**2, d
+
+    def _obstacle_matrix(self, d: Array) -> sp.csr_matrix:
+        m = d.shape[0]
+        base = self.obs_row * self.nY + self.P + 2 * self.obs_q
+        rows = np.repeat(np.arange(m), 2)
+        cols = np.stack([base, base + 1], axis=-1).reshape(-1)
+        return sp.csr_matrix((2.0 * d.reshape(-1), (rows, cols)), shape=(m, self.R * self.nY))
+
+    def _jy(self, dY: Array) -> sp.csr_matrix:
+        data = np.concatenate([dY[r][:, self._jy_select[r]].reshape(-1) for r in range(self.R)])
+        return sp.csr_matrix(
+            (data, self._jy_indices, self._jy_indptr), shape=(self.R * self.nY, self.n)
+        )
+
+    # --- the NLP ---------------------------------------------------------------------------
+
+    def functions(self, x: Array) -> tuple[float, Array, Array]:
+        """Scaled objective, equalities (m_eq,) and inequalities (m_in,) at scaled x."""
+        _, T, Y, _ = self._rows_at(x)
+        xu = x * self.D
+        h = self.row_h(T)
+        phi, _, _ = self._objective_terms(Y)
+        f = float((h * self.row_weight * phi).sum()) / self.f_scale
+        f += 0.5 * float(x @ (self.force_reg @ x))
+        hc = T[self.col_phase] / np.array(self.nint)[self.col_phase]
+        col = self.col_A[0] @ xu + hc * (self.col_A[1] @ xu) + hc**2 * (self.col_A[2] @ xu)
+        yf = Y.reshape(-1)
+        c = (
+            np.concatenate([col, self.lin_A @ xu - self.lin_b, self.ey_A @ yf - self.ey_b])
+            / self.c_scale
+        )
+        obs, _ = self._obstacle_values(Y)
+        g = np.concatenate([self.gl_A @ xu - self.gl_b, self.gy_A @ yf - self.gy_b, obs])
+        return f, c, g / self.g_scale
+
+    def derivatives(self, x: Array) -> tuple[Array, sp.csr_matrix, sp.csr_matrix]:
+        """Scaled objective gradient (n,) and sparse Jacobians of c (m_eq, n) and g (m_in, n)."""
+        _, T, Y, dY = self._rows_at(x)
+        xu = x * self.D
+        JY = self._jy(dY)
+        h = self.row_h(T)
+        phi, gphi, _ = self._objective_terms(Y)
+        wr = self.row_weight
+        grad = JY.T @ ((h * wr)[:, None] * gphi).reshape(-1)
+        nint = np.array(self.nint, dtype=np.float64)
+        grad[self.nzv :] += np.bincount(self.row_phase, wr * phi, self.nT) / nint
+        grad = grad * self.D / self.f_scale
+        grad += self.force_reg @ x
+        hc = T[self.col_phase] / nint[self.col_phase]
+        A0, A1, A2 = self.col_A
+        Jcol = A0 + sp.diags(hc) @ A1 + sp.diags(hc**2) @ A2
+        dT = (A1 @ xu + 2.0 * hc * (A2 @ xu)) / nint[self.col_phase]
+        Jcol = Jcol + sp.csr_matrix(
+            (dT, (np.arange(len(dT)), self.nzv + self.col_phase)), shape=Jcol.shape
+        )
+        _, d = self._obstacle_values(Y)
+        Jc = sp.vstack([Jcol, self.lin_A, self.ey_A @ JY], format="csr")
+        Jg = sp.vstack([self.gl_A, self.gy_A @ JY, self._obstacle_matrix(d) @ JY], format="csr")
+        Dm = sp.diags(self.D)
+        return grad, sp.diags(1.0 / self.c_scale) @ Jc @ Dm, sp.diags(1.0 / self.g_scale) @ Jg @ Dm
+
+    def hessian(self, x: Array, y: Array, z: Array) -> sp.csr_matrix:
+        """Sparse Hessian (n, n) of f + y.c - z.g in scaled variables (y, z scaled too)."""
+        Z, T, Y, dY = self._rows_at(x)
+        xu = x * self.D
+        R, nY, nz = self.R, self.nY, self.nz
+        yu = y / self.c_scale * self.f_scale
+        zu = z / self.g_scale * self.f_scale
+        ncol, nlin = self.col_A[0].shape[0], self.lin_A.shape[0]
+        y_col, y_ey = yu[:ncol], yu[ncol + nlin :]
+        ngl, ngy = self.gl_A.shape[0], self.gy_A.shape[0]
+        z_gy, z_obs = zu[ngl : ngl + ngy], zu[ngl + ngy :]
+        h = self.row_h(T)
+        wr = self.row_weight
+        _phi, gphi, hphi = self._objective_terms(Y)
+        _, d = self._obstacle_values(Y)
+        omega = ((h * wr)[:, None] * gphi).reshape(-1) + self.ey_A.T @ y_ey - self.gy_A.T @ z_gy
+        omega = (omega - self._obstacle_matrix(d).T @ z_obs).reshape(R, nY)
+        hy = (h * wr)[:, None, None] * hphi
+        if z_obs.size:
+            base = self.P + 2 * self.obs_q
+            np.add.at(hy, (self.obs_row, base, base), -2.0 * z_obs)
+            np.add.at(hy, (self.obs_row, base + 1, base + 1), -2.0 * z_obs)
+        blocks = np.einsum("rij,rik,rkl->rjl", dY, hy, dY)
+        # second derivatives of omega . Y(z): complex step through the analytic Jacobian
+        Zc = np.broadcast_to(Z.astype(np.complex128), (nz, R, nz)).copy()
+        Zc[np.arange(nz), :, np.arange(nz)] += 1j * _CSTEP
+        _, dYc = self.rows(Zc)
+        second = np.einsum("ri,krij->rkj", omega, dYc.imag) / _CSTEP
+        blocks += 0.5 * (second + np.swapaxes(second, 1, 2))
+        rows_i, cols_i, vals = [], [], []
+        for r in range(R):
+            sel = self._jy_select[r]
+            idx = self.var_index[r, sel]
+            rows_i.append(np.repeat(idx, idx.size))
+            cols_i.append(np.tile(idx, idx.size))
+            vals.append(blocks[r][np.ix_(sel, sel)].reshape(-1))
+        H = sp.csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows_i), np.concatenate(cols_i))),
+            shape=(self.n, self.n),
+        )
+        # phase durations: collocation is bilinear in h, the effort linear in h
+        nint = np.array(self.nint, dtype=np.float64)
+        hc = T[self.col_phase] / nint[self.col_phase]
+        A1, A2 = self.col_A[1], self.col_A[2]
+        wcol = y_col / nint[self.col_phase]
+        JY = self._jy(dY)
+        cross = []
+        for ph in range(self.nT):
+            sel = (self.col_phase == ph).astype(np.float64)
+            row = A1.T @ (wcol * sel) + A2.T @ (2.0 * hc * wcol * sel)
+            rsel = (self.row_phase == ph).astype(np.float64)
+            row = row + JY.T @ ((rsel * wr / nint[ph])[:, None] * gphi).reshape(-1)
+            cross.append(row)
+        C = sp.csr_matrix(np.array(cross))
+        tt = np.zeros(self.nT)
+        for ph in range(self.nT):
+            sel = self.col_phase == ph
+            tt[ph] = 2.0 * float(y_col[sel] @ (A2 @ xu)[sel]) / nint[ph] ** 2
+        Tsel = sp.csr_matrix(
+            (np.ones(self.nT), (np.arange(self.nT), self.nzv + np.arange(self.nT))),
+            shape=(self.nT, self.n),
+        )
+        H = H + Tsel.T @ C + C.T @ Tsel + Tsel.T @ sp.diags(tt) @ Tsel
+        Dm = sp.diags(self.D)
+        return (Dm @ H @ Dm / self.f_scale + self.force_reg).tocsr()
