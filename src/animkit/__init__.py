@@ -35,16 +35,9 @@ __all__ = [
 ]
 
 _SUBMODULES = {
-    "curves",
-    "easing",
-    "io",
-    "rotations",
-    "skeleton",
-    "render",
-    "ik",
-    "channels",
+    "curves", "easing", "io", "rotations", "skeleton", "render", "ik", "channels", "dynamics",
     "spacetime",
-}
+}  # fmt: skip
 _FROM_SKELETON = {"Skeleton", "Motion"}
 
 
