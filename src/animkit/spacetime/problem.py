@@ -105,6 +105,9 @@ class Problem:
         gravity: m/s^2 along -z (default 9.81).
         free_timing: let the optimizer move the times at which phases change (take-off
             and landing), keeping the total duration.
+        min_phase: shortest phase with free timing, seconds.
+        timing_range: with free timing, each phase lasts between these multiples of its
+            given duration.
 
     Raises:
         InputError: on a bad duration, sample count, or a skeleton that is not planar.
@@ -120,6 +123,7 @@ class Problem:
         gravity: float | None = None,
         free_timing: bool = False,
         min_phase: float | None = None,
+        timing_range: tuple[float, float] = (0.5, 1.5),
     ) -> None:
         if not (isinstance(duration, int | float) and math.isfinite(duration) and duration > 0):
             raise InputError(f"Problem duration: expected seconds > 0, found {duration!r}")
@@ -138,6 +142,7 @@ class Problem:
         self.model = PlanarModel(skeleton, bodies, gravity)
         self.free_timing = bool(free_timing)
         self.min_phase = 0.1 * self.duration / 3 if min_phase is None else float(min_phase)
+        self.timing_range = (float(timing_range[0]), float(timing_range[1]))
         self.targets: list[Target] = []
         self._contacts: list[Contact] = []
         self._free: list[tuple[float, float]] = []

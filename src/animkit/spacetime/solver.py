@@ -140,6 +140,26 @@ def interior_point(
         dual = float(np.abs(rd).max(initial=0.0)) / sd
         kkt = float(max(dual, primal, float(np.abs(s * z).max(initial=0.0)) / sc))
         rec = {"objective": f, "violation": viol, "kkt": kkt, "mu": mu}
+        if kkt <= opt.tolerance and viol > opt.constraint_tolerance and me:
+            # polish: least-norm Newton projections onto the equalities
+            for _ in range(4):
+                Kp = sp.bmat([[sp.eye(n), A.T], [A, -1e-14 * sp.eye(me)]], format="csc")
+                step = spla.spsolve(Kp, np.concatenate([np.zeros(n), -c]))[:n]
+                xt = x + step
+                ft, ct, gt = nlp.functions(xt)
+                if np.abs(ct).max() >= np.abs(c).max():
+                    break
+                x, f, c, g = xt, ft, ct, gt
+                s = np.maximum(s, g) if (g > 0).all() else s
+                grad, A, G = nlp.derivatives(x)
+                if np.abs(c).max() <= opt.constraint_tolerance:
+                    break
+            viol = float(max(np.abs(c).max(initial=0.0), np.maximum(-g, 0.0).max(initial=0.0)))
+            rd = grad + A.T @ y - G.T @ z
+            primal = float(max(np.abs(c).max(initial=0.0), np.abs(g - s).max(initial=0.0)))
+            dual = float(np.abs(rd).max(initial=0.0)) / sd
+            kkt = float(max(dual, primal, float(np.abs(s * z).max(initial=0.0)) / sc))
+            rec = {"objective": f, "violation": viol, "kkt": kkt, "mu": mu}
         if kkt <= opt.tolerance and viol <= opt.constraint_tolerance:
             converged = True
             history.append(rec)

@@ -295,7 +295,9 @@ class Transcription:
                     gl.row([(zi(r, 0, j), -1.0)], rhs=-float(sk.upper[j]), scale=unit_p[j])
         if prob.free_timing:
             for i in range(self.nT):
-                gl.row([(tcol + i, 1.0)], rhs=prob.min_phase, scale=self.ts)
+                lo = max(prob.min_phase, prob.timing_range[0] * spans[i])
+                gl.row([(tcol + i, 1.0)], rhs=lo, scale=self.ts)
+                gl.row([(tcol + i, -1.0)], rhs=-prob.timing_range[1] * spans[i], scale=self.ts)
         self.gl_A = gl.matrix(n_all)
         self.gl_b = np.array(gl.b)
         self.gl_scale = np.array(gl.scale)
