@@ -54,6 +54,40 @@ class PlanarBody(NamedTuple):
     inertia: float = 0.0
 
 
+def _lin(lin: Array, p: Array) -> Array:
+    """sum_p lin[q, d, p] p[..., p] -> (..., Q, 2)."""
+    q = lin.shape[0]
+    return (p @ lin.reshape(2 * q, -1).T).reshape(*p.shape[:-1], q, 2)
+
+
+def _spread(inc: Array, w: Array, sel: Array) -> Array:
+    """sum_t inc[q, t] w[..., t, d] sel[t, p] -> (..., Q, 2, P)."""
+    x = w[..., :, :, None] * sel[:, None, :]
+    lead = x.shape[:-3]
+    out = inc @ x.reshape(*lead, sel.shape[0], -1)
+    return out.reshape(*lead, inc.shape[0], 2, sel.shape[1])
+
+
+def _gram(a: Array, b: Array) -> Array:
+    """sum_{b, d} a[..., b, d, p] b[..., b, d, r] -> (..., P, P)."""
+    lead = a.shape[:-3]
+    a2 = a.reshape(*lead, -1, a.shape[-1])
+    b2 = b.reshape(*b.shape[:-3], -1, b.shape[-1])
+    return np.swapaxes(a2, -1, -2) @ b2
+
+
+def _tmat(x: Array, f: Array) -> Array:
+    """sum_{q, d} x[..., q, d, p] f[..., q, d] -> (..., P)."""
+    lead = x.shape[:-3]
+    x2 = x.reshape(*lead, -1, x.shape[-1])
+    return (f.reshape(*f.shape[:-2], 1, -1) @ x2)[..., 0, :]
+
+
+def _outer_sel(c: Array, sel: Array) -> Array:
+    """sum_t c[..., t] sel[t, p] sel[t, r] -> (..., P, P)."""
+    return np.swapaxes(c[..., :, None] * sel, -1, -2) @ sel
+
+
 def _rot(phi: Array) -> tuple[Array, Array]:
     return np.cos(phi), np.sin(phi)
 
@@ -99,28 +133,28 @@ class PointSet:
     def positions(self, p: Array) -> Array:
         """World (x, z) of every point, (..., Q, 2)."""
         u, _ = self._terms(p)
-        return self.const + np.einsum("qdp,...p->...qd", self.lin, p) + self.incidence @ u
+        return self.const + _lin(self.lin, p) + self.incidence @ u
 
     def jacobians(self, p: Array) -> tuple[Array, Array]:
         """Positions (..., Q, 2) and their Jacobians d position / dp, (..., Q, 2, P)."""
         u, w = self._terms(p)
-        pos = self.const + np.einsum("qdp,...p->...qd", self.lin, p) + self.incidence @ u
-        jac = self.lin + np.einsum("qt,...td,tp->...qdp", self.incidence, w, self.term_sel)
+        pos = self.const + _lin(self.lin, p) + self.incidence @ u
+        jac = self.lin + _spread(self.incidence, w, self.term_sel)
         return pos, jac
 
     def velocities(self, p: Array, pd: Array) -> Array:
         """World velocities (..., Q, 2) of the points."""
         _, w = self._terms(p)
         rate = pd @ self.term_sel.T
-        return np.einsum("qdp,...p->...qd", self.lin, pd) + self.incidence @ (w * rate[..., None])
+        return _lin(self.lin, pd) + self.incidence @ (w * rate[..., None])
 
     def velocity_jacobians(self, p: Array, pd: Array) -> tuple[Array, Array, Array]:
         """Velocities (..., Q, 2) and their derivatives by p and by pd, (..., Q, 2, P)."""
         u, w = self._terms(p)
         rate = pd @ self.term_sel.T
-        vel = np.einsum("qdp,...p->...qd", self.lin, pd) + self.incidence @ (w * rate[..., None])
-        d_p = np.einsum("qt,...td,tp->...qdp", self.incidence, -u * rate[..., None], self.term_sel)
-        jac = self.lin + np.einsum("qt,...td,tp->...qdp", self.incidence, w, self.term_sel)
+        vel = _lin(self.lin, pd) + self.incidence @ (w * rate[..., None])
+        d_p = _spread(self.incidence, -u * rate[..., None], self.term_sel)
+        jac = self.lin + _spread(self.incidence, w, self.term_sel)
         return vel, d_p, jac
 
     def accelerations(self, p: Array, pd: Array, pdd: Array) -> Array:
@@ -129,17 +163,17 @@ class PointSet:
         rate = pd @ self.term_sel.T
         acc = pdd @ self.term_sel.T
         terms = w * acc[..., None] - u * (rate * rate)[..., None]
-        return np.einsum("qdp,...p->...qd", self.lin, pdd) + self.incidence @ terms
+        return _lin(self.lin, pdd) + self.incidence @ terms
 
     def force_terms(self, p: Array, f: Array) -> tuple[Array, Array, Array]:
         """Generalized force of point forces f (..., Q, 2): sum_q J_q^T f_q, (..., P), and its
         derivatives with respect to p, (..., P, P), and to f, (..., P, Q, 2)."""
         u, w = self._terms(p)
-        jac = self.lin + np.einsum("qt,...td,tp->...qdp", self.incidence, w, self.term_sel)
-        gen = np.einsum("...qdp,...qd->...p", jac, f)
-        ft = np.einsum("qt,...qd->...td", self.incidence, f)  # the force each term carries
-        uf = np.einsum("...td,...td->...t", u, ft)
-        d_p = -np.einsum("...t,tp,tr->...pr", uf, self.term_sel, self.term_sel)
+        jac = self.lin + _spread(self.incidence, w, self.term_sel)
+        gen = _tmat(jac, f)
+        ft = self.incidence.T @ f  # the force each term carries
+        uf = (u * ft).sum(-1)
+        d_p = -_outer_sel(uf, self.term_sel)
         return gen, d_p, np.moveaxis(jac, -1, -3)
 
 
@@ -279,31 +313,24 @@ class PlanarModel:
         sel = pts.term_sel
         rate = pd @ sel.T
         acc = pdd @ sel.T
-        jac = pts.lin + np.einsum("qt,...td,tp->...qdp", pts.incidence, w, sel)  # (..., B, 2, P)
-        cdd = np.einsum("qdp,...p->...qd", pts.lin, pdd) + pts.incidence @ (
+        jac = pts.lin + _spread(pts.incidence, w, sel)  # (..., B, 2, P)
+        cdd = _lin(pts.lin, pdd) + pts.incidence @ (
             w * acc[..., None] - u * (rate * rate)[..., None]
         )
         m = self.masses
         y = m[:, None] * (cdd + np.array([0.0, self.gravity]))  # (..., B, 2)
         body_acc = pdd @ self.body_sel.T  # (..., B)
-        tau = np.einsum("...bdp,...bd->...p", jac, y) + (self.inertias * body_acc) @ self.body_sel
+        tau = _tmat(jac, y) + (self.inertias * body_acc) @ self.body_sel
         mj = m[:, None, None] * jac
-        mass = np.einsum("...bdp,...bdr->...pr", mj, jac) + np.einsum(
+        mass = _gram(mj, jac) + np.einsum(
             "b,bp,br->pr", self.inertias, self.body_sel, self.body_sel
         )
-        dcdd_dv = np.einsum("qt,...td,tp->...qdp", pts.incidence, -2.0 * u * rate[..., None], sel)
-        d_v = np.einsum("...bdp,...bdr->...pr", mj, dcdd_dv)
-        dcdd_dp = np.einsum(
-            "qt,...td,tp->...qdp",
-            pts.incidence,
-            -u * acc[..., None] - w * (rate * rate)[..., None],
-            sel,
-        )
-        yt = np.einsum("qt,...qd->...td", pts.incidence, y)
-        uy = np.einsum("...td,...td->...t", u, yt)
-        d_p = np.einsum("...bdp,...bdr->...pr", mj, dcdd_dp) - np.einsum(
-            "...t,tp,tr->...pr", uy, sel, sel
-        )
+        dcdd_dv = _spread(pts.incidence, -2.0 * u * rate[..., None], sel)
+        d_v = _gram(mj, dcdd_dv)
+        dcdd_dp = _spread(pts.incidence, -u * acc[..., None] - w * (rate * rate)[..., None], sel)
+        yt = pts.incidence.T @ y
+        uy = (u * yt).sum(-1)
+        d_p = _gram(mj, dcdd_dp) - _outer_sel(uy, sel)
         return tau, d_p, d_v, np.broadcast_to(mass, d_p.shape)
 
     def mass_matrix(self, p: Array) -> Array:

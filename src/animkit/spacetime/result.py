@@ -150,6 +150,23 @@ def initial_guess(prob: Problem, tr: Transcription) -> Array:
     P = tr.P
     Z[:, :P] = (1 - w) * start + w * end
     Z[:, P : 2 * P] = (end - start) / prob.duration
+    # flights: the root translations follow the ballistic arc between the stances
+    trans = np.flatnonzero(prob.model.root_translation)
+    up = [j for j in trans if abs(prob.model.origin_lin[0][1, j]) > 0.5]
+    for ph, (_, _, act) in enumerate(tr.phases):
+        if act:
+            continue
+        rows = tr.row_phase == ph
+        t0, t1 = starts[ph], starts[ph + 1]
+        tau = times[rows] - t0
+        span = t1 - t0
+        for j in trans:
+            q0, q1 = Z[rows, j][0], Z[rows, j][-1]
+            grav = prob.model.gravity if j in up else 0.0
+            v0 = (q1 - q0) / span + 0.5 * grav * span
+            Z[rows, j] = q0 + v0 * tau - 0.5 * grav * tau**2
+            Z[rows, P + j] = v0 - grav * tau
+            Z[rows, 2 * P + j] = -grav
     weight = prob.model.total_mass * prob.model.gravity
     for r in range(tr.R):
         k = np.flatnonzero(tr.active_cp[r])

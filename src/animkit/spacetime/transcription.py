@@ -539,12 +539,12 @@ class Transcription:
             base = self.P + 2 * self.obs_q
             np.add.at(hy, (self.obs_row, base, base), -2.0 * z_obs)
             np.add.at(hy, (self.obs_row, base + 1, base + 1), -2.0 * z_obs)
-        blocks = np.einsum("rij,rik,rkl->rjl", dY, hy, dY)
+        blocks = np.swapaxes(dY, 1, 2) @ (hy @ dY)
         # second derivatives of omega . Y(z): complex step through the analytic Jacobian
         Zc = np.broadcast_to(Z.astype(np.complex128), (nz, R, nz)).copy()
         Zc[np.arange(nz), :, np.arange(nz)] += 1j * _CSTEP
         _, dYc = self.rows(Zc)
-        second = np.einsum("ri,krij->rkj", omega, dYc.imag) / _CSTEP
+        second = np.swapaxes((omega[None, :, None, :] @ dYc.imag)[:, :, 0, :], 0, 1) / _CSTEP
         blocks += 0.5 * (second + np.swapaxes(second, 1, 2))
         rows_i, cols_i, vals = [], [], []
         for r in range(R):
