@@ -46,13 +46,13 @@ def luxo_bodies(base_mass_scale: float = 1.0) -> dict[str, PlanarBody]:
     """Masses (kg), centres of mass and inertias (kg m^2) of the lamp's four parts."""
     if not base_mass_scale > 0:
         raise InputError(f"luxo base_mass_scale: expected > 0, found {base_mass_scale}")
-    mb = 1.0 * base_mass_scale
+    mb = 0.5 * base_mass_scale
     rod = 0.25
     return {
         "base": PlanarBody(mb, (0.0, 0.0, 0.02), mb * ((2 * BASE_HALF) ** 2 + 0.04**2) / 12),
         "lower": PlanarBody(rod, (0.0, 0.0, ARM / 2), rod * ARM**2 / 12),
         "upper": PlanarBody(rod, (0.0, 0.0, ARM / 2), rod * ARM**2 / 12),
-        "head": PlanarBody(0.35, (0.06, 0.0, 0.0), 0.35 * 0.12**2 / 12),
+        "head": PlanarBody(0.3, (0.06, 0.0, 0.0), 0.3 * 0.12**2 / 12),
     }
 
 
@@ -74,9 +74,12 @@ def hop_sequence(
     samples: int | None = None,
     base_mass_scale: float = 1.0,
     friction: float = 0.8,
+    smoothness: float = 1e-3,
 ) -> Problem:
     """Hops from mark to mark (x of the base centre, metres), each stance and flight with
-    free timing; ``heights`` of the ground under each mark (default 0)."""
+    free timing; ``heights`` of the ground under each mark (default 0). The objective is
+    the effort plus ``smoothness`` times the mean squared acceleration (see
+    :meth:`Problem.objective`)."""
     hops = len(marks) - 1
     if hops < 1:
         raise InputError("hop_sequence: expected at least two marks")
@@ -118,6 +121,7 @@ def hop_sequence(
         mid = 0.5 * (cuts[2 * i] + cuts[2 * i + 1])
         prob.position("base", mid, (marks[i], 0.0, heights[i]), axes="x")
     _clearance(prob)
+    prob.objective(effort=1.0, smoothness=smoothness)
     return prob
 
 
@@ -129,6 +133,7 @@ def luxo_jump(
     duration: float = 1.0,
     samples: int = 50,
     friction: float = 0.8,
+    smoothness: float = 1e-3,
 ) -> Problem:
     """The Luxo jump: stand at x = 0, land at x = ``distance`` (metres) on ground raised by
     ``height`` (a step; None or 0 for flat ground), minimizing effort. Take-off and landing
@@ -144,6 +149,7 @@ def luxo_jump(
         samples,
         base_mass_scale,
         friction,
+        smoothness,
     )
 
 

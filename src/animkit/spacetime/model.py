@@ -57,30 +57,31 @@ class PlanarBody(NamedTuple):
 def _lin(lin: Array, p: Array) -> Array:
     """sum_p lin[q, d, p] p[..., p] -> (..., Q, 2)."""
     q = lin.shape[0]
-    return (p @ lin.reshape(2 * q, -1).T).reshape(*p.shape[:-1], q, 2)
+    return (p @ lin.reshape(2 * q, lin.shape[-1]).T).reshape(*p.shape[:-1], q, 2)
 
 
 def _spread(inc: Array, w: Array, sel: Array) -> Array:
     """sum_t inc[q, t] w[..., t, d] sel[t, p] -> (..., Q, 2, P)."""
     x = w[..., :, :, None] * sel[:, None, :]
     lead = x.shape[:-3]
-    out = inc @ x.reshape(*lead, sel.shape[0], -1)
+    out = inc @ x.reshape(*lead, sel.shape[0], 2 * sel.shape[1])
     return out.reshape(*lead, inc.shape[0], 2, sel.shape[1])
 
 
 def _gram(a: Array, b: Array) -> Array:
     """sum_{b, d} a[..., b, d, p] b[..., b, d, r] -> (..., P, P)."""
     lead = a.shape[:-3]
-    a2 = a.reshape(*lead, -1, a.shape[-1])
-    b2 = b.reshape(*b.shape[:-3], -1, b.shape[-1])
+    a2 = a.reshape(*lead, a.shape[-3] * a.shape[-2], a.shape[-1])
+    b2 = b.reshape(*b.shape[:-3], b.shape[-3] * b.shape[-2], b.shape[-1])
     return np.swapaxes(a2, -1, -2) @ b2
 
 
 def _tmat(x: Array, f: Array) -> Array:
     """sum_{q, d} x[..., q, d, p] f[..., q, d] -> (..., P)."""
     lead = x.shape[:-3]
-    x2 = x.reshape(*lead, -1, x.shape[-1])
-    return (f.reshape(*f.shape[:-2], 1, -1) @ x2)[..., 0, :]
+    k = x.shape[-3] * x.shape[-2]
+    x2 = x.reshape(*lead, k, x.shape[-1])
+    return (f.reshape(*f.shape[:-2], 1, k) @ x2)[..., 0, :]
 
 
 def _outer_sel(c: Array, sel: Array) -> Array:

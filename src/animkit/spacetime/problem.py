@@ -82,11 +82,13 @@ def _time(t: object, duration: float, what: str) -> float:
 
 
 def _interval(during: object, duration: float, what: str) -> tuple[float, float]:
+    lo: object
+    hi: object
     try:
-        a, b = during  # type: ignore[misc]
+        lo, hi = during  # type: ignore[misc]
     except (TypeError, ValueError):
         raise InputError(f"{what}: expected (start, end) in seconds, found {during!r}") from None
-    a, b = _time(a, duration, what), _time(b, duration, what)
+    a, b = _time(lo, duration, what), _time(hi, duration, what)
     if not b > a:
         raise InputError(f"{what}: expected start < end, found ({a}, {b})")
     return a, b
@@ -148,6 +150,7 @@ class Problem:
         self._free: list[tuple[float, float]] = []
         self.effort = 1.0
         self.power = 0.0
+        self.smoothness = 0.0
         self.torque_limit: NDArray[np.float64] | None = None
         self.obstacles: list[Obstacle] = []
         self.clearance_points: list[tuple[int, tuple[float, float]]] = self._default_points()
@@ -233,14 +236,22 @@ class Problem:
         self._free.append(_interval(during, self.duration, "free during"))
         return self
 
-    def objective(self, effort: float = 1.0, power: float = 0.0) -> Problem:
+    def objective(
+        self, effort: float = 1.0, power: float = 0.0, smoothness: float | None = None
+    ) -> Problem:
         """Minimize effort * integral |tau|^2 dt + power * integral sum_i (tau_i pd_i)^2 dt
-        over the actuated joints (the root is unactuated)."""
+        over the actuated joints (the root is unactuated), plus ``smoothness`` times the
+        mean squared acceleration (in the figure's own units, so a weight of 1e-3 is a
+        small fraction of a typical effort): it keeps light parts from wandering."""
         if not (effort >= 0 and power >= 0 and effort + power > 0):
             raise InputError(
                 f"objective: expected effort, power >= 0, not both 0; found {effort}, {power}"
             )
         self.effort, self.power = float(effort), float(power)
+        if smoothness is not None:
+            if not smoothness >= 0:
+                raise InputError(f"objective smoothness: expected >= 0, found {smoothness}")
+            self.smoothness = float(smoothness)
         return self
 
     def limit_torque(self, limit: ArrayLike) -> Problem:
@@ -255,7 +266,7 @@ class Problem:
         """A disc (x, z) the figure's clearance points keep out of, at every collocation time."""
         c = np.asarray(center, dtype=np.float64).reshape(-1)
         if c.shape != (2,) or not radius > 0:
-            raise InputError(f"obstacle: expected center (x, z) and radius > 0, found {center}")
+            raise InputError(f"obstacle: expected center (x, z) and radius > 0, found {center!r}")
         self.obstacles.append(Obstacle((float(c[0]), float(c[1])), float(radius)))
         return self
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -48,7 +50,8 @@ class Result:
         params, rates, accelerations, torques: (R, P) at the collocation times.
         contact_forces: (R, K, 2) newtons on every contact point.
         phase_times: (phases + 1,) s, the optimized phase boundaries (take-off, landing).
-        objective: the effort integral in physical units.
+        objective: the effort integral, sum over actuated joints of integral tau^2 dt.
+        seconds: wall time of the solve.
     """
 
     problem: Problem
@@ -67,6 +70,8 @@ class Result:
     objective: float
     x: Array = field(repr=False)
     transcription: Transcription = field(repr=False)
+    duals: tuple[Array, Array, Array] = field(repr=False, default=())  # type: ignore[assignment]
+    seconds: float = 0.0
 
     @property
     def knots(self) -> Array:
@@ -175,40 +180,78 @@ def initial_guess(prob: Problem, tr: Transcription) -> Array:
     return tr.scale(Z, tr.spans0.copy())
 
 
+#: the acceleration weight of the first, easier solve (see :func:`solve`)
+WARMUP_SMOOTHNESS = 1e-3
+
+
 def solve(
     prob: Problem,
     initial: Result | ArrayLike | None = None,
     max_iterations: int = 200,
     tolerance: float = 1e-6,
     callback: Callable[[int, dict[str, float]], None] | None = None,
+    warmup: bool = True,
 ) -> Result:
-    """Solve ``prob`` by sparse interior-point SQP; ``initial`` is a previous
-    :class:`Result` (continuation: an easier problem's answer), (R, nz) rows, or None for
-    the standing guess. Never raises on non-convergence: read ``converged``."""
+    """Solve ``prob`` by sparse interior-point SQP.
+
+    ``initial``: a previous :class:`Result` of a problem with the same grid and constraints
+    (continuation: its primal-dual point starts this solve), (n,) scaled variables, or None
+    for the standing guess. From the standing guess (``warmup``), the problem is first
+    solved with a mean-squared-acceleration term of weight 1e-3 (well conditioned: light
+    parts cannot wander), then re-solved from that answer with the problem's own weight.
+    Never raises on non-convergence: read ``converged``.
+    """
+    t0 = time.perf_counter()
+    if initial is None and warmup and prob.smoothness < WARMUP_SMOOTHNESS:
+        easy = copy.copy(prob)
+        easy.smoothness = WARMUP_SMOOTHNESS
+        first = _solve(easy, None, max_iterations, tolerance, callback, 0.1)
+        if first.converged:
+            left = max(max_iterations - first.iterations, 1)
+            out = _solve(prob, first, left, tolerance, callback, 1e-4)
+            out.iterations += first.iterations
+            out.history = first.history + out.history
+            out.seconds = time.perf_counter() - t0
+            return out
+    out = _solve(
+        prob, initial, max_iterations, tolerance, callback, 0.1 if initial is None else 1e-4
+    )
+    out.seconds = time.perf_counter() - t0
+    return out
+
+
+def _solve(
+    prob: Problem,
+    initial: Result | ArrayLike | None,
+    max_iterations: int,
+    tolerance: float,
+    callback: Callable[[int, dict[str, float]], None] | None,
+    mu_init: float,
+) -> Result:
     tr = Transcription(prob)
-    y0 = z0 = None
+    y0 = z0 = s0 = None
     if initial is None:
         x0 = initial_guess(prob, tr)
     elif isinstance(initial, Result):
         old = initial.transcription
-        Zo, To = old.unscale(initial.x)
-        if Zo.shape[0] == tr.R and To.shape == (tr.nT,):
-            Z = np.zeros((tr.R, tr.nz))
-            k = min(Zo.shape[1], tr.nz)
-            Z[:, :k] = Zo[:, :k]
-            x0 = tr.scale(Z, To)
+        if old.n == tr.n and old.m_eq == tr.m_eq and old.m_in == tr.m_in:
+            x0 = initial.x.copy()
+            y0, z0, s0 = initial.duals
         else:
-            x0 = initial_guess(prob, tr)
+            Zo, To = old.unscale(initial.x)
+            x0 = tr.scale(Zo, To) if Zo.shape == (tr.R, tr.nz) else initial_guess(prob, tr)
     else:
         x0 = np.asarray(initial, dtype=np.float64)
-    opts = SolverOptions(max_iterations=max_iterations, tolerance=tolerance)
-    out = interior_point(tr, x0, opts, callback, y0, z0)
+    opts = SolverOptions(max_iterations=max_iterations, tolerance=tolerance, mu_init=mu_init)
+    out = interior_point(tr, x0, opts, callback, y0, z0, s0)
     Z, T = tr.unscale(out.x)
     Y, _ = tr.rows(Z)
     P = tr.P
     bounds = np.concatenate([[0.0], np.cumsum(T)])
     times = bounds[tr.row_phase] + tr.row_local / 2 * (T / np.array(tr.nint))[tr.row_phase]
-    f_val, _, _ = tr.functions(out.x)
+    h = T[tr.row_phase] / np.array(tr.nint)[tr.row_phase]
+    act = Y[:, :P] * prob.model.actuated
+    effort = float((h * tr.row_weight * (act * act).sum(-1)).sum())
     return Result(
         prob,
         out.converged,
@@ -223,7 +266,8 @@ def solve(
         Y[:, :P],
         Z[:, 3 * P :].reshape(tr.R, tr.ncp, 2),
         bounds,
-        f_val * tr.f_scale,
+        effort,
         out.x,
         tr,
+        (out.y, out.z, out.s),
     )

@@ -112,6 +112,7 @@ def interior_point(
     callback: Callable[[int, dict[str, float]], None] | None = None,
     y0: Array | None = None,
     z0: Array | None = None,
+    s0: Array | None = None,
 ) -> SolverResult:
     """Solve ``nlp`` from ``x0`` (n,); never raises on non-convergence (see ``converged``)."""
     opt = options or SolverOptions()
@@ -119,7 +120,7 @@ def interior_point(
     x = np.array(x0, dtype=np.float64)
     f, c, g = nlp.functions(x)
     mu = opt.mu_init
-    s = np.maximum(g, 1e-2)
+    s = np.maximum(g, 1e-2) if s0 is None else np.maximum(np.asarray(s0, dtype=np.float64), 1e-12)
     z = mu / s if z0 is None else np.maximum(np.asarray(z0, dtype=np.float64), 1e-8)
     y = np.zeros(me) if y0 is None else np.asarray(y0, dtype=np.float64).copy()
     theta_max = 1e4 * max(1.0, float(np.abs(c).sum() + np.abs(g - s).sum()))
@@ -143,7 +144,7 @@ def interior_point(
         if kkt <= opt.tolerance and viol > opt.constraint_tolerance and me:
             # polish: least-norm Newton projections onto the equalities
             for _ in range(4):
-                Kp = sp.bmat([[sp.eye(n), A.T], [A, -1e-14 * sp.eye(me)]], format="csc")
+                Kp = sp.bmat([[sp.eye(n), A.T], [A, -1e-14 * sp.eye(me)]], format="csc")  # type: ignore[call-overload]
                 step = spla.spsolve(Kp, np.concatenate([np.zeros(n), -c]))[:n]
                 xt = x + step
                 ft, ct, gt = nlp.functions(xt)
@@ -209,7 +210,7 @@ def interior_point(
                 sol = lu.solve(rhs)
                 # iterative refinement against the unregularized system
                 shift = np.concatenate([np.zeros(n), np.full(me, dc)])
-                K0 = K + sp.diags(shift)
+                K0 = K + sp.diags(shift)  # type: ignore[operator]
                 for _ in range(3):
                     res_k = rhs - K0 @ sol
                     if np.abs(res_k).max() <= 1e-14 * max(1.0, np.abs(rhs).max()):

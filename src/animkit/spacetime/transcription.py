@@ -127,8 +127,9 @@ class Transcription:
         self.f_scale = (self.M * self.g * self.L) ** 2 * self.ts
 
         # rows
-        row_phase, row_local = [], []
-        self.phase_row0 = []
+        row_phase: list[int] = []
+        row_local: list[int] = []
+        self.phase_row0: list[int] = []
         for ph, n in enumerate(nint):
             self.phase_row0.append(len(row_phase))
             row_phase += [ph] * (2 * n + 1)
@@ -243,8 +244,8 @@ class Transcription:
         ey = _Triplets()
         root = np.flatnonzero(model.root_params)
         for r in range(R):
-            for j in root:
-                ey.row([(r * nY + int(j), 1.0)], scale=float(unit_tau[j]))
+            for jr in root:
+                ey.row([(r * nY + int(jr), 1.0)], scale=float(unit_tau[jr]))
         qy = P  # first point coordinate in Y
         for ph, (_, _, act) in enumerate(phases):
             r0 = self.phase_row0[ph]
@@ -327,7 +328,8 @@ class Transcription:
                         scale=self.L,
                     )
             if prob.torque_limit is not None:
-                for j in np.flatnonzero(model.actuated):
+                for ja in np.flatnonzero(model.actuated):
+                    j = int(ja)
                     lim = float(prob.torque_limit[j])
                     if math.isfinite(lim):
                         gy.row([(r * nY + int(j), -1.0)], rhs=-lim, scale=float(unit_tau[j]))
@@ -365,6 +367,13 @@ class Transcription:
                     )
         Cs = spread.matrix(n_all)
         self.force_reg = (Cs.T @ Cs / R).tocsr()
+        if prob.smoothness > 0:
+            # smoothness * sum over rows of Simpson weight x (scaled acceleration)^2
+            acc = vi[:, 2 * P : 3 * P]
+            wts = np.repeat(self.row_weight / nint_a[self.row_phase], P)
+            diag = np.zeros(n_all)
+            np.add.at(diag, acc.reshape(-1), 2.0 * prob.smoothness * wts)
+            self.force_reg = (self.force_reg + sp.diags(diag)).tocsr()
         self._cache_key: bytes | None = None
         self._cache: tuple[Array, Array] | None = None
         self.spans0 = np.array(spans)
@@ -406,7 +415,8 @@ class Transcription:
         pos, jac = self.points.jacobians(p)
         vel, vel_p, vel_v = self.contact_points.velocity_jacobians(p, v)
         lead = Z.shape[:-1]
-        Y = np.concatenate([tau - gen, pos.reshape(*lead, -1), vel.reshape(*lead, -1), v], axis=-1)
+        parts = [tau - gen, pos.reshape(*lead, 2 * self.Q), vel.reshape(*lead, self.qv), v]
+        Y = np.concatenate(parts, axis=-1)
         dY = np.zeros((*lead, self.nY, self.nz), dtype=Z.dtype)
         dY[..., :P, :P] = d_p - g_p
         dY[..., :P, P : 2 * P] = d_v

@@ -1,0 +1,68 @@
+"""Spacetime constraints: animkit's interior-point SQP against CasADi + IPOPT, one process.
+
+Both solve one and the same nonlinear program: the Luxo jump's collocation transcription
+(``animkit.spacetime.casadi_peer`` builds the CasADi graph from animkit's own constraint
+matrices and scales; only the dynamics are re-expressed, by Lagrange's equations), from
+the same standing guess, to the same tolerances (KKT residual 1e-6 as IPOPT scales it,
+constraint violation 1e-8). Per solver: iterations, wall time, the effort integral and the
+final constraint violation, judged by animkit's functions for both. IPOPT uses its default
+linear solver (MUMPS) and CasADi's exact Hessian; its graph build is timed apart.
+
+    python benchmarks/spacetime.py [--samples 50] [--distance 0.6]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.metadata
+import time
+
+import numpy as np
+
+import animkit.spacetime as st
+from animkit.spacetime.casadi_peer import solve_ipopt
+from animkit.spacetime.luxo import luxo_jump
+
+
+def _effort(tr: st.Transcription, x: np.ndarray) -> float:
+    Z, T = tr.unscale(x)
+    Y, _ = tr.rows(Z)
+    h = T[tr.row_phase] / np.array(tr.nint)[tr.row_phase]
+    act = Y[:, : tr.P] * tr.model.actuated
+    return float((h * tr.row_weight * (act * act).sum(-1)).sum())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--samples", type=int, default=50)
+    ap.add_argument("--distance", type=float, default=0.6)
+    args = ap.parse_args()
+    prob = luxo_jump(args.distance, samples=args.samples)
+    st.solve(luxo_jump(args.distance, samples=5), max_iterations=2)  # warm the imports
+    t0 = time.perf_counter()
+    res = st.solve(prob)
+    ak_time = time.perf_counter() - t0
+    tr = res.transcription
+    x0 = st.initial_guess(prob, tr)
+    t0 = time.perf_counter()
+    ip = solve_ipopt(tr, x0)
+    ip_total = time.perf_counter() - t0
+    print(f"Luxo jump, {args.samples} samples, distance {args.distance} m, free timing")
+    print(f"n = {tr.n} variables, {tr.m_eq} equalities, {tr.m_in} inequalities")
+    print(f"casadi {importlib.metadata.version('casadi')}")
+    head = f"{'solver':<26}{'iterations':>11}{'time s':>9}{'effort':>12}{'violation':>11}"
+    print(head)
+    print(
+        f"{'animkit interior-point SQP':<26}{res.iterations:>11}{ak_time:>9.2f}"
+        f"{res.objective:>12.6f}{res.violation:>11.1e}  converged={res.converged}"
+    )
+    print(
+        f"{'CasADi + IPOPT':<26}{ip.iterations:>11}{ip.seconds:>9.2f}"
+        f"{_effort(tr, ip.x):>12.6f}{ip.violation:>11.1e}  {ip.status}"
+        f" (graph build {ip_total - ip.seconds:.2f} s)"
+    )
+    print(f"ratio IPOPT / animkit time: {ip.seconds / ak_time:.2f}")
+
+
+if __name__ == "__main__":
+    main()
