@@ -98,6 +98,50 @@ class SolverResult:
     history: list[dict[str, float]] = field(default_factory=list)
 
 
+class _Permuted:
+    """A factorization of K[perm][:, perm] that solves with K."""
+
+    def __init__(self, lu: Any, perm: Array) -> None:
+        self.lu, self.perm = lu, perm
+        self.U = lu.U
+
+    def solve(self, b: Array) -> Array:
+        out = np.empty_like(b)
+        out[self.perm] = self.lu.solve(b[self.perm])
+        return out
+
+
+def _factor(K: sp.csc_matrix, perm: Array | None) -> Any:
+    """LU with diagonal pivots in a symmetric ordering: U's diagonal signs are K's inertia.
+    With ``perm`` (the time order of a banded KKT system) the matrix is factored in that
+    order, else SuperLU picks a minimum-degree order."""
+    if perm is None:
+        return spla.splu(
+            K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}
+        )
+    Kp = K[perm][:, perm].tocsc()
+    lu = spla.splu(Kp, permc_spec="NATURAL", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    return _Permuted(lu, perm)
+
+
+def _band_order(nlp: NLP, A: sp.csr_matrix) -> Array | None:
+    """Variables and equality rows sorted by time, when the problem says where each
+    variable lies in time (``variable_time``): the KKT matrix is then banded."""
+    key = getattr(nlp, "variable_time", None)
+    if key is None:
+        return None
+    Ac = sp.csr_matrix(A)
+    Ac.sort_indices()
+    ck = np.full(Ac.shape[0], -1.0)
+    nnz_rows = np.flatnonzero(np.diff(Ac.indptr))
+    vals = key[Ac.indices]
+    finite = np.where(np.isfinite(vals), vals, -1.0)
+    ck[nnz_rows] = np.maximum.reduceat(finite, Ac.indptr[nnz_rows])
+    ck = np.where(ck < 0, np.inf, ck + 0.5)
+    order = np.argsort(np.concatenate([key, ck]), kind="stable")
+    return order
+
+
 def _fraction_to_boundary(v: Array, dv: Array, tau: float) -> float:
     neg = dv < 0
     if not neg.any():
@@ -186,21 +230,17 @@ def interior_point(
         # Inertia correction: factor with the symmetric ordering and diagonal pivots (an
         # LDL^T in LU clothing: the signs of U's diagonal are the inertia), and shift the
         # Hessian until it has n positive and m_eq negative eigenvalues.
-        dw = 0.0
+        dw = dw_last / 3.0 if dw_last > 1e-12 else 0.0  # a Hessian that needed a shift
         dc = 1e-10
         dx = dy = np.zeros(0)
+        perm = _band_order(nlp, A)
         for _attempt in range(30):
             K = sp.bmat(
                 [[K11 + dw * sp.eye(n), A.T], [A, -dc * sp.eye(me) if me else None]],
                 format="csc",
             )
             try:
-                lu = spla.splu(
-                    K,
-                    permc_spec="MMD_AT_PLUS_A",
-                    diag_pivot_thresh=0.0,
-                    options={"SymmetricMode": True},
-                )
+                lu = _factor(K, perm)
                 d = lu.U.diagonal()
                 neg = int((d < 0).sum())
                 ok = neg == me and bool((d != 0).all())

@@ -261,12 +261,14 @@ class Transcription:
                     q = self.q_contact[k]
                     for r in range(r0, r0 + 2 * nint[ph] + 1, 2):
                         ey.row([(r * nY + qvel + 2 * k + d, 1.0)], scale=self.L / self.ts)
-                    for r in [r0, r0 + 1, *range(r0 + 2, r0 + 2 * nint[ph] + 1, 2)]:
+                    held_rows = [r0, r0 + 1, *range(r0 + 2, r0 + 2 * nint[ph] + 1, 2)]
+                    for i, r in enumerate(held_rows):
                         if d == 1:
                             ey.row([(r * nY + qy + 2 * q + 1, 1.0)], rhs=height, scale=self.L)
-                        elif r > r0:
+                        elif i > 0:  # x stays where it was at the previous held row
+                            prev = held_rows[i - 1]
                             ey.row(
-                                [(r * nY + qy + 2 * q, 1.0), (r0 * nY + qy + 2 * q, -1.0)],
+                                [(r * nY + qy + 2 * q, 1.0), (prev * nY + qy + 2 * q, -1.0)],
                                 scale=self.L,
                             )
         for ti, q in self.q_target.items():
@@ -354,6 +356,14 @@ class Transcription:
         self._jy_indices = np.concatenate([np.tile(c, nY) for c in cols_r])
         self._jy_indptr = np.concatenate([[0], np.cumsum(np.repeat(counts, nY))])
         self._jy_select = [np.flatnonzero(mask[r]) for r in range(R)]
+        self._jy_flat = np.concatenate(
+            [
+                (r * nY * nz + np.arange(nY)[:, None] * nz + self._jy_select[r][None, :]).reshape(
+                    -1
+                )
+                for r in range(R)
+            ]
+        )
         # The tangential forces of one body's points on a flat ground act only through
         # their sum, so their split is free: a quadratic on the spread about the mean
         # (zero for an equal split) makes it unique without touching the motion.
@@ -374,6 +384,20 @@ class Transcription:
             diag = np.zeros(n_all)
             np.add.at(diag, acc.reshape(-1), 2.0 * prob.smoothness * wts)
             self.force_reg = (self.force_reg + sp.diags(diag)).tocsr()
+        # Hessian blocks: (row, column) in x of every variable pair of one collocation row
+        hr_l, hc_l, hs_l = [], [], []
+        for r in range(R):
+            sel = np.flatnonzero(mask[r])
+            idx = vi[r, sel]
+            hr_l.append(np.repeat(idx, idx.size))
+            hc_l.append(np.tile(idx, idx.size))
+            hs_l.append((r * nz * nz + sel[:, None] * nz + sel[None, :]).reshape(-1))
+        self._hess_pattern = (np.concatenate(hr_l), np.concatenate(hc_l), np.concatenate(hs_l))
+        #: where each variable lies in time (its row; phase durations last): the solver
+        #: orders the KKT system by it, which makes it banded
+        self.variable_time = np.concatenate(
+            [np.broadcast_to(np.arange(R)[:, None], (R, nz))[mask], np.full(self.nT, np.inf)]
+        ).astype(np.float64)
         self._cache_key: bytes | None = None
         self._cache: tuple[Array, Array] | None = None
         self.spans0 = np.array(spans)
@@ -475,7 +499,7 @@ class Transcription:
         return sp.csr_matrix((2.0 * d.reshape(-1), (rows, cols)), shape=(m, self.R * self.nY))
 
     def _jy(self, dY: Array) -> sp.csr_matrix:
-        data = np.concatenate([dY[r][:, self._jy_select[r]].reshape(-1) for r in range(self.R)])
+        data = dY.reshape(-1)[self._jy_flat]
         return sp.csr_matrix(
             (data, self._jy_indices, self._jy_indptr), shape=(self.R * self.nY, self.n)
         )
@@ -551,20 +575,21 @@ class Transcription:
             np.add.at(hy, (self.obs_row, base + 1, base + 1), -2.0 * z_obs)
         blocks = np.swapaxes(dY, 1, 2) @ (hy @ dY)
         # second derivatives of omega . Y(z): complex step through the analytic Jacobian
-        Zc = np.broadcast_to(Z.astype(np.complex128), (nz, R, nz)).copy()
-        Zc[np.arange(nz), :, np.arange(nz)] += 1j * _CSTEP
+        # Y is linear in a and f, so perturbing p and v gives every non-zero column; the
+        # (p|v, a|f) entries come back by symmetry
+        k = 2 * self.P
+        Zc = np.broadcast_to(Z.astype(np.complex128), (k, R, nz)).copy()
+        Zc[np.arange(k), :, np.arange(k)] += 1j * _CSTEP
         _, dYc = self.rows(Zc)
-        second = np.swapaxes((omega[None, :, None, :] @ dYc.imag)[:, :, 0, :], 0, 1) / _CSTEP
-        blocks += 0.5 * (second + np.swapaxes(second, 1, 2))
-        rows_i, cols_i, vals = [], [], []
-        for r in range(R):
-            sel = self._jy_select[r]
-            idx = self.var_index[r, sel]
-            rows_i.append(np.repeat(idx, idx.size))
-            cols_i.append(np.tile(idx, idx.size))
-            vals.append(blocks[r][np.ix_(sel, sel)].reshape(-1))
+        cols = np.swapaxes((omega[None, :, None, :] @ dYc.imag)[:, :, 0, :], 0, 1) / _CSTEP
+        second = np.zeros((R, nz, nz))
+        second[:, :k, :] = cols
+        second[:, :, :k] += np.swapaxes(cols, 1, 2)
+        second[:, :k, :k] *= 0.5
+        blocks += second
+        hr, hc, hsel = self._hess_pattern
         H = sp.csr_matrix(
-            (np.concatenate(vals), (np.concatenate(rows_i), np.concatenate(cols_i))),
+            (blocks.reshape(-1)[hsel], (hr, hc)),
             shape=(self.n, self.n),
         )
         # phase durations: collocation is bilinear in h, the effort linear in h
