@@ -111,7 +111,7 @@ class _Permuted:
         return out
 
 
-def _factor(K: sp.csc_matrix, perm: Array | None) -> Any:
+def _factor(K: Any, perm: Array | None) -> Any:
     """LU with diagonal pivots in a symmetric ordering: U's diagonal signs are K's inertia.
     With ``perm`` (the time order of a banded KKT system) the matrix is factored in that
     order, else SuperLU picks a minimum-degree order."""
