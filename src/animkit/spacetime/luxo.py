@@ -59,6 +59,7 @@ def luxo_bodies(base_mass_scale: float = 1.0) -> dict[str, PlanarBody]:
 def _clearance(prob: Problem) -> None:
     prob.clearance(
         [
+            ("base", (0.0, 0.0, 0.0)),
             ("upper", (0.0, 0.0, 0.0)),
             ("head", (0.0, 0.0, 0.0)),
             ("head", (0.12, 0.0, 0.0)),

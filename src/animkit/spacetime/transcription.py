@@ -341,7 +341,12 @@ class Transcription:
         self.gy_scale = np.array(gy.scale)
 
         # obstacles: (x - cx)^2 + (z - cz)^2 - r^2 >= 0 for clearance points
-        obs = [(r, q, o) for r in range(R) for o in prob.obstacles for q in self.q_clear]
+        obs = [
+            (r, q, o)
+            for r in range(R)
+            for o in prob.obstacles
+            for q in self.q_clear + self.q_contact
+        ]
         self.obs_row = np.array([o[0] for o in obs], dtype=np.int64)
         self.obs_q = np.array([o[1] for o in obs], dtype=np.int64)
         self.obs_c = np.array([o[2].center for o in obs]).reshape(-1, 2)
