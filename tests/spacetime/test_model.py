@@ -105,3 +105,20 @@ def test_point_derivatives_by_differences(luxo):
         - pts.velocities(p - h * v + 0.5 * h * h * a, v - h * a)
     ) / (2 * h)
     np.testing.assert_allclose(acc, num, atol=1e-7)
+
+
+def test_agrees_with_animkit_dynamics_on_the_same_skeleton():
+    import animkit.dynamics as dyn
+    import animkit.spacetime as st
+
+    planar = luxo_bodies(1.3)
+    bodies = dyn.Bodies({k: dyn.Body(b.mass, b.com, [b.inertia] * 3) for k, b in planar.items()})
+    sk = luxo_skeleton().with_bodies(bodies)
+    model = st.Problem(sk, 1.0, 5).model  # bodies read from the skeleton
+    p, v, a = _states(seed=13)
+    tau, d_p, d_v, _ = model.inverse_dynamics_derivatives(p, v, a)
+    g = (0.0, 0.0, -9.81)
+    np.testing.assert_allclose(tau, dyn.inverse_dynamics(sk, p, v, a, gravity=g), atol=1e-10)
+    ref_p, ref_v = dyn.inverse_dynamics_derivatives(sk, p, v, a, gravity=g)
+    np.testing.assert_allclose(d_p, ref_p, atol=1e-9)
+    np.testing.assert_allclose(d_v, ref_v, atol=1e-9)

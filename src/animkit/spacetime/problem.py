@@ -94,6 +94,21 @@ def _interval(during: object, duration: float, what: str) -> tuple[float, float]
     return a, b
 
 
+def _planar_bodies(bodies: Mapping[str, Any]) -> dict[str, PlanarBody]:
+    """PlanarBody per joint, from PlanarBody values or from :mod:`animkit.dynamics` bodies
+    (mass, com (3,), inertia (3, 3) about the centre of mass: its yy moment is used)."""
+    out = {}
+    for name, b in bodies.items():
+        if isinstance(b, PlanarBody):
+            out[name] = b
+            continue
+        inertia = np.asarray(b.inertia, dtype=np.float64)
+        iyy = float(inertia[1, 1] if inertia.ndim == 2 else inertia[1])
+        com = np.asarray(b.com, dtype=np.float64)
+        out[name] = PlanarBody(float(b.mass), (float(com[0]), float(com[1]), float(com[2])), iyy)
+    return out
+
+
 class Problem:
     """A spacetime problem on a planar figure, sampled at ``samples`` knots in time.
 
@@ -102,8 +117,9 @@ class Problem:
         duration: seconds, > 0.
         samples: number of knot times (>= 3); the equations of motion hold at every knot
             and at the midpoint of every interval.
-        bodies: joint name -> :class:`PlanarBody` (mass, com, inertia); default the
-            skeleton's own ``bodies`` attribute when it has one.
+        bodies: joint name -> :class:`PlanarBody` (mass, com, inertia about y); default
+            the skeleton's own ``bodies`` (:meth:`Skeleton.with_bodies`), whose yy moments
+            are used.
         gravity: m/s^2 along -z (default 9.81).
         free_timing: let the optimizer move the times at which phases change (take-off
             and landing), keeping the total duration.
@@ -141,7 +157,7 @@ class Problem:
         self.skeleton = skeleton
         self.duration = float(duration)
         self.samples = samples
-        self.model = PlanarModel(skeleton, bodies, gravity)
+        self.model = PlanarModel(skeleton, _planar_bodies(bodies), gravity)
         self.free_timing = bool(free_timing)
         self.min_phase = 0.1 * self.duration / 3 if min_phase is None else float(min_phase)
         self.timing_range = (float(timing_range[0]), float(timing_range[1]))
