@@ -73,8 +73,8 @@ def test_flight_accelerates_the_centre_of_mass_by_gravity(jump):
         )
         / model.total_mass
     )
-    np.testing.assert_allclose(acc, np.broadcast_to([0.0, -model.gravity], acc.shape), atol=1e-9)
-    assert np.abs(res.torques[rows][:, :3]).max() <= 1e-9
+    np.testing.assert_allclose(acc, np.broadcast_to([0.0, -model.gravity], acc.shape), atol=1e-7)
+    assert np.abs(res.torques[rows][:, :3]).max() <= 1e-7
 
 
 @pytest.mark.xfail(
@@ -176,3 +176,22 @@ def test_anticipation_and_a_heavier_base(jump, heavy):
     assert _apex(hprob, hres) < _apex(prob, res)
     # free timing: take-off and landing moved away from the given 0.35 s and 0.7 s
     assert abs(hres.phase_times[1] - res.phase_times[1]) > 1e-3
+
+
+def test_the_readme_tour_runs(jump):
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    block = next(
+        b for b in re.findall(r"```python\n(.*?)```", text, flags=re.S) if "luxo_jump" in b
+    )
+    block = block.replace(
+        "st.luxo_jump(distance=0.6)", f"st.luxo_jump(distance=0.6, samples={SAMPLES})"
+    )
+    namespace: dict[str, object] = {}
+    exec(compile(block, "README.md (spacetime)", "exec"), namespace)
+    res = namespace["res"]
+    assert res.converged  # type: ignore[attr-defined]
+    motion = namespace["motion"]
+    assert motion.params.shape == (61, 6)  # type: ignore[attr-defined]

@@ -10,6 +10,7 @@ classic problem on a planar Luxo lamp.
 
 from __future__ import annotations
 
+from animkit.spacetime.luxo import hop_sequence, luxo_bodies, luxo_jump, luxo_skeleton
 from animkit.spacetime.model import PlanarBody, PlanarModel, PointSet
 from animkit.spacetime.problem import Contact, Obstacle, Problem
 from animkit.spacetime.result import Result, Sample, initial_guess, solve
@@ -28,7 +29,11 @@ __all__ = [
     "SolverOptions",
     "SolverResult",
     "Transcription",
+    "hop_sequence",
     "initial_guess",
     "interior_point",
+    "luxo_bodies",
+    "luxo_jump",
+    "luxo_skeleton",
     "solve",
 ]

@@ -129,7 +129,12 @@ class Result:
             f.reshape(*shape, tr.ncp, 2),
         )
 
-    def motion(self, fps: float = 60.0) -> Motion:
+    @property
+    def motion(self) -> Motion:
+        """The motion at 60 frames per second (:meth:`to_motion` for another rate)."""
+        return self.to_motion(60.0)
+
+    def to_motion(self, fps: float = 60.0) -> Motion:
         """The motion sampled at ``fps`` frames per second, as a :class:`Motion`."""
         t = np.arange(0.0, self.phase_times[-1] + 1e-9, 1.0 / fps)
         return Motion(self.problem.skeleton, self.sample(t).p, 1.0 / fps)
