@@ -16,6 +16,8 @@ walk        a procedural walk cycle, feet planted by IK                   walk.m
 curves      every interpolation through one set of keys                   curves.png
 ragdoll     a figure with anthropometric masses pushed off a ledge        ragdoll.mp4
             (:mod:`animkit.demos.ragdoll`, :func:`animkit.dynamics.simulate`)
+jump        the Luxo jump found by spacetime optimization                 jump.mp4
+            (:mod:`animkit.demos.jump`, :func:`animkit.spacetime.solve`)
 ==========  ============================================================  ===============
 
 The video demos take ``-o`` as an ``.mp4`` or ``.gif`` file or a folder (PNG frames),
@@ -81,6 +83,12 @@ def _ragdoll(out: Path, **options: Any) -> Path:
     return write_ragdoll(out, **options)
 
 
+def _jump(out: Path, **options: Any) -> Path:
+    from animkit.demos.jump import write_jump
+
+    return write_jump(out, **options)
+
+
 #: name -> (default output file, function writing it, one-line description)
 DEMOS: dict[str, tuple[str, Callable[..., Path], str]] = {
     "luxo": (
@@ -112,6 +120,11 @@ DEMOS: dict[str, tuple[str, Callable[..., Path], str]] = {
         "ragdoll.mp4",
         _ragdoll,
         "a figure with anthropometric masses pushed off a ledge, simulated onto the ground",
+    ),
+    "jump": (
+        "jump.mp4",
+        _jump,
+        "the Luxo jump solved by spacetime optimization: the crouch comes from physics",
     ),
     "curves": (
         "curves.png",
