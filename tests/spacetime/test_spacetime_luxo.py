@@ -118,11 +118,17 @@ def test_work_equals_energy_change(jump):
     model = prob.model
     t, w = _gauss(res)
     s = res.sample(t)
-    work = float((w * (s.tau * s.pd).sum(-1)).sum())
-    energy = model.kinetic_energy(res.params, res.rates) + model.potential_energy(res.params)
-    scale = float((w * np.abs(s.tau * s.pd).sum(-1)).sum())
+    power = (s.tau * s.pd).sum(-1)
+    scale = float((w * np.abs(power)).sum())
     assert scale > 0.1
-    assert abs(work - (energy[-1] - energy[0])) <= 1e-6 * scale
+    tr = res.transcription
+    energy = model.kinetic_energy(res.params, res.rates) + model.potential_energy(res.params)
+    for ph in range(tr.nT):  # from the start to the end of every phase: take-off, landing
+        end = res.phase_times[ph + 1]
+        row = np.flatnonzero(tr.row_phase == ph)[-1]
+        work = float((w * power)[t <= end].sum())
+        assert abs(work - (energy[row] - energy[0])) <= 1e-6 * scale
+    assert energy[np.flatnonzero(tr.row_phase == 0)[-1]] - energy[0] > 1.0  # take-off: joules
 
 
 def test_nothing_below_the_ground(jump):
