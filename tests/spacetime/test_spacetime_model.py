@@ -122,3 +122,24 @@ def test_agrees_with_animkit_dynamics_on_the_same_skeleton():
     ref_p, ref_v = dyn.inverse_dynamics_derivatives(sk, p, v, a, gravity=g)
     np.testing.assert_allclose(d_p, ref_p, atol=1e-9)
     np.testing.assert_allclose(d_v, ref_v, atol=1e-9)
+
+
+def test_centre_of_mass_coordinates_describe_the_same_figure(luxo):
+    model, _ = luxo
+    com_model = model.with_com_root()
+    p, v, _ = _states(seed=17)
+    q = com_model.problem_params(p)
+    np.testing.assert_allclose(com_model.skeleton_params(q), p, atol=1e-14)
+    np.testing.assert_allclose(com_model.center_of_mass(q), q[:, :2], atol=1e-14)  # linear
+    offsets = [(0.1, 0.0), (0.0, 0.0), (0.12, -0.06)]
+    joints = ["base", "upper", "head"]
+    np.testing.assert_allclose(
+        com_model.point_set(joints, offsets).positions(q),
+        model.point_set(joints, offsets).positions(p),
+        atol=1e-14,
+    )
+    h = 1e-6
+    qd = (com_model.problem_params(p + h * v) - com_model.problem_params(p - h * v)) / (2 * h)
+    np.testing.assert_allclose(
+        com_model.kinetic_energy(q, qd), model.kinetic_energy(p, v), rtol=1e-8
+    )

@@ -287,8 +287,60 @@ class PlanarModel:
         self.masses = np.array(masses)
         self.inertias = np.array(inertias)
         self.total_mass = float(self.masses.sum())
-        self.coms = self.point_set(js, np.array(coms))
+        self._com_offsets = np.array(coms)
+        self.coms = self.point_set(js, self._com_offsets)
         self.body_sel = self.angle_sel[self.body_joints]  # (B, P)
+        self.com_root = False
+        self._skeleton_model: PlanarModel = self
+
+    def with_com_root(self) -> PlanarModel:
+        """The same figure with the root's translation parameters standing for the centre of
+        mass instead of the root joint's origin: the mass centre is then linear in p, so the
+        collocation makes it an exact parabola in flight. Convert with
+        :meth:`skeleton_params` and :meth:`problem_params`."""
+        import copy
+
+        out = copy.copy(self)
+        pts = self.coms
+        w = self.masses / self.total_mass
+        shift_const = (w[:, None] * pts.const).sum(0)
+        shift = [
+            (int(pts.term_angle[t]), -w[q] * pts.term_vec[t])
+            for q in range(pts.count)
+            for t in np.flatnonzero(pts.incidence[q])
+        ]
+        out.origin_const = [c - shift_const for c in self.origin_const]
+        out.origin_terms = [[*terms, *shift] for terms in self.origin_terms]
+        out.coms = out.point_set(self.body_joints.tolist(), self._com_offsets)
+        out.com_root = True
+        out._skeleton_model = self
+        return out
+
+    def _trans(self) -> tuple[NDArray[np.int64], Array]:
+        idx = np.flatnonzero(self.root_translation)
+        return idx, self.origin_lin[0][:, idx]
+
+    def skeleton_params(self, p: Array) -> Array:
+        """The skeleton's parameters (..., P) for this model's parameters p."""
+        if not self.com_root:
+            return np.array(p, dtype=np.float64)
+        idx, lin = self._trans()
+        root = int(np.flatnonzero(self.skeleton.parents < 0)[0])
+        origin = self.point_set([root], [(0.0, 0.0)]).positions(p)[..., 0, :]
+        out = np.array(p, dtype=np.float64)
+        const = self._skeleton_model.origin_const[root]
+        out[..., idx] = np.linalg.solve(lin, (origin - const)[..., None])[..., 0]
+        return out
+
+    def problem_params(self, p_skeleton: Array) -> Array:
+        """This model's parameters (..., P) for skeleton parameters."""
+        if not self.com_root:
+            return np.array(p_skeleton, dtype=np.float64)
+        idx, lin = self._trans()
+        com = self._skeleton_model.center_of_mass(p_skeleton)
+        out = np.array(p_skeleton, dtype=np.float64)
+        out[..., idx] = np.linalg.solve(lin, com[..., None])[..., 0]
+        return out
 
     def point_set(self, joints: Sequence[int | str], offsets: ArrayLike) -> PointSet:
         """Points given as (joint, offset (x, z) or (x, y, z) in the joint's frame)."""

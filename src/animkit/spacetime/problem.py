@@ -126,6 +126,10 @@ class Problem:
         min_phase: shortest phase with free timing, seconds.
         timing_range: with free timing, each phase lasts between these multiples of its
             given duration.
+        com_root: the root's translation parameters stand for the centre of mass (see
+            :meth:`PlanarModel.with_com_root`): then the flight is an exact parabola. Pose
+            targets on those parameters are then centre-of-mass positions; results convert
+            back with ``prob.model.skeleton_params``.
 
     Raises:
         InputError: on a bad duration, sample count, or a skeleton that is not planar.
@@ -142,6 +146,7 @@ class Problem:
         free_timing: bool = False,
         min_phase: float | None = None,
         timing_range: tuple[float, float] = (0.5, 1.5),
+        com_root: bool = False,
     ) -> None:
         if not (isinstance(duration, int | float) and math.isfinite(duration) and duration > 0):
             raise InputError(f"Problem duration: expected seconds > 0, found {duration!r}")
@@ -158,6 +163,8 @@ class Problem:
         self.duration = float(duration)
         self.samples = samples
         self.model = PlanarModel(skeleton, _planar_bodies(bodies), gravity)
+        if com_root:
+            self.model = self.model.with_com_root()
         self.free_timing = bool(free_timing)
         self.min_phase = 0.1 * self.duration / 3 if min_phase is None else float(min_phase)
         self.timing_range = (float(timing_range[0]), float(timing_range[1]))

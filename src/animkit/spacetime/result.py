@@ -137,7 +137,8 @@ class Result:
     def to_motion(self, fps: float = 60.0) -> Motion:
         """The motion sampled at ``fps`` frames per second, as a :class:`Motion`."""
         t = np.arange(0.0, self.phase_times[-1] + 1e-9, 1.0 / fps)
-        return Motion(self.problem.skeleton, self.sample(t).p, 1.0 / fps)
+        p = self.problem.model.skeleton_params(self.sample(t).p)
+        return Motion(self.problem.skeleton, p, 1.0 / fps)
 
 
 def initial_guess(prob: Problem, tr: Transcription) -> Array:
@@ -158,6 +159,7 @@ def initial_guess(prob: Problem, tr: Transcription) -> Array:
     w = (times / prob.duration)[:, None]
     Z = np.zeros((tr.R, tr.nz))
     P = tr.P
+    start, end = prob.model.problem_params(start), prob.model.problem_params(end)
     Z[:, :P] = (1 - w) * start + w * end
     Z[:, P : 2 * P] = (end - start) / prob.duration
     # flights: the root translations follow the ballistic arc between the stances
