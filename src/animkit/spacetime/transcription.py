@@ -29,39 +29,13 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from animkit.spacetime._sparse import Triplets
 from animkit.spacetime.problem import Problem
 
 __all__ = ["Transcription"]
 
 Array = NDArray[Any]
 _CSTEP = 1e-30
-
-
-class _Triplets:
-    """Rows of a sparse matrix, appended as (row, column, value)."""
-
-    def __init__(self) -> None:
-        self.r: list[int] = []
-        self.c: list[int] = []
-        self.v: list[float] = []
-        self.b: list[float] = []
-        self.scale: list[float] = []
-
-    def row(self, entries: list[tuple[int, float]], rhs: float = 0.0, scale: float = 1.0) -> None:
-        i = len(self.b)
-        for c, v in entries:
-            self.r.append(i)
-            self.c.append(c)
-            self.v.append(v)
-        self.b.append(rhs)
-        self.scale.append(scale)
-
-    def matrix(self, ncols: int) -> sp.csr_matrix:
-        return sp.csr_matrix((self.v, (self.r, self.c)), shape=(len(self.b), ncols))
-
-    @property
-    def count(self) -> int:
-        return len(self.b)
 
 
 class Transcription:
@@ -171,7 +145,7 @@ class Transcription:
             return int(vi[r, block * P + j])
 
         # collocation (linear in z with h-dependent coefficients)
-        col: list[_Triplets] = [_Triplets(), _Triplets(), _Triplets()]
+        col: list[Triplets] = [Triplets(), Triplets(), Triplets()]
         col_phase: list[int] = []
         for ph, n in enumerate(nint):
             r0 = self.phase_row0[ph]
@@ -213,7 +187,7 @@ class Transcription:
         self.col_scale = np.array(col[0].scale)
 
         # linear equalities: continuity, pose and velocity targets, timing
-        lin = _Triplets()
+        lin = Triplets()
         for ph in range(len(nint) - 1):
             a_end = self.phase_row0[ph + 1] - 1
             b0 = self.phase_row0[ph + 1]
@@ -241,7 +215,7 @@ class Transcription:
         self.lin_scale = np.array(lin.scale)
 
         # equalities linear in Y: root dynamics, contacts, position targets
-        ey = _Triplets()
+        ey = Triplets()
         root = np.flatnonzero(model.root_params)
         for r in range(R):
             for jr in root:
@@ -281,7 +255,7 @@ class Transcription:
         self.ey_scale = np.array(ey.scale)
 
         # inequalities linear in x: friction cone, joint limits, phase durations
-        gl = _Triplets()
+        gl = Triplets()
         for r in range(R):
             for k in range(ncp):
                 if not active_cp[r, k]:
@@ -306,7 +280,7 @@ class Transcription:
         self.gl_scale = np.array(gl.scale)
 
         # inequalities linear in Y: clearance above the ground, torque limits
-        gy = _Triplets()
+        gy = Triplets()
         contact_joints = {
             ph: {sk.joint_index(contacts[c].joint) for c in act}
             for ph, (_, _, act) in enumerate(phases)
@@ -372,7 +346,7 @@ class Transcription:
         # The tangential forces of one body's points on a flat ground act only through
         # their sum, so their split is free: a quadratic on the spread about the mean
         # (zero for an equal split) makes it unique without touching the motion.
-        spread = _Triplets()
+        spread = Triplets()
         for r in range(R):
             for ci in range(len(contacts)):
                 ks = [k for k in range(ncp) if cp_contact[k] == ci and active_cp[r, k]]
