@@ -9,11 +9,12 @@ the KKT system
     [ A                       -dc I ] [dy] = [ -c                           ]
 
 (H the Hessian of the Lagrangian f + y.c - z.g, exact to rounding) is banded by the
-time grid and solved by a sparse LU. Steps keep s and z inside the positive orthant
-(fraction to the boundary) and are accepted by a filter line search on (violation,
-barrier objective); the barrier parameter falls superlinearly once the barrier problem
-is solved well enough. Curvature is checked on the step (an inertia-free test) and the
-Hessian shifted where it is not positive enough.
+time grid; it is factored by SuperLU in time order with diagonal pivots, so the signs of
+U's diagonal give its inertia, and the Hessian is shifted until the inertia is right
+(n positive, m_eq negative). Steps keep s and z inside the positive orthant (fraction to
+the boundary) and are accepted by a filter line search on (violation, barrier
+objective); the barrier parameter falls superlinearly once the barrier problem is solved
+well enough. Near the end, least-norm projections polish the equalities.
 
 The KKT residual is the scaled optimality error of the primal-dual point (dual
 infeasibility scaled by the multipliers' size, as IPOPT scales it; primal infeasibility;
@@ -23,7 +24,6 @@ complementarity), so a tolerance here means what it means to IPOPT.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -32,9 +32,6 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
-
-_DEBUG = bool(os.environ.get("ANIMKIT_SPACETIME_DEBUG"))
-_NO_CURV = bool(os.environ.get("ANIMKIT_NO_CURV"))
 
 __all__ = ["NLP", "SolverOptions", "SolverResult", "interior_point"]
 
@@ -264,13 +261,6 @@ def interior_point(
             else:
                 dw *= 8.0 if dw_last > 0.0 else 100.0
         dw_last = dw
-        if _DEBUG:
-            res_lin = np.abs(K @ np.concatenate([dx, dy]) - rhs).max()
-            print(
-                f"   dw={dw:.2e} dc={dc:.2e} linres={res_lin:.2e} |dx|={np.abs(dx).max():.2e}"
-                f" primal={primal:.2e} dual={dual:.2e} argdx={int(np.abs(dx).argmax())}"
-                f" argc={int(np.abs(c).argmax())} argg={int(np.abs(g - s).argmax())}"
-            )
         ds = G @ dx + rg
         dz = (rc - z * ds) / s
         tau = max(0.99, 1.0 - mu)
