@@ -35,7 +35,8 @@ __all__ = [
 ]
 
 _SUBMODULES = {
-    "curves", "easing", "io", "rotations", "skeleton", "render", "ik", "channels", "dynamics"
+    "curves", "easing", "io", "rotations", "skeleton", "render", "ik", "channels", "dynamics",
+    "spacetime",
 }  # fmt: skip
 _FROM_SKELETON = {"Skeleton", "Motion"}
 
