@@ -35,6 +35,7 @@ __all__ = [
 ]
 
 _SUBMODULES = {"curves", "easing", "io", "rotations", "skeleton", "render", "ik", "channels"}
+_SUBMODULES |= {"mocap", "batch"}
 _FROM_SKELETON = {"Skeleton", "Motion"}
 
 

@@ -1,0 +1,303 @@
+"""Whole-clip retargeting as one least-squares problem, solved by projected Levenberg-Marquardt.
+
+Unknowns: the target's parameters at every frame, q (F, P). Residuals, all dimensionless
+(lengths divided by the target's leg length L, so that the same problem in centimetres or
+metres behaves the same):
+
+- position targets, ``w_k (x_k(q_f) - t_fk) / L`` for each mapped joint k;
+- orientation targets, ``w_m log(R_m(q_f) T_fm^T)`` (a rotation vector, radians);
+- temporal smoothness, ``w_s S (q_{f+1} - q_f)`` with S = 1 for angles and 1/L for lengths;
+- contacts: in the frames where a foot is planted, ``x_c(q_f) = c`` is a hard constraint,
+  met by the method of multipliers (shifted penalties, updated between stages) so that the
+  planted point ends at its place, not near it.
+
+Joint limits are hard: every step is projected into [lower, upper], and the parameters that
+sit on a bound with the gradient pushing out are held for that step. The Gauss-Newton
+matrix couples only neighbouring frames, so each step is one block-tridiagonal solve
+(:mod:`animkit.mocap._banded`); the Jacobians come from ``sk.jacobian`` batched over frames.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from animkit.mocap._banded import accumulate, solve_block_tridiagonal
+from animkit.skeleton import Skeleton
+
+__all__ = ["Problem", "Solution", "solve"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass
+class Problem:
+    """A retargeting problem on ``skeleton`` over F frames (see the module docstring).
+
+    Attributes:
+        skeleton: the skeleton solved (its root free).
+        length: L, the length that makes positions dimensionless (target unit).
+        pos_joint, pos_weight, pos_target: K joints, (K,) weights, (F, K, 3) positions.
+        ori_joint, ori_weight, ori_target: M joints, (M,) weights, (F, M, 3, 3) rotations.
+        con_joint, con_mask, con_target: C joints, (F, C) planted frames, (F, C, 3) places.
+        smooth: w_s.
+    """
+
+    skeleton: Skeleton
+    length: float
+    pos_joint: list[int]
+    pos_weight: FloatArray
+    pos_target: FloatArray
+    ori_joint: list[int] = field(default_factory=list)
+    ori_weight: FloatArray = field(default_factory=lambda: np.zeros(0))
+    ori_target: FloatArray | None = None
+    con_joint: list[int] = field(default_factory=list)
+    con_mask: NDArray[np.bool_] | None = None
+    con_target: FloatArray | None = None
+    smooth: float = 0.0
+    con_weight: float = 30.0
+
+    @property
+    def num_frames(self) -> int:
+        return int(self.pos_target.shape[0])
+
+
+@dataclass
+class Solution:
+    """What :func:`solve` found.
+
+    Attributes:
+        params: (F, P) inside the joint limits, finite.
+        cost: the final objective (dimensionless).
+        iterations: Gauss-Newton steps taken (accepted or not).
+        converged: the last stage stopped on its tolerance, not on the iteration limit.
+        contact_error: the largest distance of a planted point from its place, length unit.
+    """
+
+    params: FloatArray
+    cost: float
+    iterations: int
+    converged: bool
+    contact_error: float
+
+
+def _param_scale(sk: Skeleton, length: float) -> FloatArray:
+    scale = np.ones(sk.dof)
+    for j, jt in enumerate(sk.joints):
+        start = sk.param_slice(j).start
+        for prim in jt.primitives:
+            if prim.kind == "translate" and sk.param_slice(j).stop > start:
+                scale[start + prim.param] = 1.0 / length
+    return scale
+
+
+def _columns(sk: Skeleton, j: int) -> NDArray[np.int64]:
+    """The parameters that can move joint j: its chain's own, and their Mimic masters'."""
+    cols: set[int] = set()
+    for a in sk.ancestors(j):
+        sl = sk.param_slice(a)
+        cols.update(range(sl.start, sl.stop))
+        jt = sk.joints[a]
+        for name in getattr(jt, "master", ()):
+            cols.add(sk.param_index(name))
+    return np.array(sorted(cols), dtype=np.int64)
+
+
+class _Evaluator:
+    def __init__(self, prob: Problem) -> None:
+        self.prob = prob
+        sk = prob.skeleton
+        self.lower, self.upper = sk.lower, sk.upper
+        self.scale = _param_scale(sk, prob.length)
+        self.joints = sorted(set(prob.pos_joint) | set(prob.ori_joint) | set(prob.con_joint))
+        f = prob.num_frames
+        c = len(prob.con_joint)
+        self.shift = np.zeros((f, c, 3))
+        self.con_mask = prob.con_mask if prob.con_mask is not None else np.zeros((f, c), bool)
+        self.all_frames = np.ones(f, dtype=bool)
+        self.columns = {j: _columns(sk, j) for j in self.joints}
+
+    def residuals(self, q: FloatArray) -> tuple[float, dict[str, FloatArray]]:
+        p = self.prob
+        x = p.skeleton.fk(q)
+        inv_l = 1.0 / p.length
+        out: dict[str, FloatArray] = {}
+        cost = 0.0
+        pos = x[:, p.pos_joint][..., :3, 3]
+        out["pos"] = (pos - p.pos_target) * (p.pos_weight[None, :, None] * inv_l)
+        cost += float(np.sum(out["pos"] ** 2))
+        if p.ori_joint:
+            assert p.ori_target is not None
+            rot = x[:, p.ori_joint, :3, :3]
+            err = rot @ np.swapaxes(p.ori_target, -1, -2)
+            rv = Rotation.from_matrix(err.reshape(-1, 3, 3)).as_rotvec().reshape(err.shape[:-1])
+            out["ori"] = rv * p.ori_weight[None, :, None]
+            cost += float(np.sum(out["ori"] ** 2))
+        if p.con_joint:
+            assert p.con_target is not None
+            c = (x[:, p.con_joint][..., :3, 3] - p.con_target) * inv_l
+            out["con_raw"] = np.where(self.con_mask[..., None], c, 0.0)
+            out["con"] = np.where(self.con_mask[..., None], (c + self.shift) * p.con_weight, 0.0)
+            cost += float(np.sum(out["con"] ** 2))
+        if p.smooth > 0 and q.shape[0] > 1:
+            d = np.diff(q, axis=0) * (self.scale * p.smooth)
+            cost += float(np.sum(d**2))
+        return 0.5 * cost, out
+
+    def normal(
+        self, q: FloatArray, res: dict[str, FloatArray]
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """H (F, P, P), g (F, P) and the off-diagonal b (F - 1, P) at q."""
+        p = self.prob
+        f, n = q.shape
+        h = np.zeros((f, n, n))
+        g = np.zeros((f, n))
+        inv_l = 1.0 / p.length
+        for j in self.joints:
+            cols = self.columns[j]
+            jac = p.skeleton.jacobian(q, j)[:, :, cols]
+            rows: list[FloatArray] = []
+            resid: list[FloatArray] = []
+            for k, jk in enumerate(p.pos_joint):
+                if jk == j:
+                    rows.append(jac[:, :3] * (p.pos_weight[k] * inv_l))
+                    resid.append(res["pos"][:, k])
+            for m, jm in enumerate(p.ori_joint):
+                if jm == j:
+                    rows.append(jac[:, 3:] * p.ori_weight[m])
+                    resid.append(res["ori"][:, m])
+            if rows:
+                accumulate(
+                    h,
+                    g,
+                    np.concatenate(rows, axis=1),
+                    np.concatenate(resid, axis=1),
+                    self.all_frames,
+                    cols,
+                )
+            for c, jc in enumerate(p.con_joint):
+                if jc == j:
+                    w = p.con_weight * inv_l
+                    accumulate(h, g, jac[:, :3] * w, res["con"][:, c], self.con_mask[:, c], cols)
+        b = np.zeros((max(f - 1, 0), n))
+        if p.smooth > 0 and f > 1:
+            s2 = (self.scale * p.smooth) ** 2
+            d = np.diff(q, axis=0) * s2  # (F - 1, P)
+            g[:-1] -= d
+            g[1:] += d
+            idx = np.arange(n)
+            h[:-1, idx, idx] += s2
+            h[1:, idx, idx] += s2
+            b[:] = -s2
+        return h, g, b
+
+
+def _subsample(prob: Problem, k: int) -> Problem:
+    """The problem on every k-th frame (smoothness per frame rescaled to the longer step)."""
+    return Problem(
+        prob.skeleton,
+        prob.length,
+        prob.pos_joint,
+        prob.pos_weight,
+        prob.pos_target[::k],
+        prob.ori_joint,
+        prob.ori_weight,
+        None if prob.ori_target is None else prob.ori_target[::k],
+        prob.con_joint,
+        None if prob.con_mask is None else prob.con_mask[::k],
+        None if prob.con_target is None else prob.con_target[::k],
+        smooth=prob.smooth / np.sqrt(k),
+        con_weight=prob.con_weight,
+    )
+
+
+def solve(
+    prob: Problem,
+    q0: FloatArray,
+    *,
+    max_iterations: int = 40,
+    stages: int = 4,
+    tolerance: float = 1e-3,
+    coarse: int = 1,
+) -> Solution:
+    """Minimize the problem's objective from q0 (F, P); see the module docstring.
+
+    A long clip is first solved on every ``coarse``-th frame (recursively), and that answer,
+    interpolated, starts the full solve: most of the work is done where frames are few.
+    """
+    f = prob.num_frames
+    if coarse > 1 and f >= 8 * coarse:
+        sub = _subsample(prob, coarse)
+        rough = solve(
+            sub,
+            q0[::coarse],
+            max_iterations=max_iterations,
+            stages=stages,
+            tolerance=tolerance,
+            coarse=coarse,
+        )
+        frames = np.arange(0, f, coarse)
+        t = np.arange(f)
+        q0 = np.stack(
+            [np.interp(t, frames, rough.params[:, i]) for i in range(q0.shape[1])], axis=1
+        )
+    ev = _Evaluator(prob)
+    lo, hi = ev.lower, ev.upper
+    q = np.clip(np.asarray(q0, dtype=np.float64), lo, hi)
+    mu = 1e-4
+    iterations = 0
+    converged = False
+    n = q.shape[1]
+    idx = np.arange(n)
+    n_stages = stages if prob.con_joint else 1
+    res: dict[str, FloatArray] = {}
+    for _stage in range(n_stages):
+        cost, res = ev.residuals(q)
+        converged = False
+        for _it in range(max_iterations):
+            iterations += 1
+            h, g, b = ev.normal(q, res)
+            held = ((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0))
+            damp = np.einsum("fii->fi", h) + 1e-9 * ev.scale**2
+            if held.any():
+                fr, pr = np.nonzero(held)
+                h[fr, pr, :] = 0.0
+                h[fr, :, pr] = 0.0
+                g[fr, pr] = 0.0
+                nb = len(b)
+                if nb:
+                    m = fr < nb
+                    b[fr[m], pr[m]] = 0.0
+                    m = fr > 0
+                    b[fr[m] - 1, pr[m]] = 0.0
+                h[fr, pr, pr] = 1.0
+                damp[fr, pr] = 0.0
+            accepted = False
+            diag = h[:, idx, idx].copy()
+            while mu < 1e10:
+                h[:, idx, idx] = diag + mu * damp
+                step = solve_block_tridiagonal(h, b, -g)
+                q_new = np.clip(q + step, lo, hi)
+                cost_new, res_new = ev.residuals(q_new)
+                if np.isfinite(cost_new) and cost_new <= cost:
+                    accepted = True
+                    break
+                mu *= 4.0
+            if not accepted:
+                converged = True  # no descent left at any damping: a stationary point
+                break
+            decrease = cost - cost_new
+            q, cost, res = q_new, cost_new, res_new
+            mu = max(mu / 3.0, 1e-12)
+            if decrease <= tolerance * max(cost, 1e-300) or cost < 1e-28 * q.shape[0]:
+                converged = True
+                break
+        if prob.con_joint:
+            ev.shift += res["con_raw"]
+    contact_error = 0.0
+    if prob.con_joint and "con_raw" in res:
+        contact_error = float(np.abs(res["con_raw"]).max(initial=0.0)) * prob.length
+    return Solution(q, float(cost), iterations, converged, contact_error)
