@@ -294,6 +294,9 @@ def _build_parser() -> argparse.ArgumentParser:
 
     schema = sub.add_parser("schema", help="print the scene files' JSON Schema (for editors)")
     schema.set_defaults(func=_cmd_schema)
+    from animkit._cli_mocap import add_parser as add_mocap_parsers  # retarget, batch
+
+    add_mocap_parsers(sub)
     return parser
 
 

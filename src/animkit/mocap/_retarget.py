@@ -18,6 +18,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Literal, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -170,6 +171,32 @@ def _match(
         targets,
     )
     return solve(prob, q0, max_iterations=60).params
+
+
+@overload
+def retarget(
+    source: Motion,
+    target: Skeleton | Motion,
+    joint_map: str | os.PathLike[str] | Mapping[str, object] = ...,
+    *,
+    scale: float | str = ...,
+    contacts: str | NDArray[np.bool_] | None = ...,
+    smoothness: float = ...,
+    report: Literal[False] = ...,
+) -> Motion: ...
+
+
+@overload
+def retarget(
+    source: Motion,
+    target: Skeleton | Motion,
+    joint_map: str | os.PathLike[str] | Mapping[str, object] = ...,
+    *,
+    scale: float | str = ...,
+    contacts: str | NDArray[np.bool_] | None = ...,
+    smoothness: float = ...,
+    report: Literal[True],
+) -> tuple[Motion, RetargetReport]: ...
 
 
 def retarget(

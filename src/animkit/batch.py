@@ -1,0 +1,362 @@
+"""Running one per-file command over many files: a local process pool, or a Dask cluster.
+
+    report = ak.batch.run("convert", "captures/**/*.bvh", "out/", workers=2)
+    report = ak.batch.run("retarget", files, "out/", scheduler="tcp://10.0.0.5:8786",
+                          options={"onto": "human.urdf"})
+    report.failed        # [(input, "walk.bvh:214: expected 63 numbers ...")]
+
+The same code runs on a laptop (a pool of ``workers`` processes) and on a cluster
+(``dask.distributed``, when ``scheduler`` names one). Each output is written to a temporary
+file beside it and renamed into place, so an output that exists is complete: a second run
+skips it (resumable). A file that fails is reported with its located error and the others
+go on. Progress (files done, failures, ETA) goes to stderr.
+
+Commands (``options`` in brackets): ``convert`` (``to``: output suffix, default ``.glb``;
+``fps``), ``retarget`` (``onto``: the target file, required; ``map``: a YAML joint map;
+``to``: ``.bvh`` or ``.glb``), ``render`` (``to``: ``.gif`` or ``.mp4``; ``size``: (w, h)),
+``info`` (a ``.txt`` per file), or any callable ``f(in_path, out_path, **options)`` that
+pickles.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import glob
+import io
+import json
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, TextIO
+
+from animkit.errors import AnimkitError, InputError
+
+__all__ = ["COMMANDS", "BatchReport", "Outcome", "load_target", "run", "save_motion"]
+
+#: The commands by name, with their default output suffix.
+COMMANDS: dict[str, str] = {"convert": ".glb", "retarget": ".bvh", "render": ".gif", "info": ".txt"}
+
+
+@dataclass
+class Outcome:
+    """One file's result: status "done", "skipped" (its output was complete) or "failed"."""
+
+    input: str
+    output: str
+    status: str
+    seconds: float = 0.0
+    error: str = ""
+
+
+@dataclass
+class BatchReport:
+    """Every file's :class:`Outcome`, and the wall time of the whole run (seconds)."""
+
+    outcomes: list[Outcome] = field(default_factory=list)
+    seconds: float = 0.0
+    workers: int = 1
+    where: str = "local pool"
+
+    def count(self, status: str) -> int:
+        return sum(o.status == status for o in self.outcomes)
+
+    @property
+    def failed(self) -> list[tuple[str, str]]:
+        """(input, error) of each failed file."""
+        return [(o.input, o.error) for o in self.outcomes if o.status == "failed"]
+
+    def table(self) -> str:
+        """A plain-text summary: counts, time, then one line per failure."""
+        lines = [
+            f"{'files':>8} {'done':>6} {'skipped':>8} {'failed':>7} {'seconds':>9}  where",
+            f"{len(self.outcomes):>8} {self.count('done'):>6} {self.count('skipped'):>8} "
+            f"{self.count('failed'):>7} {self.seconds:>9.2f}  {self.where} ({self.workers} "
+            f"worker{'s' if self.workers != 1 else ''})",
+        ]
+        lines += [f"failed: {err}" for _, err in self.failed]
+        return "\n".join(lines)
+
+    def to_json(self) -> str:
+        return json.dumps(
+            {
+                "files": len(self.outcomes),
+                "done": self.count("done"),
+                "skipped": self.count("skipped"),
+                "failed": self.count("failed"),
+                "seconds": self.seconds,
+                "workers": self.workers,
+                "where": self.where,
+                "outcomes": [asdict(o) for o in self.outcomes],
+            },
+            indent=2,
+        )
+
+
+# --- the commands (run in the workers) -------------------------------------------------------
+
+_TARGETS: dict[str, Any] = {}  # per worker process: target figures by path, loaded once
+
+
+def load_target(path: str) -> Any:
+    """A retargeting target from a file (.urdf skeleton, .bvh or .glb motion), loaded once
+    per process."""
+    if path not in _TARGETS:
+        from animkit import io as akio
+
+        suffix = Path(path).suffix.lower()
+        if suffix == ".urdf":
+            _TARGETS[path] = akio.load_urdf(path)
+        elif suffix == ".bvh":
+            _TARGETS[path] = akio.load_bvh(path)
+        elif suffix in (".glb", ".gltf"):
+            _TARGETS[path] = akio.load_gltf(path).motion()
+        else:
+            raise InputError(f"{path}: expected a .bvh, .glb/.gltf or .urdf target")
+    return _TARGETS[path]
+
+
+def save_motion(path: str | os.PathLike[str], motion: Any) -> None:
+    """Write a motion as .bvh or .glb/.gltf, by the path's suffix."""
+    from animkit import io as akio
+
+    suffix = Path(path).suffix.lower()
+    if suffix == ".bvh":
+        akio.save_bvh(path, motion)
+    elif suffix in (".glb", ".gltf"):
+        akio.save_gltf(path, motion)
+    else:
+        raise InputError(f"{path}: expected a .bvh, .glb or .gltf output")
+
+
+def _retarget(src: str, out: str, onto: str = "", map: str | None = None) -> None:
+    from animkit import io as akio
+    from animkit.mocap import retarget
+
+    if not onto:
+        raise InputError("batch retarget: expected the target (--onto TARGET)")
+    motion = retarget(akio.load_bvh(src), load_target(onto), map or "auto")
+    assert not isinstance(motion, tuple)
+    save_motion(out, motion)
+
+
+def _convert(src: str, out: str, fps: float | None = None) -> None:
+    from animkit.io import convert
+
+    convert(src, out, fps=fps)
+
+
+def _render(src: str, out: str, size: Sequence[int] = (320, 240), fps: float | None = None) -> None:
+    from animkit import io as akio
+    from animkit.render import render_motion
+
+    render_motion(akio.load_bvh(src), out, size=(int(size[0]), int(size[1])), fps=fps)
+
+
+def _info(src: str, out: str) -> None:
+    from animkit.cli import main
+
+    text, errors = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(text), contextlib.redirect_stderr(errors):
+        code = main(["info", src])
+    if code != 0:
+        raise InputError(errors.getvalue().strip().removeprefix("animkit: error: "))
+    Path(out).write_text(text.getvalue(), encoding="utf-8")
+
+
+_RUNNERS: dict[str, Callable[..., None]] = {
+    "convert": _convert,
+    "retarget": _retarget,
+    "render": _render,
+    "info": _info,
+}
+
+
+def _task(
+    command: str | Callable[..., None], src: str, out: str, options: dict[str, Any]
+) -> Outcome:
+    """Run one file: write to a temporary name beside ``out``, then rename it into place."""
+    start = time.perf_counter()
+    target = Path(out)
+    temporary = target.with_name(f".{target.stem}.{os.getpid()}.partial{target.suffix}")
+    try:
+        runner = _RUNNERS[command] if isinstance(command, str) else command
+        runner(src, str(temporary), **options)
+        os.replace(temporary, target)
+        return Outcome(src, out, "done", time.perf_counter() - start)
+    except Exception as exc:  # one bad file is reported, never fatal to the batch
+        with contextlib.suppress(OSError):
+            temporary.unlink()
+        message = str(exc)
+        if not isinstance(exc, AnimkitError | OSError):
+            message = f"{type(exc).__name__}: {exc}"
+        if src not in message:
+            message = f"{src}: {message}"
+        return Outcome(src, out, "failed", time.perf_counter() - start, message)
+
+
+# --- driving ---------------------------------------------------------------------------------
+
+
+def _files(files: str | os.PathLike[str] | Iterable[str | os.PathLike[str]]) -> list[str]:
+    if isinstance(files, str | os.PathLike):
+        text = os.fspath(files)
+        found = sorted(glob.glob(text, recursive=True))
+        if not found and not glob.has_magic(text) and Path(text).is_file():
+            found = [text]
+        if not found:
+            raise InputError(f"{text}: no files match")
+        return found
+    return [os.fspath(f) for f in files]
+
+
+def _outputs(inputs: list[str], out_dir: Path, suffix: str) -> list[str]:
+    """One output per input, named by its stem; clashing stems get their parent folders."""
+    seen: dict[str, int] = {}
+    stems = [Path(f).stem for f in inputs]
+    for s in stems:
+        seen[s] = seen.get(s, 0) + 1
+    out = []
+    for f, s in zip(inputs, stems, strict=True):
+        name = s if seen[s] == 1 else "_".join(Path(f).with_suffix("").parts[-3:])
+        out.append(str(out_dir / f"{name}{suffix}"))
+    return out
+
+
+class _Progress:
+    """A one-line progress bar on a text stream: files done, failures, ETA."""
+
+    def __init__(self, total: int, stream: TextIO | None) -> None:
+        self.total, self.stream = total, stream
+        self.done = self.failed = 0
+        self.start = time.perf_counter()
+
+    def update(self, outcome: Outcome) -> None:
+        self.done += 1
+        self.failed += outcome.status == "failed"
+        if self.stream is None:
+            return
+        elapsed = time.perf_counter() - self.start
+        eta = elapsed / self.done * (self.total - self.done)
+        width = 24
+        filled = round(width * self.done / max(self.total, 1))
+        bar = "#" * filled + "." * (width - filled)
+        self.stream.write(
+            f"\r[{bar}] {self.done}/{self.total} files, {self.failed} failed, "
+            f"ETA {int(eta) // 60}:{int(eta) % 60:02d} "
+        )
+        if self.done == self.total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def run(
+    command: str | Callable[..., None],
+    files: str | os.PathLike[str] | Iterable[str | os.PathLike[str]],
+    out_dir: str | os.PathLike[str],
+    scheduler: str | None = None,
+    workers: int | None = None,
+    *,
+    options: dict[str, Any] | None = None,
+    suffix: str | None = None,
+    resume: bool = True,
+    progress: TextIO | None = sys.stderr,
+) -> BatchReport:
+    """Run ``command`` on every file and write one output per file into ``out_dir``.
+
+    Args:
+        command: a name of :data:`COMMANDS` or a picklable ``f(in_path, out_path, **options)``.
+        files: a glob (``"captures/**/*.bvh"``, recursive) or a list of paths.
+        out_dir: the output folder (made if missing); outputs are named by the input's stem.
+        scheduler: the address of a Dask scheduler (``"tcp://host:8786"``); None: a local
+            process pool.
+        workers: pool size (default: the CPU count); ignored with a scheduler.
+        options: the command's keyword options (``to`` chooses the output suffix).
+        suffix: the output suffix for a callable command (default ``.out``).
+        resume: skip files whose output already exists (outputs are complete or absent).
+        progress: where the progress bar goes; None for none.
+
+    Returns:
+        A :class:`BatchReport`; failures are in it, not raised.
+
+    Raises:
+        InputError: an unknown command, a glob that matches nothing, a bad option.
+    """
+    opts = dict(options or {})
+    if isinstance(command, str):
+        if command not in COMMANDS:
+            raise InputError(f"batch: unknown command {command!r}; known: {', '.join(COMMANDS)}")
+        ext = str(opts.pop("to", COMMANDS[command]))
+    elif callable(command):
+        ext = suffix or str(opts.pop("to", ".out"))
+    else:
+        raise InputError(f"batch: expected a command name or a callable, found {command!r}")
+    if not ext.startswith("."):
+        ext = "." + ext
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise InputError(f"workers: expected a whole number >= 1, found {workers!r}")
+    inputs = _files(files)
+    out = Path(os.fspath(out_dir))
+    out.mkdir(parents=True, exist_ok=True)
+    outputs = _outputs(inputs, out, ext)
+    report = BatchReport()
+    bar = _Progress(len(inputs), progress)
+    todo = []
+    for src, dst in zip(inputs, outputs, strict=True):
+        if resume and Path(dst).is_file():
+            outcome = Outcome(src, dst, "skipped")
+            report.outcomes.append(outcome)
+            bar.update(outcome)
+        else:
+            todo.append((src, dst))
+    start = time.perf_counter()
+    if scheduler is not None:
+        report.where = f"dask {scheduler}"
+        report.workers = _run_dask(command, todo, opts, scheduler, report, bar)
+    else:
+        report.workers = workers or os.cpu_count() or 1
+        if todo:
+            with ProcessPoolExecutor(max_workers=min(report.workers, len(todo))) as pool:
+                futures = [pool.submit(_task, command, s, d, opts) for s, d in todo]
+                for fut in as_completed(futures):
+                    outcome = fut.result()
+                    report.outcomes.append(outcome)
+                    bar.update(outcome)
+    report.seconds = time.perf_counter() - start
+    order = {src: i for i, src in enumerate(inputs)}
+    report.outcomes.sort(key=lambda o: order[o.input])
+    return report
+
+
+def _run_dask(
+    command: str | Callable[..., None],
+    todo: list[tuple[str, str]],
+    opts: dict[str, Any],
+    scheduler: str,
+    report: BatchReport,
+    bar: _Progress,
+) -> int:
+    try:
+        from distributed import Client
+        from distributed import as_completed as dask_completed
+    except ImportError:
+        raise InputError(
+            "batch --scheduler: needs dask.distributed (pip install 'dask[distributed]')"
+        ) from None
+    try:
+        client = Client(scheduler, timeout="10s")
+    except OSError as exc:
+        raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    with client:
+        workers = len(client.scheduler_info().get("workers", {})) or 1
+        futures = [client.submit(_task, command, s, d, opts, pure=False) for s, d in todo]
+        for fut in dask_completed(futures):
+            outcome = fut.result()
+            report.outcomes.append(outcome)
+            bar.update(outcome)
+    return workers
