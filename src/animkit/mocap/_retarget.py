@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal, overload
 
 import numpy as np
@@ -243,6 +243,11 @@ def retarget(
     params = np.asarray(source.params, dtype=np.float64)
     fig_s = figure_of(src_sk, roles_s, params)
     fig_t = figure_of(tgt_sk, roles_t, tgt_poses)
+    identical = src_sk.names == tgt_sk.names and src_sk.param_names == tgt_sk.param_names
+    # one layout of joints: one world (a rest pose that lies down says nothing otherwise)
+    same_world = identical and np.allclose(src_sk.offsets, tgt_sk.offsets)
+    if same_world:
+        fig_t = replace(fig_t, up=fig_s.up, forward=fig_s.forward)
     rot = fig_t.frame @ fig_s.frame.T
     if isinstance(scale, str):
         if scale != "auto":
@@ -254,7 +259,6 @@ def retarget(
             raise InputError(f"scale: expected a number > 0, found {scale!r}")
     base = FloatingBase(tgt_sk, fig_t.up)
     sk = base.skeleton
-    identical = src_sk.names == tgt_sk.names and src_sk.param_names == tgt_sk.param_names
 
     order = {r: i for i, r in enumerate(ROLES)}
     keys = sorted(jmap, key=lambda k: order.get(k, len(order)))
@@ -274,7 +278,8 @@ def retarget(
 
     xs = src_sk.fk(params)  # (F, J, 4, 4) in the source's world
     xs_ref = src_sk.fk(fig_s.reference)
-    xt_ref = tgt_sk.fk(fig_t.reference)[:, :3, 3]
+    # segment lengths at the reference poses (one pose for one layout: every ratio is 1)
+    xt_ref = tgt_sk.fk(fig_s.reference if identical else fig_t.reference)[:, :3, 3]
     pos_target = _position_targets(xs[..., :3, 3], xt_ref, xs_ref[:, :3, 3], pairs, rot, factor)
     if identical:
         ref = fig_s.reference[None]
@@ -341,6 +346,7 @@ def retarget(
         con_mask,
         con_target,
         smooth=SMOOTH_WEIGHT * float(smoothness),
+        smooth_reference=q0,
     )
     sol: Solution = solve(prob, q0)
     out_sk, out_params = base.to_target(sol.params)

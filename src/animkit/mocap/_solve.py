@@ -6,7 +6,9 @@ metres behaves the same):
 
 - position targets, ``w_k (x_k(q_f) - t_fk) / L`` for each mapped joint k;
 - orientation targets, ``w_m log(R_m(q_f) T_fm^T)`` (a rotation vector, radians);
-- temporal smoothness, ``w_s S (q_{f+1} - q_f)`` with S = 1 for angles and 1/L for lengths;
+- temporal smoothness, ``w_s S (d_{f+1} - d_f)`` with d = q - reference (the first guess:
+  the root carried along the pelvis's path, or the source's own curves on a skeleton of the
+  same layout) and S = 1 for angles, 1/L for lengths;
 - contacts: in the frames where a foot is planted, ``x_c(q_f) = c`` is a hard constraint,
   met by the method of multipliers (shifted penalties, updated between stages) so that the
   planted point ends at its place, not near it.
@@ -44,6 +46,8 @@ class Problem:
         ori_joint, ori_weight, ori_target: M joints, (M,) weights, (F, M, 3, 3) rotations.
         con_joint, con_mask, con_target: C joints, (F, C) planted frames, (F, C, 3) places.
         smooth: w_s.
+        smooth_reference: (F, P) the curves whose velocity the smoothness keeps (it
+            penalizes the velocity of q - reference); None: zeros.
     """
 
     skeleton: Skeleton
@@ -59,6 +63,7 @@ class Problem:
     con_target: FloatArray | None = None
     smooth: float = 0.0
     con_weight: float = 30.0
+    smooth_reference: FloatArray | None = None
 
     @property
     def num_frames(self) -> int:
@@ -120,6 +125,10 @@ class _Evaluator:
         self.all_frames = np.ones(f, dtype=bool)
         self.columns = {j: _columns(sk, j) for j in self.joints}
 
+    def relative(self, q: FloatArray) -> FloatArray:
+        ref = self.prob.smooth_reference
+        return q if ref is None else q - ref
+
     def residuals(self, q: FloatArray) -> tuple[float, dict[str, FloatArray]]:
         p = self.prob
         x = p.skeleton.fk(q)
@@ -143,7 +152,7 @@ class _Evaluator:
             out["con"] = np.where(self.con_mask[..., None], (c + self.shift) * p.con_weight, 0.0)
             cost += float(np.sum(out["con"] ** 2))
         if p.smooth > 0 and q.shape[0] > 1:
-            d = np.diff(q, axis=0) * (self.scale * p.smooth)
+            d = np.diff(self.relative(q), axis=0) * (self.scale * p.smooth)
             cost += float(np.sum(d**2))
         return 0.5 * cost, out
 
@@ -185,7 +194,7 @@ class _Evaluator:
         b = np.zeros((max(f - 1, 0), n))
         if p.smooth > 0 and f > 1:
             s2 = (self.scale * p.smooth) ** 2
-            d = np.diff(q, axis=0) * s2  # (F - 1, P)
+            d = np.diff(self.relative(q), axis=0) * s2  # (F - 1, P)
             g[:-1] -= d
             g[1:] += d
             idx = np.arange(n)
@@ -211,6 +220,7 @@ def _subsample(prob: Problem, k: int) -> Problem:
         None if prob.con_target is None else prob.con_target[::k],
         smooth=prob.smooth / np.sqrt(k),
         con_weight=prob.con_weight,
+        smooth_reference=None if prob.smooth_reference is None else prob.smooth_reference[::k],
     )
 
 

@@ -1,0 +1,65 @@
+"""The block-tridiagonal solve and the normal-equation kernel against SciPy and numpy."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+from animkit.mocap._banded import (
+    accumulate,
+    accumulate_reference,
+    solve_block_tridiagonal,
+    solve_block_tridiagonal_reference,
+)
+
+
+def _system(rng, frames, p):
+    m = rng.normal(size=(frames, p, p))
+    a = m @ np.swapaxes(m, 1, 2) + p * np.eye(p)
+    b = rng.normal(size=(frames - 1, p))
+    return a, b, rng.normal(size=(frames, p))
+
+
+def _banded(a, b):
+    """The same matrix in SciPy's symmetric banded storage (upper form)."""
+    frames, p, _ = a.shape
+    n = frames * p
+    dense = scipy.linalg.block_diag(*a)
+    for f in range(frames - 1):
+        i = np.arange(p)
+        dense[f * p + i, (f + 1) * p + i] = b[f]
+        dense[(f + 1) * p + i, f * p + i] = b[f]
+    u = 2 * p - 1
+    ab = np.zeros((u + 1, n))
+    for k in range(u + 1):
+        ab[u - k, k:] = np.diagonal(dense, k)
+    return dense, ab, u
+
+
+def test_solve_matches_scipy(rng):
+    for frames, p in ((1, 5), (2, 3), (17, 6), (40, 11)):
+        a, b, r = _system(rng, frames, p)
+        x = solve_block_tridiagonal(a, b, r)
+        dense, ab, _ = _banded(a, b) if frames > 1 else (a[0], None, 0)
+        if ab is None:
+            expected = np.linalg.solve(dense, r[0])[None]
+        else:
+            expected = scipy.linalg.solveh_banded(ab, r.reshape(-1)).reshape(frames, p)
+        np.testing.assert_allclose(x, expected, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(solve_block_tridiagonal_reference(a, b, r), expected, atol=1e-12)
+        np.testing.assert_allclose(dense @ x.reshape(-1), r.reshape(-1), atol=1e-9)
+
+
+def test_accumulate_matches_numpy(rng):
+    frames, p = 9, 12
+    cols = np.array([0, 3, 4, 7, 11])
+    jac = rng.normal(size=(frames, 6, len(cols)))
+    r = rng.normal(size=(frames, 6))
+    mask = rng.random(frames) > 0.3
+    h1, g1 = rng.normal(size=(frames, p, p)), rng.normal(size=(frames, p))
+    h2, g2 = h1.copy(), g1.copy()
+    accumulate(h1, g1, jac, r, mask, cols)
+    accumulate_reference(h2, g2, jac, r, mask, cols)
+    np.testing.assert_allclose(h1, h2, atol=1e-12)
+    np.testing.assert_allclose(g1, g2, atol=1e-12)
+    assert not np.allclose(h1[mask], h1[mask] * 0)  # something was added
