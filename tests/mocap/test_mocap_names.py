@@ -81,14 +81,16 @@ def _names(pattern: dict[str, str], center: dict[str, str]) -> dict[str, str]:
 
 CONVENTIONS = {
     "mixamo": _names(
-        {"hip": "mixamorig:{Side}UpLeg", "knee": "mixamorig:{Side}Leg", "ankle": "mixamorig:{Side}Foot",
-         "clavicle": "mixamorig:{Side}Shoulder", "shoulder": "mixamorig:{Side}Arm",
-         "elbow": "mixamorig:{Side}ForeArm", "wrist": "mixamorig:{Side}Hand"},
+        {"hip": "mixamorig:{Side}UpLeg", "knee": "mixamorig:{Side}Leg",
+         "ankle": "mixamorig:{Side}Foot", "clavicle": "mixamorig:{Side}Shoulder",
+         "shoulder": "mixamorig:{Side}Arm", "elbow": "mixamorig:{Side}ForeArm",
+         "wrist": "mixamorig:{Side}Hand"},
         {"pelvis": "mixamorig:Hips", "head": "mixamorig:Head"},
     ),
     "bandai": _names(
-        {"hip": "UpperLeg_{L}", "knee": "LowerLeg_{L}", "ankle": "Foot_{L}", "clavicle": "Shoulder_{L}",
-         "shoulder": "UpperArm_{L}", "elbow": "LowerArm_{L}", "wrist": "Hand_{L}"},
+        {"hip": "UpperLeg_{L}", "knee": "LowerLeg_{L}", "ankle": "Foot_{L}",
+         "clavicle": "Shoulder_{L}", "shoulder": "UpperArm_{L}", "elbow": "LowerArm_{L}",
+         "wrist": "Hand_{L}"},
         {"pelvis": "Hips", "head": "Head"},
     ),
     "daz": _names(
@@ -97,8 +99,9 @@ CONVENTIONS = {
         {"pelvis": "hip", "head": "head"},
     ),
     "perfume": _names(
-        {"hip": "{Side}Hip", "knee": "{Side}Knee", "ankle": "{Side}Ankle", "clavicle": "{Side}Collar",
-         "shoulder": "{Side}Shoulder", "elbow": "{Side}Elbow", "wrist": "{Side}Wrist"},
+        {"hip": "{Side}Hip", "knee": "{Side}Knee", "ankle": "{Side}Ankle",
+         "clavicle": "{Side}Collar", "shoulder": "{Side}Shoulder", "elbow": "{Side}Elbow",
+         "wrist": "{Side}Wrist"},
         {"pelvis": "Hips", "head": "Head"},
     ),
 }  # fmt: skip
@@ -151,5 +154,5 @@ def test_yaml_map(tmp_path: Path, cmu, human):
     with pytest.raises(FileFormatError, match=r"bad.yaml:2: left_knee: expected \[source joint"):
         ak.mocap.load_map(tmp_path / "bad.yaml")
     (tmp_path / "notyaml.yaml").write_text("a: [b\n")
-    with pytest.raises(FileFormatError, match="notyaml.yaml:"):
+    with pytest.raises(FileFormatError, match=r"notyaml\.yaml:"):
         ak.mocap.load_map(tmp_path / "notyaml.yaml")
