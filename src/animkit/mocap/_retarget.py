@@ -32,7 +32,7 @@ from animkit.mocap._figure import (
     motion_or_skeleton,
 )
 from animkit.mocap._names import ORIENTED, ROLES, check_map, joint_map, load_map
-from animkit.mocap._solve import Problem, Solution, solve
+from animkit.mocap._solve import Problem, Solution, solve, warm_start
 from animkit.mocap.contacts import contact_runs, foot_contacts
 from animkit.skeleton import Motion, Skeleton
 
@@ -48,6 +48,10 @@ POSITION_WEIGHT = {
 }  # fmt: skip
 #: Orientation weight of the oriented roles (per radian of error).
 ORIENTATION_WEIGHT = {"pelvis": 0.5, "head": 0.2, "ankle": 0.02, "wrist": 0.02}
+#: Weight of the pull toward the target's own pose while it is matched to the source's.
+MATCH_PRIOR = 0.05
+#: Seconds between the frames of the warm start (:func:`animkit.mocap._solve.warm_start`).
+WARM_STEP = 1.0 / 15.0
 #: First-difference smoothness weight at ``smoothness=1`` (per radian per frame).
 SMOOTH_WEIGHT = 0.03
 
@@ -76,6 +80,9 @@ class RetargetReport:
         position_targets: (F, K, 3) the targets, target unit; position_joints: their K joints.
         target_contacts: (F, C') the planted frames of target_contact_joints, the target's
             joints that the source's contact joints map to.
+        position_weights: (K,) and orientation_targets (F, M, 3, 3), orientation_joints,
+            orientation_weights (M,): the rest of the objective, so that another solver can
+            be given the same problem.
     """
 
     joint_map: dict[str, tuple[str, str]]
@@ -90,6 +97,10 @@ class RetargetReport:
     position_joints: list[str]
     target_contacts: NDArray[np.bool_]
     target_contact_joints: list[str]
+    position_weights: FloatArray
+    orientation_targets: FloatArray
+    orientation_joints: list[str]
+    orientation_weights: FloatArray
 
 
 def _resolve_map(
@@ -169,6 +180,8 @@ def _match(
         [t for _, _, t, _ in pairs],
         np.array([w for _, _, _, w in pairs]),
         targets,
+        prior=q0[0],
+        prior_weight=np.concatenate([np.zeros(6), np.full(q0.shape[1] - 6, MATCH_PRIOR)]),
     )
     return solve(prob, q0, max_iterations=60).params
 
@@ -348,6 +361,8 @@ def retarget(
         smooth=SMOOTH_WEIGHT * float(smoothness),
         smooth_reference=q0,
     )
+    if not identical:
+        q0 = warm_start(prob, q0, stride=max(1, round(WARM_STEP / source.frame_time)))
     sol: Solution = solve(prob, q0)
     out_sk, out_params = base.to_target(sol.params)
     motion = Motion(out_sk, out_params, source.frame_time, source.start_time)
@@ -366,6 +381,10 @@ def retarget(
         [tgt_sk.names[t] for _, _, t, _ in pairs],
         con_mask,
         [tgt_sk.names[t] for t in con_joint],
+        np.array([w for _, _, _, w in pairs]),
+        ori_target,
+        [tgt_sk.names[t] for _, t, _ in oriented],
+        np.array([w for _, _, w in oriented]),
     )
 
 

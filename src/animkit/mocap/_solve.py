@@ -48,6 +48,9 @@ class Problem:
         smooth: w_s.
         smooth_reference: (F, P) the curves whose velocity the smoothness keeps (it
             penalizes the velocity of q - reference); None: zeros.
+        prior, prior_weight: (P,) a pose that every frame is pulled toward (a weak
+            regularization that keeps the target's own bone rolls), and its weight (a
+            number or one per parameter).
     """
 
     skeleton: Skeleton
@@ -64,6 +67,8 @@ class Problem:
     smooth: float = 0.0
     con_weight: float = 30.0
     smooth_reference: FloatArray | None = None
+    prior: FloatArray | None = None
+    prior_weight: float | FloatArray = 0.0
 
     @property
     def num_frames(self) -> int:
@@ -99,6 +104,20 @@ def _param_scale(sk: Skeleton, length: float) -> FloatArray:
     return scale
 
 
+def _left_jacobian_inverse(phi: FloatArray) -> FloatArray:
+    """(..., 3, 3) the derivative of log(exp(w) E) in w at w = 0, for rotation vectors
+    phi = log(E) (..., 3): I - [phi]/2 + (1/t^2 - (1 + cos t) / (2 t sin t)) [phi]^2."""
+    t = np.linalg.norm(phi, axis=-1)
+    k = np.zeros((*phi.shape[:-1], 3, 3))
+    k[..., 0, 1], k[..., 0, 2], k[..., 1, 2] = -phi[..., 2], phi[..., 1], -phi[..., 0]
+    k[..., 1, 0], k[..., 2, 0], k[..., 2, 1] = phi[..., 2], -phi[..., 1], phi[..., 0]
+    small = t < 1e-4
+    ts = np.where(small, 1.0, t)
+    c = np.where(small, 1.0 / 12.0, 1.0 / ts**2 - (1.0 + np.cos(ts)) / (2.0 * ts * np.sin(ts)))
+    out: FloatArray = np.eye(3) - 0.5 * k + c[..., None, None] * (k @ k)
+    return out
+
+
 def _columns(sk: Skeleton, j: int) -> NDArray[np.int64]:
     """The parameters that can move joint j: its chain's own, and their Mimic masters'."""
     cols: set[int] = set()
@@ -129,32 +148,39 @@ class _Evaluator:
         ref = self.prob.smooth_reference
         return q if ref is None else q - ref
 
-    def residuals(self, q: FloatArray) -> tuple[float, dict[str, FloatArray]]:
+    def residuals(self, q: FloatArray) -> tuple[FloatArray, dict[str, FloatArray]]:
+        """Each frame's cost (F,) (the smoothness term is left out) and the residuals."""
         p = self.prob
         x = p.skeleton.fk(q)
         inv_l = 1.0 / p.length
         out: dict[str, FloatArray] = {}
-        cost = 0.0
         pos = x[:, p.pos_joint][..., :3, 3]
         out["pos"] = (pos - p.pos_target) * (p.pos_weight[None, :, None] * inv_l)
-        cost += float(np.sum(out["pos"] ** 2))
+        cost = np.sum(out["pos"] ** 2, axis=(1, 2))
         if p.ori_joint:
             assert p.ori_target is not None
-            rot = x[:, p.ori_joint, :3, :3]
+            rot = x[:, p.ori_joint][..., :3, :3]
             err = rot @ np.swapaxes(p.ori_target, -1, -2)
             rv = Rotation.from_matrix(err.reshape(-1, 3, 3)).as_rotvec().reshape(err.shape[:-1])
             out["ori"] = rv * p.ori_weight[None, :, None]
-            cost += float(np.sum(out["ori"] ** 2))
+            cost += np.sum(out["ori"] ** 2, axis=(1, 2))
         if p.con_joint:
             assert p.con_target is not None
             c = (x[:, p.con_joint][..., :3, 3] - p.con_target) * inv_l
             out["con_raw"] = np.where(self.con_mask[..., None], c, 0.0)
             out["con"] = np.where(self.con_mask[..., None], (c + self.shift) * p.con_weight, 0.0)
-            cost += float(np.sum(out["con"] ** 2))
-        if p.smooth > 0 and q.shape[0] > 1:
-            d = np.diff(self.relative(q), axis=0) * (self.scale * p.smooth)
-            cost += float(np.sum(d**2))
+            cost += np.sum(out["con"] ** 2, axis=(1, 2))
+        if p.prior is not None:
+            d = (q - p.prior) * (self.scale * p.prior_weight)
+            cost += np.sum(d**2, axis=1)
         return 0.5 * cost, out
+
+    def smooth_cost(self, q: FloatArray) -> float:
+        p = self.prob
+        if not (p.smooth > 0 and q.shape[0] > 1):
+            return 0.0
+        d = np.diff(self.relative(q), axis=0) * (self.scale * p.smooth)
+        return 0.5 * float(np.sum(d**2))
 
     def normal(
         self, q: FloatArray, res: dict[str, FloatArray]
@@ -176,7 +202,9 @@ class _Evaluator:
                     resid.append(res["pos"][:, k])
             for m, jm in enumerate(p.ori_joint):
                 if jm == j:
-                    rows.append(jac[:, 3:] * p.ori_weight[m])
+                    w = p.ori_weight[m]
+                    phi = res["ori"][:, m] / w if w > 0 else np.zeros_like(res["ori"][:, m])
+                    rows.append(_left_jacobian_inverse(phi) @ jac[:, 3:] * w)
                     resid.append(res["ori"][:, m])
             if rows:
                 accumulate(
@@ -191,6 +219,10 @@ class _Evaluator:
                 if jc == j:
                     w = p.con_weight * inv_l
                     accumulate(h, g, jac[:, :3] * w, res["con"][:, c], self.con_mask[:, c], cols)
+        if p.prior is not None:
+            s2 = (self.scale * p.prior_weight) ** 2
+            g += (q - p.prior) * s2
+            h[:, np.arange(n), np.arange(n)] += s2
         b = np.zeros((max(f - 1, 0), n))
         if p.smooth > 0 and f > 1:
             s2 = (self.scale * p.smooth) ** 2
@@ -224,12 +256,85 @@ def _subsample(prob: Problem, k: int) -> Problem:
     )
 
 
+def _fix(
+    h: FloatArray, b: FloatArray, g: FloatArray, fixed: NDArray[np.bool_], d: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The system with the parameters ``fixed`` (F, P) held at steps ``d`` (F, P)."""
+    rhs = -g - np.einsum("fij,fj->fi", h, d)
+    if len(b):
+        rhs[1:] -= b * d[:-1]
+        rhs[:-1] -= b * d[1:]
+    h = h.copy()
+    fr, pr = np.nonzero(fixed)
+    h[fr, pr, :] = 0.0
+    h[fr, :, pr] = 0.0
+    h[fr, pr, pr] = 1.0
+    rhs[fr, pr] = d[fr, pr]
+    if len(b):
+        b = b.copy()
+        m = fr < len(b)
+        b[fr[m], pr[m]] = 0.0
+        m = fr > 0
+        b[fr[m] - 1, pr[m]] = 0.0
+    return h, b, rhs
+
+
+def _box_step(
+    h: FloatArray, b: FloatArray, g: FloatArray, q: FloatArray, lo: FloatArray, hi: FloatArray
+) -> FloatArray:
+    """The damped Gauss-Newton step within the joint limits (a box): parameters on a bound
+    that the gradient pushes out are held, then any the step carries past a bound are held
+    there and the rest solved again (an active set that only grows, a few rounds)."""
+    fixed = ((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0))
+    d = np.zeros_like(q)
+    step = q
+    for _round in range(4):
+        hh, bb, rhs = _fix(h, b, g, fixed, d) if fixed.any() else (h, b, -g)
+        step = solve_block_tridiagonal(hh, bb, rhs)
+        target = q + step
+        past = ((target < lo) | (target > hi)) & ~fixed
+        if not past.any():
+            break
+        fixed |= past
+        d = (
+            np.where(fixed, np.clip(target, lo, hi) - q, 0.0)
+            if _round == 0
+            else np.where(past, np.clip(target, lo, hi) - q, d)
+        )
+    return step
+
+
+def warm_start(prob: Problem, q0: FloatArray, stride: int = 8) -> FloatArray:
+    """A first guess (F, P) that follows the clip: every ``stride``-th frame solved alone,
+    each from the answer of the one before (as per-frame IK does), and linear in between.
+    It puts every frame in the basin that a pose reached continuously from frame 0 is in."""
+    f = prob.num_frames
+    keys = np.unique(np.append(np.arange(0, f, stride), f - 1))
+    solved = np.empty((len(keys), q0.shape[1]))
+    q = q0[:1]
+    for i, k in enumerate(keys):
+        one = Problem(
+            prob.skeleton,
+            prob.length,
+            prob.pos_joint,
+            prob.pos_weight,
+            prob.pos_target[k : k + 1],
+            prob.ori_joint,
+            prob.ori_weight,
+            None if prob.ori_target is None else prob.ori_target[k : k + 1],
+        )
+        q = solve(one, q, max_iterations=12, tolerance=1e-3).params
+        solved[i] = q[0]
+    t = np.arange(f)
+    return np.stack([np.interp(t, keys, solved[:, i]) for i in range(q0.shape[1])], axis=1)
+
+
 def solve(
     prob: Problem,
     q0: FloatArray,
     *,
-    max_iterations: int = 40,
-    stages: int = 4,
+    max_iterations: int = 25,
+    stages: int = 3,
     tolerance: float = 1e-3,
     coarse: int = 1,
 ) -> Solution:
@@ -257,57 +362,42 @@ def solve(
     ev = _Evaluator(prob)
     lo, hi = ev.lower, ev.upper
     q = np.clip(np.asarray(q0, dtype=np.float64), lo, hi)
-    mu = 1e-4
     iterations = 0
     converged = False
     n = q.shape[1]
     idx = np.arange(n)
     n_stages = stages if prob.con_joint else 1
     res: dict[str, FloatArray] = {}
+    mu = np.full(f, 1e-4)  # damping per frame: frames converge at their own pace
     for _stage in range(n_stages):
         cost, res = ev.residuals(q)
         converged = False
         for _it in range(max_iterations):
             iterations += 1
             h, g, b = ev.normal(q, res)
-            held = ((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0))
-            damp = np.einsum("fii->fi", h) + 1e-9 * ev.scale**2
-            if held.any():
-                fr, pr = np.nonzero(held)
-                h[fr, pr, :] = 0.0
-                h[fr, :, pr] = 0.0
-                g[fr, pr] = 0.0
-                nb = len(b)
-                if nb:
-                    m = fr < nb
-                    b[fr[m], pr[m]] = 0.0
-                    m = fr > 0
-                    b[fr[m] - 1, pr[m]] = 0.0
-                h[fr, pr, pr] = 1.0
-                damp[fr, pr] = 0.0
-            accepted = False
-            diag = h[:, idx, idx].copy()
-            while mu < 1e10:
-                h[:, idx, idx] = diag + mu * damp
-                step = solve_block_tridiagonal(h, b, -g)
-                q_new = np.clip(q + step, lo, hi)
-                cost_new, res_new = ev.residuals(q_new)
-                if np.isfinite(cost_new) and cost_new <= cost:
-                    accepted = True
-                    break
-                mu *= 4.0
-            if not accepted:
-                converged = True  # no descent left at any damping: a stationary point
-                break
-            decrease = cost - cost_new
-            q, cost, res = q_new, cost_new, res_new
-            mu = max(mu / 3.0, 1e-12)
-            if decrease <= tolerance * max(cost, 1e-300) or cost < 1e-28 * q.shape[0]:
+            h[:, idx, idx] += mu[:, None] * (np.einsum("fii->fi", h) + 1e-9 * ev.scale**2)
+            step = _box_step(h, b, g, q, lo, hi)
+            q_new = np.clip(q + step, lo, hi)
+            cost_new, res_new = ev.residuals(q_new)
+            better = np.isfinite(cost_new) & (cost_new <= cost)
+            decrease = np.where(better, cost - cost_new, 0.0)
+            q = np.where(better[:, None], q_new, q)
+            res = {
+                k: np.where(better.reshape(-1, *([1] * (v.ndim - 1))), res_new[k], v)
+                for k, v in res.items()
+            }
+            cost = np.where(better, cost_new, cost)
+            mu = np.where(better, np.maximum(mu / 3.0, 1e-12), mu * 4.0)
+            settled = better & (decrease <= tolerance * np.maximum(cost, 1e-30))
+            stuck = ~better & (mu > 1e2)
+            if np.all(settled | stuck | (cost < 1e-30)):
                 converged = True
                 break
         if prob.con_joint:
             ev.shift += res["con_raw"]
+            mu = np.maximum(mu, 1e-4)
+    total = float(np.sum(cost)) + ev.smooth_cost(q)
     contact_error = 0.0
     if prob.con_joint and "con_raw" in res:
         contact_error = float(np.abs(res["con_raw"]).max(initial=0.0)) * prob.length
-    return Solution(q, float(cost), iterations, converged, contact_error)
+    return Solution(q, total, iterations, converged, contact_error)

@@ -1,0 +1,169 @@
+"""Retargeting: animkit's whole-clip solve against per-frame warm-started IK (pink), in one
+process, on the same clips, maps, targets and weights.
+
+The per-frame side is what GMR-style tools do: for every frame, start from the previous
+frame's answer and run differential IK (pink 4 ``solve_ik`` with FrameTasks, its
+configuration limits, the daqp QP solver) for ``--iterations`` steps. Both are given the
+targets and weights that animkit builds (``retarget(..., report=True)``): positions of the
+mapped joints and orientations of pelvis, head, hands and feet, in the target's world.
+
+Measured, per clip: foot skate while planted (mm per frame, the target's ankles, on the
+source's contact frames), joint-limit violations (frames x parameters beyond the limits),
+key-joint position error (median and p95, mm), jerk (mean |d3x/dt3| of the key joints, m/s3)
+and throughput (frames per second, wall time of everything, one thread).
+
+    python benchmarks/retarget.py [--frames 1000] [--iterations 5]
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # one core, both sides
+
+import argparse  # noqa: E402
+import importlib.metadata  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+import animkit as ak  # noqa: E402
+
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "bvh"
+
+
+def robots_dir() -> Path:
+    dist = importlib.metadata.distribution("example-robot-data")
+    return Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
+
+
+def metrics(positions, joints, report, frame_time, metres, lower=None, upper=None, q=None):
+    """Skate (mm/frame), violations, key error median/p95 (mm), jerk (m/s^3) of (F, J, 3)."""
+    idx = [joints.index(n) for n in report.position_joints]
+    x = positions[:, idx] * metres
+    err = np.linalg.norm(x - report.position_targets * metres, axis=-1) * 1000
+    feet = [joints.index(n) for n in report.target_contact_joints]
+    xf = positions[:, feet] * metres
+    d = np.diff(xf, axis=0)
+    d[..., 1] = 0.0  # Y up (the human model)
+    step = np.linalg.norm(d, axis=-1)
+    both = report.target_contacts[1:] & report.target_contacts[:-1]
+    skate = (np.where(both, step, 0).sum(0) / np.maximum(both.sum(0), 1)).max() * 1000
+    jerk = np.linalg.norm(np.diff(x, n=3, axis=0), axis=-1).mean() / frame_time**3
+    viol = 0 if q is None else int(((q < lower - 1e-9) | (q > upper + 1e-9)).sum())
+    return skate, viol, np.median(err), np.percentile(err, 95), jerk
+
+
+def run_pink(urdf: Path, report, frames: int, iterations: int, q0_animkit, sk_float):
+    import pinocchio as pin
+    from pink import Configuration, solve_ik
+    from pink.limits import ConfigurationLimit
+    from pink.tasks import FrameTask
+
+    model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+    data = model.createData()
+    length = 0.879  # the human's leg, as animkit's residuals are divided by it
+    tasks = {}
+    wpos = dict(zip(report.position_joints, report.position_weights, strict=True))
+    wori = dict(zip(report.orientation_joints, report.orientation_weights, strict=True))
+    for name in report.position_joints:
+        tasks[name] = FrameTask(
+            name, position_cost=wpos[name] / length, orientation_cost=wori.get(name, 0.0)
+        )
+    # start where animkit starts: its first frame's pose, in Pinocchio's layout
+    q = pin.neutral(model)
+    first = sk_float.fk(q0_animkit[None])[0]
+    q[:3] = first[0, :3, 3]
+    q[3:7] = pin.Quaternion(first[0, :3, :3]).coeffs()
+    for jid in range(2, model.njoints):
+        name = model.names[jid]
+        q[model.joints[jid].idx_q] = q0_animkit[sk_float.param_index(name)]
+    q = np.clip(q, model.lowerPositionLimit, model.upperPositionLimit)
+    limits = [ConfigurationLimit(model)]
+    out = np.empty((frames, model.nq))
+    pos_t, ori_t = report.position_targets, report.orientation_targets
+    start = time.perf_counter()
+    for f in range(frames):
+        for k, name in enumerate(report.position_joints):
+            rot = np.eye(3)
+            if name in wori:
+                rot = ori_t[f, report.orientation_joints.index(name)]
+            tasks[name].set_target(pin.SE3(rot, pos_t[f, k]))
+        for _ in range(iterations):
+            conf = Configuration(model, data, q)
+            v = solve_ik(conf, tasks.values(), 1.0, solver="daqp", damping=1e-6, limits=limits)
+            q = pin.integrate(model, q, v)
+        out[f] = q
+    seconds = time.perf_counter() - start
+    positions = np.empty(
+        (frames, len(report.position_joints) + len(report.target_contact_joints), 3)
+    )
+    names = list(dict.fromkeys(report.position_joints + report.target_contact_joints))
+    positions = np.empty((frames, len(names), 3))
+    for f in range(frames):
+        pin.framesForwardKinematics(model, data, out[f])
+        for i, n in enumerate(names):
+            positions[f, i] = data.oMf[model.getFrameId(n)].translation
+    return (
+        positions,
+        names,
+        seconds,
+        out,
+        model.lowerPositionLimit[7:],
+        model.upperPositionLimit[7:],
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--frames", type=int, default=1000)
+    parser.add_argument("--iterations", type=int, default=5, help="pink steps per frame")
+    parser.add_argument("--no-contacts", action="store_true", help="animkit without contacts")
+    args = parser.parse_args()
+    urdf = robots_dir() / "human_description" / "robots" / "human.urdf"
+    human = ak.io.load_urdf(urdf)
+    clips = {
+        "CMU 05_20 (120 fps)": ak.io.load_bvh(DATA / "cmu_05_20_mb.bvh"),
+        "LAFAN1 walk (30 fps, cm)": ak.io.load_bvh(DATA / "freemocap_lafan1skel_bvhtools_test.bvh"),
+    }
+    warm = ak.Motion(
+        clips["CMU 05_20 (120 fps)"].skeleton, clips["CMU 05_20 (120 fps)"].params[:50], 1 / 120
+    )
+    ak.mocap.retarget(warm, human)  # compile the kernels outside the timings
+    rows = []
+    for title, motion in clips.items():
+        n = min(args.frames, motion.num_frames)
+        clip = ak.Motion(motion.skeleton, motion.params[:n], motion.frame_time)
+        t = time.perf_counter()
+        out, report = ak.mocap.retarget(clip, human, report=True)
+        if args.no_contacts:
+            t = time.perf_counter()
+            out = ak.mocap.retarget(clip, human, contacts=None)
+        ours_s = time.perf_counter() - t
+        sk = out.skeleton
+        ours = metrics(out.positions(), list(sk.names), report, clip.frame_time, 1.0,
+                       sk.lower, sk.upper, out.params)  # fmt: skip
+        pos, names, pink_s, qp, lo, hi = run_pink(
+            urdf, report, n, args.iterations, out.params[0], sk
+        )
+        base = metrics(pos, names, report, clip.frame_time, 1.0, lo, hi, qp[:, 7:])
+        rows.append((title, n, ours, n / ours_s, base, n / pink_s))
+    print(f"\nhuman URDF target ({human.num_joints} joints, {human.dof + 6} parameters), one "
+          f"thread; pink: {args.iterations} steps per frame, warm-started\n")  # fmt: skip
+    head = ("clip", "frames", "solver", "skate mm/frame", "limit violations", "key error median mm",
+            "key error p95 mm", "jerk m/s^3", "frames/s")  # fmt: skip
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for title, n, ours, fps, base, pfps in rows:
+        for name, m, rate in (("animkit whole clip", ours, fps), ("pink per frame", base, pfps)):
+            print(f"| {title} | {n} | {name} | {m[0]:.3f} | {m[1]} | {m[2]:.1f} | {m[3]:.1f} | "
+                  f"{m[4]:.1f} | {rate:.0f} |")  # fmt: skip
+        print(f"| {title} | | ratio animkit / pink | {ours[0] / max(base[0], 1e-12):.3f} | | "
+              f"{ours[2] / base[2]:.2f} | {ours[3] / base[3]:.2f} | {ours[4] / base[4]:.2f} | "
+              f"{fps / pfps:.1f} |")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
