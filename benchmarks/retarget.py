@@ -120,7 +120,6 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=1000)
     parser.add_argument("--iterations", type=int, default=5, help="pink steps per frame")
-    parser.add_argument("--no-contacts", action="store_true", help="animkit without contacts")
     args = parser.parse_args()
     urdf = robots_dir() / "human_description" / "robots" / "human.urdf"
     human = ak.io.load_urdf(urdf)
@@ -138,31 +137,37 @@ def main() -> None:
         clip = ak.Motion(motion.skeleton, motion.params[:n], motion.frame_time)
         t = time.perf_counter()
         out, report = ak.mocap.retarget(clip, human, report=True)
-        if args.no_contacts:
-            t = time.perf_counter()
-            out = ak.mocap.retarget(clip, human, contacts=None)
         ours_s = time.perf_counter() - t
         sk = out.skeleton
         ours = metrics(out.positions(), list(sk.names), report, clip.frame_time, 1.0,
                        sk.lower, sk.upper, out.params)  # fmt: skip
+        t = time.perf_counter()
+        free = ak.mocap.retarget(clip, human, contacts=None)
+        free_s = time.perf_counter() - t
+        loose = metrics(free.positions(), list(sk.names), report, clip.frame_time, 1.0,
+                        sk.lower, sk.upper, free.params)  # fmt: skip
         pos, names, pink_s, qp, lo, hi = run_pink(
             urdf, report, n, args.iterations, out.params[0], sk
         )
         base = metrics(pos, names, report, clip.frame_time, 1.0, lo, hi, qp[:, 7:])
-        rows.append((title, n, ours, n / ours_s, base, n / pink_s))
+        rows.append((title, n, [("animkit whole clip", ours, n / ours_s),
+                                ("animkit, no contacts", loose, n / free_s),
+                                ("pink per frame", base, n / pink_s)]))  # fmt: skip
     print(f"\nhuman URDF target ({human.num_joints} joints, {human.dof + 6} parameters), one "
           f"thread; pink: {args.iterations} steps per frame, warm-started\n")  # fmt: skip
     head = ("clip", "frames", "solver", "skate mm/frame", "limit violations", "key error median mm",
             "key error p95 mm", "jerk m/s^3", "frames/s")  # fmt: skip
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
-    for title, n, ours, fps, base, pfps in rows:
-        for name, m, rate in (("animkit whole clip", ours, fps), ("pink per frame", base, pfps)):
+    for title, n, solvers in rows:
+        for name, m, rate in solvers:
             print(f"| {title} | {n} | {name} | {m[0]:.3f} | {m[1]} | {m[2]:.1f} | {m[3]:.1f} | "
                   f"{m[4]:.1f} | {rate:.0f} |")  # fmt: skip
-        print(f"| {title} | | ratio animkit / pink | {ours[0] / max(base[0], 1e-12):.3f} | | "
-              f"{ours[2] / base[2]:.2f} | {ours[3] / base[3]:.2f} | {ours[4] / base[4]:.2f} | "
-              f"{fps / pfps:.1f} |")  # fmt: skip
+        (_, ours, fps), (_, loose, lfps), (_, base, pfps) = solvers
+        for name, m, rate in (("animkit / pink", ours, fps), ("no contacts / pink", loose, lfps)):
+            print(f"| {title} | | ratio {name} | {m[0] / max(base[0], 1e-12):.3f} | | "
+                  f"{m[2] / base[2]:.2f} | {m[3] / base[3]:.2f} | {m[4] / base[4]:.2f} | "
+                  f"{rate / pfps:.1f} |")  # fmt: skip
 
 
 if __name__ == "__main__":

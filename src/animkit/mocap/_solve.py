@@ -372,7 +372,7 @@ def solve(
     for _stage in range(n_stages):
         cost, res = ev.residuals(q)
         converged = False
-        for _it in range(max_iterations):
+        for _it in range(max_iterations if _stage == 0 else max(max_iterations // 3, 1)):
             iterations += 1
             h, g, b = ev.normal(q, res)
             h[:, idx, idx] += mu[:, None] * (np.einsum("fii->fi", h) + 1e-9 * ev.scale**2)
@@ -390,7 +390,7 @@ def solve(
             mu = np.where(better, np.maximum(mu / 3.0, 1e-12), mu * 4.0)
             settled = better & (decrease <= tolerance * np.maximum(cost, 1e-30))
             stuck = ~better & (mu > 1e2)
-            if np.all(settled | stuck | (cost < 1e-30)):
+            if np.mean(settled | stuck | (cost < 1e-30)) >= 0.99:
                 converged = True
                 break
         if prob.con_joint:
