@@ -63,3 +63,19 @@ def test_accumulate_matches_numpy(rng):
     np.testing.assert_allclose(h1, h2, atol=1e-12)
     np.testing.assert_allclose(g1, g2, atol=1e-12)
     assert not np.allclose(h1[mask], h1[mask] * 0)  # something was added
+
+
+def test_rotation_vector_jacobian_by_finite_differences(rng):
+    from scipy.spatial.transform import Rotation
+
+    from animkit.mocap._solve import _left_jacobian_inverse
+    from tests.fd import central_difference
+
+    for phi in (rng.normal(size=3) * 0.8, rng.normal(size=3) * 1e-6, np.array([0.0, 2.9, 0.4])):
+        e = Rotation.from_rotvec(phi)
+
+        def log_of_turned(w, e=e):
+            return (Rotation.from_rotvec(w) * e).as_rotvec()
+
+        numeric = central_difference(log_of_turned, np.zeros(3), h=1e-5)
+        np.testing.assert_allclose(_left_jacobian_inverse(phi), numeric, atol=1e-7)
