@@ -333,7 +333,7 @@ def solve(
     prob: Problem,
     q0: FloatArray,
     *,
-    max_iterations: int = 25,
+    max_iterations: int = 12,
     stages: int = 3,
     tolerance: float = 1e-3,
     coarse: int = 1,
