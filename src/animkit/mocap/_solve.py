@@ -13,10 +13,13 @@ metres behaves the same):
   met by the method of multipliers (shifted penalties, updated between stages) so that the
   planted point ends at its place, not near it.
 
-Joint limits are hard: every step is projected into [lower, upper], and the parameters that
-sit on a bound with the gradient pushing out are held for that step. The Gauss-Newton
-matrix couples only neighbouring frames, so each step is one block-tridiagonal solve
-(:mod:`animkit.mocap._banded`); the Jacobians come from ``sk.jacobian`` batched over frames.
+Joint limits are hard: each step is the damped Gauss-Newton step inside the box of the limits
+(an active set: parameters on a bound that the gradient pushes out are held, and those the
+step would carry past a bound are held there), so every iterate lies inside the limits. The
+Gauss-Newton matrix couples only neighbouring frames, so each step is one block-tridiagonal
+solve (:mod:`animkit.mocap._banded`); the Jacobians come from ``sk.jacobian`` batched over
+frames. Each frame has its own Levenberg-Marquardt damping and takes the step only where its
+own cost falls (the frames are coupled only by the weak smoothness term).
 """
 
 from __future__ import annotations
