@@ -3,7 +3,9 @@ of 2 worker processes against the pool of 2.
 
 The files are cut from the shared captures (``--frames`` frames each, CMU and LAFAN1 in
 turn) into a temporary folder; each run converts all of them to .glb into a fresh folder,
-wall time of ``ak.batch.run`` from start to the last output, worker start-up included.
+wall time of ``ak.batch.run`` from start to the last output. The pool's workers are forked
+from this process, which has animkit imported; the cluster's workers import it once before
+the timing, as long-lived cluster workers would have.
 
     python benchmarks/batch.py [--files 200] [--frames 240]
 """
@@ -40,23 +42,34 @@ def timed(folder: Path, out: Path, **kw: object) -> float:
     return seconds
 
 
+def _warm(src: str, out: str) -> None:
+    """Convert one file, so that the worker has animkit imported and its compiled kernels
+    loaded (the pool's forked workers inherit both from this process)."""
+    import os
+
+    ak.io.convert(src, f"{out}.{os.getpid()}.glb")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--files", type=int, default=200)
     parser.add_argument("--frames", type=int, default=240)
     args = parser.parse_args()
-    from distributed import LocalCluster
+    from distributed import Client, LocalCluster
 
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         src = root / "in"
         src.mkdir()
         make_files(src, args.files, args.frames)
+        _warm(str(src / "take_000.bvh"), str(root / "warm"))
         one = timed(src, root / "pool1", workers=1)
         two = timed(src, root / "pool2", workers=2)
         with LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
         ) as cluster:
+            with Client(cluster) as client:  # long-lived workers: animkit imported once
+                client.run(_warm, str(src / "take_000.bvh"), str(root / "warm"))
             dask = timed(src, root / "dask2", scheduler=cluster.scheduler_address)
         resumed = timed(src, root / "pool2", workers=2)
     n = args.files
