@@ -36,7 +36,7 @@ __all__ = [
 
 _SUBMODULES = {
     "curves", "easing", "io", "rotations", "skeleton", "render", "ik", "channels", "dynamics",
-    "spacetime",
+    "spacetime", "mocap", "batch",
 }  # fmt: skip
 _FROM_SKELETON = {"Skeleton", "Motion"}
 
