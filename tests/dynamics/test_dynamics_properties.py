@@ -123,16 +123,17 @@ def test_batches_broadcast_and_match_single_calls() -> None:
 def test_gravity_default_is_down_the_up_axis() -> None:
     p, _, _ = _states(1, 4)
     zero = np.zeros(FIGURE.dof)
-    np.testing.assert_allclose(dyn.gravity_vector(FIGURE), (0.0, 0.0, -9.81))
+    assert FIGURE.up_axis == "y"  # an inline figure is Y-up unless it says otherwise
+    np.testing.assert_allclose(dyn.gravity_vector(FIGURE), (0.0, -9.81, 0.0))
     np.testing.assert_allclose(
         dyn.inverse_dynamics(FIGURE, p, zero, zero),
-        dyn.inverse_dynamics(FIGURE, p, zero, zero, gravity=(0, 0, -9.81)),
+        dyn.inverse_dynamics(FIGURE, p, zero, zero, gravity=(0, -9.81, 0)),
     )
     # a free root held against gravity: the vertical force is the total weight
-    tz = FIGURE.param_index("root.tz")
+    ty = FIGURE.param_index("root.ty")
     tau = dyn.inverse_dynamics(FIGURE, p, zero, zero)
     total = dyn.Bodies(FIGURE.bodies).total_mass
-    np.testing.assert_allclose(tau[0, tz], 9.81 * total, rtol=1e-12)
+    np.testing.assert_allclose(tau[0, ty], 9.81 * total, rtol=1e-12)
 
 
 def test_bad_bodies_are_refused_naming_the_joint() -> None:

@@ -111,7 +111,7 @@ def gravity_vectors(sk: Skeleton, gravity: ArrayLike | None) -> FloatArray:
 
     None: 9.81 m/s² in the figure's length unit against its up axis (``sk.up_axis``: "x",
     "y", "z" with an optional sign, or a 3-vector; "z" when the figure does not say; the unit
-    from ``sk.length_unit``: "m", "cm", "mm", "in", "ft" or metres per unit, default metres).
+    from ``sk.unit``: "m", "cm", "mm", "in", "ft" or metres per unit, default metres).
     """
     if gravity is not None:
         try:
@@ -130,7 +130,7 @@ def gravity_vectors(sk: Skeleton, gravity: ArrayLike | None) -> FloatArray:
     else:
         up = np.asarray(up_attr, dtype=np.float64)
         up = up / np.linalg.norm(up)
-    unit = getattr(sk, "length_unit", "m")
+    unit = getattr(sk, "unit", None) or "m"
     metres = _METRES_PER_UNIT.get(unit, 1.0) if isinstance(unit, str) else float(unit)
     return -STANDARD_GRAVITY / metres * up
 

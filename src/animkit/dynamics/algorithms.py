@@ -43,7 +43,7 @@ def gravity_vector(sk: Skeleton, gravity: ArrayLike | None = None) -> FloatArray
     """The acceleration of free fall that the dynamics use, (3,) or (..., 3).
 
     None: 9.81 m/s² against the figure's up axis (``sk.up_axis``, "z" when the figure has
-    none), in its length unit (``sk.length_unit``, metres when it has none).
+    none), in its length unit (``sk.unit``, metres when it has none).
     """
     return gravity_vectors(sk, gravity)
 
