@@ -22,7 +22,7 @@ from animkit.errors import InputError, UnknownNameError
 from animkit.skeleton import _kernels as K
 from animkit.skeleton.compiling import first_call
 from animkit.skeleton.joints import JointType, Mimic
-from animkit.skeleton.tables import ChainTables, KinematicTables, chain_tables
+from animkit.skeleton.tables import ChainTables, KinematicTables, chain_tables, flatten_primitives
 
 __all__ = ["Skeleton"]
 
@@ -32,7 +32,6 @@ IntArray = NDArray[np.int64]
 _RIGID_TOL = 1e-6
 _FK_KERNEL: Any = K.fk_kernel  # numba dispatchers, called with the skeleton's tables
 _CHAIN_KERNEL: Any = K.chain_kernel
-_COORD_KIND = {"rotate": (K.ROTX, K.ROTY, K.ROTZ), "translate": (K.TX, K.TY, K.TZ)}
 
 
 def _readonly(a: np.ndarray) -> Any:
@@ -229,47 +228,14 @@ class Skeleton:
                 f"rest[{i}] ({pnames[i]!r}): expected a finite number, found {rest_a[i]}"
             )
 
-        # Flatten every joint's primitives into tables for the kernels.
-        kinds: list[int] = []
-        axes: list[tuple[float, float, float]] = []
-        params: list[int] = []
-        scales: list[float] = []
-        biases: list[float] = []
-        prim_start = np.zeros(n + 1, dtype=np.int64)
-        for j, jt in enumerate(joints_t):
-            for prim in jt.primitives:
-                if prim.kind == "exp":
-                    kinds.append(K.EXP)
-                    axes.append((0.0, 0.0, 0.0))
-                    params.append(int(starts[j]) + prim.param)
-                    scales.append(1.0)
-                    biases.append(0.0)
-                    continue
-                if isinstance(jt, Mimic):
-                    master = jt.master[prim.param]
-                    if master not in first_seen:
-                        _unknown(f"Mimic master parameter of joint {names_t[j]!r}:", master, pnames)
-                    index = first_seen[master]
-                    scale, bias = jt.multiplier[prim.param], jt.offset[prim.param]
-                else:
-                    index, scale, bias = int(starts[j]) + prim.param, 1.0, 0.0
-                axis = prim.axis
-                kind = K.ROT if prim.kind == "rotate" else K.TRANS
-                for c in range(3):  # a coordinate axis, either sign, gets its fast kind
-                    if abs(abs(axis[c]) - 1.0) < 1e-15 and all(
-                        axis[d] == 0.0 for d in range(3) if d != c
-                    ):
-                        kind = _COORD_KIND[prim.kind][c]
-                        if axis[c] < 0.0:
-                            scale, bias = -scale, -bias
-                        axis = tuple(float(d == c) for d in range(3))  # type: ignore[assignment]
-                kinds.append(kind)
-                axes.append(axis)
-                params.append(index)
-                scales.append(scale)
-                biases.append(bias)
-            prim_start[j + 1] = len(kinds)
-
+        parents_ro, offsets_ro, starts_ro = (
+            _readonly(parents_a),
+            _readonly(offsets_a),
+            _readonly(starts),
+        )
+        tables = flatten_primitives(
+            joints_t, starts_ro, parents_ro, offsets_ro, first_seen, names_t
+        )
         param_joint = np.repeat(np.arange(n, dtype=np.int64), np.diff(starts))
         # The figure's size: the longest path of rest offsets from a root to a joint.
         reach = np.zeros(n)
@@ -286,45 +252,24 @@ class Skeleton:
                         length_params[int(starts[j]) + prim.param] = True
         init = object.__setattr__
         init(self, "names", names_t)
-        init(self, "parents", _readonly(parents_a))
+        init(self, "parents", parents_ro)
         init(self, "num_joints", n)
         init(self, "dof", p_count)
         init(self, "param_names", pnames)
         init(self, "lower", _readonly(lower_a))
         init(self, "upper", _readonly(upper_a))
         init(self, "rest", _readonly(rest_a))
-        init(self, "offsets", _readonly(offsets_a))
+        init(self, "offsets", offsets_ro)
         init(self, "joints", joints_t)
         init(self, "up_axis", up_axis)
         init(self, "unit", unit)
         init(self, "param_joint", _readonly(param_joint))
         init(self, "characteristic_length", longest if 0.0 < longest < math.inf else 1.0)
         init(self, "length_params", _readonly(length_params))
-        init(self, "_starts", _readonly(starts))
+        init(self, "_starts", starts_ro)
         init(self, "_joint_lookup", {name: j for j, name in enumerate(names_t)})
         init(self, "_param_lookup", first_seen)
-        init(
-            self,
-            "_tables",
-            (
-                _readonly(prim_start),
-                _readonly(np.array(kinds, dtype=np.int64)),
-                _readonly(np.array(axes, dtype=np.float64).reshape(-1, 3)),
-                _readonly(np.array(params, dtype=np.int64)),
-                _readonly(np.array(scales, dtype=np.float64)),
-                _readonly(np.array(biases, dtype=np.float64)),
-            ),
-        )
-        init(
-            self,
-            "tables",
-            KinematicTables(  # type: ignore[call-arg]
-                self.parents,
-                self.offsets,
-                *self._tables,  # type: ignore[attr-defined]
-                self._starts,  # type: ignore[attr-defined]
-            ),
-        )
+        init(self, "tables", tables)
         init(self, "_chains", {})
         init(self, "_chain_tables", {})
 

@@ -14,10 +14,16 @@ except for mimic joints and axes given with a negative sign.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
+
+from animkit.errors import UnknownNameError
+
+if TYPE_CHECKING:
+    from animkit.skeleton.joints import JointType
 
 __all__ = [
     "EXP",
@@ -178,3 +184,95 @@ def chain_tables(
     for a in out:
         a.flags.writeable = False
     return out
+
+
+_COORD_KIND = {"rotate": (ROTX, ROTY, ROTZ), "translate": (TX, TY, TZ)}
+
+
+def _frozen(a: Any, dtype: Any) -> Any:
+    """A read-only C-contiguous copy whose flag cannot be turned back (its base is frozen)."""
+    base = np.array(a, dtype=dtype, order="C", copy=True)
+    base.flags.writeable = False
+    return base.view()
+
+
+def flatten_primitives(
+    joints: Sequence[JointType],
+    param_start: NDArray[np.int64],
+    parents: NDArray[np.int64],
+    offsets: NDArray[np.float64],
+    param_lookup: Mapping[str, int],
+    names: Sequence[str],
+) -> KinematicTables:
+    """Every joint's primitives flattened into one read-only :class:`KinematicTables`.
+
+    Args:
+        joints: J joint types; param_start (J + 1,) their parameter ranges; parents (J,) and
+            offsets (J, 4, 4) as validated by the skeleton; param_lookup: parameter name ->
+            index (mimic masters are found there); names: the J joint names (for errors).
+
+    A rotation or translation about a coordinate axis (either sign) gets that axis's fast
+    kind, its sign folded into the scale and bias.
+
+    Raises:
+        UnknownNameError: for a Mimic master that is no parameter name.
+    """
+    from animkit.skeleton.joints import Mimic
+
+    kinds: list[int] = []
+    axes: list[tuple[float, ...]] = []
+    params: list[int] = []
+    scales: list[float] = []
+    biases: list[float] = []
+    prim_start = np.zeros(len(joints) + 1, dtype=np.int64)
+    for j, jt in enumerate(joints):
+        for prim in jt.primitives:
+            if prim.kind == "exp":
+                kinds.append(EXP)
+                axes.append((0.0, 0.0, 0.0))
+                params.append(int(param_start[j]) + prim.param)
+                scales.append(1.0)
+                biases.append(0.0)
+                continue
+            if isinstance(jt, Mimic):
+                master = jt.master[prim.param]
+                if master not in param_lookup:
+                    known = list(param_lookup)
+                    shown = ", ".join(known[:60]) + (
+                        f", ... ({len(known)} in all)" if len(known) > 60 else ""
+                    )
+                    raise UnknownNameError(
+                        f"unknown Mimic master parameter of joint {names[j]!r}: {master!r}; "
+                        f"known: {shown}"
+                    )
+                index = param_lookup[master]
+                scale, bias = jt.multiplier[prim.param], jt.offset[prim.param]
+            else:
+                index, scale, bias = int(param_start[j]) + prim.param, 1.0, 0.0
+            axis: tuple[float, ...] = tuple(prim.axis)
+            kind = ROT if prim.kind == "rotate" else TRANS
+            for c in range(3):
+                if abs(abs(axis[c]) - 1.0) < 1e-15 and all(
+                    axis[d] == 0.0 for d in range(3) if d != c
+                ):
+                    kind = _COORD_KIND[prim.kind][c]
+                    if axis[c] < 0.0:
+                        scale, bias = -scale, -bias
+                    axis = tuple(float(d == c) for d in range(3))
+            kinds.append(kind)
+            axes.append(axis)
+            params.append(index)
+            scales.append(scale)
+            biases.append(bias)
+        prim_start[j + 1] = len(kinds)
+    return KinematicTables(
+        parents,
+        offsets,
+        _frozen(prim_start, np.int64),
+        _frozen(kinds, np.int64),
+        _frozen(np.array(axes, dtype=np.float64).reshape(-1, 3), np.float64),
+        _frozen(params, np.int64),
+        _frozen(scales, np.float64),
+        _frozen(biases, np.float64),
+        param_start,
+    )
