@@ -34,7 +34,17 @@ __all__ = [
     "skeleton",
 ]
 
-_SUBMODULES = {"curves", "easing", "io", "rotations", "skeleton", "render", "ik", "channels"}
+_SUBMODULES = {
+    "curves",
+    "easing",
+    "io",
+    "rotations",
+    "skeleton",
+    "render",
+    "ik",
+    "channels",
+    "scenegraph",
+}
 _FROM_SKELETON = {"Skeleton", "Motion"}
 
 

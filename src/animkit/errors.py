@@ -12,6 +12,7 @@ from __future__ import annotations
 __all__ = [
     "AnimkitError",
     "CurveError",
+    "CycleError",
     "FileFormatError",
     "InputError",
     "UnknownNameError",
@@ -72,6 +73,17 @@ class CurveError(InputError):
 
 def _rebuild_curve_error(message: str, fields: dict[str, object]) -> CurveError:
     return CurveError(message, **fields)  # type: ignore[arg-type]
+
+
+class CycleError(InputError):
+    """A cycle of parents or constraint targets; ``cycle`` lists its names, first = last."""
+
+    def __init__(self, message: str, cycle: list[str] | None = None) -> None:
+        super().__init__(message)
+        self.cycle = list(cycle or [])
+
+    def __reduce__(self) -> tuple[object, ...]:
+        return (CycleError, (str(self), self.cycle))
 
 
 class FileFormatError(InputError):

@@ -1,0 +1,45 @@
+"""The scene graph: parenting and constraints, evaluated per frame over batches of times.
+
+Nodes carry ``node_to_parent`` transforms and parents (a node or a skeleton joint);
+constraints (child-of, copy, aim / look-at, limits, follow-path, pole) rewrite a node's
+``node_to_world`` in dependency order, each blended by its ``influence``. Transforms are
+rigid (..., 4, 4); times are seconds of any shape.
+"""
+
+from __future__ import annotations
+
+from animkit.scenegraph.constraints import (
+    Aim,
+    ChildOf,
+    Constraint,
+    CopyLocation,
+    CopyRotation,
+    CopyTransforms,
+    FollowPath,
+    LimitLocation,
+    LimitRotation,
+    LookAt,
+    Pole,
+    two_bone_ik,
+)
+from animkit.scenegraph.graph import JointParent, Node, SceneGraph
+from animkit.scenegraph.path import ArcLength
+
+__all__ = [
+    "Aim",
+    "ArcLength",
+    "ChildOf",
+    "Constraint",
+    "CopyLocation",
+    "CopyRotation",
+    "CopyTransforms",
+    "FollowPath",
+    "JointParent",
+    "LimitLocation",
+    "LimitRotation",
+    "LookAt",
+    "Node",
+    "Pole",
+    "SceneGraph",
+    "two_bone_ik",
+]
