@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from animkit.render._motion import motion_style, render_motion
 from animkit.render.camera import Camera
+from animkit.render.image import ImagePlane, image_plane
 from animkit.render.plots import CurvePanel, PlottedCurve, handles, save_curve_plot
 from animkit.render.renderer import (
     Ground,
@@ -37,6 +38,7 @@ __all__ = [
     "Camera",
     "CurvePanel",
     "Ground",
+    "ImagePlane",
     "Lighting",
     "Mesh",
     "OnionSkin",
@@ -50,6 +52,7 @@ __all__ = [
     "cylinder",
     "encode_png",
     "handles",
+    "image_plane",
     "lamp",
     "motion_style",
     "open_writer",

@@ -27,6 +27,7 @@ from animkit.render import raster
 from animkit.render._settings import Ground, Lighting, OnionSkin, Sky, direction, unit_interval
 from animkit.render._triangles import Triangles, as_items, gather, spans_of, to_screen
 from animkit.render.camera import Camera, check_size
+from animkit.render.image import draw_images, image_boxes, split_images
 from animkit.render.shapes import (
     Drawable,
     SkeletonPose,
@@ -232,11 +233,13 @@ class Renderer:
     ) -> Image:
         """One image (H, W, 3) uint8 of ``drawables`` seen by a still ``camera``.
 
-        ``drawables`` is one :class:`Mesh` or :class:`SkeletonPose` or a sequence of them.
+        ``drawables`` is one :class:`Mesh`, :class:`SkeletonPose` or :class:`ImagePlane`
+        or a sequence of them.
         """
         if camera.animated:
             raise InputError("render: expected a still camera; use camera.at(frame)")
-        items = as_items(drawables, "drawables")
+        others, images = split_images(drawables)
+        items = as_items(others, "drawables")
         bg = self._background(camera)
         s = self.supersample
         tile = _TILE * s
@@ -257,6 +260,9 @@ class Renderer:
             raster.mark_triangles(gf.tris, bg.proj, tiles, tile)
         raster.mark_boxes(boxes, tiles, tile)
         raster.mark_triangles(cast, bg.proj, tiles, tile)
+        planes = image_boxes(images, bg.world_to_camera, bg.proj, self._c.work_k.shape)
+        if planes:
+            raster.mark_boxes(np.stack([p[2] for p in planes]), tiles, tile)
         out = bg.final.copy()
         if not tiles.any():
             return out
@@ -276,6 +282,7 @@ class Renderer:
             self._c.ghost_c = np.empty_like(cw)
             self._c.ghost_k = np.empty_like(kw)
         frame.draw(light, bg.proj, cw, kw)
+        draw_images(planes, bg.proj, cw, kw)
         for gf, alpha in ghost_sets:
             assert self._c.ghost_c is not None and self._c.ghost_k is not None
             for y0, y1, x0, x1 in spans:
