@@ -11,7 +11,7 @@ import pytest
 from animkit.demos import DEFAULT_DEMO, DEMOS, run_demo
 from animkit.errors import InputError, UnknownNameError
 
-VIDEO_DEMOS = ["luxo", "bounce", "clock", "reach", "walk"]
+VIDEO_DEMOS = ["luxo", "bounce", "clock", "reach", "walk", "multiplane"]
 
 
 def test_table_lists_every_demo_and_the_default_is_the_lamp():

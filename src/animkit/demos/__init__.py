@@ -13,6 +13,8 @@ bounce      the course's bouncing ball with squash and stretch            bounce
 clock       the course's clock: three hands driven by one parameter       clock.mp4
 reach       an IK arm following a moving target                           reach.mp4
 walk        a procedural walk cycle, feet planted by IK                   walk.mp4
+multiplane  a pan across a three-layer landscape, each layer moving with  multiplane.mp4
+            the parallax of its depth (:mod:`animkit.demos.multiplane`)
 curves      every interpolation through one set of keys                   curves.png
 ==========  ============================================================  ===============
 
@@ -73,6 +75,12 @@ def _walk(out: Path, **options: Any) -> Path:
     return write_walk(out, **options)
 
 
+def _multiplane(out: Path, **options: Any) -> Path:
+    from animkit.demos.multiplane import write_multiplane
+
+    return write_multiplane(out, **options)
+
+
 #: name -> (default output file, function writing it, one-line description)
 DEMOS: dict[str, tuple[str, Callable[..., Path], str]] = {
     "luxo": (
@@ -99,6 +107,11 @@ DEMOS: dict[str, tuple[str, Callable[..., Path], str]] = {
         "walk.mp4",
         _walk,
         "a procedural walk cycle on a built skeleton, feet planted by IK",
+    ),
+    "multiplane": (
+        "multiplane.mp4",
+        _multiplane,
+        "the multiplane camera: a pan across a three-layer landscape with a figure in front",
     ),
     "curves": (
         "curves.png",
