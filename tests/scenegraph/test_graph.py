@@ -165,3 +165,23 @@ def test_limits_clip_location_and_euler_angles(rng):
     angles = Rotation.from_matrix(own[:, :3, :3]).as_euler("XYZ")  # intrinsic, SciPy
     ref_r = Rotation.from_euler("XYZ", np.clip(angles, lo, hi)).as_matrix()
     np.testing.assert_allclose(out[:, :3, :3], ref_r, atol=1e-12)
+
+
+def test_any_leading_shape_of_times_gives_the_same_transforms_as_one_frame_at_a_time():
+    from animkit.scenegraph import Aim, FollowPath
+
+    path = ak.curves.catmull_rom([0.0, 1.0, 2.0], [[0, 0, 0], [1, 2, 0], [3, 1, 1]])
+    g = SceneGraph(
+        [
+            Node("rig", local=spinning),
+            Node("car", constraints=[FollowPath(path, banking=0.5)]),
+            Node("eye", local=spinning, parent="rig", constraints=[Aim("car", influence=0.3)]),
+        ]
+    )
+    t = np.linspace(0.0, 2.0, 6).reshape(2, 3)
+    batch = g.evaluate(t)
+    for idx in np.ndindex(t.shape):
+        one = g.evaluate(t[idx])
+        for name in g.nodes:
+            assert batch[name].shape == (2, 3, 4, 4)
+            np.testing.assert_allclose(batch[name][idx], one[name], atol=1e-12)

@@ -6,7 +6,6 @@ column); vectors (..., 3). Every function takes any leading shape.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import TypeAlias
 
 import numpy as np
@@ -16,10 +15,6 @@ from animkit.errors import InputError
 from animkit.rotations import matrix_from_quat, quat_from_matrix, slerp
 
 FloatArray: TypeAlias = NDArray[np.float64]
-
-#: An influence or any other animatable number: a constant, a function of time
-#: ``f(t) -> t.shape``, or a channel with ``.sample(t)``.
-Animatable: TypeAlias = "float | Callable[[FloatArray], ArrayLike] | object"
 
 
 def sample_animatable(value: object, t: FloatArray, name: str) -> FloatArray:
