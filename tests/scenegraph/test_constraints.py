@@ -176,3 +176,15 @@ def test_two_bone_ik_reaches_and_bends_towards_the_pole(rng):
     np.testing.assert_allclose(end, target, atol=1e-12)
     normal = np.cross(target - root, pole - root)
     assert np.max(np.abs(np.sum((mid - root) * normal, axis=-1))) < 1e-12
+
+
+def test_an_animated_fraction_places_the_owner_by_arc_length():
+    c = path_curve()
+    ease = ak.curves.cubic_spline([0.0, 2.0], [0.0, 1.0], bc="clamped")  # slow in and out
+    fp = FollowPath(c, fraction=ease, follow=False)
+    t = np.linspace(0.0, 2.0, 11)
+    pos = SceneGraph([Node("o", constraints=[fp])]).evaluate(t)["o"][:, :3, 3]
+    table = ArcLength(c)
+    np.testing.assert_allclose(pos, table.point(ease(t) * table.length), atol=1e-12)
+    s, rate = fp.travelled(t)
+    np.testing.assert_allclose(rate, ease.derivative(t) * table.length, atol=1e-6)

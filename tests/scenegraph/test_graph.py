@@ -185,3 +185,20 @@ def test_any_leading_shape_of_times_gives_the_same_transforms_as_one_frame_at_a_
         for name in g.nodes:
             assert batch[name].shape == (2, 3, 4, 4)
             np.testing.assert_allclose(batch[name][idx], one[name], atol=1e-12)
+
+
+def test_a_prop_held_by_a_captured_hand_follows_the_hand(data_dir):
+    motion = ak.io.load_bvh(data_dir / "bvh" / "cmu_94_01.bvh")
+    sk = motion.skeleton
+    hand = next(i for i, n in enumerate(sk.joint_names) if "hand" in n.lower())
+    frames = np.arange(0, 60, 6)
+    hand_to_world = sk.fk(motion.params[frames])[:, hand]  # (F, 4, 4)
+    grip = np.eye(4)
+    grip[:3, 3] = (0.0, -3.0, 1.0)
+    parent = JointParent(hand_to_world, f"walker/{sk.joint_names[hand]}")
+    t = frames * motion.frame_time
+    world = SceneGraph([Node("cup", grip, parent=parent)]).evaluate(t)["cup"]
+    ref = hand_to_world[:, :3, :3] @ grip[:3, 3] + hand_to_world[:, :3, 3]
+    np.testing.assert_allclose(world[:, :3, 3], ref, atol=1e-9)
+    with pytest.raises(InputError, match="walker/"):
+        SceneGraph([Node("cup", grip, parent=parent)]).evaluate(t[:3])

@@ -249,7 +249,8 @@ class LimitRotation(Constraint):
 class FollowPath(Constraint):
     """Moves the owner along ``path`` at constant speed (arc-length parameterised).
 
-    The fraction of the path's length travelled is ``fraction`` (animatable), by default
+    The fraction of the path's length travelled is ``fraction`` (animatable; its rate, for
+    banking, from its ``derivative(t)`` when it has one), by default
     ``(t - start) / duration`` clipped to [0, 1], with ``duration`` the path's key span.
     With ``follow`` the owner's local ``axis`` runs along the tangent and its ``up`` axis
     towards ``world_up``; ``banking`` (a factor, True = 1) tilts ``up`` into the turn like a
@@ -298,10 +299,15 @@ class FollowPath(Constraint):
             f = np.clip(f, 0.0, 1.0)
         else:
             f = sample_animatable(self.fraction, t, "follow_path.fraction")
-            h = 1e-5
-            fp = sample_animatable(self.fraction, t + h, "follow_path.fraction")
-            fm = sample_animatable(self.fraction, t - h, "follow_path.fraction")
-            rate = (fp - fm) / (2 * h)
+            derivative = getattr(self.fraction, "derivative", None)
+            if callable(derivative):  # a curve or channel knows its rate
+                rate = sample_animatable(derivative(t), t, "follow_path.fraction rate")
+            else:  # central differences of a plain function
+                h = 1e-5
+                fp = sample_animatable(self.fraction, t + h, "follow_path.fraction")
+                fm = sample_animatable(self.fraction, t - h, "follow_path.fraction")
+                rate = (fp - fm) / (2 * h)
+            rate = np.where((f >= 0.0) & (f <= 1.0), rate, 0.0)
         length = self.table.length
         return np.clip(f, 0.0, 1.0) * length, rate * length
 
