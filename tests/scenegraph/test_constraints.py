@@ -187,4 +187,5 @@ def test_an_animated_fraction_places_the_owner_by_arc_length():
     table = ArcLength(c)
     np.testing.assert_allclose(pos, table.point(ease(t) * table.length), atol=1e-12)
     s, rate = fp.travelled(t)
+    np.testing.assert_allclose(s, ease(t) * table.length)
     np.testing.assert_allclose(rate, ease.derivative(t) * table.length, atol=1e-6)
