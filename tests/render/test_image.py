@@ -131,3 +131,14 @@ def test_images_mix_with_meshes_by_depth():
     assert img[60, 80, 0] > 100 and img[60, 80, 1] < 80  # the ball in front of the plane
     assert img[5, 80].min() == 255  # the white plane fills the view behind it
     assert img[5, 5].min() < 200  # and is as wide as it is high
+
+
+def test_onion_skins_ghost_the_objects_not_the_image_planes():
+    planes = layer_planes(stripe_layers()[:1])
+    frames = [[*planes, ak.render.sphere(0.3).placed(position=(x, 0.0, -4.0))] for x in (0, 1)]
+    onion = ak.render.OnionSkin(before=1, step=1)
+    images = list(ak.render.render_frames(frames, pan_camera(0.0), SIZE, ground=None, onion=onion))
+    plain = list(ak.render.render_frames(frames, pan_camera(0.0), SIZE, ground=None))
+    assert len(images) == 2
+    np.testing.assert_array_equal(images[0], plain[0])  # no ghost before the first frame
+    assert not np.array_equal(images[1], plain[1])  # the ball's ghost shows on the second

@@ -574,7 +574,10 @@ def _render_iter(
                 tint = tints[0] if offset < 0 else tints[1]
                 ghosts.append(
                     _Ghost(
-                        as_items(g, f"frames[{i + offset * onion.step}]"), alpha, tint, onion.tint
+                        as_items(split_images(g)[0], f"frames[{i + offset * onion.step}]"),
+                        alpha,
+                        tint,
+                        onion.tint,
                     )
                 )
             yield renderer.render(frame, camera.at(i), ghosts=ghosts)
