@@ -36,7 +36,7 @@ __all__ = [
 
 _SUBMODULES = {
     "curves", "easing", "io", "rotations", "skeleton", "render", "ik", "channels", "dynamics",
-    "spacetime", "mocap", "batch",
+    "spacetime", "mocap", "batch", "scenegraph",
 }  # fmt: skip
 _FROM_SKELETON = {"Skeleton", "Motion"}
 
