@@ -192,12 +192,9 @@ def test_the_readme_tour_runs(jump):
     block = next(
         b for b in re.findall(r"```python\n(.*?)```", text, flags=re.S) if "luxo_jump" in b
     )
-    block = block.replace(
-        "st.luxo_jump(distance=0.6)", f"st.luxo_jump(distance=0.6, samples={SAMPLES})"
-    )
     namespace: dict[str, object] = {}
     exec(compile(block, "README.md (spacetime)", "exec"), namespace)
     res = namespace["res"]
     assert res.converged  # type: ignore[attr-defined]
-    motion = namespace["motion"]
+    motion = namespace["jump"]
     assert motion.params.shape == (61, 6)  # type: ignore[attr-defined]
