@@ -12,6 +12,7 @@ import animkit.dynamics as dyn
 from animkit import channels as ch
 from animkit.errors import InputError
 from animkit.skeleton import Ball, Free, Prismatic, Revolute, SkeletonBuilder
+from animkit.skeleton.frames import with_frame
 
 
 def _pendulum_chain():
@@ -22,6 +23,7 @@ def _pendulum_chain():
         .add("c", Revolute((0.3, 1, 0)), parent="b", offset=(0, 0, -0.4))
         .build()
     )
+    sk = with_frame(sk, up_axis="z")  # these figures are drawn Z-up
     return sk.with_bodies(dyn.Bodies({
         "a": dyn.Body(1.0, (0, 0.1, -0.25), (0.02, 0.03, 0.01)),
         "b": dyn.Body(0.7, (0, 0, -0.2), (0.01, 0.02, 0.015)),
@@ -54,6 +56,7 @@ def _floating_figure():
         .add("leg", Ball("XYZ"), parent="root", offset=(0, -0.1, -0.3))
         .build()
     )
+    sk = with_frame(sk, up_axis="z")  # these figures are drawn Z-up
     return sk.with_bodies(dyn.Bodies({
         "root": dyn.Body(5.0, (0, 0, 0), (0.2, 0.3, 0.25)),
         "arm": dyn.Body(1.0, (0.2, 0, 0), (0.01, 0.03, 0.03)),
@@ -91,6 +94,7 @@ def _block():
         .add("block", Prismatic((0, 0, 1)), parent="y")
         .build()
     )
+    sk = with_frame(sk, up_axis="z")  # these figures are drawn Z-up
     return sk.with_bodies(dyn.Bodies({"block": dyn.Body(2.0, (0, 0, 0), (0.1, 0.1, 0.1))}))
 
 
@@ -133,8 +137,9 @@ def test_a_block_on_a_slope_sticks_below_atan_mu_and_slides_above(degrees: float
 
 def test_joint_limits_hold_a_falling_pendulum() -> None:
     sk = SkeletonBuilder().add("arm", Revolute((1, 0, 0)), offset=(0, 0, 1)).build()
-    sk = SkeletonBuilder().add("arm", Revolute((1, 0, 0)), offset=(0, 0, 1)).build()
-    limited = type(sk)(sk.names, sk.parents, sk.offsets, sk.joints, lower=[-0.5], upper=[0.5])
+    limited = type(sk)(
+        sk.names, sk.parents, sk.offsets, sk.joints, lower=[-0.5], upper=[0.5], up_axis="z"
+    )
     limited = limited.with_bodies(dyn.Bodies({"arm": dyn.Body(1.0, (0, 0.3, 0), (0.01,) * 3)}))
     motion = dyn.simulate(limited, [0.0], [0.0], 1.0, dt=1e-3)
     angle = motion.params[:, 0]

@@ -15,6 +15,7 @@ that component of the whole-vector channel, if any.
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -105,6 +106,10 @@ class Target:
 #: A resolver: (the whole path, its segments) -> the :class:`Target` it names.
 Resolver = Callable[[str, list[str]], "Target"]
 _ROOTS: dict[str, Resolver] = {}
+# Modules that register roots, imported (once) the first time a path needs a root: the
+# scene layer's vocabulary (objects/, camera/, skeletons/) is there, and a Clip made in
+# Python binds the same paths as a scene file without importing the scene layer first.
+_PROVIDERS = ["animkit.io.scenefile.paths"]
 
 
 def register_root(root: str, resolve: Resolver) -> None:
@@ -154,6 +159,9 @@ def parse_path(path: str) -> Target:
     if any(not p for p in parts):
         raise path_error(path, "empty path segment (a doubled or trailing '/')")
     resolve = _ROOTS.get(parts[0])
+    while resolve is None and _PROVIDERS:
+        importlib.import_module(_PROVIDERS.pop(0))
+        resolve = _ROOTS.get(parts[0])
     if resolve is None:
         raise path_error(path, f"unknown target {parts[0]!r}", list(_ROOTS))
     return resolve(path, parts)
