@@ -28,10 +28,11 @@ import math
 import numba
 import numpy as np
 
-from animkit.skeleton.tables import ROT, ROTX, ROTY, ROTZ
+from animkit.skeleton.tables import ROT, ROTX, ROTY, ROTZ, TX, TY, TZ
 
 _ROTATIONS = (ROT, ROTX, ROTY, ROTZ)
 _R0, _R1, _R2, _R3 = _ROTATIONS
+_T1, _T2, _T3 = TX, TY, TZ
 
 
 @numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
@@ -42,144 +43,161 @@ def _is_rotation(kind: int) -> bool:
 @numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def _frames(
     p, parents, offsets, prim_start, kinds, axes, params, scales, biases,
-    attach, body_mass, body_com, body_inertia,
+    node_parent, pre_rot, pre_org, turned, node_mass, node_com, node_inertia,
     rot, org, motion, mass, first, inertia,
 ):  # fmt: skip
-    """World frames of the joints, motion subspaces of the nodes, node inertias.
+    """World frames and motion subspaces of the nodes, and their bodies in world coordinates.
 
-    Writes rot (J, 3, 3), org (J, 3): joint_to_world; motion (K, 6): S_k; mass (K,),
-    first (K, 3), inertia (K, 3, 3): the bodies on each node, in world coordinates.
+    Walks the nodes (not the joints): node k's frame before its primitive is its parent
+    node's frame (the world's for a root node) moved by the fixed ``pre_rot[k]``,
+    ``pre_org[k]`` (``turned[k]`` false when that rotation is the identity), and the bodies
+    of the joints that hang on it are merged into one, ``node_mass``, ``node_com`` and
+    ``node_inertia`` (about its centre of mass) in the node's frame (see
+    :func:`animkit.dynamics._model.node_tables`). Writes rot (K, 3, 3), org (K, 3): node_to_world
+    after the primitive; motion (K, 6): S_k; mass (K,), first (K, 3), inertia (K, 3, 3).
     """
-    n_joints = parents.shape[0]
-    for k in range(mass.shape[0]):
-        mass[k] = 0.0
-        for a in range(3):
-            first[k, a] = 0.0
-            for b in range(3):
-                inertia[k, a, b] = 0.0
-    r = np.empty((3, 3))
-    t = np.empty((3, 3))
-    o = np.empty(3)
-    for j in range(n_joints):
-        par = parents[j]
-        turned = not (
-            offsets[j, 0, 0] == 1.0 and offsets[j, 1, 1] == 1.0 and offsets[j, 2, 2] == 1.0
-        )
-        for a in range(3):
-            if par < 0:
-                o[a] = offsets[j, a, 3]
-                for b in range(3):
-                    r[a, b] = offsets[j, a, b]
-                continue
-            o[a] = (
-                org[par, a]
-                + rot[par, a, 0] * offsets[j, 0, 3]
-                + rot[par, a, 1] * offsets[j, 1, 3]
-                + rot[par, a, 2] * offsets[j, 2, 3]
-            )
-            for b in range(3):
-                if turned:
-                    r[a, b] = (
-                        rot[par, a, 0] * offsets[j, 0, b]
-                        + rot[par, a, 1] * offsets[j, 1, b]
-                        + rot[par, a, 2] * offsets[j, 2, b]
-                    )
-                else:  # a rotation with a unit diagonal is the identity
-                    r[a, b] = rot[par, a, b]
-        for k in range(prim_start[j], prim_start[j + 1]):
-            s = scales[k]
-            value = s * p[params[k]] + biases[k]
-            ax, ay, az = axes[k, 0], axes[k, 1], axes[k, 2]
-            wx = r[0, 0] * ax + r[0, 1] * ay + r[0, 2] * az
-            wy = r[1, 0] * ax + r[1, 1] * ay + r[1, 2] * az
-            wz = r[2, 0] * ax + r[2, 1] * ay + r[2, 2] * az
-            if _is_rotation(kinds[k]):
-                motion[k, 0] = s * wx
-                motion[k, 1] = s * wy
-                motion[k, 2] = s * wz
-                motion[k, 3] = s * (o[1] * wz - o[2] * wy)
-                motion[k, 4] = s * (o[2] * wx - o[0] * wz)
-                motion[k, 5] = s * (o[0] * wy - o[1] * wx)
-                c = math.cos(value)
-                sn = math.sin(value)
-                kind = kinds[k]
-                if kind == _R1:  # about x: columns 1 and 2 turn
-                    for a in range(3):
-                        r1, r2 = r[a, 1], r[a, 2]
-                        r[a, 1] = c * r1 + sn * r2
-                        r[a, 2] = c * r2 - sn * r1
-                elif kind == _R2:  # about y
-                    for a in range(3):
-                        r0, r2 = r[a, 0], r[a, 2]
-                        r[a, 0] = c * r0 - sn * r2
-                        r[a, 2] = sn * r0 + c * r2
-                elif kind == _R3:  # about z
-                    for a in range(3):
-                        r0, r1 = r[a, 0], r[a, 1]
-                        r[a, 0] = c * r0 + sn * r1
-                        r[a, 1] = c * r1 - sn * r0
-                else:
-                    v = 1.0 - c
-                    # Rodrigues: rotation about the unit axis (ax, ay, az) in the current frame
-                    q00 = c + ax * ax * v
-                    q01 = ax * ay * v - az * sn
-                    q02 = ax * az * v + ay * sn
-                    q10 = ay * ax * v + az * sn
-                    q11 = c + ay * ay * v
-                    q12 = ay * az * v - ax * sn
-                    q20 = az * ax * v - ay * sn
-                    q21 = az * ay * v + ax * sn
-                    q22 = c + az * az * v
-                    for a in range(3):
-                        t[a, 0] = r[a, 0] * q00 + r[a, 1] * q10 + r[a, 2] * q20
-                        t[a, 1] = r[a, 0] * q01 + r[a, 1] * q11 + r[a, 2] * q21
-                        t[a, 2] = r[a, 0] * q02 + r[a, 1] * q12 + r[a, 2] * q22
-                    for a in range(3):
-                        for b in range(3):
-                            r[a, b] = t[a, b]
+    for k in range(node_parent.shape[0]):
+        par = node_parent[k]
+        if par < 0:
+            o0, o1, o2 = pre_org[k, 0], pre_org[k, 1], pre_org[k, 2]
+            r00, r01, r02 = pre_rot[k, 0, 0], pre_rot[k, 0, 1], pre_rot[k, 0, 2]
+            r10, r11, r12 = pre_rot[k, 1, 0], pre_rot[k, 1, 1], pre_rot[k, 1, 2]
+            r20, r21, r22 = pre_rot[k, 2, 0], pre_rot[k, 2, 1], pre_rot[k, 2, 2]
+        else:
+            a00, a01, a02 = rot[par, 0, 0], rot[par, 0, 1], rot[par, 0, 2]
+            a10, a11, a12 = rot[par, 1, 0], rot[par, 1, 1], rot[par, 1, 2]
+            a20, a21, a22 = rot[par, 2, 0], rot[par, 2, 1], rot[par, 2, 2]
+            t0, t1, t2 = pre_org[k, 0], pre_org[k, 1], pre_org[k, 2]
+            o0 = org[par, 0] + a00 * t0 + a01 * t1 + a02 * t2
+            o1 = org[par, 1] + a10 * t0 + a11 * t1 + a12 * t2
+            o2 = org[par, 2] + a20 * t0 + a21 * t1 + a22 * t2
+            if turned[k]:
+                b = pre_rot[k]
+                r00 = a00 * b[0, 0] + a01 * b[1, 0] + a02 * b[2, 0]
+                r01 = a00 * b[0, 1] + a01 * b[1, 1] + a02 * b[2, 1]
+                r02 = a00 * b[0, 2] + a01 * b[1, 2] + a02 * b[2, 2]
+                r10 = a10 * b[0, 0] + a11 * b[1, 0] + a12 * b[2, 0]
+                r11 = a10 * b[0, 1] + a11 * b[1, 1] + a12 * b[2, 1]
+                r12 = a10 * b[0, 2] + a11 * b[1, 2] + a12 * b[2, 2]
+                r20 = a20 * b[0, 0] + a21 * b[1, 0] + a22 * b[2, 0]
+                r21 = a20 * b[0, 1] + a21 * b[1, 1] + a22 * b[2, 1]
+                r22 = a20 * b[0, 2] + a21 * b[1, 2] + a22 * b[2, 2]
             else:
-                motion[k, 0] = 0.0
-                motion[k, 1] = 0.0
-                motion[k, 2] = 0.0
-                motion[k, 3] = s * wx
-                motion[k, 4] = s * wy
-                motion[k, 5] = s * wz
-                o[0] += wx * value
-                o[1] += wy * value
-                o[2] += wz * value
-        for a in range(3):
-            org[j, a] = o[a]
-            for b in range(3):
-                rot[j, a, b] = r[a, b]
-        node = attach[j]
-        m = body_mass[j]
-        if node < 0 or m == 0.0:
-            continue
-        c0 = o[0] + r[0, 0] * body_com[j, 0] + r[0, 1] * body_com[j, 1] + r[0, 2] * body_com[j, 2]
-        c1 = o[1] + r[1, 0] * body_com[j, 0] + r[1, 1] * body_com[j, 1] + r[1, 2] * body_com[j, 2]
-        c2 = o[2] + r[2, 0] * body_com[j, 0] + r[2, 1] * body_com[j, 1] + r[2, 2] * body_com[j, 2]
-        # t = R I, then R I R^T: the inertia about the centre of mass in world axes
-        for a in range(3):
-            for b in range(3):
-                t[a, b] = (
-                    r[a, 0] * body_inertia[j, 0, b]
-                    + r[a, 1] * body_inertia[j, 1, b]
-                    + r[a, 2] * body_inertia[j, 2, b]
+                r00, r01, r02, r10, r11, r12, r20, r21, r22 = (
+                    a00, a01, a02, a10, a11, a12, a20, a21, a22
+                )  # fmt: skip
+        s = scales[k]
+        value = s * p[params[k]] + biases[k]
+        kind = kinds[k]
+        ax, ay, az = axes[k, 0], axes[k, 1], axes[k, 2]
+        if kind in (_R1, _T1):  # the axis is the frame's x column
+            wx, wy, wz = r00, r10, r20
+        elif kind in (_R2, _T2):
+            wx, wy, wz = r01, r11, r21
+        elif kind in (_R3, _T3):
+            wx, wy, wz = r02, r12, r22
+        else:
+            wx = r00 * ax + r01 * ay + r02 * az
+            wy = r10 * ax + r11 * ay + r12 * az
+            wz = r20 * ax + r21 * ay + r22 * az
+        if _is_rotation(kind):
+            motion[k, 0] = s * wx
+            motion[k, 1] = s * wy
+            motion[k, 2] = s * wz
+            motion[k, 3] = s * (o1 * wz - o2 * wy)
+            motion[k, 4] = s * (o2 * wx - o0 * wz)
+            motion[k, 5] = s * (o0 * wy - o1 * wx)
+            c = math.cos(value)
+            sn = math.sin(value)
+            if kind == _R1:  # about x: columns 1 and 2 turn
+                r01, r02 = c * r01 + sn * r02, c * r02 - sn * r01
+                r11, r12 = c * r11 + sn * r12, c * r12 - sn * r11
+                r21, r22 = c * r21 + sn * r22, c * r22 - sn * r21
+            elif kind == _R2:  # about y
+                r00, r02 = c * r00 - sn * r02, sn * r00 + c * r02
+                r10, r12 = c * r10 - sn * r12, sn * r10 + c * r12
+                r20, r22 = c * r20 - sn * r22, sn * r20 + c * r22
+            elif kind == _R3:  # about z
+                r00, r01 = c * r00 + sn * r01, c * r01 - sn * r00
+                r10, r11 = c * r10 + sn * r11, c * r11 - sn * r10
+                r20, r21 = c * r20 + sn * r21, c * r21 - sn * r20
+            else:
+                v = 1.0 - c
+                # Rodrigues: rotation about the unit axis (ax, ay, az) in the current frame
+                q00 = c + ax * ax * v
+                q01 = ax * ay * v - az * sn
+                q02 = ax * az * v + ay * sn
+                q10 = ay * ax * v + az * sn
+                q11 = c + ay * ay * v
+                q12 = ay * az * v - ax * sn
+                q20 = az * ax * v - ay * sn
+                q21 = az * ay * v + ax * sn
+                q22 = c + az * az * v
+                r00, r01, r02 = (
+                    r00 * q00 + r01 * q10 + r02 * q20,
+                    r00 * q01 + r01 * q11 + r02 * q21,
+                    r00 * q02 + r01 * q12 + r02 * q22,
                 )
-        cc = c0 * c0 + c1 * c1 + c2 * c2
-        mass[node] += m
-        first[node, 0] += m * c0
-        first[node, 1] += m * c1
-        first[node, 2] += m * c2
-        for a in range(3):
-            ca = c0 if a == 0 else (c1 if a == 1 else c2)
-            for b in range(a, 3):
-                cb = c0 if b == 0 else (c1 if b == 1 else c2)
-                value = t[a, 0] * r[b, 0] + t[a, 1] * r[b, 1] + t[a, 2] * r[b, 2]
-                value += m * ((cc if a == b else 0.0) - ca * cb)
-                inertia[node, a, b] += value
-                if b != a:
-                    inertia[node, b, a] += value
+                r10, r11, r12 = (
+                    r10 * q00 + r11 * q10 + r12 * q20,
+                    r10 * q01 + r11 * q11 + r12 * q21,
+                    r10 * q02 + r11 * q12 + r12 * q22,
+                )
+                r20, r21, r22 = (
+                    r20 * q00 + r21 * q10 + r22 * q20,
+                    r20 * q01 + r21 * q11 + r22 * q21,
+                    r20 * q02 + r21 * q12 + r22 * q22,
+                )
+        else:
+            motion[k, 0] = 0.0
+            motion[k, 1] = 0.0
+            motion[k, 2] = 0.0
+            motion[k, 3] = s * wx
+            motion[k, 4] = s * wy
+            motion[k, 5] = s * wz
+            o0 += wx * value
+            o1 += wy * value
+            o2 += wz * value
+        org[k, 0], org[k, 1], org[k, 2] = o0, o1, o2
+        rot[k, 0, 0], rot[k, 0, 1], rot[k, 0, 2] = r00, r01, r02
+        rot[k, 1, 0], rot[k, 1, 1], rot[k, 1, 2] = r10, r11, r12
+        rot[k, 2, 0], rot[k, 2, 1], rot[k, 2, 2] = r20, r21, r22
+        m = node_mass[k]
+        mass[k] = m
+        if m == 0.0:
+            for a in range(3):
+                first[k, a] = 0.0
+                for b in range(3):
+                    inertia[k, a, b] = 0.0
+            continue
+        l0, l1, l2 = node_com[k, 0], node_com[k, 1], node_com[k, 2]
+        c0 = o0 + r00 * l0 + r01 * l1 + r02 * l2
+        c1 = o1 + r10 * l0 + r11 * l1 + r12 * l2
+        c2 = o2 + r20 * l0 + r21 * l1 + r22 * l2
+        first[k, 0] = m * c0
+        first[k, 1] = m * c1
+        first[k, 2] = m * c2
+        # u = R I (I the inertia about the centre of mass, node axes), then R I R^T + m(c²1 - cc^T)
+        j = node_inertia[k]
+        u00 = r00 * j[0, 0] + r01 * j[1, 0] + r02 * j[2, 0]
+        u01 = r00 * j[0, 1] + r01 * j[1, 1] + r02 * j[2, 1]
+        u02 = r00 * j[0, 2] + r01 * j[1, 2] + r02 * j[2, 2]
+        u10 = r10 * j[0, 0] + r11 * j[1, 0] + r12 * j[2, 0]
+        u11 = r10 * j[0, 1] + r11 * j[1, 1] + r12 * j[2, 1]
+        u12 = r10 * j[0, 2] + r11 * j[1, 2] + r12 * j[2, 2]
+        u20 = r20 * j[0, 0] + r21 * j[1, 0] + r22 * j[2, 0]
+        u21 = r20 * j[0, 1] + r21 * j[1, 1] + r22 * j[2, 1]
+        u22 = r20 * j[0, 2] + r21 * j[1, 2] + r22 * j[2, 2]
+        mc0, mc1, mc2 = m * c0, m * c1, m * c2
+        i00 = u00 * r00 + u01 * r01 + u02 * r02 + (mc1 * c1 + mc2 * c2)
+        i11 = u10 * r10 + u11 * r11 + u12 * r12 + (mc0 * c0 + mc2 * c2)
+        i22 = u20 * r20 + u21 * r21 + u22 * r22 + (mc0 * c0 + mc1 * c1)
+        i01 = u00 * r10 + u01 * r11 + u02 * r12 - mc0 * c1
+        i02 = u00 * r20 + u01 * r21 + u02 * r22 - mc0 * c2
+        i12 = u10 * r20 + u11 * r21 + u12 * r22 - mc1 * c2
+        inertia[k, 0, 0], inertia[k, 0, 1], inertia[k, 0, 2] = i00, i01, i02
+        inertia[k, 1, 0], inertia[k, 1, 1], inertia[k, 1, 2] = i01, i11, i12
+        inertia[k, 2, 0], inertia[k, 2, 1], inertia[k, 2, 2] = i02, i12, i22
 
 
 @numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
@@ -268,13 +286,13 @@ def _rnea_one(
 @numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def rnea_kernel(
     p, pd, pdd, gravity, parents, offsets, prim_start, kinds, axes, params, scales, biases,
-    node_parent, attach, body_mass, body_com, body_inertia, tau,
+    node_parent, attach, body_mass, body_com, body_inertia,
+    pre_rot, pre_org, turned, node_mass, node_com, node_inertia, tau,
 ):  # fmt: skip
     """τ (N, P) = RNEA(p, ṗ, p̈) for a batch of N states; gravity (N, 3)."""
-    n_joints = parents.shape[0]
     n_nodes = node_parent.shape[0]
-    rot = np.empty((n_joints, 3, 3))
-    org = np.empty((n_joints, 3))
+    rot = np.empty((n_nodes, 3, 3))
+    org = np.empty((n_nodes, 3))
     motion = np.empty((n_nodes, 6))
     mass = np.empty(n_nodes)
     first = np.empty((n_nodes, 3))
@@ -287,7 +305,8 @@ def rnea_kernel(
     for n in range(p.shape[0]):
         _frames(
             p[n], parents, offsets, prim_start, kinds, axes, params, scales, biases,
-            attach, body_mass, body_com, body_inertia, rot, org, motion, mass, first, inertia,
+            node_parent, pre_rot, pre_org, turned, node_mass, node_com, node_inertia,
+            rot, org, motion, mass, first, inertia,
         )  # fmt: skip
         _rnea_one(
             pd[n], pdd[n], gravity[n], node_parent, params, motion, mass, first, inertia,
@@ -326,13 +345,13 @@ def _crba_one(node_parent, params, motion, mass, first, inertia, col, out):
 @numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def crba_kernel(
     p, parents, offsets, prim_start, kinds, axes, params, scales, biases, node_parent, attach,
-    body_mass, body_com, body_inertia, out,
+    body_mass, body_com, body_inertia,
+    pre_rot, pre_org, turned, node_mass, node_com, node_inertia, out,
 ):  # fmt: skip
     """M (N, P, P), the joint-space mass matrix, for a batch of N poses."""
-    n_joints = parents.shape[0]
     n_nodes = node_parent.shape[0]
-    rot = np.empty((n_joints, 3, 3))
-    org = np.empty((n_joints, 3))
+    rot = np.empty((n_nodes, 3, 3))
+    org = np.empty((n_nodes, 3))
     motion = np.empty((n_nodes, 6))
     mass = np.empty(n_nodes)
     first = np.empty((n_nodes, 3))
@@ -341,7 +360,8 @@ def crba_kernel(
     for n in range(p.shape[0]):
         _frames(
             p[n], parents, offsets, prim_start, kinds, axes, params, scales, biases,
-            attach, body_mass, body_com, body_inertia, rot, org, motion, mass, first, inertia,
+            node_parent, pre_rot, pre_org, turned, node_mass, node_com, node_inertia,
+            rot, org, motion, mass, first, inertia,
         )  # fmt: skip
         _crba_one(node_parent, params, motion, mass, first, inertia, col, out[n])
 
@@ -349,13 +369,13 @@ def crba_kernel(
 @numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def aba_kernel(
     p, pd, tau, gravity, parents, offsets, prim_start, kinds, axes, params, scales, biases,
-    node_parent, attach, body_mass, body_com, body_inertia, pdd,
+    node_parent, attach, body_mass, body_com, body_inertia,
+    pre_rot, pre_org, turned, node_mass, node_com, node_inertia, pdd,
 ):  # fmt: skip
     """p̈ (N, P) by the articulated-body algorithm (one node per parameter)."""
-    n_joints = parents.shape[0]
     n_nodes = node_parent.shape[0]
-    rot = np.empty((n_joints, 3, 3))
-    org = np.empty((n_joints, 3))
+    rot = np.empty((n_nodes, 3, 3))
+    org = np.empty((n_nodes, 3))
     motion = np.empty((n_nodes, 6))
     mass = np.empty(n_nodes)
     first = np.empty((n_nodes, 3))
@@ -373,7 +393,8 @@ def aba_kernel(
     for n in range(p.shape[0]):
         _frames(
             p[n], parents, offsets, prim_start, kinds, axes, params, scales, biases,
-            attach, body_mass, body_com, body_inertia, rot, org, motion, mass, first, inertia,
+            node_parent, pre_rot, pre_org, turned, node_mass, node_com, node_inertia,
+            rot, org, motion, mass, first, inertia,
         )  # fmt: skip
         for k in range(n_nodes):
             par = node_parent[k]
@@ -437,15 +458,15 @@ def aba_kernel(
 @numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def momentum_kernel(
     p, parents, offsets, prim_start, kinds, axes, params, scales, biases, node_parent, attach,
-    body_mass, body_com, body_inertia, out_matrix, out_first,
+    body_mass, body_com, body_inertia,
+    pre_rot, pre_org, turned, node_mass, node_com, node_inertia, out_matrix, out_first,
 ):  # fmt: skip
     """The momentum matrix about the world origin, (N, 6, P): rows 0-2 the linear momentum,
     rows 3-5 the angular momentum about the origin, per unit ṗ; and Σ m c over the moving
     bodies (N, 3)."""
-    n_joints = parents.shape[0]
     n_nodes = node_parent.shape[0]
-    rot = np.empty((n_joints, 3, 3))
-    org = np.empty((n_joints, 3))
+    rot = np.empty((n_nodes, 3, 3))
+    org = np.empty((n_nodes, 3))
     motion = np.empty((n_nodes, 6))
     mass = np.empty(n_nodes)
     first = np.empty((n_nodes, 3))
@@ -454,7 +475,8 @@ def momentum_kernel(
     for n in range(p.shape[0]):
         _frames(
             p[n], parents, offsets, prim_start, kinds, axes, params, scales, biases,
-            attach, body_mass, body_com, body_inertia, rot, org, motion, mass, first, inertia,
+            node_parent, pre_rot, pre_org, turned, node_mass, node_com, node_inertia,
+            rot, org, motion, mass, first, inertia,
         )  # fmt: skip
         for a in range(3):
             out_first[n, a] = 0.0
@@ -482,16 +504,16 @@ def momentum_kernel(
 @numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def lagrangian_gradient_kernel(
     p, pd, gravity, parents, offsets, prim_start, kinds, axes, params, scales, biases,
-    node_parent, attach, body_mass, body_com, body_inertia, out,
+    node_parent, attach, body_mass, body_com, body_inertia,
+    pre_rot, pre_org, turned, node_mass, node_com, node_inertia, out,
 ):  # fmt: skip
     """∂L/∂p (N, P) at fixed ṗ, for L = T - V: the kinetic part ∂T/∂p_i is
     Σ_k (v_parent(k) × S_k) · H_k over the primitives k of p_i (H_k the spatial momentum of
     the subtree below node k: moving p_i carries that subtree rigidly along S_k); the
     potential part is the gravity torque, subtracted."""
-    n_joints = parents.shape[0]
     n_nodes = node_parent.shape[0]
-    rot = np.empty((n_joints, 3, 3))
-    org = np.empty((n_joints, 3))
+    rot = np.empty((n_nodes, 3, 3))
+    org = np.empty((n_nodes, 3))
     motion = np.empty((n_nodes, 6))
     mass = np.empty(n_nodes)
     first = np.empty((n_nodes, 3))
@@ -505,7 +527,8 @@ def lagrangian_gradient_kernel(
     for n in range(p.shape[0]):
         _frames(
             p[n], parents, offsets, prim_start, kinds, axes, params, scales, biases,
-            attach, body_mass, body_com, body_inertia, rot, org, motion, mass, first, inertia,
+            node_parent, pre_rot, pre_org, turned, node_mass, node_com, node_inertia,
+            rot, org, motion, mass, first, inertia,
         )  # fmt: skip
         base[3], base[4], base[5] = -gravity[n, 0], -gravity[n, 1], -gravity[n, 2]
         for k in range(n_nodes):

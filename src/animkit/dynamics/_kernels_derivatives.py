@@ -22,14 +22,14 @@ from animkit.dynamics._kernels import _crf_add, _crm, _dot6, _frames, _inertia_m
 @numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def rnea_derivatives_kernel(
     p, pd, pdd, gravity, parents, offsets, prim_start, kinds, axes, params, scales, biases,
-    node_parent, attach, body_mass, body_com, body_inertia, tau, dtau_dp, dtau_dpd,
+    node_parent, attach, body_mass, body_com, body_inertia,
+    pre_rot, pre_org, turned, node_mass, node_com, node_inertia, tau, dtau_dp, dtau_dpd,
 ):  # fmt: skip
     """τ (N, P), ∂τ/∂p (N, P, P) and ∂τ/∂ṗ (N, P, P), entry [i, j] = ∂τ_i/∂(p or ṗ)_j."""
-    n_joints = parents.shape[0]
     n_nodes = node_parent.shape[0]
     n_params = p.shape[1]
-    rot = np.empty((n_joints, 3, 3))
-    org = np.empty((n_joints, 3))
+    rot = np.empty((n_nodes, 3, 3))
+    org = np.empty((n_nodes, 3))
     motion = np.empty((n_nodes, 6))
     mass = np.empty(n_nodes)
     first = np.empty((n_nodes, 3))
@@ -53,7 +53,8 @@ def rnea_derivatives_kernel(
     for n in range(p.shape[0]):
         _frames(
             p[n], parents, offsets, prim_start, kinds, axes, params, scales, biases,
-            attach, body_mass, body_com, body_inertia, rot, org, motion, mass, first, inertia,
+            node_parent, pre_rot, pre_org, turned, node_mass, node_com, node_inertia,
+            rot, org, motion, mass, first, inertia,
         )  # fmt: skip
         _rnea_one(
             pd[n], pdd[n], gravity[n], node_parent, params, motion, mass, first, inertia,
@@ -206,7 +207,8 @@ def _skew_into(out, r0, c0, sign, x0, x1, x2):
 @numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def rnea_derivatives_composite_kernel(
     p, pd, pdd, gravity, parents, offsets, prim_start, kinds, axes, params, scales, biases,
-    node_parent, attach, body_mass, body_com, body_inertia, tau, dtau_dp, dtau_dpd,
+    node_parent, attach, body_mass, body_com, body_inertia,
+    pre_rot, pre_org, turned, node_mass, node_com, node_inertia, tau, dtau_dp, dtau_dpd,
 ):  # fmt: skip
     """As :func:`rnea_derivatives_kernel`, in O(nodes x depth) from composite quantities.
 
@@ -221,11 +223,10 @@ def rnea_derivatives_composite_kernel(
         ∂τ_j/∂q̇_i = S_jᵀ (BC_j S_i + 2 IC_j β_i)                    j in subtree(i)
         ∂τ_j/∂q̇_i = S_jᵀ (BC_i S_i + 2 IC_i β_i)                    j above i
     """
-    n_joints = parents.shape[0]
     n_nodes = node_parent.shape[0]
     n_params = p.shape[1]
-    rot = np.empty((n_joints, 3, 3))
-    org = np.empty((n_joints, 3))
+    rot = np.empty((n_nodes, 3, 3))
+    org = np.empty((n_nodes, 3))
     motion = np.empty((n_nodes, 6))
     mass = np.empty(n_nodes)
     first = np.empty((n_nodes, 3))
@@ -250,7 +251,8 @@ def rnea_derivatives_composite_kernel(
     for n in range(p.shape[0]):
         _frames(
             p[n], parents, offsets, prim_start, kinds, axes, params, scales, biases,
-            attach, body_mass, body_com, body_inertia, rot, org, motion, mass, first, inertia,
+            node_parent, pre_rot, pre_org, turned, node_mass, node_com, node_inertia,
+            rot, org, motion, mass, first, inertia,
         )  # fmt: skip
         _rnea_one(
             pd[n], pdd[n], gravity[n], node_parent, params, motion, mass, first, inertia,

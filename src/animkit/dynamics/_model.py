@@ -42,6 +42,12 @@ class Model(NamedTuple):
     body_mass: FloatArray
     body_com: FloatArray
     body_inertia: FloatArray
+    pre_rot: FloatArray  # (K, 3, 3) node k's frame before its primitive, in its parent node's
+    pre_org: FloatArray  # (K, 3) frame (the world's for a root node)
+    turned: NDArray[np.bool_]  # (K,) pre_rot[k] is not the identity
+    node_mass: FloatArray  # (K,) the bodies hanging on node k, merged into one:
+    node_com: FloatArray  # (K, 3) centre of mass in the node's frame (after its primitive)
+    node_inertia: FloatArray  # (K, 3, 3) about that centre of mass, node axes
 
 
 class Compiled(NamedTuple):
@@ -81,17 +87,80 @@ def compile_model(sk: Skeleton, bodies: Bodies) -> Compiled:
     moved = np.zeros(t.num_params, dtype=bool)
     np.logical_or.at(moved, t.params, node_mass > 0.0)
     counts = np.bincount(t.params, minlength=t.num_params)
-    for a in (node_parent, attach):
+    nodes = node_tables(
+        t.parents, t.offsets, t.prim_start, attach, arrays.mass, arrays.com, arrays.inertia
+    )
+    for a in (node_parent, attach, *nodes):
         a.flags.writeable = False
     model = Model(
         t.parents, t.offsets, t.prim_start, t.kinds, t.axes, t.params, t.scales, t.biases,
-        node_parent, attach, arrays.mass, arrays.com, arrays.inertia,
+        node_parent, attach, arrays.mass, arrays.com, arrays.inertia, *nodes,
     )  # fmt: skip
     return Compiled(
         model,
         bool(np.all(counts == 1)),
         tuple(int(i) for i in np.flatnonzero(~moved)),
         float(arrays.mass.sum()),
+    )
+
+
+def node_tables(
+    parents: IntArray,
+    offsets: FloatArray,
+    prim_start: IntArray,
+    attach: IntArray,
+    body_mass: FloatArray,
+    body_com: FloatArray,
+    body_inertia: FloatArray,
+) -> tuple[FloatArray, FloatArray, NDArray[np.bool_], FloatArray, FloatArray, FloatArray]:
+    """The fixed parts of the tree folded onto its nodes (what the kernels walk).
+
+    A joint without primitives is rigid on its nearest ancestor node, so its frame is that
+    node's frame times a constant transform, ``fixed[j]`` (4, 4), and its body is merged into
+    the node's once, here, rather than per state. Returns pre_rot (K, 3, 3), pre_org (K, 3),
+    turned (K,), node_mass (K,), node_com (K, 3), node_inertia (K, 3, 3) (see :class:`Model`).
+    """
+    n_joints = parents.shape[0]
+    n_nodes = int(prim_start[-1])
+    eye = np.eye(4)
+    fixed = np.empty((n_joints, 4, 4))  # joint j's frame in node attach[j]'s (or the world's)
+    pre = np.tile(eye, (n_nodes, 1, 1))
+    for j in range(n_joints):
+        par = int(parents[j])
+        before = (fixed[par] if par >= 0 else eye) @ offsets[j]
+        k0, k1 = int(prim_start[j]), int(prim_start[j + 1])
+        if k1 > k0:
+            pre[k0] = before
+            fixed[j] = eye
+        else:
+            fixed[j] = before
+    node_mass = np.zeros(n_nodes)
+    moment = np.zeros((n_nodes, 3))
+    for j in range(n_joints):
+        if attach[j] >= 0 and body_mass[j] > 0.0:
+            c = fixed[j, :3, :3] @ body_com[j] + fixed[j, :3, 3]
+            node_mass[attach[j]] += body_mass[j]
+            moment[attach[j]] += body_mass[j] * c
+    node_com = np.zeros((n_nodes, 3))
+    heavy = node_mass > 0.0
+    node_com[heavy] = moment[heavy] / node_mass[heavy, None]
+    node_inertia = np.zeros((n_nodes, 3, 3))
+    for j in range(n_joints):
+        k = int(attach[j])
+        if k >= 0 and body_mass[j] > 0.0:
+            r = fixed[j, :3, :3]
+            d = r @ body_com[j] + fixed[j, :3, 3] - node_com[k]
+            shift = body_mass[j] * (d @ d * np.eye(3) - np.outer(d, d))
+            node_inertia[k] += r @ body_inertia[j] @ r.T + shift
+    node_inertia = 0.5 * (node_inertia + np.swapaxes(node_inertia, 1, 2))
+    turned = ~np.all(pre[:, :3, :3] == np.eye(3), axis=(1, 2))
+    return (
+        np.ascontiguousarray(pre[:, :3, :3]),
+        np.ascontiguousarray(pre[:, :3, 3]),
+        turned,
+        node_mass,
+        node_com,
+        node_inertia,
     )
 
 
