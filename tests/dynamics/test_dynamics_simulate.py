@@ -62,25 +62,37 @@ def _floating_figure():
 
 
 def test_momentum_of_a_free_figure_in_flight() -> None:
+    """A tumbling figure in flight: linear momentum changes by its weight, angular momentum
+    about the centre of mass stays, both to rounding over 500 steps."""
+    sk = _floating_figure()
+    p0 = np.array([0, 0, 1.0, 0.1, 0.2, -0.1, 0.3, 0.2, -0.4, 0.1])
+    pd0 = np.array([0.5, -0.2, 2.0, 3.0, -2.5, 4.0, 2.0, -1.0, 0.5, 1.5])
+    mass = dyn.total_mass(sk)
+    for dt, gravity in ((1e-3, (0, 0, -9.81)), (4e-3, (0, 0, 0)), (1e-3, (0.5, 1.0, -9.81))):
+        motion = dyn.simulate(sk, p0, pd0, 0.5, dt=dt, gravity=gravity)
+        h = dyn.centroidal_momentum(sk, motion.params, motion.velocities)
+        linear, angular = h[:, :3], h[:, 3:]
+        expected = linear[0] + np.outer(motion.times, mass * np.asarray(gravity))
+        scale = np.abs(linear).max()
+        np.testing.assert_allclose(linear, expected, rtol=0, atol=1e-10 * scale)
+        spin = np.abs(angular[0]).max()
+        np.testing.assert_allclose(angular, angular[0] + 0 * angular, rtol=0, atol=1e-10 * spin)
+        assert np.abs(motion.params[-1, 3:6] - p0[3:6]).max() > 0.5  # it did tumble
+
+
+def test_a_torque_on_the_root_changes_the_angular_momentum() -> None:
+    """The correction leaves real outside torques alone: a constant generalized force τ on
+    the root's first rotation (about the world z) is a moment from the world whose z part is
+    τ, so it adds τ t to the z angular momentum about the centre of mass (to the step's
+    second order)."""
     sk = _floating_figure()
     p0 = np.array([0, 0, 1.0, 0.1, 0.2, -0.1, 0.3, 0.2, -0.4, 0.1])
     pd0 = np.array([0.5, -0.2, 2.0, 1.0, -0.5, 0.7, 2.0, -1.0, 0.5, 1.5])
-    motion = dyn.simulate(sk, p0, pd0, 0.5, dt=1e-3, gravity=(0, 0, -9.81))
-    h = dyn.centroidal_momentum(sk, motion.params, motion.velocities)
-    linear = h[:, :3]
-    mass = dyn.total_mass(sk)
-    expected = linear[0] + np.outer(motion.times, (0, 0, -9.81 * mass))
-    scale = np.abs(linear).max()
-    np.testing.assert_allclose(linear, expected, rtol=0, atol=1e-10 * scale)
-    # without gravity the angular momentum about the centre of mass is kept too (second
-    # order in dt: the Euler-angle coordinates are not its conjugates)
-    errors = []
-    for dt in (2e-3, 1e-3):
-        free = dyn.simulate(sk, p0, pd0, 0.5, dt=dt, gravity=(0, 0, 0))
-        k = dyn.centroidal_momentum(sk, free.params, free.velocities)
-        np.testing.assert_allclose(k[:, :3] - k[0, :3], 0.0, rtol=0, atol=1e-10 * scale)
-        errors.append(np.abs(k[:, 3:] - k[0, 3:]).max() / np.abs(k[0, 3:]).max())
-    assert errors[1] < 1e-5 and errors[1] < 0.3 * errors[0]
+    tau = np.zeros(sk.dof)
+    tau[3] = 0.8
+    motion = dyn.simulate(sk, p0, pd0, 0.5, dt=1e-3, tau=tau, gravity=(0, 0, -9.81))
+    spin = dyn.centroidal_momentum(sk, motion.params, motion.velocities)[:, 5]
+    np.testing.assert_allclose(spin, spin[0] + 0.8 * motion.times, rtol=0, atol=1e-5)
 
 
 def _block():

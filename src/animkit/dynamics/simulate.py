@@ -13,7 +13,10 @@ Jacobians of the RNEA derivatives):
 
 A parameter that no coordinate couples to (a root translation) keeps its momentum exactly,
 so the linear momentum of a free figure changes only by its weight; the energy of a passive
-figure oscillates within O(h²) of its start and does not drift.
+figure oscillates within O(h²) of its start and does not drift. A floating figure's
+angular momentum about its centre of mass, which the step keeps only to O(h²), is restored
+after every step in flight (no contact, no force or damping on its root), so both momenta
+hold to rounding there (:mod:`animkit.dynamics._flight`).
 
 Constraints act on the velocity of the drift, as impulses λ from a projected Gauss-Seidel
 solve of the contact problem (Delassus matrix G M⁻¹ Gᵀ): a joint limit is one-sided
@@ -36,6 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 from animkit.channels.clip import Animation
 from animkit.dynamics import _kernels as K
 from animkit.dynamics import _kernels_derivatives as KD
+from animkit.dynamics._flight import Flight, root_params
 from animkit.dynamics._model import compiled, gravity_vectors
 from animkit.errors import InputError
 from animkit.skeleton import Motion, Skeleton
@@ -441,10 +445,14 @@ def simulate(
     out[0] = p
     rates[0] = pd
     momentum = system.mass(p) @ pd
+    root = root_params(system.model) if damping == 0.0 else None
+    flight = None if root is None else Flight(system.model, root, g)
+    if flight is not None:
+        flight.start(p, pd)
     t = 0.0
     for frame in range(1, frames + 1):
         for _ in range(substeps):
-            p, pd, momentum = _step(system, limits, force, t, p, pd, momentum, h)
+            p, pd, momentum = _step(system, limits, force, t, p, pd, momentum, h, flight)
             t += h
         if not (np.isfinite(p).all() and np.isfinite(pd).all()):
             raise InputError(
@@ -465,6 +473,7 @@ def _step(
     pd: FloatArray,
     momentum: FloatArray,
     h: float,
+    flight: Flight | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     c = system.damping
     tau0 = force(t, p, pd)
@@ -494,4 +503,7 @@ def _step(
     v_end = system.velocity(p_new, half)
     tau1 = force(t + h, p_new, v_end)
     new_momentum = half + 0.5 * h * (system.gradient(p_new, v_end) + tau1 - c * v_end)
+    if flight is not None:  # a floating figure: its centroidal momentum, exact in flight
+        free = flight.unforced(tau0, impulse) and flight.unforced(tau1, None)
+        new_momentum = flight.step(p_new, new_momentum, system.mass(p_new), h, free)
     return p_new, system.velocity(p_new, new_momentum), new_momentum
