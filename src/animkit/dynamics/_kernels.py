@@ -321,7 +321,8 @@ def _crba_one(node_parent, params, motion, mass, first, inertia, col, out):
     for a in range(out.shape[0]):
         for b in range(out.shape[1]):
             out[a, b] = 0.0
-    for k in range(n_nodes - 1, -1, -1):
+    for k in range(n_nodes - 1, -1, -1):  # every node below k is done: k's composite is
+        _inertia_mul(mass[k], first[k], inertia[k], motion[k], col)
         par = node_parent[k]
         if par >= 0:
             mass[par] += mass[k]
@@ -329,16 +330,16 @@ def _crba_one(node_parent, params, motion, mass, first, inertia, col, out):
                 first[par, a] += first[k, a]
                 for b in range(3):
                     inertia[par, a, b] += inertia[k, a, b]
-    for k in range(n_nodes - 1, -1, -1):
-        _inertia_mul(mass[k], first[k], inertia[k], motion[k], col)
+        c0, c1, c2, c3, c4, c5 = col[0], col[1], col[2], col[3], col[4], col[5]
         pk = params[k]
-        out[pk, pk] += _dot6(motion[k], col)
-        node = node_parent[k]
-        while node >= 0:
-            value = _dot6(motion[node], col)
+        node = k
+        while node >= 0:  # S_node · (I_k S_k) for k and each of its ancestors
+            s = motion[node]
+            value = s[0] * c0 + s[1] * c1 + s[2] * c2 + s[3] * c3 + s[4] * c4 + s[5] * c5
             pl = params[node]
             out[pk, pl] += value
-            out[pl, pk] += value
+            if node != k:
+                out[pl, pk] += value
             node = node_parent[node]
 
 
