@@ -250,29 +250,57 @@ def _rnea_one(
         par = node_parent[k]
         qd = pd[params[k]]
         qdd = pdd[params[k]]
-        for a in range(6):
-            tmp[a] = motion[k, a] * qd
+        s = motion[k]
+        x0, x1, x2, x3, x4, x5 = s[0] * qd, s[1] * qd, s[2] * qd, s[3] * qd, s[4] * qd, s[5] * qd
         if par < 0:
-            for a in range(6):
-                vel[k, a] = tmp[a]
-                acc[k, a] = motion[k, a] * qdd
-            acc[k, 3] -= gravity[0]
-            acc[k, 4] -= gravity[1]
-            acc[k, 5] -= gravity[2]
+            v0, v1, v2, v3, v4, v5 = x0, x1, x2, x3, x4, x5
+            a0, a1, a2 = s[0] * qdd, s[1] * qdd, s[2] * qdd
+            a3 = s[3] * qdd - gravity[0]
+            a4 = s[4] * qdd - gravity[1]
+            a5 = s[5] * qdd - gravity[2]
         else:
-            for a in range(6):
-                vel[k, a] = vel[par, a] + tmp[a]
-                acc[k, a] = acc[par, a] + motion[k, a] * qdd
-        _crm(vel[k], tmp, tmp2)
-        for a in range(6):
-            acc[k, a] += tmp2[a]
-        if mass[k] != 0.0:
-            _inertia_mul(mass[k], first[k], inertia[k], acc[k], force[k])
-            _inertia_mul(mass[k], first[k], inertia[k], vel[k], tmp)
-            _crf_add(vel[k], tmp, force[k])
-        else:
+            w = vel[par]
+            v0, v1, v2 = w[0] + x0, w[1] + x1, w[2] + x2
+            v3, v4, v5 = w[3] + x3, w[4] + x4, w[5] + x5
+            u = acc[par]
+            a0, a1, a2 = u[0] + s[0] * qdd, u[1] + s[1] * qdd, u[2] + s[2] * qdd
+            a3, a4, a5 = u[3] + s[3] * qdd, u[4] + s[4] * qdd, u[5] + s[5] * qdd
+        # a += v x (S qd)
+        a0 += v1 * x2 - v2 * x1
+        a1 += v2 * x0 - v0 * x2
+        a2 += v0 * x1 - v1 * x0
+        a3 += v1 * x5 - v2 * x4 + v4 * x2 - v5 * x1
+        a4 += v2 * x3 - v0 * x5 + v5 * x0 - v3 * x2
+        a5 += v0 * x4 - v1 * x3 + v3 * x1 - v4 * x0
+        vel[k, 0], vel[k, 1], vel[k, 2], vel[k, 3], vel[k, 4], vel[k, 5] = v0, v1, v2, v3, v4, v5
+        acc[k, 0], acc[k, 1], acc[k, 2], acc[k, 3], acc[k, 4], acc[k, 5] = a0, a1, a2, a3, a4, a5
+        m = mass[k]
+        if m == 0.0:
             for a in range(6):
                 force[k, a] = 0.0
+            continue
+        h0, h1, h2 = first[k, 0], first[k, 1], first[k, 2]
+        i = inertia[k]
+        i00, i01, i02, i11, i12, i22 = i[0, 0], i[0, 1], i[0, 2], i[1, 1], i[1, 2], i[2, 2]
+        # f = I a + v x* (I v), I = (m, h, I_O)
+        f0 = i00 * a0 + i01 * a1 + i02 * a2 + h1 * a5 - h2 * a4
+        f1 = i01 * a0 + i11 * a1 + i12 * a2 + h2 * a3 - h0 * a5
+        f2 = i02 * a0 + i12 * a1 + i22 * a2 + h0 * a4 - h1 * a3
+        f3 = m * a3 + a1 * h2 - a2 * h1
+        f4 = m * a4 + a2 * h0 - a0 * h2
+        f5 = m * a5 + a0 * h1 - a1 * h0
+        y0 = i00 * v0 + i01 * v1 + i02 * v2 + h1 * v5 - h2 * v4
+        y1 = i01 * v0 + i11 * v1 + i12 * v2 + h2 * v3 - h0 * v5
+        y2 = i02 * v0 + i12 * v1 + i22 * v2 + h0 * v4 - h1 * v3
+        y3 = m * v3 + v1 * h2 - v2 * h1
+        y4 = m * v4 + v2 * h0 - v0 * h2
+        y5 = m * v5 + v0 * h1 - v1 * h0
+        force[k, 0] = f0 + v1 * y2 - v2 * y1 + v4 * y5 - v5 * y4
+        force[k, 1] = f1 + v2 * y0 - v0 * y2 + v5 * y3 - v3 * y5
+        force[k, 2] = f2 + v0 * y1 - v1 * y0 + v3 * y4 - v4 * y3
+        force[k, 3] = f3 + v1 * y5 - v2 * y4
+        force[k, 4] = f4 + v2 * y3 - v0 * y5
+        force[k, 5] = f5 + v0 * y4 - v1 * y3
     for i in range(tau.shape[0]):
         tau[i] = 0.0
     for k in range(n_nodes - 1, -1, -1):
