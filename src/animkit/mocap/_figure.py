@@ -1,14 +1,14 @@
 """What a figure is in the world: its up and forward axes, length unit, leg length, the pose
 to align at, and a floating-base copy of its skeleton for solving.
 
-Files state their frames differently (BVH is Y-up in its own unit, URDF says nothing and the
-example-robot-data human is Y-up while Talos is Z-up), so a figure's axes are read from the
-skeleton's ``up_axis`` attribute when it has one and otherwise from the figure itself: up is
-the mean direction from the ankles to the head over the frames, forward is left x up, each
-snapped to the nearest coordinate axis. The length unit comes from ``sk.unit`` (a name or
-metres per unit) or, failing that, from the figure's size: the unit among metres,
-centimetres, millimetres, inches and the CMU unit (1/0.45 inch) that makes a standing
-human 2.2 leg lengths tall closest to 1.7 m.
+Files state their frames differently (BVH is Y-up in its own unit, a URDF is Z-up by its
+format, yet the example-robot-data human stands along Y while Talos is Z-up), so a figure's
+axes are read from the skeleton's ``up_axis`` attribute when the figure agrees with it and
+otherwise from the figure itself: up is the mean direction from the ankles to the head over
+the frames, forward is left x up, each snapped to the nearest coordinate axis. The length
+unit comes from ``sk.unit`` (a name or metres per unit) or, failing that, from the figure's
+size: the unit among metres, centimetres, millimetres, inches and the CMU unit (1/0.45 inch)
+that makes a standing human 2.2 leg lengths tall closest to 1.7 m.
 """
 
 from __future__ import annotations
@@ -128,10 +128,12 @@ def figure_of(sk: Skeleton, roles: dict[str, int], params: FloatArray) -> Figure
     x = sk.fk(poses[::step])[..., :3, 3]
     head, ankles = roles["head"], (roles["left_ankle"], roles["right_ankle"])
     rise = x[:, head] - x[:, ankles].mean(axis=1)
+    moving = (rise[1:] if len(rise) > 1 else rise).mean(axis=0)
     up = _axis_attr(sk)
-    if up is None:
-        moving = rise[1:] if len(rise) > 1 else rise
-        up = _snap(moving.mean(axis=0))
+    if up is None or not up @ moving > 0.5 * np.linalg.norm(moving):
+        # no axis recorded, or one the figure contradicts (a URDF is Z-up by its format,
+        # but example-robot-data's human stands along Y): the figure's own head-over-feet
+        up = _snap(moving)
     standing = rise[0] @ up > 0.8 * np.linalg.norm(rise[0])
     reference = rest if standing else np.asarray(params, dtype=np.float64)[0]
     xr = sk.fk(reference)[:, :3, 3]
