@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from animkit.io._gltf_doc import FLOAT, Builder, check_float32
 
 if TYPE_CHECKING:
-    from animkit.io._gltf_export import Track
+    from animkit.io._gltf_tracks import Track
 
 __all__ = ["animation_json"]
 

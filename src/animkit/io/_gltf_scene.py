@@ -19,15 +19,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from animkit.io._gltf_export import (
-    Exporter,
+from animkit.io._gltf_export import Exporter
+from animkit.io._gltf_tracks import (
     Track,
-    _classify,
-    _distinct_f32,
-    _keys,
-    _one_sided,
+    classify,
+    distinct_f32,
     frame_grid,
     motion_tracks,
+    one_sided,
+    source_keys,
 )
 from animkit.rotations import continuous_signs, matrix_from_quat, quat_from_matrix
 
@@ -69,7 +69,7 @@ class _ObjectItem:
         self, node: int, prop: str, time_range: tuple[float, float], grid: FloatArray
     ) -> Track | None:
         sources = self._sources(prop)
-        classes = [(comp, _classify(ch, time_range)) for comp, ch in sources]
+        classes = [(comp, classify(ch, time_range)) for comp, ch in sources]
         moving = [(comp, s) for comp, s in classes if s.kind != "const"]
         if not moving:
             return None
@@ -78,14 +78,14 @@ class _ObjectItem:
         plan = "sampled"
         times = grid
         if "other" not in kinds:
-            times = np.unique(np.concatenate([_keys(s) for _, s in moving]))
+            times = np.unique(np.concatenate([source_keys(s) for _, s in moving]))
             if kinds == {"step"}:
                 plan = "STEP"
             elif prop != "rotation" and kinds <= {"linear", "cubic"}:
                 plan = "LINEAR" if kinds == {"linear"} else "CUBICSPLINE"
             elif prop == "rotation" and kinds == {"cubic"}:
                 plan = "CUBICSPLINE"
-            if plan != "sampled" and (times[0] < 0.0 or not _distinct_f32(times)):
+            if plan != "sampled" and (times[0] < 0.0 or not distinct_f32(times)):
                 plan = "sampled"
         if prop == "rotation" and plan == "sampled":
             from animkit.curves import QuaternionCurve
@@ -108,7 +108,7 @@ class _ObjectItem:
         t_in = np.zeros((times.shape[0], width))
         t_out = np.zeros((times.shape[0], width))
         for comp, s in sorted(moving, key=lambda cs: cs[0] is not None):
-            left, right = _one_sided(s, times)
+            left, right = one_sided(s, times)
             if comp is None:
                 t_in[:], t_out[:] = left.reshape(-1, width), right.reshape(-1, width)
             else:
