@@ -7,9 +7,13 @@ anything else; a traceback only with ``--debug``.
 from __future__ import annotations
 
 import argparse
+import math
+import re
 import sys
 import traceback
+import warnings
 from collections.abc import Sequence
+from typing import TextIO
 
 from animkit import __version__
 from animkit.errors import AnimkitError, InputError
@@ -41,35 +45,72 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+_SIZE = re.compile(r"\s*([0-9]{1,5})\s*[xX]\s*([0-9]{1,5})\s*")
+_FRAME_RANGE = re.compile(r"\s*([0-9]{0,9})\s*:\s*([0-9]{0,9})\s*")
+#: Frames per second accepted by ``--fps``.
+FPS_RANGE = (1.0, 1000.0)
+
+
+def _shown(text: str) -> str:
+    return repr(text) if len(text) <= 40 else repr(text[:40]) + f"... ({len(text)} characters)"
+
+
 def _size(text: str) -> tuple[int, int]:
-    """``WIDTHxHEIGHT`` -> (width, height) pixels."""
-    parts = text.lower().split("x")
-    if len(parts) == 2 and all(p.isdigit() for p in parts):
-        w, h = int(parts[0]), int(parts[1])
+    """``WIDTHxHEIGHT`` (ASCII digits) -> (width, height) pixels, each 16 to 8192."""
+    match = _SIZE.fullmatch(text)
+    if match is not None:
+        w, h = int(match.group(1)), int(match.group(2))
         if 16 <= w <= 8192 and 16 <= h <= 8192:
             return w, h
     raise InputError(
-        f"--size: expected WIDTHxHEIGHT in pixels (16 to 8192), like 640x480; found {text!r}"
+        f"--size: expected WIDTHxHEIGHT in pixels (16 to 8192), like 640x480; found {_shown(text)}"
     )
 
 
 def _frames(text: str) -> slice:
-    """``FIRST:LAST`` (inclusive frame numbers, either may be empty) -> a slice."""
-    first, sep, last = text.partition(":")
-    try:
-        if not sep:
-            raise ValueError
-        start = int(first) if first.strip() else None
-        stop = int(last) + 1 if last.strip() else None
-    except ValueError:
+    """``FIRST:LAST`` (inclusive frame numbers in ASCII digits, either may be empty) -> a
+    slice."""
+    match = _FRAME_RANGE.fullmatch(text)
+    if match is None:
         raise InputError(
-            f"--frames: expected FIRST:LAST frame numbers, like 0:120; found {text!r}"
-        ) from None
-    if (start is not None and start < 0) or (
-        stop is not None and start is not None and stop <= start
-    ):
-        raise InputError(f"--frames: expected 0 <= FIRST <= LAST; found {text!r}")
+            f"--frames: expected FIRST:LAST frame numbers (0 to 999999999), like 0:120; "
+            f"found {_shown(text)}"
+        )
+    first, last = match.groups()
+    start = int(first) if first else None
+    stop = int(last) + 1 if last else None
+    if stop is not None and start is not None and stop <= start:
+        raise InputError(f"--frames: expected 0 <= FIRST <= LAST; found {_shown(text)}")
     return slice(start, stop)
+
+
+def _fps(text: str) -> float:
+    """``--fps`` (argparse type): a number of frames per second within :data:`FPS_RANGE`."""
+    lo, hi = FPS_RANGE
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not lo <= value <= hi:
+        raise argparse.ArgumentTypeError(
+            f"expected frames per second from {lo:g} to {hi:g}, found {_shown(text)}"
+        )
+    return value
+
+
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
+    """Warnings on one line each, in animkit's words (no source line, no file path)."""
+    text = " ".join(str(message).split())
+    if issubclass(category, RuntimeWarning):  # numpy's: say what it is, not where
+        text = f"numerical problem: {text}"
+    print(f"animkit: warning: {text}", file=sys.stderr if file is None else file)
 
 
 def _load_motion(path: str) -> object:
@@ -94,8 +135,6 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
     size = _size(args.size) if args.size else None
     frames = _frames(args.frames) if args.frames else None
-    if args.fps is not None and not args.fps > 0:
-        raise InputError(f"--fps: expected a positive number, found {args.fps}")
     if Path(args.input).suffix.lower() in _SCENE_SUFFIXES:
         from animkit.io import load_scene
         from animkit.render.scene import render_scene
@@ -181,18 +220,19 @@ def _cmd_info(args: argparse.Namespace) -> int:
             f"found {suffix or 'no suffix'}"
         )
     print(f"  joints: {sk.num_joints}, parameters: {sk.dof}")
+    depth = [0] * sk.num_joints  # parents come first: one pass, whatever the depth
     for j, name in enumerate(sk.names):
-        depth = len(sk.ancestors(j)) - 1
+        parent = int(sk.parents[j])
+        depth[j] = depth[parent] + 1 if parent >= 0 else 0
         params = sk.param_names[sk.param_slice(j)]
-        print(f"  {'  ' * depth}{name}" + (f"  [{', '.join(params)}]" if params else ""))
+        indent = "  " * min(depth[j], 32)
+        print(f"  {indent}{name}" + (f"  [{', '.join(params)}]" if params else ""))
     return 0
 
 
 def _cmd_convert(args: argparse.Namespace) -> int:
     from animkit.io import convert
 
-    if args.fps is not None and not args.fps > 0:
-        raise InputError(f"--fps: expected a positive number, found {args.fps}")
     convert(args.input, args.output, fps=args.fps)
     print(f"wrote {args.output}")
     return 0
@@ -241,7 +281,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     demo.add_argument("-o", "--output", help="output file (default: the demo's own name)")
     demo.add_argument("--size", help="WIDTHxHEIGHT in pixels, for the video demos")
-    demo.add_argument("--fps", type=float, help="frames per second, for the video demos")
+    demo.add_argument("--fps", type=_fps, help="frames per second, for the video demos")
     demo.add_argument("--list", action="store_true", help="list the demos and exit")
     demo.set_defaults(func=_cmd_demo)
 
@@ -255,14 +295,14 @@ def _build_parser() -> argparse.ArgumentParser:
     render.add_argument("input", help="a scene (.yaml, .yml, .json) or a .bvh motion file")
     render.add_argument("-o", "--output", required=True, help="OUT.mp4, OUT.gif or a folder")
     render.add_argument("--size", help="WIDTHxHEIGHT in pixels (default 640x480)")
-    render.add_argument("--fps", type=float, help="frames per second of the output")
+    render.add_argument("--fps", type=_fps, help="frames per second of the output")
     render.add_argument("--frames", help="FIRST:LAST frame numbers, inclusive")
     render.set_defaults(func=_cmd_render)
 
     conv = sub.add_parser("convert", help="convert .bvh <-> .glb/.gltf, scene -> .glb/.gltf")
     conv.add_argument("input", help="a .bvh, .glb, .gltf or scene (.yaml, .yml, .json) file")
     conv.add_argument("output", help="a .glb, .gltf or .bvh file")
-    conv.add_argument("--fps", type=float, help="sampling rate for what is resampled")
+    conv.add_argument("--fps", type=_fps, help="sampling rate for what is resampled")
     conv.set_defaults(func=_cmd_convert)
 
     info = sub.add_parser(
@@ -301,6 +341,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        return _run(argv, debug)
+
+
+def _run(argv: list[str], debug: bool) -> int:
     try:
         parser = _build_parser()
         args = parser.parse_args(argv)

@@ -905,12 +905,12 @@ BAD_FILES = {
     "Frame Time of zero": (
         replace_line(18, "Frame Time: 0"),
         18,
-        r"expected a Frame Time of more than 0 seconds, found '0'",
+        r"expected a Frame Time from 1e-06 to 3600 seconds, found '0'",
     ),
     "negative Frame Time": (
         replace_line(18, "Frame Time: -0.01"),
         18,
-        r"expected a Frame Time of more than 0 seconds, found '-0.01'",
+        r"expected a Frame Time from 1e-06 to 3600 seconds, found '-0.01'",
     ),
     "missing Frame Time": (
         delete_line(18),
@@ -920,7 +920,7 @@ BAD_FILES = {
     "Frames that is no count": (
         replace_line(17, "Frames: many"),
         17,
-        r"expected a whole number of frames after Frames:, found 'many'",
+        r"expected a whole number of frames \(digits 0-9\) after Frames:, found 'many'",
     ),
     "missing opening brace": (
         delete_line(7),

@@ -11,7 +11,8 @@ file. Both readers are safe and bounded:
   and nest at most :data:`MAX_DEPTH` levels. Duplicate keys and keys that are not strings
   are reported (PyYAML would silently keep the last or accept them).
 - JSON is read by :func:`json.loads` (fast); positions are found only when a problem has
-  to be reported, by a small scanner over the same text.
+  to be reported, by a small scanner over the same text. Integers of more than 30 digits
+  are refused in both (Python's ``int`` of thousands of digits is slow or refused).
 
 Paths are tuples of mapping keys (str) and sequence indices (int).
 """
@@ -420,6 +421,11 @@ class _JsonLocator:
             return int(scanstring(text, i + 1)[1])
         m = _NUMBER.match(text, i)
         if m:
+            digits = len(m.group().lstrip("-"))
+            if "." not in m.group() and "e" not in m.group().lower() and digits > _MAX_INT_DIGITS:
+                raise TextError(
+                    TextProblem(self.line(i), path, f"number too large: {digits} digits")
+                )
             return m.end()
         for word in _LITERALS:
             if text.startswith(word, i):
@@ -484,6 +490,10 @@ def _depth(data: Any) -> int:
     return deepest
 
 
+class _LongInteger(Exception):
+    """An integer literal of more than ``_MAX_INT_DIGITS`` digits (int() would be slow)."""
+
+
 def read_json(text: str) -> Document:
     """Read JSON text into a :class:`Document` (positions found when first asked for).
 
@@ -502,9 +512,17 @@ def read_json(text: str) -> Document:
             out[k] = v
         return out
 
+    def integer(digits: str) -> int:
+        if len(digits.lstrip("-")) > _MAX_INT_DIGITS:
+            raise _LongInteger
+        return int(digits)
+
     locator = _JsonLocator(text)
     try:
-        data = json.loads(text, object_pairs_hook=pairs)
+        data = json.loads(text, object_pairs_hook=pairs, parse_int=integer)
+    except _LongInteger:
+        locator.run()  # raises at the first integer of too many digits
+        raise TextError(TextProblem(None, (), "number too large")) from None
     except json.JSONDecodeError as exc:
         raise TextError(TextProblem(exc.lineno, (), f"not valid JSON: {exc.msg}")) from None
     except RecursionError:

@@ -29,16 +29,17 @@ How a file is read, and why (Blender's ``io_anim_bvh`` importer is the reference
   not an error: the frames present are read, as Blender does. A truncated last line is an error
   (wrong count of numbers).
 
-Errors are :class:`~animkit.errors.FileFormatError` with a ``path:line:`` prefix.
+Errors are :class:`~animkit.errors.FileFormatError` with a ``path:line:`` prefix. Reading is
+bounded (see :mod:`animkit.io._bvh_parse`): at most 1,000,000 frames and 64 M numbers, a
+``Frame Time:`` from 1e-6 to 3600 s, OFFSETs and values at most 1e12 in size, any depth of
+nesting, and linear time in the file's size.
 """
 
 from __future__ import annotations
 
 import math
 import os
-import re
 import tempfile
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -47,360 +48,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.errors import FileFormatError, InputError
+from animkit.io._bvh_parse import AXIS as _AXIS
+from animkit.io._bvh_parse import POSITIONS as _POSITIONS
+from animkit.io._bvh_parse import BVHWarning, read_bvh_file
 from animkit.skeleton import BallExp, Channels, Fixed, JointType, Mimic, Motion, Skeleton
 
 __all__ = ["BVHWarning", "load_bvh", "save_bvh"]
-
-
-class BVHWarning(UserWarning):
-    """A BVH file that can be read but disagrees with itself (e.g. its ``Frames:`` count)."""
-
-
-_CHANNEL_NAMES = {
-    name.lower(): name
-    for name in (
-        "Xposition",
-        "Yposition",
-        "Zposition",
-        "Xrotation",
-        "Yrotation",
-        "Zrotation",
-    )
-}
-_POSITIONS = ("Xposition", "Yposition", "Zposition")
-_AXIS = {"X": 0, "Y": 1, "Z": 2}
-_LINE_BREAK = re.compile(r"\r\n|\r|\n")
-_FRAMES = re.compile(r"frames\s*:\s*(\S*)", re.IGNORECASE)
-_FRAME_TIME = re.compile(r"frame\s*time\s*:\s*(\S*)", re.IGNORECASE)
-_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
-
-
-@dataclass
-class _Joint:
-    """One node of the hierarchy as the file gives it (End Sites included)."""
-
-    name: str
-    parent: int
-    offset: tuple[float, float, float]
-    channels: list[str]  # canonical names ("Xposition", ...), file order; [] for End Sites
-    end_site: bool
-    line: int
-
-
-@dataclass
-class _File:
-    """What a BVH file says, in the file's units (degrees for rotations)."""
-
-    joints: list[_Joint]
-    data: NDArray[np.float64]  # (F, C) in file order
-    frame_time: float
-
-
-class _Lines:
-    """The lines of a text, split one at a time (``\n``, ``\r\n`` or ``\r``), numbered from 1."""
-
-    def __init__(self, text: str) -> None:
-        self.text = text
-        self.pos = 0  # offset of the first character not yet returned
-        self.number = 0  # number of the line last returned
-
-    def next(self) -> str | None:
-        if self.pos >= len(self.text):
-            return None
-        match = _LINE_BREAK.search(self.text, self.pos)
-        end = len(self.text) if match is None else match.start()
-        line = self.text[self.pos : end]
-        self.pos = len(self.text) if match is None else match.end()
-        self.number += 1
-        return line
-
-    def next_nonblank(self) -> str | None:
-        line = self.next()
-        while line is not None and not line.strip():
-            line = self.next()
-        return line
-
-
-class _Tokens:
-    """Whitespace-separated tokens of the hierarchy, with the line each comes from."""
-
-    def __init__(self, lines: _Lines, path: str) -> None:
-        self.lines = lines
-        self.path = path
-        self.tokens: list[str] = []
-        self.pos = 0
-
-    @property
-    def line(self) -> int:
-        """Number of the line the current tokens come from."""
-        return self.lines.number
-
-    def error(self, message: str, line: int | None = None) -> FileFormatError:
-        return FileFormatError(f"{self.path}:{self.line if line is None else line}: {message}")
-
-    def peek(self) -> str | None:
-        while self.pos >= len(self.tokens):
-            line = self.lines.next()
-            if line is None:
-                return None
-            self.tokens = line.split()
-            self.pos = 0
-        return self.tokens[self.pos]
-
-    def take(self, expected: str, context: str) -> str:
-        token = self.peek()
-        if token is None:
-            raise self.error(f"the file ends inside the hierarchy ({context}): expected {expected}")
-        self.pos += 1
-        return token
-
-    def rest_of_line(self) -> list[str]:
-        rest = self.tokens[self.pos :]
-        self.pos = len(self.tokens)
-        return rest
-
-    def number(self, what: str, context: str) -> float:
-        token = self.take(what, context)
-        if _NUMBER.fullmatch(token) is None:
-            raise self.error(f"{context}: expected {what}, found {token!r}")
-        return float(token)
-
-
-def _parse_hierarchy(tokens: _Tokens) -> list[_Joint]:
-    """Read from ``HIERARCHY`` through ``MOTION``; return the nodes in file order."""
-    first = tokens.take("HIERARCHY", "start of file")
-    if first.upper() != "HIERARCHY":
-        raise tokens.error(f"expected HIERARCHY at the start of a BVH file, found {first!r}")
-    joints: list[_Joint] = []
-    while True:
-        token = tokens.peek()
-        if token is None:
-            raise tokens.error("the file ends after the hierarchy: expected MOTION")
-        keyword = token.upper()
-        if keyword == "ROOT":
-            tokens.take("ROOT", "hierarchy")
-            _parse_joint(tokens, "ROOT", -1, joints)
-        elif keyword == "MOTION":
-            tokens.take("MOTION", "hierarchy")
-            tokens.rest_of_line()
-            break
-        elif token == "}":
-            raise tokens.error("'}' closes no joint: there are more '}' than '{'")
-        else:
-            raise tokens.error(f"expected ROOT or MOTION, found {token!r}")
-    if not joints:
-        raise tokens.error("the hierarchy has no ROOT joint")
-    return joints
-
-
-def _open_brace(tokens: _Tokens, opened: bool, context: str) -> None:
-    if not opened:
-        token = tokens.take("'{'", context)
-        if token != "{":
-            raise tokens.error(f"{context}: expected '{{', found {token!r}")
-
-
-def _parse_offset(tokens: _Tokens, context: str) -> tuple[float, float, float]:
-    token = tokens.take("OFFSET", context)
-    if token.upper() != "OFFSET":
-        raise tokens.error(f"{context}: expected OFFSET, found {token!r}")
-    what = "3 numbers after OFFSET"
-    return (
-        tokens.number(what, context),
-        tokens.number(what, context),
-        tokens.number(what, context),
-    )
-
-
-def _parse_channels(tokens: _Tokens, context: str) -> list[str]:
-    token = tokens.take("CHANNELS", context)
-    if token.upper() != "CHANNELS":
-        raise tokens.error(f"{context}: expected CHANNELS, found {token!r}")
-    count_token = tokens.take("the number of channels", context)
-    if not count_token.isdigit():
-        raise tokens.error(
-            f"{context}: expected the number of channels after CHANNELS, found {count_token!r}"
-        )
-    count = int(count_token)
-    names = tokens.rest_of_line()
-    if len(names) != count:
-        raise tokens.error(f"{context}: CHANNELS {count} is followed by {len(names)} names")
-    channels: list[str] = []
-    for name in names:
-        canonical = _CHANNEL_NAMES.get(name.lower())
-        if canonical is None:
-            known = ", ".join(_CHANNEL_NAMES.values())
-            raise tokens.error(f"{context}: unknown channel {name!r}; known channels: {known}")
-        if canonical in _POSITIONS and canonical in channels:
-            raise tokens.error(f"{context}: channel {canonical} is listed twice")
-        channels.append(canonical)
-    return channels
-
-
-def _parse_joint(tokens: _Tokens, keyword: str, parent: int, joints: list[_Joint]) -> None:
-    line = tokens.line
-    words = tokens.rest_of_line()
-    opened = bool(words) and words[-1] == "{"
-    if opened:
-        words = words[:-1]
-    if not words:
-        raise tokens.error(f"{keyword} without a name")
-    name = "_".join(words)
-    context = f"joint {name!r} (line {line})"
-    _open_brace(tokens, opened, context)
-    offset = _parse_offset(tokens, context)
-    channels = _parse_channels(tokens, context)
-    index = len(joints)
-    joints.append(_Joint(name, parent, offset, channels, end_site=False, line=line))
-    while True:
-        token = tokens.take("JOINT, End Site or '}'", f"{context} is not closed")
-        keyword_found = token.upper()
-        if keyword_found == "JOINT":
-            _parse_joint(tokens, "JOINT", index, joints)
-        elif keyword_found == "END":
-            _parse_end_site(tokens, index, joints)
-        elif token == "}":
-            return
-        else:
-            raise tokens.error(f"{context}: expected JOINT, End Site or '}}', found {token!r}")
-
-
-def _parse_end_site(tokens: _Tokens, parent: int, joints: list[_Joint]) -> None:
-    line = tokens.line
-    words = tokens.rest_of_line()
-    if not words or words[0].upper() != "SITE":
-        found = words[0] if words else "the end of the line"
-        raise tokens.error(f"expected 'End Site', found 'End' followed by {found!r}")
-    opened = words[-1] == "{"
-    context = f"End Site of {joints[parent].name!r} (line {line})"
-    _open_brace(tokens, opened, context)
-    offset = _parse_offset(tokens, context)
-    token = tokens.take("'}'", f"{context} is not closed")
-    if token != "}":
-        raise tokens.error(f"{context}: expected '}}' after the OFFSET, found {token!r}")
-    joints.append(_Joint("", parent, offset, [], end_site=True, line=line))
-
-
-def _parse_motion_header(lines: _Lines, path: str) -> tuple[int, int, float]:
-    """Read ``Frames:`` and ``Frame Time:``; return (frames, the Frames: line, frame_time)."""
-    line = lines.next_nonblank()
-    if line is None:
-        raise FileFormatError(
-            f"{path}:{lines.number}: the file ends after MOTION: expected Frames:"
-        )
-    match = _FRAMES.fullmatch(line.strip())
-    if match is None:
-        raise FileFormatError(f"{path}:{lines.number}: expected 'Frames: <count>', found {line!r}")
-    if not match.group(1).isdigit():
-        raise FileFormatError(
-            f"{path}:{lines.number}: expected a whole number of frames after Frames:, "
-            f"found {match.group(1)!r}"
-        )
-    frames, frames_line = int(match.group(1)), lines.number
-    line = lines.next_nonblank()
-    if line is None:
-        raise FileFormatError(
-            f"{path}:{lines.number}: the file ends after Frames: expected 'Frame Time: <seconds>'"
-        )
-    match = _FRAME_TIME.fullmatch(line.strip())
-    if match is None:
-        raise FileFormatError(
-            f"{path}:{lines.number}: expected 'Frame Time: <seconds>', found {line!r}"
-        )
-    text = match.group(1)
-    frame_time = float(text) if _NUMBER.fullmatch(text) else math.nan
-    if not (frame_time > 0.0 and math.isfinite(frame_time)):
-        raise FileFormatError(
-            f"{path}:{lines.number}: expected a Frame Time of more than 0 seconds, found {text!r}"
-        )
-    return frames, frames_line, frame_time
-
-
-def _diagnose_data(block: str, first_line: int, columns: int, path: str) -> FileFormatError | None:
-    """Find the first bad data line (slow path, only run once the fast parse has failed)."""
-    frame = 0
-    for i, line in enumerate(_LINE_BREAK.split(block)):
-        words = line.split()
-        if not words:
-            continue
-        where = f"{path}:{first_line + i}: frame {frame}"
-        if len(words) != columns:
-            return FileFormatError(
-                f"{where}: expected {columns} numbers (one per channel), found {len(words)}"
-            )
-        for column, word in enumerate(words):
-            if _NUMBER.fullmatch(word) is None or not math.isfinite(float(word)):
-                return FileFormatError(
-                    f"{where}: expected a finite number in column {column + 1}, found {word!r}"
-                )
-        frame += 1
-    return None
-
-
-def _parse_data(block: str, first_line: int, columns: int, path: str) -> NDArray[np.float64]:
-    """The (F, columns) numbers of the MOTION block, parsed in bulk.
-
-    ``block`` is the text after the ``Frame Time:`` line, ``first_line`` its line number.
-    """
-    if not block or block.isspace():
-        return np.zeros((0, columns))
-    error: FileFormatError | None
-    if columns > 0:
-        try:
-            data = np.loadtxt(block.splitlines(), dtype=np.float64, comments=None, ndmin=2)
-        except ValueError as exc:
-            error = _diagnose_data(block, first_line, columns, path)
-            if error is not None:
-                raise error from None
-            raise FileFormatError(f"{path}:{first_line}: cannot read the frames: {exc}") from None
-        if data.shape[1] == columns and np.isfinite(data).all():
-            return data
-    error = _diagnose_data(block, first_line, columns, path)
-    if error is None:  # cannot happen: a wrong width or a non-finite number shows line by line
-        raise FileFormatError(f"{path}:{first_line}: cannot read the frames")
-    raise error
-
-
-def _unique(name: str, taken: set[str]) -> str:
-    """Blender's way to make a name unique: ``name``, ``name.001``, ``name.002`` ..."""
-    candidate, n = name, 0
-    while candidate in taken:
-        n += 1
-        candidate = f"{name}.{n:03d}"
-    taken.add(candidate)
-    return candidate
-
-
-def _read(path: str) -> _File:
-    raw = Path(path).read_bytes()
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        text = raw.decode("latin-1")
-    text = text.removeprefix("\ufeff")
-    lines = _Lines(text)
-    joints = _parse_hierarchy(_Tokens(lines, path))
-    frames, frames_line, frame_time = _parse_motion_header(lines, path)
-    columns = sum(len(j.channels) for j in joints)
-    data = _parse_data(text[lines.pos :], lines.number + 1, columns, path)
-    if columns == 0:  # frames of no numbers are blank lines: only Frames: can count them
-        data = np.zeros((frames, 0))
-    if data.shape[0] != frames:
-        warnings.warn(
-            BVHWarning(
-                f"{path}:{frames_line}: 'Frames: {frames}' but the file has "
-                f"{data.shape[0]} frames of data; reading the {data.shape[0]} frames present"
-            ),
-            stacklevel=3,
-        )
-    taken: set[str] = set()
-    for joint in joints:
-        if not joint.end_site:
-            joint.name = _unique(joint.name, taken)
-    for joint in joints:
-        if joint.end_site:
-            joint.name = _unique(f"{joints[joint.parent].name}_end", taken)
-    return _File(joints, data, frame_time)
 
 
 def load_bvh(
@@ -438,7 +91,7 @@ def load_bvh(
             f"position_channels: expected 'replace' or 'add', found {position_channels!r}"
         )
     replace = position_channels == "replace"
-    parsed = _read(os.fspath(path))
+    parsed = read_bvh_file(os.fspath(path))
     joints = parsed.joints
     offsets = np.zeros((len(joints), 3))
     types: list[JointType] = []
@@ -469,14 +122,17 @@ def load_bvh(
     else:
         index = np.array(order, dtype=np.intp)
         params = parsed.data[:, index] * to_params[index]
-    skeleton = Skeleton(
-        [j.name for j in joints],
-        [j.parent for j in joints],
-        offsets,
-        types,
-        rest=np.array(rest, dtype=np.float64),
-    )
-    return Motion(skeleton, params, parsed.frame_time)
+    try:
+        skeleton = Skeleton(
+            [j.name for j in joints],
+            [j.parent for j in joints],
+            offsets,
+            types,
+            rest=np.array(rest, dtype=np.float64),
+        )
+        return Motion(skeleton, params, parsed.frame_time)
+    except InputError as exc:  # the parser's checks should leave nothing for these
+        raise FileFormatError(f"{os.fspath(path)}: {exc}") from None
 
 
 @dataclass

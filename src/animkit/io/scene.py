@@ -114,6 +114,8 @@ __all__ = [
 
 #: Largest scene file (and file it references) read, in bytes.
 MAX_FILE_BYTES = 50 * 1024 * 1024
+#: Most samples a frame of the renderer (width x height x supersample squared).
+MAX_RENDER_SAMPLES = 64_000_000
 #: Scene file formats by file suffix.
 FORMATS = {".yaml": "yaml", ".yml": "yaml", ".json": "json"}
 
@@ -653,9 +655,17 @@ def _parse(
         doc = _scene_text.read_yaml(text) if fmt == "yaml" else _scene_text.read_json(text)
     except _scene_text.TextError as exc:
         raise SceneError([_scene_build.text_problem(name, exc.problem)]) from None
-    return _scene_build.build(
+    scene = _scene_build.build(
         doc.data, name, base_dir, path, doc.line_of, doc.problems, allow_outside
     )
+    (w, h), s = scene.render.size, scene.render.supersample
+    if w * h * s * s > MAX_RENDER_SAMPLES:
+        message = (
+            f"{w}x{h} pixels at supersample {s} is {w * h * s * s} samples a frame: at most "
+            f"{MAX_RENDER_SAMPLES} (lower render.size or render.supersample)"
+        )
+        raise SceneError([Problem(name, doc.line_of(("render", "size")), "render.size", message)])
+    return scene
 
 
 def save_scene(

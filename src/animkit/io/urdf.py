@@ -25,8 +25,9 @@ may lie outside a joint's limits).
 Refused with a :class:`~animkit.errors.FileFormatError` that starts with ``file:line:`` and
 names the joint or link: malformed XML, a missing attribute, a number that does not parse, an
 unknown link or mimic master, a link with two parents, several roots or none, a cycle, a zero
-axis, lower > upper, and the joint types animkit does not support (``planar``,
-``floating``).
+axis, lower > upper, an ``<origin xyz>`` or a mimic multiplier or offset (followed through a
+chain of mimics) larger than :data:`MAX_NUMBER`, and the joint types animkit does not support
+(``planar``, ``floating``). Loading costs O(n) in the number of links and joints.
 """
 
 from __future__ import annotations
@@ -44,8 +45,10 @@ from numpy.typing import NDArray
 from animkit.errors import FileFormatError, InputError
 from animkit.skeleton import Fixed, JointType, Mimic, Prismatic, Revolute, Skeleton
 
-__all__ = ["load_urdf", "parse_urdf"]
+__all__ = ["MAX_NUMBER", "load_urdf", "parse_urdf"]
 
+#: Largest length (``<origin xyz>``) and mimic multiplier or offset, absolute.
+MAX_NUMBER = 1e12
 _SUPPORTED = ("revolute", "continuous", "prismatic", "fixed")
 _UNSUPPORTED = ("planar", "floating")
 
@@ -104,8 +107,15 @@ class _Document:
         return value
 
     def numbers(
-        self, element: ET.Element, name: str, count: int, default: tuple[float, ...], where: str
+        self,
+        element: ET.Element,
+        name: str,
+        count: int,
+        default: tuple[float, ...],
+        where: str,
+        largest: float = math.inf,
     ) -> tuple[float, ...]:
+        """``count`` finite numbers of at most ``largest`` in size, or ``default``."""
         text = element.get(name)
         if text is None:
             return default
@@ -113,11 +123,14 @@ class _Document:
             values = tuple(float(t) for t in text.split())
         except ValueError:
             values = ()
-        if len(values) != count or not all(math.isfinite(v) for v in values):
+        if len(values) != count or not all(abs(v) <= largest for v in values):
+            finite = len(values) == count and all(math.isfinite(v) for v in values)
+            size = f" of at most {largest:g} in size" if finite else ""
+            shown = text if len(text) <= 80 else text[:77] + "..."
             raise self.error(
                 element,
-                f"{where}: <{element.tag} {name}>: expected {count} finite number(s), "
-                f"found {text!r}",
+                f"{where}: <{element.tag} {name}>: expected {count} finite number(s){size}, "
+                f"found {shown!r}",
             )
         return values
 
@@ -159,14 +172,16 @@ def _read_joint(doc: _Document, el: ET.Element) -> _Joint:
     origin = np.eye(4)
     sub = el.find("origin")
     if sub is not None:
-        origin[:3, 3] = doc.numbers(sub, "xyz", 3, (0.0, 0.0, 0.0), where)
+        origin[:3, 3] = doc.numbers(sub, "xyz", 3, (0.0, 0.0, 0.0), where, MAX_NUMBER)
         origin[:3, :3] = _rpy_matrix(*doc.numbers(sub, "rpy", 3, (0.0, 0.0, 0.0), where))
     axis = (1.0, 0.0, 0.0)
     sub = el.find("axis")
     if sub is not None and jtype != "fixed":
-        axis = doc.numbers(sub, "xyz", 3, axis, where)  # type: ignore[assignment]
-        if math.hypot(*axis) < 1e-12:
+        given = doc.numbers(sub, "xyz", 3, axis, where)
+        scale = max(abs(v) for v in given)  # scaled first, so that 1e300 does not overflow
+        if scale == 0.0 or math.hypot(*(v / scale for v in given)) * scale < 1e-12:
             raise doc.error(sub, f"{where}: expected a non-zero axis, found {sub.get('xyz')!r}")
+        axis = (given[0] / scale, given[1] / scale, given[2] / scale)
     lower, upper = -math.inf, math.inf
     if jtype in ("revolute", "prismatic"):
         sub = el.find("limit")
@@ -183,8 +198,8 @@ def _read_joint(doc: _Document, el: ET.Element) -> _Joint:
     sub = el.find("mimic")
     if sub is not None and jtype != "fixed":  # a mimic on a fixed joint moves nothing
         master = doc.attribute(sub, "joint", f"{where}: mimic")
-        (mult,) = doc.numbers(sub, "multiplier", 1, (1.0,), where)
-        (off,) = doc.numbers(sub, "offset", 1, (0.0,), where)
+        (mult,) = doc.numbers(sub, "multiplier", 1, (1.0,), where, MAX_NUMBER)
+        (off,) = doc.numbers(sub, "offset", 1, (0.0,), where, MAX_NUMBER)
         mimic = (master, mult, off, doc.line(sub))
     return _Joint(
         name,
@@ -266,19 +281,26 @@ def parse_urdf(data: bytes | str, source: str = "<string>") -> Skeleton:
         order.append(link)
         stack.extend(j.child for j in reversed(children[link]))
     if len(order) != len(link_names):
-        lost = [name for name in link_names if name not in set(order)]
+        reached = set(order)
+        lost = [name for name in link_names if name not in reached]
         raise doc.error(
             link_lines[lost[0]],
             f"links not reachable from root link {roots[0]!r} (a cycle): {_names(lost)}",
         )
 
+    resolved: dict[str, tuple[str, float, float]] = {}
+
     def resolve(joint: _Joint) -> tuple[str, float, float]:
-        """The first non-mimic master of a mimic joint, its multiplier and offset."""
-        assert joint.mimic is not None
-        master, mult, off, line = joint.mimic
-        seen = {joint.name}
-        while True:
-            where = f"joint {joint.name!r}: mimic"
+        """The first non-mimic master of a mimic joint, its multiplier and offset.
+
+        Each joint of a chain of mimics is resolved once (O(n) for any chain)."""
+        chain: list[_Joint] = []
+        on_chain: set[str] = set()
+        j = joint
+        while j.name not in resolved:
+            assert j.mimic is not None
+            master, _, _, line = j.mimic
+            where = f"joint {j.name!r}: mimic"
             if master not in joints:
                 raise doc.error(
                     line, f"{where}: unknown joint {master!r}; joints: {_names(list(joints))}"
@@ -286,13 +308,28 @@ def parse_urdf(data: bytes | str, source: str = "<string>") -> Skeleton:
             m = joints[master]
             if m.type == "fixed":
                 raise doc.error(line, f"{where}: master joint {master!r} is fixed; it has no value")
+            chain.append(j)
+            on_chain.add(j.name)
             if m.mimic is None:
-                return master, mult, off
-            if master in seen:
+                resolved[m.name] = (master, 1.0, 0.0)
+                break
+            if master in on_chain:
                 raise doc.error(line, f"{where}: mimic joints follow each other in a cycle")
-            seen.add(master)
-            master, mult2, off2, line = m.mimic
-            mult, off = mult * mult2, mult * off2 + off
+            j = m
+        for j in reversed(chain):  # q_j = mult * q_m + off, q_m = mult2 * q_root + off2
+            assert j.mimic is not None
+            master, mult, off, line = j.mimic
+            root, mult2, off2 = resolved[master]
+            total, shift = mult * mult2, mult * off2 + off
+            if not (abs(total) <= MAX_NUMBER and abs(shift) <= MAX_NUMBER):
+                raise doc.error(
+                    line,
+                    f"joint {j.name!r}: mimic: following {root!r} through a chain of mimic "
+                    f"joints gives multiplier {total:g} and offset {shift:g}: expected at most "
+                    f"{MAX_NUMBER:g} in size",
+                )
+            resolved[j.name] = (root, total, shift)
+        return resolved[joint.name]
 
     types: list[JointType] = []
     parents: list[int] = []

@@ -16,7 +16,7 @@ unknown parents and cycles.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,7 +26,42 @@ from animkit.errors import InputError, UnknownNameError
 from animkit.skeleton.joints import Fixed, JointType
 from animkit.skeleton.skeleton import Skeleton, _list_names, _rigid_offsets
 
-__all__ = ["SkeletonBuilder"]
+__all__ = ["SkeletonBuilder", "UniqueNames", "unique_names"]
+
+
+class UniqueNames:
+    """Blender's way to make names unique: ``name``, then ``name.001``, ``name.002`` ...
+
+    ``take(name)`` returns ``name`` when it is free, else the first free ``name.NNN``, and
+    marks the result taken. The next suffix to try is remembered per name, so that taking n
+    names costs O(n) in all (each taken name is skipped at most once), however many repeat.
+    """
+
+    def __init__(self, taken: Iterable[str] = ()) -> None:
+        self._taken: set[str] = set(taken)
+        self._next: dict[str, int] = {}
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._taken
+
+    def take(self, name: str) -> str:
+        """``name`` or its first free ``name.NNN`` (3 digits at least), now taken."""
+        candidate = name
+        if candidate in self._taken:
+            n = self._next.get(name, 1)
+            candidate = f"{name}.{n:03d}"
+            while candidate in self._taken:
+                n += 1
+                candidate = f"{name}.{n:03d}"
+            self._next[name] = n + 1
+        self._taken.add(candidate)
+        return candidate
+
+
+def unique_names(names: Iterable[str]) -> list[str]:
+    """``names`` with repeats renamed as Blender does (see :class:`UniqueNames`), O(n)."""
+    taken = UniqueNames()
+    return [taken.take(name) for name in names]
 
 
 @dataclass(frozen=True)
