@@ -217,13 +217,17 @@ def share(node: Node) -> Node:
     evaluated once by :func:`evaluate`. Columns of merged nodes are those met first.
     """
     table: dict[tuple[object, ...], Node] = {}
+    done: dict[int, Node] = {}  # each distinct node is walked once
 
     def walk(n: Node) -> Node:
+        if id(n) in done:
+            return done[id(n)]
         args = tuple(walk(a) for a in n.args)
         key = (n.op, n.value, n.name, tuple(id(a) for a in args))
         if key not in table:
             same = all(a is b for a, b in zip(args, n.args, strict=True))
             table[key] = n if same else Node(n.op, args, n.value, n.name, n.col)
+        done[id(n)] = table[key]
         return table[key]
 
     return walk(node)
@@ -301,8 +305,38 @@ def diff(node: Node, animated: frozenset[str]) -> Node:
 
     ``t`` has derivative 1; a parameter has derivative 0 unless its name is in
     ``animated`` (then it becomes a ``dparam`` node). At kinks (``abs`` at 0, ``min`` when
-    the arguments tie, ``clip`` at the bounds) the derivative of one side is taken.
+    the arguments tie, ``clip`` at the bounds) the derivative of one side is taken. Each
+    distinct node is differentiated once, so a shared sub-tree costs once, not once per
+    path to it.
     """
+    memo: dict[int, Node] = {}
+
+    def of(n: Node) -> Node:
+        key = id(n)
+        if key not in memo:
+            memo[key] = _diff(n, animated, of)
+        return memo[key]
+
+    return of(node)
+
+
+def size(node: Node) -> tuple[int, int]:
+    """(distinct nodes, depth) of ``node``: shared sub-trees counted once; without recursion."""
+    depth: dict[int, int] = {}
+    todo: list[tuple[Node, bool]] = [(node, False)]
+    while todo:
+        n, ready = todo.pop()
+        if id(n) in depth:
+            continue
+        if ready or not n.args:
+            depth[id(n)] = 1 + max((depth[id(a)] for a in n.args), default=0)
+            continue
+        todo.append((n, True))
+        todo.extend((a, False) for a in n.args if id(a) not in depth)
+    return len(depth), depth[id(node)]
+
+
+def _diff(node: Node, animated: frozenset[str], diff_of: Callable[[Node], Node]) -> Node:
     op, c = node.op, node.col
     if op == "num":
         return num(0.0, c)
@@ -321,7 +355,7 @@ def diff(node: Node, animated: frozenset[str]) -> Node:
         return make(o, *a, col=c)
 
     args = node.args
-    d = [diff(a, animated) for a in args]
+    d = [diff_of(a) for a in args]
     one = num(1.0, c)
     if op == "add":
         return m("add", d[0], d[1])

@@ -16,9 +16,11 @@ anything else -- is refused with an :class:`ExpressionError` that shows the expr
 the column of the offending part. Sizes are bounded: at most :data:`MAX_LENGTH` characters,
 :data:`MAX_NODES` syntax nodes and :data:`MAX_DEPTH` levels of nesting; number literals
 at most :data:`MAX_CONSTANT` in size; constant exponents at most :data:`MAX_EXPONENT`.
-Evaluation is in float64 (no Python big integers), and a result that is not finite or
-larger than :data:`MAX_RESULT` is refused with an :class:`ExpressionError` naming the
-time and the sub-expression where it first went wrong.
+Derivatives go up to order :data:`MAX_ORDER`, at most :data:`MAX_DERIVATIVE_NODES`
+distinct operations nested at most :data:`MAX_DERIVATIVE_DEPTH` deep. Evaluation is in
+float64 (no Python big integers), and a result that is not finite or larger than
+:data:`MAX_RESULT` is refused with an :class:`ExpressionError` naming the time and the
+sub-expression where it first went wrong.
 """
 
 from __future__ import annotations
@@ -51,9 +53,12 @@ __all__ = [
     "FUNCTIONS",
     "MAX_CONSTANT",
     "MAX_DEPTH",
+    "MAX_DERIVATIVE_DEPTH",
+    "MAX_DERIVATIVE_NODES",
     "MAX_EXPONENT",
     "MAX_LENGTH",
     "MAX_NODES",
+    "MAX_ORDER",
     "MAX_RESULT",
     "Expression",
     "ExpressionError",
@@ -72,6 +77,11 @@ MAX_CONSTANT = 1e12
 MAX_EXPONENT = 64.0
 #: Largest value an expression may produce (absolute value).
 MAX_RESULT = 1e15
+#: Highest derivative order of an expression.
+MAX_ORDER = 16
+#: Most distinct operations in a derivative of an expression, and their deepest nesting.
+MAX_DERIVATIVE_NODES = 20_000
+MAX_DERIVATIVE_DEPTH = 250
 
 #: Named constants.
 CONSTANTS: dict[str, float] = {"pi": math.pi, "e": math.e, "tau": math.tau}
@@ -411,16 +421,19 @@ class _Parser:
         return _ir.make(ident, *args, col=col)
 
 
-def _check_param_name(name: object) -> str:
+def _check_param_name(name: object, where: str) -> str:
     if not isinstance(name, str) or not name.isidentifier() or keyword.iskeyword(name):
-        raise ChannelError(f"params: {name!r} is not a valid parameter name (an identifier)")
+        raise ChannelError(
+            f"{where}.params: {name!r} is not a valid parameter name (an identifier)"
+        )
     if name.startswith("__") or name.endswith("__"):
-        raise ChannelError(f"params: {name!r}: dunder names are not allowed")
+        raise ChannelError(f"{where}.params: {name!r}: dunder names are not allowed")
     if name == "t":
-        raise ChannelError("params: 't' is the time; choose another parameter name")
+        raise ChannelError(f"{where}.params: 't' is the time; choose another parameter name")
     if name in CONSTANTS or name in FUNCTIONS:
         raise ChannelError(
-            f"params: {name!r} is the name of a built-in constant or function; choose another"
+            f"{where}.params: {name!r} is the name of a built-in constant or function; "
+            "choose another"
         )
     return name
 
@@ -451,7 +464,7 @@ class Expression(ChannelBase):
         if not isinstance(source, str):
             raise ExpressionError(repr(source), 0, "expected the expression as a string", name)
         given = dict(params or {})
-        names = frozenset(_check_param_name(k) for k in given)
+        names = frozenset(_check_param_name(k, name) for k in given)
         parser = _Parser(source, names, name)
         self._tree = parser.parse()
         unused = sorted(names - parser.used)
@@ -504,7 +517,18 @@ class Expression(ChannelBase):
 
     def _tree_of(self, order: int) -> Node:
         while len(self._derivatives) <= order:
-            self._derivatives.append(_ir.share(_ir.diff(self._derivatives[-1], self._animated)))
+            tree = _ir.diff(self._derivatives[-1], self._animated)
+            nodes, depth = _ir.size(tree)
+            if nodes > MAX_DERIVATIVE_NODES or depth > MAX_DERIVATIVE_DEPTH:
+                raise ExpressionError(
+                    self.source,
+                    0,
+                    f"the derivative of order {len(self._derivatives)} is too large to "
+                    f"compute: {nodes} operations nested {depth} deep, at most "
+                    f"{MAX_DERIVATIVE_NODES} operations nested {MAX_DERIVATIVE_DEPTH} deep",
+                    self.name,
+                )
+            self._derivatives.append(_ir.share(tree))
         return self._derivatives[order]
 
     def _run(self, tree: Node, tt: FloatArray, order: int) -> FloatArray:
@@ -556,7 +580,7 @@ class Expression(ChannelBase):
 
     def derivative(self, t: ArrayLike, order: int = 1) -> FloatArray:
         """Exact ``order``-th time derivative at ``t`` -> ``t.shape`` (per second**order)."""
-        k = check_order(order, who=f"{self.name}.derivative")
+        k = check_order(order, MAX_ORDER, who=f"{self.name}.derivative")
         tt = np.asarray(t, dtype=np.float64)
         return self._run(self._tree_of(k), tt, k)
 

@@ -123,7 +123,7 @@ class _Document:
             values = tuple(float(t) for t in text.split())
         except ValueError:
             values = ()
-        if len(values) != count or not all(abs(v) <= largest for v in values):
+        if len(values) != count or not all(math.isfinite(v) and abs(v) <= largest for v in values):
             finite = len(values) == count and all(math.isfinite(v) for v in values)
             size = f" of at most {largest:g} in size" if finite else ""
             shown = text if len(text) <= 80 else text[:77] + "..."

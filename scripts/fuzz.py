@@ -1,0 +1,298 @@
+"""Fuzz animkit's parsers: BVH, URDF, glTF/.glb, scene YAML/JSON, expressions, CLI values.
+
+    python scripts/fuzz.py --inputs 100000            # 100,000 inputs per parser
+    python scripts/fuzz.py --targets bvh,urdf --inputs 2000 --workers 2 --seconds 600
+
+Inputs are structure-aware mutations of the real files (../shared/data/bvh, examples/,
+tests/io/scenes, the URDFs of example-robot-data, glTF written by animkit from them); see
+tests/fuzz/targets.py. Input ``i`` of target ``T`` in run ``--seed S`` is reproduced by
+``python -m tests.fuzz.targets T S i``.
+
+Each input runs in a worker process and is judged (tests/fuzz/targets.py: ``judge``): it must
+load with finite results or be refused with an AnimkitError naming the place, within
+``--time-limit`` seconds of CPU time (a profiling timer interrupts it) and ``--memory-limit``
+MiB more than the worker's own size (an address-space limit makes a larger allocation a
+MemoryError). A worker that stops answering for ``--wall-limit`` seconds is killed and the
+input counted as a hang. Failing inputs are written to ``--failures``; the summary goes to
+stdout and, with ``--report``, to a JSON file. The exit status is 1 when anything failed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import multiprocessing as mp
+import os
+import resource
+import shutil
+import signal
+import sys
+import tempfile
+import time
+from collections import Counter
+from multiprocessing.connection import Connection, wait
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "src"))
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+from tests.fuzz import targets as tg  # noqa: E402
+
+GOOD = ("ok", "refused")
+
+
+def _vm_bytes() -> int:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmSize:"):
+                return int(line.split()[1]) * 1024
+    return 0
+
+
+def _on_timer(signum: int, frame: Any) -> None:
+    raise tg.Timeout
+
+
+def _warm_up(names: list[str]) -> None:
+    """Build the seeds and compile the kernels once, before the workers fork."""
+    import warnings
+
+    folder = Path(tempfile.mkdtemp(prefix="animkit-fuzz-"))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            for name in (n for n in names if tg.TARGETS[n].warm_up):
+                for i in range(3):
+                    _clear(folder)
+                    tg.judge(tg.case_for(name, -1, i), folder)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def _worker(conn: Connection, names: list[str], time_limit: float, memory_mib: int) -> None:
+    """Judge inputs sent as (target, seed, index) until None; answer (outcome, detail, cpu)."""
+    folder = Path(tempfile.mkdtemp(prefix="animkit-fuzz-"))
+    limit = _vm_bytes() + memory_mib * 2**20
+    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    signal.signal(signal.SIGPROF, _on_timer)
+    conn.send("ready")
+    while True:
+        job = conn.recv()
+        if job is None:
+            break
+        name, seed, index = job
+        start = time.process_time()
+        try:
+            _clear(folder)
+            case = tg.case_for(name, seed, index)
+            start = time.process_time()
+            signal.setitimer(signal.ITIMER_PROF, time_limit)
+            try:
+                outcome, detail = tg.judge(case, folder)
+            finally:
+                signal.setitimer(signal.ITIMER_PROF, 0)
+        except tg.Timeout:
+            outcome, detail = "timeout", "over the time limit"
+        except MemoryError as exc:
+            outcome, detail = "memory", f"{type(exc).__name__} outside the loader: {exc}"
+        except Exception as exc:
+            outcome, detail = "harness", f"{type(exc).__name__}: {exc}"
+        cpu = time.process_time() - start
+        if outcome in GOOD and cpu > time_limit:
+            outcome, detail = "timeout", f"{cpu:.2f} s of CPU time"
+        conn.send((outcome, detail, cpu))
+        if outcome in ("memory", "timeout"):
+            break  # a fresh worker for what follows
+    shutil.rmtree(folder, ignore_errors=True)
+
+
+def _clear(folder: Path) -> None:
+    for p in folder.iterdir():
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            p.unlink(missing_ok=True)
+
+
+class _Worker:
+    def __init__(self, names: list[str], options: argparse.Namespace) -> None:
+        ctx = mp.get_context("fork")
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(
+            target=_worker,
+            args=(child, names, options.time_limit, options.memory_limit),
+            daemon=True,
+        )
+        self.process.start()
+        child.close()
+        self.ready = False
+        self.job: tuple[str, int, int] | None = None
+        self.since = time.monotonic()
+
+    def send(self, job: tuple[str, int, int]) -> None:
+        self.job = job
+        self.since = time.monotonic()
+        self.conn.send(job)
+
+    def stop(self, kill: bool = False) -> None:
+        if kill:
+            self.process.kill()
+        else:
+            with contextlib.suppress(BrokenPipeError, OSError):
+                self.conn.send(None)
+        self.process.join(5)
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join()
+
+
+def run(options: argparse.Namespace) -> dict[str, Any]:
+    """Run the fuzzing pass that ``options`` describe; return the report."""
+    names = options.targets
+    jobs = [(name, options.seed, i) for i in range(options.inputs) for name in names]
+    jobs.reverse()
+    counts: dict[str, Counter[str]] = {name: Counter() for name in names}
+    cpu: dict[str, float] = dict.fromkeys(names, 0.0)
+    failures: list[dict[str, Any]] = []
+    _warm_up(names)
+    workers = [_Worker(names, options) for _ in range(options.workers)]
+    start = time.monotonic()
+    last_print = start
+
+    def record(job: tuple[str, int, int], outcome: str, detail: str, seconds: float) -> None:
+        name, seed, index = job
+        counts[name][outcome] += 1
+        cpu[name] += seconds
+        if outcome not in GOOD:
+            failures.append(
+                {"target": name, "seed": seed, "index": index, "outcome": outcome, "detail": detail}
+            )
+            if options.failures:
+                _save(Path(options.failures), name, seed, index, outcome, detail)
+            if not options.quiet:
+                print(f"FAIL {name} #{index}: {outcome}: {detail[:200]}", flush=True)
+
+    def out_of_time() -> bool:
+        return options.seconds is not None and time.monotonic() - start > options.seconds
+
+    while workers:
+        for w in list(workers):
+            if w.ready and w.job is None:
+                if jobs and not out_of_time():
+                    w.send(jobs.pop())
+                else:
+                    w.stop()
+                    workers.remove(w)
+        if not workers:
+            break
+        ready = wait([w.conn for w in workers], timeout=1.0)
+        for w in list(workers):
+            if w.conn in ready:
+                try:
+                    message = w.conn.recv()
+                except (EOFError, OSError):
+                    message = None
+                if message == "ready":
+                    w.ready = True
+                    continue
+                if message is None:  # the worker died (a signal, the kernel's OOM killer)
+                    if w.job is not None:
+                        record(w.job, "died", f"exit code {w.process.exitcode}", 0.0)
+                    elif not w.ready:
+                        raise SystemExit(f"a fuzz worker failed to start: {w.process.exitcode}")
+                    workers.remove(w)
+                    w.stop(kill=True)
+                    workers.append(_Worker(names, options))
+                    continue
+                assert w.job is not None
+                outcome, detail, seconds = message
+                record(w.job, outcome, detail, seconds)
+                w.job = None
+                if outcome in ("memory", "timeout"):
+                    workers.remove(w)
+                    w.stop()
+                    workers.append(_Worker(names, options))
+            elif w.job is not None and time.monotonic() - w.since > options.wall_limit:
+                record(w.job, "hang", f"no answer in {options.wall_limit:g} s", 0.0)
+                workers.remove(w)
+                w.stop(kill=True)
+                workers.append(_Worker(names, options))
+        if not options.quiet and time.monotonic() - last_print > 60:
+            last_print = time.monotonic()
+            done = sum(sum(c.values()) for c in counts.values())
+            print(f"... {done} inputs, {len(failures)} failures", flush=True)
+    report = {
+        "seed": options.seed,
+        "time_limit_s": options.time_limit,
+        "memory_limit_mib": options.memory_limit,
+        "seconds": round(time.monotonic() - start, 1),
+        "targets": {
+            name: {
+                "inputs": sum(counts[name].values()),
+                "outcomes": dict(counts[name]),
+                "cpu_s": round(cpu[name], 1),
+            }
+            for name in names
+        },
+        "failures": failures,
+    }
+    return report
+
+
+def _save(folder: Path, name: str, seed: int, index: int, outcome: str, detail: str) -> None:
+    case = tg.case_for(name, seed, index)
+    where = folder / f"{name}-{seed}-{index}"
+    where.mkdir(parents=True, exist_ok=True)
+    for file, content in case.files.items():
+        (where / file).write_bytes(content)
+    (where / "outcome.txt").write_text(f"{outcome}: {detail}\n{case.note}\n", encoding="utf-8")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument("--inputs", type=int, default=1000, help="inputs per target (default 1000)")
+    p.add_argument("--targets", default=",".join(tg.TARGETS), help="comma-separated targets")
+    p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--time-limit", type=float, default=2.0, help="CPU seconds per input (2)")
+    p.add_argument("--memory-limit", type=int, default=1024, help="MiB per input (1024)")
+    p.add_argument("--wall-limit", type=float, default=120.0, help="seconds before a hang")
+    p.add_argument("--seconds", type=float, default=None, help="stop sending inputs after this")
+    p.add_argument("--report", help="write the report as JSON here")
+    p.add_argument("--failures", help="write each failing input to a folder here")
+    p.add_argument("--quiet", action="store_true", help="print the summary only")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    options = _parser().parse_args(argv)
+    options.targets = [t.strip() for t in options.targets.split(",") if t.strip()]
+    unknown = [t for t in options.targets if t not in tg.TARGETS]
+    if unknown:
+        raise SystemExit(f"unknown targets {unknown}; known: {', '.join(tg.TARGETS)}")
+    report = run(options)
+    if options.report:
+        Path(options.report).write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    print(f"{'target':<12} {'inputs':>8} {'ok':>8} {'refused':>8} {'failed':>7} {'cpu s':>8}")
+    for name, r in report["targets"].items():
+        o = r["outcomes"]
+        failed = r["inputs"] - o.get("ok", 0) - o.get("refused", 0)
+        print(
+            f"{name:<12} {r['inputs']:>8} {o.get('ok', 0):>8} {o.get('refused', 0):>8} "
+            f"{failed:>7} {r['cpu_s']:>8}"
+        )
+    kinds = Counter((f["target"], f["outcome"]) for f in report["failures"])
+    for (name, outcome), n in sorted(kinds.items()):
+        print(f"  {name}: {n} x {outcome}")
+    return 1 if report["failures"] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

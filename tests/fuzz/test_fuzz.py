@@ -1,0 +1,132 @@
+"""A short, derandomized fuzzing pass over every parser, and a check of the judge itself.
+
+The full pass is ``python scripts/fuzz.py --inputs 100000``; this one runs the same targets
+(tests/fuzz/targets.py) on a few dozen inputs each, drawn by hypothesis (derandomized by the
+conftest profile), in this process. Every input must load with finite results or be refused
+with an AnimkitError that names the place.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import random
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from animkit.errors import InputError
+from tests.fuzz import targets as tg
+from tests.fuzz.base import Case, Target
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _pass(name: str, rnd: random.Random, tmp_path_factory: pytest.TempPathFactory) -> None:
+    case = tg.TARGETS[name].make(rnd)
+    folder = tmp_path_factory.mktemp(name)
+    outcome, detail = tg.judge(case, folder)
+    assert outcome in ("ok", "refused"), f"{outcome}: {detail}\n{case.note}"
+
+
+@pytest.mark.parametrize("name", sorted(tg.TARGETS))
+def test_every_input_loads_or_is_refused_naming_the_place(
+    name: str, tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    @settings(max_examples=25, suppress_health_check=list(HealthCheck))
+    @given(st.randoms(use_true_random=False))
+    def check(rnd: random.Random) -> None:
+        _pass(name, rnd, tmp_path_factory)
+
+    check()
+
+
+# ----------------------------------------------------------------- the judge and runner
+def _load_runner() -> Any:
+    spec = importlib.util.spec_from_file_location("animkit_fuzz", ROOT / "scripts/fuzz.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+class _Bad(Target):
+    warm_up = False
+
+    def __init__(self, name: str, body: Any) -> None:
+        self.name = name
+        self.body = body
+
+    def make(self, rng: random.Random) -> Case:
+        return Case({"input.txt": b"x"}, self.body, ("input.txt:",))
+
+
+def _spin(folder: Path) -> None:
+    while True:
+        pass
+
+
+def _hog(folder: Path) -> None:
+    np.ones(2**31)
+
+
+def _sleep(folder: Path) -> None:
+    time.sleep(60)
+
+
+def _unlocated(folder: Path) -> None:
+    raise InputError("no place named")
+
+
+def _located(folder: Path) -> None:
+    raise InputError("input.txt:3: a place named")
+
+
+def _crash(folder: Path) -> None:
+    raise KeyError("x")
+
+
+def _nan(folder: Path) -> None:
+    tg.finite("result", np.array([np.nan]))
+
+
+def _numpy_warning(folder: Path) -> None:
+    np.float64(1e308) * 10
+
+
+def test_the_runner_tells_each_kind_of_failure(monkeypatch: pytest.MonkeyPatch) -> None:
+    fuzz = _load_runner()
+    kinds = {
+        "spin": (_spin, "timeout"),
+        "hog": (_hog, "memory"),
+        "sleep": (_sleep, "hang"),
+        "unlocated": (_unlocated, "unlocated"),
+        "located": (_located, "refused"),
+        "crash": (_crash, "crash"),
+        "nan": (_nan, "nonfinite"),
+        "numpy": (_numpy_warning, "warning"),
+    }
+    for name, (body, _) in kinds.items():
+        monkeypatch.setitem(fuzz.tg.TARGETS, name, _Bad(name, body))
+    options = argparse.Namespace(
+        targets=list(kinds),
+        inputs=1,
+        seed=0,
+        workers=2,
+        time_limit=0.5,
+        memory_limit=512,
+        wall_limit=5.0,
+        seconds=None,
+        failures=None,
+        quiet=True,
+    )
+    report = fuzz.run(options)
+    for name, (_, outcome) in kinds.items():
+        assert report["targets"][name]["outcomes"] == {outcome: 1}, name
+    failed = {f["target"] for f in report["failures"]}
+    assert failed == set(kinds) - {"located"}
