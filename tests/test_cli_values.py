@@ -127,3 +127,14 @@ def test_info_of_a_chain_twenty_thousand_links_long(tmp_path: Path) -> None:
     assert lines[1] == f"  joints: {n}, parameters: 0"
     assert lines[2] == "  l0" and lines[3] == "    l1"
     assert lines[-1] == "  " + "  " * 32 + f"l{n - 1}"  # indentation stops at 32 levels
+
+
+def test_an_fps_that_resamples_into_too_many_frames_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "slow.bvh"
+    text = "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n}\nMOTION\n"
+    path.write_text(text + "Frames: 3\nFrame Time: 3600\n0\n1\n2\n")
+    line = one_line_error(run("render", str(path), "-o", "out.gif", "--fps", "200", cwd=tmp_path))
+    assert line == (
+        "animkit: error: --fps: 3 frames 3600 s apart resampled at 200 fps make 1440001 "
+        "frames: at most 1000000"
+    )

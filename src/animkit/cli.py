@@ -98,6 +98,24 @@ def _fps(text: str) -> float:
     return value
 
 
+#: Most frames a render may make (the limit of scene frame ranges).
+MAX_FRAMES = 1_000_000
+
+
+def _check_resampling(motion: object, fps: float | None) -> None:
+    """Refuse an ``--fps`` that resamples a motion into more than :data:`MAX_FRAMES`."""
+    frame_time = float(getattr(motion, "frame_time", 0.0))
+    frames = int(getattr(motion, "num_frames", 0))
+    if fps is None or frames < 2:
+        return
+    implied = (frames - 1) * frame_time * fps + 1
+    if implied > MAX_FRAMES:
+        raise InputError(
+            f"--fps: {frames} frames {frame_time:g} s apart resampled at {fps:g} fps make "
+            f"{implied:.0f} frames: at most {MAX_FRAMES}"
+        )
+
+
 def _show_warning(
     message: Warning | str,
     category: type[Warning],
@@ -150,6 +168,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
         out = render_scene(scene, args.output, size=size, fps=args.fps, frames=frames)
     else:
         motion = _load_motion(args.input)
+        _check_resampling(motion, args.fps)
         out = render_motion(
             motion,
             args.output,
