@@ -58,6 +58,15 @@ def finite(what: str, *arrays: Any) -> None:
             raise Failure("nonfinite", f"{what}: not finite")
 
 
+def _where(exc: BaseException) -> str:
+    """``file:line`` of the innermost animkit frame of a traceback."""
+    import traceback
+
+    frames = traceback.extract_tb(exc.__traceback__)
+    inside = [f for f in frames if "/animkit/" in f.filename] or frames
+    return f"{inside[-1].filename.rsplit('/src/', 1)[-1]}:{inside[-1].lineno}" if inside else "?"
+
+
 def judge(case: Case, folder: Path) -> tuple[str, str]:
     """(outcome, detail) of running ``case`` with its files written in ``folder``."""
     from animkit.errors import AnimkitError
@@ -82,7 +91,7 @@ def judge(case: Case, folder: Path) -> tuple[str, str]:
     except Timeout:
         return "timeout", "over the time limit"
     except Exception as exc:
-        return "crash", f"{type(exc).__name__}: {str(exc)[:300]}"
+        return "crash", f"{type(exc).__name__}: {str(exc)[:300]} (at {_where(exc)})"
     foreign = [w for w in caught if not w.category.__module__.startswith("animkit")]
     if foreign:
         w = foreign[0]

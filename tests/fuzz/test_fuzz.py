@@ -31,7 +31,16 @@ def _pass(name: str, rnd: random.Random, tmp_path_factory: pytest.TempPathFactor
     case = tg.TARGETS[name].make(rnd)
     folder = tmp_path_factory.mktemp(name)
     outcome, detail = tg.judge(case, folder)
-    assert outcome in ("ok", "refused"), f"{outcome}: {detail}\n{case.note}"
+    assert outcome in ("ok", "refused"), f"{outcome}: {detail}\n{case.note}\n{_shown(case)}"
+
+
+def _shown(case: Case) -> str:
+    """The input's text files, cut short, for the failure message."""
+    return "\n".join(
+        f"--- {name}\n{content[:1500].decode('utf-8', 'replace')}"
+        for name, content in case.files.items()
+        if name.startswith(("input", "scene"))
+    )
 
 
 @pytest.mark.parametrize("name", sorted(tg.TARGETS))

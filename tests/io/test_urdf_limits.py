@@ -128,3 +128,13 @@ def test_a_cycle_beside_a_long_chain_is_named(tmp_path: Path) -> None:
         FileFormatError, match=r"not reachable from root link 'l0' \(a cycle\): x, y$"
     ):
         load_urdf(path)
+
+
+@pytest.mark.parametrize("axis", [(0, 0, 1e300), (1e308, -1e308, 1e308), (0, 3e-12, 0)])
+def test_joint_axes_of_extreme_size_are_normalized(axis: tuple[float, float, float]) -> None:
+    from animkit.skeleton import Prismatic, Revolute
+
+    for joint in (Revolute(axis), Prismatic(axis)):
+        got = np.array(joint.primitives[0].axis)
+        want = np.sign(axis) / np.sqrt(np.count_nonzero(axis))
+        np.testing.assert_allclose(got, want, rtol=1e-15)

@@ -90,10 +90,14 @@ def _axis(value: object, what: str) -> Vec3:
         raise InputError(f"{what}: expected 3 numbers, found {len(seq)}: {value!r}")
     if not all(math.isfinite(v) for v in seq):
         raise InputError(f"{what}: expected finite numbers, found {value!r}")
-    norm = math.sqrt(seq[0] ** 2 + seq[1] ** 2 + seq[2] ** 2)
-    if norm < 1e-12:
+    scale = max(abs(v) for v in seq)  # scaled first: an axis of 1e300 must not overflow
+    if scale == 0.0:
         raise InputError(f"{what}: expected a non-zero axis, found {value!r}")
-    return (seq[0] / norm, seq[1] / norm, seq[2] / norm)
+    unit = [v / scale for v in seq]
+    norm = math.sqrt(unit[0] ** 2 + unit[1] ** 2 + unit[2] ** 2)
+    if norm * scale < 1e-12:
+        raise InputError(f"{what}: expected a non-zero axis, found {value!r}")
+    return (unit[0] / norm, unit[1] / norm, unit[2] / norm)
 
 
 def _unique_suffixes(suffixes: Sequence[str]) -> tuple[str, ...]:
