@@ -76,8 +76,9 @@ class GLTFTarget(Target):
                     {"name": "J", "children": [first + i + 1]} for i in range(n - 1)
                 )
                 doc["nodes"].append({"name": "J"})
-                if doc["nodes"][:first]:
-                    doc["nodes"][0].setdefault("children", []).append(first)
+                root = doc["nodes"][0] if first else None
+                if isinstance(root, dict) and isinstance(root.setdefault("children", []), list):
+                    root["children"].append(first)
         if suffix == ".glb":
             raw = _glb(doc, binary)
             if rng.random() < 0.2:
