@@ -122,8 +122,11 @@ def _limits(sk: Any, j: int) -> str:
 
 def _skeleton(sk: Any) -> list[str]:
     lines = [f"  joints: {sk.num_joints}, parameters: {sk.dof}", _frame(sk)]
+    depths = [0] * sk.num_joints  # parents come first: one pass, whatever the depth
     for j, name in enumerate(sk.names):
-        depth = len(sk.ancestors(j)) - 1
+        parent = int(sk.parents[j])
+        depths[j] = depths[parent] + 1 if parent >= 0 else 0
+        depth = min(depths[j], 32)
         kind = _joint_kind(sk.joints[j])
         limits = _limits(sk, j)
         sl = sk.param_slice(j)

@@ -7,13 +7,15 @@ anything else; a traceback only with ``--debug``.
 from __future__ import annotations
 
 import argparse
+import math
+import re
 import signal
 import sys
 import threading
 import traceback
 import warnings
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, TextIO
 
 from animkit import __version__
 from animkit.errors import AnimkitError, InputError
@@ -45,35 +47,90 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+_SIZE = re.compile(r"\s*([0-9]{1,5})\s*[xX]\s*([0-9]{1,5})\s*")
+_FRAME_RANGE = re.compile(r"\s*([0-9]{0,9})\s*:\s*([0-9]{0,9})\s*")
+#: Frames per second accepted by ``--fps``.
+FPS_RANGE = (1.0, 1000.0)
+
+
+def _shown(text: str) -> str:
+    return repr(text) if len(text) <= 40 else repr(text[:40]) + f"... ({len(text)} characters)"
+
+
 def _size(text: str) -> tuple[int, int]:
-    """``WIDTHxHEIGHT`` -> (width, height) pixels."""
-    parts = text.lower().split("x")
-    if len(parts) == 2 and all(p.isdigit() for p in parts):
-        w, h = int(parts[0]), int(parts[1])
+    """``WIDTHxHEIGHT`` (ASCII digits) -> (width, height) pixels, each 16 to 8192."""
+    match = _SIZE.fullmatch(text)
+    if match is not None:
+        w, h = int(match.group(1)), int(match.group(2))
         if 16 <= w <= 8192 and 16 <= h <= 8192:
             return w, h
     raise InputError(
-        f"--size: expected WIDTHxHEIGHT in pixels (16 to 8192), like 640x480; found {text!r}"
+        f"--size: expected WIDTHxHEIGHT in pixels (16 to 8192), like 640x480; found {_shown(text)}"
     )
 
 
 def _frames(text: str) -> slice:
-    """``FIRST:LAST`` (inclusive frame numbers, either may be empty) -> a slice."""
-    first, sep, last = text.partition(":")
-    try:
-        if not sep:
-            raise ValueError
-        start = int(first) if first.strip() else None
-        stop = int(last) + 1 if last.strip() else None
-    except ValueError:
+    """``FIRST:LAST`` (inclusive frame numbers in ASCII digits, either may be empty) -> a
+    slice."""
+    match = _FRAME_RANGE.fullmatch(text)
+    if match is None:
         raise InputError(
-            f"--frames: expected FIRST:LAST frame numbers, like 0:120; found {text!r}"
-        ) from None
-    if (start is not None and start < 0) or (
-        stop is not None and start is not None and stop <= start
-    ):
-        raise InputError(f"--frames: expected 0 <= FIRST <= LAST; found {text!r}")
+            f"--frames: expected FIRST:LAST frame numbers (0 to 999999999), like 0:120; "
+            f"found {_shown(text)}"
+        )
+    first, last = match.groups()
+    start = int(first) if first else None
+    stop = int(last) + 1 if last else None
+    if stop is not None and start is not None and stop <= start:
+        raise InputError(f"--frames: expected 0 <= FIRST <= LAST; found {_shown(text)}")
     return slice(start, stop)
+
+
+def _fps(text: str) -> float:
+    """``--fps`` (argparse type): a number of frames per second within :data:`FPS_RANGE`."""
+    lo, hi = FPS_RANGE
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not lo <= value <= hi:
+        raise argparse.ArgumentTypeError(
+            f"expected frames per second from {lo:g} to {hi:g}, found {_shown(text)}"
+        )
+    return value
+
+
+#: Most frames a render may make (the limit of scene frame ranges).
+MAX_FRAMES = 1_000_000
+
+
+def _check_resampling(motion: object, fps: float | None) -> None:
+    """Refuse an ``--fps`` that resamples a motion into more than :data:`MAX_FRAMES`."""
+    frame_time = float(getattr(motion, "frame_time", 0.0))
+    frames = int(getattr(motion, "num_frames", 0))
+    if fps is None or frames < 2:
+        return
+    implied = (frames - 1) * frame_time * fps + 1
+    if implied > MAX_FRAMES:
+        raise InputError(
+            f"--fps: {frames} frames {frame_time:g} s apart resampled at {fps:g} fps make "
+            f"{implied:.0f} frames: at most {MAX_FRAMES}"
+        )
+
+
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
+    """Warnings on one line each, in animkit's words (no source line, no file path)."""
+    text = " ".join(str(message).split())
+    if issubclass(category, RuntimeWarning):  # numpy's: say what it is, not where
+        text = f"numerical problem: {text}"
+    print(f"animkit: warning: {text}", file=sys.stderr if file is None else file)
 
 
 _SCENE_SUFFIXES = (".yaml", ".yml", ".json")
@@ -113,8 +170,6 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
     size = _size(args.size) if args.size else None
     frames = _frames(args.frames) if args.frames else None
-    if args.fps is not None and not args.fps > 0:
-        raise InputError(f"--fps: expected a positive number, found {args.fps}")
     if Path(args.input).suffix.lower() in _SCENE_SUFFIXES:
         from animkit.io import load_scene
         from animkit.render.scene import render_scene
@@ -137,6 +192,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
         if args.output is None:
             raise InputError(f"{args.input}: give -o OUT (.mp4, .gif or a folder of PNGs)")
         motion = _load_motion(args.input, args.fps)
+        _check_resampling(motion, args.fps)
         # drawn Y-up, as scenes are; and at the file's own rate when it is close to the
         # 30 fps cap, so that FIRST:LAST keeps every frame of a rounded frame time
         motion = Motion(
@@ -250,7 +306,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     demo.add_argument("-o", "--output", help="output file (default: the demo's own name)")
     demo.add_argument("--size", help="WIDTHxHEIGHT in pixels, for the video demos")
-    demo.add_argument("--fps", type=float, help="frames per second, for the video demos")
+    demo.add_argument("--fps", type=_fps, help="frames per second, for the video demos")
     demo.add_argument("--list", action="store_true", help="list the demos and exit")
     demo.set_defaults(func=_cmd_demo)
 
@@ -266,14 +322,14 @@ def _build_parser() -> argparse.ArgumentParser:
         "-o", "--output", help="OUT.mp4, OUT.gif or a folder (default: a scene's render.output)"
     )
     render.add_argument("--size", help="WIDTHxHEIGHT in pixels (default 640x480)")
-    render.add_argument("--fps", type=float, help="frames per second of the output")
+    render.add_argument("--fps", type=_fps, help="frames per second of the output")
     render.add_argument("--frames", help="FIRST:LAST frame numbers, both included")
     render.set_defaults(func=_cmd_render)
 
     conv = sub.add_parser("convert", help="convert .bvh <-> .glb/.gltf, scene -> .glb/.gltf")
     conv.add_argument("input", help="a .bvh, .glb, .gltf or scene (.yaml, .yml, .json) file")
     conv.add_argument("output", help="a .glb, .gltf or .bvh file")
-    conv.add_argument("--fps", type=float, help="sampling rate for what is resampled")
+    conv.add_argument("--fps", type=_fps, help="sampling rate for what is resampled")
     conv.add_argument(
         "--up-axis", choices=("x", "y", "z"), help="the figure's up axis (default: its file's)"
     )
@@ -321,16 +377,6 @@ def _build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _one_line_warning(
-    message: Warning | str,
-    category: type[Warning],
-    filename: str,
-    lineno: int,
-    line: str | None = None,
-) -> str:
-    return f"animkit: warning: {message}\n"
-
-
 class _Terminated(KeyboardInterrupt):
     """SIGTERM or SIGHUP: unwinds like Ctrl-C, so that partial outputs are removed."""
 
@@ -366,17 +412,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    shown = warnings.formatwarning
-    if "--debug" not in argv:  # a warning is one line naming the place, as errors are
-        warnings.formatwarning = _one_line_warning
-    try:
-        return _run(argv)
-    finally:
-        warnings.formatwarning = shown
-
-
-def _run(argv: list[str]) -> int:
     debug = "--debug" in argv
+    with warnings.catch_warnings():  # a warning is one line in animkit's words
+        warnings.showwarning = _show_warning
+        return _run(argv, debug)
+
+
+def _run(argv: list[str], debug: bool) -> int:
     try:
         parser = _build_parser()
         args = parser.parse_args(argv)

@@ -148,6 +148,8 @@ __all__ = [
     "scene_json_schema",
 ]
 
+#: Most samples a frame of the renderer (width x height x supersample squared).
+MAX_RENDER_SAMPLES = 64_000_000
 #: Scene file formats by file suffix.
 FORMATS = {".yaml": "yaml", ".yml": "yaml", ".json": "json"}
 
@@ -255,7 +257,17 @@ def _parse(
         doc = _scene_text.read_yaml(text) if fmt == "yaml" else _scene_text.read_json(text)
     except _scene_text.TextError as exc:
         raise SceneError([text_problem(name, exc.problem)]) from None
-    return build(doc.data, name, base_dir, path, doc.line_of, doc.problems, allow_outside)
+    scene = build(doc.data, name, base_dir, path, doc.line_of, doc.problems, allow_outside)
+    (w, h), s = scene.render.size, scene.render.supersample
+    if w * h * s * s > MAX_RENDER_SAMPLES:
+        message = (
+            f"{w}x{h} pixels at supersample {s} is {w * h * s * s} samples a frame: at most "
+            f"{MAX_RENDER_SAMPLES} (lower render.size or render.supersample)"
+        )
+        raise SceneError(
+            [SceneProblem(name, doc.line_of(("render", "size")), "render.size", message)]
+        )
+    return scene
 
 
 def save_scene(
