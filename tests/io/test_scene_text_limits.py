@@ -69,3 +69,27 @@ def test_a_render_too_large_names_render_size(
         f"{path}:5: render.size: {w}x{h} pixels at supersample {supersample} is {samples} "
         "samples a frame: at most 64000000 (lower render.size or render.supersample)"
     )
+
+
+@pytest.mark.parametrize("seconds", ["416667.0", "1.0e+300"])
+def test_an_implied_frame_range_is_held_to_the_explicit_limit(tmp_path: Path, seconds: str) -> None:
+    """A key far away implies a frame range: refused as an explicit one would be, before
+    anything is sampled (the explicit limit is 1,000,000 frames)."""
+    path = tmp_path / "far.yaml"
+    path.write_text(
+        "fps: 24\nobjects:\n  - name: ball\n    shape: sphere\n    channels:\n"
+        "      position.y:\n        keys:\n          - {time: 0, value: 0}\n"
+        f"          - {{time: {seconds}, value: 1}}\n"
+    )
+    message = load_error(path)
+    assert "frame_range" in message and "at most 1000000" in message
+
+
+def test_an_implied_frame_range_within_the_limit_loads(tmp_path: Path) -> None:
+    path = tmp_path / "near.yaml"
+    path.write_text(
+        "fps: 24\nobjects:\n  - name: ball\n    shape: sphere\n    channels:\n"
+        "      position.y:\n        keys:\n          - {time: 0, value: 0}\n"
+        "          - {time: 2.0, value: 1}\n"
+    )
+    assert load_scene(path).frame_range == (0, 48)

@@ -194,7 +194,16 @@ def build(
     if frame_range is None:
         if not fr_failed:
             if b.ctx.last_time is not None:
-                last = max(0, math.ceil(b.ctx.last_time * b.ctx.fps - 1e-6))
+                implied = b.ctx.last_time * b.ctx.fps  # the last key, or a file's motion
+                if not implied + 1 <= MAX_FRAMES:
+                    b.add(
+                        ("frame_range",),
+                        f"the scene's keys and motions reach {b.ctx.last_time:g} s, "
+                        f"{implied + 1:.0f} frames at {b.ctx.fps:g} fps: at most {MAX_FRAMES} "
+                        "(give frame_range to render part of it)",
+                    )
+                else:
+                    last = max(0, math.ceil(implied - 1e-6))
             elif not b.ctx.times_unknown:
                 b.add(
                     ("frame_range",),
