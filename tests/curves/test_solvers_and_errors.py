@@ -219,3 +219,16 @@ def test_step_curves_are_their_own_type():
     assert np.array_equal(s.in_tangents, np.zeros(3))
     assert np.array_equal(s.out_tangents, np.zeros(3))
     np.testing.assert_array_equal(s([-5.0, 0.5, 1.5, 9.0]), [0.0, 0.0, 2.0, 1.0])
+
+
+@pytest.mark.parametrize(("time", "value"), [(1e300, 1.0), (1.0, -1e39)])
+def test_blender_precision_refuses_keys_beyond_float32(time: float, value: float) -> None:
+    keys = [ak.curves.Key(0.0, 0.0), ak.curves.Key(time, value)]
+    with pytest.raises(ak.CurveError, match=r"keys\[1\].*single precision") as info:
+        ak.curves.fcurve(keys)
+    assert info.value.index == 1 and info.value.field in ("keys.time", "keys.value")
+    if time < 1e38:  # float64 takes large values; key times stay within float32 in both
+        assert np.isfinite(ak.curves.fcurve(keys, precision="float64")(0.5))
+    else:
+        with pytest.raises(ak.CurveError, match=r"keys\[1\]"):
+            ak.curves.fcurve(keys, precision="float64")

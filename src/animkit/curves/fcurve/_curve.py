@@ -87,6 +87,11 @@ class FCurve(Curve):
                 m if m in ("constant", "linear") else extend for m in (before, after)
             )
         hl, hr = table.left, table.right
+        # key times are C floats in Blender (and its handle gap in both precisions); values
+        # too in Blender's precision: what cannot be one is refused
+        _check_float32(times, "keys.time")
+        if precision == "blender":
+            _check_float32(values, "keys.value")
         smooth = smoothing == "cont_accel"
         for j in range(self.dim):
             if precision == "blender":
@@ -316,3 +321,22 @@ def fcurve(
         key_snap=key_snap,
         precision=precision,
     )
+
+
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def _check_float32(a: NDArray[np.float64], field: str) -> None:
+    """Refuse key numbers beyond float32 (Blender's precision), naming the key."""
+    big = np.abs(a) > _FLOAT32_MAX
+    if big.any():
+        where = tuple(np.argwhere(big)[0])
+        index, found = int(where[0]), float(a[where])
+        raise CurveError(
+            f"keys[{index}]: {found:g} does not fit Blender's single precision (at most "
+            f"{_FLOAT32_MAX:.4g}); use precision='float64' for such numbers",
+            field=field,
+            index=index,
+            expected=f"|x| <= {_FLOAT32_MAX:.4g}",
+            found=found,
+        )
