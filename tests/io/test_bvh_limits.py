@@ -74,6 +74,50 @@ def test_a_hierarchy_twenty_thousand_levels_deep_loads_without_recursion(tmp_pat
     assert sk.fk(motion.params[0])[-1, 1, 3] == pytest.approx(N - 1)
 
 
+def test_a_deep_hierarchy_saves_and_reads_back(tmp_path: Path) -> None:
+    """save_bvh writes any depth without recursion: 3,000 levels round-trip."""
+    from animkit.io import save_bvh
+
+    depth = 3000
+    opens = "".join(
+        f"JOINT J{i}\n{{\nOFFSET 0 1 0\nCHANNELS 1 Zrotation\n" for i in range(1, depth)
+    )
+    text = f"HIERARCHY\nROOT J0\n{{\nOFFSET 0 0 0\nCHANNELS 1 Zrotation\n{opens}" + "}\n" * depth
+    text += "MOTION\nFrames: 1\nFrame Time: 0.1\n" + " ".join(["0.5"] * depth) + "\n"
+    motion = load_bvh(write(tmp_path, text))
+    out = tmp_path / "out.bvh"
+    save_bvh(out, motion)
+    back = load_bvh(out)
+    assert list(back.skeleton.parents) == list(motion.skeleton.parents)
+    np.testing.assert_allclose(
+        back.skeleton.fk(back.params)[:, -1], motion.skeleton.fk(motion.params)[:, -1], atol=1e-9
+    )
+
+
+def test_saving_keeps_the_mode_and_follows_a_symlink(tmp_path: Path) -> None:
+    import os
+    import stat
+
+    from animkit.io import save_bvh
+
+    text = "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 1 Zrotation\n}\n"
+    motion = load_bvh(write(tmp_path, text + "MOTION\nFrames: 1\nFrame Time: 0.1\n1\n"))
+    private = tmp_path / "private.bvh"
+    private.write_text("old")
+    private.chmod(0o600)
+    save_bvh(private, motion)
+    assert stat.S_IMODE(private.stat().st_mode) == 0o600
+    assert load_bvh(private).num_frames == 1
+    real = tmp_path / "real.bvh"
+    real.write_text("old")
+    link = tmp_path / "link.bvh"
+    link.symlink_to(real)
+    save_bvh(link, motion)
+    assert link.is_symlink() and os.readlink(link) == str(real)
+    assert load_bvh(real).num_frames == 1
+    assert not any(p.name.startswith(".") for p in tmp_path.iterdir())  # no temporaries
+
+
 def test_an_unclosed_deep_hierarchy_is_refused_at_the_end(tmp_path: Path) -> None:
     opens = "".join(f"JOINT J{i}\n{{\nOFFSET 0 1 0\nCHANNELS 0\n" for i in range(1, N))
     text = f"HIERARCHY\nROOT J0\n{{\nOFFSET 0 0 0\nCHANNELS 0\n{opens}MOTION\n"

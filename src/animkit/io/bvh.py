@@ -39,14 +39,13 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
+from animkit._files import atomic_path
 from animkit.errors import FileFormatError, InputError
 from animkit.io._bvh_parse import AXIS as _AXIS
 from animkit.io._bvh_parse import POSITIONS as _POSITIONS
@@ -245,8 +244,9 @@ def _bvh_name(name: str) -> str:
 def save_bvh(path: str | os.PathLike[str], motion: Motion, *, precision: int = 6) -> None:
     """Write a motion as a BVH file that :func:`load_bvh` and Blender read back to it.
 
-    The file is written to a temporary file beside ``path`` and renamed over it, so that a
-    failure never leaves a half-written file.
+    The file is written to a private temporary beside ``path`` and renamed over it, so that
+    a failure never leaves a half-written file; it keeps the mode (and owner) of the file it
+    replaces, and a symlinked ``path`` has its target written, the link kept.
 
     How the skeleton maps to BVH:
 
@@ -309,44 +309,37 @@ def save_bvh(path: str | os.PathLike[str], motion: Motion, *, precision: int = 6
     header: list[str] = ["HIERARCHY"]
     columns: list[NDArray[np.float64]] = []
 
-    def write(j: int, depth: int) -> None:
-        out = outs[j]
+    # depth-first with an explicit stack: any depth of hierarchy, no recursion
+    stack: list[tuple[int, int, bool]] = [(root, 0, False) for root in reversed(sk.roots)]
+    while stack:
+        j, depth, closing = stack.pop()
         pad = "\t" * depth
+        if closing:
+            header.append(f"{pad}}}")
+            continue
+        out = outs[j]
         ox, oy, oz = (f"{v:.{max(precision, 6)}f}" for v in out.offset)
         if out.end_site:
             header.extend(
                 [f"{pad}End Site", f"{pad}{{", f"{pad}\tOFFSET {ox} {oy} {oz}", f"{pad}}}"]
             )
-            return
+            continue
         keyword = "ROOT" if depth == 0 else "JOINT"
         header.extend([f"{pad}{keyword} {_bvh_name(sk.names[j])}", f"{pad}{{"])
         header.append(f"{pad}\tOFFSET {ox} {oy} {oz}")
         header.append(f"{pad}\tCHANNELS {len(out.channels)} {' '.join(out.channels)}".rstrip())
         columns.extend(out.columns)
-        for child in children[j]:
-            write(child, depth + 1)
-        header.append(f"{pad}}}")
+        stack.append((j, depth, True))
+        stack.extend((child, depth + 1, False) for child in reversed(children[j]))
 
-    for root in sk.roots:
-        write(root, 0)
     header.extend(
         ["MOTION", f"Frames: {motion.num_frames}", f"Frame Time: {float(motion.frame_time)!r}"]
     )
     data = np.stack(columns, axis=1) if columns else np.zeros((motion.num_frames, 0))
-    target = Path(os.fspath(path))
-    fd, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write("\n".join(header))
-            f.write("\n")
-            if data.shape[1] > 0:
-                np.savetxt(f, data, fmt=f"%.{precision}f", delimiter=" ")
-            else:
-                f.write("\n" * motion.num_frames)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)  # mkstemp makes it 0600
-        os.replace(temporary, target)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as temporary, temporary.open("w", encoding="utf-8", newline="\n") as f:
+        f.write("\n".join(header))
+        f.write("\n")
+        if data.shape[1] > 0:
+            np.savetxt(f, data, fmt=f"%.{precision}f", delimiter=" ")
+        else:
+            f.write("\n" * motion.num_frames)
