@@ -358,12 +358,13 @@ def test_values_beyond_float32_are_refused_on_export(tmp_path: Path, data_dir: P
     ):
         save_gltf(out, big)
     assert sorted(os.listdir(tmp_path)) == []
-    # a BVH whose OFFSET is 1e308: convert refuses it too, writing nothing
+    # a BVH whose OFFSET is 1e308: convert refuses it too (the BVH reader already holds
+    # offsets to 1e12, naming the line), writing nothing
     text = (data_dir / "bvh" / "cmu_05_20_mb.bvh").read_text()
     (tmp_path / "far.bvh").write_text(
         text.replace("OFFSET 0.00000 0.00000 0.00000", "OFFSET 1e308 0 0", 1)
     )
-    with pytest.raises(AnimkitError, match=r"far\.glb: .*does not fit .*float32"):
+    with pytest.raises(AnimkitError, match=r"far\.bvh:\d+: .*OFFSET.*at most 1e\+12"):
         convert(tmp_path / "far.bvh", tmp_path / "far.glb")
     assert sorted(os.listdir(tmp_path)) == ["far.bvh"]
 
