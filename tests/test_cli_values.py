@@ -125,8 +125,9 @@ def test_info_of_a_chain_twenty_thousand_links_long(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     assert lines[1] == f"  joints: {n}, parameters: 0"
-    assert lines[2] == "  l0" and lines[3] == "    l1"
-    assert lines[-1] == "  " + "  " * 32 + f"l{n - 1}"  # indentation stops at 32 levels
+    tree = lines[lines.index("  l0 (fixed)") :]
+    assert len(tree) == n and tree[1] == "    l1 (fixed)"
+    assert tree[-1] == "  " + "  " * 32 + f"l{n - 1} (fixed)"  # indentation stops at 32 levels
 
 
 def test_an_fps_that_resamples_into_too_many_frames_is_refused(tmp_path: Path) -> None:
