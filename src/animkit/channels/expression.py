@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike
 
 from animkit.channels import _ir
 from animkit.channels._ir import Node
+from animkit.channels._syntax import BINOP_SYMBOLS, BINOPS, COMPARE, REFUSED
 from animkit.channels.protocol import (
     Channel,
     ChannelBase,
@@ -115,52 +116,6 @@ FUNCTIONS: dict[str, tuple[int, int, str]] = {
     "hypot": (2, 2, "sqrt(a**2 + b**2)"),
     "smoothstep": (3, 3, "smoothstep(e0, e1, x): 0 below e0, 1 above e1, 3s^2 - 2s^3 between"),
 }
-
-_BINOPS: dict[type, str] = {
-    ast.Add: "add",
-    ast.Sub: "sub",
-    ast.Mult: "mul",
-    ast.Div: "div",
-    ast.FloorDiv: "floordiv",
-    ast.Mod: "mod",
-    ast.Pow: "pow",
-}
-_BINOP_SYMBOLS: dict[type, str] = {
-    ast.MatMult: "@",
-    ast.BitAnd: "&",
-    ast.BitOr: "|",
-    ast.BitXor: "^",
-    ast.LShift: "<<",
-    ast.RShift: ">>",
-}
-_COMPARE: dict[type, str] = {
-    ast.Lt: "lt",
-    ast.LtE: "le",
-    ast.Gt: "gt",
-    ast.GtE: "ge",
-    ast.Eq: "eq",
-    ast.NotEq: "ne",
-}
-_REFUSED: tuple[tuple[tuple[type, ...], str], ...] = (
-    ((ast.Attribute,), "attribute access is not allowed"),
-    ((ast.Subscript, ast.Slice), "subscripts are not allowed"),
-    ((ast.Lambda,), "lambda is not allowed"),
-    (
-        (ast.ListComp, ast.SetComp, ast.DictComp, ast.GeneratorExp),
-        "comprehensions are not allowed",
-    ),
-    ((ast.JoinedStr, ast.FormattedValue), "f-strings are not allowed"),
-    ((ast.NamedExpr,), "assignment expressions (:=) are not allowed"),
-    ((ast.Starred,), "starred arguments are not allowed"),
-    ((ast.List, ast.Tuple, ast.Set, ast.Dict), "lists, tuples, sets and dicts are not allowed"),
-    (
-        (ast.IfExp,),
-        "conditional expressions (a if c else b) are not allowed; use clip, min, max, "
-        "smoothstep or comparisons (1.0 when true, 0.0 when false)",
-    ),
-    ((ast.BoolOp,), "'and' / 'or' are not allowed; multiply comparisons instead"),
-    ((ast.Await, ast.Yield, ast.YieldFrom), "await and yield are not allowed"),
-)
 
 
 class ExpressionError(ChannelError):
@@ -270,7 +225,7 @@ class _Parser:
     def node(self, n: ast.AST, depth: int) -> Node:
         if depth > MAX_DEPTH:
             self.fail(n, f"nested too deeply (more than {MAX_DEPTH} levels)")
-        for kinds, reason in _REFUSED:
+        for kinds, reason in REFUSED:
             if isinstance(n, kinds):
                 self.fail(n, reason)
         if isinstance(n, ast.Constant):
@@ -321,11 +276,11 @@ class _Parser:
 
     def binop(self, n: ast.BinOp, depth: int) -> Node:
         kind = type(n.op)
-        if kind not in _BINOPS:
-            self.fail(n, f"the operator {_BINOP_SYMBOLS.get(kind, kind.__name__)} is not allowed")
+        if kind not in BINOPS:
+            self.fail(n, f"the operator {BINOP_SYMBOLS.get(kind, kind.__name__)} is not allowed")
         left = self.node(n.left, depth + 1)
         right = self.node(n.right, depth + 1)
-        op = _BINOPS[kind]
+        op = BINOPS[kind]
         if op == "pow" and not _ir.contains_var(right):
             with np.errstate(all="ignore"):
                 ev = float(_ir.evaluate(right, {}))
@@ -350,14 +305,14 @@ class _Parser:
     def compare(self, n: ast.Compare, depth: int) -> Node:
         operands = [self.node(n.left, depth + 1)]
         for op, right in zip(n.ops, n.comparators, strict=True):
-            if type(op) not in _COMPARE:
+            if type(op) not in COMPARE:
                 symbol = {ast.In: "in", ast.NotIn: "not in", ast.Is: "is", ast.IsNot: "is not"}
                 self.fail(n, f"the comparison {symbol.get(type(op), '?')!r} is not allowed")
             operands.append(self.node(right, depth + 1))
         col = self.col(n)
         result: Node | None = None
         for i, op in enumerate(n.ops):
-            term = _ir.make(_COMPARE[type(op)], operands[i], operands[i + 1], col=col)
+            term = _ir.make(COMPARE[type(op)], operands[i], operands[i + 1], col=col)
             result = term if result is None else _ir.make("mul", result, term, col=col)
         assert result is not None
         return result
