@@ -153,8 +153,9 @@ def test_a_signal_mid_render_cleans_up_like_ctrl_c(
 ) -> None:
     out = tmp_path / name
     proc = subprocess.Popen(
-        [sys.executable, "-m", "animkit.cli", "render", str(data_dir / "bvh" / "cmu_05_20_mb.bvh"),
-         "-o", str(out), "--size", "320x240"],
+        # a long clip at 60 fps (about 1,800 frames): the render cannot end before the signal
+        [sys.executable, "-m", "animkit.cli", "render", str(data_dir / "bvh" / "cmu_94_01.bvh"),
+         "-o", str(out), "--size", "320x240", "--fps", "60"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
     )  # fmt: skip
     try:
