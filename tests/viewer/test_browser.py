@@ -285,8 +285,9 @@ def test_the_viewer_in_a_browser(
             name = p.name
             assert name in allowed or any(name.startswith(f".{a}.") for a in allowed), line
             touched.append(name)
-        elif kind == "write":
-            assert "__pycache__" in p.parts, line
+        elif kind == "write":  # compiled-code caches only: __pycache__ or NUMBA_CACHE_DIR
+            cache = os.environ.get("NUMBA_CACHE_DIR")
+            assert "__pycache__" in p.parts or (cache and p.is_relative_to(cache)), line
         else:
             resolved = p.resolve()
             assert any(resolved.is_relative_to(d) for d in (*python, *system)), line
