@@ -39,6 +39,21 @@ def humanoid_urdf() -> str:
                                     axis=axis, lo=lo, hi=hi))  # fmt: skip
 
     light = (0.05, 0.05, 0.05)
+
+    def ball(prefix: str, parent: str, xyz: str, segment: str, mass: float,
+             size: tuple[float, float, float], com: str) -> str:  # fmt: skip
+        """Three revolute joints (pitch, roll, yaw) through two light links to ``segment``."""
+        for k, axis in enumerate(("0 1 0", "1 0 0", "0 0 1")):
+            name = f"{prefix}_{'pry'[k]}"
+            child = f"{name}_link" if k < 2 else segment
+            if k < 2:
+                link(child, 0.1, light, "0 0 0")
+            else:
+                link(child, mass, size, com)
+            joint(name, "revolute", parent, child, xyz if k == 0 else "0 0 0", axis)
+            parent = child
+        return parent
+
     link("world_anchor", 0.01, light, "0 0 0")
     previous = "world_anchor"
     root = [("root_x", "prismatic", "1 0 0"), ("root_y", "prismatic", "0 1 0"),
@@ -57,35 +72,15 @@ def humanoid_urdf() -> str:
     link("head", 5.0, (0.18, 0.2, 0.22), "0 0 0.12")
     joint("neck_pitch", "revolute", "chest", "head", "0 0 0.35", "0 1 0")
     for side, y in (("left", 0.2), ("right", -0.2)):
-        parent = "chest"
-        for k, (axis, xyz) in enumerate(
-            (("0 1 0", f"0 {y} 0.3"), ("1 0 0", "0 0 0"), ("0 0 1", "0 0 0"))
-        ):
-            name = f"{side}_shoulder_{'pry'[k]}"
-            if k < 2:
-                link(f"{name}_link", 0.1, light, "0 0 0")
-            else:
-                link(f"{side}_upper_arm", 2.0, (0.08, 0.08, 0.28), "0 0 -0.14")
-            child = f"{name}_link" if k < 2 else f"{side}_upper_arm"
-            joint(name, "revolute", parent, child, xyz, axis)
-            parent = child
+        parent = ball(f"{side}_shoulder", "chest", f"0 {y} 0.3", f"{side}_upper_arm",
+                      2.0, (0.08, 0.08, 0.28), "0 0 -0.14")  # fmt: skip
         link(f"{side}_forearm", 1.2, (0.07, 0.07, 0.26), "0 0 -0.13")
         joint(f"{side}_elbow", "revolute", parent, f"{side}_forearm", "0 0 -0.28", "0 1 0")
         link(f"{side}_hand", 0.45, (0.08, 0.03, 0.15), "0 0 -0.07")
         joint(f"{side}_wrist", "revolute", f"{side}_forearm", f"{side}_hand", "0 0 -0.26",
               "1 0 0")  # fmt: skip
-        parent = "pelvis"
-        for k, (axis, xyz) in enumerate(
-            (("0 1 0", f"0 {y / 2} -0.05"), ("1 0 0", "0 0 0"), ("0 0 1", "0 0 0"))
-        ):
-            name = f"{side}_hip_{'pry'[k]}"
-            if k < 2:
-                link(f"{name}_link", 0.1, light, "0 0 0")
-            else:
-                link(f"{side}_thigh", 9.0, (0.14, 0.14, 0.42), "0 0 -0.2")
-            child = f"{name}_link" if k < 2 else f"{side}_thigh"
-            joint(name, "revolute", parent, child, xyz, axis)
-            parent = child
+        parent = ball(f"{side}_hip", "pelvis", f"0 {y / 2} -0.05", f"{side}_thigh",
+                      9.0, (0.14, 0.14, 0.42), "0 0 -0.2")  # fmt: skip
         link(f"{side}_shank", 3.5, (0.1, 0.1, 0.42), "0 0 -0.2")
         joint(f"{side}_knee", "revolute", parent, f"{side}_shank", "0 0 -0.42", "0 1 0")
         link(f"{side}_foot", 1.0, (0.22, 0.09, 0.06), "0.05 0 -0.03")
