@@ -97,6 +97,20 @@ class ThreeSampler:
         )
         return result
 
+    def world(self, file: Path, nodes: Sequence[int], times: Sequence[float]) -> dict[str, Any]:
+        """three.js's world matrices (T, N, 4, 4 row-major) of the nodes at the times, its
+        cameras (type, fov in degrees, aspect, near, far), the nodes' parents' names, and
+        the count of meshes and of their vertices."""
+        import numpy as np
+
+        url = f"http://127.0.0.1:{self.port}/files/{file.name}"
+        result: dict[str, Any] = self.page.evaluate(
+            "([u, n, t]) => window.sampleWorld(u, n, t)", [url, list(nodes), list(times)]
+        )
+        m = np.array(result["matrices"], dtype=np.float64).reshape(len(times), len(nodes), 4, 4)
+        result["matrices"] = np.swapaxes(m, -1, -2)  # three.js stores columns
+        return result
+
 
 @contextlib.contextmanager
 def three_sampler() -> Iterator[ThreeSampler]:

@@ -30,4 +30,38 @@ window.sampleGLTF = async (url, nodeIndices, times, animation = 0) => {
     tracks: clip.tracks.map((t) => [t.name, t.getInterpolation(), t.times.length]),
   };
 };
+
+// World matrices (column-major, as three.js stores them) of nodes at times, and the
+// file's cameras as three.js made them: window.sampleWorld(url, nodeIndices, times).
+window.sampleWorld = async (url, nodeIndices, times, animation = 0) => {
+  const gltf = await new GLTFLoader().loadAsync(url);
+  const root = gltf.scene;
+  const objects = await Promise.all(nodeIndices.map((i) => gltf.parser.getDependency("node", i)));
+  const clip = gltf.animations[animation];
+  const mixer = new THREE.AnimationMixer(root);
+  const action = mixer.clipAction(clip);
+  action.setLoop(THREE.LoopOnce);
+  action.clampWhenFinished = true;
+  action.play();
+  const matrices = [];
+  for (const t of times) {
+    action.reset();
+    mixer.setTime(t);
+    root.updateMatrixWorld(true);
+    matrices.push(objects.map((o) => Array.from(o.matrixWorld.elements)));
+  }
+  const cameras = gltf.cameras.map((c) => ({
+    type: c.type, fov: c.fov, aspect: c.aspect, near: c.near, far: c.far,
+  }));
+  const parents = objects.map((o) => (o.parent ? o.parent.name : null));
+  let meshes = 0;
+  let vertices = 0;
+  root.traverse((o) => {
+    if (o.isMesh) {
+      meshes += 1;
+      vertices += o.geometry.attributes.position.count;
+    }
+  });
+  return { matrices, cameras, parents, meshes, vertices, duration: clip.duration };
+};
 window.samplerReady = true;

@@ -10,6 +10,7 @@ must be sampled at the frame rate.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -71,6 +72,7 @@ class _Node:
     mesh: int | None = None
     skin: int | None = None
     extras: dict[str, Any] | None = None
+    camera: int | None = None
 
 
 @dataclass
@@ -115,6 +117,12 @@ class Exporter:
         self.meshes: list[_Mesh] = []
         self.skins: list[_Skin] = []
         self.tracks: list[Track] = []
+        self.cameras: list[dict[str, Any]] = []  # glTF camera objects, as written
+        self.scene_extras: dict[str, Any] = {}
+        self.scale = 1.0  # multiplies the lengths of scene objects and cameras (save_gltf)
+        self.attach: dict[str, int] = {}  # "object" or "skeleton/joint" -> its node index
+        # the same names -> world transforms (F, 4, 4) at times (F,), for parented children
+        self.worlds: dict[str, Callable[[FloatArray], FloatArray]] = {}
         self._names: set[str] = set()
         self._tried: dict[str, int] = {}
 
@@ -173,6 +181,7 @@ class Exporter:
                     extras={"animkit": extras},
                 )
             )
+            self.attach[f"{name}/{sk.names[j]}"] = nodes[-1]
         if not bones or sk.num_joints == 0:
             return nodes
         world = sk.fk(bind)  # (J, 4, 4) joint_to_world at the bind pose
@@ -294,10 +303,17 @@ class Exporter:
                 node["mesh"] = mesh_index[n.mesh]
             if n.skin is not None:
                 node["skin"] = n.skin
+            if n.camera is not None:
+                node["camera"] = n.camera
             if n.extras:
                 node["extras"] = n.extras
             b.add("nodes", node)
-        b.add("scenes", {"name": "Scene", "nodes": children.get(-1, [])})
+        for cam in self.cameras:
+            b.add("cameras", cam)
+        scene_json: dict[str, Any] = {"name": "Scene", "nodes": children.get(-1, [])}
+        if self.scene_extras:
+            scene_json["extras"] = self.scene_extras
+        b.add("scenes", scene_json)
         b.json["scene"] = 0
         if self.tracks:
             names = [n.name for n in self.nodes]

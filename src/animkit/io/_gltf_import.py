@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from animkit.errors import UnknownNameError
 from animkit.io._gltf_doc import Document, is_rigid
+from animkit.io._gltf_graph import read_cameras
 from animkit.rotations import quat_from_matrix, slerp
 
 __all__ = ["Node", "Scene", "Track", "read", "sample"]
@@ -40,6 +41,7 @@ class Node:
     mesh: int | None
     skin: int | None
     extras: dict[str, Any]
+    camera: int | None = None
 
 
 @dataclass(frozen=True)
@@ -67,6 +69,8 @@ class Scene:
     animation: str
     tracks: tuple[Track, ...]
     extras: dict[str, Any]
+    cameras: tuple[dict[str, Any], ...] = ()
+    scene_extras: dict[str, Any] | None = None
 
 
 def _unique_names(raw: list[str]) -> list[str]:
@@ -158,6 +162,7 @@ def _read_nodes(doc: Document) -> tuple[list[Node], list[int]]:
             scale = doc.numbers(f"{at}.scale", node.get("scale", [1, 1, 1]), 3)
         mesh = doc.index(f"{at}.mesh", node["mesh"], "meshes") if "mesh" in node else None
         skin = doc.index(f"{at}.skin", node["skin"], "skins") if "skin" in node else None
+        camera = doc.index(f"{at}.camera", node["camera"], "cameras") if "camera" in node else None
         extras = node.get("extras")
         animkit = extras.get("animkit") if isinstance(extras, dict) else None
         nodes.append(
@@ -171,6 +176,7 @@ def _read_nodes(doc: Document) -> tuple[list[Node], list[int]]:
                 mesh,
                 skin,
                 animkit if isinstance(animkit, dict) else {},
+                camera,
             )
         )
     return nodes, order
@@ -329,6 +335,12 @@ def read(path: str | Path, animation: int | str | None = None) -> Scene:
     a = _choose_animation(doc, animation)
     tracks = _read_tracks(doc, a, nodes)
     anim = doc.item("animations", a)
+    cameras = read_cameras(doc)
+    scene_extras: dict[str, Any] | None = None
+    scenes = doc.items("scenes")
+    if scenes:
+        first = doc.item("scenes", 0).get("extras")
+        scene_extras = first.get("animkit") if isinstance(first, dict) else None
     name = anim.get("name")
     extras = anim.get("extras")
     animkit = extras.get("animkit") if isinstance(extras, dict) else None
@@ -339,6 +351,8 @@ def read(path: str | Path, animation: int | str | None = None) -> Scene:
         name if isinstance(name, str) and name else f"animation_{a}",
         tuple(tracks),
         animkit if isinstance(animkit, dict) else {},
+        tuple(cameras),
+        scene_extras if isinstance(scene_extras, dict) else None,
     )
 
 

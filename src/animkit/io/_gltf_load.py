@@ -20,7 +20,7 @@ from animkit.skeleton.frames import with_frame
 if TYPE_CHECKING:
     from animkit.channels import Clip
 
-__all__ = ["GLTFAnimation", "load_gltf"]
+__all__ = ["GLTFAnimation", "GLTFCamera", "load_gltf"]
 
 FloatArray = NDArray[np.float64]
 
@@ -71,6 +71,62 @@ class _JointPlan:
     offset: FloatArray  # (4, 4)
 
 
+@dataclass(frozen=True)
+class GLTFCamera:
+    """A camera of a glTF file, on its node (it looks along the node's -Z, +Y up).
+
+    Attributes:
+        name: the camera's name; node: the index of the node that holds it.
+        projection: ``"perspective"`` or ``"orthographic"``.
+        yfov: vertical field of view, radians (perspective), or None.
+        aspect: width / height, or None when the file leaves it to the viewer.
+        znear, zfar: clipping distances (zfar None: infinite), length unit.
+        xmag, ymag: half the orthographic view's width and height, or None.
+        yfov_times, yfov_values: an animated field of view as animkit writes it
+            (``extras.animkit.yfov``; core glTF cannot animate it), or None.
+    """
+
+    name: str
+    node: int
+    projection: str
+    yfov: float | None
+    aspect: float | None
+    znear: float
+    zfar: float | None
+    xmag: float | None = None
+    ymag: float | None = None
+    yfov_times: FloatArray | None = None
+    yfov_values: FloatArray | None = None
+
+
+def _cameras(scene: imp.Scene) -> tuple[GLTFCamera, ...]:
+    out = []
+    for n, node in enumerate(scene.nodes):
+        if node.camera is None:
+            continue
+        c = scene.cameras[node.camera]
+        times = values = None
+        keys = c.get("yfov_keys")
+        if isinstance(keys, tuple):
+            times, values = keys
+        out.append(
+            GLTFCamera(
+                c["name"],
+                n,
+                c["type"],
+                c["yfov"],
+                c["aspect"],
+                c["znear"],
+                c["zfar"],
+                c["xmag"],
+                c["ymag"],
+                times,
+                values,
+            )
+        )
+    return tuple(out)
+
+
 _NO_SCALE = imp.Track(-1, "scale", "STEP", np.zeros(1), np.ones((1, 3)), None, None, "")
 
 
@@ -94,6 +150,10 @@ class GLTFAnimation:
         start_time, end_time: first and last key time, seconds.
         fps: the file's frame rate when animkit wrote it, else inferred from the key
             spacing (at least 24).
+        cameras: the cameras on the file's nodes (:class:`GLTFCamera`), in node order;
+            :meth:`camera_to_world` places them.
+        frame_range: (first, last) frame of the scene the file was written from
+            (``scenes[0].extras.animkit.frame_range``), or None.
     """
 
     def __init__(self, scene: imp.Scene, path: str, euler_order: str) -> None:
@@ -113,6 +173,22 @@ class GLTFAnimation:
         self.joint_nodes = tuple(p.node for p in self._plans)
         self.skeleton = self._build()
         self._clip: Clip | None = None
+        self.cameras = _cameras(scene)
+        rng = (scene.scene_extras or {}).get("frame_range")
+        self.frame_range: tuple[int, int] | None = None
+        ints = isinstance(rng, list) and all(type(v) is int for v in rng)
+        if ints and isinstance(rng, list) and len(rng) == 2:
+            self.frame_range = (rng[0], rng[1])
+
+    def camera_to_world(self, t: ArrayLike, camera: int = 0) -> FloatArray:
+        """``camera_to_world`` (N, 4, 4) of camera ``camera`` (an index into
+        :attr:`cameras`) at times ``t`` (N,), seconds: columns right, up, back, position."""
+        if not 0 <= camera < len(self.cameras):
+            raise InputError(
+                f"camera: index {camera} out of range ({len(self.cameras)} cameras in the file)"
+            )
+        out: FloatArray = self.node_to_world(t)[:, self.cameras[camera].node]
+        return out
 
     def __repr__(self) -> str:
         return (

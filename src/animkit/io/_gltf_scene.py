@@ -13,7 +13,8 @@ as motions; the others as :class:`~animkit.io.gltf.SkeletonAnimation`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -29,13 +30,23 @@ from animkit.io._gltf_tracks import (
     one_sided,
     source_keys,
 )
-from animkit.rotations import continuous_signs, matrix_from_quat, quat_from_matrix
+from animkit.rotations import continuous_signs, matrix_from_quat
 
 __all__ = ["scene_items"]
 
 FloatArray = NDArray[np.float64]
 _WIDTH = {"position": 3, "rotation": 4, "scale": 3}
 _GLTF_PATH = {"position": "translation", "rotation": "rotation", "scale": "scale"}
+
+
+def _scaled(track: Track, factor: float) -> Track:
+    """``track`` with its values and tangents times ``factor`` (lengths, scales)."""
+    return replace(
+        track,
+        values=track.values * factor,
+        in_tangents=None if track.in_tangents is None else track.in_tangents * factor,
+        out_tangents=None if track.out_tangents is None else track.out_tangents * factor,
+    )
 
 
 def _shape_size(shape: str, dims: dict[str, Any]) -> object:
@@ -119,6 +130,15 @@ class _ObjectItem:
             values = np.asarray(only.channel(times))
         return Track(node, path, "CUBICSPLINE", times, values, t_in, t_out)
 
+    def node_world(self, grid: FloatArray, factor: float) -> FloatArray:
+        """World transforms (F, 4, 4) of the object's node at ``grid`` (the object's
+        placement without its shape's offset), lengths times ``factor``."""
+        obj = self.scene.objects[self.name]
+        world = np.array(self.scene.object_to_world(self.name, self.scene.clip.sample(grid)))
+        world[..., :3, 3] -= world[..., :3, :3] @ np.asarray(obj.offset, dtype=np.float64)
+        world[..., :3, :] *= factor
+        return world
+
     def add_to(
         self,
         ex: Exporter,
@@ -132,23 +152,36 @@ class _ObjectItem:
         color = tuple(float(c) for c in obj.color) if obj.color is not None else (0.7, 0.7, 0.72)
         size = _shape_size(obj.shape, dict(obj.dimensions))
         offset = np.asarray(obj.offset, dtype=np.float64)
-        if "stretch" in obj.paths:
-            self._add_stretched(ex, grid, color, size, offset)
+        factor = float(ex.scale)
+        parent_name = getattr(obj, "parent", None)
+        extras = {"animkit": {"object": self.name}}
+        ex.worlds[self.name] = lambda t: self.node_world(t, factor)
+        if "stretch" in obj.paths or parent_name is not None:
+            from animkit.io._gltf_graph import add_sampled, parent_of, rigid_inverse
+
+            local = self.node_world(grid, factor)
+            parent = -1
+            if parent_name is not None:
+                where = f"objects[{self.name!r}].parent"
+                parent, parent_world = parent_of(ex, str(parent_name), where, grid)
+                local = rigid_inverse(parent_world) @ local
+            node = add_sampled(ex, self.name, parent, local, grid, extras, suffix="_stretch")
+            ex.attach[self.name] = node
+            self._add_shape(ex, node, np.eye(3), offset, obj.shape, size, color)
             return
         local = np.eye(4)
         local[:3, :3] = matrix_from_quat(obj.rotation)
-        local[:3, 3] = obj.position
+        local[:3, 3] = np.asarray(obj.position) * factor
         node = ex.add_node(
-            self.name,
-            -1,
-            local,
-            scale=np.asarray(obj.scale),
-            extras={"animkit": {"object": self.name}},
+            self.name, -1, local, scale=np.asarray(obj.scale) * factor, extras=extras
         )
+        ex.attach[self.name] = node
         self._add_shape(ex, node, np.eye(3), offset, obj.shape, size, color)
         for prop in ("position", "rotation", "scale"):
             track = self._track(node, prop, (start, end), grid)
             if track is not None:
+                if prop != "rotation" and factor != 1.0:
+                    track = _scaled(track, factor)
                 ex.tracks.append(track)
 
     def _add_shape(
@@ -175,45 +208,6 @@ class _ObjectItem:
         ex.nodes[holder].parent = parent
         return holder
 
-    def _add_stretched(
-        self,
-        ex: Exporter,
-        grid: FloatArray,
-        color: tuple[float, ...],
-        size: object,
-        offset: FloatArray,
-    ) -> None:
-        obj = self.scene.objects[self.name]
-        poses = self.scene.clip.sample(grid)
-        world = self.scene.object_to_world(self.name, poses)  # (F, 4, 4), offset included
-        linear = world[:, :3, :3]
-        u, sigma, vt = np.linalg.svd(linear)
-        fix = np.linalg.det(u) < 0  # make U and Vᵀ proper rotations (flip one pair)
-        u[fix, :, -1] *= -1.0
-        vt[fix, -1, :] *= -1.0
-        # linear = U diag(s) Vᵀ: the outer node turns by U and scales by s, the inner by Vᵀ
-        outer_rot = u
-        inner_rot = vt
-        first = np.eye(4)
-        first[:3, :3] = outer_rot[0]
-        first[:3, 3] = world[0, :3, 3] - linear[0] @ offset
-        node = ex.add_node(
-            self.name, -1, first, scale=sigma[0], extras={"animkit": {"object": self.name}}
-        )
-        inner = np.eye(4)
-        inner[:3, :3] = inner_rot[0]
-        mid = ex.add_node(f"{self.name}_stretch", node, inner)
-        self._add_shape(ex, mid, np.eye(3), offset, obj.shape, size, color)
-        translation = world[:, :3, 3] - np.einsum("fij,j->fi", linear, offset)
-        ex.tracks.append(Track(node, "translation", "LINEAR", grid, translation))
-        ex.tracks.append(
-            Track(node, "rotation", "LINEAR", grid, continuous_signs(quat_from_matrix(outer_rot)))
-        )
-        ex.tracks.append(Track(node, "scale", "LINEAR", grid, sigma))
-        ex.tracks.append(
-            Track(mid, "rotation", "LINEAR", grid, continuous_signs(quat_from_matrix(inner_rot)))
-        )
-
 
 @dataclass
 class _MotionItem:
@@ -238,9 +232,75 @@ class _MotionItem:
         ex.tracks.extend(motion_tracks(sk, self.motion.params, self.motion.times, nodes))
 
 
+@dataclass
+class _JointWorlds:
+    """Registers the world transforms of a scene skeleton's joints, for objects parented
+    to them (``parent: walker/LeftHand``)."""
+
+    scene: Any
+    name: str
+    motion: Any = None
+
+    def add_to(
+        self,
+        ex: Exporter,
+        fps: float,
+        time_range: tuple[float, float] | None,
+        place: Any = None,
+    ) -> None:
+        entry = self.scene.skeletons[self.name]
+        sk = entry.skeleton
+        to_world = entry.to_world if place is None else place(sk, entry.to_world)
+
+        def params_at(t: FloatArray) -> FloatArray:
+            if self.motion is not None:
+                times = np.asarray(self.motion.times)
+                if times.shape == t.shape and np.abs(times - t).max(initial=0.0) < 1e-9:
+                    return np.asarray(self.motion.params)
+                cols = [np.interp(t, times, col) for col in np.asarray(self.motion.params).T]
+                return np.stack(cols, axis=-1) if cols else np.zeros((t.shape[0], 0))
+            return np.asarray(self.scene.skeleton_params(self.name, self.scene.clip.sample(t)))
+
+        cache: dict[bytes, FloatArray] = {}
+
+        def joint_world(j: int, t: FloatArray) -> FloatArray:
+            key = t.tobytes()
+            if key not in cache:
+                cache[key] = to_world @ sk.fk(params_at(t))
+            return cache[key][:, j]
+
+        for j, joint in enumerate(sk.names):
+            ex.worlds[f"{self.name}/{joint}"] = functools.partial(joint_world, j)
+
+
+def _parents_first(scene: Any) -> list[str]:
+    """Object names, each object's parent object before it (cycles refused by name)."""
+    from animkit.errors import CycleError
+
+    order: list[str] = []
+    state: dict[str, int] = {}
+    for start in scene.objects:
+        path: list[str] = []
+        name: str | None = start
+        while name is not None and name in scene.objects and state.get(name, 0) == 0:
+            state[name] = 1
+            path.append(name)
+            parent = getattr(scene.objects[name], "parent", None)
+            name = str(parent) if parent is not None else None
+        if name is not None and state.get(name) == 1:
+            raise CycleError(f"objects[{name!r}].parent: the parents form a cycle through it")
+        for n in reversed(path):
+            state[n] = 2
+            order.append(n)
+    return order
+
+
 def scene_items(scene: Any) -> tuple[list[Any], float, tuple[float, float] | None]:
-    """(items for :func:`~animkit.io.gltf.save_gltf`, the scene's fps, its time range)."""
+    """(items for :func:`~animkit.io.gltf.save_gltf`, the scene's fps, its time range):
+    skeletons first (objects may be parented to their joints), objects with their parents
+    before them, IK target empties, the camera."""
     from animkit.errors import InputError
+    from animkit.io._gltf_graph import CameraItem, IKTargetItem
     from animkit.io.gltf import SkeletonAnimation
 
     for attr in ("objects", "skeletons", "clip", "fps", "frame_range"):
@@ -252,11 +312,20 @@ def scene_items(scene: Any) -> tuple[list[Any], float, tuple[float, float] | Non
     fps = float(scene.fps)
     first, last = scene.frame_range
     time_range = (first / fps, last / fps)
-    items: list[Any] = [_ObjectItem(scene, name) for name in scene.objects]
+    items: list[Any] = []
+    targets: list[Any] = []
     for name, entry in scene.skeletons.items():
         if entry.ik:
-            items.append(_MotionItem(name, scene.solve_ik(name), entry.to_world))
+            motion = scene.solve_ik(name)
+            items.append(_MotionItem(name, motion, entry.to_world))
+            items.append(_JointWorlds(scene, name, motion))
+            targets.append(IKTargetItem(scene, name))
         else:
             channels = {param: scene.clip[path] for param, path in entry.paths.items()}
             items.append(SkeletonAnimation(entry.skeleton, channels, name, entry.to_world))
+            items.append(_JointWorlds(scene, name))
+    items.extend(_ObjectItem(scene, name) for name in _parents_first(scene))
+    items.extend(targets)
+    if getattr(scene, "camera", None) is not None:
+        items.append(CameraItem(scene))
     return items, fps, time_range

@@ -203,7 +203,8 @@ def save_gltf(
         bones: write the skin's bone mesh (default True).
         up_axis: the figures' up axis, overriding what each skeleton records
             (``sk.up_axis``); scenes place their skeletons themselves.
-        scale: multiplies the figures' lengths (0.01: centimetres shown as metres).
+        scale: multiplies every length written: the figures', and a scene's objects and
+            camera (0.01: centimetres shown as metres).
 
     Raises:
         InputError: an unknown suffix, a parameter name the skeleton does not have (an
@@ -226,6 +227,12 @@ def save_gltf(
         items, scene_fps, scene_range = _scene_items(source)
         if time_range is None:
             time_range = scene_range
+        first, last = (int(f) for f in source.frame_range)
+        ex.scene_extras = {
+            "animkit": {"frame_range": [first, last], "fps": float(source.fps)},
+            "frame_start": first,
+            "frame_end": last,
+        }
     rate = positive_number(fps, "fps") if fps is not None else (scene_fps or 30.0)
     if time_range is not None:
         t0, t1 = (float(v) for v in time_range)
@@ -236,6 +243,7 @@ def save_gltf(
         time_range = (t0, t1)
         check_start(t0, "time_range" if scene_fps is None else "the scene's frame_range")
     factor = positive_number(scale, "scale")
+    ex.scale = factor
 
     def place(sk: Skeleton, given: Any = None) -> Any:
         if given is not None and up_axis is None:

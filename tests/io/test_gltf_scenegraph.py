@@ -1,0 +1,266 @@
+"""The whole scene in glTF: the camera and its animation, parenting as a node hierarchy,
+IK target empties, the frame range; read back by animkit and by three.js (in Chromium),
+checked by the Khronos validator."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from animkit.io.gltf import load_gltf, save_gltf
+from animkit.io.scene import Scene, parse_scene
+from animkit.render.camera import Camera
+from tests.io.test_gltf import read_json
+from tests.web.harness import ThreeSampler, three_sampler, validate
+
+SCENE = """
+fps: 12
+frame_range: [0, 24]
+camera:
+  position: [4, 2, 6]
+  look_at: [0, 1, 0]
+  fov: 40
+  channels:
+    position: {interpolation: catmull_rom, keys: [{time: 0, value: [4, 2, 6]},
+               {time: 1, value: [-3, 3, 5]}, {time: 2, value: [1, 1.5, 7]}]}
+    look_at: {interpolation: linear, keys: [{time: 0, value: [0, 1, 0]},
+              {time: 2, value: [0.5, 0.2, -0.4]}]}
+    fov: {interpolation: linear, keys: [{time: 0, value: 40}, {time: 2, value: 25}]}
+objects:
+  - name: base
+    shape: box
+    size: [1, 0.2, 1]
+    channels:
+      position: {interpolation: hermite, keys: [{time: 0, value: [0, 0, 0]},
+                 {time: 2, value: [2, 0.5, -1]}]}
+      rotation: {axis: [0, 1, 0], angle: {interpolation: linear,
+                 keys: [{time: 0, value: 0}, {time: 2, value: 3.0}]}}
+      scale: {interpolation: linear, keys: [{time: 0, value: [1, 1, 1]},
+              {time: 2, value: [1.5, 0.5, 2]}]}
+  - name: moon
+    shape: sphere
+    size: 0.2
+    channels:
+      position: {interpolation: linear, keys: [{time: 0, value: [1, 0.5, 0]},
+                 {time: 2, value: [0, 1, 1]}]}
+      rotation: {axis: [1, 0, 0], angle: {interpolation: linear,
+                 keys: [{time: 0, value: 0}, {time: 2, value: -2.0}]}}
+  - {name: pebble, shape: sphere, size: 0.05, transform: {position: [0.3, 0, 0]}}
+  - {name: hat, shape: box, size: 0.1, transform: {position: [0, 0.1, 0]}}
+skeletons:
+  - name: arm
+    joints:
+      - {name: pivot, type: revolute, axis: [0, 1, 0]}
+      - {name: elbow, parent: pivot, type: revolute, axis: [0, 0, 1], offset: [0, 0.5, 0]}
+      - {name: hand, parent: elbow, offset: [0, 0.4, 0]}
+    transform: {position: [-1, 0, 0]}
+    channels:
+      pivot.angle: {interpolation: linear, keys: [{time: 0, value: 0}, {time: 2, value: 1.5}]}
+      elbow.angle: {interpolation: linear, keys: [{time: 0, value: 0.2}, {time: 2, value: 1.1}]}
+render: {size: [320, 180]}
+"""
+PARENTS = {"moon": "base", "pebble": "moon", "hat": "arm/hand"}
+
+
+class _Parented:
+    """An object of the scene with a ``parent``."""
+
+    def __init__(self, obj: Any, parent: str | None) -> None:
+        self._obj = obj
+        self.parent = parent
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._obj, name)
+
+
+class ParentedScene:
+    """A scene whose objects have parents: ``object_to_world = parent_node_to_world @
+    own placement`` (the parent's placement without its shape offset, or a joint's)."""
+
+    def __init__(self, scene: Scene, parents: dict[str, str]) -> None:
+        self._scene = scene
+        self.parents = parents
+        self.objects = {n: _Parented(o, parents.get(n)) for n, o in scene.objects.items()}
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._scene, name)
+
+    def node_to_world(self, name: str, poses: Any) -> np.ndarray:
+        world = self.object_to_world(name, poses)
+        world[..., :3, 3] -= world[..., :3, :3] @ self.objects[name].offset
+        return world
+
+    def object_to_world(self, name: str, poses: Any) -> np.ndarray:
+        own = self._scene.object_to_world(name, poses)
+        parent = self.parents.get(name)
+        if parent is None:
+            return own
+        if "/" in parent:
+            skel, joint = parent.split("/")
+            sk = self._scene.skeletons[skel].skeleton
+            params = self._scene.skeleton_params(skel, poses)
+            frame = self._scene.joint_to_world(skel, params)[..., sk.joint_index(joint), :, :]
+        else:
+            frame = self.node_to_world(parent, poses)
+        out: np.ndarray = frame @ own
+        return out
+
+
+def scene() -> ParentedScene:
+    return ParentedScene(parse_scene(SCENE), PARENTS)
+
+
+def camera_reference(sc: Any, times: np.ndarray, scale: float = 1.0) -> np.ndarray:
+    """animkit's camera_to_world (T, 4, 4) at ``times``, lengths times ``scale``."""
+    fr = sc.camera_frames(sc.sample(times))
+    cam = Camera(fr.position * scale, target=fr.look_at * scale, up=fr.up, fov=fr.fov)
+    out: np.ndarray = cam.camera_to_world()
+    return out
+
+
+def node_indices(path: Path, names: tuple[str, ...]) -> list[int]:
+    nodes = [n["name"] for n in read_json(path)["nodes"]]
+    return [nodes.index(name) for name in names]
+
+
+@pytest.fixture(scope="module")
+def exports(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    folder = tmp_path_factory.mktemp("graph")
+    out = {}
+    for suffix in (".glb", ".gltf"):
+        out[suffix] = folder / f"graph{suffix}"
+        save_gltf(out[suffix], scene())
+    return out
+
+
+def test_the_validator_reports_nothing(exports: dict[str, Path]) -> None:
+    for report in validate(list(exports.values())):
+        issues = report["issues"]
+        assert issues["numErrors"] == 0 and issues["numWarnings"] == 0, issues["messages"]
+        assert report["info"]["animationCount"] == 1
+
+
+def test_the_camera_and_its_animation_read_back(exports: dict[str, Path]) -> None:
+    sc = scene()
+    times = sc.times
+    fov = sc.sample(times)["camera/fov"]
+    for path in exports.values():
+        back = load_gltf(path)
+        (cam,) = back.cameras
+        assert cam.projection == "perspective"
+        assert cam.aspect == pytest.approx(320 / 180)
+        assert cam.yfov == pytest.approx(fov[0])
+        assert cam.znear == pytest.approx(1e-3) and cam.zfar is not None and cam.zfar > 100
+        assert cam.yfov_times is not None and cam.yfov_values is not None
+        np.testing.assert_allclose(cam.yfov_values, fov, atol=1e-12)
+        got = back.camera_to_world(times)
+        np.testing.assert_allclose(got, camera_reference(sc, times), atol=2e-6)
+        assert back.frame_range == (0, 24)
+
+
+def test_parenting_is_a_node_hierarchy_that_reads_back(exports: dict[str, Path]) -> None:
+    sc = scene()
+    doc = read_json(exports[".glb"])
+    names = [n["name"] for n in doc["nodes"]]
+    parent_of = {c: names[i] for i, n in enumerate(doc["nodes"]) for c in n.get("children", [])}
+    assert parent_of[names.index("moon")] == "base"
+    assert parent_of[names.index("pebble")] == "moon"
+    assert parent_of[names.index("hat")] == "hand"
+    assert doc["scenes"][0]["extras"]["animkit"]["frame_range"] == [0, 24]
+    times = sc.times
+    poses = sc.sample(times)
+    back = load_gltf(exports[".glb"])
+    world = back.node_to_world(times)
+    for name in sc.objects:
+        shape = back.node_names.index(f"{name}_shape")
+        np.testing.assert_allclose(world[:, shape], sc.object_to_world(name, poses), atol=5e-6)
+
+
+@pytest.fixture(scope="module")
+def three() -> Iterator[ThreeSampler]:
+    with three_sampler() as sampler:
+        yield sampler
+
+
+def test_three_js_places_the_camera_and_the_parented_objects(three: ThreeSampler) -> None:
+    """Camera world position and orientation, and every object's world placement, in
+    three.js equal animkit's to 1e-5 at every frame."""
+    sc = scene()
+    path = three.files / "graph.glb"
+    save_gltf(path, sc)
+    times = sc.times
+    names = ("camera", *(f"{n}_shape" for n in sc.objects))
+    result = three.world(path, node_indices(path, names), times.tolist())
+    got = result["matrices"]  # (T, N, 4, 4)
+    np.testing.assert_allclose(got[:, 0], camera_reference(sc, times), atol=1e-5)
+    poses = sc.sample(times)
+    for k, name in enumerate(sc.objects, start=1):
+        np.testing.assert_allclose(got[:, k], sc.object_to_world(name, poses), atol=1e-5)
+    (cam,) = result["cameras"]
+    assert cam["type"] == "PerspectiveCamera"
+    assert cam["fov"] == pytest.approx(40.0)
+    assert cam["aspect"] == pytest.approx(320 / 180)
+    assert result["parents"][names.index("moon_shape")] == "moon"
+
+
+@pytest.mark.parametrize("scale", [0.01, 1.0, 100.0])
+def test_scale_multiplies_objects_and_the_camera(three: ThreeSampler, scale: float) -> None:
+    sc = scene()
+    path = three.files / f"scaled_{scale:g}.glb"
+    save_gltf(path, sc, scale=scale)
+    times = sc.times[::4]
+    names = ("camera", *(f"{n}_shape" for n in sc.objects))
+    got = three.world(path, node_indices(path, names), times.tolist())["matrices"]
+    tol = 1e-5 * max(scale, 1.0)
+    np.testing.assert_allclose(got[:, 0], camera_reference(sc, times, scale), atol=tol)
+    poses = sc.sample(times)
+    s = np.diag([scale, scale, scale, 1.0])
+    for k, name in enumerate(sc.objects, start=1):
+        np.testing.assert_allclose(got[:, k], s @ sc.object_to_world(name, poses), atol=tol)
+    (cam,) = read_json(path)["cameras"]
+    assert cam["perspective"]["znear"] == pytest.approx(1e-3 * scale)
+
+
+def test_an_ik_target_empty_keeps_its_parent(tmp_path: Path) -> None:
+    """A skeleton reaching for a parented object: its target empty is a child of that
+    object's node, so it moves with the object's parent."""
+    text = """
+fps: 12
+frame_range: [0, 12]
+objects:
+  - {name: table, shape: box, size: [1, 0.1, 1],
+     channels: {position: {interpolation: linear, keys: [{time: 0, value: [0.3, 0, 0]},
+                {time: 1, value: [0.1, 0.2, 0.2]}]}}}
+  - {name: ball, shape: sphere, size: 0.03, transform: {position: [0.2, 0.6, 0.1]}}
+skeletons:
+  - name: arm
+    joints:
+      - {name: base, type: revolute, axis: [0, 1, 0]}
+      - {name: shoulder, parent: base, type: revolute, axis: [0, 0, 1], offset: [0, 0.2, 0]}
+      - {name: elbow, parent: shoulder, type: revolute, axis: [0, 0, 1], offset: [0, 0.5, 0]}
+      - {name: hand, parent: elbow, offset: [0, 0.4, 0]}
+    channels: {shoulder.angle: {value: -0.3}, elbow.angle: {value: -0.6}}
+    ik: [{position: {joint: hand, target: objects/ball}}]
+"""
+    sc = ParentedScene(parse_scene(text), {"ball": "table"})
+    path = tmp_path / "ik.gltf"
+    save_gltf(path, sc)
+    doc = read_json(path)
+    names = [n["name"] for n in doc["nodes"]]
+    target = names.index("arm_hand_target")
+    parent = next(i for i, n in enumerate(doc["nodes"]) if target in n.get("children", []))
+    assert names[parent] == "ball"
+    ball = next(i for i, n in enumerate(doc["nodes"]) if parent in n.get("children", []))
+    assert names[ball] == "table"
+    back = load_gltf(path)
+    times = sc.times
+    world = back.node_to_world(times)[:, back.node_names.index("arm_hand_target")]
+    np.testing.assert_allclose(
+        world[:, :3, 3], sc.object_to_world("ball", sc.sample(times))[:, :3, 3], atol=5e-6
+    )
+    (report,) = validate([path])
+    assert report["issues"]["numErrors"] == 0 and report["issues"]["numWarnings"] == 0
