@@ -264,3 +264,46 @@ skeletons:
     )
     (report,) = validate([path])
     assert report["issues"]["numErrors"] == 0 and report["issues"]["numWarnings"] == 0
+
+
+def test_blender_imports_the_camera_and_the_parented_objects(tmp_path: Path) -> None:
+    """Blender's importer (Z-up: x, -z, y) puts the camera, and the objects under animated
+    parents (an object, a skeleton joint that becomes a bone), where animkit has them.
+
+    Blender keeps no file frame rate (it places key times at its own 24 fps) and drops
+    CUBICSPLINE tangents (AUTO handles instead), so the parent here moves on LINEAR keys
+    and the comparison is at the keys: the camera and the parented objects are sampled at
+    every frame of the file, the parent has keys at 0, 1 and 2 s. The scene's extras become
+    custom properties of Blender's scene; its frame_start/frame_end stay Blender's own."""
+    from tests.reference.blender import run_blender
+
+    text = SCENE.replace("interpolation: hermite", "interpolation: linear")
+    sc = ParentedScene(parse_scene(text), PARENTS)
+    path = tmp_path / "graph.glb"
+    save_gltf(path, sc)
+    objects = ["camera", "moon", "pebble", "hat", *(f"{n}_shape" for n in sc.objects)]
+    file_times = sc.times  # 12 fps
+    keys = np.array([0.0, 1.0, 2.0])
+    frames = (file_times * 24.0).tolist()
+    out = run_blender(
+        "blender_gltf_scene.py", {"file": str(path), "objects": objects, "frames": frames}
+    )
+    assert out["types"]["camera"] == "CAMERA"
+    assert out["parents"]["moon"] == "base" and out["parents"]["pebble"] == "moon"
+    assert out["parent_bones"]["hat"] == "hand"
+    assert out["props"]["animkit"]["frame_range"] == [0, 24]
+    assert out["props"]["frame_start"] == 0 and out["props"]["frame_end"] == 24
+    angle_y = out["lens"]["camera"][0]
+    assert angle_y == pytest.approx(np.radians(40.0), abs=1e-6)
+    z_up = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
+    cams = camera_reference(sc, file_times)
+    poses = sc.sample(file_times)
+    for k, t in enumerate(file_times):
+        got = {n: np.array(m) for n, m in out["matrices"][k].items()}
+        # a Blender camera looks along its -Z with +Y up, as glTF's: only the world turns
+        np.testing.assert_allclose(got["camera"], z_up @ cams[k], atol=1e-5)
+        if not np.isclose(keys, t).any():
+            continue
+        for name in sc.objects:
+            expected = z_up @ sc.object_to_world(name, poses)[k] @ z_up.T
+            np.testing.assert_allclose(got[f"{name}_shape"], expected, atol=1e-5)
