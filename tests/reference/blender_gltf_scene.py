@@ -10,7 +10,8 @@ import sys
 
 import bpy
 
-payload = json.loads(open(sys.argv[1]).read())
+with open(sys.argv[1]) as fh:
+    payload = json.loads(fh.read())
 bpy.ops.wm.read_factory_settings(use_empty=True)
 bpy.ops.import_scene.gltf(filepath=payload["file"])
 scene = bpy.context.scene
@@ -45,4 +46,5 @@ for f in payload["frames"]:
     scene.frame_set(whole, subframe=float(f - whole))
     bpy.context.view_layer.update()
     out["matrices"].append({n: [list(r) for r in o.matrix_world] for n, o in found.items()})
-open(sys.argv[2], "w").write(json.dumps(out))
+with open(sys.argv[2], "w") as fh:
+    fh.write(json.dumps(out))
