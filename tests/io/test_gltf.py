@@ -392,8 +392,9 @@ def good(tmp_path: Path) -> tuple[dict[str, Any], bytes]:
             r"extensionsRequired: .* KHR_draco_mesh_compression",
         ),
         (
-            lambda d: d["nodes"][0].update(scale=[2, 2, 2]),
-            r"nodes\[0\] \('base'\)\.scale: \[2\.0, 2\.0, 2\.0\]: a skeleton joint must not scale",
+            lambda d: d["nodes"][0].update(scale=[2, 1, 2]),
+            r"nodes\[0\] \('base'\)\.scale: \[2\.0, 1\.0, 2\.0\]: a skeleton joint must not "
+            "scale unevenly",
         ),
         (
             lambda d: d["nodes"][2].update(children=[0]),

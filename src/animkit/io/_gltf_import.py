@@ -21,7 +21,7 @@ from animkit.io._gltf_doc import Document, is_rigid
 from animkit.io._gltf_graph import read_cameras
 from animkit.rotations import quat_from_matrix, slerp
 
-__all__ = ["Node", "Scene", "Track", "read", "sample"]
+__all__ = ["Node", "Scene", "Track", "read", "sample", "scaled"]
 
 FloatArray = NDArray[np.float64]
 _WIDTH = {"translation": 3, "rotation": 4, "scale": 3}
@@ -406,3 +406,28 @@ def sample(track: Track, t: FloatArray, snap: float = 0.0) -> FloatArray:
     nearer = track.values[np.where(s < 0.5, i, i + 1)]
     degenerate = np.linalg.norm(v, axis=-1) < 1e-12 * np.linalg.norm(nearer, axis=-1)
     return _normalize(np.where(degenerate[:, None], nearer, v))
+
+
+def scaled(scene: Scene, factor: float) -> Scene:
+    """``scene`` with every length times ``factor``: node translations, translation keys
+    and tangents, the cameras' clipping distances and orthographic sizes."""
+    from dataclasses import replace
+
+    nodes = tuple(replace(n, translation=n.translation * factor) for n in scene.nodes)
+    tracks = tuple(
+        replace(
+            tr,
+            values=tr.values * factor,
+            in_tangents=None if tr.in_tangents is None else tr.in_tangents * factor,
+            out_tangents=None if tr.out_tangents is None else tr.out_tangents * factor,
+        )
+        if tr.path == "translation"
+        else tr
+        for tr in scene.tracks
+    )
+    lengths = ("znear", "zfar", "xmag", "ymag")
+    cameras = tuple(
+        {k: (v * factor if k in lengths and v is not None else v) for k, v in c.items()}
+        for c in scene.cameras
+    )
+    return replace(scene, nodes=nodes, tracks=tracks, cameras=cameras)

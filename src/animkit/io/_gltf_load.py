@@ -156,7 +156,15 @@ class GLTFAnimation:
             (``scenes[0].extras.animkit.frame_range``), or None.
     """
 
-    def __init__(self, scene: imp.Scene, path: str, euler_order: str) -> None:
+    def __init__(
+        self,
+        scene: imp.Scene,
+        path: str,
+        euler_order: str,
+        up_axis: str = "y",
+        unit: str | None = "m",
+    ) -> None:
+        self._frame = (up_axis, unit)
         self._scene = scene
         rotations = np.array([n.rotation for n in scene.nodes]).reshape(-1, 4)
         self._rest_rot = matrix_from_quat(rotations)  # (N, 3, 3) of every node, at once
@@ -243,15 +251,25 @@ class GLTFAnimation:
                 k = nodes[k].parent
         plans = []
         names: set[str] = set()
+        # a uniform rest scale of a joint (save_gltf(scale=)'s frame node) is folded into
+        # the translations below it: the joints keep their world positions, frames stay rigid
+        uniform = np.abs(scales - scales[:, :1]).max(axis=1, initial=0.0) <= 1e-9 * np.abs(
+            scales[:, 0]
+        )
+        self._carry = np.ones(len(nodes))  # product of the folded scales above each node
+        for n in self._scene.order:
+            parent = nodes[n].parent
+            if parent >= 0 and parent in closed:
+                self._carry[n] = self._carry[parent] * float(scales[parent, 0])
         for n in self._scene.order:
             if n not in closed:
                 continue
             node = nodes[n]
             where = f"{self._path}: nodes[{n}] ({node.name!r})"
-            if rest_scales[n]:
+            if rest_scales[n] and not (uniform[n] and scales[n, 0] > 0.0):
                 raise InputError(
                     f"{where}.scale: {node.scale.tolist()}: a skeleton joint must not scale "
-                    "(animkit skeletons are rigid)"
+                    "unevenly (animkit skeletons are rigid)"
                 )
             scale_track = self._by_node.get(n, {}).get("scale")
             if scale_track is not None and np.abs(scale_track.values - 1.0).max() > 1e-6:
@@ -268,7 +286,7 @@ class GLTFAnimation:
             channels, order = _joint_layout(node, translates, rotates, euler_order)
             offset = np.eye(4)
             if not translates:
-                offset[:3, 3] = node.translation
+                offset[:3, 3] = node.translation * self._carry[n]
             if not rotates:
                 offset[:3, :3] = rest_rot
             joint = node.extras.get("joint")
@@ -292,13 +310,14 @@ class GLTFAnimation:
                 offset=p.offset,
                 rest=rest if rest.size else None,
             )
-        return with_frame(b.build(), up_axis="y", unit="m")  # glTF 2.0 section 3.4
+        up_axis, unit = self._frame  # glTF 2.0 section 3.4: Y-up metres, unless told
+        return with_frame(b.build(), up_axis=up_axis, unit=unit)
 
     def _rest_local(self, n: int) -> FloatArray:
-        node = self._scene.nodes[n]
+        """Node ``n``'s rest transform (4, 4) as a skeleton joint (see :meth:`_joint_local`)."""
         m = np.eye(4)
-        m[:3, :3] = self._rest_rot[n] * node.scale
-        m[:3, 3] = node.translation
+        m[:3, :3] = self._rest_rot[n]
+        m[:3, 3] = self._scene.nodes[n].translation * self._carry[n]
         return m
 
     def _params_of(self, plan: _JointPlan, local: FloatArray) -> FloatArray:
@@ -342,6 +361,23 @@ class GLTFAnimation:
         m[:, 3, 3] = 1.0
         return m
 
+    def _joint_local(self, n: int, tt: FloatArray, snap: float) -> FloatArray:
+        """Node ``n``'s local transforms (N, 4, 4) as a skeleton joint: its rotation and
+        translation, the folded scales of its ancestors (see :meth:`_plan`) applied to it."""
+        props = self._by_node.get(n, {})
+        node = self._scene.nodes[n]
+        m = np.zeros((tt.shape[0], 4, 4))
+        if "rotation" in props:
+            m[:, :3, :3] = matrix_from_quat(imp.sample(props["rotation"], tt, snap))
+        else:
+            m[:, :3, :3] = self._rest_rot[n]
+        if "translation" in props:
+            m[:, :3, 3] = imp.sample(props["translation"], tt, snap) * self._carry[n]
+        else:
+            m[:, :3, 3] = node.translation * self._carry[n]
+        m[:, 3, 3] = 1.0
+        return m
+
     def node_to_world(self, t: ArrayLike) -> FloatArray:
         """World transforms of every node at times ``t`` (N,): (N, num_nodes, 4, 4)."""
         local = self.node_local(t)
@@ -379,7 +415,7 @@ class GLTFAnimation:
             )
         times = self.start_time + frame_time * np.arange(n + 1, dtype=np.float64)
         snap = 4.0 * float(np.spacing(np.float32(max(abs(self.end_time), 1.0))))
-        cols = [self._params_of(p, self._local_of(p.node, times, snap)) for p in self._plans]
+        cols = [self._params_of(p, self._joint_local(p.node, times, snap)) for p in self._plans]
         params = np.concatenate(cols, axis=1) if cols else np.zeros((times.shape[0], 0))
         return Motion(self.skeleton, params, frame_time, self.start_time)
 
@@ -420,6 +456,9 @@ def load_gltf(
     *,
     animation: int | str | None = None,
     euler_order: str = "ZYX",
+    up_axis: str = "y",
+    scale: float = 1.0,
+    unit: str | None = None,
 ) -> GLTFAnimation:
     """Read one animation of a ``.gltf`` or ``.glb`` file with the nodes it moves.
 
@@ -428,6 +467,12 @@ def load_gltf(
         animation: which animation: an index, a name, or None for the first.
         euler_order: rotation order of the Euler parameters of animated joints that the
             file does not give one for (intrinsic, as BVH channels compose).
+        up_axis: the up axis of the file's content, recorded as ``skeleton.up_axis``
+            (glTF: ``"y"``; another for a file whose author kept a Z-up scene).
+        scale: multiplies every length (node translations, translation keys, camera
+            distances), once, as the file is read (100: metres to centimetres).
+        unit: the name of the length unit after ``scale``, recorded as ``skeleton.unit``;
+            default ``"m"`` (glTF's metres) when ``scale`` is 1, else None.
 
     Returns:
         A :class:`GLTFAnimation`: ``.skeleton``, ``.clip`` (exact curves), ``.motion(fps)``.
@@ -446,6 +491,15 @@ def load_gltf(
         raise InputError(
             f"euler_order: expected one of {', '.join(EULER_ORDERS[:6])}, found {euler_order!r}"
         )
+    from animkit.skeleton.frames import UP_AXES
+
+    if up_axis not in UP_AXES:
+        raise InputError(f"up_axis: expected one of {', '.join(UP_AXES)}, found {up_axis!r}")
+    factor = positive_number(scale, "scale")
     name = os.fspath(path)
     scene = imp.read(name, animation)
-    return GLTFAnimation(scene, name, euler_order)
+    if factor != 1.0:
+        scene = imp.scaled(scene, factor)
+    return GLTFAnimation(
+        scene, name, euler_order, up_axis, unit if unit is not None or factor != 1.0 else "m"
+    )

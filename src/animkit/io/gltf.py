@@ -60,9 +60,9 @@ from animkit.skeleton.frames import up_to_y
 if TYPE_CHECKING:
     pass
 
-from animkit.io._gltf_load import GLTFAnimation, load_gltf, positive_number
+from animkit.io._gltf_load import GLTFAnimation, GLTFCamera, load_gltf, positive_number
 
-__all__ = ["GLTFAnimation", "SkeletonAnimation", "load_gltf", "save_gltf"]
+__all__ = ["GLTFAnimation", "GLTFCamera", "SkeletonAnimation", "load_gltf", "save_gltf"]
 
 FloatArray = NDArray[np.float64]
 
