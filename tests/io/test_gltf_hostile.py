@@ -228,7 +228,7 @@ def test_data_uris_are_bounded_by_byte_length(tmp_path: Path) -> None:
             lambda t: t.replace(
                 '"name": "n"', '"name": "n", "extras": ' + "[" * 100_000 + "]" * 100_000
             ),
-            r"d\.gltf: line 1: arrays and objects nested 100003 deep",
+            r"d\.gltf: line 1: arrays and objects nested more than 256 deep",
         ),
         (
             lambda t: t.replace('"count": 2,', '"count": 1' + "0" * 5000 + ","),

@@ -24,7 +24,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.errors import FileFormatError, InputError
-from animkit.io._gltf_files import MAX_FILE_BYTES, MAX_VALUES, parse_json, read_file, resolve_uri
+from animkit.io._gltf_files import (
+    MAX_FILE_BYTES,
+    MAX_VALUES,
+    open_regular,
+    parse_json,
+    read_file,
+    resolve_uri,
+)
 
 __all__ = ["Builder", "Document", "encode"]
 
@@ -211,9 +218,10 @@ class Document:
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self.name = str(path)
-        raw = read_file(self.path, "the file", "", self.error)
-        self._glb_bin: bytes | None = None
-        text = self._read_glb(raw) if raw[:4] == b"glTF" else raw
+        from animkit.io._gltf_json import read_container
+
+        with open_regular(self.path, "the file", "", self.error) as (f, size):
+            text, self._glb_bin = read_container(f, size, self.error)
         try:
             decoded = text.decode("utf-8")
         except UnicodeDecodeError:
@@ -297,35 +305,6 @@ class Document:
             uri = self.item("images", i).get("uri")
             if isinstance(uri, str) and not uri.startswith("data:"):
                 resolve_uri(self.path.parent, uri, f"images[{i}].uri", self.error, must_exist=False)
-
-    # ------------------------------------------------------------------------- GLB
-    def _read_glb(self, raw: bytes) -> bytes:
-        if len(raw) < 20:
-            raise self.error("", "GLB: the file is shorter than a GLB header and one chunk")
-        _magic, version, length = struct.unpack_from("<III", raw, 0)
-        if version != 2:
-            raise self.error("", f"GLB: expected container version 2, found {version}")
-        if length != len(raw):
-            raise self.error(
-                "", f"GLB: the header says {length} bytes, the file has {len(raw)} bytes"
-            )
-        pos = 12
-        chunks: list[tuple[int, bytes]] = []
-        while pos < len(raw):
-            if pos + 8 > len(raw):
-                raise self.error("", f"GLB: truncated chunk header at byte {pos}")
-            size, kind = struct.unpack_from("<II", raw, pos)
-            if pos + 8 + size > len(raw):
-                raise self.error(
-                    "", f"GLB: chunk at byte {pos} says {size} bytes, past the end of the file"
-                )
-            chunks.append((kind, raw[pos + 8 : pos + 8 + size]))
-            pos += 8 + size
-        if not chunks or chunks[0][0] != CHUNK_JSON:
-            raise self.error("", "GLB: expected the JSON chunk first")
-        if len(chunks) > 1 and chunks[1][0] == CHUNK_BIN:
-            self._glb_bin = chunks[1][1]
-        return chunks[0][1]
 
     # ---------------------------------------------------------------------- buffers
     def buffer(self, i: int) -> bytes:

@@ -15,19 +15,28 @@ function, so that it names the file and the JSON path (``walk.gltf: buffers[0].u
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import re
 import stat
 import urllib.parse
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 from animkit.errors import FileFormatError
 
-__all__ = ["MAX_FILE_BYTES", "MAX_FRAMES", "MAX_VALUES", "parse_json", "read_file", "resolve_uri"]
+__all__ = [
+    "MAX_FILE_BYTES",
+    "MAX_FRAMES",
+    "MAX_VALUES",
+    "open_regular",
+    "parse_json",
+    "read_file",
+    "resolve_uri",
+]
 
 #: Largest glTF file, and largest file one of its URIs names, that is read, in bytes.
 MAX_FILE_BYTES = 512 * 1024 * 1024
@@ -55,11 +64,13 @@ def _kind(mode: int) -> str | None:
     return "not a regular file"
 
 
-def read_file(
+@contextlib.contextmanager
+def open_regular(
     path: Path, shown: str, where: str, error: ErrorFactory, *, follow: bool = True
-) -> bytes:
-    """The bytes of the regular file ``path`` (``shown`` names it in messages);
-    ``follow=False`` for a resolved path, which must not have become a symlink since.
+) -> Iterator[tuple[BinaryIO, int]]:
+    """The regular file ``path`` opened for reading, with its size in bytes (``shown``
+    names it in messages); ``follow=False`` for a resolved path, which must not have
+    become a symlink since. Read errors inside the block are located the same way.
 
     Raises:
         FileFormatError: at ``where``: missing, not a regular file, larger than
@@ -87,11 +98,24 @@ def read_file(
         if (opened.st_dev, opened.st_ino) != (info.st_dev, info.st_ino) or _kind(opened.st_mode):
             raise error(where, f"{shown} changed while it was opened")
         with os.fdopen(fd, "rb", closefd=False) as f:
-            data = f.read(MAX_FILE_BYTES + 1)
+            yield f, int(opened.st_size)
     except OSError as exc:
         raise error(where, f"cannot read {shown}: {exc.strerror}") from None
     finally:
         os.close(fd)
+
+
+def read_file(
+    path: Path, shown: str, where: str, error: ErrorFactory, *, follow: bool = True
+) -> bytes:
+    """The bytes of the regular file ``path`` (see :func:`open_regular`).
+
+    Raises:
+        FileFormatError: at ``where``: missing, not a regular file, larger than
+            :data:`MAX_FILE_BYTES`, or unreadable.
+    """
+    with open_regular(path, shown, where, error, follow=follow) as (f, _size):
+        data = f.read(MAX_FILE_BYTES + 1)
     if len(data) > MAX_FILE_BYTES:
         raise error(where, f"{shown} is too large: more than {MAX_FILE_BYTES} bytes")
     return data
@@ -190,19 +214,6 @@ def _line_of(text: str, literal: str) -> int | None:
             return text.count("\n", 0, at) + 1
 
 
-def _deepest_line(text: str) -> tuple[int, int]:
-    """(depth, line) of the deepest nesting of arrays and objects (strings, which hold no
-    line break in JSON, are left out first)."""
-    import numpy as np
-
-    bare = np.frombuffer(_STRING.sub("", text).encode("utf-8", "replace"), dtype=np.uint8)
-    step = np.isin(bare, (ord("["), ord("{"))).astype(np.int64)
-    step -= np.isin(bare, (ord("]"), ord("}")))
-    depth = np.cumsum(step)
-    at = int(np.argmax(depth)) if depth.size else 0
-    return (int(depth[at]) if depth.size else 0), int(np.count_nonzero(bare[:at] == 10)) + 1
-
-
 def parse_json(text: str, error: ErrorFactory) -> Any:
     """``text`` parsed as JSON, refusing what glTF cannot mean (see the module's notes).
 
@@ -224,8 +235,5 @@ def parse_json(text: str, error: ErrorFactory) -> Any:
         raise error(
             "", f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
         ) from None
-    except RecursionError:
-        depth, line = _deepest_line(text)
-        raise error(
-            f"line {line}", f"arrays and objects nested {depth} deep, too deep to read"
-        ) from None
+    except RecursionError:  # the callers bound the depth first (see _gltf_json)
+        raise error("", "arrays and objects nested too deep to read") from None

@@ -9,6 +9,7 @@ rotations, CUBICSPLINE with tangents scaled by the key interval, rotations norma
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.errors import UnknownNameError
-from animkit.io._gltf_doc import Document, is_rigid
+from animkit.io._gltf_doc import FLOAT32_MAX, Document, is_rigid
 from animkit.io._gltf_graph import read_cameras
 from animkit.rotations import quat_from_matrix, slerp
 
@@ -98,12 +99,19 @@ def _unique_names(raw: list[str]) -> list[str]:
 
 def _read_nodes(doc: Document) -> tuple[list[Node], list[int]]:
     raw = doc.items("nodes")
-    parents = [-1] * len(raw)
+    count = len(raw)
+    parents = [-1] * count
     names: list[str] = []
-    for i, _ in enumerate(raw):
-        node = doc.item("nodes", i)
-        for c, child in enumerate(doc.array(f"nodes[{i}].children", node.get("children", []))):
-            k = doc.index(f"nodes[{i}].children[{c}]", child, "nodes")
+    for i, node in enumerate(raw):
+        if type(node) is not dict:
+            doc.item("nodes", i)  # raises, located
+        children = node.get("children", [])
+        if type(children) is not list:
+            children = doc.array(f"nodes[{i}].children", children)
+        for c, child in enumerate(children):
+            k = child if type(child) is int and 0 <= child < count else -1
+            if k < 0:
+                k = doc.index(f"nodes[{i}].children[{c}]", child, "nodes")
             if k == i:
                 raise doc.error(f"nodes[{i}].children[{c}]", "a node cannot be its own child")
             if parents[k] >= 0:
@@ -131,38 +139,22 @@ def _read_nodes(doc: Document) -> tuple[list[Node], list[int]]:
             state[n] = 2
             order.append(n)
     unique = _unique_names(names)
+    trs = _node_trs(doc, raw)
     nodes: list[Node] = []
-    for i, _ in enumerate(raw):
-        node = doc.item("nodes", i)
-        at = f"nodes[{i}]"
+    translations, rotations, scales = (list(a) for a in trs)  # row views, made at once
+    for i, node in enumerate(raw):
         has_matrix = "matrix" in node
         if has_matrix:
-            m = doc.numbers(f"{at}.matrix", node["matrix"], 16).reshape(4, 4).T
-            scale = np.linalg.norm(m[:3, :3], axis=0)
-            if (scale <= 1e-12).any():
-                raise doc.error(f"{at}.matrix", "the matrix is singular (a zero scale)")
-            unscaled = m.copy()
-            unscaled[:3, :3] /= scale
-            if not is_rigid(unscaled):
-                raise doc.error(
-                    f"{at}.matrix",
-                    "expected a translation, rotation and scale; the matrix shears or mirrors",
-                )
-            t = m[:3, 3].copy()
-            q = quat_from_matrix(unscaled[:3, :3])
+            t, q, scale = _matrix_trs(doc, f"nodes[{i}]", node["matrix"])
         else:
-            t = doc.numbers(f"{at}.translation", node.get("translation", [0, 0, 0]), 3)
-            xyzw = doc.numbers(f"{at}.rotation", node.get("rotation", [0, 0, 0, 1]), 4)
-            norm = float(np.linalg.norm(xyzw))
-            if abs(norm - 1.0) > 1e-3:
-                raise doc.error(
-                    f"{at}.rotation", f"expected a unit quaternion, found norm {norm:.6g}"
-                )
-            q = xyzw[[3, 0, 1, 2]] / norm
-            scale = doc.numbers(f"{at}.scale", node.get("scale", [1, 1, 1]), 3)
-        mesh = doc.index(f"{at}.mesh", node["mesh"], "meshes") if "mesh" in node else None
-        skin = doc.index(f"{at}.skin", node["skin"], "skins") if "skin" in node else None
-        camera = doc.index(f"{at}.camera", node["camera"], "cameras") if "camera" in node else None
+            t, q, scale = translations[i], rotations[i], scales[i]
+        mesh = skin = camera = None
+        if "mesh" in node:
+            mesh = doc.index(f"nodes[{i}].mesh", node["mesh"], "meshes")
+        if "skin" in node:
+            skin = doc.index(f"nodes[{i}].skin", node["skin"], "skins")
+        if "camera" in node:
+            camera = doc.index(f"nodes[{i}].camera", node["camera"], "cameras")
         extras = node.get("extras")
         animkit = extras.get("animkit") if isinstance(extras, dict) else None
         nodes.append(
@@ -180,6 +172,62 @@ def _read_nodes(doc: Document) -> tuple[list[Node], list[int]]:
             )
         )
     return nodes, order
+
+
+def _node_trs(doc: Document, raw: list[Any]) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Every node's translation (N, 3), rotation (N, 4) (w, x, y, z, unit) and scale (N, 3),
+    read at once (a node given by a matrix gets the defaults here); a bad value is located
+    by the per-node check."""
+    fields = {
+        "translation": (3, (0.0, 0.0, 0.0)),
+        "rotation": (4, (0.0, 0.0, 0.0, 1.0)),
+        "scale": (3, (1.0, 1.0, 1.0)),
+    }
+    out = {}
+    numbers = {int, float}
+    for key, (width, default) in fields.items():
+        rows = [node.get(key, default) for node in raw]  # the nodes are objects (checked)
+        # the checks run in C (map, set); the Python loop only locates a bad value
+        good = set(map(type, rows)) <= {list, tuple} and set(map(len, rows)) <= {width}
+        good = good and set(map(type, itertools.chain.from_iterable(rows))) <= numbers
+        if not good:
+            for i, value in enumerate(rows):
+                ok = isinstance(value, list | tuple) and len(value) == width
+                if not (ok and all(type(v) in numbers for v in value)):
+                    doc.numbers(f"nodes[{i}].{key}", value, width)  # raises, located
+        a = np.array(rows, dtype=np.float64).reshape(-1, width)
+        bad = ~(np.abs(a) <= FLOAT32_MAX).all(axis=1)
+        if bad.any():
+            i = int(bad.argmax())
+            doc.numbers(f"nodes[{i}].{key}", raw[i][key], width)  # raises, located
+        out[key] = a
+    xyzw = out["rotation"]
+    norm = np.linalg.norm(xyzw, axis=1)
+    bad = np.abs(norm - 1.0) > 1e-3
+    if bad.any():
+        i = int(bad.argmax())
+        raise doc.error(
+            f"nodes[{i}].rotation", f"expected a unit quaternion, found norm {norm[i]:.6g}"
+        )
+    q = xyzw[:, [3, 0, 1, 2]] / norm[:, None]
+    return out["translation"], q, out["scale"]
+
+
+def _matrix_trs(
+    doc: Document, at: str, matrix: object
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    m = doc.numbers(f"{at}.matrix", matrix, 16).reshape(4, 4).T
+    scale = np.linalg.norm(m[:3, :3], axis=0)
+    if (scale <= 1e-12).any():
+        raise doc.error(f"{at}.matrix", "the matrix is singular (a zero scale)")
+    unscaled = m.copy()
+    unscaled[:3, :3] /= scale
+    if not is_rigid(unscaled):
+        raise doc.error(
+            f"{at}.matrix",
+            "expected a translation, rotation and scale; the matrix shears or mirrors",
+        )
+    return m[:3, 3].copy(), quat_from_matrix(unscaled[:3, :3]), scale
 
 
 def _read_skins(doc: Document) -> list[tuple[int, ...]]:

@@ -14,8 +14,7 @@ from animkit.errors import InputError
 from animkit.io import _gltf_import as imp
 from animkit.io._gltf_files import MAX_FRAMES, MAX_VALUES
 from animkit.rotations import euler_from_quat, matrix_from_quat, quat_from_matrix
-from animkit.skeleton import Channels, Fixed, JointType, Motion, Skeleton, SkeletonBuilder
-from animkit.skeleton.frames import with_frame
+from animkit.skeleton import Channels, Fixed, JointType, Motion, Skeleton
 
 if TYPE_CHECKING:
     from animkit.channels import Clip
@@ -68,7 +67,6 @@ class _JointPlan:
     parent: int  # node index or -1
     channels: tuple[str, ...]
     order: str
-    offset: FloatArray  # (4, 4)
 
 
 @dataclass(frozen=True)
@@ -279,39 +277,63 @@ class GLTFAnimation:
                 )
             props = self._by_node.get(n, {})
             translates = "translation" in props
-            rest_rot = self._rest_rot[n]
             # a joint that turns at rest gets rotation parameters too (constant ones when it
             # is not animated), so that its offset stays a translation, as BVH needs
             rotates = "rotation" in props or bool(turned[n])
             channels, order = _joint_layout(node, translates, rotates, euler_order)
-            offset = np.eye(4)
-            if not translates:
-                offset[:3, 3] = node.translation * self._carry[n]
-            if not rotates:
-                offset[:3, :3] = rest_rot
             joint = node.extras.get("joint")
             name = joint if isinstance(joint, str) and joint and joint not in names else node.name
             while name in names:
                 name = f"{name}.dup"
             names.add(name)
-            plans.append(_JointPlan(n, name, node.parent, tuple(channels), order, offset))
+            plans.append(_JointPlan(n, name, node.parent, tuple(channels), order))
         return plans
 
     def _build(self) -> Skeleton:
-        b = SkeletonBuilder()
-        name_of = {p.node: p.name for p in self._plans}
-        for p in self._plans:
-            jt: JointType = Channels(list(p.channels)) if p.channels else Fixed()
-            rest = self._params_of(p, self._rest_local(p.node)[None])[0]
-            b.add(
-                p.name,
-                jt,
-                parent=name_of.get(p.parent),
-                offset=p.offset,
-                rest=rest if rest.size else None,
-            )
+        """The skeleton of the plans, built at once (offsets and rest pose as arrays)."""
+        plans = self._plans
+        count = len(plans)
+        index = np.array([p.node for p in plans], dtype=np.int64)
+        nodes = self._scene.nodes
+        translation = np.array([nodes[n].translation for n in index]).reshape(-1, 3)
+        translation = translation * self._carry[index, None]
+        moves = np.array(
+            [any(c in _POSITION_CHANNELS for c in p.channels) for p in plans], dtype=bool
+        )
+        turns = np.array(
+            [any(c not in _POSITION_CHANNELS for c in p.channels) for p in plans], dtype=bool
+        )
+        offsets = np.tile(np.eye(4), (count, 1, 1))
+        offsets[~moves, :3, 3] = translation[~moves]
+        offsets[~turns, :3, :3] = self._rest_rot[index[~turns]]
+        # rest pose: translations at the node's, rotations as Euler angles of its rest turn
+        angles = np.zeros((count, 3))
+        quats = quat_from_matrix(self._rest_rot[index]) if count else np.zeros((0, 4))
+        for order in {p.order for p in plans}:
+            sel = np.array([turns[j] and p.order == order for j, p in enumerate(plans)])
+            if sel.any():
+                angles[sel] = euler_from_quat(quats[sel], order)
+        rest: list[float] = []
+        joints: list[JointType] = []
+        for j, p in enumerate(plans):
+            joints.append(Channels(list(p.channels)) if p.channels else Fixed())
+            for c in p.channels:
+                if c in _POSITION_CHANNELS:
+                    rest.append(float(translation[j, "XYZ".index(c[0])]))
+            if turns[j]:
+                rest.extend(float(a) for a in angles[j])
+        position = {p.node: j for j, p in enumerate(plans)}
+        parents = [position.get(p.parent, -1) for p in plans]
         up_axis, unit = self._frame  # glTF 2.0 section 3.4: Y-up metres, unless told
-        return with_frame(b.build(), up_axis=up_axis, unit=unit)
+        return Skeleton(
+            [p.name for p in plans],
+            parents,
+            offsets,
+            joints,
+            rest=np.array(rest, dtype=np.float64),
+            up_axis=up_axis,
+            unit=unit,
+        )
 
     def _rest_local(self, n: int) -> FloatArray:
         """Node ``n``'s rest transform (4, 4) as a skeleton joint (see :meth:`_joint_local`)."""
@@ -341,8 +363,14 @@ class GLTFAnimation:
         (N, num_nodes, 4, 4), scale included, as glTF interpolates the channels."""
         tt = np.atleast_1d(np.asarray(t, dtype=np.float64)).ravel()
         nodes = self._scene.nodes
-        out = np.empty((tt.shape[0], len(nodes), 4, 4))
-        for n in range(len(nodes)):
+        rest = np.zeros((len(nodes), 4, 4))  # every node at rest at once, then the animated
+        if nodes:
+            scales = np.array([n.scale for n in nodes])
+            rest[:, :3, :3] = self._rest_rot * scales[:, None, :]
+            rest[:, :3, 3] = np.array([n.translation for n in nodes])
+            rest[:, 3, 3] = 1.0
+        out = np.broadcast_to(rest, (tt.shape[0], *rest.shape)).copy()
+        for n in self._by_node:
             out[:, n] = self._local_of(n, tt, snap)
         return out
 
@@ -379,12 +407,17 @@ class GLTFAnimation:
         return m
 
     def node_to_world(self, t: ArrayLike) -> FloatArray:
-        """World transforms of every node at times ``t`` (N,): (N, num_nodes, 4, 4)."""
+        """World transforms of every node at times ``t`` (N,): (N, num_nodes, 4, 4), parents
+        first (one product per node: linear in the number of nodes)."""
         local = self.node_local(t)
         world = np.empty_like(local)
+        nodes = self._scene.nodes
         for n in self._scene.order:
-            parent = self._scene.nodes[n].parent
-            world[:, n] = local[:, n] if parent < 0 else world[:, parent] @ local[:, n]
+            parent = nodes[n].parent
+            if parent < 0:
+                world[:, n] = local[:, n]
+            else:
+                np.matmul(world[:, parent], local[:, n], out=world[:, n])
         return world
 
     def motion(self, fps: float | None = None) -> Motion:
@@ -415,8 +448,15 @@ class GLTFAnimation:
             )
         times = self.start_time + frame_time * np.arange(n + 1, dtype=np.float64)
         snap = 4.0 * float(np.spacing(np.float32(max(abs(self.end_time), 1.0))))
-        cols = [self._params_of(p, self._joint_local(p.node, times, snap)) for p in self._plans]
-        params = np.concatenate(cols, axis=1) if cols else np.zeros((times.shape[0], 0))
+        # joints the animation does not move stay at rest: only the animated are sampled
+        params = np.broadcast_to(self.skeleton.rest, (times.shape[0], self.skeleton.dof)).copy()
+        column = 0
+        for p in self._plans:
+            width = len(p.channels)  # a Channels joint has one parameter per channel
+            if p.node in self._by_node and p.channels:
+                local = self._joint_local(p.node, times, snap)
+                params[:, column : column + width] = self._params_of(p, local)
+            column += width
         return Motion(self.skeleton, params, frame_time, self.start_time)
 
     @property
