@@ -24,6 +24,7 @@ if TYPE_CHECKING:
         scene_json_schema,
     )
     from animkit.io.urdf import load_urdf
+    from animkit.io.urdf_visual import load_urdf_visuals
 
 __all__ = [
     "GLTFAnimation",
@@ -37,6 +38,7 @@ __all__ = [
     "load_gltf",
     "load_scene",
     "load_urdf",
+    "load_urdf_visuals",
     "parse_scene",
     "save_bvh",
     "save_gltf",
@@ -48,6 +50,7 @@ _WHERE = {
     "load_bvh": "bvh",
     "save_bvh": "bvh",
     "load_urdf": "urdf",
+    "load_urdf_visuals": "urdf_visual",
     "save_gltf": "gltf",
     "load_gltf": "gltf",
     "SkeletonAnimation": "gltf",

@@ -149,6 +149,7 @@ class Exporter:
         bind: FloatArray,
         bones: bool = True,
         to_world: FloatArray | None = None,
+        visuals: Any = (),
     ) -> list[int]:
         """Nodes for the joints of ``sk`` (default TRS at ``pose`` (P,)), a skin bound at the
         ``bind`` pose (P,), and a skinned bone mesh. Returns the joints' node indices.
@@ -182,7 +183,8 @@ class Exporter:
                 )
             )
             self.attach[f"{name}/{sk.names[j]}"] = nodes[-1]
-        if not bones or sk.num_joints == 0:
+        drawn = self._add_visuals(name, sk, nodes, visuals or ())
+        if not bones or sk.num_joints == 0 or drawn:
             return nodes
         world = sk.fk(bind)  # (J, 4, 4) joint_to_world at the bind pose
         points = world[:, :3, 3]
@@ -210,6 +212,25 @@ class Exporter:
         self.nodes[holder].mesh = mesh
         self.nodes[holder].skin = len(self.skins) - 1
         return nodes
+
+    def _add_visuals(self, name: str, sk: Skeleton, nodes: list[int], visuals: Any) -> int:
+        """Meshes of URDF visuals (:class:`~animkit.io.urdf_visual.LinkVisual`) on the nodes
+        of their links (joints of ``sk``); returns how many were added."""
+        index = {n: j for j, n in enumerate(sk.names)}
+        count = 0
+        for k, v in enumerate(visuals):
+            j = index.get(v.link)
+            if j is None:
+                continue
+            self.meshes.append(
+                _Mesh(
+                    f"{name}_{v.link}_visual_{k}", v.vertices, v.normals, v.faces.ravel(), v.color
+                )
+            )
+            node = self.add_node(f"{v.link}_visual", nodes[j], np.eye(4))
+            self.nodes[node].mesh = len(self.meshes) - 1
+            count += 1
+        return count
 
     def add_mesh_node(
         self,

@@ -32,7 +32,7 @@ from animkit.io._gltf_tracks import (
 )
 from animkit.rotations import continuous_signs, matrix_from_quat
 
-__all__ = ["scene_items"]
+__all__ = ["scene_items", "scene_visuals"]
 
 FloatArray = NDArray[np.float64]
 _WIDTH = {"position": 3, "rotation": 4, "scale": 3}
@@ -214,6 +214,7 @@ class _MotionItem:
     name: str
     motion: Any
     to_world: Any = None
+    visuals: Any = None
 
     def add_to(
         self,
@@ -228,7 +229,9 @@ class _MotionItem:
         check_start(float(self.motion.start_time), f"{self.name}: the motion")
         to_world = self.to_world if place is None else place(sk, self.to_world)
         rest = np.asarray(sk.rest)
-        nodes = ex.add_skeleton(self.name, sk, rest, rest, to_world=to_world)
+        nodes = ex.add_skeleton(
+            self.name, sk, rest, rest, to_world=to_world, visuals=self.visuals or ()
+        )
         ex.tracks.extend(motion_tracks(sk, self.motion.params, self.motion.times, nodes))
 
 
@@ -273,6 +276,16 @@ class _JointWorlds:
             ex.worlds[f"{self.name}/{joint}"] = functools.partial(joint_world, j)
 
 
+def scene_visuals(entry: Any) -> Any:
+    """The link meshes of a scene skeleton loaded from a URDF whose mesh files are present
+    (:func:`animkit.io.load_urdf_visuals`), else None."""
+    if getattr(entry, "source", None) != "urdf" or getattr(entry, "file", None) is None:
+        return None
+    from animkit.io.urdf_visual import load_urdf_visuals
+
+    return load_urdf_visuals(entry.file) or None
+
+
 def _parents_first(scene: Any) -> list[str]:
     """Object names, each object's parent object before it (cycles refused by name)."""
     from animkit.errors import CycleError
@@ -315,14 +328,16 @@ def scene_items(scene: Any) -> tuple[list[Any], float, tuple[float, float] | Non
     items: list[Any] = []
     targets: list[Any] = []
     for name, entry in scene.skeletons.items():
+        visuals = scene_visuals(entry)
         if entry.ik:
             motion = scene.solve_ik(name)
-            items.append(_MotionItem(name, motion, entry.to_world))
+            items.append(_MotionItem(name, motion, entry.to_world, visuals))
             items.append(_JointWorlds(scene, name, motion))
             targets.append(IKTargetItem(scene, name))
         else:
             channels = {param: scene.clip[path] for param, path in entry.paths.items()}
-            items.append(SkeletonAnimation(entry.skeleton, channels, name, entry.to_world))
+            anim = SkeletonAnimation(entry.skeleton, channels, name, entry.to_world, visuals)
+            items.append(anim)
             items.append(_JointWorlds(scene, name))
     items.extend(_ObjectItem(scene, name) for name in _parents_first(scene))
     items.extend(targets)

@@ -34,7 +34,8 @@ def convert(
       file's own rate); joints keep the BVH channel layout that animkit stored, others get
       Z, Y, X rotations and X, Y, Z positions.
     - ``.glb`` / ``.gltf`` -> ``.glb`` / ``.gltf``: the first animation as a motion.
-    - ``.urdf`` -> ``.glb`` / ``.gltf``: the robot at rest, standing up (one frame).
+    - ``.urdf`` -> ``.glb`` / ``.gltf``: the robot at rest, standing up (one frame), its
+      visual meshes on its links where the mesh files are present.
     - scene (``.yaml``, ``.yml``, ``.json``) -> ``.glb`` / ``.gltf``: objects and skeletons,
       curves kept exactly where glTF can (see :func:`animkit.io.save_gltf`); ``fps`` overrides
       the scene's frame rate for what is sampled.
@@ -73,10 +74,12 @@ def convert(
     elif a in _URDF and b in _GLTF:
         from animkit.io.gltf import save_gltf
         from animkit.io.urdf import load_urdf
+        from animkit.io.urdf_visual import load_urdf_visuals
         from animkit.skeleton import Motion
 
         sk = load_urdf(src)
-        save_gltf(dst, Motion(sk, sk.rest[None].copy(), 1.0 / 24.0), up_axis=up_axis, scale=scale)
+        rest = Motion(sk, sk.rest[None].copy(), 1.0 / 24.0)
+        save_gltf(dst, rest, up_axis=up_axis, scale=scale, visuals=load_urdf_visuals(src))
     elif a in _SCENE and b in _GLTF:
         from animkit.io.gltf import save_gltf
         from animkit.io.scene import load_scene

@@ -82,12 +82,15 @@ class SkeletonAnimation:
         to_world: (4, 4) where the figure's own frame stands in the file's Y-up world (a
             rigid transform times a uniform scale), or None: its up axis turned to +Y
             (:func:`animkit.skeleton.frames.up_to_y`).
+        visuals: the figure's meshes (:func:`animkit.io.load_urdf_visuals`), each written
+            as a mesh on its link's node instead of the bone mesh; None or empty: bones.
     """
 
     skeleton: Skeleton
     channels: Mapping[str, Any] = field(default_factory=dict)
     name: str = "skeleton"
     to_world: Any = None
+    visuals: Any = None
 
 
 def _key_range(channels: Sequence[Any]) -> tuple[float, float] | None:
@@ -127,6 +130,7 @@ def _add_animation(
     time_range: tuple[float, float] | None,
     bones: bool,
     place: Any = None,
+    visuals: Any = (),
 ) -> dict[str, int]:
     if not isinstance(anim.skeleton, Skeleton):
         raise InputError(
@@ -144,14 +148,27 @@ def _add_animation(
     check_start(time_range[0], f"{anim.name}: the animation")
     to_world = place(anim.skeleton, anim.to_world) if place is not None else anim.to_world
     nodes = ex.add_skeleton(
-        anim.name, anim.skeleton, base, np.asarray(anim.skeleton.rest), bones, to_world
+        anim.name,
+        anim.skeleton,
+        base,
+        np.asarray(anim.skeleton.rest),
+        bones,
+        to_world,
+        anim.visuals if anim.visuals else visuals,
     )
     tracks, counts = skeleton_tracks(anim.skeleton, bound, base, nodes, time_range, fps)
     ex.tracks.extend(tracks)
     return counts
 
 
-def _add_motion(ex: Exporter, motion: Motion, name: str, bones: bool, to_world: Any = None) -> None:
+def _add_motion(
+    ex: Exporter,
+    motion: Motion,
+    name: str,
+    bones: bool,
+    to_world: Any = None,
+    visuals: Any = (),
+) -> None:
     sk = motion.skeleton
     params = np.asarray(motion.params, dtype=np.float64)
     if params.ndim != 2 or params.shape[1] != sk.dof or params.shape[0] < 1:
@@ -161,7 +178,8 @@ def _add_motion(ex: Exporter, motion: Motion, name: str, bones: bool, to_world: 
         raise InputError(f"motion.params[{frame}]: expected finite numbers")
     positive_number(motion.frame_time, "motion.frame_time")
     check_start(float(motion.start_time), "motion.start_time")
-    nodes = ex.add_skeleton(name, sk, np.asarray(sk.rest), np.asarray(sk.rest), bones, to_world)
+    rest = np.asarray(sk.rest)
+    nodes = ex.add_skeleton(name, sk, rest, rest, bones, to_world, visuals)
     ex.tracks.extend(motion_tracks(sk, params, motion.times, nodes))
 
 
@@ -182,6 +200,7 @@ def save_gltf(
     bones: bool = True,
     up_axis: str | None = None,
     scale: float = 1.0,
+    visuals: Sequence[Any] | None = None,
 ) -> None:
     """Write a motion, an animated skeleton, several of them, or a scene as glTF 2.0.
 
@@ -205,6 +224,9 @@ def save_gltf(
             (``sk.up_axis``); scenes place their skeletons themselves.
         scale: multiplies every length written: the figures', and a scene's objects and
             camera (0.01: centimetres shown as metres).
+        visuals: URDF link meshes (:func:`animkit.io.load_urdf_visuals`) for the figures
+            whose joints are those links (a SkeletonAnimation's own ``visuals`` first): a
+            mesh on each link's node instead of the bone mesh.
 
     Raises:
         InputError: an unknown suffix, a parameter name the skeleton does not have (an
@@ -259,9 +281,9 @@ def save_gltf(
         for k, item in enumerate(items):
             if isinstance(item, Motion):
                 name = stem if len(motions) == 1 else f"{stem}_{k}"
-                _add_motion(ex, item, name, bones, place(item.skeleton))
+                _add_motion(ex, item, name, bones, place(item.skeleton), visuals or ())
             elif isinstance(item, SkeletonAnimation):
-                _add_animation(ex, item, rate, time_range, bones, place)
+                _add_animation(ex, item, rate, time_range, bones, place, visuals or ())
             elif hasattr(item, "add_to"):
                 item.add_to(ex, rate, time_range, place)
             else:

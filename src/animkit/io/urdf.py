@@ -45,7 +45,7 @@ from numpy.typing import NDArray
 from animkit.errors import FileFormatError, InputError
 from animkit.skeleton import Fixed, JointType, Mimic, Prismatic, Revolute, Skeleton
 
-__all__ = ["MAX_NUMBER", "load_urdf", "parse_urdf"]
+__all__ = ["MAX_NUMBER", "load_urdf", "parse_urdf", "rpy_matrix"]
 
 #: Largest length (``<origin xyz>``) and mimic multiplier or offset, absolute.
 MAX_NUMBER = 1e12
@@ -135,7 +135,7 @@ class _Document:
         return values
 
 
-def _rpy_matrix(roll: float, pitch: float, yaw: float) -> NDArray[np.float64]:
+def rpy_matrix(roll: float, pitch: float, yaw: float) -> NDArray[np.float64]:
     """URDF rpy: R = Rz(yaw) @ Ry(pitch) @ Rx(roll)."""
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
@@ -173,7 +173,7 @@ def _read_joint(doc: _Document, el: ET.Element) -> _Joint:
     sub = el.find("origin")
     if sub is not None:
         origin[:3, 3] = doc.numbers(sub, "xyz", 3, (0.0, 0.0, 0.0), where, MAX_NUMBER)
-        origin[:3, :3] = _rpy_matrix(*doc.numbers(sub, "rpy", 3, (0.0, 0.0, 0.0), where))
+        origin[:3, :3] = rpy_matrix(*doc.numbers(sub, "rpy", 3, (0.0, 0.0, 0.0), where))
     axis = (1.0, 0.0, 0.0)
     sub = el.find("axis")
     if sub is not None and jtype != "fixed":

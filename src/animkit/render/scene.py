@@ -38,6 +38,21 @@ def _frame_selection(n: int, frames: slice | None) -> NDArray[np.intp]:
     return idx
 
 
+def _link_meshes(entry: Any) -> list[tuple[int, Mesh]]:
+    """(joint index, mesh in the joint's frame) of a scene skeleton's URDF visual meshes
+    (:func:`animkit.io.load_urdf_visuals`); empty when it has none."""
+    if getattr(entry, "source", None) != "urdf" or getattr(entry, "file", None) is None:
+        return []
+    from animkit.io.urdf_visual import load_urdf_visuals
+
+    index = {n: j for j, n in enumerate(entry.skeleton.names)}
+    return [
+        (index[v.link], Mesh(v.vertices, v.faces, v.color, normals=v.normals, name=v.link))
+        for v in load_urdf_visuals(entry.file)
+        if v.link in index
+    ]
+
+
 def scene_frames(
     scene: Scene, times: FloatArray
 ) -> tuple[Iterator[list[object]], Camera, dict[str, Any]]:
@@ -84,7 +99,12 @@ def scene_frames(
             )
         else:
             params = scene.skeleton_params(name, poses)
-        positions = scene.joint_to_world(name, params)[..., :3, 3]  # the scene's Y-up frame
+        joint_world = scene.joint_to_world(name, params)  # the scene's Y-up frame
+        link_meshes = _link_meshes(entry)
+        if link_meshes:  # a URDF whose visual meshes are present: drawn instead of sticks
+            placed.extend((mesh, joint_world[:, j], None) for j, mesh in link_meshes)
+            continue
+        positions = joint_world[..., :3, 3]
         skeletons.append((positions, np.asarray(sk.parents), motion_style(list(sk.names))))
 
     if scene.camera is not None:
