@@ -219,3 +219,31 @@ def test_gltf_has_the_meshes_on_the_link_nodes(three: ThreeSampler) -> None:
     save_gltf(rest, Motion(sk, sk.rest[None], 0.1), visuals=vis)
     (report,) = validate([rest])
     assert report["issues"]["numErrors"] == 0
+
+
+def test_blender_imports_the_panda_meshes_standing_up(tmp_path: Path) -> None:
+    """Blender's importer (Z-up) puts each link mesh on its link: the hand's mesh object
+    is where animkit has the hand, more than half a metre above the ground."""
+    from tests.reference.blender import run_blender
+
+    scene = _panda_scene()
+    path = tmp_path / "panda.glb"
+    save_gltf(path, scene)
+    links = ("panda_hand", "panda_link4")
+    names = [f"{link}_visual" for link in links]
+    frames = (scene.times * 24.0).tolist()  # Blender places key times at its 24 fps
+    out = run_blender(
+        "blender_gltf_scene.py", {"file": str(path), "objects": names, "frames": frames}
+    )
+    assert all(out["types"][n] == "MESH" for n in names)
+    z_up = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
+    sk = scene.skeletons["robot"].skeleton
+    world = scene.joint_to_world("robot", scene.skeleton_params("robot", scene.sample(scene.times)))
+    for k in range(len(frames)):
+        assert out["matrices"][k]["panda_hand_visual"][2][3] > 0.5
+        if k not in (0, len(frames) - 1):
+            continue  # Blender blends quaternion keys by component: compared at the keys
+        for link, name in zip(links, names, strict=True):
+            got = np.array(out["matrices"][k][name])
+            expected = z_up @ world[k, sk.joint_index(link)] @ z_up.T
+            np.testing.assert_allclose(got, expected, atol=1e-5)
