@@ -9,7 +9,16 @@ Export (``.glb``: binary container; ``.gltf``: JSON with the data embedded)::
 A skeleton becomes a node per joint (its rest translation and rotation as the node's TRS, in
 the skeleton's length unit), a skin whose inverse bind matrices are those of the bind pose
 (the rest pose), and a mesh of octahedral bones, each bound rigidly to its parent joint, so
-that any viewer shows the figure. Scene objects become mesh nodes.
+that any viewer shows the figure (or, for a URDF whose mesh files are present, its link
+meshes on the link nodes: :func:`animkit.io.load_urdf_visuals`). Scene objects become mesh
+nodes; an object with a parent (an object or a skeleton joint) is a child node of its
+parent's, its local transform sampled at every frame, so animated parents carry it; the
+scene camera is a node with a glTF camera (perspective ``yfov``, ``aspectRatio``,
+``znear``, ``zfar``, or orthographic), its position and orientation sampled at every
+frame; an IK target is an empty ``<skeleton>_<joint>_target`` (a child of the object it
+follows); the scene's frame range and fps are in ``scenes[0].extras`` (``animkit``,
+``frame_start``, ``frame_end``). ``scale=`` multiplies every length written, figures,
+objects and camera alike (see :mod:`animkit.io._gltf_graph`).
 
 How the animation is written (one glTF animation, one channel per moving node property):
 
@@ -32,7 +41,13 @@ How the animation is written (one glTF animation, one channel per moving node pr
 Import (:func:`load_gltf`) reads the node hierarchy, the skins and one animation into a
 :class:`GLTFAnimation`: a :class:`~animkit.skeleton.Skeleton` of the skin joints and
 animated nodes, a :class:`~animkit.channels.Clip` whose curves are the file's channels
-exactly, and :meth:`GLTFAnimation.motion`, the animation sampled at a frame rate.
+exactly, and :meth:`GLTFAnimation.motion`, the animation sampled at a frame rate; the
+cameras (:class:`GLTFCamera`, :meth:`GLTFAnimation.camera_to_world`) and the scene's frame
+range. ``up_axis=`` and ``scale=`` convert once as the file is read (recorded as
+``sk.up_axis`` and ``sk.unit``). The file is read in bounded memory: a GLB's header and
+chunk lengths are checked from its first bytes, the JSON's depth, value count and length
+block by block before it is parsed (:mod:`animkit.io._gltf_json`); the node hierarchy is
+processed once per node.
 
 Bad or unsupported files are refused with a :class:`~animkit.errors.FileFormatError` that
 names the file and the JSON path: ``walk.glb: animations[0].channels[3].sampler: index 9 out
