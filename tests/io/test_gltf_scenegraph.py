@@ -307,3 +307,29 @@ def test_blender_imports_the_camera_and_the_parented_objects(tmp_path: Path) -> 
         for name in sc.objects:
             expected = z_up @ sc.object_to_world(name, poses)[k] @ z_up.T
             np.testing.assert_allclose(got[f"{name}_shape"], expected, atol=1e-5)
+
+
+class _Constrained(ParentedScene):
+    """A scene whose evaluation moves an object past its channels (as a constraint does):
+    ``base`` is lifted by a sine of time."""
+
+    def object_to_world(self, name: str, poses: Any) -> np.ndarray:
+        out = np.array(super().object_to_world(name, poses))
+        if name == "base":
+            out[..., 1, 3] += 0.3 * np.sin(3.0 * poses.times)
+        return out
+
+
+def test_what_the_scene_evaluates_is_exported_not_only_the_channels(tmp_path: Path) -> None:
+    """An object whose placement the scene rewrites (constraints, layers) is sampled from
+    the scene's evaluation: the file follows it, and its parented children with it."""
+    sc = _Constrained(parse_scene(SCENE), {})
+    path = tmp_path / "constrained.glb"
+    save_gltf(path, sc)
+    back = load_gltf(path)
+    times = sc.times
+    world = back.node_to_world(times)
+    poses = sc.sample(times)
+    for name in sc.objects:
+        shape = back.node_names.index(f"{name}_shape")
+        np.testing.assert_allclose(world[:, shape], sc.object_to_world(name, poses), atol=5e-6)

@@ -139,6 +139,24 @@ class _ObjectItem:
         world[..., :3, :] *= factor
         return world
 
+    def _channels_place(self, grid: FloatArray) -> bool:
+        """Whether the object's own position, rotation and scale channels place it where the
+        scene does at every frame (no constraint or layer rewrites its placement), so that
+        they can be written as its node's curves."""
+        obj = self.scene.objects[self.name]
+        poses = self.scene.clip.sample(grid)
+        own = np.zeros((grid.shape[0], 4, 4))
+        linear = (
+            matrix_from_quat(poses[obj.paths["rotation"]])
+            * np.asarray(poses[obj.paths["scale"]])[..., None, :]
+        )
+        own[:, :3, :3] = linear
+        own[:, :3, 3] = poses[obj.paths["position"]] + linear @ np.asarray(obj.offset)
+        own[:, 3, 3] = 1.0
+        world = np.asarray(self.scene.object_to_world(self.name, poses))
+        scale = max(1.0, float(np.abs(world[:, :3, 3]).max(initial=0.0)))
+        return bool(np.abs(world - own).max(initial=0.0) <= 1e-9 * scale)
+
     def add_to(
         self,
         ex: Exporter,
@@ -156,7 +174,7 @@ class _ObjectItem:
         parent_name = getattr(obj, "parent", None)
         extras = {"animkit": {"object": self.name}}
         ex.worlds[self.name] = lambda t: self.node_world(t, factor)
-        if "stretch" in obj.paths or parent_name is not None:
+        if "stretch" in obj.paths or parent_name is not None or not self._channels_place(grid):
             from animkit.io._gltf_graph import add_sampled, parent_of, rigid_inverse
 
             local = self.node_world(grid, factor)
