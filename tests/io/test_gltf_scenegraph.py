@@ -89,6 +89,10 @@ class ParentedScene:
     def __getattr__(self, name: str) -> Any:
         return getattr(self._scene, name)
 
+    def joint_to_world(self, name: str, params: Any) -> np.ndarray:
+        out: np.ndarray = self._scene.joint_to_world(name, params)
+        return out
+
     def node_to_world(self, name: str, poses: Any) -> np.ndarray:
         world = self.object_to_world(name, poses)
         world[..., :3, 3] -= world[..., :3, :3] @ self.objects[name].offset
@@ -103,7 +107,7 @@ class ParentedScene:
             skel, joint = parent.split("/")
             sk = self._scene.skeletons[skel].skeleton
             params = self._scene.skeleton_params(skel, poses)
-            frame = self._scene.joint_to_world(skel, params)[..., sk.joint_index(joint), :, :]
+            frame = self.joint_to_world(skel, params)[..., sk.joint_index(joint), :, :]
         else:
             frame = self.node_to_world(parent, poses)
         out: np.ndarray = frame @ own
@@ -333,3 +337,53 @@ def test_what_the_scene_evaluates_is_exported_not_only_the_channels(tmp_path: Pa
     for name in sc.objects:
         shape = back.node_names.index(f"{name}_shape")
         np.testing.assert_allclose(world[:, shape], sc.object_to_world(name, poses), atol=5e-6)
+
+
+class _SkeletonOnObject(ParentedScene):
+    """A scene whose skeleton ``arm`` stands on the animated object ``moon`` (it turns and
+    moves; animkit skeletons are rigid, so the parent does not scale)."""
+
+    def __init__(self, scene: Scene, parents: dict[str, str]) -> None:
+        super().__init__(scene, parents)
+        self.skeletons = {
+            n: _Parented(e, "moon" if n == "arm" else None) for n, e in scene.skeletons.items()
+        }
+
+    def joint_to_world(self, name: str, params: Any) -> np.ndarray:
+        own = self._scene.joint_to_world(name, params)
+        if name != "arm":
+            return own
+        t = self._times_of(params)
+        moon = self.node_to_world("moon", self._scene.sample(t))
+        out: np.ndarray = moon[:, None] @ own
+        return out
+
+    def _times_of(self, params: Any) -> np.ndarray:
+        return self._scene.times[: np.asarray(params).shape[0]]
+
+
+def test_a_skeleton_placed_by_the_scene_follows_it(tmp_path: Path) -> None:
+    """A skeleton the scene places on a moving object: its frame node is a child of that
+    object's node, its joints (and the objects parented to them) where the scene has them."""
+    sc = _SkeletonOnObject(parse_scene(SCENE), {"hat": "arm/hand"})
+    path = tmp_path / "standing.glb"
+    save_gltf(path, sc)
+    doc = read_json(path)
+    names = [n["name"] for n in doc["nodes"]]
+    placement = names.index("arm_placement")
+    assert placement in doc["nodes"][names.index("moon")]["children"]
+    back = load_gltf(path)
+    times = sc.times
+    world = back.node_to_world(times)
+    sk = sc.skeletons["arm"].skeleton
+    params = sc.skeleton_params("arm", sc.sample(times))
+    expected = sc.joint_to_world("arm", params)
+    for joint in sk.names:
+        got = world[:, back.node_names.index(joint)]
+        np.testing.assert_allclose(got, expected[:, sk.joint_index(joint)], atol=5e-6)
+    hat = back.node_names.index("hat_shape")
+    hand = expected[:, sk.joint_index("hand")]
+    own = parse_scene(SCENE).object_to_world("hat", sc.sample(times))
+    np.testing.assert_allclose(world[:, hat], hand @ own, atol=5e-6)
+    (report,) = validate([path])
+    assert report["issues"]["numErrors"] == 0 and report["issues"]["numWarnings"] == 0

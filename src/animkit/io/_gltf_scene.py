@@ -262,6 +262,17 @@ class _JointWorlds:
     name: str
     motion: Any = None
 
+    def params_at(self, t: FloatArray) -> FloatArray:
+        """The skeleton's parameters (F, P) at times ``t`` (F,): the IK motion's or the
+        channels'."""
+        if self.motion is not None:
+            times = np.asarray(self.motion.times)
+            if times.shape == t.shape and np.abs(times - t).max(initial=0.0) < 1e-9:
+                return np.asarray(self.motion.params)
+            cols = [np.interp(t, times, col) for col in np.asarray(self.motion.params).T]
+            return np.stack(cols, axis=-1) if cols else np.zeros((t.shape[0], 0))
+        return np.asarray(self.scene.skeleton_params(self.name, self.scene.clip.sample(t)))
+
     def add_to(
         self,
         ex: Exporter,
@@ -269,29 +280,66 @@ class _JointWorlds:
         time_range: tuple[float, float] | None,
         place: Any = None,
     ) -> None:
-        entry = self.scene.skeletons[self.name]
-        sk = entry.skeleton
-        to_world = entry.to_world if place is None else place(sk, entry.to_world)
-
-        def params_at(t: FloatArray) -> FloatArray:
-            if self.motion is not None:
-                times = np.asarray(self.motion.times)
-                if times.shape == t.shape and np.abs(times - t).max(initial=0.0) < 1e-9:
-                    return np.asarray(self.motion.params)
-                cols = [np.interp(t, times, col) for col in np.asarray(self.motion.params).T]
-                return np.stack(cols, axis=-1) if cols else np.zeros((t.shape[0], 0))
-            return np.asarray(self.scene.skeleton_params(self.name, self.scene.clip.sample(t)))
-
+        sk = self.scene.skeletons[self.name].skeleton
+        factor = np.diag([ex.scale, ex.scale, ex.scale, 1.0])
+        params_at = self.params_at
         cache: dict[bytes, FloatArray] = {}
 
         def joint_world(j: int, t: FloatArray) -> FloatArray:
             key = t.tobytes()
-            if key not in cache:
-                cache[key] = to_world @ sk.fk(params_at(t))
+            if key not in cache:  # the scene's own evaluation (placement, parents included)
+                cache[key] = factor @ np.asarray(self.scene.joint_to_world(self.name, params_at(t)))
             return cache[key][:, j]
 
         for j, joint in enumerate(sk.names):
             ex.worlds[f"{self.name}/{joint}"] = functools.partial(joint_world, j)
+
+
+@dataclass
+class _Placement(_JointWorlds):
+    """A skeleton that the scene places by more than its static ``to_world`` (a parent,
+    a constraint): its frame node follows the scene's evaluation, sampled at every frame,
+    under its parent's node when it has one (after the objects are written)."""
+
+    def add_to(
+        self,
+        ex: Exporter,
+        fps: float,
+        time_range: tuple[float, float] | None,
+        place: Any = None,
+    ) -> None:
+        from animkit.io._gltf_graph import add_sampled, parent_of, rigid_inverse
+
+        entry = self.scene.skeletons[self.name]
+        sk = entry.skeleton
+        if not sk.roots:
+            return
+        start, end = time_range if time_range is not None else (0.0, 0.0)
+        grid = frame_grid(start, end, fps)
+        params = self.params_at(grid)
+        fk = sk.fk(params)
+        world = np.asarray(self.scene.joint_to_world(self.name, params))
+        static = np.asarray(entry.to_world) @ fk
+        if np.abs(world - static).max(initial=0.0) <= 1e-9 * max(1.0, float(np.abs(world).max())):
+            return  # placed by its static transform: the frame node written with it is right
+        root = int(sk.roots[0])
+        placement = world[:, root] @ rigid_inverse(fk[:, root])
+        placement[:, :3, :] *= ex.scale
+        parent, name = -1, getattr(entry, "parent", None)
+        if name is not None and str(name) in ex.attach:
+            parent, parent_world = parent_of(ex, str(name), f"skeletons[{self.name!r}]", grid)
+            placement = rigid_inverse(parent_world) @ placement
+        node = add_sampled(ex, f"{self.name}_placement", parent, placement, grid)
+        for r in sk.roots:
+            k = ex.attach[f"{self.name}/{sk.names[int(r)]}"]
+            above = ex.nodes[k].parent
+            if above >= 0:  # the static frame node: now inside the sampled placement
+                ex.nodes[above].parent = node
+                ex.nodes[above].translation = np.zeros(3)
+                ex.nodes[above].rotation = np.array([1.0, 0.0, 0.0, 0.0])
+                ex.nodes[above].scale = None
+            else:
+                ex.nodes[k].parent = node
 
 
 def scene_visuals(entry: Any) -> Any:
@@ -358,6 +406,12 @@ def scene_items(scene: Any) -> tuple[list[Any], float, tuple[float, float] | Non
             items.append(anim)
             items.append(_JointWorlds(scene, name))
     items.extend(_ObjectItem(scene, name) for name in _parents_first(scene))
+    placements = [
+        _Placement(scene, item.name, item.motion)
+        for item in items
+        if isinstance(item, _JointWorlds)
+    ]
+    items.extend(placements)
     items.extend(targets)
     if getattr(scene, "camera", None) is not None:
         items.append(CameraItem(scene))
