@@ -387,3 +387,22 @@ def test_a_skeleton_placed_by_the_scene_follows_it(tmp_path: Path) -> None:
     np.testing.assert_allclose(world[:, hat], hand @ own, atol=5e-6)
     (report,) = validate([path])
     assert report["issues"]["numErrors"] == 0 and report["issues"]["numWarnings"] == 0
+
+
+def test_an_orthographic_camera(tmp_path: Path, three: ThreeSampler) -> None:
+    text = SCENE.replace("  fov: 40\n", "  fov: 40\n  projection: orthographic\n  height: 3\n")
+    text = text.replace(
+        "    fov: {interpolation: linear, keys: [{time: 0, value: 40}, {time: 2, value: 25}]}\n", ""
+    )
+    sc = ParentedScene(parse_scene(text), PARENTS)
+    path = three.files / "ortho.glb"
+    save_gltf(path, sc)
+    (report,) = validate([path])
+    assert report["issues"]["numErrors"] == 0 and report["issues"]["numWarnings"] == 0
+    (cam,) = load_gltf(path).cameras
+    assert cam.projection == "orthographic"
+    assert cam.ymag == pytest.approx(1.5) and cam.xmag == pytest.approx(1.5 * 320 / 180)
+    times = sc.times
+    result = three.world(path, node_indices(path, ("camera",)), times.tolist())
+    assert result["cameras"][0]["type"] == "OrthographicCamera"
+    np.testing.assert_allclose(result["matrices"][:, 0], camera_reference(sc, times), atol=1e-5)

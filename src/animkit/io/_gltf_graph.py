@@ -139,7 +139,16 @@ class CameraItem:
         position = np.asarray(frames.position, dtype=np.float64) * f
         look_at = np.asarray(frames.look_at, dtype=np.float64) * f
         fov = np.broadcast_to(np.asarray(frames.fov, dtype=np.float64), grid.shape)
-        view = Camera(position, target=look_at, up=frames.up, fov=fov, near=frames.near * f)
+        height = None if frames.height is None else np.asarray(frames.height) * f
+        view = Camera(
+            position,
+            target=look_at,
+            up=frames.up,
+            fov=fov,
+            projection=frames.projection,
+            height=height,
+            near=frames.near * f,
+        )
         c2w = np.broadcast_to(view.camera_to_world(), (grid.shape[0], 4, 4))
         w, h = (int(v) for v in self.scene.render.size)
         reach = float(np.linalg.norm(look_at - position, axis=-1).max())
