@@ -254,17 +254,21 @@ class GLTFAnimation:
         uniform = np.abs(scales - scales[:, :1]).max(axis=1, initial=0.0) <= 1e-9 * np.abs(
             scales[:, 0]
         )
-        self._carry = np.ones(len(nodes))  # product of the folded scales above each node
+        first_scale = scales[:, 0].tolist()  # Python numbers: the loops below run per node
+        carry = [1.0] * len(nodes)  # product of the folded scales above each node
         for n in self._scene.order:
             parent = nodes[n].parent
             if parent >= 0 and parent in closed:
-                self._carry[n] = self._carry[parent] * float(scales[parent, 0])
+                carry[n] = carry[parent] * first_scale[parent]
+        self._carry = np.array(carry, dtype=np.float64)
+        bad_scale = (rest_scales & ~(uniform & (scales[:, 0] > 0.0))).tolist()
+        turns = turned.tolist()
         for n in self._scene.order:
             if n not in closed:
                 continue
             node = nodes[n]
-            where = f"{self._path}: nodes[{n}] ({node.name!r})"
-            if rest_scales[n] and not (uniform[n] and scales[n, 0] > 0.0):
+            if bad_scale[n]:
+                where = f"{self._path}: nodes[{n}] ({node.name!r})"
                 raise InputError(
                     f"{where}.scale: {node.scale.tolist()}: a skeleton joint must not scale "
                     "unevenly (animkit skeletons are rigid)"
@@ -279,7 +283,7 @@ class GLTFAnimation:
             translates = "translation" in props
             # a joint that turns at rest gets rotation parameters too (constant ones when it
             # is not animated), so that its offset stays a translation, as BVH needs
-            rotates = "rotation" in props or bool(turned[n])
+            rotates = "rotation" in props or turns[n]
             channels, order = _joint_layout(node, translates, rotates, euler_order)
             joint = node.extras.get("joint")
             name = joint if isinstance(joint, str) and joint and joint not in names else node.name
@@ -295,7 +299,7 @@ class GLTFAnimation:
         count = len(plans)
         index = np.array([p.node for p in plans], dtype=np.int64)
         nodes = self._scene.nodes
-        translation = np.array([nodes[n].translation for n in index]).reshape(-1, 3)
+        translation = np.array([nodes[n].translation for n in index.tolist()]).reshape(-1, 3)
         translation = translation * self._carry[index, None]
         moves = np.array(
             [any(c in _POSITION_CHANNELS for c in p.channels) for p in plans], dtype=bool
