@@ -38,6 +38,7 @@ from animkit.io.scenefile.messages import (
 from animkit.io.scenefile.model import Scene
 from animkit.io.scenefile.modifiers import ModifierSection
 from animkit.io.scenefile.objects import ObjectSection
+from animkit.io.scenefile.physics import PhysicsSection
 from animkit.io.scenefile.settings import SceneError, SceneProblem, SceneWarning
 from animkit.io.scenefile.skeletons import SkeletonSection
 
@@ -149,6 +150,7 @@ def build(
     # the validator's parse of the mutable document must not be altered later
     try:
         spec = S.SceneSpec.model_validate(data)
+        spec_physics = spec.physics
         parts: tuple[Any, ...] = (
             spec.fps,
             spec.frame_range,
@@ -163,6 +165,7 @@ def build(
         for err in exc.errors():
             b.add(clean_loc(err["loc"]), error_message(err))
         parts = _salvage(b, data)
+        spec_physics = None
     (
         fps,
         frame_range,
@@ -220,6 +223,10 @@ def build(
             )
         elif last - first + 1 > MAX_FRAMES:
             b.add(("frame_range",), f"{last - first + 1} frames: at most {MAX_FRAMES}")
+    if b.ctx.problems:
+        _raise(b, name, line_of)
+    physics = PhysicsSection(b.ctx)  # physics.py: bodies, secondary motion, simulation
+    physics.apply(spec_physics, skeleton_specs, skeletons, objects, first, last)
     if b.ctx.problems:
         _raise(b, name, line_of)
     try:

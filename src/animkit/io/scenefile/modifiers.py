@@ -64,6 +64,8 @@ class ModifierSection(Section):
                 )
                 continue
             kind = given[0]
+            if kind == "secondary":
+                continue  # needs the whole primary motion: applied by physics.py
             spec = getattr(m, kind)
             kp = (*mp, kind)
             try:

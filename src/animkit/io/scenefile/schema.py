@@ -60,6 +60,7 @@ from animkit.io.scenefile.schema_channels import (
     TimingSpec,
     Vec3,
 )
+from animkit.io.scenefile.schema_physics import PhysicsSpec, SpacetimeSpec
 
 __all__ = [
     "EXTRAPOLATION_NAMES",
@@ -369,6 +370,8 @@ class SceneSpec(StrictModel):
 
     schema_: str | None = Field(None, alias="$schema", description="a JSON Schema for editors")
     description: str | None = None
+    physics: PhysicsSpec | None = None  # schema_physics.py
+    spacetime: SpacetimeSpec | None = None
     fps: Annotated[float, Field(gt=0, le=1000, allow_inf_nan=False)] = 24.0
     frame_range: Annotated[list[int], Field(min_length=2, max_length=2)] | None = Field(
         None, description="[first, last] frames, inclusive (default: to the last key)"

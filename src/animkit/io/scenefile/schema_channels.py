@@ -11,6 +11,8 @@ from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 
+from animkit.io.scenefile.schema_secondary import SecondarySpec
+
 __all__ = [
     "CHANNEL_KINDS",
     "EXTRAPOLATION_NAMES",
@@ -506,3 +508,4 @@ class SkeletonModifier(StrictModel):
     anticipation: AnticipationSpec | None = None
     follow_through: FollowThroughSpec | None = None
     timing: TimingSpec | None = None
+    secondary: SecondarySpec | None = None

@@ -1,0 +1,496 @@
+"""The ``physics:`` section and the ``secondary`` modifier of a scene: bodies, simulation.
+
+Run once the frame range is known and every channel is bound. Skeletons get their bodies
+(explicit, ``anthropometric``, ``bodies_from_bones`` or a URDF's inertials); each
+``secondary`` modifier re-binds its chain's parameters to the spring motion driven by the
+skeleton's primary animation (:func:`animkit.dynamics.secondary`); each simulated skeleton
+or object starts from its keyed pose at the first frame (its rates from the keys there)
+and the simulation (:func:`animkit.dynamics.simulate`) over the frame range replaces its
+channels, so that what plays, renders, plots and converts is the simulated motion.
+
+Gravity and grounds are given in the scene's frame (+y up) and turned into each figure's
+own frame (its ``transform`` and up axis). Objects are simulated one by one as free rigid
+bodies (they collide with the grounds, not with each other); a sphere or capsule touches
+the ground with its surface below its centre line (it slides, it does not roll).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from animkit import curves
+from animkit import dynamics as dyn
+from animkit.channels import Clip, Poses, frame_times
+from animkit.errors import InputError
+from animkit.io.scenefile import schema as S
+from animkit.io.scenefile.context import Section
+from animkit.io.scenefile.messages import DataPath, known_list, suggest
+from animkit.io.scenefile.schema_physics import PhysicsGroundSpec, PhysicsSpec
+from animkit.io.scenefile.settings import FloatArray, SceneObject, SceneSkeleton
+from animkit.rotations import continuous_signs, euler_from_quat, quat_from_matrix
+from animkit.skeleton import Free, Motion, SkeletonBuilder
+
+__all__ = ["PhysicsSection"]
+
+_PROBE = 1e-4  # seconds: the forward difference that gives the start rates
+_SIMULATED_SHAPES = ("sphere", "box", "cylinder", "capsule")
+
+
+class PhysicsSection(Section):
+    """Applies the physics section and the secondary modifiers to a built scene."""
+
+    def apply(
+        self,
+        spec: PhysicsSpec | None,
+        skeleton_specs: Sequence[tuple[int, S.SkeletonSpec]],
+        skeletons: dict[str, SceneSkeleton],
+        objects: dict[str, SceneObject],
+        first: int,
+        last: int,
+    ) -> None:
+        """Bodies, secondary motion and simulation, in place (``skeletons``, ``objects``
+        and the context's bindings); problems are added to the context."""
+        secondaries = [
+            (i, s, j, m.secondary)
+            for i, s in skeleton_specs
+            for j, m in enumerate(s.modifiers)
+            if m.secondary is not None and s.name in skeletons
+        ]
+        if spec is None and not secondaries:
+            return
+        spec = spec if spec is not None else PhysicsSpec.model_validate({})
+        gravity = self._gravity(spec)
+        entries = self._skeleton_entries(spec, skeletons)
+        bodied = {name for name, _ in entries.values()}
+        for k, (name, entry) in entries.items():
+            bodies = self._bodies(entry, skeletons[name], ("physics", "skeletons", k))
+            if bodies is not None:
+                self._give_bodies(skeletons, name, bodies, ("physics", "skeletons", k))
+        for i, s, j, _ in secondaries:
+            if s.name not in bodied:
+                self._default_bodies(skeletons, s.name, ("skeletons", i, "modifiers", j))
+        objs = self._object_entries(spec, objects)
+        if self.ctx.problems or last <= first:
+            return
+        self.frames = (first, last)
+        self.times = frame_times(first, last, self.ctx.fps)
+        try:
+            poses = Clip(self.ctx.bindings).sample(
+                np.concatenate([self.times[:1], self.times[:1] + _PROBE, self.times])
+            )
+        except InputError:
+            return  # the clip's own problem is reported by the build
+        simulated = {name for name, e in entries.values() if e.simulate}
+        for i, s, j, sec in secondaries:
+            path: DataPath = ("skeletons", i, "modifiers", j, "secondary")
+            if s.name in simulated:
+                self.add(
+                    path,
+                    f"skeleton {s.name!r} is simulated (physics.skeletons): its "
+                    "keys, and so a secondary motion, do not play",
+                )
+                continue
+            paths = self._secondary(sec, skeletons[s.name], poses, gravity, path)
+            skeletons[s.name] = dataclasses.replace(skeletons[s.name], paths=paths)
+        for k, (name, entry) in entries.items():
+            if entry.simulate:
+                path = ("physics", "skeletons", k)
+                self._simulate_skeleton(spec, entry, skeletons, name, poses, gravity, path)
+        for k, (name, entry) in objs.items():
+            self._simulate_object(
+                spec, entry, objects[name], poses, gravity, ("physics", "objects", k)
+            )
+
+    # ---------------------------------------------------------------------- checks
+    def _gravity(self, spec: PhysicsSpec) -> FloatArray:
+        if isinstance(spec.gravity, list):
+            return np.array(spec.gravity, dtype=np.float64)
+        return np.array([0.0, -float(spec.gravity), 0.0])
+
+    def _skeleton_entries(
+        self, spec: PhysicsSpec, skeletons: Mapping[str, SceneSkeleton]
+    ) -> dict[int, tuple[str, Any]]:
+        out: dict[int, tuple[str, Any]] = {}
+        seen: dict[str, int] = {}
+        for k, e in enumerate(spec.skeletons):
+            path = ("physics", "skeletons", k, "name")
+            if e.name in seen:
+                self.add(
+                    path,
+                    f"skeleton {e.name!r} appears twice (also physics.skeletons[{seen[e.name]}])",
+                )
+            elif e.name not in skeletons:
+                if not self._failed("skeletons", e.name):
+                    self.add(
+                        path,
+                        f"unknown skeleton {e.name!r}{suggest(e.name, list(skeletons))}; "
+                        f"the scene's skeletons: {known_list(list(skeletons))}",
+                    )
+            else:
+                seen[e.name] = k
+                out[k] = (e.name, e)
+        return out
+
+    def _failed(self, part: str, name: str) -> bool:
+        """Whether a part of that name failed to build (its problem is reported)."""
+        return bool(self.ctx.problems) and any(p[:1] == (part,) for p, _, _ in self.ctx.problems)
+
+    def _object_entries(
+        self, spec: PhysicsSpec, objects: Mapping[str, SceneObject]
+    ) -> dict[int, tuple[str, Any]]:
+        out: dict[int, tuple[str, Any]] = {}
+        seen: dict[str, int] = {}
+        for k, e in enumerate(spec.objects):
+            path = ("physics", "objects", k, "name")
+            if e.name in seen:
+                self.add(
+                    path, f"object {e.name!r} appears twice (also physics.objects[{seen[e.name]}])"
+                )
+            elif e.name not in objects:
+                if not self._failed("objects", e.name):
+                    self.add(
+                        path,
+                        f"unknown object {e.name!r}{suggest(e.name, list(objects))}; "
+                        f"the scene's objects: {known_list(list(objects))}",
+                    )
+            elif objects[e.name].shape not in _SIMULATED_SHAPES:
+                self.add(
+                    path,
+                    f"object {e.name!r} is a {objects[e.name].shape}: expected a "
+                    "sphere, box, cylinder or capsule to simulate",
+                )
+            else:
+                seen[e.name] = k
+                out[k] = (e.name, e)
+        return out
+
+    # ---------------------------------------------------------------------- bodies
+    def _bodies(self, entry: Any, ss: SceneSkeleton, path: DataPath) -> dyn.Bodies | None:
+        kinds = [k for k in ("bodies", "anthropometric", "bodies_from_bones") if getattr(entry, k)]
+        if len(kinds) > 1:
+            self.add(
+                path,
+                f"expected one of bodies, anthropometric, bodies_from_bones; found "
+                f"{', '.join(kinds)}",
+            )
+            return None
+        sk = ss.skeleton
+        try:
+            if not kinds:
+                if ss.source == "urdf" and ss.file is not None:
+                    return dyn.urdf_bodies(ss.file)
+                self.add(
+                    path,
+                    "no bodies: give bodies (joint -> mass, com, inertia), "
+                    "anthropometric: {total_mass} or bodies_from_bones: {density}",
+                )
+                return None
+            if kinds[0] == "anthropometric":
+                return dyn.anthropometric(sk, entry.anthropometric.total_mass)
+            if kinds[0] == "bodies_from_bones":
+                b = entry.bodies_from_bones
+                return dyn.bodies_from_bones(sk, density=b.density, radius=b.radius)
+        except InputError as exc:
+            self.add((*path, kinds[0] if kinds else "name"), str(exc))
+            return None
+        out: dict[str, dyn.Body] = {}
+        for joint, body in entry.bodies.items():
+            bp = (*path, "bodies", joint)
+            if joint not in sk.names:
+                self.add(
+                    bp,
+                    f"unknown joint {joint!r}{suggest(joint, list(sk.names))}; the "
+                    f"skeleton's joints: {known_list(list(sk.names))}",
+                )
+                continue
+            try:
+                out[joint] = dyn.Body(body.mass, body.com, body.inertia)
+            except InputError as exc:
+                self.add((*bp, "inertia"), str(exc))
+        return dyn.Bodies(out) if len(out) == len(entry.bodies) else None
+
+    def _give_bodies(
+        self, skeletons: dict[str, SceneSkeleton], name: str, bodies: dyn.Bodies, path: DataPath
+    ) -> None:
+        try:
+            sk = skeletons[name].skeleton.with_bodies(bodies)
+        except InputError as exc:
+            self.add(path, str(exc))
+            return
+        skeletons[name] = dataclasses.replace(skeletons[name], skeleton=sk)
+
+    def _default_bodies(
+        self, skeletons: dict[str, SceneSkeleton], name: str, path: DataPath
+    ) -> None:
+        """Bodies for a secondary chain when the physics section gives none: a URDF's
+        inertials, else water-dense capsules along the bones."""
+        ss = skeletons[name]
+        if ss.skeleton.bodies is not None:
+            return
+        try:
+            if ss.source == "urdf" and ss.file is not None:
+                bodies = dyn.urdf_bodies(ss.file)
+            else:
+                bodies = dyn.bodies_from_bones(ss.skeleton)
+        except InputError as exc:
+            self.add(path, str(exc))
+            return
+        self._give_bodies(skeletons, name, bodies, path)
+
+    # ---------------------------------------------------------------- figure frames
+    def _in_figure(self, ss: SceneSkeleton, v: FloatArray) -> FloatArray:
+        """A scene direction (3,) in the figure's frame (lengths in its own unit)."""
+        out = np.asarray(np.linalg.solve(np.asarray(ss.to_world)[:3, :3], v), dtype=np.float64)
+        return out
+
+    def _grounds(
+        self,
+        spec: PhysicsSpec,
+        to_world: FloatArray,
+        lift: float = 0.0,
+        points: Sequence[Any] | None = None,
+    ) -> list[dyn.Ground]:
+        """The section's grounds in a figure's frame (``to_world`` (4, 4)), raised by
+        ``lift`` scene units, holding ``points``."""
+        g = spec.ground
+        specs = [] if g is False else [PhysicsGroundSpec.model_validate({})] if g is True else g
+        if not isinstance(specs, list):
+            specs = [specs]
+        inv = np.linalg.inv(to_world)
+        up = inv[:3, :3] @ np.array([0.0, 1.0, 0.0])
+        up = np.asarray(up / np.linalg.norm(up), dtype=np.float64)
+        out = []
+        for gs in specs:
+            origin = inv @ np.array([0.0, gs.height + lift, 0.0, 1.0])
+            bounds = None
+            if gs.bounds is not None:
+                corners = (
+                    np.array(
+                        [
+                            [x, y, z, 1.0]
+                            for x in (gs.bounds[0][0], gs.bounds[1][0])
+                            for y in (gs.bounds[0][1], gs.bounds[1][1])
+                            for z in (gs.bounds[0][2], gs.bounds[1][2])
+                        ]
+                    )
+                    @ inv.T
+                )
+                lo, hi = corners[:, :3].min(axis=0), corners[:, :3].max(axis=0)
+                bounds = (tuple(lo), tuple(hi))
+            out.append(
+                dyn.Ground(
+                    height=float(up @ origin[:3]),
+                    friction=gs.friction,
+                    restitution=gs.restitution,
+                    points=points,
+                    bounds=bounds,
+                    up=tuple(up),
+                )
+            )
+        return out
+
+    def _substeps(self, spec: PhysicsSpec) -> int:
+        if spec.substeps is not None:
+            return spec.substeps
+        return max(1, math.ceil(1.0 / self.ctx.fps / spec.dt - 1e-9))
+
+    def _rebind(self, clip_path: str, channel: Any, origin: DataPath) -> None:
+        self.bind(clip_path, channel, origin)
+        self.ctx.curves.pop(clip_path, None)
+
+    # -------------------------------------------------------------------- secondary
+    def _secondary(
+        self, sec: Any, ss: SceneSkeleton, poses: Poses, gravity: FloatArray, path: DataPath
+    ) -> dict[str, str]:
+        """The chain re-bound to its spring motion; the skeleton's new clip paths."""
+        sk = ss.skeleton
+        unknown = [j for j in sec.joints if j not in sk.names]
+        if unknown:
+            self.add(
+                (*path, "joints", sec.joints.index(unknown[0])),
+                f"unknown joint {unknown[0]!r}{suggest(unknown[0], list(sk.names))}; the "
+                f"skeleton's joints: {known_list(list(sk.names))}",
+            )
+            return ss.paths
+        params = poses.skeleton_params(ss.name, sk.param_names, sk.rest)[2:]
+        primary = Motion(sk, params, 1.0 / self.ctx.fps, start_time=float(self.times[0]))
+        try:
+            moved = dyn.secondary(
+                primary,
+                sec.joints,
+                stiffness=sec.stiffness,
+                damping=sec.damping,
+                gravity=self._in_figure(ss, gravity),
+                max_step=sec.max_step,
+            )
+        except InputError as exc:
+            self.add(path, str(exc))
+            return ss.paths
+        chain = sorted({i for j in sec.joints for i in range(*sk.param_slice(j).indices(sk.dof))})
+        paths = dict(ss.paths)
+        for i in chain:
+            name = sk.param_names[i]
+            paths[name] = f"skeletons/{ss.name}/{name}"
+            self._rebind(paths[name], curves.linear(self.times, moved.params[:, i]), path)
+        return paths
+
+    # ------------------------------------------------------------------- simulation
+    def _start(self, values: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(p0, ṗ0) from samples at [t0, t0 + probe, frames...]."""
+        return values[0], (values[1] - values[0]) / _PROBE
+
+    def _simulate_skeleton(
+        self,
+        spec: PhysicsSpec,
+        entry: Any,
+        skeletons: dict[str, SceneSkeleton],
+        name: str,
+        poses: Poses,
+        gravity: FloatArray,
+        path: DataPath,
+    ) -> None:
+        ss = skeletons[name]
+        sk = ss.skeleton
+        if sk.bodies is None:
+            return  # its bodies' problem is reported
+        points = None
+        if entry.contacts is not None:
+            bad = [c for c in entry.contacts if c not in sk.names]
+            if bad:
+                self.add(
+                    (*path, "contacts", entry.contacts.index(bad[0])),
+                    f"unknown joint {bad[0]!r}{suggest(bad[0], list(sk.names))}",
+                )
+                return
+            points = list(entry.contacts)
+        values = poses.skeleton_params(name, sk.param_names, sk.rest)
+        p0, pd0 = self._start(values)
+        p0 = np.clip(p0, sk.lower, sk.upper)
+        first, last = self.frames
+        try:
+            motion = dyn.simulate(
+                sk,
+                p0,
+                pd0,
+                (last - first) / self.ctx.fps,
+                dt=1.0 / self.ctx.fps,
+                substeps=self._substeps(spec),
+                contacts=self._grounds(spec, ss.to_world, 0.0, points),
+                damping=entry.damping,
+                gravity=self._in_figure(ss, gravity),
+            )
+        except InputError as exc:
+            self.add(path, str(exc))
+            return
+        new_paths = {}
+        for i, pname in enumerate(sk.param_names):
+            new_paths[pname] = f"skeletons/{name}/{pname}"
+            self._rebind(new_paths[pname], curves.linear(self.times, motion.params[:, i]), path)
+        skeletons[name] = dataclasses.replace(ss, paths=new_paths)
+
+    def _simulate_object(
+        self,
+        spec: PhysicsSpec,
+        entry: Any,
+        obj: SceneObject,
+        poses: Poses,
+        gravity: FloatArray,
+        path: DataPath,
+    ) -> None:
+        scale = np.asarray(poses[obj.paths["scale"]][0], dtype=np.float64)
+        body, points, lift = _rigid_body(obj, scale, entry)
+        sk = (
+            SkeletonBuilder()
+            .add(obj.name, Free("ZYX"))
+            .build()
+            .with_bodies(dyn.Bodies({obj.name: body}))
+        )
+        pos = np.asarray(poses[obj.paths["position"]], dtype=np.float64)
+        quat = continuous_signs(np.asarray(poses[obj.paths["rotation"]], dtype=np.float64)[:2])
+        angles = euler_from_quat(quat, "ZYX")
+        p = np.concatenate([pos[:2], angles], axis=-1)
+        p0, pd0 = self._start(p)
+        first, last = self.frames
+        try:
+            motion = dyn.simulate(
+                sk,
+                p0,
+                pd0,
+                (last - first) / self.ctx.fps,
+                dt=1.0 / self.ctx.fps,
+                substeps=self._substeps(spec),
+                contacts=self._grounds(spec, np.eye(4), lift, [(obj.name, q) for q in points]),
+                gravity=gravity,
+            )
+        except InputError as exc:
+            self.add(path, str(exc))
+            return
+        frames = sk.fk(motion.params)[:, 0]
+        for c in "xyz":
+            for key in (f"objects/{obj.name}/position.{c}",):
+                self.ctx.bindings.pop(key, None)
+                self.ctx.origins.pop(key, None)
+                self.ctx.curves.pop(key, None)
+        self._rebind(obj.paths["position"], curves.linear(self.times, frames[:, :3, 3]), path)
+        q = continuous_signs(quat_from_matrix(frames[:, :3, :3]))
+        self._rebind(obj.paths["rotation"], curves.slerp(self.times, q), path)
+
+
+def _rigid_body(
+    obj: SceneObject, scale: FloatArray, entry: Any
+) -> tuple[dyn.Body, list[tuple[float, float, float]], float]:
+    """(body, contact points in the object's frame, lift of the ground for them) of a
+    simulated object's shape, scaled by ``scale`` (3,)."""
+    d = obj.dimensions
+    centre = scale * obj.offset
+    corners: list[tuple[float, float, float]] = []
+    lift = 0.0
+    if obj.shape == "box":
+        size = np.broadcast_to(np.asarray(d["size"], dtype=np.float64), (3,)) * scale
+        volume = float(np.prod(size))
+        a, b, c = size
+        moments = np.array([b * b + c * c, a * a + c * c, a * a + b * b]) / 12.0
+        corners = [
+            tuple(centre + 0.5 * size * (x, y, z))
+            for x in (-1, 1)
+            for y in (-1, 1)
+            for z in (-1, 1)
+        ]
+    elif obj.shape == "sphere":
+        r = d["radius"] * scale
+        volume = 4.0 / 3.0 * math.pi * float(np.prod(r))
+        a, b, c = r
+        moments = np.array([b * b + c * c, a * a + c * c, a * a + b * b]) / 5.0
+        corners, lift = [tuple(centre)], float(r[1])
+    else:
+        r = d["radius"] * float(max(scale[0], scale[2]))
+        length = (d["height"] if obj.shape == "cylinder" else d["length"]) * float(scale[1])
+        if obj.shape == "cylinder":
+            volume = math.pi * r * r * length
+            moments = np.array(
+                [(3 * r * r + length**2) / 12, r * r / 2, (3 * r * r + length**2) / 12]
+            )
+            ring = [(r * math.cos(a), r * math.sin(a)) for a in np.linspace(0, 2 * math.pi, 9)[:-1]]
+            corners = [
+                tuple(centre + np.array([x, y, z]))
+                for x, z in ring
+                for y in (-length / 2, length / 2)
+            ]
+        else:  # a capsule: a cylinder and two half balls, touching with the balls
+            cyl, ball = math.pi * r * r * length, 4.0 / 3.0 * math.pi * r**3
+            volume = cyl + ball
+            axial = (cyl * r * r / 2 + ball * 2 * r * r / 5) / volume
+            across = (
+                cyl * (length**2 / 12 + r * r / 4)
+                + ball * (2 * r * r / 5 + length**2 / 4 + 3 * length * r / 8)
+            ) / volume
+            moments = np.array([across, axial, across])
+            corners = [tuple(centre + np.array([0.0, y, 0.0])) for y in (-length / 2, length / 2)]
+            lift = r
+    mass = entry.mass if entry.mass is not None else entry.density * volume
+    return dyn.Body(mass, centre, mass * moments), corners, lift
