@@ -211,7 +211,7 @@ class PhysicsSection(Section):
             try:
                 out[joint] = dyn.Body(body.mass, body.com, body.inertia)
             except InputError as exc:
-                self.add((*bp, "inertia"), str(exc))
+                self.add(bp, str(exc))
         return dyn.Bodies(out) if len(out) == len(entry.bodies) else None
 
     def _give_bodies(
