@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 import animkit.io.scenefile.paths  # noqa: F401  (registers the scene paths of clips)
 from animkit import channels as ch
 from animkit.curves import hermite
+from animkit.demos._cable import Cable
 from animkit.demos._common import (
     Euler,
     FloatArray,
@@ -384,10 +385,15 @@ class LuxoHop:
     def _scenery(self) -> list[Mesh]:
         return _scenery()
 
+    @cached_property
+    def cable(self) -> Cable:
+        """The springy cable off the back of the base, swung by the hop (physics)."""
+        return Cable.follow(self.times, self.joint_to_world[:, 3], (-0.36, 0.06 - BASE_HEIGHT, 0.0))
+
     def meshes(self, frame: int) -> list[Mesh]:
-        """The lamp (and its ball) at ``frame``, world space."""
+        """The lamp, its cable (and its ball) at ``frame``, world space."""
         x, m = self.joint_to_world[frame], self.stretch[frame]
-        return _frame_meshes(self._rig, x, m, self._scenery)
+        return _frame_meshes(self._rig, x, m, self._scenery + self.cable.meshes(frame))
 
     def bulb(self, frame: int) -> Mesh:
         """The bulb at ``frame`` (a closed mesh, stretched with the shade), world space."""
