@@ -41,6 +41,7 @@ from animkit.io.scenefile.objects import ObjectSection
 from animkit.io.scenefile.physics import PhysicsSection
 from animkit.io.scenefile.settings import SceneError, SceneProblem, SceneWarning
 from animkit.io.scenefile.skeletons import SkeletonSection
+from animkit.io.scenefile.spacetime import SpacetimeSection
 
 __all__ = ["MAX_FRAMES", "build"]
 
@@ -150,7 +151,7 @@ def build(
     # the validator's parse of the mutable document must not be altered later
     try:
         spec = S.SceneSpec.model_validate(data)
-        spec_physics = spec.physics
+        spec_physics, spec_spacetime = spec.physics, spec.spacetime
         parts: tuple[Any, ...] = (
             spec.fps,
             spec.frame_range,
@@ -165,7 +166,7 @@ def build(
         for err in exc.errors():
             b.add(clean_loc(err["loc"]), error_message(err))
         parts = _salvage(b, data)
-        spec_physics = None
+        spec_physics = spec_spacetime = None
     (
         fps,
         frame_range,
@@ -193,6 +194,8 @@ def build(
         if ss is not None:
             skeletons[ss.name] = ss
     render = b.camera.render(render_spec)
+    if spec_spacetime is not None:  # the solved motion's span (spacetime.py)
+        b.note_time(spec_spacetime.duration)
     first = last = 0
     if frame_range is None:
         if not fr_failed:
@@ -227,6 +230,7 @@ def build(
         _raise(b, name, line_of)
     physics = PhysicsSection(b.ctx)  # physics.py: bodies, secondary motion, simulation
     physics.apply(spec_physics, skeleton_specs, skeletons, objects, first, last)
+    spacetime = SpacetimeSection(b.ctx).build(spec_spacetime, skeletons)  # spacetime.py
     if b.ctx.problems:
         _raise(b, name, line_of)
     try:
@@ -256,6 +260,7 @@ def build(
         curves=b.ctx.curves,
         document=plain(data),
         description=description,
+        spacetime=spacetime,
     )
 
 

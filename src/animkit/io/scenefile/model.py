@@ -59,6 +59,8 @@ class Scene:
         document: the validated document as plain data (what :func:`save_scene` writes;
             read it through :meth:`to_dict`, which copies).
         description: the file's description, or None.
+        spacetime: the ``spacetime:`` section's problem, ready to solve
+            (:class:`~animkit.io.scenefile.spacetime.SpacetimeSetup`), or None.
     """
 
     path: Path | None
@@ -73,6 +75,7 @@ class Scene:
     curves: Mapping[str, Curve]
     document: Mapping[str, Any]
     description: str | None
+    spacetime: Any = None
 
     def __post_init__(self) -> None:
         for name in ("objects", "skeletons", "curves", "document"):
