@@ -374,6 +374,9 @@ def _build_parser() -> argparse.ArgumentParser:
     from animkit._cli_mocap import add_parser as add_mocap_parsers  # retarget, batch
 
     add_mocap_parsers(sub)
+    from animkit._cli_solve import add_parser as add_solve_parser  # solve
+
+    add_solve_parser(sub)
     return parser
 
 
