@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from animkit._cli_plot_physics import progress_line
 from animkit.errors import AnimkitError, InputError
 from animkit.skeleton import Ball, Fixed, Free, Motion, Prismatic, Revolute, Skeleton
 from animkit.skeleton.joints import Channels
@@ -63,7 +64,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
     def progress(iteration: int, info: dict[str, float]) -> None:
         if not args.quiet:
-            print(_progress_line(iteration, info), file=sys.stderr, flush=True)
+            print(progress_line(iteration, info), file=sys.stderr, flush=True)
 
     res = setup.solve(progress)
     if not res.converged:
@@ -90,14 +91,6 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         f"{res.objective:.4g}; wrote {out}"
     )
     return 0
-
-
-def _progress_line(iteration: int, info: dict[str, float]) -> str:
-    parts = [f"solve: iteration {iteration:3d}"]
-    for key in ("objective", "violation", "kkt"):
-        if key in info:
-            parts.append(f"{key} {float(info[key]):.3e}")
-    return ", ".join(parts)
 
 
 def inline_joints(sk: Skeleton) -> list[dict[str, Any]]:

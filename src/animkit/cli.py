@@ -219,6 +219,11 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
     if not args.output.lower().endswith(".png"):
         raise InputError(f"{args.output}: expected a .png output file")
+    from animkit._cli_plot_physics import plot_physics  # --dynamics, --spacetime
+
+    if plot_physics(args):
+        print(f"wrote {args.output}")
+        return 0
     suffix = Path(args.input).suffix.lower()
     if suffix in _SCENE_SUFFIXES:
         from animkit.io import load_scene
@@ -355,6 +360,9 @@ def _build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="draw rotations as quaternion components (default: Euler angles in degrees)",
     )
+    from animkit._cli_plot_physics import add_plot_options
+
+    add_plot_options(plot)
     plot.set_defaults(func=_cmd_plot)
 
     view = sub.add_parser(
