@@ -42,6 +42,10 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         options["size"] = _size(args.size)
     if args.fps is not None:
         options["fps"] = args.fps
+    if args.forces:  # the jump's contact forces as arrows
+        if args.name != "jump":
+            raise InputError(f"--forces: only the jump demo draws forces, not {args.name!r}")
+        options["forces"] = True
     path = run_demo(args.name, args.output, **options)
     print(f"wrote {path}")
     return 0
@@ -313,6 +317,7 @@ def _build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--size", help="WIDTHxHEIGHT in pixels, for the video demos")
     demo.add_argument("--fps", type=_fps, help="frames per second, for the video demos")
     demo.add_argument("--list", action="store_true", help="list the demos and exit")
+    demo.add_argument("--forces", action="store_true", help="jump: draw the contact forces")
     demo.set_defaults(func=_cmd_demo)
 
     render = sub.add_parser(

@@ -11,13 +11,15 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from animkit.demos._common import FloatArray, render_to, video_options
+from animkit.demos._forces import contact_forces, force_arrows
 from animkit.render import Camera, Ground, Mesh, SkeletonPose, SkeletonStyle, box
 
-__all__ = ["jump_frames", "write_jump"]
+__all__ = ["jump_frames", "jump_solution", "write_jump"]
 
 # the figure drawn as points: heel, toe, base hinge, elbow, head hinge, head tip
 _POINTS = [
@@ -31,12 +33,20 @@ _POINTS = [
 _PARENTS = np.array([-1, 0, 0, 2, 3, 4])
 
 
-def jump_frames(fps: float, samples: int = 40) -> tuple[FloatArray, FloatArray]:
-    """Solve the jump; (F, 6, 3) drawn points (y up) and (F,) base pitch at ``fps``."""
+def jump_solution(samples: int = 40) -> tuple[Any, Any]:
+    """The jump's problem and its solved result."""
     import animkit.spacetime as st
 
     prob = st.luxo_jump(0.6, samples=samples)
-    res = st.solve(prob)
+    return prob, st.solve(prob)
+
+
+def jump_frames(
+    fps: float, samples: int = 40, solution: tuple[Any, Any] | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """Solve the jump (or take ``solution`` from :func:`jump_solution`); (F, 6, 3) drawn
+    points (y up) and (F,) base pitch at ``fps``."""
+    prob, res = solution if solution is not None else jump_solution(samples)
     t = np.arange(0.0, prob.duration + 1e-9, 1.0 / fps)
     p = res.sample(np.minimum(t, res.phase_times[-1])).p
     pts = prob.model.point_set([j for j, _ in _POINTS], [o for _, o in _POINTS]).positions(p)
@@ -53,14 +63,21 @@ def write_jump(
     supersample: int = 2,
     progress: bool | None = None,
     samples: int = 40,
+    forces: bool = False,
 ) -> Path:
     """Solve and render the jump to ``out`` (.mp4, .gif, or a folder of PNGs).
 
-    Args: as for :func:`animkit.demos.luxo.write_luxo`; ``samples``, the knots in time.
+    Args: as for :func:`animkit.demos.luxo.write_luxo`; ``samples``, the knots in time;
+    ``forces``, draw the contact forces as arrows (:mod:`animkit.demos._forces`).
     """
     opts = video_options(size, fps, frames, supersample, progress)
-    drawn, pitch = jump_frames(opts.fps, samples)
+    solution = jump_solution(samples)
+    drawn, pitch = jump_frames(opts.fps, samples, solution)
     n = min(opts.count(1.0), len(drawn))
+    arrows: list[list[Mesh]] = [[] for _ in range(n)]
+    if forces:
+        t = np.minimum(np.arange(n) / opts.fps, solution[1].phase_times[-1])
+        arrows = force_arrows(*contact_forces(*solution, t))
     style = SkeletonStyle(joint_radius=0.018)
 
     def frame(i: int) -> list[Mesh | SkeletonPose]:
@@ -69,7 +86,7 @@ def write_jump(
         base = box((0.2, 0.04, 0.12), "#d8b15a").placed(
             position=centre, rotation=(math.cos(half), 0.0, 0.0, math.sin(half))
         )
-        return [base, SkeletonPose(drawn[i], _PARENTS, style)]
+        return [base, SkeletonPose(drawn[i], _PARENTS, style), *arrows[i]]
 
     camera = Camera((0.3, 0.45, 2.0), (0.3, 0.25, 0.0), fov=math.radians(42.0))
     ground = Ground(tile=0.2, colors=("#9aa19a", "#8a918a"), shadow=0.55)
