@@ -140,3 +140,43 @@ def test_not_converging_writes_nothing(tmp_path: Path) -> None:
     assert code == 1 and "did not converge in" in stderr and "Traceback" not in stderr
     assert sum(line.startswith("solve: iteration") for line in stderr.splitlines()) >= 3
     assert not out.exists() and list(tmp_path.iterdir()) == [scene]
+
+
+def test_a_planar_scene_skeleton_with_physics_bodies_is_a_character(tmp_path: Path) -> None:
+    bvh = Path(__file__).parent / "io" / "scenes" / "planar_lamp.bvh"
+    (tmp_path / "lamp.bvh").write_bytes(bvh.read_bytes())
+    text = (
+        EXPLICIT.replace("character: luxo", "character: lamp")
+        .replace(".angle", ".y")
+        .replace("[0.4, 0, 0]", "[0.3, 0, 0]")
+    )
+    text += """\
+skeletons:
+  - {name: lamp, bvh: lamp.bvh, up_axis: z, motion: false}
+physics:
+  skeletons:
+    - name: lamp
+      simulate: false
+      bodies:
+        base: {mass: 0.5, com: [0, 0, 0.02], inertia: [0.0005, 0.0017, 0.0017]}
+        lower: {mass: 0.25, com: [0, 0, 0.125], inertia: [0.0013, 0.0013, 0.0001]}
+        upper: {mass: 0.25, com: [0, 0, 0.125], inertia: [0.0013, 0.0013, 0.0001]}
+        head: {mass: 0.3, com: [0.06, 0, 0], inertia: [0.0002, 0.00036, 0.0002]}
+"""
+    scene = tmp_path / "jump.yaml"
+    scene.write_text(text)
+    out = tmp_path / "out" / "jumped.yaml"
+    out.parent.mkdir()
+    code, _, stderr = run("solve", str(scene), "-o", str(out), "--quiet")
+    assert code == 0, stderr
+    solved = ak.io.load_scene(out)  # the BVH reference rewritten relative to out's folder
+    assert solved.skeletons["lamp"].source == "bvh"
+    motion = solved.motion("lamp")
+    x = motion.params[:, motion.skeleton.param_index("base.tx")]
+    assert abs(x[0]) < 1e-3 and abs(x[-1] - 0.3) < 1e-3
+    np.testing.assert_allclose(motion.params[-1, 3:], [0.45, -1.1, 1.0], atol=1e-6)
+    # without bodies it is refused, at the character
+    bare = tmp_path / "bare.yaml"
+    bare.write_text(text.split("physics:")[0])
+    code, _, stderr = run("solve", str(bare), "-o", str(tmp_path / "x.yaml"))
+    assert code == 2 and "bare.yaml:3: spacetime.character: skeleton 'lamp' has no bodies" in stderr
