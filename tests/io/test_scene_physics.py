@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 import animkit as ak
@@ -299,3 +301,52 @@ def test_the_cli_shows_the_simulated_motion_and_the_schema(tmp_path: Path, capsy
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "bad.yaml:16: physics.skeletons[0].bodies.pivot.mass" in err
     assert "Traceback" not in err and not (tmp_path / "x.gif").exists()
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    height=st.floats(2.0, 50.0),
+    gravity=st.floats(0.5, 30.0),
+    fps=st.sampled_from([12, 24, 30, 60]),
+    mass=st.floats(0.01, 100.0),
+)
+def test_free_fall_is_exact_for_any_height_gravity_rate_and_mass(
+    height: float, gravity: float, fps: int, mass: float
+) -> None:
+    scene = scene_of(
+        f"""
+        fps: {fps}
+        frame_range: [0, {fps // 2}]
+        objects: [{{name: box, shape: box, size: 0.2, transform: {{position: [0, {height!r}, 0]}}}}]
+        physics: {{gravity: {gravity!r}, objects: [{{name: box, mass: {mass!r}}}]}}
+        """
+    )
+    t = scene.times
+    expected = height - gravity * t**2 / 2
+    y = scene.sample_frames()["objects/box/position"][:, 1]
+    landed = expected < 0.1 + 0.05  # within reach of the ground
+    np.testing.assert_allclose(y[~landed], expected[~landed], atol=1e-9 * max(1.0, height))
+    assert (y > 0.1 - 1e-3).all()  # never through the ground
+
+
+def test_the_rendered_ball_falls(tmp_path: Path) -> None:
+    from animkit.render import render_frames
+    from animkit.render.scene import scene_frames
+
+    scene = scene_of(
+        """
+        fps: 24
+        frame_range: [0, 12]
+        camera: {position: [0, 5, 14], look_at: [0, 5, 0], fov: 40}
+        render: {size: [96, 128], ground: false, background: "#000000"}
+        objects:
+          - {name: ball, shape: sphere, size: 0.6, color: white, transform: {position: [0, 9, 0]}}
+        physics: {ground: false, objects: [{name: ball}]}
+        """
+    )
+    drawables, camera, options = scene_frames(scene, np.array([0.0, 0.5]))
+    rows = []
+    for image in render_frames(list(drawables), camera, (96, 128), **options):
+        lit = np.asarray(image).astype(int).sum(-1) > 300
+        rows.append(np.nonzero(lit)[0].mean())
+    assert rows[1] > rows[0] + 10  # 0.5 s later it is g/8 = 1.2 lower in the picture
