@@ -180,3 +180,14 @@ physics:
     bare.write_text(text.split("physics:")[0])
     code, _, stderr = run("solve", str(bare), "-o", str(tmp_path / "x.yaml"))
     assert code == 2 and "bare.yaml:3: spacetime.character: skeleton 'lamp' has no bodies" in stderr
+
+
+def test_info_describes_the_problem_without_solving_it(tmp_path: Path) -> None:
+    scene = tmp_path / "jump.yaml"
+    scene.write_text(EXPLICIT)
+    code, out, _ = run("info", str(scene))
+    assert code == 0
+    assert (
+        "spacetime: luxo, 1 s, 16 samples; 0-0.35 s contact, 0.35-0.7 s free, 0.7-1 s contact"
+        in out
+    )

@@ -163,6 +163,9 @@ def _scene(scene: Any, path: Path) -> list[str]:
             f"  skeleton {name} ({entry.source}): {sk.num_joints} joints, {sk.dof} parameters, "
             f"{len(entry.paths)} driven{ik}; up axis {sk.up_axis}"
         )
+    from animkit._cli_plot_physics import info_lines  # physics, spacetime
+
+    lines += info_lines(scene)
     lines.append(f"  keyed channels: {len(scene.curves)}")
     lines += [f"    {channel}" for channel in sorted(scene.curves)]
     procedural = []

@@ -13,7 +13,7 @@ import numpy as np
 
 from animkit.errors import InputError
 
-__all__ = ["add_plot_options", "plot_physics", "progress_line"]
+__all__ = ["add_plot_options", "info_lines", "plot_physics", "progress_line"]
 
 _SCENES = (".yaml", ".yml", ".json")
 
@@ -137,3 +137,30 @@ def _figure_motion(path: str, suffix: str, name: str | None) -> tuple[Any, Any]:
     raise InputError(
         f"{path}: --dynamics expects a scene (.yaml, .yml, .json), .bvh, .glb or .gltf file"
     )
+
+
+def info_lines(scene: Any) -> list[str]:
+    """``animkit info`` lines for a scene's bodies, simulation and spacetime problem."""
+    lines = []
+    physics = scene.document.get("physics") or {}
+    simulated = [e["name"] for e in physics.get("objects", [])]
+    simulated += [e["name"] for e in physics.get("skeletons", []) if e.get("simulate", True)]
+    if simulated:
+        lines.append(f"  simulated (physics): {', '.join(simulated)}")
+    for name, entry in scene.skeletons.items():
+        bodies = entry.skeleton.bodies
+        if bodies is not None:
+            lines.append(
+                f"  bodies of {name}: {len(bodies)}, total mass {bodies.total_mass:.4g} kg"
+            )
+    setup = scene.spacetime
+    if setup is not None:
+        prob = setup.problem
+        phases = ", ".join(
+            f"{a:g}-{b:g} s {'contact' if active else 'free'}" for a, b, active in prob.phases()
+        )
+        lines.append(
+            f"  spacetime: {setup.character}, {prob.duration:g} s, {prob.samples} samples; "
+            f"{phases} (animkit solve)"
+        )
+    return lines

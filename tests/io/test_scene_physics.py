@@ -290,6 +290,11 @@ def test_the_cli_shows_the_simulated_motion_and_the_schema(tmp_path: Path, capsy
     assert np.ptp(drawn[:, 2]) > 1.0  # the bob swings: the simulated motion was exported
     assert back is not None and out.stat().st_size > 0
     capsys.readouterr()
+    assert main(["info", str(scene)]) == 0
+    info = capsys.readouterr().out
+    assert (
+        "simulated (physics): pendulum" in info and "bodies of pendulum: 1, total mass 2 kg" in info
+    )
     assert main(["schema"]) == 0
     schema = json.loads(capsys.readouterr().out)
     assert {"physics", "spacetime"} <= set(schema["properties"])
