@@ -355,3 +355,22 @@ def test_the_rendered_ball_falls(tmp_path: Path) -> None:
         lit = np.asarray(image).astype(int).sum(-1) > 300
         rows.append(np.nonzero(lit)[0].mean())
     assert rows[1] > rows[0] + 10  # 0.5 s later it is g/8 = 1.2 lower in the picture
+
+
+def test_restitution_returns_e_squared_of_the_drop_height() -> None:
+    scene = scene_of(
+        """
+        fps: 120
+        frame_range: [0, 160]
+        objects: [{name: ball, shape: sphere, size: 0.5, transform: {position: [0, 2.5, 0]}}]
+        physics:
+          dt: 0.001
+          ground: {height: 0, restitution: 0.5, friction: 0}
+          objects: [{name: ball}]
+        """
+    )
+    y = scene.sample_frames()["objects/ball/position"][:, 1]
+    bounced = np.argmax(np.diff(y) > 0)  # the first frame going up again
+    rebound = y[bounced:].max() - 0.5
+    assert rebound == pytest.approx(0.25 * 2.0, rel=0.03)  # h' = e^2 h
+    assert y.min() > 0.5 - 0.01  # hardly into the ground
