@@ -8,7 +8,8 @@
 - :mod:`~animkit.io.scenefile.build`: validation and building, one builder per section
   (:mod:`.channels`, :mod:`.modifiers`, :mod:`.objects`, :mod:`.skeletons`,
   :mod:`.camera`), sharing one :class:`~animkit.io.scenefile.context.Context` that
-  collects every problem.
+  collects every problem; then :mod:`.physics` (bodies, simulation, secondary motion) and
+  :mod:`.spacetime` (the spacetime problem) once the frame range is known.
 
 The public face is :mod:`animkit.io.scene` (``load_scene``, ``parse_scene``,
 ``save_scene``); nothing is imported here, so that importing :mod:`.paths` stays cheap.
