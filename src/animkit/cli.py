@@ -42,6 +42,10 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         options["size"] = _size(args.size)
     if args.fps is not None:
         options["fps"] = args.fps
+    if args.forces:  # the jump's contact forces as arrows
+        if args.name != "jump":
+            raise InputError(f"--forces: only the jump demo draws forces, not {args.name!r}")
+        options["forces"] = True
     path = run_demo(args.name, args.output, **options)
     print(f"wrote {path}")
     return 0
@@ -219,6 +223,11 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
     if not args.output.lower().endswith(".png"):
         raise InputError(f"{args.output}: expected a .png output file")
+    from animkit._cli_plot_physics import plot_physics  # --dynamics, --spacetime
+
+    if plot_physics(args):
+        print(f"wrote {args.output}")
+        return 0
     suffix = Path(args.input).suffix.lower()
     if suffix in _SCENE_SUFFIXES:
         from animkit.io import load_scene
@@ -308,6 +317,7 @@ def _build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--size", help="WIDTHxHEIGHT in pixels, for the video demos")
     demo.add_argument("--fps", type=_fps, help="frames per second, for the video demos")
     demo.add_argument("--list", action="store_true", help="list the demos and exit")
+    demo.add_argument("--forces", action="store_true", help="jump: draw the contact forces")
     demo.set_defaults(func=_cmd_demo)
 
     render = sub.add_parser(
@@ -355,6 +365,9 @@ def _build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="draw rotations as quaternion components (default: Euler angles in degrees)",
     )
+    from animkit._cli_plot_physics import add_plot_options
+
+    add_plot_options(plot)
     plot.set_defaults(func=_cmd_plot)
 
     view = sub.add_parser(
@@ -374,6 +387,9 @@ def _build_parser() -> argparse.ArgumentParser:
     from animkit._cli_mocap import add_parser as add_mocap_parsers  # retarget, batch
 
     add_mocap_parsers(sub)
+    from animkit._cli_solve import add_parser as add_solve_parser  # solve
+
+    add_solve_parser(sub)
     return parser
 
 

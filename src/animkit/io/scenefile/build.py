@@ -38,8 +38,10 @@ from animkit.io.scenefile.messages import (
 from animkit.io.scenefile.model import Scene
 from animkit.io.scenefile.modifiers import ModifierSection
 from animkit.io.scenefile.objects import ObjectSection
+from animkit.io.scenefile.physics import PhysicsSection
 from animkit.io.scenefile.settings import SceneError, SceneProblem, SceneWarning
 from animkit.io.scenefile.skeletons import SkeletonSection
+from animkit.io.scenefile.spacetime import SpacetimeSection
 
 __all__ = ["MAX_FRAMES", "build"]
 
@@ -149,6 +151,7 @@ def build(
     # the validator's parse of the mutable document must not be altered later
     try:
         spec = S.SceneSpec.model_validate(data)
+        spec_physics, spec_spacetime = spec.physics, spec.spacetime
         parts: tuple[Any, ...] = (
             spec.fps,
             spec.frame_range,
@@ -163,6 +166,7 @@ def build(
         for err in exc.errors():
             b.add(clean_loc(err["loc"]), error_message(err))
         parts = _salvage(b, data)
+        spec_physics = spec_spacetime = None
     (
         fps,
         frame_range,
@@ -190,6 +194,8 @@ def build(
         if ss is not None:
             skeletons[ss.name] = ss
     render = b.camera.render(render_spec)
+    if spec_spacetime is not None:  # the solved motion's span (spacetime.py)
+        b.note_time(spec_spacetime.duration)
     first = last = 0
     if frame_range is None:
         if not fr_failed:
@@ -222,6 +228,11 @@ def build(
             b.add(("frame_range",), f"{last - first + 1} frames: at most {MAX_FRAMES}")
     if b.ctx.problems:
         _raise(b, name, line_of)
+    physics = PhysicsSection(b.ctx)  # physics.py: bodies, secondary motion, simulation
+    physics.apply(spec_physics, skeleton_specs, skeletons, objects, first, last)
+    spacetime = SpacetimeSection(b.ctx).build(spec_spacetime, skeletons)  # spacetime.py
+    if b.ctx.problems:
+        _raise(b, name, line_of)
     try:
         clip = Clip(b.ctx.bindings)
     except InputError as exc:
@@ -249,6 +260,7 @@ def build(
         curves=b.ctx.curves,
         document=plain(data),
         description=description,
+        spacetime=spacetime,
     )
 
 
