@@ -86,60 +86,72 @@ def accumulate_reference(
     g[:, cols] += np.where(mask[:, None], np.einsum("fka,fk->fa", jac, r), 0.0)
 
 
-@numba.njit(cache=True, nogil=True, boundscheck=False)
-def _spd_inverse(a: Any, out: Any) -> None:  # pragma: no cover
-    """out = a^-1 for a symmetric positive definite a (P, P): Cholesky a = L L^T, then
-    L^-1 by substitution and a^-1 = L^-T L^-1; a is overwritten."""
+@numba.njit(cache=True, nogil=True, boundscheck=False, fastmath={"reassoc", "contract"})
+def _spd_inverse(a: Any, u: Any, out: Any) -> None:  # pragma: no cover
+    """out = a^-1 for a symmetric positive definite a (P, P): the Cholesky factor a = L L^T
+    (in a's lower triangle), U = L^-T (upper, in u) by rows, and a^-1 = U U^T; every inner
+    loop runs along a row. a and u are overwritten."""
     p = a.shape[0]
-    for j in range(p):  # Cholesky, lower triangle in a
-        d = a[j, j]
+    for j in range(p):  # Cholesky, row by row: L[j, :j] then L[j, j]
+        rj = a[j]
         for k in range(j):
-            d -= a[j, k] * a[j, k]
-        d = np.sqrt(d) if d > 0.0 else 1e-300
-        a[j, j] = d
-        for i in range(j + 1, p):
-            s = a[i, j]
-            for k in range(j):
-                s -= a[i, k] * a[j, k]
-            a[i, j] = s / d
-    for j in range(p):  # L^-1 in the upper triangle of a (transposed) via out as scratch
-        out[j, j] = 1.0 / a[j, j]
-        for i in range(j + 1, p):
-            s = 0.0
-            for k in range(j, i):
-                s -= a[i, k] * out[k, j]
-            out[i, j] = s / a[i, i]
-    for i in range(p):  # a^-1 = M^T M with M = L^-1 lower (rows k >= max(i, j))
+            rk = a[k]
+            s = rj[k]
+            for m in range(k):
+                s -= rj[m] * rk[m]
+            rj[k] = s / rk[k]
+        d = rj[j]
+        for m in range(j):
+            d -= rj[m] * rj[m]
+        rj[j] = np.sqrt(d) if d > 0.0 else 1e-150
+    for i in range(p - 1, -1, -1):  # L^T U = I, from the last row up: U[i, i:]
+        ui = u[i]
+        for j in range(p):
+            ui[j] = 0.0
+        ui[i] = 1.0
+        for k in range(i + 1, p):
+            lki = a[k, i]
+            uk = u[k]
+            for j in range(k, p):
+                ui[j] -= lki * uk[j]
+        inv_d = 1.0 / a[i, i]
         for j in range(i, p):
+            ui[j] *= inv_d
+    for i in range(p):  # a^-1 = U U^T: out[i, j] = U[i, j:] . U[j, j:] for j >= i
+        ui = u[i]
+        for j in range(i, p):
+            uj = u[j]
             s = 0.0
             for k in range(j, p):
-                s += out[k, i] * out[k, j]
-            a[i, j] = s
-    for i in range(p):
-        for j in range(i, p):
-            out[i, j] = a[i, j]
-            out[j, i] = a[i, j]
+                s += ui[k] * uj[k]
+            out[i, j] = s
+            out[j, i] = s
 
 
-@numba.njit(cache=True, nogil=True, boundscheck=False)
+@numba.njit(cache=True, nogil=True, boundscheck=False, fastmath={"reassoc", "contract"})
 def _solve(a: Any, b: Any, rhs: Any, out: Any) -> None:  # pragma: no cover
     n_frames, p, _ = a.shape
     inv = np.empty((n_frames, p, p))
     y = np.empty((n_frames, p))
+    blk = np.empty((p, p))
+    u = np.empty((p, p))
+    r = np.empty(p)
+    bx = np.empty(p)
     for f in range(n_frames):
-        blk = a[f].copy()
-        r = rhs[f].copy()
+        blk[:] = a[f]
+        r[:] = rhs[f]
         if f > 0:
             bb = b[f - 1]
             prev = inv[f - 1]
             for i in range(p):
+                bi = bb[i]
                 for j in range(p):
-                    blk[i, j] -= bb[i] * prev[i, j] * bb[j]
+                    blk[i, j] -= bi * prev[i, j] * bb[j]
             yp = y[f - 1]
             for i in range(p):
                 r[i] -= bb[i] * yp[i]
         inv_f = inv[f]
-        _spd_inverse(blk, inv_f)
+        _spd_inverse(blk, u, inv_f)
         for i in range(p):
             acc = 0.0
             for j in range(p):
@@ -147,8 +159,14 @@ def _solve(a: Any, b: Any, rhs: Any, out: Any) -> None:  # pragma: no cover
             y[f, i] = acc
     out[n_frames - 1] = y[n_frames - 1]
     for f in range(n_frames - 2, -1, -1):
-        bx = b[f] * out[f + 1]
-        out[f] = y[f] - inv[f] @ bx
+        for i in range(p):
+            bx[i] = b[f, i] * out[f + 1, i]
+        inv_f = inv[f]
+        for i in range(p):
+            acc = 0.0
+            for j in range(p):
+                acc += inv_f[i, j] * bx[j]
+            out[f, i] = y[f, i] - acc
 
 
 def solve_block_tridiagonal(a: FloatArray, b: FloatArray, rhs: FloatArray) -> FloatArray:

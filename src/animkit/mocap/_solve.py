@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from animkit.mocap._banded import accumulate, solve_block_tridiagonal
+from animkit.mocap._kernel import Compiled, param_scale
 from animkit.skeleton import Skeleton
 
 __all__ = ["Problem", "Solution", "solve"]
@@ -97,16 +98,6 @@ class Solution:
     contact_error: float
 
 
-def _param_scale(sk: Skeleton, length: float) -> FloatArray:
-    scale = np.ones(sk.dof)
-    for j, jt in enumerate(sk.joints):
-        start = sk.param_slice(j).start
-        for prim in jt.primitives:
-            if prim.kind == "translate" and sk.param_slice(j).stop > start:
-                scale[start + prim.param] = 1.0 / length
-    return scale
-
-
 def _left_jacobian_inverse(phi: FloatArray) -> FloatArray:
     """(..., 3, 3) the derivative of log(exp(w) E) in w at w = 0, for rotation vectors
     phi = log(E) (..., 3): I - [phi]/2 + (1/t^2 - (1 + cos t) / (2 t sin t)) [phi]^2."""
@@ -138,7 +129,7 @@ class _Evaluator:
         self.prob = prob
         sk = prob.skeleton
         self.lower, self.upper = sk.lower, sk.upper
-        self.scale = _param_scale(sk, prob.length)
+        self.scale = param_scale(sk, prob.length)
         self.joints = sorted(set(prob.pos_joint) | set(prob.ori_joint) | set(prob.con_joint))
         f = prob.num_frames
         c = len(prob.con_joint)
@@ -291,7 +282,7 @@ def _box_step(
     fixed = ((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0))
     d = np.zeros_like(q)
     step = q
-    for _round in range(4):
+    for _round in range(BOX_ROUNDS):
         hh, bb, rhs = _fix(h, b, g, fixed, d) if fixed.any() else (h, b, -g)
         step = solve_block_tridiagonal(hh, bb, rhs)
         target = q + step
@@ -307,43 +298,138 @@ def _box_step(
     return step
 
 
+def _smoothness(
+    q: FloatArray, ref: FloatArray | None, s2: FloatArray, h: FloatArray, g: FloatArray
+) -> FloatArray:
+    """Add the smoothness term's normal equations (weights s2 (n,), squared) to h (F, n, n)
+    and g (F, n) in place; return the off-diagonal b (F - 1, n)."""
+    f, n = q.shape
+    b = np.zeros((max(f - 1, 0), n))
+    if f > 1 and s2.any():
+        d = np.diff(q if ref is None else q - ref, axis=0) * s2
+        g[:-1] -= d
+        g[1:] += d
+        idx = np.arange(n)
+        h[:-1, idx, idx] += s2
+        h[1:, idx, idx] += s2
+        b[:] = -s2
+    return b
+
+
+#: Rounds of the active set in each box-constrained step (:func:`_box_step`).
+BOX_ROUNDS = 2
+
+
+class _Steps:
+    """Projected Levenberg-Marquardt on the solved parameters of a problem (see
+    :func:`solve`), with the compiled evaluator (:class:`animkit.mocap._kernel.Compiled`)."""
+
+    def __init__(self, prob: Problem) -> None:
+        self.ev = Compiled(prob)
+        sel = self.ev.solved
+        sk = prob.skeleton
+        self.lo, self.hi = sk.lower[sel], sk.upper[sel]
+        self.scale_full = param_scale(sk, prob.length)
+        self.scale = self.scale_full[sel]
+        self.s2 = (self.scale * prob.smooth) ** 2 if prob.smooth > 0 else np.zeros(len(sel))
+        ref = prob.smooth_reference
+        self.ref = None if ref is None else np.ascontiguousarray(ref[:, sel])
+
+    def _shares(self, q: FloatArray, ref: FloatArray | None) -> FloatArray:
+        """(F,) each frame's share of the smoothness cost: half of each difference it is in."""
+        out = np.zeros(len(q))
+        if len(q) > 1 and self.s2.any():
+            d = np.diff(q if ref is None else q - ref, axis=0)
+            e = 0.25 * np.sum(d * d * self.s2, axis=1)
+            out[:-1] += e
+            out[1:] += e
+        return out
+
+    def run(
+        self,
+        q: FloatArray,
+        mu: FloatArray,
+        iterations: int,
+        tolerance: float,
+        first: int = 0,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, int, bool]:
+        """Steps from q (F, n) (frames ``first:``) with per-frame damping mu (F,):
+        (q, cost (F,), con_raw (F, C, 3), steps taken, converged)."""
+        ev = self.ev
+        idx = np.arange(q.shape[1])
+        ref = None if self.ref is None else self.ref[first : first + len(q)]
+        cost, raw, h0, g0 = ev(q, True, first)
+        assert h0 is not None and g0 is not None
+        local = cost + self._shares(q, ref)
+        converged = False
+        taken = 0
+        for _it in range(iterations):
+            taken += 1
+            h, g = h0.copy(), g0.copy()
+            b = _smoothness(q, ref, self.s2, h, g)
+            h[:, idx, idx] += mu[:, None] * (np.einsum("fii->fi", h0) + 1e-9 * self.scale**2)
+            step = _box_step(h, b, g, q, self.lo, self.hi)
+            q_new = np.clip(q + step, self.lo, self.hi)
+            cost_new, raw_new, h_new, g_new = ev(q_new, True, first)
+            assert h_new is not None and g_new is not None
+            local_new = cost_new + self._shares(q_new, ref)
+            better = np.isfinite(local_new) & (local_new <= local)
+            decrease = np.where(better, local - local_new, 0.0)
+            q[better], cost[better], raw[better] = q_new[better], cost_new[better], raw_new[better]
+            local[better] = local_new[better]
+            h0[better], g0[better] = h_new[better], g_new[better]
+            mu[:] = np.where(better, np.maximum(mu / 3.0, 1e-12), mu * 4.0)
+            settled = better & (decrease <= tolerance * np.maximum(local, 1e-30))
+            stuck = ~better & (mu > 1e2)
+            if np.mean(settled | stuck | (local < 1e-30)) >= 0.99:
+                converged = True
+                break
+        return q, cost, raw, taken, converged
+
+
 def warm_start(prob: Problem, q0: FloatArray, stride: int = 8) -> FloatArray:
     """A first guess (F, P) that follows the clip: every ``stride``-th frame solved alone,
     each from the answer of the one before (as per-frame IK does), and linear in between.
     It puts every frame in the basin that a pose reached continuously from frame 0 is in."""
     f = prob.num_frames
     keys = np.unique(np.append(np.arange(0, f, stride), f - 1))
-    solved = np.empty((len(keys), q0.shape[1]))
-    q = q0[:1]
+    alone = Problem(
+        prob.skeleton,
+        prob.length,
+        prob.pos_joint,
+        prob.pos_weight,
+        prob.pos_target,
+        prob.ori_joint,
+        prob.ori_weight,
+        prob.ori_target,
+    )
+    steps = _Steps(alone)
+    sel = steps.ev.solved
+    solved = np.empty((len(keys), len(sel)))
+    q = np.clip(q0[:1, sel], steps.lo, steps.hi)
     for i, k in enumerate(keys):
-        one = Problem(
-            prob.skeleton,
-            prob.length,
-            prob.pos_joint,
-            prob.pos_weight,
-            prob.pos_target[k : k + 1],
-            prob.ori_joint,
-            prob.ori_weight,
-            None if prob.ori_target is None else prob.ori_target[k : k + 1],
-        )
-        q = solve(one, q, max_iterations=12, tolerance=1e-3).params
+        q = steps.run(q, np.full(1, 1e-4), 12, 1e-3, first=int(k))[0]
         solved[i] = q[0]
+    out = np.array(q0, dtype=np.float64)
     t = np.arange(f)
-    return np.stack([np.interp(t, keys, solved[:, i]) for i in range(q0.shape[1])], axis=1)
+    for i, c in enumerate(sel):
+        out[:, c] = np.interp(t, keys, solved[:, i])
+    return out
 
 
 def solve(
     prob: Problem,
     q0: FloatArray,
     *,
-    max_iterations: int = 12,
-    stages: int = 3,
+    max_iterations: int = 6,
+    stages: int = 2,
     tolerance: float = 1e-3,
     coarse: int = 1,
 ) -> Solution:
     """Minimize the problem's objective from q0 (F, P); see the module docstring.
 
-    A long clip is first solved on every ``coarse``-th frame (recursively), and that answer,
+    Only the parameters that move a term are solved (the others keep q0's values). A long
+    clip is first solved on every ``coarse``-th frame (recursively), and that answer,
     interpolated, starts the full solve: most of the work is done where frames are few.
     """
     f = prob.num_frames
@@ -362,45 +448,29 @@ def solve(
         q0 = np.stack(
             [np.interp(t, frames, rough.params[:, i]) for i in range(q0.shape[1])], axis=1
         )
-    ev = _Evaluator(prob)
-    lo, hi = ev.lower, ev.upper
-    q = np.clip(np.asarray(q0, dtype=np.float64), lo, hi)
+    sk = prob.skeleton
+    out = np.clip(np.asarray(q0, dtype=np.float64), sk.lower, sk.upper)
+    steps = _Steps(prob)
+    sel = steps.ev.solved
+    q = np.ascontiguousarray(out[:, sel])
     iterations = 0
     converged = False
-    n = q.shape[1]
-    idx = np.arange(n)
     n_stages = stages if prob.con_joint else 1
-    res: dict[str, FloatArray] = {}
     mu = np.full(f, 1e-4)  # damping per frame: frames converge at their own pace
-    for _stage in range(n_stages):
-        cost, res = ev.residuals(q)
-        converged = False
-        for _it in range(max_iterations if _stage == 0 else max(max_iterations // 3, 1)):
-            iterations += 1
-            h, g, b = ev.normal(q, res)
-            h[:, idx, idx] += mu[:, None] * (np.einsum("fii->fi", h) + 1e-9 * ev.scale**2)
-            step = _box_step(h, b, g, q, lo, hi)
-            q_new = np.clip(q + step, lo, hi)
-            cost_new, res_new = ev.residuals(q_new)
-            better = np.isfinite(cost_new) & (cost_new <= cost)
-            decrease = np.where(better, cost - cost_new, 0.0)
-            q = np.where(better[:, None], q_new, q)
-            res = {
-                k: np.where(better.reshape(-1, *([1] * (v.ndim - 1))), res_new[k], v)
-                for k, v in res.items()
-            }
-            cost = np.where(better, cost_new, cost)
-            mu = np.where(better, np.maximum(mu / 3.0, 1e-12), mu * 4.0)
-            settled = better & (decrease <= tolerance * np.maximum(cost, 1e-30))
-            stuck = ~better & (mu > 1e2)
-            if np.mean(settled | stuck | (cost < 1e-30)) >= 0.99:
-                converged = True
-                break
+    cost = np.zeros(f)
+    raw = np.zeros((f, len(prob.con_joint), 3))
+    for stage in range(n_stages):
+        limit = max_iterations if stage == 0 else max(max_iterations // 3, 1)
+        q, cost, raw, taken, converged = steps.run(q, mu, limit, tolerance)
+        iterations += taken
         if prob.con_joint:
-            ev.shift += res["con_raw"]
+            steps.ev.shift += raw
             mu = np.maximum(mu, 1e-4)
-    total = float(np.sum(cost)) + ev.smooth_cost(q)
-    contact_error = 0.0
-    if prob.con_joint and "con_raw" in res:
-        contact_error = float(np.abs(res["con_raw"]).max(initial=0.0)) * prob.length
-    return Solution(q, total, iterations, converged, contact_error)
+    out[:, sel] = q
+    total = float(np.sum(cost))
+    if prob.smooth > 0 and f > 1:
+        ref = prob.smooth_reference
+        d = np.diff(out if ref is None else out - ref, axis=0) * (steps.scale_full * prob.smooth)
+        total += 0.5 * float(np.sum(d**2))
+    contact_error = float(np.abs(raw).max(initial=0.0)) * prob.length
+    return Solution(out, total, iterations, converged, contact_error)
