@@ -79,3 +79,22 @@ def test_rotation_vector_jacobian_by_finite_differences(rng):
 
         numeric = central_difference(log_of_turned, np.zeros(3), h=1e-5)
         np.testing.assert_allclose(_left_jacobian_inverse(phi), numeric, atol=1e-7)
+
+
+def test_held_solve_matches_numpy_and_holds(rng):
+    from animkit.mocap._banded import solve_held, solve_held_reference
+
+    for frames, p in ((1, 4), (2, 3), (23, 7)):
+        a, b, g = _system(rng, frames, p)
+        diag = rng.uniform(0, 1, size=(frames, p))
+        held = rng.random((frames, p)) < 0.3
+        d = rng.normal(size=(frames, p))
+        x = solve_held(a, diag, b, g, held, d)
+        np.testing.assert_allclose(x, solve_held_reference(a, diag, b, g, held, d), atol=1e-10)
+        np.testing.assert_array_equal(x[held], d[held])
+        # the free unknowns solve the full system's rows with the held ones in place
+        dense, _, _ = _banded(a, b) if frames > 1 else (a[0], None, 0)
+        dense = dense + np.diag(diag.reshape(-1))
+        free = ~held.reshape(-1)
+        resid = dense @ x.reshape(-1) + g.reshape(-1)
+        np.testing.assert_allclose(resid[free], 0.0, atol=1e-9)

@@ -20,6 +20,8 @@ __all__ = [
     "accumulate_reference",
     "solve_block_tridiagonal",
     "solve_block_tridiagonal_reference",
+    "solve_held",
+    "solve_held_reference",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -167,6 +169,133 @@ def _solve(a: Any, b: Any, rhs: Any, out: Any) -> None:  # pragma: no cover
             for j in range(p):
                 acc += inv_f[i, j] * bx[j]
             out[f, i] = y[f, i] - acc
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False, fastmath={"reassoc", "contract"})
+def _solve_held(
+    a: Any, diag: Any, b: Any, g: Any, held: Any, d: Any, out: Any
+) -> None:  # pragma: no cover
+    n_frames, p, _ = a.shape
+    inv = np.empty((n_frames, p, p))
+    y = np.empty((n_frames, p))
+    blk = np.empty((p, p))
+    u = np.empty((p, p))
+    r = np.empty(p)
+    bx = np.empty(p)
+    bb = np.zeros(p)
+    for f in range(n_frames):
+        af = a[f]
+        hf = held[f]
+        for i in range(p):
+            for j in range(p):
+                blk[i, j] = af[i, j]
+            blk[i, i] += diag[f, i]
+        for i in range(p):  # rhs: -g minus what the held steps move
+            acc = -g[f, i]
+            for j in range(p):
+                if held[f, j]:
+                    acc -= blk[i, j] * d[f, j]
+            if f > 0 and held[f - 1, i]:
+                acc -= b[f - 1, i] * d[f - 1, i]
+            if f < n_frames - 1 and held[f + 1, i]:
+                acc -= b[f, i] * d[f + 1, i]
+            r[i] = acc
+        for i in range(p):
+            if hf[i]:
+                for j in range(p):
+                    blk[i, j] = 0.0
+                    blk[j, i] = 0.0
+                blk[i, i] = 1.0
+                r[i] = d[f, i]
+        if f > 0:
+            prev = inv[f - 1]
+            for i in range(p):
+                bb[i] = 0.0 if (hf[i] or held[f - 1, i]) else b[f - 1, i]
+            for i in range(p):
+                bi = bb[i]
+                for j in range(p):
+                    blk[i, j] -= bi * prev[i, j] * bb[j]
+            yp = y[f - 1]
+            for i in range(p):
+                r[i] -= bb[i] * yp[i]
+        inv_f = inv[f]
+        _spd_inverse(blk, u, inv_f)
+        for i in range(p):
+            acc = 0.0
+            for j in range(p):
+                acc += inv_f[i, j] * r[j]
+            y[f, i] = acc
+    out[n_frames - 1] = y[n_frames - 1]
+    for f in range(n_frames - 2, -1, -1):
+        for i in range(p):
+            bi = 0.0 if (held[f, i] or held[f + 1, i]) else b[f, i]
+            bx[i] = bi * out[f + 1, i]
+        inv_f = inv[f]
+        for i in range(p):
+            acc = 0.0
+            for j in range(p):
+                acc += inv_f[i, j] * bx[j]
+            out[f, i] = y[f, i] - acc
+
+
+def solve_held(
+    a: FloatArray,
+    diag: FloatArray,
+    b: FloatArray,
+    g: FloatArray,
+    held: NDArray[np.bool_],
+    d: FloatArray,
+) -> FloatArray:
+    """The step x (F, P) of the block-tridiagonal system with some unknowns held (compiled):
+    ``(A_f + diag(diag_f)) x_f + b_{f-1} x_{f-1} + b_f x_{f+1} = -g_f`` (off-diagonal
+    products elementwise) for the free unknowns, and ``x = d`` where ``held`` (F, P).
+
+    Args:
+        a: (F, P, P) diagonal blocks (not changed); diag: (F, P) added to their diagonals;
+        b: (F - 1, P) the off-diagonal diagonals; g: (F, P) the gradient; held: (F, P);
+        d: (F, P) the held unknowns' values (read where held).
+
+    The blocks with their held rows and columns taken out must be positive definite.
+    """
+    out = np.empty_like(g)
+    bb = b if len(b) else np.zeros((1, a.shape[1]))
+    _solve_held(
+        np.ascontiguousarray(a),
+        np.ascontiguousarray(diag),
+        np.ascontiguousarray(bb),
+        np.ascontiguousarray(g),
+        np.ascontiguousarray(held),
+        np.ascontiguousarray(d),
+        out,
+    )
+    return out
+
+
+def solve_held_reference(
+    a: FloatArray,
+    diag: FloatArray,
+    b: FloatArray,
+    g: FloatArray,
+    held: NDArray[np.bool_],
+    d: FloatArray,
+) -> FloatArray:
+    """numpy reference of :func:`solve_held`: the held unknowns moved to the right-hand
+    side, their rows and columns replaced by the identity, then the plain solve."""
+    n = a.shape[1]
+    h = a.copy()
+    h[:, np.arange(n), np.arange(n)] += diag
+    dd = np.where(held, d, 0.0)
+    rhs = -g - np.einsum("fij,fj->fi", h, dd)
+    if len(b):
+        rhs[1:] -= b * dd[:-1]
+        rhs[:-1] -= b * dd[1:]
+    fr, pr = np.nonzero(held)
+    h[fr, pr, :] = 0.0
+    h[fr, :, pr] = 0.0
+    h[fr, pr, pr] = 1.0
+    rhs[fr, pr] = d[fr, pr]
+    b = np.where(held[:-1] | held[1:], 0.0, b) if len(b) else b
+    return solve_block_tridiagonal_reference(h, b, rhs)
 
 
 def solve_block_tridiagonal(a: FloatArray, b: FloatArray, rhs: FloatArray) -> FloatArray:

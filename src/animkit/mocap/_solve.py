@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from animkit.mocap._banded import accumulate, solve_block_tridiagonal
+from animkit.mocap._banded import accumulate, solve_held
 from animkit.mocap._kernel import Compiled, param_scale
 from animkit.skeleton import Skeleton
 
@@ -250,68 +250,47 @@ def _subsample(prob: Problem, k: int) -> Problem:
     )
 
 
-def _fix(
-    h: FloatArray, b: FloatArray, g: FloatArray, fixed: NDArray[np.bool_], d: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The system with the parameters ``fixed`` (F, P) held at steps ``d`` (F, P)."""
-    rhs = -g - np.einsum("fij,fj->fi", h, d)
-    if len(b):
-        rhs[1:] -= b * d[:-1]
-        rhs[:-1] -= b * d[1:]
-    h = h.copy()
-    fr, pr = np.nonzero(fixed)
-    h[fr, pr, :] = 0.0
-    h[fr, :, pr] = 0.0
-    h[fr, pr, pr] = 1.0
-    rhs[fr, pr] = d[fr, pr]
-    if len(b):
-        b = b.copy()
-        m = fr < len(b)
-        b[fr[m], pr[m]] = 0.0
-        m = fr > 0
-        b[fr[m] - 1, pr[m]] = 0.0
-    return h, b, rhs
-
-
 def _box_step(
-    h: FloatArray, b: FloatArray, g: FloatArray, q: FloatArray, lo: FloatArray, hi: FloatArray
+    h: FloatArray,
+    diag: FloatArray,
+    b: FloatArray,
+    g: FloatArray,
+    q: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
 ) -> FloatArray:
-    """The damped Gauss-Newton step within the joint limits (a box): parameters on a bound
-    that the gradient pushes out are held, then any the step carries past a bound are held
-    there and the rest solved again (an active set that only grows, a few rounds)."""
-    fixed = ((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0))
+    """The damped Gauss-Newton step within the joint limits (a box), of the system with
+    blocks h (F, n, n) + diag(diag) (F, n), off-diagonals b and gradient g: parameters on a
+    bound that the gradient pushes out are held, then any the step carries past a bound are
+    held there and the rest solved again (an active set that only grows,
+    :data:`BOX_ROUNDS` rounds; the step is then clipped into the box by the caller)."""
+    held = ((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0))
     d = np.zeros_like(q)
     step = q
     for _round in range(BOX_ROUNDS):
-        hh, bb, rhs = _fix(h, b, g, fixed, d) if fixed.any() else (h, b, -g)
-        step = solve_block_tridiagonal(hh, bb, rhs)
+        step = solve_held(h, diag, b, g, held, d)
         target = q + step
-        past = ((target < lo) | (target > hi)) & ~fixed
+        past = ((target < lo) | (target > hi)) & ~held
         if not past.any():
             break
-        fixed |= past
-        d = (
-            np.where(fixed, np.clip(target, lo, hi) - q, 0.0)
-            if _round == 0
-            else np.where(past, np.clip(target, lo, hi) - q, d)
-        )
+        held |= past
+        d = np.where(past, np.clip(target, lo, hi) - q, d)
     return step
 
 
 def _smoothness(
-    q: FloatArray, ref: FloatArray | None, s2: FloatArray, h: FloatArray, g: FloatArray
+    q: FloatArray, ref: FloatArray | None, s2: FloatArray, diag: FloatArray, g: FloatArray
 ) -> FloatArray:
-    """Add the smoothness term's normal equations (weights s2 (n,), squared) to h (F, n, n)
-    and g (F, n) in place; return the off-diagonal b (F - 1, n)."""
+    """Add the smoothness term's normal equations (weights s2 (n,), squared) to the blocks'
+    diagonals diag (F, n) and to g (F, n) in place; return the off-diagonal b (F - 1, n)."""
     f, n = q.shape
     b = np.zeros((max(f - 1, 0), n))
     if f > 1 and s2.any():
         d = np.diff(q if ref is None else q - ref, axis=0) * s2
         g[:-1] -= d
         g[1:] += d
-        idx = np.arange(n)
-        h[:-1, idx, idx] += s2
-        h[1:, idx, idx] += s2
+        diag[:-1] += s2
+        diag[1:] += s2
         b[:] = -s2
     return b
 
@@ -356,7 +335,6 @@ class _Steps:
         """Steps from q (F, n) (frames ``first:``) with per-frame damping mu (F,):
         (q, cost (F,), con_raw (F, C, 3), steps taken, converged)."""
         ev = self.ev
-        idx = np.arange(q.shape[1])
         ref = None if self.ref is None else self.ref[first : first + len(q)]
         cost, raw, h0, g0 = ev(q, True, first)
         assert h0 is not None and g0 is not None
@@ -365,10 +343,10 @@ class _Steps:
         taken = 0
         for _it in range(iterations):
             taken += 1
-            h, g = h0.copy(), g0.copy()
-            b = _smoothness(q, ref, self.s2, h, g)
-            h[:, idx, idx] += mu[:, None] * (np.einsum("fii->fi", h0) + 1e-9 * self.scale**2)
-            step = _box_step(h, b, g, q, self.lo, self.hi)
+            g = g0.copy()
+            diag = mu[:, None] * (np.einsum("fii->fi", h0) + 1e-9 * self.scale**2)
+            b = _smoothness(q, ref, self.s2, diag, g)
+            step = _box_step(h0, diag, b, g, q, self.lo, self.hi)
             q_new = np.clip(q + step, self.lo, self.hi)
             cost_new, raw_new, h_new, g_new = ev(q_new, True, first)
             assert h_new is not None and g_new is not None
@@ -377,7 +355,8 @@ class _Steps:
             decrease = np.where(better, local - local_new, 0.0)
             q[better], cost[better], raw[better] = q_new[better], cost_new[better], raw_new[better]
             local[better] = local_new[better]
-            h0[better], g0[better] = h_new[better], g_new[better]
+            np.copyto(h0, h_new, where=better[:, None, None])
+            g0[better] = g_new[better]
             mu[:] = np.where(better, np.maximum(mu / 3.0, 1e-12), mu * 4.0)
             settled = better & (decrease <= tolerance * np.maximum(local, 1e-30))
             stuck = ~better & (mu > 1e2)
