@@ -122,3 +122,25 @@ def test_compiled_evaluator_matches_numpy_on_a_retarget(rng, cmu, human):
     q = np.clip(q0 + 0.05 * rng.normal(size=q0.shape), prob.skeleton.lower, prob.skeleton.upper)
     shift = 0.01 * rng.normal(size=(prob.num_frames, len(prob.con_joint), 3))
     _compare(prob, q, shift)
+
+
+def test_compiled_warm_start_matches_python(lafan, human):
+    captured: list[tuple[Problem, np.ndarray]] = []
+    import animkit.mocap._retarget as rt
+    from animkit.mocap._solve import warm_start
+
+    def spy(prob: Problem, q0: np.ndarray, **kw: object) -> np.ndarray:
+        captured.append((prob, q0.copy()))
+        return warm_start(prob, q0, **kw)  # type: ignore[arg-type]
+
+    original = rt.warm_start
+    rt.warm_start = spy  # type: ignore[assignment]
+    try:
+        ak.mocap.retarget(lafan, human)
+    finally:
+        rt.warm_start = original
+    prob, q0 = captured[-1]
+    fast = warm_start(prob, q0, stride=6)
+    slow = warm_start(prob, q0, stride=6, compiled=False)
+    np.testing.assert_allclose(fast, slow, atol=1e-9)
+    assert np.abs(fast - q0).max() > 0.1  # the keys moved

@@ -52,6 +52,8 @@ ORIENTATION_WEIGHT = {"pelvis": 0.5, "head": 0.2, "ankle": 0.02, "wrist": 0.02}
 MATCH_PRIOR = 0.05
 #: Seconds between the frames of the warm start (:func:`animkit.mocap._solve.warm_start`).
 WARM_STEP = 0.1
+#: ... and frames at the least (the whole-clip solve mends that much interpolation).
+WARM_FRAMES = 6
 #: First-difference smoothness weight at ``smoothness=1`` (per radian per frame).
 SMOOTH_WEIGHT = 0.03
 
@@ -362,7 +364,7 @@ def retarget(
         smooth_reference=q0,
     )
     if not identical:
-        q0 = warm_start(prob, q0, stride=max(1, round(WARM_STEP / source.frame_time)))
+        q0 = warm_start(prob, q0, stride=max(WARM_FRAMES, round(WARM_STEP / source.frame_time)))
     sol: Solution = solve(prob, q0)
     out_sk, out_params = base.to_target(sol.params)
     motion = Motion(out_sk, out_params, source.frame_time, source.start_time)

@@ -32,6 +32,7 @@ from scipy.spatial.transform import Rotation
 
 from animkit.mocap._banded import accumulate, solve_held
 from animkit.mocap._kernel import Compiled, param_scale
+from animkit.mocap._warm import solve_keys
 from animkit.skeleton import Skeleton
 
 __all__ = ["Problem", "Solution", "solve"]
@@ -297,6 +298,8 @@ def _smoothness(
 
 #: Rounds of the active set in each box-constrained step (:func:`_box_step`).
 BOX_ROUNDS = 2
+#: Steps of each key frame of the warm start after the first (from the one before).
+WARM_ITERATIONS = 12
 
 
 class _Steps:
@@ -366,12 +369,16 @@ class _Steps:
         return q, cost, raw, taken, converged
 
 
-def warm_start(prob: Problem, q0: FloatArray, stride: int = 8) -> FloatArray:
+def warm_start(
+    prob: Problem, q0: FloatArray, stride: int = 8, *, compiled: bool = True
+) -> FloatArray:
     """A first guess (F, P) that follows the clip: every ``stride``-th frame solved alone,
     each from the answer of the one before (as per-frame IK does), and linear in between.
-    It puts every frame in the basin that a pose reached continuously from frame 0 is in."""
+    It puts every frame in the basin that a pose reached continuously from frame 0 is in.
+    ``compiled``: the key frames in one compiled loop (:func:`animkit.mocap._warm.solve_keys`),
+    else key by key from Python (its reference)."""
     f = prob.num_frames
-    keys = np.unique(np.append(np.arange(0, f, stride), f - 1))
+    keys = np.unique(np.append(np.arange(0, f, stride), f - 1)).astype(np.int64)
     alone = Problem(
         prob.skeleton,
         prob.length,
@@ -383,12 +390,20 @@ def warm_start(prob: Problem, q0: FloatArray, stride: int = 8) -> FloatArray:
         prob.ori_target,
     )
     steps = _Steps(alone)
-    sel = steps.ev.solved
+    ev = steps.ev
+    sel = ev.solved
     solved = np.empty((len(keys), len(sel)))
-    q = np.clip(q0[:1, sel], steps.lo, steps.hi)
-    for i, k in enumerate(keys):
-        q = steps.run(q, np.full(1, 1e-4), 12, 1e-3, first=int(k))[0]
-        solved[i] = q[0]
+    iterations = np.full(len(keys), WARM_ITERATIONS, dtype=np.int64)
+    iterations[0] = 12
+    if compiled:
+        solve_keys(np.ascontiguousarray(q0[0, sel]), keys, iterations, 1e-3, BOX_ROUNDS,
+                   steps.lo, steps.hi, steps.scale, ev.full, sel, *ev.tables, *ev.pos,
+                   *ev.ori, *ev.con, ev.shift, *ev.prior, solved)  # fmt: skip
+    else:
+        q = np.clip(q0[:1, sel], steps.lo, steps.hi)
+        for i, k in enumerate(keys):
+            q = steps.run(q, np.full(1, 1e-4), int(iterations[i]), 1e-3, first=int(k))[0]
+            solved[i] = q[0]
     out = np.array(q0, dtype=np.float64)
     t = np.arange(f)
     for i, c in enumerate(sel):

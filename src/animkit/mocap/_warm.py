@@ -1,0 +1,129 @@
+"""The warm start's key frames solved one after another in one compiled loop.
+
+Each key frame is solved alone (no smoothness, no contacts), from the answer of the key
+before, by the same projected Levenberg-Marquardt steps as the whole clip
+(:class:`animkit.mocap._solve._Steps` on one frame): the compiled evaluator
+(:func:`animkit.mocap._kernel.evaluate`), the held-unknown solve
+(:func:`animkit.mocap._banded.solve_held`) for the box of the joint limits, a damping that
+falls by 3 on success and grows by 4 on failure, and a stop on a relative decrease below the
+tolerance. :func:`animkit.mocap._solve.warm_start` runs the same steps from Python, key by
+key, as its reference (the tests compare them).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numba
+import numpy as np
+
+from animkit.mocap._banded import _solve_held
+from animkit.mocap._kernel import evaluate
+
+__all__ = ["solve_keys"]
+
+
+@numba.njit(cache=True, nogil=True)
+def _clip(x: Any, lo: Any, hi: Any, out: Any) -> None:  # pragma: no cover
+    for i in range(x.shape[0]):
+        out[i] = min(max(x[i], lo[i]), hi[i])
+
+
+@numba.njit(cache=True, nogil=True)
+def solve_keys(
+    q0: Any,
+    keys: Any,
+    iterations: Any,
+    tolerance: float,
+    rounds: int,
+    lo: Any,
+    hi: Any,
+    scale: Any,
+    full: Any,
+    solved: Any,
+    slot_parent: Any,
+    slot_offset: Any,
+    prim_start: Any,
+    prim_i: Any,
+    prim_f: Any,
+    joint_slot: Any,
+    chain_start: Any,
+    chain_prim: Any,
+    chain_col: Any,
+    col_start: Any,
+    col_index: Any,
+    pos_r: Any,
+    pos_w: Any,
+    pos_t: Any,
+    ori_r: Any,
+    ori_w: Any,
+    ori_t: Any,
+    con_r: Any,
+    con_w: Any,
+    con_mask: Any,
+    con_t: Any,
+    shift: Any,
+    prior: Any,
+    prior_s: Any,
+    out: Any,
+) -> None:  # pragma: no cover
+    """out (K, n): the key frames ``keys`` (K,) solved in turn from q0 (n,), key i with at
+    most ``iterations[i]`` steps; the problem's arrays as :func:`evaluate` takes them."""
+    n = q0.shape[0]
+    c = con_r.shape[0]
+    q = np.empty((1, n))
+    q_new = np.empty((1, n))
+    _clip(q0, lo, hi, q[0])
+    cost, cost_new = np.empty(1), np.empty(1)
+    raw, raw_new = np.empty((1, c, 3)), np.empty((1, c, 3))
+    h, h_new = np.empty((1, n, n)), np.empty((1, n, n))
+    g, g_new = np.empty((1, n)), np.empty((1, n))
+    diag = np.empty((1, n))
+    b = np.zeros((1, n))
+    held = np.empty((1, n), dtype=np.bool_)
+    d = np.empty((1, n))
+    step = np.empty((1, n))
+    target = np.empty(n)
+    args = (slot_parent, slot_offset, prim_start, prim_i, prim_f, joint_slot, chain_start,
+            chain_prim, chain_col, col_start, col_index, pos_r, pos_w, pos_t, ori_r, ori_w,
+            ori_t, con_r, con_w, con_mask, con_t, shift, prior, prior_s)  # fmt: skip
+    for i in range(keys.shape[0]):
+        k = keys[i]
+        mu = 1e-4
+        evaluate(q, k, full, solved, True, *args, cost, raw, h, g)
+        for _it in range(iterations[i]):
+            for j in range(n):
+                diag[0, j] = mu * (h[0, j, j] + 1e-9 * scale[j] * scale[j])
+                held[0, j] = (q[0, j] <= lo[j] and g[0, j] > 0) or (
+                    q[0, j] >= hi[j] and g[0, j] < 0
+                )
+                d[0, j] = 0.0
+            for _round in range(rounds):
+                _solve_held(h, diag, b, g, held, d, step)
+                past = False
+                for j in range(n):
+                    target[j] = q[0, j] + step[0, j]
+                    if not held[0, j] and (target[j] < lo[j] or target[j] > hi[j]):
+                        past = True
+                        held[0, j] = True
+                        d[0, j] = min(max(target[j], lo[j]), hi[j]) - q[0, j]
+                if not past:
+                    break
+            for j in range(n):
+                q_new[0, j] = min(max(q[0, j] + step[0, j], lo[j]), hi[j])
+            evaluate(q_new, k, full, solved, True, *args, cost_new, raw_new, h_new, g_new)
+            settled = False
+            better = np.isfinite(cost_new[0]) and cost_new[0] <= cost[0]
+            if better:
+                decrease = cost[0] - cost_new[0]
+                q[:] = q_new
+                cost[0] = cost_new[0]
+                h[:] = h_new
+                g[:] = g_new
+                mu = max(mu / 3.0, 1e-12)
+                settled = decrease <= tolerance * max(cost[0], 1e-30)
+            else:
+                mu *= 4.0
+            if settled or (not better and mu > 1e2) or cost[0] < 1e-30:
+                break
+        out[i] = q[0]
