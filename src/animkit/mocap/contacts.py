@@ -17,7 +17,7 @@ __all__ = ["contact_runs", "foot_contacts", "foot_joints", "foot_skate"]
 #: A joint is planted within this height of its lowest (5th percentile) height ...
 HEIGHT = 0.08
 #: ... and slower than this, both in leg lengths (per second).
-SPEED = 0.3
+SPEED = 0.15
 #: Shorter contacts (or gaps between contacts) than this are dropped (filled), seconds.
 MIN_RUN = 0.05
 
