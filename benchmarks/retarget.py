@@ -2,15 +2,18 @@
 process, on the same clips, maps, targets and weights.
 
 The per-frame side is what GMR-style tools do: for every frame, start from the previous
-frame's answer and run differential IK (pink 4 ``solve_ik`` with FrameTasks, its
-configuration limits, the daqp QP solver) for ``--iterations`` steps. Both are given the
+frame's answer and run differential IK for ``--iterations`` steps: pink (``solve_ik`` with
+FrameTasks, its configuration limits, the daqp QP solver, on Pinocchio) and, when it is
+installed, mink (the same tasks and limits on MuJoCo, the URDF compiled by MuJoCo with a free
+root). Both are given the
 targets and weights that animkit builds (``retarget(..., report=True)``): positions of the
 mapped joints and orientations of pelvis, head, hands and feet, in the target's world.
 
 Measured, per clip: foot skate while planted (mm per frame, the target's ankles, on the
 source's contact frames), joint-limit violations (frames x parameters beyond the limits),
 key-joint position error (median and p95, mm), jerk (mean |d3x/dt3| of the key joints, m/s3)
-and throughput (frames per second, wall time of everything, one thread).
+and throughput (frames per second, processor time of everything, one thread). The same clips
+are also retargeted onto a BVH skeleton (CMU 94_01, 31 joints), animkit alone.
 
     python benchmarks/retarget.py [--frames 1000] [--iterations 5]
 """
@@ -53,7 +56,13 @@ def metrics(positions, joints, report, frame_time, metres, lower=None, upper=Non
     skate = (np.where(both, step, 0).sum(0) / np.maximum(both.sum(0), 1)).max() * 1000
     jerk = np.linalg.norm(np.diff(x, n=3, axis=0), axis=-1).mean() / frame_time**3
     viol = 0 if q is None else int(((q < lower - 1e-9) | (q > upper + 1e-9)).sum())
-    return skate, viol, np.median(err), np.percentile(err, 95), jerk
+    # the same error without the planted feet on their contact frames (where a planted foot
+    # holds still while the capture's own foot slides, by design)
+    planted = np.zeros(err.shape, dtype=bool)
+    for c, name in enumerate(report.target_contact_joints):
+        if name in report.position_joints:
+            planted[:, report.position_joints.index(name)] = report.target_contacts[:, c]
+    return skate, viol, np.median(err), np.percentile(err, 95), jerk, np.median(err[~planted])
 
 
 def run_pink(urdf: Path, report, frames: int, iterations: int, q0_animkit, sk_float):
@@ -84,7 +93,7 @@ def run_pink(urdf: Path, report, frames: int, iterations: int, q0_animkit, sk_fl
     limits = [ConfigurationLimit(model)]
     out = np.empty((frames, model.nq))
     pos_t, ori_t = report.position_targets, report.orientation_targets
-    start = time.perf_counter()
+    start = time.process_time()
     for f in range(frames):
         for k, name in enumerate(report.position_joints):
             rot = np.eye(3)
@@ -96,7 +105,7 @@ def run_pink(urdf: Path, report, frames: int, iterations: int, q0_animkit, sk_fl
             v = solve_ik(conf, tasks.values(), 1.0, solver="daqp", damping=1e-6, limits=limits)
             q = pin.integrate(model, q, v)
         out[f] = q
-    seconds = time.perf_counter() - start
+    seconds = time.process_time() - start
     positions = np.empty(
         (frames, len(report.position_joints) + len(report.target_contact_joints), 3)
     )
@@ -116,58 +125,161 @@ def run_pink(urdf: Path, report, frames: int, iterations: int, q0_animkit, sk_fl
     )
 
 
+def mink_model(urdf: Path):
+    """The human URDF as a MuJoCo model with a free root: visuals and collisions dropped,
+    fixed links kept as bodies (they are the frames the tasks follow), the massless virtual
+    links given a token mass so that MuJoCo compiles them."""
+    import re
+
+    import mujoco
+
+    text = re.sub(r"<visual>.*?</visual>|<collision>.*?</collision>", "", urdf.read_text(),
+                  flags=re.S)  # fmt: skip
+    options = ('<mujoco><compiler fusestatic="false" discardvisual="true" boundmass="0.001" '
+               'boundinertia="0.000001"/></mujoco>')  # fmt: skip
+    text = re.sub(r"(<robot[^>]*>)", r"\1" + options, text, count=1)
+    spec = mujoco.MjSpec.from_string(text)
+    spec.worldbody.first_body().add_freejoint()
+    return spec.compile()
+
+
+def run_mink(urdf: Path, report, frames: int, iterations: int, q0_animkit, sk_float):
+    import mink
+    import mujoco
+
+    model = mink_model(urdf)
+    length = 0.879
+    wpos = dict(zip(report.position_joints, report.position_weights, strict=True))
+    wori = dict(zip(report.orientation_joints, report.orientation_weights, strict=True))
+    tasks = {
+        name: mink.FrameTask(name, "body", position_cost=wpos[name] / length,
+                             orientation_cost=wori.get(name, 0.0))
+        for name in report.position_joints
+    }  # fmt: skip
+    q = np.zeros(model.nq)
+    first = sk_float.fk(q0_animkit[None])[0]
+    q[:3] = first[0, :3, 3]
+    mujoco.mju_mat2Quat(q[3:7], first[0, :3, :3].reshape(-1).copy())
+    for j in range(1, model.njnt):
+        q[model.jnt_qposadr[j]] = q0_animkit[sk_float.param_index(model.joint(j).name)]
+    lo, hi = model.jnt_range[1:, 0], model.jnt_range[1:, 1]
+    adr = model.jnt_qposadr[1:]
+    q[adr] = np.clip(q[adr], lo, hi)
+    conf = mink.Configuration(model, q)
+    limits = [mink.ConfigurationLimit(model)]
+    out = np.empty((frames, model.nq))
+    pos_t, ori_t = report.position_targets, report.orientation_targets
+    start = time.process_time()
+    for f in range(frames):
+        for k, name in enumerate(report.position_joints):
+            rot = np.eye(3)
+            if name in wori:
+                rot = ori_t[f, report.orientation_joints.index(name)]
+            tasks[name].set_target(mink.SE3.from_rotation_and_translation(
+                mink.SO3.from_matrix(rot), pos_t[f, k]))  # fmt: skip
+        for _ in range(iterations):
+            v = mink.solve_ik(conf, list(tasks.values()), 1.0, solver="daqp", damping=1e-6,
+                              limits=limits)  # fmt: skip
+            conf.integrate_inplace(v, 1.0)
+        out[f] = conf.q
+    seconds = time.process_time() - start
+    names = list(dict.fromkeys(report.position_joints + report.target_contact_joints))
+    data = mujoco.MjData(model)
+    positions = np.empty((frames, len(names), 3))
+    ids = [model.body(n).id for n in names]
+    for f in range(frames):
+        data.qpos[:] = out[f]
+        mujoco.mj_kinematics(model, data)
+        positions[f] = data.xpos[ids]
+    return positions, names, seconds, out[:, adr], lo, hi
+
+
+def _timed(fn):
+    """fn() and the processor seconds it took (one thread: the time on one core)."""
+    t = time.process_time()
+    out = fn()
+    return out, time.process_time() - t
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=1000)
-    parser.add_argument("--iterations", type=int, default=5, help="pink steps per frame")
+    parser.add_argument("--iterations", type=int, default=5, help="pink/mink steps per frame")
     args = parser.parse_args()
+    try:
+        import mink  # noqa: F401
+
+        have_mink = True
+    except ImportError:
+        have_mink = False
     urdf = robots_dir() / "human_description" / "robots" / "human.urdf"
     human = ak.io.load_urdf(urdf)
     clips = {
         "CMU 05_20 (120 fps)": ak.io.load_bvh(DATA / "cmu_05_20_mb.bvh"),
         "LAFAN1 walk (30 fps, cm)": ak.io.load_bvh(DATA / "freemocap_lafan1skel_bvhtools_test.bvh"),
     }
-    warm = ak.Motion(
-        clips["CMU 05_20 (120 fps)"].skeleton, clips["CMU 05_20 (120 fps)"].params[:50], 1 / 120
-    )
-    ak.mocap.retarget(warm, human)  # compile the kernels outside the timings
-    rows = []
+    bvh_target = ak.io.load_bvh(DATA / "cmu_94_01.bvh").skeleton
+    load = os.getloadavg()[0]
+    for motion in clips.values():  # compile the kernels outside the timings
+        ak.mocap.retarget(ak.Motion(motion.skeleton, motion.params[:50], motion.frame_time), human)
+    rows, bvh_rows = [], []
     for title, motion in clips.items():
         n = min(args.frames, motion.num_frames)
         clip = ak.Motion(motion.skeleton, motion.params[:n], motion.frame_time)
-        t = time.perf_counter()
-        out, report = ak.mocap.retarget(clip, human, report=True)
-        ours_s = time.perf_counter() - t
+        (out, report), ours_s = _timed(
+            lambda clip=clip: ak.mocap.retarget(clip, human, report=True)
+        )
         sk = out.skeleton
         ours = metrics(out.positions(), list(sk.names), report, clip.frame_time, 1.0,
                        sk.lower, sk.upper, out.params)  # fmt: skip
-        t = time.perf_counter()
-        free = ak.mocap.retarget(clip, human, contacts=None)
-        free_s = time.perf_counter() - t
+        free, free_s = _timed(lambda clip=clip: ak.mocap.retarget(clip, human, contacts=None))
         loose = metrics(free.positions(), list(sk.names), report, clip.frame_time, 1.0,
                         sk.lower, sk.upper, free.params)  # fmt: skip
         pos, names, pink_s, qp, lo, hi = run_pink(
             urdf, report, n, args.iterations, out.params[0], sk
         )
         base = metrics(pos, names, report, clip.frame_time, 1.0, lo, hi, qp[:, 7:])
-        rows.append((title, n, [("animkit whole clip", ours, n / ours_s),
-                                ("animkit, no contacts", loose, n / free_s),
-                                ("pink per frame", base, n / pink_s)]))  # fmt: skip
+        solvers = [("animkit whole clip", ours, n / ours_s),
+                   ("animkit, no contacts", loose, n / free_s),
+                   ("pink per frame", base, n / pink_s)]  # fmt: skip
+        if have_mink:
+            pos, names, mink_s, qm, lo, hi = run_mink(
+                urdf, report, n, args.iterations, out.params[0], sk
+            )
+            solvers.append(("mink per frame", metrics(pos, names, report, clip.frame_time,
+                            1.0, lo, hi, qm), n / mink_s))  # fmt: skip
+        rows.append((title, n, solvers))
+        (onto, rep_b), bvh_s = _timed(
+            lambda clip=clip: ak.mocap.retarget(clip, bvh_target, report=True)
+        )
+        metres = 0.0254 / 0.45  # the CMU unit
+        m = metrics(onto.positions(), list(bvh_target.names), rep_b, clip.frame_time, metres,
+                    bvh_target.lower, bvh_target.upper, onto.params)  # fmt: skip
+        bvh_rows.append((title, n, m, n / bvh_s))
     print(f"\nhuman URDF target ({human.num_joints} joints, {human.dof + 6} parameters), one "
-          f"thread; pink: {args.iterations} steps per frame, warm-started\n")  # fmt: skip
+          f"thread, processor time; pink/mink: {args.iterations} steps per frame, warm-started; "
+          f"load average {load:.1f} on {os.cpu_count()} cores\n")  # fmt: skip
     head = ("clip", "frames", "solver", "skate mm/frame", "limit violations", "key error median mm",
-            "key error p95 mm", "jerk m/s^3", "frames/s")  # fmt: skip
+            "key error p95 mm", "jerk m/s^3", "frames/s",
+            "key error median, planted feet out")  # fmt: skip
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
     for title, n, solvers in rows:
         for name, m, rate in solvers:
             print(f"| {title} | {n} | {name} | {m[0]:.3f} | {m[1]} | {m[2]:.1f} | {m[3]:.1f} | "
-                  f"{m[4]:.1f} | {rate:.0f} |")  # fmt: skip
-        (_, ours, fps), (_, loose, lfps), (_, base, pfps) = solvers
+                  f"{m[4]:.1f} | {rate:.0f} | {m[5]:.1f} |")  # fmt: skip
+        (_, ours, fps), (_, loose, lfps), (_, base, pfps) = solvers[:3]
         for name, m, rate in (("animkit / pink", ours, fps), ("no contacts / pink", loose, lfps)):
             print(f"| {title} | | ratio {name} | {m[0] / max(base[0], 1e-12):.3f} | | "
                   f"{m[2] / base[2]:.2f} | {m[3] / base[3]:.2f} | {m[4] / base[4]:.2f} | "
-                  f"{rate / pfps:.1f} |")  # fmt: skip
+                  f"{rate / pfps:.1f} | {m[5] / base[5]:.2f} |")  # fmt: skip
+    print(f"\nCMU 94_01 BVH skeleton as target ({bvh_target.num_joints} joints with end sites, "
+          f"{bvh_target.dof} parameters), animkit only\n")  # fmt: skip
+    print("| clip | frames | skate mm/frame | limit violations | key error median mm | jerk m/s^3 "
+          "| frames/s |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|")
+    for title, n, m, rate in bvh_rows:
+        print(f"| {title} | {n} | {m[0]:.3f} | {m[1]} | {m[2]:.1f} | {m[4]:.1f} | {rate:.0f} |")
 
 
 if __name__ == "__main__":
