@@ -100,6 +100,21 @@ def test_bad_requests(tmp_path: Path):
         ak.batch.run("info", str(tmp_path / "*.bvh"), tmp_path)
     with pytest.raises(InputError, match="workers"):
         ak.batch.run("info", str(tmp_path / "*.bvh"), tmp_path, workers=0)
+    with pytest.raises(InputError, match="chunk: expected a whole number >= 1"):
+        ak.batch.run("info", str(tmp_path / "*.bvh"), tmp_path, chunk=0)
+
+
+def test_chunks_of_files_give_the_same_outputs(captures: Path, tmp_path: Path):
+    one = _convert(captures, tmp_path / "one", workers=2, chunk=1)
+    many = _convert(captures, tmp_path / "many", workers=2, chunk=4)
+    assert [o.status for o in one.outcomes] == [o.status for o in many.outcomes]
+    assert many.count("done") == 5 and many.count("failed") == 1  # a bad file in a chunk
+    assert 0 < many.startup < many.seconds
+    assert json.loads(many.to_json())["startup_seconds"] == many.startup
+    for name in ("cmu_1.glb", "lafan_1.glb"):
+        a = ak.io.load_gltf(tmp_path / "one" / name).motion()
+        b = ak.io.load_gltf(tmp_path / "many" / name).motion()
+        np.testing.assert_array_equal(a.params, b.params)
 
 
 def test_cli_batch_info_and_retarget(captures: Path, tmp_path: Path):

@@ -35,7 +35,15 @@ from typing import Any, TextIO
 
 from animkit.errors import AnimkitError, InputError
 
-__all__ = ["COMMANDS", "BatchReport", "Outcome", "load_target", "run", "save_motion"]
+__all__ = [
+    "COMMANDS",
+    "BatchReport",
+    "Outcome",
+    "load_target",
+    "prepare_worker",
+    "run",
+    "save_motion",
+]
 
 #: The commands by name, with their default output suffix.
 COMMANDS: dict[str, str] = {"convert": ".glb", "retarget": ".bvh", "render": ".gif", "info": ".txt"}
@@ -54,12 +62,15 @@ class Outcome:
 
 @dataclass
 class BatchReport:
-    """Every file's :class:`Outcome`, and the wall time of the whole run (seconds)."""
+    """Every file's :class:`Outcome`; the wall time of the whole run (seconds), of which
+    ``startup`` went to starting the pool or connecting to the cluster and preparing its
+    workers (animkit imported, its compiled kernels loaded) before the first file."""
 
     outcomes: list[Outcome] = field(default_factory=list)
     seconds: float = 0.0
     workers: int = 1
     where: str = "local pool"
+    startup: float = 0.0
 
     def count(self, status: str) -> int:
         return sum(o.status == status for o in self.outcomes)
@@ -88,6 +99,7 @@ class BatchReport:
                 "skipped": self.count("skipped"),
                 "failed": self.count("failed"),
                 "seconds": self.seconds,
+                "startup_seconds": self.startup,
                 "workers": self.workers,
                 "where": self.where,
                 "outcomes": [asdict(o) for o in self.outcomes],
@@ -198,6 +210,42 @@ def _task(
         return Outcome(src, out, "failed", time.perf_counter() - start, message)
 
 
+def _chunk(
+    command: str | Callable[..., None], pairs: list[tuple[str, str]], options: dict[str, Any]
+) -> list[Outcome]:
+    """Several files in one task (one message to and from the worker for all of them)."""
+    return [_task(command, src, out, options) for src, out in pairs]
+
+
+def prepare_worker() -> int:
+    """Make a worker ready before its first file: the file formats and the compiled kernels
+    loaded (numba reads them from its cache once per process, on their first call: one
+    forward-kinematics call makes that happen here). Returns the process id."""
+    import importlib
+
+    import numpy as np
+
+    from animkit.skeleton import Revolute, Skeleton
+
+    for name in ("animkit.io", "animkit.mocap"):
+        importlib.import_module(name)
+
+    offsets = np.tile(np.eye(4), (2, 1, 1))
+    sk = Skeleton(["a", "b"], [-1, 0], offsets, [Revolute((0.0, 0.0, 1.0))] * 2)
+    sk.fk(sk.rest[None])
+    return os.getpid()
+
+
+def _chunks(
+    todo: list[tuple[str, str]], workers: int, size: int | None
+) -> list[list[tuple[str, str]]]:
+    """The files in tasks of ``size`` (default: about eight tasks a worker, at most 16 files
+    a task), so that each task's round trip is paid for several files."""
+    if size is None:
+        size = max(1, min(16, len(todo) // (8 * max(workers, 1))))
+    return [todo[i : i + size] for i in range(0, len(todo), size)]
+
+
 # --- driving ---------------------------------------------------------------------------------
 
 
@@ -264,6 +312,7 @@ def run(
     suffix: str | None = None,
     resume: bool = True,
     progress: TextIO | None = sys.stderr,
+    chunk: int | None = None,
 ) -> BatchReport:
     """Run ``command`` on every file and write one output per file into ``out_dir``.
 
@@ -278,6 +327,7 @@ def run(
         suffix: the output suffix for a callable command (default ``.out``).
         resume: skip files whose output already exists (outputs are complete or absent).
         progress: where the progress bar goes; None for none.
+        chunk: files per task (default: about eight tasks a worker, at most 16 files each).
 
     Returns:
         A :class:`BatchReport`; failures are in it, not raised.
@@ -300,6 +350,8 @@ def run(
         isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
     ):
         raise InputError(f"workers: expected a whole number >= 1, found {workers!r}")
+    if chunk is not None and (isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1):
+        raise InputError(f"chunk: expected a whole number >= 1, found {chunk!r}")
     inputs = _files(files)
     out = Path(os.fspath(out_dir))
     out.mkdir(parents=True, exist_ok=True)
@@ -317,20 +369,27 @@ def run(
     start = time.perf_counter()
     if scheduler is not None:
         report.where = f"dask {scheduler}"
-        report.workers = _run_dask(command, todo, opts, scheduler, report, bar)
+        report.workers = _run_dask(command, todo, opts, scheduler, report, bar, chunk)
     else:
         report.workers = workers or os.cpu_count() or 1
         if todo:
-            with ProcessPoolExecutor(max_workers=min(report.workers, len(todo))) as pool:
-                futures = [pool.submit(_task, command, s, d, opts) for s, d in todo]
+            n = min(report.workers, len(todo))
+            with ProcessPoolExecutor(max_workers=n, initializer=prepare_worker) as pool:
+                list(pool.map(_noop, range(n)))  # every worker started and prepared
+                report.startup = time.perf_counter() - start
+                futures = [pool.submit(_chunk, command, c, opts) for c in _chunks(todo, n, chunk)]
                 for fut in as_completed(futures):
-                    outcome = fut.result()
-                    report.outcomes.append(outcome)
-                    bar.update(outcome)
+                    for outcome in fut.result():
+                        report.outcomes.append(outcome)
+                        bar.update(outcome)
     report.seconds = time.perf_counter() - start
     order = {src: i for i, src in enumerate(inputs)}
     report.outcomes.sort(key=lambda o: order[o.input])
     return report
+
+
+def _noop(_: int) -> None:
+    time.sleep(0.01)  # long enough that each worker takes one
 
 
 def _run_dask(
@@ -340,6 +399,7 @@ def _run_dask(
     scheduler: str,
     report: BatchReport,
     bar: _Progress,
+    chunk: int | None,
 ) -> int:
     try:
         from distributed import Client
@@ -348,15 +408,22 @@ def _run_dask(
         raise InputError(
             "batch --scheduler: needs dask.distributed (pip install 'dask[distributed]')"
         ) from None
+    start = time.perf_counter()
     try:
         client = Client(scheduler, timeout="10s")
     except OSError as exc:
         raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
     with client:
         workers = len(client.scheduler_info().get("workers", {})) or 1
-        futures = [client.submit(_task, command, s, d, opts, pure=False) for s, d in todo]
+        if todo:
+            client.run(prepare_worker)  # once per worker, not once per task
+        report.startup = time.perf_counter() - start
+        futures = [
+            client.submit(_chunk, command, c, opts, pure=False)
+            for c in _chunks(todo, workers, chunk)
+        ]
         for fut in dask_completed(futures):
-            outcome = fut.result()
-            report.outcomes.append(outcome)
-            bar.update(outcome)
+            for outcome in fut.result():
+                report.outcomes.append(outcome)
+                bar.update(outcome)
     return workers
