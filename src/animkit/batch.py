@@ -218,21 +218,28 @@ def _chunk(
 
 
 def prepare_worker() -> int:
-    """Make a worker ready before its first file: the file formats and the compiled kernels
-    loaded (numba reads them from its cache once per process, on their first call: one
-    forward-kinematics call makes that happen here). Returns the process id."""
+    """Make a worker ready before its first file: animkit's file formats imported and their
+    compiled kernels loaded (numba reads each from its cache on its first call in a
+    process), by converting a two-joint clip from BVH to glTF and back in a temporary
+    folder. Returns the process id."""
     import importlib
+    import tempfile
 
     import numpy as np
 
-    from animkit.skeleton import Revolute, Skeleton
+    from animkit.io import convert, save_bvh
+    from animkit.skeleton import Channels, Motion, Skeleton
 
-    for name in ("animkit.io", "animkit.mocap"):
-        importlib.import_module(name)
-
+    importlib.import_module("animkit.mocap")
     offsets = np.tile(np.eye(4), (2, 1, 1))
-    sk = Skeleton(["a", "b"], [-1, 0], offsets, [Revolute((0.0, 0.0, 1.0))] * 2)
-    sk.fk(sk.rest[None])
+    offsets[1, 1, 3] = 1.0
+    turns = ["Zrotation", "Yrotation", "Xrotation"]
+    joints = [Channels(["Xposition", "Yposition", "Zposition", *turns]), Channels(turns)]
+    sk = Skeleton(["root", "tip"], [-1, 0], offsets, joints)
+    with tempfile.TemporaryDirectory() as tmp:
+        save_bvh(Path(tmp) / "a.bvh", Motion(sk, np.zeros((3, sk.dof)), 1 / 30))
+        convert(Path(tmp) / "a.bvh", Path(tmp) / "a.glb")
+        convert(Path(tmp) / "a.glb", Path(tmp) / "b.bvh")
     return os.getpid()
 
 
