@@ -16,10 +16,14 @@ metres behaves the same):
 Joint limits are hard: each step is the damped Gauss-Newton step inside the box of the limits
 (an active set: parameters on a bound that the gradient pushes out are held, and those the
 step would carry past a bound are held there), so every iterate lies inside the limits. The
-Gauss-Newton matrix couples only neighbouring frames, so each step is one block-tridiagonal
-solve (:mod:`animkit.mocap._banded`); the Jacobians come from ``sk.jacobian`` batched over
-frames. Each frame has its own Levenberg-Marquardt damping and takes the step only where its
-own cost falls (the frames are coupled only by the weak smoothness term).
+Gauss-Newton matrix couples only neighbouring frames, so each step is one compiled
+block-tridiagonal elimination with the held parameters taken out in place
+(:func:`animkit.mocap._banded.solve_held`); the residuals, Jacobians and normal equations of
+every frame come from one compiled kernel (:mod:`animkit.mocap._kernel`, whose numpy
+reference is :class:`_Evaluator` here, on ``sk.fk`` and ``sk.jacobian``). Only the parameters
+that move some term are solved. Each frame has its own Levenberg-Marquardt damping and takes
+the step only where its own cost (with its share of the smoothness) falls; the steps start
+from :func:`warm_start`, key frames solved in turn as per-frame IK would.
 """
 
 from __future__ import annotations
