@@ -6,11 +6,12 @@ turn) into a temporary folder; each run converts all of them to .glb into a fres
 Each figure is the wall time of ``ak.batch.run`` from start to the last output, and, apart,
 its startup (starting the pool or connecting to the cluster, and preparing every worker
 once: animkit imported, its compiled kernels loaded). Files go in tasks of several
-(``--chunk``, default ``ak.batch.run``'s). The cluster is started before the timing, as a
-long-lived cluster would be; its workers are prepared inside the timing (in the startup).
-The load average of the machine is printed beside each run.
+(``--chunk``, default ``ak.batch.run``'s). The cluster is started once before the timings,
+as a long-lived cluster would be; its first batch prepares its workers (in the startup),
+later batches find them warm. The configurations run in turn for ``--repeat`` rounds and
+the fastest of each is shown; the load average of the machine is printed beside each.
 
-    python benchmarks/batch.py [--files 200] [--frames 240]
+    python benchmarks/batch.py [--files 200] [--frames 240] [--chunk N] [--repeat 2]
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ def main() -> None:
     parser.add_argument("--files", type=int, default=200)
     parser.add_argument("--frames", type=int, default=240)
     parser.add_argument("--chunk", type=int, default=None, help="files per task")
+    parser.add_argument("--repeat", type=int, default=2, help="rounds; the fastest is shown")
     args = parser.parse_args()
     from distributed import LocalCluster
 
@@ -62,17 +64,20 @@ def main() -> None:
         src.mkdir()
         make_files(src, args.files, args.frames)
         ak.io.convert(str(src / "take_000.bvh"), str(root / "warm.glb"))  # this process
-        one = timed(src, root / "pool1", workers=1, **kw)
-        two = timed(src, root / "pool2", workers=2, **kw)
+        runs: dict[str, list[tuple[float, float, float]]] = {}
         with LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
         ) as cluster:
-            dask = timed(src, root / "dask2", scheduler=cluster.scheduler_address, **kw)
-            dask_again = timed(src, root / "dask2b", scheduler=cluster.scheduler_address, **kw)
-        resumed = timed(src, root / "pool2", workers=2, **kw)
+            for r in range(args.repeat):  # the configurations in turn, so load hits all alike
+                for name, opts in (("one", {"workers": 1}), ("two", {"workers": 2}),
+                                   ("dask", {"scheduler": cluster.scheduler_address})):  # fmt: skip
+                    runs.setdefault(name, []).append(timed(src, root / f"{name}{r}", **opts, **kw))
+        resumed = timed(src, root / "two0", workers=2, **kw)
+        one, two = min(runs["one"]), min(runs["two"])
+        dask, dask_again = runs["dask"][0], min(runs["dask"][1:], default=runs["dask"][0])
     n = args.files
     print(f"\nbatch convert, {n} BVH files of {args.frames} frames -> .glb, "
-          f"{os.cpu_count()} cores\n")  # fmt: skip
+          f"{os.cpu_count()} cores, the fastest of {args.repeat} rounds\n")  # fmt: skip
     print("| run | seconds | of which startup | files/s | load average | ratio |")
     print("|---|---|---|---|---|---|")
 
@@ -81,8 +86,8 @@ def main() -> None:
 
     row("pool, 1 worker", one, "1.00")
     row("pool, 2 workers", two, f"speed-up {one[0] / two[0]:.2f}")
-    for name, r in (("Dask LocalCluster, 2 workers", dask),
-                    ("the same cluster again (workers warm)", dask_again)):  # fmt: skip
+    for name, r in (("Dask LocalCluster, 2 workers, first batch", dask),
+                    ("the same cluster, later batches (workers warm)", dask_again)):  # fmt: skip
         row(name, r, f"overhead vs pool {r[0] / two[0] - 1:+.0%}, without startups "
             f"{(r[0] - r[1]) / (two[0] - two[1]) - 1:+.0%}")  # fmt: skip
     print(f"| rerun, all outputs complete (resumed) | {resumed[0]:.2f} | | | {resumed[2]:.1f} | |")
