@@ -125,8 +125,9 @@ def test_cli_batch_info_and_retarget(captures: Path, tmp_path: Path):
         )  # fmt: skip
 
     done = animkit(
-        "batch", "info", str(captures / "*.bvh"), "-o", str(tmp_path / "i"), "--json", "-"
-    )
+        "batch", "info", str(captures / "*.bvh"), "-o", str(tmp_path / "i"), "--json", "-",
+        "--chunk", "2",
+    )  # fmt: skip
     assert done.returncode == 1  # one file failed
     summary = json.loads(done.stdout)
     assert summary["done"] == 3 and summary["failed"] == 1

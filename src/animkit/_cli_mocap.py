@@ -79,6 +79,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         options=options,
         resume=not args.no_resume,
         progress=None if args.quiet else sys.stderr,
+        chunk=args.chunk,
     )
     if args.json == "-":
         print(report.to_json())
@@ -125,6 +126,7 @@ def add_parser(sub: Any) -> None:
     bt.add_argument("-o", "--output", required=True, help="the output folder")
     bt.add_argument("--workers", type=int, help="local processes (default: the CPU count)")
     bt.add_argument("--scheduler", help="a Dask scheduler address, tcp://HOST:PORT")
+    bt.add_argument("--chunk", type=int, help="files per task (default: about 8 tasks a worker)")
     bt.add_argument("--onto", help="retarget: the target file")
     bt.add_argument("--map", help="retarget: a YAML joint map")
     bt.add_argument("--to", help="output suffix (.glb, .bvh, .gif, .mp4, ...)")
