@@ -68,7 +68,7 @@ def test_accumulate_matches_numpy(rng):
 def test_rotation_vector_jacobian_by_finite_differences(rng):
     from scipy.spatial.transform import Rotation
 
-    from animkit.mocap._solve import _left_jacobian_inverse
+    from animkit.mocap._solve import left_jacobian_inverse
     from tests.fd import central_difference
 
     for phi in (rng.normal(size=3) * 0.8, rng.normal(size=3) * 1e-6, np.array([0.0, 2.9, 0.4])):
@@ -78,7 +78,7 @@ def test_rotation_vector_jacobian_by_finite_differences(rng):
             return (Rotation.from_rotvec(w) * e).as_rotvec()
 
         numeric = central_difference(log_of_turned, np.zeros(3), h=1e-5)
-        np.testing.assert_allclose(_left_jacobian_inverse(phi), numeric, atol=1e-7)
+        np.testing.assert_allclose(left_jacobian_inverse(phi), numeric, atol=1e-7)
 
 
 def test_held_solve_matches_numpy_and_holds(rng):

@@ -9,7 +9,7 @@ from scipy.spatial.transform import Rotation
 
 import animkit as ak
 from animkit.mocap._kernel import Compiled, log_rotation
-from animkit.mocap._solve import Problem, _Evaluator, solve
+from animkit.mocap._solve import NumpyEvaluator, Problem, solve
 from animkit.skeleton import Ball, BallExp, Fixed, Free, Mimic, Prismatic, Revolute, Skeleton
 
 
@@ -35,7 +35,7 @@ def _figure() -> Skeleton:
 
 
 def _compare(prob: Problem, q: np.ndarray, shift: np.ndarray | None = None) -> Compiled:
-    ev = _Evaluator(prob)
+    ev = NumpyEvaluator(prob)
     cp = Compiled(prob)
     if shift is not None:
         ev.shift[:] = shift

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 __all__ = [
     "accumulate",
     "accumulate_reference",
+    "held_kernel",
     "solve_block_tridiagonal",
     "solve_block_tridiagonal_reference",
     "solve_held",
@@ -172,9 +173,11 @@ def _solve(a: Any, b: Any, rhs: Any, out: Any) -> None:  # pragma: no cover
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False, fastmath={"reassoc", "contract"})
-def _solve_held(
+def held_kernel(
     a: Any, diag: Any, b: Any, g: Any, held: Any, d: Any, out: Any
 ) -> None:  # pragma: no cover
+    """The compiled body of :func:`solve_held` (contiguous arrays, b of at least one row;
+    the step into out), for compiled callers."""
     n_frames, p, _ = a.shape
     inv = np.empty((n_frames, p, p))
     y = np.empty((n_frames, p))
@@ -259,7 +262,7 @@ def solve_held(
     """
     out = np.empty_like(g)
     bb = b if len(b) else np.zeros((1, a.shape[1]))
-    _solve_held(
+    held_kernel(
         np.ascontiguousarray(a),
         np.ascontiguousarray(diag),
         np.ascontiguousarray(bb),

@@ -20,7 +20,7 @@ Gauss-Newton matrix couples only neighbouring frames, so each step is one compil
 block-tridiagonal elimination with the held parameters taken out in place
 (:func:`animkit.mocap._banded.solve_held`); the residuals, Jacobians and normal equations of
 every frame come from one compiled kernel (:mod:`animkit.mocap._kernel`, whose numpy
-reference is :class:`_Evaluator` here, on ``sk.fk`` and ``sk.jacobian``). Only the parameters
+reference is :class:`NumpyEvaluator` here, on ``sk.fk`` and ``sk.jacobian``). Only the parameters
 that move some term are solved. Each frame has its own Levenberg-Marquardt damping and takes
 the step only where its own cost (with its share of the smoothness) falls; the steps start
 from :func:`warm_start`, key frames solved in turn as per-frame IK would.
@@ -103,7 +103,7 @@ class Solution:
     contact_error: float
 
 
-def _left_jacobian_inverse(phi: FloatArray) -> FloatArray:
+def left_jacobian_inverse(phi: FloatArray) -> FloatArray:
     """(..., 3, 3) the derivative of log(exp(w) E) in w at w = 0, for rotation vectors
     phi = log(E) (..., 3): I - [phi]/2 + (1/t^2 - (1 + cos t) / (2 t sin t)) [phi]^2."""
     t = np.linalg.norm(phi, axis=-1)
@@ -129,7 +129,7 @@ def _columns(sk: Skeleton, j: int) -> NDArray[np.int64]:
     return np.array(sorted(cols), dtype=np.int64)
 
 
-class _Evaluator:
+class NumpyEvaluator:
     def __init__(self, prob: Problem) -> None:
         self.prob = prob
         sk = prob.skeleton
@@ -203,7 +203,7 @@ class _Evaluator:
                 if jm == j:
                     w = p.ori_weight[m]
                     phi = res["ori"][:, m] / w if w > 0 else np.zeros_like(res["ori"][:, m])
-                    rows.append(_left_jacobian_inverse(phi) @ jac[:, 3:] * w)
+                    rows.append(left_jacobian_inverse(phi) @ jac[:, 3:] * w)
                     resid.append(res["ori"][:, m])
             if rows:
                 accumulate(

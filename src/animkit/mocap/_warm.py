@@ -17,7 +17,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from animkit.mocap._banded import _solve_held
+from animkit.mocap._banded import held_kernel
 from animkit.mocap._kernel import evaluate
 
 __all__ = ["solve_keys"]
@@ -99,7 +99,7 @@ def solve_keys(
                 )
                 d[0, j] = 0.0
             for _round in range(rounds):
-                _solve_held(h, diag, b, g, held, d, step)
+                held_kernel(h, diag, b, g, held, d, step)
                 past = False
                 for j in range(n):
                     target[j] = q[0, j] + step[0, j]
