@@ -16,10 +16,14 @@ metres behaves the same):
 Joint limits are hard: each step is the damped Gauss-Newton step inside the box of the limits
 (an active set: parameters on a bound that the gradient pushes out are held, and those the
 step would carry past a bound are held there), so every iterate lies inside the limits. The
-Gauss-Newton matrix couples only neighbouring frames, so each step is one block-tridiagonal
-solve (:mod:`animkit.mocap._banded`); the Jacobians come from ``sk.jacobian`` batched over
-frames. Each frame has its own Levenberg-Marquardt damping and takes the step only where its
-own cost falls (the frames are coupled only by the weak smoothness term).
+Gauss-Newton matrix couples only neighbouring frames, so each step is one compiled
+block-tridiagonal elimination with the held parameters taken out in place
+(:func:`animkit.mocap._banded.solve_held`); the residuals, Jacobians and normal equations of
+every frame come from one compiled kernel (:mod:`animkit.mocap._kernel`, whose numpy
+reference is :class:`NumpyEvaluator` here, on ``sk.fk`` and ``sk.jacobian``). Only the parameters
+that move some term are solved. Each frame has its own Levenberg-Marquardt damping and takes
+the step only where its own cost (with its share of the smoothness) falls; the steps start
+from :func:`warm_start`, key frames solved in turn as per-frame IK would.
 """
 
 from __future__ import annotations
@@ -30,7 +34,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from animkit.mocap._banded import accumulate, solve_block_tridiagonal
+from animkit.mocap._banded import accumulate, solve_held
+from animkit.mocap._kernel import Compiled, param_scale
+from animkit.mocap._warm import solve_keys
 from animkit.skeleton import Skeleton
 
 __all__ = ["Problem", "Solution", "solve"]
@@ -97,17 +103,7 @@ class Solution:
     contact_error: float
 
 
-def _param_scale(sk: Skeleton, length: float) -> FloatArray:
-    scale = np.ones(sk.dof)
-    for j, jt in enumerate(sk.joints):
-        start = sk.param_slice(j).start
-        for prim in jt.primitives:
-            if prim.kind == "translate" and sk.param_slice(j).stop > start:
-                scale[start + prim.param] = 1.0 / length
-    return scale
-
-
-def _left_jacobian_inverse(phi: FloatArray) -> FloatArray:
+def left_jacobian_inverse(phi: FloatArray) -> FloatArray:
     """(..., 3, 3) the derivative of log(exp(w) E) in w at w = 0, for rotation vectors
     phi = log(E) (..., 3): I - [phi]/2 + (1/t^2 - (1 + cos t) / (2 t sin t)) [phi]^2."""
     t = np.linalg.norm(phi, axis=-1)
@@ -133,12 +129,12 @@ def _columns(sk: Skeleton, j: int) -> NDArray[np.int64]:
     return np.array(sorted(cols), dtype=np.int64)
 
 
-class _Evaluator:
+class NumpyEvaluator:
     def __init__(self, prob: Problem) -> None:
         self.prob = prob
         sk = prob.skeleton
         self.lower, self.upper = sk.lower, sk.upper
-        self.scale = _param_scale(sk, prob.length)
+        self.scale = param_scale(sk, prob.length)
         self.joints = sorted(set(prob.pos_joint) | set(prob.ori_joint) | set(prob.con_joint))
         f = prob.num_frames
         c = len(prob.con_joint)
@@ -207,7 +203,7 @@ class _Evaluator:
                 if jm == j:
                     w = p.ori_weight[m]
                     phi = res["ori"][:, m] / w if w > 0 else np.zeros_like(res["ori"][:, m])
-                    rows.append(_left_jacobian_inverse(phi) @ jac[:, 3:] * w)
+                    rows.append(left_jacobian_inverse(phi) @ jac[:, 3:] * w)
                     resid.append(res["ori"][:, m])
             if rows:
                 accumulate(
@@ -259,91 +255,179 @@ def _subsample(prob: Problem, k: int) -> Problem:
     )
 
 
-def _fix(
-    h: FloatArray, b: FloatArray, g: FloatArray, fixed: NDArray[np.bool_], d: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The system with the parameters ``fixed`` (F, P) held at steps ``d`` (F, P)."""
-    rhs = -g - np.einsum("fij,fj->fi", h, d)
-    if len(b):
-        rhs[1:] -= b * d[:-1]
-        rhs[:-1] -= b * d[1:]
-    h = h.copy()
-    fr, pr = np.nonzero(fixed)
-    h[fr, pr, :] = 0.0
-    h[fr, :, pr] = 0.0
-    h[fr, pr, pr] = 1.0
-    rhs[fr, pr] = d[fr, pr]
-    if len(b):
-        b = b.copy()
-        m = fr < len(b)
-        b[fr[m], pr[m]] = 0.0
-        m = fr > 0
-        b[fr[m] - 1, pr[m]] = 0.0
-    return h, b, rhs
-
-
 def _box_step(
-    h: FloatArray, b: FloatArray, g: FloatArray, q: FloatArray, lo: FloatArray, hi: FloatArray
+    h: FloatArray,
+    diag: FloatArray,
+    b: FloatArray,
+    g: FloatArray,
+    q: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
 ) -> FloatArray:
-    """The damped Gauss-Newton step within the joint limits (a box): parameters on a bound
-    that the gradient pushes out are held, then any the step carries past a bound are held
-    there and the rest solved again (an active set that only grows, a few rounds)."""
-    fixed = ((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0))
+    """The damped Gauss-Newton step within the joint limits (a box), of the system with
+    blocks h (F, n, n) + diag(diag) (F, n), off-diagonals b and gradient g: parameters on a
+    bound that the gradient pushes out are held, then any the step carries past a bound are
+    held there and the rest solved again (an active set that only grows,
+    :data:`BOX_ROUNDS` rounds; the step is then clipped into the box by the caller)."""
+    held = ((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0))
     d = np.zeros_like(q)
     step = q
-    for _round in range(4):
-        hh, bb, rhs = _fix(h, b, g, fixed, d) if fixed.any() else (h, b, -g)
-        step = solve_block_tridiagonal(hh, bb, rhs)
+    for _round in range(BOX_ROUNDS):
+        step = solve_held(h, diag, b, g, held, d)
         target = q + step
-        past = ((target < lo) | (target > hi)) & ~fixed
+        past = ((target < lo) | (target > hi)) & ~held
         if not past.any():
             break
-        fixed |= past
-        d = (
-            np.where(fixed, np.clip(target, lo, hi) - q, 0.0)
-            if _round == 0
-            else np.where(past, np.clip(target, lo, hi) - q, d)
-        )
+        held |= past
+        d = np.where(past, np.clip(target, lo, hi) - q, d)
     return step
 
 
-def warm_start(prob: Problem, q0: FloatArray, stride: int = 8) -> FloatArray:
+def _smoothness(
+    q: FloatArray, ref: FloatArray | None, s2: FloatArray, diag: FloatArray, g: FloatArray
+) -> FloatArray:
+    """Add the smoothness term's normal equations (weights s2 (n,), squared) to the blocks'
+    diagonals diag (F, n) and to g (F, n) in place; return the off-diagonal b (F - 1, n)."""
+    f, n = q.shape
+    b = np.zeros((max(f - 1, 0), n))
+    if f > 1 and s2.any():
+        d = np.diff(q if ref is None else q - ref, axis=0) * s2
+        g[:-1] -= d
+        g[1:] += d
+        diag[:-1] += s2
+        diag[1:] += s2
+        b[:] = -s2
+    return b
+
+
+#: Rounds of the active set in each box-constrained step (:func:`_box_step`).
+BOX_ROUNDS = 2
+#: Steps of each key frame of the warm start after the first (from the one before).
+WARM_ITERATIONS = 12
+
+
+class _Steps:
+    """Projected Levenberg-Marquardt on the solved parameters of a problem (see
+    :func:`solve`), with the compiled evaluator (:class:`animkit.mocap._kernel.Compiled`)."""
+
+    def __init__(self, prob: Problem) -> None:
+        self.ev = Compiled(prob)
+        sel = self.ev.solved
+        sk = prob.skeleton
+        self.lo, self.hi = sk.lower[sel], sk.upper[sel]
+        self.scale_full = param_scale(sk, prob.length)
+        self.scale = self.scale_full[sel]
+        self.s2 = (self.scale * prob.smooth) ** 2 if prob.smooth > 0 else np.zeros(len(sel))
+        ref = prob.smooth_reference
+        self.ref = None if ref is None else np.ascontiguousarray(ref[:, sel])
+
+    def _shares(self, q: FloatArray, ref: FloatArray | None) -> FloatArray:
+        """(F,) each frame's share of the smoothness cost: half of each difference it is in."""
+        out = np.zeros(len(q))
+        if len(q) > 1 and self.s2.any():
+            d = np.diff(q if ref is None else q - ref, axis=0)
+            e = 0.25 * np.sum(d * d * self.s2, axis=1)
+            out[:-1] += e
+            out[1:] += e
+        return out
+
+    def run(
+        self,
+        q: FloatArray,
+        mu: FloatArray,
+        iterations: int,
+        tolerance: float,
+        first: int = 0,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, int, bool]:
+        """Steps from q (F, n) (frames ``first:``) with per-frame damping mu (F,):
+        (q, cost (F,), con_raw (F, C, 3), steps taken, converged)."""
+        ev = self.ev
+        ref = None if self.ref is None else self.ref[first : first + len(q)]
+        cost, raw, h0, g0 = ev(q, True, first)
+        assert h0 is not None and g0 is not None
+        local = cost + self._shares(q, ref)
+        converged = False
+        taken = 0
+        for _it in range(iterations):
+            taken += 1
+            g = g0.copy()
+            diag = mu[:, None] * (np.einsum("fii->fi", h0) + 1e-9 * self.scale**2)
+            b = _smoothness(q, ref, self.s2, diag, g)
+            step = _box_step(h0, diag, b, g, q, self.lo, self.hi)
+            q_new = np.clip(q + step, self.lo, self.hi)
+            cost_new, raw_new, h_new, g_new = ev(q_new, True, first)
+            assert h_new is not None and g_new is not None
+            local_new = cost_new + self._shares(q_new, ref)
+            better = np.isfinite(local_new) & (local_new <= local)
+            decrease = np.where(better, local - local_new, 0.0)
+            q[better], cost[better], raw[better] = q_new[better], cost_new[better], raw_new[better]
+            local[better] = local_new[better]
+            np.copyto(h0, h_new, where=better[:, None, None])
+            g0[better] = g_new[better]
+            mu[:] = np.where(better, np.maximum(mu / 3.0, 1e-12), mu * 4.0)
+            settled = better & (decrease <= tolerance * np.maximum(local, 1e-30))
+            stuck = ~better & (mu > 1e2)
+            if np.mean(settled | stuck | (local < 1e-30)) >= 0.99:
+                converged = True
+                break
+        return q, cost, raw, taken, converged
+
+
+def warm_start(
+    prob: Problem, q0: FloatArray, stride: int = 8, *, compiled: bool = True
+) -> FloatArray:
     """A first guess (F, P) that follows the clip: every ``stride``-th frame solved alone,
     each from the answer of the one before (as per-frame IK does), and linear in between.
-    It puts every frame in the basin that a pose reached continuously from frame 0 is in."""
+    It puts every frame in the basin that a pose reached continuously from frame 0 is in.
+    ``compiled``: the key frames in one compiled loop (:func:`animkit.mocap._warm.solve_keys`),
+    else key by key from Python (its reference)."""
     f = prob.num_frames
-    keys = np.unique(np.append(np.arange(0, f, stride), f - 1))
-    solved = np.empty((len(keys), q0.shape[1]))
-    q = q0[:1]
-    for i, k in enumerate(keys):
-        one = Problem(
-            prob.skeleton,
-            prob.length,
-            prob.pos_joint,
-            prob.pos_weight,
-            prob.pos_target[k : k + 1],
-            prob.ori_joint,
-            prob.ori_weight,
-            None if prob.ori_target is None else prob.ori_target[k : k + 1],
-        )
-        q = solve(one, q, max_iterations=12, tolerance=1e-3).params
-        solved[i] = q[0]
+    keys = np.unique(np.append(np.arange(0, f, stride), f - 1)).astype(np.int64)
+    alone = Problem(
+        prob.skeleton,
+        prob.length,
+        prob.pos_joint,
+        prob.pos_weight,
+        prob.pos_target,
+        prob.ori_joint,
+        prob.ori_weight,
+        prob.ori_target,
+    )
+    steps = _Steps(alone)
+    ev = steps.ev
+    sel = ev.solved
+    solved = np.empty((len(keys), len(sel)))
+    iterations = np.full(len(keys), WARM_ITERATIONS, dtype=np.int64)
+    iterations[0] = 12
+    if compiled:
+        solve_keys(np.ascontiguousarray(q0[0, sel]), keys, iterations, 1e-3, BOX_ROUNDS,
+                   steps.lo, steps.hi, steps.scale, ev.full, sel, *ev.tables, *ev.pos,
+                   *ev.ori, *ev.con, ev.shift, *ev.prior, solved)  # fmt: skip
+    else:
+        q = np.clip(q0[:1, sel], steps.lo, steps.hi)
+        for i, k in enumerate(keys):
+            q = steps.run(q, np.full(1, 1e-4), int(iterations[i]), 1e-3, first=int(k))[0]
+            solved[i] = q[0]
+    out = np.array(q0, dtype=np.float64)
     t = np.arange(f)
-    return np.stack([np.interp(t, keys, solved[:, i]) for i in range(q0.shape[1])], axis=1)
+    for i, c in enumerate(sel):
+        out[:, c] = np.interp(t, keys, solved[:, i])
+    return out
 
 
 def solve(
     prob: Problem,
     q0: FloatArray,
     *,
-    max_iterations: int = 12,
-    stages: int = 3,
+    max_iterations: int = 6,
+    stages: int = 2,
     tolerance: float = 1e-3,
     coarse: int = 1,
 ) -> Solution:
     """Minimize the problem's objective from q0 (F, P); see the module docstring.
 
-    A long clip is first solved on every ``coarse``-th frame (recursively), and that answer,
+    Only the parameters that move a term are solved (the others keep q0's values). A long
+    clip is first solved on every ``coarse``-th frame (recursively), and that answer,
     interpolated, starts the full solve: most of the work is done where frames are few.
     """
     f = prob.num_frames
@@ -362,45 +446,29 @@ def solve(
         q0 = np.stack(
             [np.interp(t, frames, rough.params[:, i]) for i in range(q0.shape[1])], axis=1
         )
-    ev = _Evaluator(prob)
-    lo, hi = ev.lower, ev.upper
-    q = np.clip(np.asarray(q0, dtype=np.float64), lo, hi)
+    sk = prob.skeleton
+    out = np.clip(np.asarray(q0, dtype=np.float64), sk.lower, sk.upper)
+    steps = _Steps(prob)
+    sel = steps.ev.solved
+    q = np.ascontiguousarray(out[:, sel])
     iterations = 0
     converged = False
-    n = q.shape[1]
-    idx = np.arange(n)
     n_stages = stages if prob.con_joint else 1
-    res: dict[str, FloatArray] = {}
     mu = np.full(f, 1e-4)  # damping per frame: frames converge at their own pace
-    for _stage in range(n_stages):
-        cost, res = ev.residuals(q)
-        converged = False
-        for _it in range(max_iterations if _stage == 0 else max(max_iterations // 3, 1)):
-            iterations += 1
-            h, g, b = ev.normal(q, res)
-            h[:, idx, idx] += mu[:, None] * (np.einsum("fii->fi", h) + 1e-9 * ev.scale**2)
-            step = _box_step(h, b, g, q, lo, hi)
-            q_new = np.clip(q + step, lo, hi)
-            cost_new, res_new = ev.residuals(q_new)
-            better = np.isfinite(cost_new) & (cost_new <= cost)
-            decrease = np.where(better, cost - cost_new, 0.0)
-            q = np.where(better[:, None], q_new, q)
-            res = {
-                k: np.where(better.reshape(-1, *([1] * (v.ndim - 1))), res_new[k], v)
-                for k, v in res.items()
-            }
-            cost = np.where(better, cost_new, cost)
-            mu = np.where(better, np.maximum(mu / 3.0, 1e-12), mu * 4.0)
-            settled = better & (decrease <= tolerance * np.maximum(cost, 1e-30))
-            stuck = ~better & (mu > 1e2)
-            if np.mean(settled | stuck | (cost < 1e-30)) >= 0.99:
-                converged = True
-                break
+    cost = np.zeros(f)
+    raw = np.zeros((f, len(prob.con_joint), 3))
+    for stage in range(n_stages):
+        limit = max_iterations if stage == 0 else max(max_iterations // 3, 1)
+        q, cost, raw, taken, converged = steps.run(q, mu, limit, tolerance)
+        iterations += taken
         if prob.con_joint:
-            ev.shift += res["con_raw"]
+            steps.ev.shift += raw
             mu = np.maximum(mu, 1e-4)
-    total = float(np.sum(cost)) + ev.smooth_cost(q)
-    contact_error = 0.0
-    if prob.con_joint and "con_raw" in res:
-        contact_error = float(np.abs(res["con_raw"]).max(initial=0.0)) * prob.length
-    return Solution(q, total, iterations, converged, contact_error)
+    out[:, sel] = q
+    total = float(np.sum(cost))
+    if prob.smooth > 0 and f > 1:
+        ref = prob.smooth_reference
+        d = np.diff(out if ref is None else out - ref, axis=0) * (steps.scale_full * prob.smooth)
+        total += 0.5 * float(np.sum(d**2))
+    contact_error = float(np.abs(raw).max(initial=0.0)) * prob.length
+    return Solution(out, total, iterations, converged, contact_error)
