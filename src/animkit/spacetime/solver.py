@@ -33,6 +33,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
+from animkit.spacetime._ldl import SparseLDL
+
 __all__ = ["NLP", "SolverOptions", "SolverResult", "interior_point"]
 
 Array = NDArray[Any]
@@ -95,48 +97,34 @@ class SolverResult:
     history: list[dict[str, float]] = field(default_factory=list)
 
 
-class _Permuted:
-    """A factorization of K[perm][:, perm] that solves with K."""
-
-    def __init__(self, lu: Any, perm: Array) -> None:
-        self.lu, self.perm = lu, perm
-        self.U = lu.U
-
-    def solve(self, b: Array) -> Array:
-        out = np.empty_like(b)
-        out[self.perm] = self.lu.solve(b[self.perm])
-        return out
-
-
-def _factor(K: Any, perm: Array | None) -> Any:
-    """LU with diagonal pivots in a symmetric ordering: U's diagonal signs are K's inertia.
-    With ``perm`` (the time order of a banded KKT system) the matrix is factored in that
-    order, else SuperLU picks a minimum-degree order."""
-    if perm is None:
-        return spla.splu(
-            K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}
-        )
-    Kp = K[perm][:, perm].tocsc()
-    lu = spla.splu(Kp, permc_spec="NATURAL", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-    return _Permuted(lu, perm)
+def _acceptable(
+    th_t: float,
+    ph_t: float,
+    step: float,
+    theta: float,
+    phi: float,
+    gphi: float,
+    theta_max: float,
+    filt: list[tuple[float, float]],
+) -> tuple[bool, bool]:
+    """Filter acceptance of a trial point (violation th_t, barrier objective ph_t) after a
+    step of length ``step`` from (theta, phi) with directional derivative gphi; and
+    whether the Armijo condition (rather than the filter's margin) decided."""
+    if th_t > theta_max:
+        return False, False
+    switching = gphi < 0 and step * (-gphi) ** 2.3 > theta**1.1
+    if switching and theta <= 1e-4 * max(1.0, theta_max / 1e4):
+        ok, armijo = ph_t <= phi + 1e-4 * step * gphi, True
+    else:
+        ok, armijo = th_t <= (1 - 1e-5) * theta or ph_t <= phi - 1e-5 * theta, False
+    return ok and not any(th_t >= tf and ph_t >= pf for tf, pf in filt), armijo
 
 
-def _band_order(nlp: NLP, A: sp.csr_matrix) -> Array | None:
-    """Variables and equality rows sorted by time, when the problem says where each
-    variable lies in time (``variable_time``): the KKT matrix is then banded."""
-    key = getattr(nlp, "variable_time", None)
-    if key is None:
-        return None
-    Ac = sp.csr_matrix(A)
-    Ac.sort_indices()
-    ck = np.full(Ac.shape[0], -1.0)
-    nnz_rows = np.flatnonzero(np.diff(Ac.indptr))
-    vals = key[Ac.indices]
-    finite = np.where(np.isfinite(vals), vals, -1.0)
-    ck[nnz_rows] = np.maximum.reduceat(finite, Ac.indptr[nnz_rows])
-    ck = np.where(ck < 0, np.inf, ck + 0.5)
-    order = np.argsort(np.concatenate([key, ck]), kind="stable")
-    return order
+def _kkt_times(K11: sp.csr_matrix, A: sp.csr_matrix, dw: float, v: Array) -> Array:
+    """The KKT matrix without its constraint regularization, times v (n + m_eq,)."""
+    n = K11.shape[0]
+    vx, vy = v[:n], v[n:]
+    return np.concatenate([K11 @ vx + dw * vx + A.T @ vy, A @ vx])
 
 
 def _fraction_to_boundary(v: Array, dv: Array, tau: float) -> float:
@@ -167,6 +155,7 @@ def interior_point(
     theta_max = 1e4 * max(1.0, float(np.abs(c).sum() + np.abs(g - s).sum()))
     filt: list[tuple[float, float]] = []
     history: list[dict[str, float]] = []
+    ldl: SparseLDL | None = None
     dw_last = 0.0
     kkt = math.inf
     viol = math.inf
@@ -223,38 +212,38 @@ def interior_point(
         rg = g - s
         rc = mu - s * z
         rhs = np.concatenate([-rd + G.T @ ((rc - z * rg) / s), -c])
-        K11 = H + G.T @ sp.diags(sigma) @ G
-        # Inertia correction: factor with the symmetric ordering and diagonal pivots (an
-        # LDL^T in LU clothing: the signs of U's diagonal are the inertia), and shift the
-        # Hessian until it has n positive and m_eq negative eigenvalues.
+        Gw = sp.csr_matrix(
+            (G.data * np.repeat(sigma, np.diff(G.indptr)), G.indices, G.indptr), G.shape
+        )
+        K11 = (H + G.T @ Gw).tocsr()
+        K11.sort_indices()
+        A = sp.csr_matrix(A)
+        parts = [(K11, 0, 0), (A, n, 0)] if me else [(K11, 0, 0)]
+        if ldl is None:
+            Gs = sp.csr_matrix((np.ones(G.nnz), G.indices, G.indptr), G.shape)
+            Hs = sp.csr_matrix((np.ones(H.nnz), H.indices, H.indptr), H.shape)
+            ldl = SparseLDL.from_parts(n + me, [(Hs + Gs.T @ Gs, 0, 0), (A, n, 0)])
+        # Inertia correction: factor with diagonal pivots (D's signs are the inertia) and
+        # shift the Hessian until it has n positive and m_eq negative eigenvalues.
         dw = dw_last / 3.0 if dw_last > 1e-12 else 0.0  # a Hessian that needed a shift
         dc = 1e-10
         dx = dy = np.zeros(0)
-        perm = _band_order(nlp, A)
+        lin_solve: Callable[[Array], Array] | None = None
         for _attempt in range(30):
-            K = sp.bmat(
-                [[K11 + dw * sp.eye(n), A.T], [A, -dc * sp.eye(me) if me else None]],
-                format="csc",
-            )
-            try:
-                lu = _factor(K, perm)
-                d = lu.U.diagonal()
-                neg = int((d < 0).sum())
-                ok = neg == me and bool((d != 0).all())
-            except RuntimeError:
-                ok = False
+            diag = np.concatenate([np.full(n, dw), np.full(me, -dc)])
+            ok = ldl.factor_parts(parts, diag) and ldl.negative == me
             if ok:
-                sol = lu.solve(rhs)
+                sol = ldl.solve(rhs)
+
                 # iterative refinement against the unregularized system
-                shift = np.concatenate([np.zeros(n), np.full(me, dc)])
-                K0 = K + sp.diags(shift)  # type: ignore[operator]
                 for _ in range(3):
-                    res_k = rhs - K0 @ sol
+                    res_k = rhs - _kkt_times(K11, A, dw, sol)
                     if np.abs(res_k).max() <= 1e-14 * max(1.0, np.abs(rhs).max()):
                         break
-                    sol = sol + lu.solve(res_k)
+                    sol = sol + ldl.solve(res_k)
                 if np.isfinite(sol).all():
                     dx, dy = sol[:n], sol[n:]
+                    lin_solve = ldl.solve
                     break
             if dw == 0.0:
                 dw = 1e-4 if dw_last == 0.0 else max(1e-20, dw_last / 3.0)
@@ -273,6 +262,7 @@ def interior_point(
         alpha = a_p
         accepted = False
         trial: tuple[Array, Array, float, Array, Array] | None = None
+
         for _ls in range(40):
             xt, st = x + alpha * dx, s + alpha * ds
             ft, ct, gt = nlp.functions(xt)
@@ -281,17 +271,32 @@ def interior_point(
                 continue
             th_t = float(np.abs(ct).sum() + np.abs(gt - st).sum())
             ph_t = ft - mu * float(np.log(st).sum())
-            switching = gphi < 0 and alpha * (-gphi) ** 2.3 > theta**1.1
-            if th_t > theta_max:
-                ok, armijo = False, False
-            elif switching and theta <= 1e-4 * max(1.0, theta_max / 1e4):
-                ok = ph_t <= phi + 1e-4 * alpha * gphi
-                armijo = True
-            else:
-                ok = th_t <= (1 - 1e-5) * theta or ph_t <= phi - 1e-5 * theta
-                armijo = False
-            if ok:
-                ok = not any(th_t >= tf and ph_t >= pf for tf, pf in filt)
+            ok, armijo = _acceptable(th_t, ph_t, alpha, theta, phi, gphi, theta_max, filt)
+            if not ok and _ls == 0 and th_t >= theta and lin_solve is not None:
+                # second-order correction: the same factorization, the constraints' curvature
+                # along the step added to the right-hand side (against the Maratos effect)
+                c_soc, rg_soc = alpha * c + ct, alpha * rg + (gt - st)
+                for _soc in range(4):
+                    rhs_soc = np.concatenate([-rd + G.T @ ((rc - z * rg_soc) / s), -c_soc])
+                    d_soc = lin_solve(rhs_soc)
+                    dx_soc = d_soc[:n]
+                    ds_soc = G @ dx_soc + rg_soc
+                    a_soc = _fraction_to_boundary(s, ds_soc, tau)
+                    xs, ss = x + a_soc * dx_soc, s + a_soc * ds_soc
+                    fs, cs, gs = nlp.functions(xs)
+                    if not (np.isfinite(fs) and np.isfinite(cs).all() and np.isfinite(gs).all()):
+                        break
+                    th_s = float(np.abs(cs).sum() + np.abs(gs - ss).sum())
+                    ph_s = fs - mu * float(np.log(ss).sum())
+                    ok_s, arm_s = _acceptable(th_s, ph_s, alpha, theta, phi, gphi, theta_max, filt)
+                    if ok_s:
+                        xt, st, ft, ct, gt, th_t, ph_t = xs, ss, fs, cs, gs, th_s, ph_s
+                        ok, armijo = True, arm_s
+                        break
+                    if th_s > 0.99 * th_t:
+                        break
+                    th_t = th_s
+                    c_soc, rg_soc = a_soc * c_soc + cs, a_soc * rg_soc + (gs - ss)
             if ok:
                 if not armijo:
                     filt.append(((1 - 1e-5) * theta, phi - 1e-5 * theta))
@@ -314,6 +319,7 @@ def interior_point(
         z = z + a_d * dz
         z = np.clip(z, mu / (1e10 * s), 1e10 * mu / s)
         rec["alpha"] = alpha
+        rec["shift"] = dw
         history.append(rec)
         if callback:
             callback(it, rec)

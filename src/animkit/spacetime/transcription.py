@@ -29,6 +29,13 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from animkit.spacetime._assembly import Assembler
+from animkit.spacetime._rows import (
+    gauss_newton_kernel,
+    point_tables,
+    rows_kernel,
+    second_kernel,
+)
 from animkit.spacetime._sparse import Triplets
 from animkit.spacetime.problem import Problem
 
@@ -332,8 +339,8 @@ class Transcription:
         # Jacobian pattern of Y in x: row r*nY + i, columns var_index[r, mask]
         cols_r = [vi[r, mask[r]] for r in range(R)]
         counts = np.array([c.size for c in cols_r])
-        self._jy_indices = np.concatenate([np.tile(c, nY) for c in cols_r])
-        self._jy_indptr = np.concatenate([[0], np.cumsum(np.repeat(counts, nY))])
+        self._jy_indices = np.concatenate([np.tile(c, nY) for c in cols_r]).astype(np.int32)
+        self._jy_indptr = np.concatenate([[0], np.cumsum(np.repeat(counts, nY))]).astype(np.int32)
         self._jy_select = [np.flatnonzero(mask[r]) for r in range(R)]
         self._jy_flat = np.concatenate(
             [
@@ -377,7 +384,18 @@ class Transcription:
         self.variable_time = np.concatenate(
             [np.broadcast_to(np.arange(R)[:, None], (R, nz))[mask], np.full(self.nT, np.inf)]
         ).astype(np.float64)
+        self._kernel_model = (
+            point_tables(model.coms),
+            np.asarray(model.masses, dtype=np.float64),
+            np.asarray(model.inertias, dtype=np.float64),
+            np.ascontiguousarray(model.body_sel, dtype=np.float64),
+            float(model.gravity),
+            point_tables(self.contact_points),
+            point_tables(self.points),
+        )
         self._cache_key: bytes | None = None
+        self._jy_cache: tuple[Array, sp.csr_matrix] | None = None
+        self._assembly = Assembler(self)
         self._cache: tuple[Array, Array] | None = None
         self.spans0 = np.array(spans)
 
@@ -409,7 +427,17 @@ class Transcription:
     # --- row functions --------------------------------------------------------------------
 
     def rows(self, Z: Array) -> tuple[Array, Array]:
-        """Y (..., nY) = (tau, point positions, v) and dY/dz (..., nY, nz) for rows z."""
+        """Y (..., nY) = (tau, point positions, contact point velocities, v) and dY/dz
+        (..., nY, nz) for rows z (..., nz), by the compiled kernel."""
+        lead = Z.shape[:-1]
+        Zf = np.ascontiguousarray(Z.reshape(-1, self.nz))
+        Y = np.zeros((Zf.shape[0], self.nY), dtype=Zf.dtype)
+        dY = np.zeros((Zf.shape[0], self.nY, self.nz), dtype=Zf.dtype)
+        rows_kernel(Zf, self.P, *self._kernel_model, Y, dY)
+        return Y.reshape(*lead, self.nY), dY.reshape(*lead, self.nY, self.nz)
+
+    def rows_reference(self, Z: Array) -> tuple[Array, Array]:
+        """:meth:`rows` by numpy, through :class:`~animkit.spacetime.PlanarModel`."""
         P, ncp = self.P, self.ncp
         p, v, a = Z[..., :P], Z[..., P : 2 * P], Z[..., 2 * P : 3 * P]
         f = Z[..., 3 * P :].reshape(*Z.shape[:-1], ncp, 2)
@@ -441,12 +469,17 @@ class Transcription:
         Z, T = self.unscale(x)
         return Z, T, *self._cache
 
-    def _objective_terms(self, Y: Array) -> tuple[Array, Array, Array]:
+    def _objective_terms(self, Y: Array, value_only: bool = False) -> tuple[Array, Array, Array]:
         """phi (R,), d phi / dY (R, nY), d2 phi / dY2 (R, nY, nY) of the effort integrand."""
         P, prob = self.P, self.prob
         act = self.model.actuated
         tau, v = Y[:, :P] * act, Y[:, -P:]
         phi = prob.effort * (tau * tau).sum(-1)
+        if value_only:
+            if prob.power > 0:
+                pw = tau * v
+                phi = phi + prob.power * (pw * pw).sum(-1)
+            return phi, Y[:0], Y[:0]
         grad = np.zeros_like(Y)
         hess = np.zeros((Y.shape[0], self.nY, self.nY))
         grad[:, :P] = 2.0 * prob.effort * tau
@@ -478,10 +511,14 @@ class Transcription:
         return sp.csr_matrix((2.0 * d.reshape(-1), (rows, cols)), shape=(m, self.R * self.nY))
 
     def _jy(self, dY: Array) -> sp.csr_matrix:
+        if self._jy_cache is not None and self._jy_cache[0] is dY:
+            return self._jy_cache[1]
         data = dY.reshape(-1)[self._jy_flat]
-        return sp.csr_matrix(
+        out = sp.csr_matrix(
             (data, self._jy_indices, self._jy_indptr), shape=(self.R * self.nY, self.n)
         )
+        self._jy_cache = (dY, out)
+        return out
 
     # --- the NLP ---------------------------------------------------------------------------
 
@@ -490,7 +527,7 @@ class Transcription:
         _, T, Y, _ = self._rows_at(x)
         xu = x * self.D
         h = self.row_h(T)
-        phi, _, _ = self._objective_terms(Y)
+        phi, _, _ = self._objective_terms(Y, value_only=True)
         f = float((h * self.row_weight * phi).sum()) / self.f_scale
         f += 0.5 * float(x @ (self.force_reg @ x))
         hc = T[self.col_phase] / np.array(self.nint)[self.col_phase]
@@ -518,17 +555,11 @@ class Transcription:
         grad = grad * self.D / self.f_scale
         grad += self.force_reg @ x
         hc = T[self.col_phase] / nint[self.col_phase]
-        A0, A1, A2 = self.col_A
-        Jcol = A0 + sp.diags(hc) @ A1 + sp.diags(hc**2) @ A2
+        _, A1, A2 = self.col_A
         dT = (A1 @ xu + 2.0 * hc * (A2 @ xu)) / nint[self.col_phase]
-        Jcol = Jcol + sp.csr_matrix(
-            (dT, (np.arange(len(dT)), self.nzv + self.col_phase)), shape=Jcol.shape
-        )
         _, d = self._obstacle_values(Y)
-        Jc = sp.vstack([Jcol, self.lin_A, self.ey_A @ JY], format="csr")
-        Jg = sp.vstack([self.gl_A, self.gy_A @ JY, self._obstacle_matrix(d) @ JY], format="csr")
-        Dm = sp.diags(self.D)
-        return grad, sp.diags(1.0 / self.c_scale) @ Jc @ Dm, sp.diags(1.0 / self.g_scale) @ Jg @ Dm
+        A, G = self._assembly.jacobians(hc, dT, JY.data, d)
+        return grad, A, G
 
     def hessian(self, x: Array, y: Array, z: Array) -> sp.csr_matrix:
         """Sparse Hessian (n, n) of f + y.c - z.g in scaled variables (y, z scaled too)."""
@@ -552,47 +583,30 @@ class Transcription:
             base = self.P + 2 * self.obs_q
             np.add.at(hy, (self.obs_row, base, base), -2.0 * z_obs)
             np.add.at(hy, (self.obs_row, base + 1, base + 1), -2.0 * z_obs)
-        blocks = np.swapaxes(dY, 1, 2) @ (hy @ dY)
-        # second derivatives of omega . Y(z): complex step through the analytic Jacobian
-        # Y is linear in a and f, so perturbing p and v gives every non-zero column; the
-        # (p|v, a|f) entries come back by symmetry
-        k = 2 * self.P
-        Zc = np.broadcast_to(Z.astype(np.complex128), (k, R, nz)).copy()
-        Zc[np.arange(k), :, np.arange(k)] += 1j * _CSTEP
-        _, dYc = self.rows(Zc)
-        cols = np.swapaxes((omega[None, :, None, :] @ dYc.imag)[:, :, 0, :], 0, 1) / _CSTEP
-        second = np.zeros((R, nz, nz))
-        second[:, :k, :] = cols
-        second[:, :, :k] += np.swapaxes(cols, 1, 2)
-        second[:, :k, :k] *= 0.5
-        blocks += second
-        hr, hc, hsel = self._hess_pattern
-        H = sp.csr_matrix(
-            (blocks.reshape(-1)[hsel], (hr, hc)),
-            shape=(self.n, self.n),
+        # second derivatives of omega . Y(z): complex steps through the analytic Jacobian
+        # in p and v (Y is linear in a and f), compiled
+        blocks = np.empty((R, nz, nz))
+        second_kernel(
+            np.ascontiguousarray(Z),
+            np.ascontiguousarray(omega),
+            self.P,
+            *self._kernel_model,
+            blocks,
+            _CSTEP,
         )
+        gauss_newton_kernel(dY, np.ascontiguousarray(hy), blocks)
+        _, _, hsel = self._hess_pattern
         # phase durations: collocation is bilinear in h, the effort linear in h
         nint = np.array(self.nint, dtype=np.float64)
         hc = T[self.col_phase] / nint[self.col_phase]
-        A1, A2 = self.col_A[1], self.col_A[2]
+        asm = self._assembly
         wcol = y_col / nint[self.col_phase]
-        JY = self._jy(dY)
-        cross = []
-        for ph in range(self.nT):
-            sel = (self.col_phase == ph).astype(np.float64)
-            row = A1.T @ (wcol * sel) + A2.T @ (2.0 * hc * wcol * sel)
-            rsel = (self.row_phase == ph).astype(np.float64)
-            row = row + JY.T @ ((rsel * wr / nint[ph])[:, None] * gphi).reshape(-1)
-            cross.append(row)
-        C = sp.csr_matrix(np.array(cross))
-        tt = np.zeros(self.nT)
-        for ph in range(self.nT):
-            sel = self.col_phase == ph
-            tt[ph] = 2.0 * float(y_col[sel] @ (A2 @ xu)[sel]) / nint[ph] ** 2
-        Tsel = sp.csr_matrix(
-            (np.ones(self.nT), (np.arange(self.nT), self.nzv + np.arange(self.nT))),
-            shape=(self.nT, self.n),
-        )
-        H = H + Tsel.T @ C + C.T @ Tsel + Tsel.T @ sp.diags(tt) @ Tsel
-        Dm = sp.diags(self.D)
-        return (Dm @ H @ Dm / self.f_scale + self.force_reg).tocsr()
+        csel, rsel = asm.col_sel, asm.row_sel  # (nT, ncol), (nT, R) phase indicators
+        gw = (rsel * (wr / nint[self.row_phase]))[:, :, None] * gphi[None]
+        cross = (
+            asm.A1T @ (csel * wcol).T
+            + asm.A2T @ (csel * (2.0 * hc * wcol)).T
+            + self._jy(dY).T @ gw.reshape(self.nT, -1).T
+        ).T
+        tt = 2.0 * (csel @ (y_col * (self.col_A[2] @ xu))) / nint**2
+        return asm.hessian(blocks.reshape(-1)[hsel], cross, tt)

@@ -1,0 +1,315 @@
+"""The collocation rows, compiled: Y(z), dY/dz and the Hessian blocks of omega . Y(z).
+
+Row by row this is what :meth:`Transcription.rows_reference` computes with numpy (the
+planar kinematics and Newton-Euler forces of :mod:`animkit.spacetime.model`), written as
+loops over the point sets' terms. Each kernel is generic in the number type: the Hessian
+kernel runs the Jacobian kernel on complex rows, one complex step per position and rate
+coordinate (Y is linear in the accelerations and forces), so its blocks are exact to
+rounding.
+
+Point-set tables (one tuple per set): const (Q, 2), lin (Q, 2, P), term point (T,),
+term selector (T, P), term angle offset (T,), term vector a (T, 2) and E a (T, 2).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["point_tables", "rows_kernel", "second_kernel"]
+
+Array = NDArray[Any]
+
+
+def point_tables(pts: Any) -> tuple[Array, ...]:
+    """The compiled kernels' view of a :class:`~animkit.spacetime.PointSet`."""
+    tq = np.argmax(pts.incidence, axis=0).astype(np.int64) if pts.incidence.size else None
+    if tq is None:
+        tq = np.zeros(0, dtype=np.int64)
+    return (
+        np.ascontiguousarray(pts.const, dtype=np.float64).reshape(-1, 2),
+        np.ascontiguousarray(pts.lin, dtype=np.float64),
+        tq,
+        np.ascontiguousarray(pts.term_sel, dtype=np.float64),
+        np.ascontiguousarray(pts.term_phi0, dtype=np.float64),
+        np.ascontiguousarray(pts.term_vec, dtype=np.float64).reshape(-1, 2),
+        np.ascontiguousarray(pts.term_vec_e, dtype=np.float64).reshape(-1, 2),
+    )
+
+
+@numba.njit(cache=True)
+def _terms(p, v, a, sel, phi0, vec, vece, u, w, rate, acc):
+    for t in range(sel.shape[0]):
+        phi = p[0] * 0.0 + phi0[t]
+        rt = v[0] * 0.0
+        at = a[0] * 0.0
+        for j in range(sel.shape[1]):
+            if sel[t, j] != 0.0:
+                phi = phi + sel[t, j] * p[j]
+                rt = rt + sel[t, j] * v[j]
+                at = at + sel[t, j] * a[j]
+        c = np.cos(phi)
+        s = np.sin(phi)
+        u[t, 0] = c * vec[t, 0] + s * vec[t, 1]
+        u[t, 1] = -s * vec[t, 0] + c * vec[t, 1]
+        w[t, 0] = c * vece[t, 0] + s * vece[t, 1]
+        w[t, 1] = -s * vece[t, 0] + c * vece[t, 1]
+        rate[t] = rt
+        acc[t] = at
+
+
+@numba.njit(cache=True)
+def _jac(p, tabs, u, w, pos, jac):
+    """Positions (Q, 2) and Jacobians (Q, 2, P) of a point set from its terms."""
+    const, lin, tq, sel, _phi0, _vec, _vece = tabs
+    Q, P = const.shape[0], sel.shape[1]
+    for q in range(Q):
+        for d in range(2):
+            x = p[0] * 0.0 + const[q, d]
+            for j in range(P):
+                x = x + lin[q, d, j] * p[j]
+                jac[q, d, j] = lin[q, d, j]
+            pos[q, d] = x
+    for t in range(tq.size):
+        q = tq[t]
+        for d in range(2):
+            pos[q, d] = pos[q, d] + u[t, d]
+            for j in range(P):
+                if sel[t, j] != 0.0:
+                    jac[q, d, j] = jac[q, d, j] + w[t, d] * sel[t, j]
+
+
+@numba.njit(cache=True)
+def _workspace(z, P, coms, cps, pts):
+    """Scratch arrays of z's number type for :func:`_row`."""
+    Tc, B = coms[3].shape[0], coms[0].shape[0]
+    Tk, K = cps[3].shape[0], cps[0].shape[0]
+    Tp, Qn = pts[3].shape[0], pts[0].shape[0]
+    dt = z.dtype
+    return (
+        np.zeros((Tc, 2), dt),
+        np.zeros((Tc, 2), dt),
+        np.zeros(Tc, dt),
+        np.zeros(Tc, dt),
+        np.zeros((B, 2), dt),
+        np.zeros((B, 2, P), dt),
+        np.zeros((B, 2), dt),
+        np.zeros((B, 2, P), dt),
+        np.zeros((B, 2, P), dt),
+        np.zeros((B, 2), dt),
+        np.zeros((Tk, 2), dt),
+        np.zeros((Tk, 2), dt),
+        np.zeros(Tk, dt),
+        np.zeros(Tk, dt),
+        np.zeros((K, 2), dt),
+        np.zeros((K, 2, P), dt),
+        np.zeros((Tp, 2), dt),
+        np.zeros((Tp, 2), dt),
+        np.zeros(Tp, dt),
+        np.zeros(Tp, dt),
+        np.zeros((Qn, 2), dt),
+        np.zeros((Qn, 2, P), dt),
+    )
+
+
+@numba.njit(cache=True)
+def _row(z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y, dY, ws):
+    """Y (nY,) and dY (nY, nz) of one row z (nz,) = (p, v, a, f); ``ws`` from
+    :func:`_workspace`."""
+    (u, w, rate, acc, cpos, jac, cdd, ddv, ddp, yb) = ws[:10]
+    (uk, wk, ratek, acck, kpos, kjac, up, wp, ratep, accp, ppos, pjac) = ws[10:]
+    p = z[:P]
+    v = z[P : 2 * P]
+    a = z[2 * P : 3 * P]
+    f = z[3 * P :]
+    Y[:] = 0.0
+    dY[:, :] = 0.0
+    # --- Newton-Euler forces of the bodies
+    Tc = coms[3].shape[0]
+    B = coms[0].shape[0]
+    _terms(p, v, a, coms[3], coms[4], coms[5], coms[6], u, w, rate, acc)
+    _jac(p, coms, u, w, cpos, jac)
+    lin, tq, sel = coms[1], coms[2], coms[3]
+    ddv[:, :, :] = 0.0
+    ddp[:, :, :] = 0.0
+    for b in range(B):
+        for d in range(2):
+            x = a[0] * 0.0
+            for j in range(P):
+                x = x + lin[b, d, j] * a[j]
+            cdd[b, d] = x
+    for t in range(Tc):
+        b = tq[t]
+        r2 = rate[t] * rate[t]
+        for d in range(2):
+            cdd[b, d] = cdd[b, d] + w[t, d] * acc[t] - u[t, d] * r2
+            for j in range(P):
+                st = sel[t, j]
+                if st != 0.0:
+                    ddv[b, d, j] = ddv[b, d, j] - 2.0 * u[t, d] * rate[t] * st
+                    ddp[b, d, j] = ddp[b, d, j] + (-u[t, d] * acc[t] - w[t, d] * r2) * st
+    for b in range(B):
+        yb[b, 0] = masses[b] * cdd[b, 0]
+        yb[b, 1] = masses[b] * (cdd[b, 1] + gravity)
+    for j in range(P):
+        x = a[0] * 0.0
+        for b in range(B):
+            x = x + jac[b, 0, j] * yb[b, 0] + jac[b, 1, j] * yb[b, 1]
+            spin = a[0] * 0.0
+            for k in range(P):
+                spin = spin + body_sel[b, k] * a[k]
+            x = x + inertias[b] * spin * body_sel[b, j]
+        Y[j] = x
+        for k in range(P):
+            m_jk = a[0] * 0.0
+            dv_jk = a[0] * 0.0
+            dp_jk = a[0] * 0.0
+            for b in range(B):
+                mb = masses[b]
+                for d in range(2):
+                    m_jk = m_jk + mb * jac[b, d, j] * jac[b, d, k]
+                    dv_jk = dv_jk + mb * jac[b, d, j] * ddv[b, d, k]
+                    dp_jk = dp_jk + mb * jac[b, d, j] * ddp[b, d, k]
+                m_jk = m_jk + inertias[b] * body_sel[b, j] * body_sel[b, k]
+            dY[j, 2 * P + k] = m_jk
+            dY[j, P + k] = dv_jk
+            dY[j, k] = dp_jk
+    for t in range(Tc):
+        b = tq[t]
+        uy = u[t, 0] * yb[b, 0] + u[t, 1] * yb[b, 1]
+        for j in range(P):
+            if sel[t, j] != 0.0:
+                for k in range(P):
+                    if sel[t, k] != 0.0:
+                        dY[j, k] = dY[j, k] - uy * sel[t, j] * sel[t, k]
+    # --- contact forces: tau = ID - sum_k J_k^T f_k; contact point velocities
+    K = cps[0].shape[0]
+    Tk = cps[3].shape[0]
+    _terms(p, v, a, cps[3], cps[4], cps[5], cps[6], uk, wk, ratek, acck)
+    _jac(p, cps, uk, wk, kpos, kjac)
+    Qn = pts[0].shape[0]
+    o = P + 2 * Qn
+    for k in range(K):
+        for d in range(2):
+            fk = f[2 * k + d]
+            x = v[0] * 0.0
+            for j in range(P):
+                Y[j] = Y[j] - kjac[k, d, j] * fk
+                dY[j, 3 * P + 2 * k + d] = -kjac[k, d, j]
+                x = x + cps[1][k, d, j] * v[j]
+                dY[o + 2 * k + d, P + j] = kjac[k, d, j]
+            Y[o + 2 * k + d] = x
+    ksel = cps[3]
+    for t in range(Tk):
+        k = cps[2][t]
+        uf = uk[t, 0] * f[2 * k] + uk[t, 1] * f[2 * k + 1]
+        for d in range(2):
+            Y[o + 2 * k + d] = Y[o + 2 * k + d] + wk[t, d] * ratek[t]
+        for j in range(P):
+            sj = ksel[t, j]
+            if sj != 0.0:
+                for d in range(2):
+                    dY[o + 2 * k + d, j] = dY[o + 2 * k + d, j] - uk[t, d] * ratek[t] * sj
+                for m in range(P):
+                    if ksel[t, m] != 0.0:
+                        dY[j, m] = dY[j, m] + uf * sj * ksel[t, m]
+    # --- tracked points
+    _terms(p, v, a, pts[3], pts[4], pts[5], pts[6], up, wp, ratep, accp)
+    _jac(p, pts, up, wp, ppos, pjac)
+    for q in range(Qn):
+        for d in range(2):
+            Y[P + 2 * q + d] = ppos[q, d]
+            for j in range(P):
+                dY[P + 2 * q + d, j] = pjac[q, d, j]
+    o2 = o + 2 * K
+    for j in range(P):
+        Y[o2 + j] = v[j]
+        dY[o2 + j, P + j] = 1.0
+
+
+@numba.njit(cache=True)
+def rows_kernel(Z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y, dY):
+    """Y (R, nY) and dY (R, nY, nz) of rows Z (R, nz), in place."""
+    if Z.shape[0] == 0:
+        return
+    ws = _workspace(Z[0], P, coms, cps, pts)
+    for r in range(Z.shape[0]):
+        _row(Z[r], P, coms, masses, inertias, body_sel, gravity, cps, pts, Y[r], dY[r], ws)
+
+
+@numba.njit(cache=True)
+def second_kernel(Z, omega, P, coms, masses, inertias, body_sel, gravity, cps, pts, out, step):
+    """out (R, nz, nz) = d2 (omega[r] . Y(z_r)) / dz2.
+
+    Complex steps in p give every second derivative with a position coordinate; Y is
+    linear in a and f and at most quadratic in v, only through the bodies' centripetal
+    accelerations -u_t rate_t^2, whose (v, v) block is added in closed form.
+    """
+    R, nz = Z.shape
+    nY = omega.shape[1]
+    zc = np.zeros(nz, np.complex128)
+    Yc = np.zeros(nY, np.complex128)
+    dYc = np.zeros((nY, nz), np.complex128)
+    ws = _workspace(zc, P, coms, cps, pts)
+    wr = _workspace(Z[0], P, coms, cps, pts) if R else _workspace(zc.real, P, coms, cps, pts)
+    u, w, rate, acc, cpos, jac = wr[0], wr[1], wr[2], wr[3], wr[4], wr[5]
+    tq, sel = coms[2], coms[3]
+    for r in range(R):
+        for m in range(nz):
+            for n in range(nz):
+                out[r, m, n] = 0.0
+        for k in range(P):
+            for m in range(nz):
+                zc[m] = Z[r, m]
+            zc[k] = zc[k] + 1j * step
+            _row(zc, P, coms, masses, inertias, body_sel, gravity, cps, pts, Yc, dYc, ws)
+            for n in range(nz):
+                acc_n = 0.0
+                for i in range(nY):
+                    acc_n += omega[r, i] * dYc[i, n].imag
+                acc_n /= step
+                if n < P:
+                    out[r, k, n] += 0.5 * acc_n
+                    out[r, n, k] += 0.5 * acc_n
+                else:
+                    out[r, k, n] += acc_n
+                    out[r, n, k] += acc_n
+        z = Z[r]
+        _terms(
+            z[:P], z[P : 2 * P], z[2 * P : 3 * P], sel, coms[4], coms[5], coms[6], u, w, rate, acc
+        )
+        _jac(z[:P], coms, u, w, cpos, jac)
+        for t in range(sel.shape[0]):
+            b = tq[t]
+            c = 0.0
+            for d in range(2):
+                proj = 0.0
+                for j in range(P):
+                    proj += omega[r, j] * jac[b, d, j]
+                c += proj * u[t, d]
+            c *= -2.0 * masses[b]
+            for j in range(P):
+                if sel[t, j] != 0.0:
+                    for m in range(P):
+                        out[r, P + j, P + m] += c * sel[t, j] * sel[t, m]
+
+
+@numba.njit(cache=True)
+def gauss_newton_kernel(dY, hy, out):
+    """out (R, nz, nz) += dY[r]^T hy[r] dY[r] for the non-zero entries of hy (R, nY, nY)."""
+    R, nY, nz = dY.shape
+    for r in range(R):
+        for i in range(nY):
+            for k in range(nY):
+                c = hy[r, i, k]
+                if c == 0.0:
+                    continue
+                for m in range(nz):
+                    dm = dY[r, i, m]
+                    if dm == 0.0:
+                        continue
+                    for n in range(nz):
+                        out[r, m, n] += c * dm * dY[r, k, n]
