@@ -32,36 +32,54 @@ def _effort(tr: st.Transcription, x: np.ndarray) -> float:
     return float((h * tr.row_weight * (act * act).sum(-1)).sum())
 
 
+def _load() -> str:
+    try:
+        return " ".join(open("/proc/loadavg").read().split()[:3])
+    except OSError:
+        return "n/a"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=50)
     ap.add_argument("--distance", type=float, default=0.6)
+    ap.add_argument("--repeat", type=int, default=3, help="runs per solver; the fastest counts")
     args = ap.parse_args()
     prob = luxo_jump(args.distance, samples=args.samples)
-    st.solve(luxo_jump(args.distance, samples=5), max_iterations=2)  # warm the imports
-    t0 = time.perf_counter()
-    res = st.solve(prob)
-    ak_time = time.perf_counter() - t0
+    st.solve(luxo_jump(args.distance, samples=5), max_iterations=2)  # compile and warm
+    load0 = _load()
+    ak_runs = []
+    for _ in range(args.repeat):
+        c0, t0 = time.process_time(), time.perf_counter()
+        res = st.solve(prob)
+        ak_runs.append((time.perf_counter() - t0, time.process_time() - c0))
+    ak_time, ak_cpu = min(ak_runs)
     tr = res.transcription
     x0 = st.initial_guess(prob, tr)
-    t0 = time.perf_counter()
-    ip = solve_ipopt(tr, x0)
-    ip_total = time.perf_counter() - t0
+    ip_runs = []
+    for _ in range(args.repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        ip = solve_ipopt(tr, x0)
+        ip_runs.append((ip.seconds, time.perf_counter() - t0, ip.cpu_seconds))
+    ip_time, ip_total, ip_cpu = min(ip_runs)
     print(f"Luxo jump, {args.samples} samples, distance {args.distance} m, free timing")
     print(f"n = {tr.n} variables, {tr.m_eq} equalities, {tr.m_in} inequalities")
-    print(f"casadi {importlib.metadata.version('casadi')}")
-    head = f"{'solver':<26}{'iterations':>11}{'time s':>9}{'effort':>12}{'violation':>11}"
+    print(f"casadi {importlib.metadata.version('casadi')}; load average {load0} -> {_load()}")
+    print(f"fastest of {args.repeat} runs each (wall s; process CPU s beside)")
+    head = (
+        f"{'solver':<26}{'iterations':>11}{'time s':>9}{'cpu s':>8}{'effort':>12}{'violation':>11}"
+    )
     print(head)
     print(
-        f"{'animkit interior-point SQP':<26}{res.iterations:>11}{ak_time:>9.2f}"
+        f"{'animkit interior-point SQP':<26}{res.iterations:>11}{ak_time:>9.2f}{ak_cpu:>8.2f}"
         f"{res.objective:>12.6f}{res.violation:>11.1e}  converged={res.converged}"
     )
     print(
-        f"{'CasADi + IPOPT':<26}{ip.iterations:>11}{ip.seconds:>9.2f}"
+        f"{'CasADi + IPOPT':<26}{ip.iterations:>11}{ip_time:>9.2f}{ip_cpu:>8.2f}"
         f"{_effort(tr, ip.x):>12.6f}{ip.violation:>11.1e}  {ip.status}"
-        f" (graph build {ip_total - ip.seconds:.2f} s)"
+        f" (+ {ip_total - ip_time:.2f} s building the graph)"
     )
-    print(f"ratio IPOPT / animkit time: {ip.seconds / ak_time:.2f}")
+    print(f"ratio IPOPT / animkit time: {ip_time / ak_time:.2f} wall, {ip_cpu / ak_cpu:.2f} CPU")
 
 
 if __name__ == "__main__":

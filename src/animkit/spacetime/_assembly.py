@@ -26,7 +26,9 @@ class Pattern:
 
     def __init__(self, shape: tuple[int, int], rows: Array, cols: Array) -> None:
         self.shape = shape
-        keys = np.unique(np.asarray(rows, np.int64) * shape[1] + np.asarray(cols, np.int64))
+        keys = np.sort(np.asarray(rows, np.int64) * shape[1] + np.asarray(cols, np.int64))
+        if keys.size:
+            keys = keys[np.r_[True, keys[1:] != keys[:-1]]]
         self.keys = keys
         r = keys // shape[1]
         self.indices = (keys % shape[1]).astype(np.int32)

@@ -25,7 +25,8 @@ __all__ = ["IpoptResult", "solve_ipopt"]
 
 @dataclass
 class IpoptResult:
-    """What IPOPT returned: scaled x, iterations, seconds, objective (scaled), violation,
+    """What IPOPT returned: scaled x, iterations, seconds (wall; cpu_seconds of this
+    process), objective (scaled), violation,
     and IPOPT's return status."""
 
     x: NDArray[np.float64]
@@ -35,6 +36,7 @@ class IpoptResult:
     violation: float
     status: str
     success: bool
+    cpu_seconds: float = 0.0
 
 
 def _dm(a: sp.spmatrix) -> Any:
@@ -153,9 +155,9 @@ def solve_ipopt(
     solver = ca.nlpsol("spacetime", "ipopt", nlp, opts)
     lbg = np.concatenate([np.zeros(tr.m_eq), np.zeros(tr.m_in)])
     ubg = np.concatenate([np.zeros(tr.m_eq), np.full(tr.m_in, np.inf)])
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     out = solver(x0=x0, lbg=lbg, ubg=ubg)
-    seconds = time.perf_counter() - t0
+    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
     stats = solver.stats()
     x = np.asarray(out["x"]).reshape(-1)
     _, cv, gv = tr.functions(x)
@@ -168,4 +170,5 @@ def solve_ipopt(
         viol,
         str(stats["return_status"]),
         bool(stats["success"]),
+        cpu,
     )

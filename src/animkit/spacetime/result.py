@@ -206,7 +206,9 @@ def solve(
     for the standing guess. From the standing guess (``warmup``), the problem is first
     solved with a mean-squared-acceleration term of weight 1e-3 (well conditioned: light
     parts cannot wander), then re-solved from that answer with the problem's own weight.
-    Never raises on non-convergence: read ``converged``.
+    A solve that does not converge is tried once more with the inequality multipliers
+    started on the central path (``SolverOptions.centred``); ``iterations`` and
+    ``history`` then count both. Never raises on non-convergence: read ``converged``.
     """
     t0 = time.perf_counter()
     if initial is None and warmup and prob.smoothness < WARMUP_SMOOTHNESS:
@@ -220,9 +222,15 @@ def solve(
             out.history = first.history + out.history
             out.seconds = time.perf_counter() - t0
             return out
-    out = _solve(
-        prob, initial, max_iterations, tolerance, callback, 0.1 if initial is None else 1e-4
-    )
+    mu0 = 0.1 if initial is None else 1e-4
+    out = _solve(prob, initial, max_iterations, tolerance, callback, mu0)
+    if not out.converged:
+        # a second start with the inequality multipliers on the central path
+        again = _solve(prob, initial, max_iterations, tolerance, callback, mu0, centred=True)
+        again.iterations += out.iterations
+        again.history = out.history + again.history
+        if again.converged or again.kkt_residual < out.kkt_residual:
+            out = again
     out.seconds = time.perf_counter() - t0
     return out
 
@@ -234,6 +242,7 @@ def _solve(
     tolerance: float,
     callback: Callable[[int, dict[str, float]], None] | None,
     mu_init: float,
+    centred: bool = False,
 ) -> Result:
     tr = Transcription(prob)
     y0 = z0 = s0 = None
@@ -249,7 +258,9 @@ def _solve(
             x0 = tr.scale(Zo, To) if Zo.shape == (tr.R, tr.nz) else initial_guess(prob, tr)
     else:
         x0 = np.asarray(initial, dtype=np.float64)
-    opts = SolverOptions(max_iterations=max_iterations, tolerance=tolerance, mu_init=mu_init)
+    opts = SolverOptions(
+        max_iterations=max_iterations, tolerance=tolerance, mu_init=mu_init, centred=centred
+    )
     out = interior_point(tr, x0, opts, callback, y0, z0, s0)
     Z, T = tr.unscale(out.x)
     Y, _ = tr.rows(Z)

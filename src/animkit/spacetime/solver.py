@@ -64,12 +64,15 @@ class SolverOptions:
         constraint_tolerance: largest equality or inequality violation accepted at the end
             (in the problem's scaled units).
         mu_init: initial barrier parameter.
+        centred: start the inequality multipliers on the central path, z = mu / s;
+            by default z = sqrt(mu / s), which weighs the slack constraints less.
     """
 
     max_iterations: int = 200
     tolerance: float = 1e-6
     constraint_tolerance: float = 1e-8
     mu_init: float = 0.1
+    centred: bool = False
 
 
 @dataclass
@@ -150,7 +153,8 @@ def interior_point(
     f, c, g = nlp.functions(x)
     mu = opt.mu_init
     s = np.maximum(g, 1e-2) if s0 is None else np.maximum(np.asarray(s0, dtype=np.float64), 1e-12)
-    z = mu / s if z0 is None else np.maximum(np.asarray(z0, dtype=np.float64), 1e-8)
+    z0_default = mu / s if opt.centred else np.sqrt(mu / s)
+    z = z0_default if z0 is None else np.maximum(np.asarray(z0, dtype=np.float64), 1e-8)
     y = np.zeros(me) if y0 is None else np.asarray(y0, dtype=np.float64).copy()
     theta_max = 1e4 * max(1.0, float(np.abs(c).sum() + np.abs(g - s).sum()))
     filt: list[tuple[float, float]] = []
