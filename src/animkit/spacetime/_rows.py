@@ -19,7 +19,13 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["point_tables", "rows_kernel", "second_kernel"]
+__all__ = [
+    "gauss_newton_kernel",
+    "point_tables",
+    "rows_kernel",
+    "rows_numpy",
+    "second_kernel",
+]
 
 Array = NDArray[Any]
 
@@ -313,3 +319,29 @@ def gauss_newton_kernel(dY, hy, out):
                         continue
                     for n in range(nz):
                         out[r, m, n] += c * dm * dY[r, k, n]
+
+
+def rows_numpy(tr: Any, Z: Array) -> tuple[Array, Array]:
+    """The rows of a transcription ``tr`` by numpy, through its
+    :class:`~animkit.spacetime.PlanarModel` (the reference of :func:`rows_kernel`)."""
+    P, ncp = tr.P, tr.ncp
+    p, v, a = Z[..., :P], Z[..., P : 2 * P], Z[..., 2 * P : 3 * P]
+    f = Z[..., 3 * P :].reshape(*Z.shape[:-1], ncp, 2)
+    tau, d_p, d_v, d_a = tr.model.inverse_dynamics_derivatives(p, v, a)
+    gen, g_p, g_f = tr.contact_points.force_terms(p, f)
+    pos, jac = tr.points.jacobians(p)
+    vel, vel_p, vel_v = tr.contact_points.velocity_jacobians(p, v)
+    lead = Z.shape[:-1]
+    parts = [tau - gen, pos.reshape(*lead, 2 * tr.Q), vel.reshape(*lead, tr.qv), v]
+    Y = np.concatenate(parts, axis=-1)
+    dY = np.zeros((*lead, tr.nY, tr.nz), dtype=Z.dtype)
+    dY[..., :P, :P] = d_p - g_p
+    dY[..., :P, P : 2 * P] = d_v
+    dY[..., :P, 2 * P : 3 * P] = d_a
+    dY[..., :P, 3 * P :] = -g_f.reshape(*lead, P, 2 * ncp)
+    dY[..., P : P + 2 * tr.Q, :P] = jac.reshape(*lead, 2 * tr.Q, P)
+    o = P + 2 * tr.Q
+    dY[..., o : o + tr.qv, :P] = vel_p.reshape(*lead, tr.qv, P)
+    dY[..., o : o + tr.qv, P : 2 * P] = vel_v.reshape(*lead, tr.qv, P)
+    dY[..., o + tr.qv :, P : 2 * P] = np.eye(P)
+    return Y, dY

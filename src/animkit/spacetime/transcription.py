@@ -34,6 +34,7 @@ from animkit.spacetime._rows import (
     gauss_newton_kernel,
     point_tables,
     rows_kernel,
+    rows_numpy,
     second_kernel,
 )
 from animkit.spacetime._sparse import Triplets
@@ -438,27 +439,7 @@ class Transcription:
 
     def rows_reference(self, Z: Array) -> tuple[Array, Array]:
         """:meth:`rows` by numpy, through :class:`~animkit.spacetime.PlanarModel`."""
-        P, ncp = self.P, self.ncp
-        p, v, a = Z[..., :P], Z[..., P : 2 * P], Z[..., 2 * P : 3 * P]
-        f = Z[..., 3 * P :].reshape(*Z.shape[:-1], ncp, 2)
-        tau, d_p, d_v, d_a = self.model.inverse_dynamics_derivatives(p, v, a)
-        gen, g_p, g_f = self.contact_points.force_terms(p, f)
-        pos, jac = self.points.jacobians(p)
-        vel, vel_p, vel_v = self.contact_points.velocity_jacobians(p, v)
-        lead = Z.shape[:-1]
-        parts = [tau - gen, pos.reshape(*lead, 2 * self.Q), vel.reshape(*lead, self.qv), v]
-        Y = np.concatenate(parts, axis=-1)
-        dY = np.zeros((*lead, self.nY, self.nz), dtype=Z.dtype)
-        dY[..., :P, :P] = d_p - g_p
-        dY[..., :P, P : 2 * P] = d_v
-        dY[..., :P, 2 * P : 3 * P] = d_a
-        dY[..., :P, 3 * P :] = -g_f.reshape(*lead, P, 2 * ncp)
-        dY[..., P : P + 2 * self.Q, :P] = jac.reshape(*lead, 2 * self.Q, P)
-        o = P + 2 * self.Q
-        dY[..., o : o + self.qv, :P] = vel_p.reshape(*lead, self.qv, P)
-        dY[..., o : o + self.qv, P : 2 * P] = vel_v.reshape(*lead, self.qv, P)
-        dY[..., o + self.qv :, P : 2 * P] = np.eye(P)
-        return Y, dY
+        return rows_numpy(self, Z)
 
     def _rows_at(self, x: Array) -> tuple[Array, Array, Array, Array]:
         key = x.tobytes()
