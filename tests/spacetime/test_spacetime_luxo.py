@@ -93,7 +93,38 @@ def test_flight_is_a_parabola(jump):
         assert np.abs(basis @ coef - target).max() <= 1e-6
 
 
-@pytest.mark.xfail(reason="collocation error, as for the parabola")
+def _angular_momentum_rate(model, p, v, a):
+    """d/dt of the angular momentum about the centre of mass, (R,), and a scale of its
+    terms: sum of m r x (a - a_com) and I dw/dt over the bodies."""
+    c, acc = model.coms.positions(p), model.coms.accelerations(p, v, a)
+    r = c - model.center_of_mass(p)[:, None]
+    ar = acc - (np.einsum("b,rbd->rd", model.masses, acc) / model.total_mass)[:, None]
+    orbital = model.masses * (r[..., 1] * ar[..., 0] - r[..., 0] * ar[..., 1])
+    spin = model.inertias * (a @ model.body_sel.T)
+    return orbital.sum(-1) + spin.sum(-1), float(np.abs(orbital).sum(-1).max())
+
+
+def test_flight_keeps_angular_momentum_where_the_dynamics_hold(jump):
+    # at every collocation time of the flight, where the equations of motion are imposed,
+    # the angular momentum about the centre of mass does not change; in stance the ground
+    # turns the lamp, so the same check fails there
+    prob, res = jump
+    for ph, flying in ((1, True), (0, False)):
+        rows = _phase_rows(res, ph)
+        rate, scale = _angular_momentum_rate(
+            prob.model, res.params[rows], res.rates[rows], res.accelerations[rows]
+        )
+        assert scale > 1.0
+        if flying:
+            assert np.abs(rate).max() <= 1e-9 * scale
+        else:
+            assert np.abs(rate).max() > 1e-2 * scale
+
+
+@pytest.mark.xfail(
+    reason="collocation error: the momentum's rate is zero at every collocation time, but "
+    "its values there drift by about 8e-3 of it over the flight"
+)
 def test_flight_keeps_angular_momentum(jump):
     prob, res = jump
     rows = _phase_rows(res, 1)
