@@ -135,15 +135,21 @@ def luxo_jump(
     samples: int = 50,
     friction: float = 0.8,
     smoothness: float = 1e-3,
+    face: float | None = None,
 ) -> Problem:
     """The Luxo jump: stand at x = 0, land at x = ``distance`` (metres) on ground raised by
     ``height`` (a step; None or 0 for flat ground), minimizing effort. Take-off and landing
     times are free (stance, flight, stance start at 0.35 / 0.35 / 0.3 of ``duration``).
 
+    ``face``: x (metres) of the step's vertical face, which the lamp must clear: two discs
+    of radius height / 3 stacked against it from the ground to the step's top (see
+    :meth:`Problem.obstacle`) keep every clearance point out of the step's front. Solve
+    the step without its face first and continue from that motion (``initial=``).
+
     Returns:
         the :class:`Problem` (add obstacles, change the objective, then solve it).
     """
-    return hop_sequence(
+    prob = hop_sequence(
         [0.0, float(distance)],
         [0.0, float(height or 0.0)],
         duration,
@@ -152,6 +158,18 @@ def luxo_jump(
         friction,
         smoothness,
     )
+    h = float(height or 0.0)
+    if face is not None:
+        if not (h > 0 and 0.0 < face < distance - BASE_HALF):
+            raise InputError(
+                f"luxo_jump face: expected a step (height > 0) with its face between the "
+                f"start and the landing heel (0 < face < {distance - BASE_HALF}), found "
+                f"height {height}, face {face}"
+            )
+        r = h / 3
+        for k in (1, 2):
+            prob.obstacle((face + r, k * r), r)
+    return prob
 
 
 def base_positions(prob: Problem, params: NDArray[np.float64]) -> NDArray[np.float64]:
