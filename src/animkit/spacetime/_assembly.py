@@ -140,6 +140,8 @@ class Assembler:
         self._h_fr_val = fr.data.copy()
         self._h_scale = D[self.H.row] * D[self.H.indices] / tr.f_scale
         self.A1T = A1.T.tocsr()
+        self.eyT = tr.ey_A.T
+        self.gyT = tr.gy_A.T
         self.col_sel = (tr.col_phase[None, :] == np.arange(tr.nT)[:, None]).astype(np.float64)
         self.row_sel = (tr.row_phase[None, :] == np.arange(tr.nT)[:, None]).astype(np.float64)
         self.A2T = A2.T.tocsr()

@@ -45,7 +45,7 @@ class Result:
         kkt_residual: final scaled optimality error (as IPOPT measures it).
         violation: largest constraint violation, in the scaled units (lengths / L).
         iterations: SQP iterations.
-        history: per iteration: objective, violation, kkt, mu, alpha.
+        history: per iteration: objective, violation, kkt, mu, alpha, shift.
         times: (R,) s, the collocation times (knots and midpoints, phase by phase).
         params, rates, accelerations, torques: (R, P) at the collocation times.
         contact_forces: (R, K, 2) newtons on every contact point.

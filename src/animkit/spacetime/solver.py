@@ -8,13 +8,15 @@ the KKT system
     [ H + G^T (Z/S) G + dw I   A^T  ] [dx]   [ -r_d + G^T (r_c - Z r_g) / S ]
     [ A                       -dc I ] [dy] = [ -c                           ]
 
-(H the Hessian of the Lagrangian f + y.c - z.g, exact to rounding) is banded by the
-time grid; it is factored by SuperLU in time order with diagonal pivots, so the signs of
-U's diagonal give its inertia, and the Hessian is shifted until the inertia is right
-(n positive, m_eq negative). Steps keep s and z inside the positive orthant (fraction to
+(H the Hessian of the Lagrangian f + y.c - z.g, exact to rounding) keeps one sparsity
+pattern for the whole solve; it is factored by a compiled sparse LDL^T with diagonal
+pivots (:mod:`animkit.spacetime._ldl`, minimum-degree order computed once), so the signs
+of D give its inertia, and the Hessian is shifted until the inertia is right (n
+positive, m_eq negative). Steps keep s and z inside the positive orthant (fraction to
 the boundary) and are accepted by a filter line search on (violation, barrier
-objective); the barrier parameter falls superlinearly once the barrier problem is solved
-well enough. Near the end, least-norm projections polish the equalities.
+objective), with second-order corrections of a rejected full step; the barrier parameter
+falls superlinearly once the barrier problem is solved well enough. Near the end,
+least-norm projections polish the equalities.
 
 The KKT residual is the scaled optimality error of the primal-dual point (dual
 infeasibility scaled by the multipliers' size, as IPOPT scales it; primal infeasibility;
@@ -86,7 +88,8 @@ class SolverResult:
         iterations: Newton steps taken.
         kkt_residual: the final scaled optimality error.
         violation: the final largest constraint violation.
-        history: one dict per iteration (objective, violation, kkt, mu, alpha).
+        history: one dict per iteration (objective, violation, kkt, mu, alpha, shift: the
+            Hessian shift dw the inertia needed).
     """
 
     x: Array
@@ -123,11 +126,12 @@ def _acceptable(
     return ok and not any(th_t >= tf and ph_t >= pf for tf, pf in filt), armijo
 
 
-def _kkt_times(K11: sp.csr_matrix, A: sp.csr_matrix, dw: float, v: Array) -> Array:
-    """The KKT matrix without its constraint regularization, times v (n + m_eq,)."""
+def _kkt_times(K11: sp.csr_matrix, A: sp.csr_matrix, AT: sp.spmatrix, dw: float, v: Array) -> Array:
+    """The KKT matrix without its constraint regularization, times v (n + m_eq,);
+    ``AT`` is A's transpose."""
     n = K11.shape[0]
     vx, vy = v[:n], v[n:]
-    return np.concatenate([K11 @ vx + dw * vx + A.T @ vy, A @ vx])
+    return np.concatenate([K11 @ vx + dw * vx + AT @ vy, A @ vx])
 
 
 def _fraction_to_boundary(v: Array, dv: Array, tau: float) -> float:
@@ -167,7 +171,8 @@ def interior_point(
     it = 0
     for it in range(opt.max_iterations + 1):
         grad, A, G = nlp.derivatives(x)
-        rd = grad + A.T @ y - G.T @ z
+        AT, GT = A.T, G.T
+        rd = grad + AT @ y - GT @ z
         sd = max(100.0, (np.abs(y).sum() + np.abs(z).sum()) / max(me + mi, 1)) / 100.0
         sc = max(100.0, np.abs(z).sum() / max(mi, 1)) / 100.0
         viol = float(max(np.abs(c).max(initial=0.0), np.maximum(-g, 0.0).max(initial=0.0)))
@@ -190,7 +195,8 @@ def interior_point(
                 if np.abs(c).max() <= opt.constraint_tolerance:
                     break
             viol = float(max(np.abs(c).max(initial=0.0), np.maximum(-g, 0.0).max(initial=0.0)))
-            rd = grad + A.T @ y - G.T @ z
+            AT, GT = A.T, G.T
+            rd = grad + AT @ y - GT @ z
             primal = float(max(np.abs(c).max(initial=0.0), np.abs(g - s).max(initial=0.0)))
             dual = float(np.abs(rd).max(initial=0.0)) / sd
             kkt = float(max(dual, primal, float(np.abs(s * z).max(initial=0.0)) / sc))
@@ -215,11 +221,11 @@ def interior_point(
         sigma = z / s
         rg = g - s
         rc = mu - s * z
-        rhs = np.concatenate([-rd + G.T @ ((rc - z * rg) / s), -c])
+        rhs = np.concatenate([-rd + GT @ ((rc - z * rg) / s), -c])
         Gw = sp.csr_matrix(
             (G.data * np.repeat(sigma, np.diff(G.indptr)), G.indices, G.indptr), G.shape
         )
-        K11 = (H + G.T @ Gw).tocsr()
+        K11 = (H + GT @ Gw).tocsr()
         K11.sort_indices()
         A = sp.csr_matrix(A)
         parts = [(K11, 0, 0), (A, n, 0)] if me else [(K11, 0, 0)]
@@ -241,7 +247,7 @@ def interior_point(
 
                 # iterative refinement against the unregularized system
                 for _ in range(3):
-                    res_k = rhs - _kkt_times(K11, A, dw, sol)
+                    res_k = rhs - _kkt_times(K11, A, AT, dw, sol)
                     if np.abs(res_k).max() <= 1e-14 * max(1.0, np.abs(rhs).max()):
                         break
                     sol = sol + ldl.solve(res_k)
@@ -281,7 +287,7 @@ def interior_point(
                 # along the step added to the right-hand side (against the Maratos effect)
                 c_soc, rg_soc = alpha * c + ct, alpha * rg + (gt - st)
                 for _soc in range(4):
-                    rhs_soc = np.concatenate([-rd + G.T @ ((rc - z * rg_soc) / s), -c_soc])
+                    rhs_soc = np.concatenate([-rd + GT @ ((rc - z * rg_soc) / s), -c_soc])
                     d_soc = lin_solve(rhs_soc)
                     dx_soc = d_soc[:n]
                     ds_soc = G @ dx_soc + rg_soc

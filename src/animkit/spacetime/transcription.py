@@ -557,7 +557,8 @@ class Transcription:
         wr = self.row_weight
         _phi, gphi, hphi = self._objective_terms(Y)
         _, d = self._obstacle_values(Y)
-        omega = ((h * wr)[:, None] * gphi).reshape(-1) + self.ey_A.T @ y_ey - self.gy_A.T @ z_gy
+        asm = self._assembly
+        omega = ((h * wr)[:, None] * gphi).reshape(-1) + asm.eyT @ y_ey - asm.gyT @ z_gy
         omega = (omega - self._obstacle_matrix(d).T @ z_obs).reshape(R, nY)
         hy = (h * wr)[:, None, None] * hphi
         if z_obs.size:
