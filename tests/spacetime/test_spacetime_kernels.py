@@ -76,3 +76,25 @@ def test_ldl_grows_its_pattern_and_refuses_a_zero_pivot():
     np.testing.assert_allclose(ldl.solve(b), np.linalg.solve(K, b), rtol=1e-8, atol=1e-10)
     singular = sp.csr_matrix(np.diag(np.r_[np.ones(39), 0.0]))
     assert not ldl.factor_parts([(singular, 0, 0)], np.zeros(40))
+
+
+def test_hessian_blocks_match_complex_steps_through_the_numpy_rows():
+    from animkit.spacetime._rows import second_kernel
+
+    prob = luxo_jump(0.6, samples=6).obstacle((0.3, 0.1), 0.05)
+    tr = st.Transcription(prob)
+    rng = np.random.default_rng(5)
+    x = st.initial_guess(prob, tr) + 0.2 * rng.standard_normal(tr.n)
+    Z, _ = tr.unscale(x)
+    omega = rng.standard_normal((tr.R, tr.nY))
+    out = np.empty((tr.R, tr.nz, tr.nz))
+    second_kernel(Z, omega, tr.P, *tr._kernel_model, out, 1e-30)
+    # reference: d/dz_k of omega . dY/dz by complex steps in every coordinate
+    ref = np.empty_like(out)
+    for k in range(tr.nz):
+        Zc = Z.astype(np.complex128)
+        Zc[:, k] += 1e-30j
+        _, dYc = tr.rows_reference(Zc)
+        ref[:, k, :] = np.einsum("ri,rin->rn", omega, dYc.imag) / 1e-30
+    np.testing.assert_allclose(out, 0.5 * (ref + np.swapaxes(ref, 1, 2)), atol=1e-9)
+    np.testing.assert_allclose(ref, np.swapaxes(ref, 1, 2), atol=1e-9)
