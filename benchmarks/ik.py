@@ -148,7 +148,7 @@ def bench_animkit(sk, row, targets, p0, batch_targets) -> list[Outcome]:
             return ak.ik.Pose(row.tip, t)
         return ak.ik.Position(row.tip, t[..., :3, 3])
 
-    solver = ak.ik.Solver(sk, constraint(targets[0]))  # held across calls, new targets each
+    solver = ak.ik.Solver(sk, constraint(targets[0]), backend="numba")  # held, new targets
 
     def one(t):
         return solver.solve(p0, constraint(t)).params

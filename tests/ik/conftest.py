@@ -95,3 +95,13 @@ def every_joint() -> Skeleton:
         .add("g", Fixed(), parent="f", offset=(0.0, 0.5, 0.0))
         .build()
     )
+
+
+@pytest.fixture(autouse=True)
+def _compiled_kernels(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Backend "auto" runs the compiled solver and kernels on every call, small ones too
+    (the numpy path of small calls is tested against them in test_pack.py and
+    tests/skeleton/test_small_path.py)."""
+    from animkit.skeleton import compiling
+
+    monkeypatch.setattr(compiling, "SMALL_WORK", -1)

@@ -12,11 +12,14 @@ from numpy.typing import NDArray
 
 from animkit.ik import _kernel
 from animkit.ik.result import Outcome
+from animkit.skeleton.compiling import use_compiled
 
 if TYPE_CHECKING:
     from animkit.ik.solver import Batch, Solver
 
-__all__ = ["layout", "solve"]
+__all__ = ["EVALUATIONS", "layout", "solve", "worth_compiling"]
+
+EVALUATIONS = 8  # kinematic evaluations of a small problem in numpy (its work: that many poses)
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -64,6 +67,14 @@ def layout(solver: Solver) -> _kernel.KernelProblem:
         con_i, con_f, anc, colmap, solver.free, solver.lower, solver.upper, solver.span,
         np.ascontiguousarray(solver.m_inv), g_rows, h_free, opt_f, opt_i, row,
     )  # fmt: skip
+
+
+def worth_compiling(solver: Solver, n_problems: int) -> bool:
+    """Whether backend "auto" runs n problems compiled, or in the numpy reference while the
+    compiled solver is cold and the work is small (:func:`~animkit.skeleton.compiling.
+    use_compiled`; a problem counts as ``EVALUATIONS`` poses of its chains' primitives)."""
+    work = n_problems * EVALUATIONS * max(solver.chains.prim_i.shape[0], 1)
+    return use_compiled(_kernel.SOLVE_SERIAL, work)
 
 
 def solve(solver: Solver, batch: Batch, warm_start: bool) -> tuple[FloatArray, Outcome]:

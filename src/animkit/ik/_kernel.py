@@ -22,7 +22,9 @@ from animkit.ik._random import problem_key_one, uniform_one
 from animkit.skeleton.compiling import first_call
 from animkit.skeleton.tables import ChainTables
 
-__all__ = ["CLAMP_PASSES", "KernelProblem", "evaluate", "solve_batch"]
+__all__ = [
+    "CLAMP_PASSES", "SOLVE_PARALLEL", "SOLVE_SERIAL", "KernelProblem", "evaluate", "solve_batch"
+]  # fmt: skip
 
 STALL_WINDOW = 4
 STALL_RATIO = 5e-2
@@ -215,20 +217,19 @@ def _solve_one(
     out_i[i, 2] = 1 if best_conv else 0
 
 
-# The entry point takes the tables' arrays one by one (numba types a lone array far faster
-# than a tuple of them) and packs them into the table objects the kernels read. One entry
-# for every mode: one compilation.
-SERIAL = 0
-SEQUENTIAL = 1  # problem i starts from problem i - 1's answer (IK over time)
-PARALLEL = 2  # in parallel over problems
+# The entry points take the tables' arrays one by one (numba types a lone array far faster
+# than a tuple of them) and pack them into the table objects the kernels read. The serial
+# entry (problems in turn, or each from the previous answer: IK over time) and the parallel
+# one are separate kernels: a parallel kernel costs several times the compile time of a
+# serial one, and a small batch (an editor's drag, a demo's frames) never needs it.
 
 
-@numba.njit(cache=True, fastmath={"contract"}, parallel=True)
-def _solve_all(
+@numba.njit(cache=True, fastmath={"contract"})
+def _solve_serial(
     starts: np.ndarray,
     targets: np.ndarray,
     bits: np.ndarray,
-    mode: int,
+    sequential: bool,
     out_p: np.ndarray,
     out_f: np.ndarray,
     out_i: np.ndarray,
@@ -252,27 +253,64 @@ def _solve_all(
     opt_i: np.ndarray,
     rows: int,
 ) -> None:
-    """Every problem: in turn (SERIAL, SEQUENTIAL) or in parallel (PARALLEL)."""
+    """Every problem in turn; ``sequential``: problem i starts from problem i - 1's answer."""
     chain = KernelChain(slot_parent, slot_offset, prim_start, prim_i, prim_f)
     prob = KernelProblem(
         con_i, con_f, anc, colmap, free, lower, upper, span, m_inv, g_rows, h_free, opt_f,
         opt_i, rows,
     )  # fmt: skip
-    if mode == PARALLEL:
-        for i in numba.prange(starts.shape[0]):
-            _solve_one(i, starts[i].copy(), targets, bits, chain, prob, out_p, out_f, out_i)
-        return
     start = np.empty(starts.shape[1])
     for i in range(starts.shape[0]):
         for j in range(starts.shape[1]):
             start[j] = starts[i, j]
-        if mode == SEQUENTIAL and i > 0:
+        if sequential and i > 0:
             for j in range(free.shape[0]):
                 start[free[j]] = out_p[i - 1, free[j]]
         _solve_one(i, start, targets, bits, chain, prob, out_p, out_f, out_i)
 
 
-_SOLVE_ALL: Any = _solve_all
+@numba.njit(cache=True, fastmath={"contract"}, parallel=True)
+def _solve_parallel(
+    starts: np.ndarray,
+    targets: np.ndarray,
+    bits: np.ndarray,
+    sequential: bool,
+    out_p: np.ndarray,
+    out_f: np.ndarray,
+    out_i: np.ndarray,
+    slot_parent: np.ndarray,
+    slot_offset: np.ndarray,
+    prim_start: np.ndarray,
+    prim_i: np.ndarray,
+    prim_f: np.ndarray,
+    con_i: np.ndarray,
+    con_f: np.ndarray,
+    anc: np.ndarray,
+    colmap: np.ndarray,
+    free: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    span: np.ndarray,
+    m_inv: np.ndarray,
+    g_rows: np.ndarray,
+    h_free: np.ndarray,
+    opt_f: np.ndarray,
+    opt_i: np.ndarray,
+    rows: int,
+) -> None:
+    """Every problem, in parallel (``sequential`` is False: the same signature as the
+    serial entry)."""
+    chain = KernelChain(slot_parent, slot_offset, prim_start, prim_i, prim_f)
+    prob = KernelProblem(
+        con_i, con_f, anc, colmap, free, lower, upper, span, m_inv, g_rows, h_free, opt_f,
+        opt_i, rows,
+    )  # fmt: skip
+    for i in numba.prange(starts.shape[0]):
+        _solve_one(i, starts[i].copy(), targets, bits, chain, prob, out_p, out_f, out_i)
+
+
+SOLVE_SERIAL: Any = _solve_serial
+SOLVE_PARALLEL: Any = _solve_parallel
 PARALLEL_FROM = 64  # batches at least this large run in parallel
 
 
@@ -293,6 +331,6 @@ def solve_batch(
     out_i = np.empty((n_batch, 3), dtype=np.int64)
     bits = targets.view(np.uint64)
     tables = (chain.slot_parent, chain.slot_offset, chain.prim_start, chain.prim_i, chain.prim_f)
-    mode = SEQUENTIAL if sequential else SERIAL if n_batch < PARALLEL_FROM else PARALLEL
-    first_call(_SOLVE_ALL, starts, targets, bits, mode, out_p, out_f, out_i, *tables, *prob)
+    kernel = SOLVE_SERIAL if sequential or n_batch < PARALLEL_FROM else SOLVE_PARALLEL
+    first_call(kernel, starts, targets, bits, sequential, out_p, out_f, out_i, *tables, *prob)
     return out_p, out_f, out_i

@@ -2,15 +2,21 @@
 
 Building a constraint for a single target must cost little next to solving it, so the
 checks of :mod:`animkit.ik.constraints` (orthonormality, determinant, last row) and the
-packing into the solvers' layout run here in one compiled loop.
+packing into the solvers' layout run here in one compiled loop; :func:`pack_rotations_into`
+and :func:`pack_poses_into` take the numpy reference instead while the compiled loop is
+cold and the batch small (:func:`animkit.skeleton.compiling.use_compiled`).
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba
 import numpy as np
 
-__all__ = ["pack_poses", "pack_rotations"]
+from animkit.skeleton.compiling import use_compiled
+
+__all__ = ["pack_poses", "pack_poses_into", "pack_rotations", "pack_rotations_into"]
 
 
 @numba.njit(cache=True, inline="always")
@@ -54,3 +60,38 @@ def pack_poses(t: np.ndarray, point: np.ndarray, packed: np.ndarray, report: np.
             packed[n, i] = m[i, 0] * point[0] + m[i, 1] * point[1] + m[i, 2] * point[2] + m[i, 3]
         last = max(abs(m[3, 0]), abs(m[3, 1]), abs(m[3, 2]), abs(m[3, 3] - 1.0))
         report[n, 2] = last
+
+
+_PACK_ROTATIONS: Any = pack_rotations
+_PACK_POSES: Any = pack_poses
+
+
+def _check_numpy(r: np.ndarray, report: np.ndarray) -> None:
+    """report[:, 0:2] = orthonormality error and determinant of r (N, 3, 3), in numpy."""
+    with np.errstate(all="ignore"):  # NaN shows in the report
+        gram = r @ np.swapaxes(r, -1, -2) - np.eye(3)
+        report[:, 0] = np.abs(gram).max(axis=(-2, -1), initial=0.0)
+        report[:, 1] = np.einsum("ni,ni->n", r[:, 0], np.cross(r[:, 1], r[:, 2]))
+
+
+def pack_rotations_into(r: np.ndarray, packed: np.ndarray, report: np.ndarray) -> None:
+    """:func:`pack_rotations`, compiled or in numpy."""
+    if use_compiled(_PACK_ROTATIONS, r.shape[0]):
+        _PACK_ROTATIONS(r, packed, report)
+        return
+    packed[:] = r.reshape(-1, 9)
+    _check_numpy(r, report)
+
+
+def pack_poses_into(
+    t: np.ndarray, point: np.ndarray, packed: np.ndarray, report: np.ndarray
+) -> None:
+    """:func:`pack_poses`, compiled or in numpy."""
+    if use_compiled(_PACK_POSES, t.shape[0]):
+        _PACK_POSES(t, point, packed, report)
+        return
+    rot = t[:, :3, :3]
+    packed[:, 3:] = rot.reshape(-1, 9)
+    packed[:, :3] = rot @ point + t[:, :3, 3]
+    _check_numpy(rot, report)
+    report[:, 2] = np.abs(t[:, 3] - (0.0, 0.0, 0.0, 1.0)).max(axis=-1)

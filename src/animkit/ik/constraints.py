@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import InputError
-from animkit.ik._pack import pack_poses, pack_rotations
+from animkit.ik._pack import pack_poses_into, pack_rotations_into
 from animkit.ik._rotation import left_jacobian_inverse, rotation_log
 from animkit.rotations import matrix_from_quat, quat_from_matrix
 from animkit.skeleton import Skeleton
@@ -338,7 +338,7 @@ def _pack_rotation(target: object, what: str) -> FloatArray:
         flat = np.ascontiguousarray(r.reshape(-1, 3, 3))
         packed = np.empty((flat.shape[0], 9))
         report = np.empty((flat.shape[0], 2))
-        pack_rotations(flat, packed, report)
+        pack_rotations_into(flat, packed, report)
         _check_report(report, shape, what, flat)
         _renormalize(packed, report)
         return packed.reshape(*shape, 9)
@@ -446,7 +446,7 @@ class Pose(Constraint):
         flat = np.ascontiguousarray(t.reshape(-1, 4, 4))
         packed = np.empty((flat.shape[0], 12))
         report = np.empty((flat.shape[0], 3))
-        pack_poses(flat, self.point, packed, report)
+        pack_poses_into(flat, self.point, packed, report)
         _check_report(report, shape, what, flat)
         if (report[:, 0] > _RENORMALIZE_FROM).any():
             _renormalize(packed[:, 3:], report)  # a view: renormalized in place

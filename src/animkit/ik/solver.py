@@ -96,8 +96,10 @@ class Solver:
             ``AUTO_RESTARTS`` (50).
         seed: of the restarts (the draws depend on seed and target, not on batch order).
         backend: "auto" (compiled where supported: differential options, constraints with
-            a ``kernel_kind`` and a quadratic or no objective), "numba" (the same, an
-            error where unsupported) or "numpy" (the reference).
+            a ``kernel_kind`` and a quadratic or no objective; a small batch runs the
+            reference while the compiled solver has not been compiled in this process, see
+            :func:`animkit.skeleton.compiling.use_compiled`), "numba" (compiled, an error
+            where unsupported) or "numpy" (the reference).
 
     Raises:
         InputError: bad arguments; a position constraint that no parameter can move (a
@@ -165,6 +167,7 @@ class Solver:
         self.restarts = AUTO_RESTARTS if restarts is None else check_int(restarts, "restarts", 0)
         self.seed = check_int(seed, "seed", 0)
         self.compiled = self._use_compiled(backend)
+        self.backend = backend
         self._structure = _structure(self.constraints)
         self._start_bound = start_bound(sk, self.length)
         self._layout: KernelProblem | None = None
@@ -254,7 +257,11 @@ class Solver:
             closest pose found.
         """
         batch = self._batch(constraints, p0)
-        if self.compiled and self.free.size:
+        if (
+            self.compiled
+            and self.free.size
+            and (self.backend == "numba" or _compiled.worth_compiling(self, batch.base.shape[0]))
+        ):
             params, out = _compiled.solve(self, batch, warm_start)
             return self._result(batch, params, out)
         _, model = skeleton_problem(

@@ -1,21 +1,35 @@
-"""A line on stderr while the compiled kernels compile (the first run on an empty cache).
+"""When to compile: the numpy path for small calls, and a line on stderr while the
+compiled kernels compile (the first run on an empty cache).
 
 Numba compiles a kernel at its first call and caches the machine code; a later run loads
-it in a fraction of a second. :func:`first_call` runs a kernel and, when the call is the
-dispatcher's first in this process and it has not returned after ``NOTICE_AFTER`` seconds
-(so it is compiling, not loading), says so once per process, so that a fresh install does
-not sit silent for half a minute.
+it in a fraction of a second, but the first compilation costs seconds per kernel.
+:func:`use_compiled` lets a caller with a numpy path run a small call in numpy while the
+kernel has not been loaded in this process and has no entry in the compiled-code cache
+(numba's ``cache_path``; a cached kernel loads in a fraction of a second). A call of at
+most ``SMALL_WORK`` units (a unit is one primitive at one pose) costs far less in numpy
+(about ten microseconds a unit) than the compilation, and the results are equal to
+rounding. Once the small calls have spent ``SMALL_BUDGET`` units (about a second), or at
+the first larger call, the kernel is compiled and used from then on: rent until the rent
+reaches the price, so that a long-running process pays the compilation once and a short
+one (a demo's first run) not at all.
+
+:func:`first_call` runs a kernel and, when the call is the dispatcher's first in this
+process and it has not returned after ``NOTICE_AFTER`` seconds (so it is compiling, not
+loading), says so once per process, so that a fresh install does not sit silent.
 """
 
 from __future__ import annotations
 
 import sys
 import threading
+from pathlib import Path
 from typing import Any
 
-__all__ = ["NOTICE_AFTER", "first_call"]
+__all__ = ["NOTICE_AFTER", "SMALL_BUDGET", "SMALL_WORK", "first_call", "use_compiled"]
 
 NOTICE_AFTER = 2.0  # seconds
+SMALL_WORK = 1 << 14  # units of a call that the numpy path takes while a kernel is cold
+SMALL_BUDGET = 1 << 17  # units of small calls after which the kernel is compiled anyway
 _said = threading.Event()
 
 
@@ -31,6 +45,37 @@ def _notice() -> None:
 
 
 _warm: set[Any] = set()  # the dispatchers called once in this process
+_small: dict[Any, int] = {}  # units run in numpy in place of a cold dispatcher
+_on_disk: set[Any] = set()  # the dispatchers found in the compiled-code cache
+
+
+def _cached(dispatcher: Any) -> bool:
+    """Whether the compiled-code cache holds an entry of the dispatcher's function."""
+    try:
+        folder = Path(dispatcher.stats.cache_path)
+        func = dispatcher.py_func
+    except AttributeError:
+        return False
+    stem = f"{func.__module__.rpartition('.')[2]}.{func.__qualname__}-"
+    try:
+        return any(f.name.endswith(".nbi") for f in folder.glob(stem + "*"))
+    except OSError:
+        return False
+
+
+def use_compiled(dispatcher: Any, work: int) -> bool:
+    """Whether a call of ``work`` units runs the compiled ``dispatcher`` (else its numpy
+    path): yes once the dispatcher was called in this process or when the cache holds it,
+    for a call of more than ``SMALL_WORK`` units, and once small calls have spent
+    ``SMALL_BUDGET`` units."""
+    if dispatcher in _warm or dispatcher in _on_disk or work > SMALL_WORK:
+        return True
+    if dispatcher not in _small and _cached(dispatcher):
+        _on_disk.add(dispatcher)
+        return True
+    spent = _small.get(dispatcher, 0) + work
+    _small[dispatcher] = spent
+    return spent > SMALL_BUDGET
 
 
 def first_call(dispatcher: Any, *args: Any) -> Any:

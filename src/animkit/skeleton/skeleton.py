@@ -20,7 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import InputError, UnknownNameError
 from animkit.skeleton import _kernels as K
-from animkit.skeleton.compiling import first_call
+from animkit.skeleton import _small
+from animkit.skeleton.compiling import first_call, use_compiled
 from animkit.skeleton.joints import JointType, Mimic
 from animkit.skeleton.tables import ChainTables, KinematicTables, chain_tables, flatten_primitives
 
@@ -458,9 +459,15 @@ class Skeleton:
         Returns:
             (..., J, 4, 4) joint_to_world transforms.
         """
+        return self._fk(p, False)
+
+    def _fk(self, p: ArrayLike, local: bool) -> FloatArray:
         flat, batch = self._poses(p)
-        out = np.empty((flat.shape[0], self.num_joints, 4, 4))
-        first_call(_FK_KERNEL, flat, False, out, *self.tables)
+        if use_compiled(_FK_KERNEL, flat.shape[0] * self.tables.num_primitives):
+            out = np.empty((flat.shape[0], self.num_joints, 4, 4))
+            first_call(_FK_KERNEL, flat, local, out, *self.tables)
+        else:
+            out = _small.fk(self.tables, flat, local)
         return out.reshape(*batch, self.num_joints, 4, 4)
 
     def _chain_eval(
@@ -497,12 +504,14 @@ class Skeleton:
                 )
             n = flat.shape[0]
             pts = np.array(np.broadcast_to(pt, (*shape, 3)).reshape(n, 3), order="C")
+        chain = self._chain(j)
+        if not use_compiled(_CHAIN_KERNEL, n * self.tables.num_primitives):
+            return (*_small.chain_eval(self.tables, flat, chain, pts, want_jacobian), shape)
         out_t = np.empty((n, 4, 4))
         out_x = np.empty((n, 3))
         out_j = np.zeros((n if want_jacobian else 0, 6, self.dof))
         first_call(
-            _CHAIN_KERNEL, flat, self._chain(j), pts, out_t, out_x, out_j, want_jacobian,
-            *self.tables,
+            _CHAIN_KERNEL, flat, chain, pts, out_t, out_x, out_j, want_jacobian, *self.tables
         )  # fmt: skip
         return out_t, out_x, out_j, shape
 
@@ -557,7 +566,4 @@ class Skeleton:
 
     def local_transforms(self, p: ArrayLike) -> FloatArray:
         """child_to_parent of every joint at pose(s) p (..., P): (..., J, 4, 4)."""
-        flat, batch = self._poses(p)
-        out = np.empty((flat.shape[0], self.num_joints, 4, 4))
-        first_call(_FK_KERNEL, flat, True, out, *self.tables)
-        return out.reshape(*batch, self.num_joints, 4, 4)
+        return self._fk(p, True)
