@@ -13,7 +13,7 @@ import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TypeAlias
+from typing import TypeAlias, TypedDict
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -34,6 +34,7 @@ from animkit.rotations import (
 __all__ = [
     "Euler",
     "Stack",
+    "VideoKeywords",
     "VideoOptions",
     "about",
     "render_to",
@@ -44,6 +45,19 @@ __all__ = [
 
 FloatArray: TypeAlias = NDArray[np.float64]
 Frame: TypeAlias = Sequence[Drawable]
+
+
+class VideoKeywords(TypedDict, total=False):
+    """The keyword options of every ``write_<demo>`` (``**options: Unpack[VideoKeywords]``),
+    checked by :func:`video_options`: ``size`` ``(W, H)`` pixels (even numbers for MP4),
+    ``fps``, ``frames`` (render only the first ones), ``supersample`` and ``progress`` (see
+    :func:`animkit.render.render_frames` and :func:`animkit.render.write_video`)."""
+
+    size: tuple[int, int]
+    fps: float
+    frames: int | None
+    supersample: int
+    progress: bool | None
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ import os
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import Unpack
 
 import numpy as np
 
@@ -25,6 +26,7 @@ from animkit import channels as ch
 from animkit.demos._common import (
     FloatArray,
     Stack,
+    VideoKeywords,
     about,
     render_to,
     rotation_about,
@@ -150,20 +152,16 @@ def bounce(fps: float = 24.0) -> Bounce:
 def write_bounce(
     out: str | os.PathLike[str] = "bounce.mp4",
     *,
-    size: tuple[int, int] = (640, 480),
-    fps: float = 24.0,
-    frames: int | None = None,
-    supersample: int = 2,
-    progress: bool | None = None,
     onion: bool = True,
+    **options: Unpack[VideoKeywords],
 ) -> Path:
     """Render the bouncing ball to ``out`` (.mp4, .gif, or a folder of PNGs).
 
     Args:
-        size, fps, frames, supersample, progress: as for :func:`animkit.demos.luxo.write_luxo`.
+        options: :class:`~animkit.demos._common.VideoKeywords`.
         onion: show ghosts of the last frames (the spacing of the drawings).
     """
-    opts = video_options(size, fps, frames, supersample, progress)
+    opts = video_options(**options)
     b = bounce(opts.fps)
     n = opts.count(DURATION)
     camera = Camera((0.0, 1.45, 6.2), (0.0, 1.2, 0.0), fov=math.radians(42.0))

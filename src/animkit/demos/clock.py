@@ -15,11 +15,19 @@ import os
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import Unpack
 
 import numpy as np
 
 from animkit import channels as ch
-from animkit.demos._common import FloatArray, render_to, rotation_about, transforms, video_options
+from animkit.demos._common import (
+    FloatArray,
+    VideoKeywords,
+    render_to,
+    rotation_about,
+    transforms,
+    video_options,
+)
 from animkit.render import Camera, Ground, Mesh, box, cylinder, sphere
 
 __all__ = [
@@ -148,18 +156,14 @@ def clock_animation(fps: float = 24.0, start: float = START, rate: float = RATE)
 
 def write_clock(
     out: str | os.PathLike[str] = "clock.mp4",
-    *,
-    size: tuple[int, int] = (640, 480),
-    fps: float = 24.0,
-    frames: int | None = None,
-    supersample: int = 2,
-    progress: bool | None = None,
+    **options: Unpack[VideoKeywords],
 ) -> Path:
     """Render the clock to ``out`` (.mp4, .gif, or a folder of PNGs).
 
-    Args: as for :func:`animkit.demos.luxo.write_luxo`.
+    Args:
+        options: :class:`~animkit.demos._common.VideoKeywords`.
     """
-    opts = video_options(size, fps, frames, supersample, progress)
+    opts = video_options(**options)
     c = clock_animation(opts.fps)
     n = opts.count(DURATION)
     camera = Camera((0.9, 0.2, 5.6), (0.0, -0.55, 0.0), fov=math.radians(40.0))

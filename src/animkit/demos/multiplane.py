@@ -14,11 +14,18 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
+from typing import Unpack
 
 import numpy as np
 
 from animkit import curves
-from animkit.demos._common import FloatArray, rotation_about, transforms, video_options
+from animkit.demos._common import (
+    FloatArray,
+    VideoKeywords,
+    rotation_about,
+    transforms,
+    video_options,
+)
 from animkit.render import Mesh, capsule, render_frames, sphere, write_video
 from animkit.render.image import ImagePlane
 from animkit.render.multiplane import Layer, layer_planes, pan_camera
@@ -118,19 +125,15 @@ def _frames(times: FloatArray, planes: list[ImagePlane]) -> list[list[Mesh | Ima
 
 def write_multiplane(
     out: str | os.PathLike[str] = "multiplane.mp4",
-    *,
-    size: tuple[int, int] = (640, 360),
-    fps: float = 24.0,
-    frames: int | None = None,
-    supersample: int = 2,
-    progress: bool | None = None,
+    **options: Unpack[VideoKeywords],
 ) -> Path:
     """Render the multiplane pan to ``out`` (.mp4, .gif, or a folder of PNGs).
 
     Args:
-        size, fps, frames, supersample, progress: as for :func:`animkit.demos.luxo.write_luxo`.
+        options: :class:`~animkit.demos._common.VideoKeywords`.
     """
-    opts = video_options(size, fps, frames, supersample, progress)
+    options.setdefault("size", (640, 360))
+    opts = video_options(**options)
     output_kind(out)
     n = opts.count(DURATION)
     times = opts.times(DURATION)[:n]

@@ -16,11 +16,12 @@ import os
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import Unpack
 
 import numpy as np
 
 from animkit import dynamics as dyn
-from animkit.demos._common import FloatArray, render_to, video_options
+from animkit.demos._common import FloatArray, VideoKeywords, render_to, video_options
 from animkit.render import Camera, Ground, Mesh, SkeletonPose, SkeletonStyle, box, motion_style
 from animkit.skeleton import Ball, Fixed, Free, Revolute, Skeleton, SkeletonBuilder
 
@@ -111,18 +112,14 @@ def ragdoll(fps: float = 24.0, duration: float = DURATION) -> Ragdoll:
 
 def write_ragdoll(
     out: str | os.PathLike[str] = "ragdoll.mp4",
-    *,
-    size: tuple[int, int] = (640, 480),
-    fps: float = 24.0,
-    frames: int | None = None,
-    supersample: int = 2,
-    progress: bool | None = None,
+    **options: Unpack[VideoKeywords],
 ) -> Path:
     """Render the ragdoll to ``out`` (.mp4, .gif, or a folder of PNGs).
 
-    Args: as for :func:`animkit.demos.luxo.write_luxo`.
+    Args:
+        options: :class:`~animkit.demos._common.VideoKeywords`.
     """
-    opts = video_options(size, fps, frames, supersample, progress)
+    opts = video_options(**options)
     n = opts.count(DURATION)
     r = ragdoll(opts.fps, duration=(n - 1) / opts.fps if n > 1 else 1.0 / opts.fps)
     ground = Ground(tile=0.5, colors=("#9aa19a", "#8a918a"), shadow=0.55)

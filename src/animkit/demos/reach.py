@@ -17,11 +17,12 @@ import os
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import Unpack
 
 import numpy as np
 
 from animkit.curves import Curve, cubic_spline
-from animkit.demos._common import FloatArray, render_to, video_options
+from animkit.demos._common import FloatArray, VideoKeywords, render_to, video_options
 from animkit.ik import IKResult, NaturalPose, Position, solve_motion
 from animkit.render import Camera, Ground, Mesh, box, capsule, cylinder, sphere
 from animkit.skeleton import Fixed, Motion, Revolute, Skeleton, SkeletonBuilder
@@ -168,18 +169,14 @@ def reach(fps: float = 24.0) -> Reach:
 
 def write_reach(
     out: str | os.PathLike[str] = "reach.mp4",
-    *,
-    size: tuple[int, int] = (640, 480),
-    fps: float = 24.0,
-    frames: int | None = None,
-    supersample: int = 2,
-    progress: bool | None = None,
+    **options: Unpack[VideoKeywords],
 ) -> Path:
     """Render the reach to ``out`` (.mp4, .gif, or a folder of PNGs).
 
-    Args: as for :func:`animkit.demos.luxo.write_luxo`.
+    Args:
+        options: :class:`~animkit.demos._common.VideoKeywords`.
     """
-    opts = video_options(size, fps, frames, supersample, progress)
+    opts = video_options(**options)
     r = reach(opts.fps)
     n = opts.count(DURATION)
     camera = Camera((2.7, 2.0, 3.6), (0.7, 0.95, 0.0), fov=math.radians(42.0))

@@ -26,13 +26,14 @@ import os
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import Unpack
 
 import numpy as np
 
 import animkit.io.scenefile.paths  # noqa: F401  (registers the scene paths of clips)
 from animkit import channels as ch
 from animkit.curves import Curve, cubic_spline, hermite, linear, monotone
-from animkit.demos._common import Euler, FloatArray, Stack, render_to, video_options
+from animkit.demos._common import Euler, FloatArray, Stack, VideoKeywords, render_to, video_options
 from animkit.ik import IKResult, NaturalPose, Pose, solve_motion
 from animkit.render import Camera, Ground, SkeletonPose, SkeletonStyle, motion_style
 from animkit.rotations import transform_from_quat
@@ -259,18 +260,14 @@ def walk(fps: float = 24.0) -> Walk:
 
 def write_walk(
     out: str | os.PathLike[str] = "walk.mp4",
-    *,
-    size: tuple[int, int] = (640, 480),
-    fps: float = 24.0,
-    frames: int | None = None,
-    supersample: int = 2,
-    progress: bool | None = None,
+    **options: Unpack[VideoKeywords],
 ) -> Path:
     """Render the walk to ``out`` (.mp4, .gif, or a folder of PNGs).
 
-    Args: as for :func:`animkit.demos.luxo.write_luxo`.
+    Args:
+        options: :class:`~animkit.demos._common.VideoKeywords`.
     """
-    opts = video_options(size, fps, frames, supersample, progress)
+    opts = video_options(**options)
     w = walk(opts.fps)
     n = opts.count(DURATION)
     ground = Ground(tile=0.5, colors=("#9aa19a", "#8a918a"), shadow=0.55)

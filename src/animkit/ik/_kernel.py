@@ -222,6 +222,7 @@ def _solve_one(
 # entry (problems in turn, or each from the previous answer: IK over time) and the parallel
 # one are separate kernels: a parallel kernel costs several times the compile time of a
 # serial one, and a small batch (an editor's drag, a demo's frames) never needs it.
+# ``tables``: the five arrays of a KernelChain, then the fields of a KernelProblem.
 
 
 @numba.njit(cache=True, fastmath={"contract"})
@@ -233,32 +234,12 @@ def _solve_serial(
     out_p: np.ndarray,
     out_f: np.ndarray,
     out_i: np.ndarray,
-    slot_parent: np.ndarray,
-    slot_offset: np.ndarray,
-    prim_start: np.ndarray,
-    prim_i: np.ndarray,
-    prim_f: np.ndarray,
-    con_i: np.ndarray,
-    con_f: np.ndarray,
-    anc: np.ndarray,
-    colmap: np.ndarray,
-    free: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    span: np.ndarray,
-    m_inv: np.ndarray,
-    g_rows: np.ndarray,
-    h_free: np.ndarray,
-    opt_f: np.ndarray,
-    opt_i: np.ndarray,
-    rows: int,
+    *tables: Any,
 ) -> None:
     """Every problem in turn; ``sequential``: problem i starts from problem i - 1's answer."""
-    chain = KernelChain(slot_parent, slot_offset, prim_start, prim_i, prim_f)
-    prob = KernelProblem(
-        con_i, con_f, anc, colmap, free, lower, upper, span, m_inv, g_rows, h_free, opt_f,
-        opt_i, rows,
-    )  # fmt: skip
+    chain = KernelChain(*tables[:5])
+    prob = KernelProblem(*tables[5:])
+    free = prob.free
     start = np.empty(starts.shape[1])
     for i in range(starts.shape[0]):
         for j in range(starts.shape[1]):
@@ -270,41 +251,12 @@ def _solve_serial(
 
 
 @numba.njit(cache=True, fastmath={"contract"}, parallel=True)
-def _solve_parallel(
-    starts: np.ndarray,
-    targets: np.ndarray,
-    bits: np.ndarray,
-    sequential: bool,
-    out_p: np.ndarray,
-    out_f: np.ndarray,
-    out_i: np.ndarray,
-    slot_parent: np.ndarray,
-    slot_offset: np.ndarray,
-    prim_start: np.ndarray,
-    prim_i: np.ndarray,
-    prim_f: np.ndarray,
-    con_i: np.ndarray,
-    con_f: np.ndarray,
-    anc: np.ndarray,
-    colmap: np.ndarray,
-    free: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    span: np.ndarray,
-    m_inv: np.ndarray,
-    g_rows: np.ndarray,
-    h_free: np.ndarray,
-    opt_f: np.ndarray,
-    opt_i: np.ndarray,
-    rows: int,
-) -> None:
-    """Every problem, in parallel (``sequential`` is False: the same signature as the
-    serial entry)."""
-    chain = KernelChain(slot_parent, slot_offset, prim_start, prim_i, prim_f)
-    prob = KernelProblem(
-        con_i, con_f, anc, colmap, free, lower, upper, span, m_inv, g_rows, h_free, opt_f,
-        opt_i, rows,
-    )  # fmt: skip
+def _solve_parallel(starts: np.ndarray, targets: np.ndarray, bits: np.ndarray, *rest: Any) -> None:
+    """Every problem, in parallel; ``rest``: the serial entry's arguments after ``bits``
+    (``sequential`` is False)."""
+    out_p, out_f, out_i = rest[1], rest[2], rest[3]
+    chain = KernelChain(*rest[4:9])
+    prob = KernelProblem(*rest[9:])
     for i in numba.prange(starts.shape[0]):
         _solve_one(i, starts[i].copy(), targets, bits, chain, prob, out_p, out_f, out_i)
 

@@ -237,25 +237,13 @@ def _transpose_in(p: np.ndarray, b0: int, nb: int, pt: np.ndarray) -> None:
 
 
 @numba.njit(cache=True, fastmath={"contract"})
-def fk_kernel(
-    p: np.ndarray,
-    local: bool,
-    out: np.ndarray,
-    parents: np.ndarray,
-    offsets: np.ndarray,
-    prim_start: np.ndarray,
-    kinds: np.ndarray,
-    axes: np.ndarray,
-    params: np.ndarray,
-    scales: np.ndarray,
-    biases: np.ndarray,
-    param_start: np.ndarray,
-) -> None:
+def fk_kernel(p: np.ndarray, local: bool, out: np.ndarray, *tables: np.ndarray) -> None:
     """out[n, j] = joint_to_world of joint j at pose p[n]; p (N, P), out (N, J, 4, 4); the
     tables are the fields of :class:`KinematicTables` in order (``*sk.tables``: numba types
     lone arrays much faster than a tuple of them). ``local``: the local (child_to_parent)
     transforms instead.
     """
+    parents, offsets, prim_start, kinds, axes, params, scales, biases = tables[:8]
     n_poses = p.shape[0]
     n_joints = parents.shape[0]
     pt = np.empty((max(p.shape[1], 1), BLOCK))
@@ -299,15 +287,7 @@ def chain_kernel(
     out_point: np.ndarray,
     out_jacobian: np.ndarray,
     want_jacobian: bool,
-    parents: np.ndarray,
-    offsets: np.ndarray,
-    prim_start: np.ndarray,
-    kinds: np.ndarray,
-    axes: np.ndarray,
-    params: np.ndarray,
-    scales: np.ndarray,
-    biases: np.ndarray,
-    param_start: np.ndarray,
+    *tables: np.ndarray,
 ) -> None:
     """Transform, point and Jacobian of one joint along its chain of ancestors.
 
@@ -323,6 +303,7 @@ def chain_kernel(
     (J_l the left Jacobian of SO(3)). Each column is scaled by the primitive's scale (a
     Mimic's multiplier) and added to its parameter's column.
     """
+    _, offsets, prim_start, kinds, axes, params, scales, biases = tables[:8]
     n_poses = p.shape[0]
     n_params = p.shape[1]
     n_chain = chain.shape[0]
