@@ -158,6 +158,16 @@ class Constraint:
     _packed: FloatArray | None
     _source: Any
 
+    def __init__(
+        self,
+        joint: str | int,
+        target: Any,
+        point: ArrayLike = (0.0, 0.0, 0.0),
+        *,
+        weight: float = 1.0,
+    ) -> None:
+        self._init(joint, target, point, weight)
+
     def _init(self, joint: object, target: object, point: ArrayLike, weight: float) -> None:
         name = type(self).__name__
         self.joint = _joint_key(joint, f"{name}.joint")
@@ -298,16 +308,6 @@ class Position(Constraint):
     packed_size = 3
     kernel_kind = POSITION
 
-    def __init__(
-        self,
-        joint: str | int,
-        target: Any,
-        point: ArrayLike = (0.0, 0.0, 0.0),
-        *,
-        weight: float = 1.0,
-    ) -> None:
-        self._init(joint, target, point, weight)
-
     def _pack(self, target: object, what: str) -> FloatArray:
         t = _as_array(target, what)  # type: ignore[arg-type]
         if t.ndim == 0 or t.shape[-1] != 3:
@@ -425,16 +425,6 @@ class Pose(Constraint):
     has_orientation = True
     packed_size = 12
     kernel_kind = POSE
-
-    def __init__(
-        self,
-        joint: str | int,
-        target: Any,
-        point: ArrayLike = (0.0, 0.0, 0.0),
-        *,
-        weight: float = 1.0,
-    ) -> None:
-        self._init(joint, target, point, weight)
 
     def _pack(self, target: object, what: str) -> FloatArray:
         t = _as_array(target, what)  # type: ignore[arg-type]

@@ -51,6 +51,7 @@ __all__ = [
     "adaptive_damping",
     "iterate",
     "least_norm_step",
+    "lock_crossings",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -156,16 +157,31 @@ def least_norm_step(
     d_lock = np.zeros((n_batch, n))
     dz = _solve_locked(jac, rhs, m_inv, mu, dz0, locked, d_lock)
     for _ in range(CLAMP_PASSES):
-        trial = z + dz
-        over = ~locked & (trial > upper)
-        under = ~locked & (trial < lower)
-        new = over | under
-        if not new.any():
+        new, locked, d_lock = lock_crossings(z, dz, lower, upper, locked, d_lock)
+        if not new:
             break
-        d_lock = np.where(over, upper - z, np.where(under, lower - z, d_lock))
-        locked = locked | new
         dz = _solve_locked(jac, rhs, m_inv, mu, dz0, locked, d_lock)
     return dz
+
+
+def lock_crossings(
+    z: FloatArray,
+    dz: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    locked: NDArray[np.bool_],
+    d_lock: FloatArray,
+) -> tuple[bool, NDArray[np.bool_], FloatArray]:
+    """Lock the variables whose step dz crosses a bound (d_lock: the step to the bound):
+    (any newly locked, locked, d_lock), each (N, n) like z."""
+    trial = z + dz
+    over = ~locked & (trial > upper)
+    under = ~locked & (trial < lower)
+    new = over | under
+    if not new.any():
+        return False, locked, d_lock
+    d_lock = np.where(over, upper - z, np.where(under, lower - z, d_lock))
+    return True, locked | new, d_lock
 
 
 def adaptive_damping(jac: FloatArray, m_inv: FloatArray, threshold: float) -> FloatArray:

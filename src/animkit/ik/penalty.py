@@ -216,12 +216,26 @@ def _gradient_step(
     upper: FloatArray,
 ) -> tuple[BoolArray, FloatArray, FloatArray]:
     """Projected backtracking along -grad: (accepted, new z, accepted t), each (N, ...)."""
+    return _backtrack(pen, z, f, grad, -grad, t.copy(), lower, upper)
+
+
+def _backtrack(
+    pen: _Penalty,
+    z: FloatArray,
+    f: FloatArray,
+    grad: FloatArray,
+    d: FloatArray,
+    t: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+) -> tuple[BoolArray, FloatArray, FloatArray]:
+    """Projected backtracking from z along d, halving each problem's step t (N,) (updated
+    in place) until the Armijo test passes: (accepted, new z, t)."""
     accepted = np.zeros(z.shape[0], dtype=bool)
     z_new = z.copy()
-    t = t.copy()
     pending = np.arange(z.shape[0])
     for _ in range(_MAX_HALVINGS):
-        trial = np.clip(z[pending] - t[pending, None] * grad[pending], lower, upper)
+        trial = np.clip(z[pending] + t[pending, None] * d[pending], lower, upper)
         sub = _Penalty(pen.problem.take(pending))
         ft, _ = sub.f(trial)
         ok = _armijo(ft, f[pending], grad[pending], trial - z[pending])
@@ -290,21 +304,7 @@ def _bfgs_step(
     not_descent = np.einsum("ni,ni->n", d, grad) >= 0.0
     d[not_descent] = -(grad * free)[not_descent]
     inv_h[not_descent] = np.eye(z.shape[1])
-    accepted = np.zeros(n_batch, dtype=bool)
-    z_new = z.copy()
-    t = np.ones(n_batch)
-    pending = np.arange(n_batch)
-    for _ in range(_MAX_HALVINGS):
-        trial = np.clip(z[pending] + t[pending, None] * d[pending], lower, upper)
-        sub = _Penalty(pen.problem.take(pending))
-        ft, _ = sub.f(trial)
-        ok = _armijo(ft, f[pending], grad[pending], trial - z[pending])
-        accepted[pending[ok]] = True
-        z_new[pending[ok]] = trial[ok]
-        pending = pending[~ok]
-        if pending.size == 0:
-            break
-        t[pending] *= 0.5
+    accepted, z_new, _ = _backtrack(pen, z, f, grad, d, np.ones(n_batch), lower, upper)
     return accepted, z_new
 
 

@@ -29,6 +29,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from animkit.ik.differential import lock_crossings
 from animkit.ik.options import SolverOptions, check_number
 from animkit.ik.problem import Problem
 
@@ -149,14 +150,9 @@ def _kkt_step(
         rhs = np.concatenate((-grad_g, -c, np.where(locked, d_lock, 0.0)), axis=1)
         sol = np.linalg.solve(k, rhs[..., None])[..., 0]
         dz, lam = sol[:, :n], sol[:, n : n + m]
-        trial = z + dz
-        over = ~locked & (trial > upper)
-        under = ~locked & (trial < lower)
-        new = over | under
-        if not new.any():
+        new, locked, d_lock = lock_crossings(z, dz, lower, upper, locked, d_lock)
+        if not new:
             break
-        d_lock = np.where(over, upper - z, np.where(under, lower - z, d_lock))
-        locked |= new
     return dz, lam
 
 
