@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.ik.options import SolverOptions, check_number
-from animkit.ik.problem import Problem
+from animkit.ik.problem import Problem, backtrack
 
 __all__ = ["OPTIMIZERS", "PenaltyOptions", "PenaltyRun", "minimize"]
 
@@ -233,18 +233,13 @@ def _backtrack(
     in place) until the Armijo test passes: (accepted, new z, t)."""
     accepted = np.zeros(z.shape[0], dtype=bool)
     z_new = z.copy()
+
+    def armijo(pending: IntArray, trial: FloatArray, _: FloatArray) -> BoolArray:
+        ft, _f = _Penalty(pen.problem.take(pending)).f(trial)
+        return _armijo(ft, f[pending], grad[pending], trial - z[pending])
+
     pending = np.arange(z.shape[0])
-    for _ in range(_MAX_HALVINGS):
-        trial = np.clip(z[pending] + t[pending, None] * d[pending], lower, upper)
-        sub = _Penalty(pen.problem.take(pending))
-        ft, _ = sub.f(trial)
-        ok = _armijo(ft, f[pending], grad[pending], trial - z[pending])
-        accepted[pending[ok]] = True
-        z_new[pending[ok]] = trial[ok]
-        pending = pending[~ok]
-        if pending.size == 0:
-            break
-        t[pending] *= 0.5
+    backtrack(z, d, t, pending, (lower, upper), armijo, (accepted, z_new), _MAX_HALVINGS)
     return accepted, z_new, t
 
 

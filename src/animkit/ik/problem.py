@@ -33,11 +33,43 @@ __all__ = [
     "Problem",
     "SkeletonConstraints",
     "SkeletonObjective",
+    "backtrack",
     "skeleton_problem",
 ]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
+BoolArray = NDArray[np.bool_]
+
+
+def backtrack(
+    z: FloatArray,
+    d: FloatArray,
+    t: FloatArray,
+    pending: IntArray,
+    bounds: tuple[FloatArray, FloatArray],
+    accept: Callable[[IntArray, FloatArray, FloatArray], BoolArray],
+    out: tuple[BoolArray, FloatArray],
+    halvings: int,
+) -> IntArray:
+    """Projected backtracking of the problems ``pending`` from z (N, n) along d (N, n):
+    the trial clip(z + t d) into ``bounds`` (lower, upper), its step t (N,) halved (in
+    place) until ``accept(pending, trial, t[pending])`` passes, at most ``halvings`` times.
+    Writes the accepted problems into ``out`` = (accepted (N,), new z (N, n)); returns the
+    problems still pending."""
+    accepted, z_new = out
+    for _ in range(halvings):
+        if pending.size == 0:
+            break
+        trial = np.clip(z[pending] + t[pending, None] * d[pending], *bounds)
+        ok = accept(pending, trial, t[pending])
+        accepted[pending[ok]] = True
+        z_new[pending[ok]] = trial[ok]
+        pending = pending[~ok]
+        if pending.size == 0:
+            break
+        t[pending] *= 0.5
+    return pending
 
 
 class ConstraintModel(Protocol):

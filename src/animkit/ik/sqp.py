@@ -24,6 +24,7 @@ A problem has converged when the constraints meet their tolerances and the KKT r
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 from typing import ClassVar
 
 import numpy as np
@@ -31,7 +32,7 @@ from numpy.typing import NDArray
 
 from animkit.ik.differential import lock_crossings
 from animkit.ik.options import SolverOptions, check_number
-from animkit.ik.problem import Problem
+from animkit.ik.problem import Problem, backtrack
 
 __all__ = ["SQPOptions", "SQPRun", "kkt_residual", "minimize"]
 
@@ -265,18 +266,9 @@ def minimize(problem: Problem, z0: FloatArray, options: SQPOptions) -> SQPRun:
             z_new[pending[ok]] = soc[ok]
             pending = pending[~ok]
             t[pending] = 0.5
-        for _ in range(_MAX_HALVINGS if pending.size else 0):
-            trial = np.clip(zi[pending] + t[pending, None] * dz[pending], lower, upper)
-            sp = sub.take(pending)
-            ct = sp.constraint.value(trial)
-            phit = sp.objective_value(trial) + rho_i[pending] * np.abs(ct).sum(axis=-1)
-            ok = phit <= phi[pending] + _ARMIJO * t[pending] * np.minimum(slope[pending], 0.0)
-            accepted[pending[ok]] = True
-            z_new[pending[ok]] = trial[ok]
-            pending = pending[~ok]
-            if pending.size == 0:
-                break
-            t[pending] *= 0.5
+
+        test = partial(_merit_decrease, sub, rho_i, phi, slope)
+        backtrack(zi, dz, t, pending, (lower, upper), test, (accepted, z_new), _MAX_HALVINGS)
         a_loc = np.flatnonzero(accepted)
         a = idx[a_loc]
         failed = idx[~accepted]
@@ -305,3 +297,19 @@ def minimize(problem: Problem, z0: FloatArray, options: SQPOptions) -> SQPRun:
         converged[a] = is_converged(a)
         done[a] = converged[a]
     return SQPRun(z, lam, c, merit, kkt, iterations, converged, pos, ori)
+
+
+def _merit_decrease(
+    sub: Problem,
+    rho: FloatArray,
+    phi: FloatArray,
+    slope: FloatArray,
+    pending: IntArray,
+    trial: FloatArray,
+    t: FloatArray,
+) -> BoolArray:
+    """The Armijo test of the l1 merit function g + rho |c| at the trial points."""
+    sp = sub.take(pending)
+    ct = sp.constraint.value(trial)
+    phit = sp.objective_value(trial) + rho[pending] * np.abs(ct).sum(axis=-1)
+    return phit <= phi[pending] + _ARMIJO * t * np.minimum(slope[pending], 0.0)
