@@ -103,6 +103,21 @@ def _skew_series(
 
 
 @numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _exp_lanes(pt: np.ndarray, first: int, nb: int, left_jacobian: bool, out: np.ndarray) -> None:
+    """out[0:9, i] = R(r) (or its left Jacobian J_l(r)) row-major for the rotation vector
+    r = pt[first:first + 3, i] of every lane."""
+    for i in range(nb):
+        rx = pt[first, i]
+        ry = pt[first + 1, i]
+        rz = pt[first + 2, i]
+        a, b, c = exp_coefficients(rx * rx + ry * ry + rz * rz)
+        if left_jacobian:
+            _skew_series(rx, ry, rz, b, c, out, i)
+        else:
+            _skew_series(rx, ry, rz, a, b, out, i)
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
 def _rotate_by(w: np.ndarray, rot: np.ndarray, nb: int) -> None:
     """w[:, :3] = w[:, :3] @ rot for 12-row w and 9-row (row-major 3x3) rot, lane-wise."""
     for r in range(3):
@@ -148,12 +163,7 @@ def _apply(
 ) -> None:
     """w = w @ primitive in every lane; w is 12 rows (3x4 row-major) by lanes."""
     if kind == EXP:
-        for i in range(nb):
-            rx = pt[first, i]
-            ry = pt[first + 1, i]
-            rz = pt[first + 2, i]
-            a, b, _ = exp_coefficients(rx * rx + ry * ry + rz * rz)
-            _skew_series(rx, ry, rz, a, b, work, i)
+        _exp_lanes(pt, first, nb, False, work)
         _rotate_by(w, work, nb)
         return
     _values(pt, first, scale, bias, nb, q)
@@ -351,12 +361,7 @@ def chain_kernel(
                 first = params[k]
                 if want_jacobian:
                     if kind == EXP:
-                        for i in range(nb):
-                            rx = pt[first, i]
-                            ry = pt[first + 1, i]
-                            rz = pt[first + 2, i]
-                            _, b, cc = exp_coefficients(rx * rx + ry * ry + rz * rz)
-                            _skew_series(rx, ry, rz, b, cc, work, i)
+                        _exp_lanes(pt, first, nb, True, work)
                         for sub in range(3):  # world axis = R_frame @ J_l[:, sub]
                             for d in range(3):
                                 for i in range(nb):
