@@ -177,7 +177,7 @@ def test_constructor_refuses_bad_input(kwargs, error, message) -> None:  # type:
 def test_duplicate_parameter_names_are_refused() -> None:
     with pytest.raises(
         InputError,
-        match=re.escape("param_names[1]: duplicate parameter name 'q' (also at index 0)"),
+        match=re.escape("param_names[1]: duplicate parameter name 'q' (also param_names[0])"),
     ):
         Skeleton(
             ["a", "b"], [-1, 0], np.zeros((2, 3)), [Revolute((1, 0, 0))] * 2, param_names=["q", "q"]

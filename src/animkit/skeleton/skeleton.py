@@ -35,6 +35,22 @@ _FK_KERNEL: Any = K.fk_kernel  # numba dispatchers, called with the skeleton's t
 _CHAIN_KERNEL: Any = K.chain_kernel
 
 
+def _check_unique(names: Sequence[object], what: str, noun: str) -> dict[str, int]:
+    """Every entry a non-empty string, none twice (InputError naming the entry): name ->
+    index."""
+    seen: dict[str, int] = {}
+    for i, name in enumerate(names):
+        if not isinstance(name, str) or not name:
+            raise InputError(f"{what}[{i}]: expected a non-empty string, found {name!r}")
+        if name in seen:
+            raise InputError(
+                f"{what}[{i}]: duplicate {noun} name {name!r} (also {what}[{seen[name]}]); "
+                f"{noun} names must be unique"
+            )
+        seen[name] = i
+    return seen
+
+
 def _readonly(a: np.ndarray) -> Any:
     """A read-only C-contiguous copy whose flag cannot be turned back (its base is frozen)."""
     base = np.array(a, order="C", copy=True)
@@ -202,16 +218,7 @@ class Skeleton:
                     f"param_names: expected {p_count} names (one per parameter), found "
                     f"{len(pnames)}"
                 )
-        first_seen: dict[str, int] = {}
-        for i, pn in enumerate(pnames):
-            if not isinstance(pn, str) or not pn:
-                raise InputError(f"param_names[{i}]: expected a non-empty string, found {pn!r}")
-            if pn in first_seen:
-                raise InputError(
-                    f"param_names[{i}]: duplicate parameter name {pn!r} (also at index "
-                    f"{first_seen[pn]}); parameter names must be unique"
-                )
-            first_seen[pn] = i
+        first_seen = _check_unique(pnames, "param_names", "parameter")
 
         lower_a = _param_vector(lower, p_count, -math.inf, "lower")
         upper_a = _param_vector(upper, p_count, math.inf, "upper")
@@ -281,16 +288,7 @@ class Skeleton:
         if isinstance(names, str):
             raise InputError("names: expected a sequence of joint names, found a string")
         names_t = tuple(names)
-        seen: dict[str, int] = {}
-        for j, name in enumerate(names_t):
-            if not isinstance(name, str) or not name:
-                raise InputError(f"names[{j}]: expected a non-empty string, found {name!r}")
-            if name in seen:
-                raise InputError(
-                    f"names[{j}]: duplicate joint name {name!r} (also names[{seen[name]}]); "
-                    "joint names must be unique"
-                )
-            seen[name] = j
+        _check_unique(names_t, "names", "joint")
         return names_t
 
     @staticmethod
