@@ -45,3 +45,19 @@ def test_a_warm_kernel_is_called_directly(monkeypatch, capsys):
     assert not compiling._said.is_set()
     with pytest.raises(TypeError):
         compiling.first_call(kernel)
+
+
+def test_any_compilation_past_the_notice_time_is_announced(monkeypatch, capsys):
+    import numba
+
+    monkeypatch.setattr(compiling, "_said", compiling.threading.Event())
+    monkeypatch.setattr(compiling, "NOTICE_AFTER", 0.0)
+
+    @numba.njit(cache=False)
+    def fresh(x: float) -> float:  # never compiled before: this call compiles it
+        return x * 3.0
+
+    assert fresh(2.0) == 6.0
+    assert capsys.readouterr().err.count("preparing the compiled kernels") == 1
+    assert fresh(1.0) == 3.0  # compiled: nothing more
+    assert capsys.readouterr().err == ""

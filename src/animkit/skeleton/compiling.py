@@ -15,15 +15,20 @@ one (a demo's first run) not at all.
 
 :func:`first_call` runs a kernel and, when the call is the dispatcher's first in this
 process and it has not returned after ``NOTICE_AFTER`` seconds (so it is compiling, not
-loading), says so once per process, so that a fresh install does not sit silent.
+loading), says so once per process, so that a fresh install does not sit silent. A
+listener of numba's compile events says the same once the compilations of this process
+(any kernel's: the renderer's too) have run ``NOTICE_AFTER`` seconds in all.
 """
 
 from __future__ import annotations
 
 import sys
 import threading
+import time
 from pathlib import Path
 from typing import Any
+
+from numba.core import event
 
 __all__ = ["NOTICE_AFTER", "SMALL_BUDGET", "SMALL_WORK", "first_call", "use_compiled"]
 
@@ -43,6 +48,40 @@ def _notice() -> None:
             flush=True,
         )
 
+
+class _CompileNotice(event.Listener):
+    """Says :func:`_notice` once the outermost compilations have run NOTICE_AFTER s."""
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.spent = 0.0
+        self.began = 0.0
+        self.timer: threading.Timer | None = None
+
+    def on_start(self, ev: event.Event) -> None:
+        self.depth += 1
+        if self.depth > 1 or _said.is_set():
+            return
+        self.began = time.perf_counter()
+        left = NOTICE_AFTER - self.spent
+        if left <= 0.0:
+            _notice()
+            return
+        self.timer = threading.Timer(left, _notice)
+        self.timer.daemon = True
+        self.timer.start()
+
+    def on_end(self, ev: event.Event) -> None:
+        self.depth -= 1
+        if self.depth > 0:
+            return
+        self.spent += time.perf_counter() - self.began
+        if self.timer is not None:
+            self.timer.cancel()
+            self.timer = None
+
+
+event.register("numba:compile", _CompileNotice())
 
 _warm: set[Any] = set()  # the dispatchers called once in this process
 _small: dict[Any, int] = {}  # units run in numpy in place of a cold dispatcher
