@@ -253,44 +253,32 @@ def _fold(op: str, args: tuple[Node, ...], col: int) -> Node | None:
     return None
 
 
+# Simplifications of the binary operations, tried in order: (operand "a" or "b", the number
+# it equals, the result: the operand "a" or "b", "-b", or a number).
+_SIMPLIFY: dict[str, tuple[tuple[str, float, str | float], ...]] = {
+    "add": (("a", 0.0, "b"), ("b", 0.0, "a")),
+    "sub": (("b", 0.0, "a"), ("a", 0.0, "-b")),
+    "mul": (("a", 0.0, 0.0), ("b", 0.0, 0.0), ("a", 1.0, "b"), ("b", 1.0, "a")),
+    "div": (("a", 0.0, 0.0), ("b", 1.0, "a")),
+    "pow": (("b", 0.0, 1.0), ("b", 1.0, "a")),
+}
+
+
 def make(op: str, *args: Node, col: int = 0) -> Node:
     """An operation node, with the obvious simplifications (x + 0, x * 1, x * 0, ...)."""
-    if op == "add":
+    rules = _SIMPLIFY.get(op)
+    if rules is not None:
         a, b = args
-        if _is(a, 0.0):
-            return b
-        if _is(b, 0.0):
-            return a
-    elif op == "sub":
-        a, b = args
-        if _is(b, 0.0):
-            return a
-        if _is(a, 0.0):
-            return make("neg", b, col=col)
-    elif op == "mul":
-        a, b = args
-        if _is(a, 0.0) or _is(b, 0.0):
-            return num(0.0, col)
-        if _is(a, 1.0):
-            return b
-        if _is(b, 1.0):
-            return a
-    elif op == "div":
-        a, b = args
-        if _is(a, 0.0):
-            return num(0.0, col)
-        if _is(b, 1.0):
-            return a
+        for side, value, result in rules:
+            if not _is(a if side == "a" else b, value):
+                continue
+            if isinstance(result, float):
+                return num(result, col)
+            return a if result == "a" else b if result == "b" else make("neg", b, col=col)
     elif op == "neg":
         (a,) = args
         if a.op == "neg":
             return a.args[0]
-    elif op == "pow":
-        a, b = args
-        if _is(b, 0.0):
-            return num(1.0, col)
-        if _is(b, 1.0):
-            return a
     elif op == "where":
         _, a, b = args
         if a.op == "num" and b.op == "num" and a.value == b.value:
