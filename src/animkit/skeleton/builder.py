@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import InputError, UnknownNameError
 from animkit.skeleton.joints import Fixed, JointType
-from animkit.skeleton.skeleton import Skeleton, _list_names, _rigid_offsets
+from animkit.skeleton.skeleton import Skeleton, _list_names, _param_vector, _rigid_offsets
 
 __all__ = ["SkeletonBuilder", "UniqueNames", "unique_names"]
 
@@ -74,23 +74,6 @@ class _Entry:
     upper: NDArray[np.float64]
     rest: NDArray[np.float64]
     param_names: tuple[str, ...] | None
-
-
-def _per_param(value: ArrayLike | None, dof: int, default: float, what: str) -> NDArray[np.float64]:
-    if value is None:
-        return np.full(dof, default)
-    try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError(f"{what}: expected a number or {dof} numbers, found {value!r}") from None
-    if a.ndim == 0:
-        return np.full(dof, float(a))
-    if a.shape != (dof,):
-        raise InputError(
-            f"{what}: expected a number or {dof} numbers (one per parameter of the joint), "
-            f"found shape {a.shape}"
-        )
-    return a.copy()
 
 
 class SkeletonBuilder:
@@ -160,9 +143,9 @@ class SkeletonBuilder:
             jt,
             parent,
             off44,
-            _per_param(lower, dof, -np.inf, f"{where}: lower"),
-            _per_param(upper, dof, np.inf, f"{where}: upper"),
-            _per_param(rest, dof, 0.0, f"{where}: rest"),
+            _param_vector(lower, dof, -np.inf, f"{where}: lower", scalar=True),
+            _param_vector(upper, dof, np.inf, f"{where}: upper", scalar=True),
+            _param_vector(rest, dof, 0.0, f"{where}: rest", scalar=True),
             names,
         )
         self._names[name] = len(self._entries)

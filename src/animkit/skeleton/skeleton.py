@@ -67,13 +67,24 @@ def _unknown(kind: str, name: object, known: Sequence[str]) -> NoReturn:
     raise UnknownNameError(f"unknown {kind} {name!r}; known: {_list_names(known)}")
 
 
-def _param_vector(value: ArrayLike | None, n: int, default: float, what: str) -> FloatArray:
+def _param_vector(
+    value: ArrayLike | None, n: int, default: float, what: str, scalar: bool = False
+) -> FloatArray:
+    """(n,) numbers, one per parameter (``default`` for None; ``scalar``: one number
+    stands for all n, a joint's limits in the builder)."""
     if value is None:
         return np.full(n, default)
+    many = f"a number or {n} numbers" if scalar else f"{n} numbers"
     try:
         a = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise InputError(f"{what}: expected {n} numbers, found {value!r}") from None
+        raise InputError(f"{what}: expected {many}, found {value!r}") from None
+    if scalar and a.ndim == 0:
+        a = np.full(n, float(a))
+    if a.shape != (n,) and scalar:
+        raise InputError(
+            f"{what}: expected {many} (one per parameter of the joint), found shape {a.shape}"
+        )
     if a.shape != (n,):
         raise InputError(f"{what}: expected shape ({n},) (one per parameter), found {a.shape}")
     if np.isnan(a).any():
