@@ -37,6 +37,7 @@ import numpy as np
 import animkit as ak
 
 POS_TOL = 1e-4
+BATCH_REPEAT = 3  # the batch figure is the best of this many runs
 ORI_TOL = 1e-3
 LIMIT_SLACK = 1e-9
 # animkit runs with its defaults: ak.ik.solve(sk, constraint, p0) -- method "differential",
@@ -161,9 +162,11 @@ def bench_animkit(sk, row, targets, p0, batch_targets) -> list[Outcome]:
     face, face_times = run_single(one_call, targets)
     assert np.array_equal(face, answers)
     ak.ik.solve(sk, constraint(batch_targets[:100]), p0)  # warm-up
-    t0 = time.perf_counter()
-    res = ak.ik.solve(sk, constraint(batch_targets), p0)
-    batch = (time.perf_counter() - t0) / batch_targets.shape[0] * 1e6
+    batch = math.inf
+    for _ in range(BATCH_REPEAT):  # best of BATCH_REPEAT (a shared machine)
+        t0 = time.perf_counter()
+        res = ak.ik.solve(sk, constraint(batch_targets), p0)
+        batch = min(batch, (time.perf_counter() - t0) / batch_targets.shape[0] * 1e6)
     ok_batch = success(sk, row, res.params, batch_targets)
     from animkit.ik import _kernel
 
