@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import InputError
-from animkit.ik._pack import pack_poses, pack_rotations
+from animkit.ik._pack import pack_poses_into, pack_rotations_into
 from animkit.ik._rotation import left_jacobian_inverse, rotation_log
 from animkit.rotations import matrix_from_quat, quat_from_matrix
 from animkit.skeleton import Skeleton
@@ -157,6 +157,16 @@ class Constraint:
     weight: float
     _packed: FloatArray | None
     _source: Any
+
+    def __init__(
+        self,
+        joint: str | int,
+        target: Any,
+        point: ArrayLike = (0.0, 0.0, 0.0),
+        *,
+        weight: float = 1.0,
+    ) -> None:
+        self._init(joint, target, point, weight)
 
     def _init(self, joint: object, target: object, point: ArrayLike, weight: float) -> None:
         name = type(self).__name__
@@ -298,16 +308,6 @@ class Position(Constraint):
     packed_size = 3
     kernel_kind = POSITION
 
-    def __init__(
-        self,
-        joint: str | int,
-        target: Any,
-        point: ArrayLike = (0.0, 0.0, 0.0),
-        *,
-        weight: float = 1.0,
-    ) -> None:
-        self._init(joint, target, point, weight)
-
     def _pack(self, target: object, what: str) -> FloatArray:
         t = _as_array(target, what)  # type: ignore[arg-type]
         if t.ndim == 0 or t.shape[-1] != 3:
@@ -338,7 +338,7 @@ def _pack_rotation(target: object, what: str) -> FloatArray:
         flat = np.ascontiguousarray(r.reshape(-1, 3, 3))
         packed = np.empty((flat.shape[0], 9))
         report = np.empty((flat.shape[0], 2))
-        pack_rotations(flat, packed, report)
+        pack_rotations_into(flat, packed, report)
         _check_report(report, shape, what, flat)
         _renormalize(packed, report)
         return packed.reshape(*shape, 9)
@@ -426,16 +426,6 @@ class Pose(Constraint):
     packed_size = 12
     kernel_kind = POSE
 
-    def __init__(
-        self,
-        joint: str | int,
-        target: Any,
-        point: ArrayLike = (0.0, 0.0, 0.0),
-        *,
-        weight: float = 1.0,
-    ) -> None:
-        self._init(joint, target, point, weight)
-
     def _pack(self, target: object, what: str) -> FloatArray:
         t = _as_array(target, what)  # type: ignore[arg-type]
         if t.ndim < 2 or t.shape[-2:] != (4, 4):
@@ -446,7 +436,7 @@ class Pose(Constraint):
         flat = np.ascontiguousarray(t.reshape(-1, 4, 4))
         packed = np.empty((flat.shape[0], 12))
         report = np.empty((flat.shape[0], 3))
-        pack_poses(flat, self.point, packed, report)
+        pack_poses_into(flat, self.point, packed, report)
         _check_report(report, shape, what, flat)
         if (report[:, 0] > _RENORMALIZE_FROM).any():
             _renormalize(packed[:, 3:], report)  # a view: renormalized in place

@@ -20,7 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import InputError, UnknownNameError
 from animkit.skeleton import _kernels as K
-from animkit.skeleton.compiling import first_call
+from animkit.skeleton import _small
+from animkit.skeleton.compiling import first_call, use_compiled
 from animkit.skeleton.joints import JointType, Mimic
 from animkit.skeleton.tables import ChainTables, KinematicTables, chain_tables, flatten_primitives
 
@@ -32,6 +33,22 @@ IntArray = NDArray[np.int64]
 _RIGID_TOL = 1e-6
 _FK_KERNEL: Any = K.fk_kernel  # numba dispatchers, called with the skeleton's tables
 _CHAIN_KERNEL: Any = K.chain_kernel
+
+
+def _check_unique(names: Sequence[object], what: str, noun: str) -> dict[str, int]:
+    """Every entry a non-empty string, none twice (InputError naming the entry): name ->
+    index."""
+    seen: dict[str, int] = {}
+    for i, name in enumerate(names):
+        if not isinstance(name, str) or not name:
+            raise InputError(f"{what}[{i}]: expected a non-empty string, found {name!r}")
+        if name in seen:
+            raise InputError(
+                f"{what}[{i}]: duplicate {noun} name {name!r} (also {what}[{seen[name]}]); "
+                f"{noun} names must be unique"
+            )
+        seen[name] = i
+    return seen
 
 
 def _readonly(a: np.ndarray) -> Any:
@@ -50,13 +67,24 @@ def _unknown(kind: str, name: object, known: Sequence[str]) -> NoReturn:
     raise UnknownNameError(f"unknown {kind} {name!r}; known: {_list_names(known)}")
 
 
-def _param_vector(value: ArrayLike | None, n: int, default: float, what: str) -> FloatArray:
+def _param_vector(
+    value: ArrayLike | None, n: int, default: float, what: str, scalar: bool = False
+) -> FloatArray:
+    """(n,) numbers, one per parameter (``default`` for None; ``scalar``: one number
+    stands for all n, a joint's limits in the builder)."""
     if value is None:
         return np.full(n, default)
+    many = f"a number or {n} numbers" if scalar else f"{n} numbers"
     try:
         a = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise InputError(f"{what}: expected {n} numbers, found {value!r}") from None
+        raise InputError(f"{what}: expected {many}, found {value!r}") from None
+    if scalar and a.ndim == 0:
+        a = np.full(n, float(a))
+    if a.shape != (n,) and scalar:
+        raise InputError(
+            f"{what}: expected {many} (one per parameter of the joint), found shape {a.shape}"
+        )
     if a.shape != (n,):
         raise InputError(f"{what}: expected shape ({n},) (one per parameter), found {a.shape}")
     if np.isnan(a).any():
@@ -201,16 +229,7 @@ class Skeleton:
                     f"param_names: expected {p_count} names (one per parameter), found "
                     f"{len(pnames)}"
                 )
-        first_seen: dict[str, int] = {}
-        for i, pn in enumerate(pnames):
-            if not isinstance(pn, str) or not pn:
-                raise InputError(f"param_names[{i}]: expected a non-empty string, found {pn!r}")
-            if pn in first_seen:
-                raise InputError(
-                    f"param_names[{i}]: duplicate parameter name {pn!r} (also at index "
-                    f"{first_seen[pn]}); parameter names must be unique"
-                )
-            first_seen[pn] = i
+        first_seen = _check_unique(pnames, "param_names", "parameter")
 
         lower_a = _param_vector(lower, p_count, -math.inf, "lower")
         upper_a = _param_vector(upper, p_count, math.inf, "upper")
@@ -280,16 +299,7 @@ class Skeleton:
         if isinstance(names, str):
             raise InputError("names: expected a sequence of joint names, found a string")
         names_t = tuple(names)
-        seen: dict[str, int] = {}
-        for j, name in enumerate(names_t):
-            if not isinstance(name, str) or not name:
-                raise InputError(f"names[{j}]: expected a non-empty string, found {name!r}")
-            if name in seen:
-                raise InputError(
-                    f"names[{j}]: duplicate joint name {name!r} (also names[{seen[name]}]); "
-                    "joint names must be unique"
-                )
-            seen[name] = j
+        _check_unique(names_t, "names", "joint")
         return names_t
 
     @staticmethod
@@ -458,9 +468,15 @@ class Skeleton:
         Returns:
             (..., J, 4, 4) joint_to_world transforms.
         """
+        return self._fk(p, False)
+
+    def _fk(self, p: ArrayLike, local: bool) -> FloatArray:
         flat, batch = self._poses(p)
-        out = np.empty((flat.shape[0], self.num_joints, 4, 4))
-        first_call(_FK_KERNEL, flat, False, out, *self.tables)
+        if use_compiled(_FK_KERNEL, flat.shape[0] * self.tables.num_primitives):
+            out = np.empty((flat.shape[0], self.num_joints, 4, 4))
+            first_call(_FK_KERNEL, flat, local, out, *self.tables)
+        else:
+            out = _small.fk(self.tables, flat, local)
         return out.reshape(*batch, self.num_joints, 4, 4)
 
     def _chain_eval(
@@ -497,12 +513,14 @@ class Skeleton:
                 )
             n = flat.shape[0]
             pts = np.array(np.broadcast_to(pt, (*shape, 3)).reshape(n, 3), order="C")
+        chain = self._chain(j)
+        if not use_compiled(_CHAIN_KERNEL, n * self.tables.num_primitives):
+            return (*_small.chain_eval(self.tables, flat, chain, pts, want_jacobian), shape)
         out_t = np.empty((n, 4, 4))
         out_x = np.empty((n, 3))
         out_j = np.zeros((n if want_jacobian else 0, 6, self.dof))
         first_call(
-            _CHAIN_KERNEL, flat, self._chain(j), pts, out_t, out_x, out_j, want_jacobian,
-            *self.tables,
+            _CHAIN_KERNEL, flat, chain, pts, out_t, out_x, out_j, want_jacobian, *self.tables
         )  # fmt: skip
         return out_t, out_x, out_j, shape
 
@@ -557,7 +575,4 @@ class Skeleton:
 
     def local_transforms(self, p: ArrayLike) -> FloatArray:
         """child_to_parent of every joint at pose(s) p (..., P): (..., J, 4, 4)."""
-        flat, batch = self._poses(p)
-        out = np.empty((flat.shape[0], self.num_joints, 4, 4))
-        first_call(_FK_KERNEL, flat, True, out, *self.tables)
-        return out.reshape(*batch, self.num_joints, 4, 4)
+        return self._fk(p, True)
