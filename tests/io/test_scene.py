@@ -132,10 +132,11 @@ def test_schema_names_match_the_library() -> None:
     methods = schema_models.SkeletonSpec.model_fields["ik_method"].annotation
     assert set(typing_args(methods)) == set(ak.ik.METHODS)
     assert set(schema_models.SHAPE_NAMES) <= {"sphere", "box", "cylinder", "capsule", "plane"} | {
-        "lamp"
+        "lamp",
+        "image",
     }
     for shape in schema_models.SHAPE_NAMES:
-        assert callable(getattr(ak.render, shape))
+        assert callable(getattr(ak.render, "image_plane" if shape == "image" else shape))
 
 
 def typing_args(tp: object) -> list[object]:
@@ -638,7 +639,7 @@ def test_save_refuses_a_bad_document_and_writes_nothing(tmp_path: Path) -> None:
         save_scene(bad, out)
     assert str(info.value) == (
         f"{out}: objects[0].shape: unknown shape 'sphre' (did you mean 'sphere'?); "
-        "known: sphere, box, cylinder, capsule, plane, lamp"
+        "known: sphere, box, cylinder, capsule, plane, lamp, image"
     )
     assert out.read_text() == "fps: 24\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.yaml"]
@@ -714,7 +715,7 @@ def test_error_unknown_field_with_a_suggestion(tmp_path: Path) -> None:
     assert msg == (
         f"{tmp_path / 'scene.yaml'}:7: objects[0].colour: unknown field 'colour' "
         "(did you mean 'color'?); known fields: name, shape, size, color, transform, visible, "
-        "shadow, channels, modifiers"
+        "shadow, channels, modifiers, image, alpha, parent, constraints"
     )
 
 
@@ -722,7 +723,7 @@ def test_error_unknown_shape_lists_the_known_ones(tmp_path: Path) -> None:
     msg = _refused(tmp_path, BALL.replace("shape: sphere", "shape: cube"))
     assert msg == (
         f"{tmp_path / 'scene.yaml'}:6: objects[0].shape: unknown shape 'cube' "
-        "(did you mean 'box'?); known: sphere, box, cylinder, capsule, plane, lamp"
+        "(did you mean 'box'?); known: sphere, box, cylinder, capsule, plane, lamp, image"
     )
 
 
@@ -915,15 +916,16 @@ def test_multiple_errors_in_one_file_are_reported_together(tmp_path: Path) -> No
     assert problems == [
         f"{path}:2: fps: expected a number, found the string 'fast'",
         f"{path}:4: camera.zoom: unknown field 'zoom'; known fields: position, look_at, up, fov, "
-        "projection, height, near, channels",
+        "projection, height, near, channels, parent, constraints",
         f"{path}:7: objects[0].shape: unknown shape 'sphre' (did you mean 'sphere'?); known: "
-        "sphere, box, cylinder, capsule, plane, lamp",
+        "sphere, box, cylinder, capsule, plane, lamp, image",
         f"{path}:16: objects[1].channels.position.y.keys[2].time: must be greater than 1.5 "
         "(keys[1].time: key times increase strictly), found 1",
         f"{path}:18: objects[1].channels.scale.x.expression: 't.__class__', column 1: attribute "
         "access is not allowed (at 't.__class__')",
         f"{path}:21: objects[2].colour: unknown field 'colour' (did you mean 'color'?); known "
-        "fields: name, shape, size, color, transform, visible, shadow, channels, modifiers",
+        "fields: name, shape, size, color, transform, visible, shadow, channels, modifiers, "
+        "image, alpha, parent, constraints",
         f"{path}:24: skeletons[0].bvh: BVH file not found: 'no_such_file.bvh' (looked for "
         f"{tmp_path / 'no_such_file.bvh'})",
     ]

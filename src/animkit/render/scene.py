@@ -19,6 +19,7 @@ from animkit.errors import InputError
 from animkit.render import shapes
 from animkit.render._motion import motion_style
 from animkit.render.camera import Camera
+from animkit.render.image import ImagePlane, image_plane
 from animkit.render.renderer import Ground, OnionSkin, Sky, render_frames
 from animkit.render.shapes import Mesh, SkeletonPose
 from animkit.render.writers import write_video
@@ -51,7 +52,16 @@ def scene_frames(
     # objects: the shape built once, placed per frame
     placed: list[tuple[Mesh, FloatArray, NDArray[np.bool_] | None]] = []
     recolor: dict[int, FloatArray] = {}  # animated colours, by index into placed
+    images: list[tuple[ImagePlane, FloatArray, NDArray[np.bool_] | None]] = []
     for name, obj in scene.objects.items():
+        if obj.shape == "image":  # a cel: a textured plane, placed per frame
+            dims = obj.dimensions
+            plane = image_plane(dims["image"], dims["size"], alpha=dims["alpha"])
+            vis = None
+            if "visibility" in obj.paths:
+                vis = np.asarray(poses[obj.paths["visibility"]]).reshape(times.shape) > 0.5
+            images.append((plane, scene.object_to_world(name, poses), vis))
+            continue
         builder = shapes.PRIMITIVES[obj.shape]
         kwargs = dict(obj.dimensions)
         if obj.color is not None:
@@ -84,7 +94,8 @@ def scene_frames(
             )
         else:
             params = scene.skeleton_params(name, poses)
-        positions = scene.joint_to_world(name, params)[..., :3, 3]  # the scene's Y-up frame
+        # the scene's Y-up frame, following the skeleton's parent
+        positions = scene.joint_to_world(name, params, times)[..., :3, 3]
         skeletons.append((positions, np.asarray(sk.parents), motion_style(list(sk.names))))
 
     if scene.camera is not None:
@@ -101,6 +112,7 @@ def scene_frames(
     else:
         points = [m[..., :3, 3].reshape(-1, 3) for _, m, _ in placed]
         points += [p.reshape(-1, 3) for p, _, _ in skeletons]
+        points += [m[..., :3, 3].reshape(-1, 3) for _, m, _ in images]
         if not points:
             raise InputError("scene: nothing to render (no objects, no skeletons)")
         camera = Camera.fit(np.concatenate(points), scene.render.size)
@@ -114,6 +126,9 @@ def scene_frames(
                     items.append(m.with_color(recolor[k][i]) if k in recolor else m)
             for positions, parents, style in skeletons:
                 items.append(SkeletonPose(positions[i], parents, style))
+            for plane, matrices, visible in images:
+                if visible is None or visible[i]:
+                    items.append(plane.placed(matrices[i]))
             yield items
 
     settings = scene.render

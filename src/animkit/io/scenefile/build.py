@@ -11,16 +11,18 @@ is returned.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+import numpy as np
 from pydantic import ValidationError
 
 import animkit.io.scenefile.paths  # noqa: F401  (registers the clip paths)
-from animkit.channels import Clip, frame_times
+from animkit.channels import Clip, Constant, frame_times
 from animkit.errors import InputError
 from animkit.io._scene_text import TextProblem
 from animkit.io.scenefile import schema as S
@@ -28,6 +30,8 @@ from animkit.io.scenefile.camera import CameraSection
 from animkit.io.scenefile.channels import ChannelSection
 from animkit.io.scenefile.context import CAMERA_SLOTS, OBJECT_SLOTS, Context, Section
 from animkit.io.scenefile.document import plain
+from animkit.io.scenefile.graph import GraphSection
+from animkit.io.scenefile.layers import LayerSection
 from animkit.io.scenefile.messages import (
     DataPath,
     clean_loc,
@@ -57,6 +61,9 @@ class _Sections(Section):
         self.camera = CameraSection(ctx, self.channels)
         self.objects = ObjectSection(ctx, self.channels, modifiers)
         self.skeletons = SkeletonSection(ctx, self.channels, modifiers)
+        self.objects.file_ref = self.skeletons.file_ref
+        self.graph = GraphSection(ctx, self.channels)
+        self.layers = LayerSection(ctx, self.channels)
 
 
 #: Fields that a part can do without, at their defaults, so that the rest of it is still
@@ -122,7 +129,14 @@ def _salvage(b: _Sections, data: dict[str, Any]) -> tuple[Any, ...]:
                 b.ctx.times_unknown = True
     render, _ = field("render", S.RenderSpec.model_validate({}))
     description, _ = field("description", None)
-    return fps, frame_range, not fr_ok, camera, objects, skeletons, render, description
+    layers: list[tuple[int, S.LayerSpec]] = []
+    if isinstance(data.get("layers"), list):
+        for i, item in enumerate(data["layers"]):
+            try:
+                layers.append((i, S.LayerSpec.model_validate(item)))
+            except ValidationError:
+                b.ctx.times_unknown = True
+    return fps, frame_range, not fr_ok, camera, objects, skeletons, render, description, layers
 
 
 def build(
@@ -158,6 +172,7 @@ def build(
             list(enumerate(spec.skeletons)),
             spec.render,
             spec.description,
+            list(enumerate(spec.layers)),
         )
     except ValidationError as exc:
         for err in exc.errors():
@@ -172,6 +187,7 @@ def build(
         skeleton_specs,
         render_spec,
         description,
+        layer_specs,
     ) = parts
     b.ctx.fps = float(fps)
     if frame_range is not None and frame_range[0] <= frame_range[1]:
@@ -183,12 +199,24 @@ def build(
         so = b.objects.scene_object(i, o, seen)
         if so is not None:
             objects[so.name] = so
+            b.graph.collect(f"objects/{so.name}", o, ("objects", i))
+    if camera_spec is not None:
+        b.graph.collect("camera", camera_spec, ("camera",))
     seen = {}
     skeletons = {}
     for i, s in skeleton_specs:
         ss = b.skeletons.skeleton(i, s, seen)
         if ss is not None:
             skeletons[ss.name] = ss
+            if s.parent is not None:
+                b.graph.collect(f"skeletons/{ss.name}", s, ("skeletons", i))
+    layers = b.layers.layers(layer_specs, skeleton_specs, objects, skeletons, camera is not None)
+    for sk_name, param in b.layers.unbound:  # driven by a layer only: the rest pose below
+        entry = skeletons[sk_name]
+        rest = entry.skeleton.rest[list(entry.skeleton.param_names).index(param)]
+        cp = f"skeletons/{sk_name}/{param}"
+        b.bind(cp, Constant(np.array(float(rest))), ("skeletons",))
+        skeletons[sk_name] = dataclasses.replace(entry, paths={**entry.paths, param: cp})
     render = b.camera.render(render_spec)
     first = last = 0
     if frame_range is None:
@@ -220,6 +248,7 @@ def build(
             )
         elif last - first + 1 > MAX_FRAMES:
             b.add(("frame_range",), f"{last - first + 1} frames: at most {MAX_FRAMES}")
+    made = b.graph.evaluation(layers, objects, skeletons, camera.up if camera is not None else None)
     if b.ctx.problems:
         _raise(b, name, line_of)
     try:
@@ -227,7 +256,17 @@ def build(
     except InputError as exc:
         b.add((), str(exc))
         _raise(b, name, line_of)
+    assert made is not None
+    evaluation, graph = made
+    evaluation.attach(clip)
     times = frame_times(first, last, b.ctx.fps)
+    if evaluation.active:
+        clip = evaluation.clip()
+        try:
+            evaluation.evaluate(times)
+        except InputError as exc:
+            b.add(("layers",) if evaluation.graph is None else (), str(exc))
+            _raise(b, name, line_of)
     b.camera.sample_check(times, first)
     if b.ctx.problems:
         _raise(b, name, line_of)
@@ -246,6 +285,9 @@ def build(
         skeletons=skeletons,
         render=render,
         clip=clip,
+        layers=tuple(layers),
+        graph=graph,
+        evaluation=evaluation,
         curves=b.ctx.curves,
         document=plain(data),
         description=description,

@@ -30,6 +30,7 @@ from animkit.skeleton import Motion
 if TYPE_CHECKING:
     from animkit.curves import Curve
     from animkit.ik import Constraint
+    from animkit.io.scenefile.evaluate import GraphEntry, SceneEvaluation, SceneLayer
 
 __all__ = ["Scene"]
 
@@ -53,7 +54,16 @@ class Scene:
             properties (``objects/<name>/position`` ...; constants where not animated),
             ``camera/position``, ``camera/look_at``, ``camera/fov`` (radians),
             ``skeletons/<name>/<parameter>`` and IK targets
-            ``skeletons/<name>/ik/<joint>/position|orientation``.
+            ``skeletons/<name>/ik/<joint>/position|orientation``. Where layers or the
+            scene graph act, the property is bound to the evaluated (blended, parented,
+            constrained: world) value.
+        layers: the :class:`~animkit.io.scenefile.evaluate.SceneLayer` objects, bottom
+            first (each skeleton's, then the scene's), muted ones included.
+        graph: one :class:`~animkit.io.scenefile.evaluate.GraphEntry` per owner with a
+            parent or constraints.
+        evaluation: the :class:`~animkit.io.scenefile.evaluate.SceneEvaluation` (the
+            scene's own channels in ``evaluation.base``; ``evaluation.blended(t)`` the
+            layers without the graph), or None.
         curves: clip path -> the :class:`~animkit.curves.Curve` built from the keys of
             that channel (before modifiers; angles in radians): what a graph editor draws.
         document: the validated document as plain data (what :func:`save_scene` writes;
@@ -70,6 +80,9 @@ class Scene:
     skeletons: Mapping[str, SceneSkeleton]
     render: RenderSettings
     clip: Clip
+    layers: tuple[SceneLayer, ...] = ()
+    graph: tuple[GraphEntry, ...] = ()
+    evaluation: SceneEvaluation | None = None
     curves: Mapping[str, Curve]
     document: Mapping[str, Any]
     description: str | None
@@ -179,17 +192,32 @@ class Scene:
         sk = self._skeleton(name).skeleton
         return poses.skeleton_params(name, sk.param_names, sk.rest)
 
-    def skeleton_to_world(self, name: str) -> FloatArray:
+    def skeleton_to_world(self, name: str, t: ArrayLike | None = None) -> FloatArray:
         """Where skeleton ``name`` stands in the scene: (4, 4), its ``transform`` after its
-        up axis is turned to +Y (see :attr:`SceneSkeleton.to_world`)."""
-        return np.array(self._skeleton(name).to_world)
-
-    def joint_to_world(self, name: str, params: ArrayLike) -> FloatArray:
-        """Joints of skeleton ``name`` in the scene's (Y-up) frame at poses ``params``
-        ``(..., P)``: ``(..., J, 4, 4)`` (``sk.fk`` keeps the figure's own frame)."""
+        up axis is turned to +Y (see :attr:`SceneSkeleton.to_world`); with times ``t``
+        (seconds, any shape) ``t.shape + (4, 4)``, following its ``parent`` when it has one."""
         entry = self._skeleton(name)
-        out: FloatArray = entry.to_world @ entry.skeleton.fk(params)
-        return out
+        if t is None:
+            return np.array(entry.to_world)
+        tt = np.asarray(t, dtype=np.float64)
+        if self.evaluation is not None and self.evaluation.graph is not None:
+            placed = self.evaluation.skeleton_to_world(name, tt)
+            if placed is not None:
+                return placed
+        return np.broadcast_to(entry.to_world, (*tt.shape, 4, 4)).copy()
+
+    def joint_to_world(
+        self, name: str, params: ArrayLike, t: ArrayLike | None = None
+    ) -> FloatArray:
+        """Joints of skeleton ``name`` in the scene's (Y-up) frame at poses ``params``
+        ``(..., P)``: ``(..., J, 4, 4)`` (``sk.fk`` keeps the figure's own frame). With the
+        poses' times ``t`` (``params.shape[:-1]``) a skeleton with a ``parent`` follows it."""
+        entry = self._skeleton(name)
+        fk = entry.skeleton.fk(params)
+        if t is None:
+            out: FloatArray = entry.to_world @ fk
+            return out
+        return np.asarray(self.skeleton_to_world(name, t)[..., None, :, :] @ fk)
 
     def motion(self, name: str) -> Motion:
         """Skeleton ``name`` over every frame, driven by its channels (forward kinematics;

@@ -31,6 +31,8 @@ class ObjectSection(Section):
         self, shape: str, size: float | list[float] | None, path: DataPath
     ) -> dict[str, Any]:
         p = (*path, "size")
+        if shape == "image":
+            return self.image_size(size, p)
         defaults: dict[str, dict[str, Any]] = {
             "sphere": {"radius": 0.5},
             "box": {"size": 1.0},
@@ -76,6 +78,49 @@ class ObjectSection(Section):
                 dims["height" if shape == "cylinder" else "length"] = values[1]
         return dims
 
+    #: resolves a referenced file safely (value, path, suffixes, kind) -> Path | None
+    file_ref: Any = None
+
+    def image_size(self, size: float | list[float] | None, p: DataPath) -> dict[str, Any]:
+        """An image's size: a width (the height from its aspect) or [width, height]."""
+        values = [1.0] if size is None else size if isinstance(size, list) else [size]
+        if len(values) not in (1, 2) or (isinstance(size, list) and len(values) == 1):
+            self.add(p, f"an image's size is a width or [width, height]; found {found(size)}")
+            return {"size": 1.0}
+        for j, x in enumerate(values):
+            if not x > 0.0:
+                self.add(
+                    p if len(values) == 1 else (*p, j), f"expected a positive length, found {x:g}"
+                )
+                return {"size": 1.0}
+        return {"size": values[0] if len(values) == 1 else (values[0], values[1])}
+
+    def image(self, spec: S.ObjectSpec, path: DataPath, dims: dict[str, Any]) -> None:
+        """The image file of a ``shape: image`` object (read once here to check it)."""
+        if spec.shape != "image":
+            if spec.image is not None:
+                self.add((*path, "image"), f"an image file needs shape: image; found {spec.shape}")
+            return
+        if spec.image is None:
+            self.add(path, "shape: image needs image: a PNG or JPEG file")
+            return
+        file = self.file_ref(spec.image, (*path, "image"), (".png", ".jpg", ".jpeg"), "image")
+        if file is None:
+            return
+        from animkit.errors import InputError
+        from animkit.render.image import load_texture
+
+        try:
+            tex = load_texture(file, spec.image)
+        except InputError as exc:
+            self.add((*path, "image"), str(exc))
+            return
+        dims["image"] = file
+        dims["alpha"] = float(spec.alpha)
+        if not isinstance(dims["size"], tuple):
+            width = float(dims["size"])
+            dims["size"] = (width, width * tex.shape[0] / tex.shape[1])
+
     def scene_object(self, i: int, spec: S.ObjectSpec, seen: dict[str, int]) -> SceneObject | None:
         path: DataPath = ("objects", i)
         name = spec.name
@@ -88,6 +133,7 @@ class ObjectSection(Section):
             seen[name] = i
         curves_before = dict(self.ctx.curves)
         dims = self.dimensions(spec.shape, spec.size, path)
+        self.image(spec, path, dims)
         color = self.color(spec.color, (*path, "color")) or _DEFAULT_COLOR
         tr = spec.transform
         rotation = self.quaternion(tr.rotation, (*path, "transform", "rotation"))

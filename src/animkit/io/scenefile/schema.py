@@ -60,6 +60,12 @@ from animkit.io.scenefile.schema_channels import (
     TimingSpec,
     Vec3,
 )
+from animkit.io.scenefile.schema_graph import (
+    ConstraintEntry,
+    LayerSpec,
+    NodeRef,
+    SkeletonLayerSpec,
+)
 
 __all__ = [
     "EXTRAPOLATION_NAMES",
@@ -154,7 +160,7 @@ class ObjectSpec(StrictModel):
         None,
         description="sphere: radius; box: edge or [x, y, z]; cylinder: radius or "
         "[radius, height]; capsule: radius or [radius, length]; plane: edge or [x, z]; "
-        "lamp: scale",
+        "lamp: scale; image: width or [width, height]",
     )
     color: Color | None = None
     transform: TransformSpec = Field(default_factory=TransformSpec)
@@ -166,6 +172,10 @@ class ObjectSpec(StrictModel):
         "as position.y or color.r",
     )
     modifiers: list[ObjectModifier] = Field(default_factory=list)
+    image: str | None = Field(None, description="image: a PNG or JPEG file, relative to the scene")
+    alpha: Fraction = Field(1.0, description="image: overall opacity")
+    parent: NodeRef | None = Field(None, description="an object, or skeleton/joint")
+    constraints: list[ConstraintEntry] = Field(default_factory=list)
 
 
 # ---------------------------------------------------------------------------- skeletons
@@ -281,6 +291,8 @@ class SkeletonSpec(StrictModel):
     )
     modifiers: list[SkeletonModifier] = Field(default_factory=list)
     ik: list[IKEntry] = Field(default_factory=list)
+    parent: NodeRef | None = Field(None, description="the root follows an object or a joint")
+    layers: list[SkeletonLayerSpec] = Field(default_factory=list)
     ik_method: Literal["differential", "penalty", "sqp"] = Field(
         "differential",
         description="differential (least-norm steps), penalty (optimization of the "
@@ -304,6 +316,8 @@ class CameraSpec(StrictModel):
     channels: dict[str, ChannelSpec] = Field(
         default_factory=dict, description="position, look_at, fov (degrees), or position.x ..."
     )
+    parent: NodeRef | None = Field(None, description="an object, or skeleton/joint")
+    constraints: list[ConstraintEntry] = Field(default_factory=list)
 
 
 class OnionSkinSpec(StrictModel):
@@ -377,6 +391,7 @@ class SceneSpec(StrictModel):
     objects: list[ObjectSpec] = Field(default_factory=list)
     skeletons: list[SkeletonSpec] = Field(default_factory=list)
     render: RenderSpec = Field(default_factory=lambda: RenderSpec.model_validate({}))
+    layers: list[LayerSpec] = Field(default_factory=list)
 
 
 ExpressionChannel.model_rebuild()

@@ -123,7 +123,7 @@ EasingName = Literal[
     "sine", "quad", "cubic", "quart", "quint", "expo", "circ", "back", "bounce", "elastic"
 ]
 HandleType = Literal["free", "aligned", "vector", "auto", "auto_clamped"]
-ShapeName = Literal["sphere", "box", "cylinder", "capsule", "plane", "lamp"]
+ShapeName = Literal["sphere", "box", "cylinder", "capsule", "plane", "lamp", "image"]
 SHAPE_NAMES: tuple[str, ...] = typing.get_args(ShapeName)
 EulerOrder = Literal[
     "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ"
