@@ -1,0 +1,236 @@
+"""Scene files' parents and constraints: world transforms against SciPy rotations and numpy
+geometry, joints as parents, cycles and unknown names as located errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from animkit.io import parse_scene
+from animkit.io.scene import SceneError
+
+SPIN = """
+fps: 24
+frame_range: [0, 48]
+objects:
+  - name: base
+    shape: box
+    channels:
+      position:
+        interpolation: linear
+        keys: [{time: 0, value: [0, 1, 0]}, {time: 2, value: [4, 1, -2]}]
+      rotation: {axis: [0, 1, 0], angle: {expression: "1.3*t"}}
+  - name: arm
+    shape: box
+    parent: base
+    transform: {position: [1, 0.5, 0], rotation: {axis: [1, 0, 0], angle: 0.4}}
+  - name: tip
+    shape: sphere
+    parent: arm
+    channels:
+      position.z: {expression: "0.2*t"}
+"""
+
+
+def _world(scene, name: str) -> np.ndarray:
+    return scene.object_to_world(name, scene.sample_frames())
+
+
+def _rigid(r: Rotation, p: np.ndarray) -> np.ndarray:
+    m = np.zeros((len(p), 4, 4))
+    m[:, :3, :3] = r.as_matrix()
+    m[:, :3, 3] = p
+    m[:, 3, 3] = 1.0
+    return m
+
+
+def test_parent_chain_composes_world_transforms_as_scipy() -> None:
+    scene = parse_scene(SPIN)
+    t = scene.times
+    base = _rigid(
+        Rotation.from_rotvec(np.outer(1.3 * t, [0, 1, 0])),
+        np.stack([2 * t, np.ones_like(t), -t], axis=1),
+    )
+    arm_local = _rigid(
+        Rotation.from_rotvec(np.tile([0.4, 0, 0], (t.size, 1))), np.tile([1, 0.5, 0], (t.size, 1))
+    )
+    tip_local = _rigid(Rotation.identity(t.size), np.stack([0 * t, 0 * t, 0.2 * t], axis=1))
+    np.testing.assert_allclose(_world(scene, "arm"), base @ arm_local, atol=1e-12)
+    np.testing.assert_allclose(_world(scene, "tip"), base @ arm_local @ tip_local, atol=1e-12)
+
+
+ARM = """
+fps: 24
+frame_range: [0, 24]
+skeletons:
+  - name: walker
+    transform: {position: [0, 0, 1], scale: 0.5}
+    joints:
+      - {name: root, type: fixed}
+      - {name: elbow, parent: root, type: revolute, axis: [0, 0, 1], offset: [1, 0, 0]}
+      - {name: hand, parent: elbow, type: fixed, offset: [1, 0, 0]}
+    channels:
+      elbow.angle: {expression: "sin(2*t)"}
+objects:
+  - name: cup
+    shape: sphere
+    size: 0.1
+    parent: walker/hand
+    transform: {position: [0, 0.2, 0]}
+"""
+
+
+def test_object_parented_to_a_joint_follows_it_rigidly() -> None:
+    scene = parse_scene(ARM)
+    poses = scene.sample_frames()
+    joints = scene.joint_to_world("walker", scene.skeleton_params("walker", poses))
+    hand = joints[:, 2]
+    rot = hand[:, :3, :3] / 0.5  # the placement's scale is not the cup's
+    expected = hand[:, :3, 3] + rot @ np.array([0.0, 0.2, 0.0])
+    world = scene.object_to_world("cup", poses)
+    np.testing.assert_allclose(world[:, :3, 3], expected, atol=1e-12)
+    np.testing.assert_allclose(world[:, :3, :3], rot, atol=1e-12)
+
+
+def test_skeleton_root_parented_to_an_animated_object() -> None:
+    text = ARM.replace("    transform: {position: [0, 0, 1], scale: 0.5}\n", "    parent: cart\n")
+    text = text.replace("    parent: walker/hand\n", "")
+    text += '  - name: cart\n    shape: box\n    channels:\n      position.x: {expression: "3*t"}\n'
+    scene = parse_scene(text)
+    poses = scene.sample_frames()
+    params = scene.skeleton_params("walker", poses)
+    placed = scene.joint_to_world("walker", params, scene.times)
+    fixed = scene.joint_to_world("walker", params)
+    dx = placed[:, :, 0, 3] - fixed[:, :, 0, 3]
+    np.testing.assert_allclose(dx, np.broadcast_to(3 * scene.times[:, None], dx.shape))
+    np.testing.assert_allclose(placed[..., 1:3, 3], fixed[..., 1:3, 3], atol=1e-12)
+
+
+AIM = """
+fps: 24
+frame_range: [0, 48]
+camera:
+  position: [0, 2, 8]
+  constraints:
+    - look_at: {target: ball}
+objects:
+  - name: ball
+    shape: sphere
+    channels:
+      position:
+        keys:
+          - {time: 0, value: [-3, 1, 0]}
+          - {time: 1, value: [0, 3, 1]}
+          - {time: 2, value: [3, 0.5, -1]}
+  - name: lamp
+    shape: box
+    transform: {position: [0, 4, 0]}
+    constraints:
+      - aim: {target: ball, axis: [1, 0, 0], up: [0, 0, 1]}
+  - name: half
+    shape: box
+    transform: {position: [0, 4, 0]}
+    constraints:
+      - aim: {target: ball, axis: [1, 0, 0], up: [0, 0, 1], influence: {expression: "0*t"}}
+"""
+
+
+def test_aim_points_the_axis_at_the_target() -> None:
+    scene = parse_scene(AIM)
+    poses = scene.sample_frames()
+    ball = np.asarray(poses["objects/ball/position"])
+    lamp = scene.object_to_world("lamp", poses)
+    d = ball - lamp[:, :3, 3]
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    np.testing.assert_allclose(lamp[:, :3, 0], d, atol=1e-9)
+    # an influence channel at 0 leaves the rest rotation
+    half = scene.object_to_world("half", poses)
+    np.testing.assert_allclose(half[:, :3, :3], np.broadcast_to(np.eye(3), (ball.shape[0], 3, 3)))
+
+
+def test_camera_look_at_constraint_aims_the_camera() -> None:
+    scene = parse_scene(AIM)
+    poses = scene.sample_frames()
+    cf = scene.camera_frames(poses)
+    ball = np.asarray(poses["objects/ball/position"])
+    view = cf.look_at - cf.position
+    view /= np.linalg.norm(view, axis=1, keepdims=True)
+    d = ball - cf.position
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    np.testing.assert_allclose(view, d, atol=1e-9)
+    np.testing.assert_allclose(cf.position, np.broadcast_to([0, 2, 8], d.shape), atol=1e-12)
+
+
+PATH = """
+fps: 24
+frame_range: [0, 48]
+objects:
+  - name: car
+    shape: box
+    constraints:
+      - follow_path:
+          path:
+            interpolation: catmull_rom
+            keys:
+              - {time: 0, value: [0, 0, 0]}
+              - {time: 1, value: [4, 0, 1]}
+              - {time: 2, value: [5, 0, 6]}
+          banking: true
+"""
+
+
+def test_follow_path_moves_at_constant_speed() -> None:
+    scene = parse_scene(PATH)
+    t = np.linspace(0.0, 2.0, 401)
+    p = scene.object_to_world("car", scene.sample(t))[:, :3, 3]
+    steps = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    # chords of a curve shorter than the arcs by O(h^2): the speed is constant to that
+    np.testing.assert_allclose(steps, steps.mean(), rtol=2e-4)
+    np.testing.assert_allclose(p[0], [0, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(p[-1], [5, 0, 6], atol=1e-9)
+
+
+def test_parent_cycle_is_refused_naming_it_at_its_line() -> None:
+    text = (
+        "fps: 24\nframe_range: [0, 1]\nobjects:\n"
+        "  - {name: a, shape: box, parent: b}\n"
+        "  - {name: b, shape: box, parent: c}\n"
+        "  - {name: c, shape: box, constraints: [{copy_location: {target: a}}]}\n"
+    )
+    with pytest.raises(SceneError) as info:
+        parse_scene(text)
+    msg = str(info.value)
+    assert "cycle objects/a -> objects/b -> objects/c -> objects/a" in msg
+    assert msg.startswith("<scene>:4: objects[0].parent:")
+
+
+def test_unknown_names_and_bad_settings_are_located_in_one_pass() -> None:
+    text = (
+        "fps: 24\nframe_range: [0, 1]\nobjects:\n"
+        "  - {name: ball, shape: sphere, parent: bal}\n"
+        "  - {name: cup, shape: box, parent: walker/hand}\n"
+        "  - name: lamp\n    shape: box\n    constraints:\n"
+        "      - aim: {target: ball, influence: 1.5}\n"
+        "      - limit_location: {min: [0, 0, 0], max: [1, -1, 1]}\n"
+        "  - {name: lamp2, shape: box, constraints: [{look_at: {target: ball, up: [0, 1, 0]}}]}\n"
+        "layers:\n  - {name: x, channels: {objects/nothing/position: {value: [0, 0, 0]}}}\n"
+    )
+    with pytest.raises(SceneError) as info:
+        parse_scene(text)
+    msg = str(info.value)
+    assert "objects[0].parent: unknown object 'bal' (did you mean 'ball'?)" in msg
+    assert "objects[1].parent: unknown skeleton 'walker'" in msg
+    assert "objects[2].constraints[0].aim.influence: expected an influence in [0, 1]" in msg
+    assert "objects[2].constraints[1].limit_location: limit_location: expected min <= max" in msg
+    assert "objects[3].constraints[0].look_at.up: unknown field 'up'" in msg
+    assert "layers[0].channels.objects/nothing/position: unknown object 'nothing'" in msg
+    assert all(p.line is not None for p in info.value.problems)
+
+
+def test_joint_reference_names_the_known_joints() -> None:
+    with pytest.raises(SceneError) as info:
+        parse_scene(ARM.replace("walker/hand", "walker/hnd"))
+    assert "objects[0].parent: unknown joint 'hnd' of skeleton 'walker' (did you mean 'hand'?)" in (
+        str(info.value)
+    )
