@@ -163,6 +163,7 @@ def _scene(scene: Any, path: Path) -> list[str]:
             f"  skeleton {name} ({entry.source}): {sk.num_joints} joints, {sk.dof} parameters, "
             f"{len(entry.paths)} driven{ik}; up axis {sk.up_axis}"
         )
+    lines += _graph_and_layers(scene)
     lines.append(f"  keyed channels: {len(scene.curves)}")
     lines += [f"    {channel}" for channel in sorted(scene.curves)]
     procedural = []
@@ -177,9 +178,32 @@ def _scene(scene: Any, path: Path) -> list[str]:
     return lines + procedural
 
 
+def _graph_and_layers(scene: Any) -> list[str]:
+    """Parents and constraints per owner, then the layers bottom first."""
+    lines = []
+    for entry in getattr(scene, "graph", ()):
+        parts = [f"parent {entry.parent}"] if entry.parent else []
+        parts += list(entry.constraints)
+        lines.append(f"  graph {entry.owner}: {'; '.join(parts)}")
+    for layer in getattr(scene, "layers", ()):
+        weight = getattr(layer.weight, "value", None)
+        w = f"weight {float(weight):g}" if weight is not None else "animated weight"
+        state = "muted" if layer.mute else "solo" if layer.solo else "playing"
+        if not layer.playing and not layer.mute:
+            state = "silent (another layer is solo)"
+        lines.append(
+            f"  layer {layer.name} ({layer.scope}, {layer.mode}, {w}, {state}): "
+            + ", ".join(layer.clip.paths)
+        )
+    return lines
+
+
 def _procedural_kind(path: str, channel: Any) -> str:
     from animkit.channels import SquashStretch
+    from animkit.io.scenefile.evaluate import EvaluatedChannel
 
+    if isinstance(channel, EvaluatedChannel):
+        return "evaluated: the layers blended, then parents and constraints (world values)"
     if isinstance(channel, SquashStretch):
         return (
             f"squash and stretch (strength {channel.strength:g}, reference speed "

@@ -39,18 +39,25 @@ def schema_shapes() -> list[str]:
 
 
 @pytest.mark.parametrize("shape", schema_shapes())
-def test_every_shape_the_scene_schema_lists_renders(shape):
+def test_every_shape_the_scene_schema_lists_renders(shape, tmp_path):
     """A red object of each shape, alone in a scene: drawn red where it stands, and the
     ground around it keeps the background's colour."""
+    extra = ""
+    if shape == "image":  # a red cel
+        from PIL import Image
+
+        Image.new("RGB", (8, 8), (230, 25, 25)).save(tmp_path / "red.png")
+        extra = ", image: red.png, size: 0.8"
     text = f"""
 fps: 24
 frame_range: [0, 0]
 camera: {{position: [0, 1.2, 5], look_at: [0, 0.4, 0], fov: 40}}
 objects:
-  - {{name: thing, shape: {shape}, color: [0.9, 0.1, 0.1],
+  - {{name: thing, shape: {shape}, color: [0.9, 0.1, 0.1]{extra},
       transform: {{position: [0, {0.0 if shape in ("lamp", "plane") else 0.5}, 0]}}}}
 """
-    scene = ak.io.parse_scene(text)
+    (tmp_path / "scene.yaml").write_text(text)
+    scene = ak.io.load_scene(tmp_path / "scene.yaml")
     frames, camera, _ = scene_frames(scene, np.array([0.0]))
     items = next(frames)
     size = (96, 72)

@@ -226,10 +226,16 @@ def save_scene_plot(
             constraints = scene.ik_constraints(name, times[0])  # type: ignore[attr-defined]
             start = scene.skeleton_params(name, scene.sample(times[0]))  # type: ignore[attr-defined]
             convergence.append((name, ik_convergence(sk, constraints, start)))
-    rows = len(panels) + len(convergence) + (1 if curves else 0)
+    from animkit.render.layer_plot import draw_layer_row, layer_rows
+
+    stack = layer_rows(scene)
+    rows = len(stack) + len(panels) + len(convergence) + (1 if curves else 0)
     fig = Figure(figsize=(11.0, 2.8 * rows), facecolor=BACKGROUND)
     FigureCanvasAgg(fig)
     axes = fig.subplots(rows, 1, squeeze=False)[:, 0]
+    for ax, row in zip(axes, stack, strict=False):
+        draw_layer_row(ax, row)
+    axes = axes[len(stack) :]
     for ax, panel in zip(axes, panels, strict=False):
         draw_panel(ax, panel)
     for ax, (name, conv) in zip(axes[len(panels) :], convergence, strict=False):
