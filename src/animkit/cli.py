@@ -260,6 +260,10 @@ def _cmd_convert(args: argparse.Namespace) -> int:
     scale = 1.0 if args.scale is None else args.scale
     convert(args.input, args.output, fps=args.fps, up_axis=args.up_axis, scale=scale)
     print(f"wrote {args.output}")
+    if args.clip_per_layer:
+        from animkit._cli_layers import convert_layers
+
+        convert_layers(args.input, args.output, fps=args.fps, scale=scale)
     return 0
 
 
@@ -334,6 +338,11 @@ def _build_parser() -> argparse.ArgumentParser:
         "--up-axis", choices=("x", "y", "z"), help="the figure's up axis (default: its file's)"
     )
     conv.add_argument("--scale", type=float, help="multiply lengths (0.01: cm to metres)")
+    conv.add_argument(
+        "--clip-per-layer",
+        action="store_true",
+        help="scene -> glTF: also one file per layer (OUT.LAYER.glb): the scene with that layer",
+    )
     conv.set_defaults(func=_cmd_convert)
 
     info = sub.add_parser(

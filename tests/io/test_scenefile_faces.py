@@ -179,3 +179,25 @@ def test_the_example_stage_loads_renders_and_exports(tmp_path: Path) -> None:
     sky = (frame[..., 2] > 150) & (frame[..., 0] < 160)
     assert sky.sum() > 1000
     save_gltf(tmp_path / "stage.glb", scene)
+
+
+def test_convert_writes_one_clip_per_layer(tmp_path: Path) -> None:
+    (tmp_path / "s.yaml").write_text(SCENE)
+    out = _cli("convert", "s.yaml", "s.glb", "--clip-per-layer", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines() == ["wrote s.glb", "wrote s.wave.glb", "wrote s.shift.glb"]
+    t = parse_scene(SCENE).times
+    moon = {}
+    for name in ("s", "s.wave", "s.shift"):
+        back = load_gltf(tmp_path / f"{name}.glb")
+        moon[name] = back.node_to_world(t)[:, back.node_names.index("moon_shape"), :3, 3]
+    wave = 1 + 0.5 * np.sin(6 * t)
+    np.testing.assert_allclose(moon["s"][:, 1], wave, atol=2e-6)
+    np.testing.assert_allclose(moon["s.wave"][:, 1], wave, atol=2e-6)
+    np.testing.assert_allclose(moon["s.wave"][:, 0], 3 * t + 1, atol=2e-6)
+    np.testing.assert_allclose(moon["s.shift"][:, 0], 10.0, atol=2e-6)  # override x = 9
+    np.testing.assert_allclose(moon["s.shift"][:, 1], 1.0, atol=2e-6)  # no wave
+    (tmp_path / "plain.yaml").write_text(SCENE.split("layers:")[0])
+    refused = _cli("convert", "plain.yaml", "p.glb", "--clip-per-layer", cwd=tmp_path)
+    assert refused.returncode == 2
+    assert refused.stderr.strip() == "animkit: error: --clip-per-layer: plain.yaml has no layers"
