@@ -234,3 +234,53 @@ def test_joint_reference_names_the_known_joints() -> None:
     assert "objects[0].parent: unknown joint 'hnd' of skeleton 'walker' (did you mean 'hand'?)" in (
         str(info.value)
     )
+
+
+POLE = """
+fps: 24
+frame_range: [0, 12]
+objects:
+  - name: knee_target
+    shape: sphere
+    size: 0.05
+    channels:
+      position.x: {expression: "0.2 + 0.3*sin(2*t)"}
+    transform: {position: [0.2, 1.3, -0.6]}
+skeletons:
+  - name: arm
+    joints:
+      - {name: shoulder, type: ball, offset: [0, 1, 0]}
+      - {name: elbow, parent: shoulder, type: revolute, axis: [0, 0, 1], offset: [0.3, 0, 0]}
+      - {name: hand, parent: elbow, type: ball, offset: [0.25, 0, 0]}
+    channels:
+      shoulder.x: {value: 1.2}
+      elbow.angle: {value: 0.6}
+    ik:
+      - position: {joint: hand, target: [0.35, 0.8, 0.2]}
+      - pole: {joint: elbow, root: shoulder, effector: hand, target: objects/knee_target}
+"""
+
+
+def test_pole_target_sets_the_elbow_plane_at_every_frame() -> None:
+    scene = parse_scene(POLE)
+    motion = scene.solve_ik("arm", position_tolerance=1e-12)
+    sk = scene.skeletons["arm"].skeleton
+    pole = np.asarray(scene.sample_frames()["objects/knee_target/position"])
+    r, m, e = (sk.points(motion.params, j) for j in ("shoulder", "elbow", "hand"))
+    n = np.cross(e - r, pole - r)
+    distance = np.sum(n * (m - r), axis=1) / np.linalg.norm(n, axis=1)
+    assert np.abs(distance).max() < 1e-9
+    k = (e - r) / np.linalg.norm(e - r, axis=1, keepdims=True)
+    side = np.sum((m - r) * (pole - r), axis=1) - np.sum((m - r) * k, axis=1) * np.sum(
+        (pole - r) * k, axis=1
+    )
+    assert np.all(side > 0)  # the elbow points at the pole
+    np.testing.assert_allclose(e, np.broadcast_to([0.35, 0.8, 0.2], e.shape), atol=1e-9)
+
+
+def test_pole_names_unknown_chain_joints() -> None:
+    with pytest.raises(SceneError) as info:
+        parse_scene(POLE.replace("root: shoulder", "root: sholder"))
+    assert "skeletons[0].ik[1].pole.root: unknown joint 'sholder' of skeleton 'arm'" in str(
+        info.value
+    )

@@ -32,6 +32,7 @@ from animkit.ik.motion import solve_motion
 from animkit.ik.objectives import FunctionObjective, NaturalPose, Objective, Sum
 from animkit.ik.options import SolverOptions, StepOptions
 from animkit.ik.penalty import PenaltyOptions
+from animkit.ik.pole import PolePlane
 from animkit.ik.problem import FunctionConstraint, Problem
 from animkit.ik.result import IKResult
 from animkit.ik.solve import METHODS, differential_step, solve, solver_options
@@ -50,6 +51,7 @@ __all__ = [
     "Objective",
     "Orientation",
     "PenaltyOptions",
+    "PolePlane",
     "Pose",
     "Position",
     "Problem",

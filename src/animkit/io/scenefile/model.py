@@ -234,7 +234,7 @@ class Scene:
         shape) they are sampled there (:meth:`animkit.ik.Constraint.at`).
         """
         from animkit.channels.adapters import PoseTarget
-        from animkit.ik import Orientation, Pose, Position
+        from animkit.ik import Orientation, PolePlane, Pose, Position
 
         entry = self._skeleton(name)
         out: list[Constraint] = []
@@ -244,6 +244,11 @@ class Scene:
                 assert spec.position_path is not None
                 target = self.clip[spec.position_path]
                 c = Position(spec.joint, target, spec.point, weight=spec.weight)
+            elif spec.kind == "pole":
+                assert spec.position_path is not None
+                assert spec.root is not None and spec.effector is not None
+                pole = self.clip[spec.position_path]
+                c = PolePlane(spec.joint, spec.root, spec.effector, pole, weight=spec.weight)
             elif spec.kind == "orientation":
                 assert spec.orientation_path is not None
                 c = Orientation(spec.joint, self.clip[spec.orientation_path], weight=spec.weight)

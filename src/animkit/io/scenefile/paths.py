@@ -14,6 +14,7 @@ path                                             value     default when not boun
 ``skeletons/<name>/<parameter>``                 ()        0, e.g. ``.../LeftKnee.x``
 ``skeletons/<name>/ik/<joint>/position``         (3,)      (0, 0, 0): an IK target
 ``skeletons/<name>/ik/<joint>/orientation``      (4,)      (1, 0, 0, 0)
+``skeletons/<name>/ik/<joint>/pole``             (3,)      (0, 0, 0): an IK pole target
 ===============================================  ========  ==========================
 
 One component of a vector property is bound by a suffix: ``.x .y .z`` (position, scale,
@@ -50,6 +51,7 @@ CAMERA_PROPERTIES = {
 IK_PROPERTIES = {
     "position": Property("vector", (3,), "xyz", (0.0, 0.0, 0.0)),
     "orientation": Property("rotation", (4,), "", (1.0, 0.0, 0.0, 0.0)),
+    "pole": Property("vector", (3,), "xyz", (0.0, 0.0, 0.0)),
 }
 #: The roots of the scene's paths.
 ROOTS = ("objects", "camera", "skeletons")

@@ -255,14 +255,26 @@ class IKPoseSpec(StrictModel):
     weight: Positive = 1.0
 
 
+class IKPoleSpec(StrictModel):
+    """The elbow/knee plane: ``joint`` (the middle of root -> joint -> effector) swings
+    towards ``target``."""
+
+    joint: str
+    root: str
+    effector: str
+    target: Vec3Target
+    weight: Positive = 1.0
+
+
 class IKEntry(StrictModel):
-    """One IK constraint: a mapping with one of position, orientation, pose."""
+    """One IK constraint: a mapping with one of position, orientation, pose, pole."""
 
     model_config = ONE_KIND
 
     position: IKPositionSpec | None = None
     orientation: IKOrientationSpec | None = None
     pose: IKPoseSpec | None = None
+    pole: IKPoleSpec | None = None
 
 
 class SkeletonSpec(StrictModel):

@@ -164,12 +164,13 @@ class IKConstraintSpec:
     """An IK constraint over time, as plain data (see :meth:`Scene.ik_constraints`).
 
     Attributes:
-        kind: ``"position"``, ``"orientation"`` or ``"pose"``.
+        kind: ``"position"``, ``"orientation"``, ``"pose"`` or ``"pole"``.
         joint: the constrained joint's name.
         point: (3,) point in the joint's frame (length unit).
         weight: > 0.
         position_path: clip path of the position target (3,), or None.
         orientation_path: clip path of the orientation target (4,) (w, x, y, z), or None.
+        root, effector: a ``"pole"``'s chain ends (its target at ``position_path``).
     """
 
     kind: str
@@ -178,6 +179,8 @@ class IKConstraintSpec:
     weight: float
     position_path: str | None
     orientation_path: str | None
+    root: str | None = None
+    effector: str | None = None
 
 
 @dataclass(frozen=True)

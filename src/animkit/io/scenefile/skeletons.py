@@ -345,12 +345,14 @@ class SkeletonSection(Section):
         for j, entry in enumerate(spec.ik):
             ep = (*path, "ik", j)
             given = [
-                k for k in ("position", "orientation", "pose") if getattr(entry, k) is not None
+                k
+                for k in ("position", "orientation", "pose", "pole")
+                if getattr(entry, k) is not None
             ]
             if len(given) != 1:
                 self.add(
                     ep,
-                    "expected one of position, orientation, pose; found "
+                    "expected one of position, orientation, pose, pole; found "
                     f"{', '.join(given) or 'none'}",
                 )
                 continue
@@ -369,7 +371,18 @@ class SkeletonSection(Section):
                 continue
             pos_path = ori_path = None
             ok = True
-            if kind == "position":
+            ends = [(f, getattr(c, f)) for f in ("root", "effector") if kind == "pole"]
+            for f, jname in ends:
+                if jname not in joints:
+                    self.add(
+                        (*kp, f),
+                        f"unknown joint {jname!r} of skeleton {name!r}{suggest(jname, joints)}; "
+                        f"known: {known_list(joints)}",
+                    )
+                    ok = False
+            if kind == "pole":
+                wanted = [("pole", "target", c.target, VECTOR3)]
+            elif kind == "position":
                 wanted = [("position", "target", c.target, VECTOR3)]
             elif kind == "orientation":
                 wanted = [("orientation", "target", c.target, ROTATION)]
@@ -391,11 +404,23 @@ class SkeletonSection(Section):
                 if not np.allclose(from_world, np.eye(4), rtol=0.0, atol=1e-15):
                     chan = InFrame(chan, from_world, rotation=prop == "orientation")
                 self.bind(cp, chan, (*kp, field))
-                if prop == "position":
+                if prop in ("position", "pole"):
                     pos_path = cp
                 else:
                     ori_path = cp
             if ok:
                 point = np.array(getattr(c, "point", [0.0, 0.0, 0.0]), dtype=np.float64)
-                out.append(IKConstraintSpec(kind, c.joint, point, c.weight, pos_path, ori_path))
+                ends_of = dict(ends)
+                out.append(
+                    IKConstraintSpec(
+                        kind,
+                        c.joint,
+                        point,
+                        c.weight,
+                        pos_path,
+                        ori_path,
+                        ends_of.get("root"),
+                        ends_of.get("effector"),
+                    )
+                )
         return out
