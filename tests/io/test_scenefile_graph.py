@@ -284,3 +284,20 @@ def test_pole_names_unknown_chain_joints() -> None:
     assert "skeletons[0].ik[1].pole.root: unknown joint 'sholder' of skeleton 'arm'" in str(
         info.value
     )
+
+
+def test_ik_target_naming_a_parented_object_follows_its_world_position() -> None:
+    text = POLE.replace(
+        "      - position: {joint: hand, target: [0.35, 0.8, 0.2]}\n",
+        "      - position: {joint: hand, target: objects/grip}\n",
+    )
+    text = text.replace(
+        "skeletons:\n",
+        "  - {name: tray, shape: box, size: 0.1, transform: {position: [0.3, 0.8, 0]}}\n"
+        "  - {name: grip, shape: sphere, size: 0.02, parent: tray,\n"
+        "     transform: {position: [0.05, 0, 0.2]}}\n"
+        "skeletons:\n",
+    )
+    scene = parse_scene(text)
+    target = scene.ik_constraints("arm", scene.times)[0].target
+    np.testing.assert_allclose(target, np.broadcast_to([0.35, 0.8, 0.2], target.shape))

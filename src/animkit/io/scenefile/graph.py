@@ -17,16 +17,41 @@ from typing import Any
 import numpy as np
 
 from animkit import scenegraph as G
+from animkit.channels import Channel, Clip
+from animkit.channels.adapters import InFrame
 from animkit.curves import Curve
 from animkit.errors import CycleError, InputError
 from animkit.io.scenefile.channels import ChannelSection
 from animkit.io.scenefile.context import VECTOR3, Context, Section
-from animkit.io.scenefile.evaluate import GraphEntry, SceneEvaluation, SkeletonPlacement
+from animkit.io.scenefile.evaluate import (
+    EvaluatedChannel,
+    GraphEntry,
+    SceneEvaluation,
+    SkeletonPlacement,
+)
 from animkit.io.scenefile.messages import DataPath, known_list, suggest
 from animkit.io.scenefile.schema_graph import CONSTRAINT_KINDS, ConstraintEntry
-from animkit.io.scenefile.settings import SceneObject, SceneSkeleton
+from animkit.io.scenefile.settings import FloatArray, SceneObject, SceneSkeleton
 
-__all__ = ["GraphSection"]
+__all__ = ["GraphSection", "rebind_object_targets"]
+
+
+def rebind_object_targets(
+    clip: Clip, targets: Sequence[tuple[str, str, FloatArray | None]]
+) -> Clip:
+    """``clip`` with the IK targets that name an object (clip path, the object's property
+    path, the figure's frame from the world or None) following the object's evaluated
+    (parented, constrained, layered) value where the evaluation replaces it."""
+    over: dict[str, Channel] = {}
+    for cp, whole, frame in targets:
+        if whole in clip.bindings and isinstance(clip[whole], EvaluatedChannel):
+            ch: Channel = clip[whole]
+            if frame is not None:
+                ch = InFrame(ch, frame, rotation=whole.endswith("/rotation"))
+            over[cp] = ch
+    if not over:
+        return clip
+    return Clip({**{p: ch for p, (_, ch) in clip.bindings.items()}, **over})
 
 
 class GraphSection(Section):

@@ -50,6 +50,9 @@ class SkeletonSection(Section):
 
     def __init__(self, ctx: Context, channels: ChannelSection, modifiers: ModifierSection) -> None:
         super().__init__(ctx)
+        #: IK targets naming an object: (clip path, the object's property path, the
+        #: figure's frame from the world or None)
+        self.object_targets: list[tuple[str, str, FloatArray | None]] = []
         self.channels = channels
         self.modifiers = modifiers
 
@@ -401,7 +404,12 @@ class SkeletonSection(Section):
                 if chan is None:
                     ok = False
                     continue
-                if not np.allclose(from_world, np.eye(4), rtol=0.0, atol=1e-15):
+                moved = not np.allclose(from_world, np.eye(4), rtol=0.0, atol=1e-15)
+                if isinstance(value, str):  # objects/<name>: rebound if the graph moves it
+                    obj_prop = "rotation" if prop == "orientation" else "position"
+                    ref = f"objects/{value.split('/', 1)[1]}/{obj_prop}"
+                    self.object_targets.append((cp, ref, from_world if moved else None))
+                if moved:
                     chan = InFrame(chan, from_world, rotation=prop == "orientation")
                 self.bind(cp, chan, (*kp, field))
                 if prop in ("position", "pole"):
