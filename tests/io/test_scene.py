@@ -73,7 +73,14 @@ def _same_rotation(q1: np.ndarray, q2: np.ndarray, atol: float = 1e-12) -> None:
 
 # ====================================================================== the examples
 def test_examples_are_there() -> None:
-    assert EXAMPLE_FILES == ["bounce.yaml", "clock.yaml", "mocap.yaml", "reach.json", "robot.yaml"]
+    assert EXAMPLE_FILES == [
+        "bounce.yaml",
+        "clock.yaml",
+        "mocap.yaml",
+        "reach.json",
+        "robot.yaml",
+        "stage.yaml",
+    ]
 
 
 @pytest.mark.parametrize("name", EXAMPLE_FILES)
