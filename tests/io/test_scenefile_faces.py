@@ -201,3 +201,20 @@ def test_convert_writes_one_clip_per_layer(tmp_path: Path) -> None:
     refused = _cli("convert", "plain.yaml", "p.glb", "--clip-per-layer", cwd=tmp_path)
     assert refused.returncode == 2
     assert refused.stderr.strip() == "animkit: error: --clip-per-layer: plain.yaml has no layers"
+
+
+def test_viewer_document_places_objects_at_their_evaluated_world_transforms() -> None:
+    from animkit.viewer.document import load_document
+
+    doc = load_document(STAGE)
+    scene = load_scene(STAGE)
+    poses = scene.sample_frames()
+    items = {item.name: item for item in doc.objects}
+    for name in ("moon", "cup", "kite", "backdrop"):
+        world = scene.object_to_world(name, poses)
+        placed = items[name].object_to_world
+        np.testing.assert_allclose(placed[:, :3, 3], world[:, :3, 3], atol=1e-12)
+    # the backdrop's rectangle stands in the x-y plane, as the renderer's image plane
+    m = items["backdrop"].object_to_world[0]
+    corners = items["backdrop"].vertices @ m[:3, :3].T + m[:3, 3]
+    np.testing.assert_allclose(np.ptp(corners, axis=0), [16.0, 5.33, 0.0], atol=1e-12)

@@ -276,7 +276,13 @@ def _scene_objects(scene: Any) -> list[SceneItem]:
         kwargs = dict(obj.dimensions)
         if obj.color is not None:
             kwargs["color"] = tuple(obj.color)
-        mesh = getattr(shapes, obj.shape)(**kwargs)
+        if obj.shape == "image":  # a cel: its rectangle (x-y, facing +z), untextured here
+            w, h = obj.dimensions["size"]
+            turn = np.diag([1.0, 1.0, 1.0, 1.0])
+            turn[1:3, 1:3] = [[0.0, -1.0], [1.0, 0.0]]
+            mesh = shapes.plane(size=(w, h), color=kwargs.get("color", "#c8c8c8")).transformed(turn)
+        else:
+            mesh = getattr(shapes, obj.shape)(**kwargs)
         if "visibility" in obj.paths:
             visible = np.asarray(poses[obj.paths["visibility"]]).reshape(n) > 0.5
         else:
