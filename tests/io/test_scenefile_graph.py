@@ -301,3 +301,16 @@ def test_ik_target_naming_a_parented_object_follows_its_world_position() -> None
     scene = parse_scene(text)
     target = scene.ik_constraints("arm", scene.times)[0].target
     np.testing.assert_allclose(target, np.broadcast_to([0.35, 0.8, 0.2], target.shape))
+
+
+def test_skeleton_parented_to_its_own_joint_is_a_located_cycle() -> None:
+    text = ARM.replace(
+        "    transform: {position: [0, 0, 1], scale: 0.5}\n", "    parent: walker/hand\n"
+    )
+    with pytest.raises(SceneError) as info:
+        parse_scene(text)
+    assert str(info.value) == (
+        "<scene>:6: skeletons[0].parent: scene graph: parent/constraint cycle "
+        "skeletons/walker/hand -> skeletons/walker -> skeletons/walker/hand (a parent or "
+        "constraint target depends on its owner)"
+    )

@@ -272,7 +272,7 @@ class GraphSection(Section):
         try:
             graph = G.SceneGraph(nodes)
         except CycleError as exc:
-            first = exc.cycle[0] if exc.cycle else None
+            first = next((n for n in exc.cycle if n in self.owners), None)
             owner = self.owners.get(first) if first is not None else None
             where: DataPath = ()
             if owner is not None:
