@@ -314,3 +314,23 @@ def test_skeleton_parented_to_its_own_joint_is_a_located_cycle() -> None:
         "skeletons/walker/hand -> skeletons/walker -> skeletons/walker/hand (a parent or "
         "constraint target depends on its owner)"
     )
+
+
+def test_camera_parented_to_a_rolling_object_rolls_with_it() -> None:
+    text = (
+        "fps: 24\nframe_range: [0, 24]\n"
+        "camera: {position: [0, 0, 5], look_at: [0, 0, 0], parent: rig}\n"
+        "objects:\n  - name: rig\n    shape: box\n    channels:\n"
+        '      rotation: {axis: [0, 0, 1], angle: {expression: "0.7*t"}}\n'
+    )
+    scene = parse_scene(text)
+    poses = scene.sample_frames()
+    cf = scene.camera_frames(poses)
+    t = scene.times
+    expected = np.stack([-np.sin(0.7 * t), np.cos(0.7 * t), 0 * t], axis=1)
+    np.testing.assert_allclose(cf.up, expected, atol=1e-12)
+    np.testing.assert_allclose(cf.position, np.broadcast_to([0, 0, 5], expected.shape), atol=1e-12)
+    from animkit.render.scene import scene_frames
+
+    _, camera, _ = scene_frames(scene, t)
+    np.testing.assert_allclose(camera.up, expected, atol=1e-12)

@@ -159,14 +159,19 @@ class Scene:
         return out
 
     def camera_frames(self, poses: Poses) -> CameraFrames:
-        """The camera in ``poses`` (its position, look_at and fov may be animated)."""
+        """The camera in ``poses`` (its position, look_at and fov may be animated; with a
+        parent or constraints, its up is its evaluated frame's +Y at every time)."""
         cam = self.camera
         if cam is None:
             raise InputError("camera: this scene gives no camera")
+        up = cam.up
+        ev = self.evaluation
+        if ev is not None and ev.graph is not None and "camera" in ev.evaluated:
+            up = ev.world(poses.times)["camera"][..., :3, 1]  # a parent may roll it
         return CameraFrames(
             poses["camera/position"],
             poses["camera/look_at"],
-            cam.up,
+            up,
             poses["camera/fov"],
             cam.projection,
             cam.height,

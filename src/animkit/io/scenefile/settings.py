@@ -113,7 +113,8 @@ class CameraFrames:
     height=height, near=near)``.
 
     Attributes:
-        position, look_at: ``times.shape + (3,)``; up: (3,).
+        position, look_at: ``times.shape + (3,)``; up: (3,), or ``times.shape + (3,)``
+            for a camera with a parent or constraints.
         fov: ``times.shape``, radians.
     """
 
