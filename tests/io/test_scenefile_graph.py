@@ -334,3 +334,16 @@ def test_camera_parented_to_a_rolling_object_rolls_with_it() -> None:
 
     _, camera, _ = scene_frames(scene, t)
     np.testing.assert_allclose(camera.up, expected, atol=1e-12)
+
+
+def test_a_bad_constraint_does_not_hide_its_object_from_the_others() -> None:
+    text = (
+        "fps: 24\nframe_range: [0, 1]\nobjects:\n"
+        "  - {name: a, shape: box, constraints: [{aim: {target: b, axis: 3}}]}\n"
+        "  - {name: b, shape: box, parent: a}\n"
+    )
+    with pytest.raises(SceneError) as info:
+        parse_scene(text)
+    problems = [str(p) for p in info.value.problems]
+    assert len(problems) == 1, problems
+    assert problems[0].startswith("<scene>:4: objects[0].constraints[0].aim.axis:")

@@ -69,9 +69,26 @@ class _Sections(Section):
 #: Fields that a part can do without, at their defaults, so that the rest of it is still
 #: checked when one of them is wrong (dropping any other field could cause false errors).
 _SPARE = {
-    "camera": ("fov", "up", "near", "projection", "height", "look_at"),
-    "objects": ("color", "size", "transform", "visible", "shadow"),
-    "skeletons": ("ik_method", "up_axis", "transform", "position_channels", "motion"),
+    "camera": ("fov", "up", "near", "projection", "height", "look_at", "parent", "constraints"),
+    "objects": (
+        "color",
+        "size",
+        "transform",
+        "visible",
+        "shadow",
+        "parent",
+        "constraints",
+        "alpha",
+    ),
+    "skeletons": (
+        "ik_method",
+        "up_axis",
+        "transform",
+        "position_channels",
+        "motion",
+        "parent",
+        "layers",
+    ),
 }
 
 

@@ -49,8 +49,9 @@ def plain(value: Any, depth: int = 0) -> Any:
 
 
 def rebase(data: dict[str, Any], old: Path, new: Path) -> None:
-    """Rewrite the relative input file references of ``data`` (``bvh``, ``urdf``) from
-    folder ``old`` to folder ``new`` (``render.output`` stays relative to the scene file)."""
+    """Rewrite the relative input file references of ``data`` (``bvh``, ``urdf``, an
+    object's ``image``) from folder ``old`` to folder ``new`` (``render.output`` stays
+    relative to the scene file)."""
 
     def move(ref: object) -> object:
         if not isinstance(ref, str) or Path(ref).is_absolute():
@@ -66,3 +67,6 @@ def rebase(data: dict[str, Any], old: Path, new: Path) -> None:
             for key in ("bvh", "urdf"):
                 if key in sk:
                     sk[key] = move(sk[key])
+    for obj in data.get("objects") or []:
+        if isinstance(obj, dict) and "image" in obj:
+            obj["image"] = move(obj["image"])

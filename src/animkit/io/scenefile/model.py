@@ -288,7 +288,7 @@ class Scene:
     # ------------------------------------------------------------------- saving
     def to_dict(self, folder: str | os.PathLike[str] | None = None) -> dict[str, Any]:
         """The document as plain data; with ``folder``, the relative references to input
-        files (``bvh``, ``urdf``) rewritten to be relative to it (``render.output`` stays
+        files (``bvh``, ``urdf``, ``image``) rewritten to be relative to it (``render.output`` stays
         relative to wherever the scene is saved)."""
         data = plain(dict(self.document))
         if folder is not None:
