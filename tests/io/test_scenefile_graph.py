@@ -347,3 +347,52 @@ def test_a_bad_constraint_does_not_hide_its_object_from_the_others() -> None:
     problems = [str(p) for p in info.value.problems]
     assert len(problems) == 1, problems
     assert problems[0].startswith("<scene>:4: objects[0].constraints[0].aim.axis:")
+
+
+COPY = """
+fps: 24
+frame_range: [0, 24]
+objects:
+  - name: leader
+    shape: box
+    channels:
+      position:
+        interpolation: linear
+        keys: [{time: 0, value: [0, 0, 0]}, {time: 1, value: [2, 4, -1]}]
+      rotation: {axis: [0, 1, 0], angle: {expression: "2*t"}}
+  - name: shadow
+    shape: box
+    transform: {position: [5, 5, 5]}
+    constraints:
+      - copy_location: {target: leader, axes: [true, false, true]}
+      - copy_rotation: {target: leader, influence: 0.5}
+  - name: boxed
+    shape: box
+    parent: leader
+    transform: {position: [0, 1, 0]}
+    constraints:
+      - limit_location: {max: [null, 3, null]}
+      - limit_rotation: {min: [null, -30, null], max: [null, 30, null], degrees: true, order: XYZ}
+  - name: rider
+    shape: sphere
+    constraints: [{follow_path: {path: leader, follow: false}}]
+"""
+
+
+def test_copy_limit_and_path_object_constraints_against_numpy_and_scipy() -> None:
+    scene = parse_scene(COPY)
+    poses = scene.sample_frames()
+    t = scene.times
+    lead = scene.object_to_world("leader", poses)
+    shadow = scene.object_to_world("shadow", poses)
+    np.testing.assert_allclose(shadow[:, 0, 3], lead[:, 0, 3], atol=1e-12)
+    np.testing.assert_allclose(shadow[:, 1, 3], 5.0, atol=1e-12)
+    np.testing.assert_allclose(shadow[:, 2, 3], lead[:, 2, 3], atol=1e-12)
+    half = Rotation.from_rotvec(np.outer(t, [0, 1, 0]))  # halfway from identity to 2t
+    np.testing.assert_allclose(shadow[:, :3, :3], half.as_matrix(), atol=1e-12)
+    boxed = scene.object_to_world("boxed", poses)
+    np.testing.assert_allclose(boxed[:, 1, 3], np.minimum(4 * t + 1, 3.0), atol=1e-12)
+    euler = Rotation.from_matrix(boxed[:, :3, :3]).as_euler("XYZ")
+    np.testing.assert_allclose(euler[:, 1], np.clip(2 * t, -np.pi / 6, np.pi / 6), atol=1e-9)
+    rider = scene.object_to_world("rider", poses)  # a straight keyed path: t along it
+    np.testing.assert_allclose(rider[:, :3, 3], lead[:, :3, 3], atol=1e-9)
