@@ -182,11 +182,12 @@ objects:
 
 def test_follow_path_moves_at_constant_speed() -> None:
     scene = parse_scene(PATH)
-    t = np.linspace(0.0, 2.0, 401)
+    frames, sub = 48, 400
+    t = np.linspace(0.0, 2.0, frames * sub + 1)  # 400 chords per frame
     p = scene.object_to_world("car", scene.sample(t))[:, :3, 3]
-    steps = np.linalg.norm(np.diff(p, axis=0), axis=1)
-    # chords of a curve shorter than the arcs by O(h^2): the speed is constant to that
-    np.testing.assert_allclose(steps, steps.mean(), rtol=2e-4)
+    chords = np.linalg.norm(np.diff(p, axis=0), axis=1).reshape(frames, sub)
+    per_frame = chords.sum(axis=1)  # the arc length of each frame, to ~1e-9 of it
+    np.testing.assert_allclose(per_frame, per_frame.mean(), rtol=1e-6)
     np.testing.assert_allclose(p[0], [0, 0, 0], atol=1e-12)
     np.testing.assert_allclose(p[-1], [5, 0, 6], atol=1e-9)
 
