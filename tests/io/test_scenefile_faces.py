@@ -218,3 +218,33 @@ def test_viewer_document_places_objects_at_their_evaluated_world_transforms() ->
     m = items["backdrop"].object_to_world[0]
     corners = items["backdrop"].vertices @ m[:3, :3].T + m[:3, 3]
     np.testing.assert_allclose(np.ptp(corners, axis=0), [16.0, 5.33, 0.0], atol=1e-12)
+
+
+def test_multiplane_cels_in_a_scene_file_shift_by_their_depth(tmp_path: Path) -> None:
+    """A camera panning by dx moves each cel at depth z by f dx / z pixels (f the focal
+    length in pixels), as the multiplane camera does."""
+    from animkit.render.scene import scene_frames
+
+    _cel(tmp_path)
+    depths = (4.0, 10.0, 30.0)
+    cels = "".join(
+        f"  - {{name: cel{k}, shape: image, image: cel.png, size: 2, "
+        f"transform: {{position: [0, 0, {-z}]}}}}\n"
+        for k, z in enumerate(depths)
+    )
+    text = (
+        "fps: 24\nframe_range: [0, 24]\nrender: {size: [320, 180]}\n"
+        "camera:\n  position: [0, 0, 0]\n  look_at: [0, 0, -1]\n  fov: 40\n"
+        '  channels: {position.x: {expression: "0.5*t"}, look_at.x: {expression: "0.5*t"}}\n'
+        "objects:\n" + cels
+    )
+    (tmp_path / "m.yaml").write_text(text)
+    scene = load_scene(tmp_path / "m.yaml")
+    t = scene.times
+    _, camera, _ = scene_frames(scene, t)
+    poses = scene.sample(t)
+    focal = 90.0 / np.tan(np.radians(20.0))
+    for k, z in enumerate(depths):
+        centre = scene.object_to_world(f"cel{k}", poses)[:, :3, 3]
+        u = np.array([camera.at(i).project(centre[i], (320, 180))[0][0] for i in range(t.size)])
+        np.testing.assert_allclose(u[0] - u, focal * 0.5 * t / z, atol=1e-9)
