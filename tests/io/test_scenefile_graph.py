@@ -397,3 +397,25 @@ def test_copy_limit_and_path_object_constraints_against_numpy_and_scipy() -> Non
     np.testing.assert_allclose(euler[:, 1], np.clip(2 * t, -np.pi / 6, np.pi / 6), atol=1e-9)
     rider = scene.object_to_world("rider", poses)  # a straight keyed path: t along it
     np.testing.assert_allclose(rider[:, :3, 3], lead[:, :3, 3], atol=1e-9)
+
+
+def test_object_parented_to_an_ik_driven_joint_follows_the_solved_pose() -> None:
+    text = POLE.replace(
+        "      - position: {joint: hand, target: [0.35, 0.8, 0.2]}\n",
+        "      - position: {joint: hand, target: objects/goal}\n",
+    ).replace(
+        "skeletons:\n",
+        "  - name: goal\n    shape: sphere\n    size: 0.02\n"
+        "    transform: {position: [0.35, 0.8, 0]}\n"
+        '    channels: {position.z: {expression: "0.2 + 0.1*t"}}\n'
+        "  - {name: cup, shape: sphere, size: 0.02, parent: arm/hand,\n"
+        "     transform: {position: [0, 0, 0]}}\n"
+        "skeletons:\n",
+    )
+    scene = parse_scene(text)
+    solved = scene.solve_ik("arm")
+    hand = scene.joint_to_world("arm", solved.params)[:, 2, :3, 3]
+    cup = scene.object_to_world("cup", scene.sample_frames())[:, :3, 3]
+    np.testing.assert_allclose(cup, hand, atol=1e-12)
+    goal = np.asarray(scene.sample_frames()["objects/goal/position"])
+    np.testing.assert_allclose(cup, goal, atol=1e-6)  # the hand reaches the moving goal

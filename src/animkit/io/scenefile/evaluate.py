@@ -16,7 +16,7 @@ rotation; scale and squash-and-stretch stay the object's own.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -149,6 +149,9 @@ class SceneEvaluation:
         self._world: dict[str, FloatArray] = {}
         self._blended: Poses | None = None
         self._fk: dict[str, FloatArray] = {}
+        #: skeleton name -> its solved poses (t (T...,) -> (T..., P)) for the joints used
+        #: as parents or targets of a skeleton with IK; None while it is being solved
+        self.param_sources: dict[str, Callable[[FloatArray], FloatArray | None]] = {}
 
     def attach(self, base: Clip) -> None:
         """Give the scene's own channels (the bottom of the stack)."""
@@ -218,6 +221,20 @@ class SceneEvaluation:
         out[..., :3, :3] *= self.skeletons[name].scale
         return out
 
+    def forget(self) -> None:
+        """Drop the cached evaluation (a source of skeleton poses changed)."""
+        self._key, self._poses = None, None
+
+    def nested(self, run: Callable[[], Any]) -> Any:
+        """``run()`` (which may evaluate the scene again) with this evaluation's
+        in-progress state kept; the cache is dropped afterwards."""
+        saved = (self._current, self._fk, self._blended)
+        try:
+            return run()
+        finally:
+            self._current, self._fk, self._blended = saved
+            self.forget()
+
     def evaluate(self, t: ArrayLike) -> Poses:
         """Every property at ``t`` (seconds, any shape), layers blended, graph applied."""
         tt = np.asarray(t, dtype=np.float64)
@@ -279,7 +296,10 @@ class SceneEvaluation:
             placement = self.skeletons[skeleton]
             if skeleton not in self._fk:
                 sk = placement.skeleton
-                params = self._current.gather(placement.param_path, sk.param_names, sk.rest)
+                source = self.param_sources.get(skeleton)
+                params = source(t) if source is not None else None
+                if params is None:  # driven by its channels (or being solved)
+                    params = self._current.gather(placement.param_path, sk.param_names, sk.rest)
                 self._fk[skeleton] = sk.fk(params)
             out = np.array(self._fk[skeleton][..., joint, :, :])
             out[..., :3, 3] *= placement.scale

@@ -90,6 +90,37 @@ class Scene:
     def __post_init__(self) -> None:
         for name in ("objects", "skeletons", "curves", "document"):
             object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
+        ev = self.evaluation
+        if ev is not None and ev.graph is not None:
+            for name, placement in ev.skeletons.items():
+                if placement.joints and self.skeletons[name].ik and self.num_frames >= 2:
+                    ev.param_sources[name] = self._solved_source(name)
+            ev.forget()  # sampled while building, before the solved poses were known
+
+    def _solved_source(self, name: str) -> Any:
+        """Skeleton ``name``'s IK-solved poses as a function of time (linear between the
+        solved frames), for the objects parented to its joints; None while solving (the
+        solve sees the channel-driven pose)."""
+        state: dict[str, Any] = {}
+
+        def params(t: FloatArray) -> FloatArray | None:
+            if "solving" in state:
+                return None
+            if "motion" not in state:
+                assert self.evaluation is not None
+                state["solving"] = True
+                try:
+                    state["motion"] = self.evaluation.nested(lambda: self.solve_ik(name))
+                finally:
+                    del state["solving"]
+            motion = state["motion"]
+            dof = motion.params.shape[1]
+            flat = np.asarray(t, dtype=np.float64).reshape(-1)
+            cols = [np.interp(flat, motion.times, motion.params[:, k]) for k in range(dof)]
+            out = np.stack(cols, axis=-1) if cols else np.zeros((flat.size, 0))
+            return out.reshape(*np.shape(t), dof)
+
+        return params
 
     def __repr__(self) -> str:
         first, last = self.frame_range
