@@ -419,3 +419,17 @@ def test_object_parented_to_an_ik_driven_joint_follows_the_solved_pose() -> None
     np.testing.assert_allclose(cup, hand, atol=1e-12)
     goal = np.asarray(scene.sample_frames()["objects/goal/position"])
     np.testing.assert_allclose(cup, goal, atol=1e-6)  # the hand reaches the moving goal
+
+
+def test_ik_targets_of_a_skeleton_carried_by_a_moving_parent_stay_in_the_world() -> None:
+    text = POLE.replace("  - name: arm\n", "  - name: arm\n    parent: cart\n").replace(
+        "skeletons:\n",
+        "  - name: cart\n    shape: box\n    size: 0.1\n    channels:\n"
+        '      position.x: {expression: "0.1*t"}\n'
+        '      rotation: {axis: [0, 1, 0], angle: {expression: "0.3*t"}}\n'
+        "skeletons:\n",
+    )
+    scene = parse_scene(text)
+    motion = scene.solve_ik("arm", position_tolerance=1e-12)
+    hand = scene.joint_to_world("arm", motion.params, scene.times)[:, 2, :3, 3]
+    np.testing.assert_allclose(hand, np.broadcast_to([0.35, 0.8, 0.2], hand.shape), atol=1e-9)

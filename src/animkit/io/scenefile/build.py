@@ -30,7 +30,7 @@ from animkit.io.scenefile.camera import CameraSection
 from animkit.io.scenefile.channels import ChannelSection
 from animkit.io.scenefile.context import CAMERA_SLOTS, OBJECT_SLOTS, Context, Section
 from animkit.io.scenefile.document import plain
-from animkit.io.scenefile.graph import GraphSection, rebind_object_targets
+from animkit.io.scenefile.graph import GraphSection, rebind_ik_targets
 from animkit.io.scenefile.layers import LayerSection
 from animkit.io.scenefile.messages import (
     DataPath,
@@ -278,7 +278,7 @@ def build(
     evaluation.attach(clip)
     times = frame_times(first, last, b.ctx.fps)
     if evaluation.active:
-        clip = rebind_object_targets(evaluation.clip(), b.skeletons.object_targets)
+        clip = rebind_ik_targets(evaluation.clip(), evaluation, b.skeletons.ik_targets)
         try:
             evaluation.evaluate(times)
         except InputError as exc:

@@ -27,7 +27,7 @@ from animkit.channels import Channel, Clip, Layer, LayerStack, Poses
 from animkit.channels.protocol import ChannelBase
 from animkit.io.scenefile.messages import DataPath
 from animkit.io.scenefile.settings import FloatArray
-from animkit.rotations import matrix_from_quat, quat_from_matrix
+from animkit.rotations import matrix_from_quat, quat_from_matrix, quat_multiply
 from animkit.scenegraph import SceneGraph
 from animkit.skeleton import Skeleton
 
@@ -308,6 +308,37 @@ class SceneEvaluation:
         return local
 
     _current: Poses
+
+
+class MovingFrame(ChannelBase):
+    """A world position (3,) or rotation (4,) channel seen from a skeleton's frame that
+    its ``parent`` moves: ``skeleton_from_world(t)`` applied at every time (the IK
+    targets of a figure carried by another object)."""
+
+    def __init__(
+        self, source: Channel, evaluation: SceneEvaluation, skeleton: str, rotation: bool
+    ) -> None:
+        self.source = source
+        self.evaluation = evaluation
+        self.skeleton = skeleton
+        self.rotation = rotation
+        self.shape = (4,) if rotation else (3,)
+
+    def __repr__(self) -> str:
+        return f"MovingFrame({self.source!r}, {self.skeleton!r})"
+
+    def sample(self, t: ArrayLike) -> FloatArray:
+        tt = np.asarray(t, dtype=np.float64)
+        v = np.asarray(self.source.sample(tt), dtype=np.float64)
+        world = self.evaluation.skeleton_to_world(self.skeleton, tt)
+        assert world is not None
+        linear = world[..., :3, :3]
+        scale = np.cbrt(np.linalg.det(linear))[..., None, None]
+        turn = linear / scale  # skeleton_to_world's rotation
+        if self.rotation:
+            return np.asarray(quat_multiply(quat_from_matrix(np.swapaxes(turn, -1, -2)), v))
+        local = np.einsum("...ji,...j->...i", turn, v - world[..., :3, 3])
+        return np.asarray(local / scale[..., 0])
 
 
 class EvaluatedChannel(ChannelBase):

@@ -26,6 +26,7 @@ from animkit.io.scenefile.context import VECTOR3, Context, Section
 from animkit.io.scenefile.evaluate import (
     EvaluatedChannel,
     GraphEntry,
+    MovingFrame,
     SceneEvaluation,
     SkeletonPlacement,
 )
@@ -33,22 +34,32 @@ from animkit.io.scenefile.messages import DataPath, known_list, suggest
 from animkit.io.scenefile.schema_graph import CONSTRAINT_KINDS, ConstraintEntry
 from animkit.io.scenefile.settings import FloatArray, SceneObject, SceneSkeleton
 
-__all__ = ["GraphSection", "rebind_object_targets"]
+__all__ = ["GraphSection", "rebind_ik_targets"]
 
 
-def rebind_object_targets(
-    clip: Clip, targets: Sequence[tuple[str, str, FloatArray | None]]
+def rebind_ik_targets(
+    clip: Clip,
+    evaluation: SceneEvaluation,
+    targets: Sequence[tuple[str, str, Any, str | None, FloatArray, bool]],
 ) -> Clip:
-    """``clip`` with the IK targets that name an object (clip path, the object's property
-    path, the figure's frame from the world or None) following the object's evaluated
-    (parented, constrained, layered) value where the evaluation replaces it."""
+    """``clip`` with the IK targets (skeleton, clip path, world channel, the object's
+    property path or None, the figure's frame from the world, rotation or not) following
+    a named object's evaluated (parented, constrained, layered) value, and seen from the
+    skeleton's moving frame where the skeleton has a ``parent``."""
     over: dict[str, Channel] = {}
-    for cp, whole, frame in targets:
-        if whole in clip.bindings and isinstance(clip[whole], EvaluatedChannel):
-            ch: Channel = clip[whole]
-            if frame is not None:
-                ch = InFrame(ch, frame, rotation=whole.endswith("/rotation"))
-            over[cp] = ch
+    graph = evaluation.graph
+    for skeleton, cp, world, ref, frame, rotation in targets:
+        source: Channel = world
+        followed = False
+        if ref is not None and ref in clip.bindings:
+            followed = isinstance(clip[ref], EvaluatedChannel)
+            source = clip[ref] if followed else world
+        node = f"skeletons/{skeleton}"
+        if graph is not None and node in graph.nodes and graph.nodes[node].parent is not None:
+            over[cp] = MovingFrame(source, evaluation, skeleton, rotation)
+        elif followed:
+            moved = not np.allclose(frame, np.eye(4), rtol=0.0, atol=1e-15)
+            over[cp] = InFrame(source, frame, rotation=rotation) if moved else source
     if not over:
         return clip
     return Clip({**{p: ch for p, (_, ch) in clip.bindings.items()}, **over})

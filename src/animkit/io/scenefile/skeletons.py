@@ -50,9 +50,10 @@ class SkeletonSection(Section):
 
     def __init__(self, ctx: Context, channels: ChannelSection, modifiers: ModifierSection) -> None:
         super().__init__(ctx)
-        #: IK targets naming an object: (clip path, the object's property path, the
-        #: figure's frame from the world or None)
-        self.object_targets: list[tuple[str, str, FloatArray | None]] = []
+        #: every IK target: (skeleton, clip path, its channel in the world, the object's
+        #: property path when it names an object, the figure's frame from the world,
+        #: whether it is a rotation), rebound when the scene graph moves either end
+        self.ik_targets: list[tuple[str, str, Any, str | None, FloatArray, bool]] = []
         self.channels = channels
         self.modifiers = modifiers
 
@@ -405,10 +406,12 @@ class SkeletonSection(Section):
                     ok = False
                     continue
                 moved = not np.allclose(from_world, np.eye(4), rtol=0.0, atol=1e-15)
-                if isinstance(value, str):  # objects/<name>: rebound if the graph moves it
+                ref = None
+                if isinstance(value, str):  # objects/<name>
                     obj_prop = "rotation" if prop == "orientation" else "position"
                     ref = f"objects/{value.split('/', 1)[1]}/{obj_prop}"
-                    self.object_targets.append((cp, ref, from_world if moved else None))
+                rot = prop == "orientation"
+                self.ik_targets.append((name, cp, chan, ref, from_world, rot))
                 if moved:
                     chan = InFrame(chan, from_world, rotation=prop == "orientation")
                 self.bind(cp, chan, (*kp, field))
