@@ -30,6 +30,7 @@ from animkit.skeleton import Motion
 if TYPE_CHECKING:
     from animkit.curves import Curve
     from animkit.ik import Constraint
+    from animkit.io.scenefile.evaluate import GraphEntry, SceneEvaluation, SceneLayer
 
 __all__ = ["Scene"]
 
@@ -53,7 +54,16 @@ class Scene:
             properties (``objects/<name>/position`` ...; constants where not animated),
             ``camera/position``, ``camera/look_at``, ``camera/fov`` (radians),
             ``skeletons/<name>/<parameter>`` and IK targets
-            ``skeletons/<name>/ik/<joint>/position|orientation``.
+            ``skeletons/<name>/ik/<joint>/position|orientation``. Where layers or the
+            scene graph act, the property is bound to the evaluated (blended, parented,
+            constrained: world) value.
+        layers: the :class:`~animkit.io.scenefile.evaluate.SceneLayer` objects, bottom
+            first (each skeleton's, then the scene's), muted ones included.
+        graph: one :class:`~animkit.io.scenefile.evaluate.GraphEntry` per owner with a
+            parent or constraints.
+        evaluation: the :class:`~animkit.io.scenefile.evaluate.SceneEvaluation` (the
+            scene's own channels in ``evaluation.base``; ``evaluation.blended(t)`` the
+            layers without the graph), or None.
         curves: clip path -> the :class:`~animkit.curves.Curve` built from the keys of
             that channel (before modifiers; angles in radians): what a graph editor draws.
         document: the validated document as plain data (what :func:`save_scene` writes;
@@ -72,6 +82,9 @@ class Scene:
     skeletons: Mapping[str, SceneSkeleton]
     render: RenderSettings
     clip: Clip
+    layers: tuple[SceneLayer, ...] = ()
+    graph: tuple[GraphEntry, ...] = ()
+    evaluation: SceneEvaluation | None = None
     curves: Mapping[str, Curve]
     document: Mapping[str, Any]
     description: str | None
@@ -80,6 +93,37 @@ class Scene:
     def __post_init__(self) -> None:
         for name in ("objects", "skeletons", "curves", "document"):
             object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
+        ev = self.evaluation
+        if ev is not None and ev.graph is not None:
+            for name, placement in ev.skeletons.items():
+                if placement.joints and self.skeletons[name].ik and self.num_frames >= 2:
+                    ev.param_sources[name] = self._solved_source(name)
+            ev.forget()  # sampled while building, before the solved poses were known
+
+    def _solved_source(self, name: str) -> Any:
+        """Skeleton ``name``'s IK-solved poses as a function of time (linear between the
+        solved frames), for the objects parented to its joints; None while solving (the
+        solve sees the channel-driven pose)."""
+        state: dict[str, Any] = {}
+
+        def params(t: FloatArray) -> FloatArray | None:
+            if "solving" in state:
+                return None
+            if "motion" not in state:
+                assert self.evaluation is not None
+                state["solving"] = True
+                try:
+                    state["motion"] = self.evaluation.nested(lambda: self.solve_ik(name))
+                finally:
+                    del state["solving"]
+            motion = state["motion"]
+            dof = motion.params.shape[1]
+            flat = np.asarray(t, dtype=np.float64).reshape(-1)
+            cols = [np.interp(flat, motion.times, motion.params[:, k]) for k in range(dof)]
+            out = np.stack(cols, axis=-1) if cols else np.zeros((flat.size, 0))
+            return out.reshape(*np.shape(t), dof)
+
+        return params
 
     def __repr__(self) -> str:
         first, last = self.frame_range
@@ -149,14 +193,19 @@ class Scene:
         return out
 
     def camera_frames(self, poses: Poses) -> CameraFrames:
-        """The camera in ``poses`` (its position, look_at and fov may be animated)."""
+        """The camera in ``poses`` (its position, look_at and fov may be animated; with a
+        parent or constraints, its up is its evaluated frame's +Y at every time)."""
         cam = self.camera
         if cam is None:
             raise InputError("camera: this scene gives no camera")
+        up = cam.up
+        ev = self.evaluation
+        if ev is not None and ev.graph is not None and "camera" in ev.evaluated:
+            up = ev.world(poses.times)["camera"][..., :3, 1]  # a parent may roll it
         return CameraFrames(
             poses["camera/position"],
             poses["camera/look_at"],
-            cam.up,
+            up,
             poses["camera/fov"],
             cam.projection,
             cam.height,
@@ -182,17 +231,32 @@ class Scene:
         sk = self._skeleton(name).skeleton
         return poses.skeleton_params(name, sk.param_names, sk.rest)
 
-    def skeleton_to_world(self, name: str) -> FloatArray:
+    def skeleton_to_world(self, name: str, t: ArrayLike | None = None) -> FloatArray:
         """Where skeleton ``name`` stands in the scene: (4, 4), its ``transform`` after its
-        up axis is turned to +Y (see :attr:`SceneSkeleton.to_world`)."""
-        return np.array(self._skeleton(name).to_world)
-
-    def joint_to_world(self, name: str, params: ArrayLike) -> FloatArray:
-        """Joints of skeleton ``name`` in the scene's (Y-up) frame at poses ``params``
-        ``(..., P)``: ``(..., J, 4, 4)`` (``sk.fk`` keeps the figure's own frame)."""
+        up axis is turned to +Y (see :attr:`SceneSkeleton.to_world`); with times ``t``
+        (seconds, any shape) ``t.shape + (4, 4)``, following its ``parent`` when it has one."""
         entry = self._skeleton(name)
-        out: FloatArray = entry.to_world @ entry.skeleton.fk(params)
-        return out
+        if t is None:
+            return np.array(entry.to_world)
+        tt = np.asarray(t, dtype=np.float64)
+        if self.evaluation is not None and self.evaluation.graph is not None:
+            placed = self.evaluation.skeleton_to_world(name, tt)
+            if placed is not None:
+                return placed
+        return np.broadcast_to(entry.to_world, (*tt.shape, 4, 4)).copy()
+
+    def joint_to_world(
+        self, name: str, params: ArrayLike, t: ArrayLike | None = None
+    ) -> FloatArray:
+        """Joints of skeleton ``name`` in the scene's (Y-up) frame at poses ``params``
+        ``(..., P)``: ``(..., J, 4, 4)`` (``sk.fk`` keeps the figure's own frame). With the
+        poses' times ``t`` (``params.shape[:-1]``) a skeleton with a ``parent`` follows it."""
+        entry = self._skeleton(name)
+        fk = entry.skeleton.fk(params)
+        if t is None:
+            out: FloatArray = entry.to_world @ fk
+            return out
+        return np.asarray(self.skeleton_to_world(name, t)[..., None, :, :] @ fk)
 
     def motion(self, name: str) -> Motion:
         """Skeleton ``name`` over every frame, driven by its channels (forward kinematics;
@@ -209,7 +273,7 @@ class Scene:
         shape) they are sampled there (:meth:`animkit.ik.Constraint.at`).
         """
         from animkit.channels.adapters import PoseTarget
-        from animkit.ik import Orientation, Pose, Position
+        from animkit.ik import Orientation, PolePlane, Pose, Position
 
         entry = self._skeleton(name)
         out: list[Constraint] = []
@@ -219,6 +283,11 @@ class Scene:
                 assert spec.position_path is not None
                 target = self.clip[spec.position_path]
                 c = Position(spec.joint, target, spec.point, weight=spec.weight)
+            elif spec.kind == "pole":
+                assert spec.position_path is not None
+                assert spec.root is not None and spec.effector is not None
+                pole = self.clip[spec.position_path]
+                c = PolePlane(spec.joint, spec.root, spec.effector, pole, weight=spec.weight)
             elif spec.kind == "orientation":
                 assert spec.orientation_path is not None
                 c = Orientation(spec.joint, self.clip[spec.orientation_path], weight=spec.weight)
@@ -253,7 +322,7 @@ class Scene:
     # ------------------------------------------------------------------- saving
     def to_dict(self, folder: str | os.PathLike[str] | None = None) -> dict[str, Any]:
         """The document as plain data; with ``folder``, the relative references to input
-        files (``bvh``, ``urdf``) rewritten to be relative to it (``render.output`` stays
+        files (``bvh``, ``urdf``, ``image``) rewritten to be relative to it (``render.output`` stays
         relative to wherever the scene is saved)."""
         data = plain(dict(self.document))
         if folder is not None:
