@@ -41,7 +41,11 @@ def describe(path_text: str) -> list[str]:
             f"  length: {max(ends, default=0.0):g} s at {anim.fps:g} fps, "
             f"{len(clip.bindings)} channels",
         ]
-        return head + _skeleton(anim.skeleton)
+        if not clip.bindings:  # a file without animation
+            head = [f"{path}: glTF file without animation (static: one frame, nodes at rest)"]
+        from animkit._cli_info_graph import gltf_lines  # cameras, node parents
+
+        return head + _skeleton(anim.skeleton) + gltf_lines(anim)
     if suffix == ".urdf":
         return [f"{path}: URDF model", *_skeleton(io.load_urdf(path))]
     raise InputError(
@@ -150,6 +154,9 @@ def _scene(scene: Any, path: Path) -> list[str]:
     ]
     if scene.render.output is not None:
         lines.append(f"  render.output: {scene.render.output}")
+    from animkit._cli_info_graph import scene_camera_lines
+
+    lines += scene_camera_lines(scene.camera)
     for name, obj in scene.objects.items():
         lines.append(f"  object {name}: {obj.shape}")
     for name, entry in scene.skeletons.items():

@@ -205,12 +205,16 @@ def _cmd_render(args: argparse.Namespace) -> int:
         rate = args.fps
         if rate is None:
             rate = motion.fps if motion.fps <= 30.0 * (1.0 + 1e-3) else 30.0
+        from animkit.render.scene import urdf_link_meshes  # drawn instead of sticks
+
+        urdf = Path(args.input).suffix.lower() == ".urdf"
         out = render_motion(
             motion,
             args.output,
             size=size or (640, 480),
             fps=rate,
             frames=frames or slice(None),
+            meshes=urdf_link_meshes(args.input, motion.skeleton) if urdf else (),
         )
     print(f"wrote {out}")
     return 0

@@ -363,7 +363,6 @@ def good(tmp_path: Path) -> tuple[dict[str, Any], bytes]:
             r"walk\.glb: animations\[0\]\.channels\[3\]\.sampler: index 9 out of range "
             r"\(4 samplers\)",
         ),
-        (lambda d: d.pop("animations"), r"walk\.glb: animations: the file has no animations"),
         (
             lambda d: d["animations"][0]["channels"][0]["target"].update(path="weights"),
             r"channels\[0\]\.target\.path: morph target weights are not supported",

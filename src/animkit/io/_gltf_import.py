@@ -245,14 +245,8 @@ def _read_skins(doc: Document) -> list[tuple[int, ...]]:
 
 def _choose_animation(doc: Document, animation: int | str | None) -> int:
     anims = doc.items("animations")
-    if not anims:
-        raise doc.error(
-            "animations",
-            "the file has no animations; animkit imports animated node hierarchies "
-            "(translation, rotation and scale channels)",
-        )
     if animation is None:
-        return 0
+        return 0 if anims else -1  # -1: no animation, the nodes at rest (a static file)
     if isinstance(animation, str):
         names = [doc.item("animations", a).get("name", f"#{a}") for a in range(len(anims))]
         if animation not in names:
@@ -375,14 +369,15 @@ def _read_tracks(doc: Document, a: int, nodes: list[Node]) -> list[Track]:
 
 
 def read(path: str | Path, animation: int | str | None = None) -> Scene:
-    """Read the nodes, skins and one animation (index, name, or None for the first)."""
+    """Read the nodes, skins and one animation (index, name, or None for the first; a
+    file without animations gives no tracks and the animation name ``"static"``)."""
     doc = Document(path)
     doc.check_images()
     nodes, order = _read_nodes(doc)
     skins = _read_skins(doc)
     a = _choose_animation(doc, animation)
-    tracks = _read_tracks(doc, a, nodes)
-    anim = doc.item("animations", a)
+    tracks = _read_tracks(doc, a, nodes) if a >= 0 else []
+    anim = doc.item("animations", a) if a >= 0 else {"name": "static"}
     cameras = read_cameras(doc)
     scene_extras: dict[str, Any] | None = None
     scenes = doc.items("scenes")

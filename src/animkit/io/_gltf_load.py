@@ -134,7 +134,8 @@ class GLTFAnimation:
     Attributes:
         name: the animation's name.
         skeleton: the figure: one joint per skin joint and animated node (and their
-            ancestors), named after the nodes. A joint whose translation is animated has
+            ancestors; in a file without animation or skin, every node that does not
+            scale), named after the nodes. A joint whose translation is animated has
             position parameters ``<joint>.tx/.ty/.tz`` (its offset is then a rotation only);
             one whose rotation is animated or not the identity at rest, Euler angles in the
             joint's BVH channel order when the file says it (files from animkit do) or
@@ -144,6 +145,8 @@ class GLTFAnimation:
             LINEAR ones linear curves (rotations: slerp), CUBICSPLINE ones Hermite curves
             with the file's in and out tangents (rotations normalized when sampled).
         node_names: the unique name of every node of the file, in file order.
+        node_parents: the parent node index of every node (-1 for a root), in file order.
+        animated_nodes: the indices of the nodes that the animation's channels drive.
         joint_nodes: (J,) node index of each skeleton joint.
         start_time, end_time: first and last key time, seconds.
         fps: the file's frame rate when animkit wrote it, else inferred from the key
@@ -172,8 +175,11 @@ class GLTFAnimation:
         self._by_node: dict[int, dict[str, imp.Track]] = {}
         for tr in scene.tracks:
             self._by_node.setdefault(tr.node, {})[tr.path] = tr
-        self.start_time = min(float(tr.times[0]) for tr in scene.tracks)
-        self.end_time = max(float(tr.times[-1]) for tr in scene.tracks)
+        # a file without animation is static: one frame at time 0
+        self.start_time = min((float(tr.times[0]) for tr in scene.tracks), default=0.0)
+        self.end_time = max((float(tr.times[-1]) for tr in scene.tracks), default=0.0)
+        self.animated_nodes = frozenset(self._by_node)
+        self.node_parents = tuple(n.parent for n in scene.nodes)
         self.fps = self._frame_rate()
         self._plans = self._plan(euler_order)
         self.joint_nodes = tuple(p.node for p in self._plans)
@@ -210,6 +216,8 @@ class GLTFAnimation:
             rate = 1.0 / float(ft)
             if math.isfinite(rate):
                 return rate
+        if not self._scene.tracks:
+            return 30.0
         longest = max(self._scene.tracks, key=lambda tr: tr.times.shape[0])
         if longest.times.shape[0] < 2:
             return 30.0
@@ -241,6 +249,8 @@ class GLTFAnimation:
         for n in self._by_node:
             if n not in wanted and not under_scale[n]:
                 wanted.add(n)  # scaling objects stay in the clip, out of the rigid skeleton
+        if not self._by_node and not wanted:  # a static file without skins: every rigid node
+            wanted.update(n for n in range(len(nodes)) if not under_scale[n])
         closed: set[int] = set()
         for n in wanted:
             k = n
@@ -520,9 +530,11 @@ def load_gltf(
 
     Returns:
         A :class:`GLTFAnimation`: ``.skeleton``, ``.clip`` (exact curves), ``.motion(fps)``.
+        A file without animations (a static skeleton, camera or model) reads as the
+        animation ``"static"``: no channels, one frame at time 0, the nodes at rest.
 
     Raises:
-        FileFormatError: a file that is not glTF 2.0, has no animation, needs an extension,
+        FileFormatError: a file that is not glTF 2.0, needs an extension,
             animates morph target weights or a node given by a matrix, points past its
             arrays or buffers, or lacks a buffer; the message names the file and the JSON
             path.

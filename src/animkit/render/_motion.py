@@ -6,7 +6,7 @@ import dataclasses
 import math
 import os
 import re
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any, Literal
 
@@ -16,7 +16,7 @@ from animkit.errors import InputError
 from animkit.render._settings import Ground, OnionSkin
 from animkit.render.camera import Camera, check_size
 from animkit.render.renderer import render_frames
-from animkit.render.shapes import SkeletonStyle, check_parents
+from animkit.render.shapes import Mesh, SkeletonStyle, check_parents
 from animkit.render.writers import output_kind, write_video
 
 __all__ = ["motion_style", "render_motion"]
@@ -66,6 +66,7 @@ def render_motion(
     onion: OnionSkin | None = None,
     supersample: int = 2,
     progress: bool | None = None,
+    meshes: Sequence[tuple[int, Mesh]] = (),
     **writer_options: Any,
 ) -> Path:
     """Render a :class:`~animkit.Motion` to ``path`` (.mp4, .gif, or a folder of PNGs).
@@ -85,6 +86,9 @@ def render_motion(
             quarter of the figure's height; None draws no ground.
         onion, supersample: see :func:`render_frames`.
         progress: see :func:`~animkit.render.writers.write_video`.
+        meshes: (joint index, :class:`Mesh` in that joint's frame) pairs, such as a URDF's
+            visual meshes (:func:`animkit.io.load_urdf_visuals`); when given, they are drawn
+            instead of the stick figure, and the camera and ground frame them.
         writer_options: passed to the writer (``quality``, ``loop``, ``compress_level``).
 
     Returns the path written; nothing is left under ``path`` if rendering fails.
@@ -114,6 +118,11 @@ def render_motion(
     picks = np.minimum(
         np.rint(np.arange(count) * source_fps / out_fps).astype(np.int64), chosen.size - 1
     )
+    if meshes:
+        return _render_meshes(
+            motion, path, list(meshes), params[chosen[picks]], size, out_fps, camera, ground,
+            onion, supersample, progress, writer_options,
+        )  # fmt: skip
     positions = np.asarray(sk.fk(params[chosen[picks]])[..., :3, 3], dtype=np.float64)
     parents = check_parents(sk.parents, positions.shape[1])
     names = list(getattr(sk, "joint_names", getattr(sk, "names", ())))
@@ -139,3 +148,51 @@ def render_motion(
         onion=onion,
     )
     return write_video(path, images, out_fps, total=count, progress=progress, **writer_options)
+
+
+def _render_meshes(
+    motion: Any,
+    path: str | os.PathLike[str],
+    meshes: list[tuple[int, Mesh]],
+    params: np.ndarray,
+    size: tuple[int, int],
+    fps: float,
+    camera: Camera | None,
+    ground: Ground | Literal["auto"] | None,
+    onion: OnionSkin | None,
+    supersample: int,
+    progress: bool | None,
+    writer_options: dict[str, Any],
+) -> Path:
+    """:func:`render_motion` of meshes carried by joints, at the chosen ``params`` (N, P)."""
+    num_joints = len(motion.skeleton.parents)
+    for j, mesh in meshes:
+        if not (isinstance(mesh, Mesh) and 0 <= j < num_joints):
+            raise InputError(
+                f"meshes: expected (joint index in [0, {num_joints}), Mesh) pairs, "
+                f"found ({j!r}, {type(mesh).__name__})"
+            )
+    world = np.asarray(motion.skeleton.fk(params), dtype=np.float64)  # (N, J, 4, 4)
+    # each mesh's bounding-box corners, carried by its joint: what the camera must see
+    corners = []
+    for j, mesh in meshes:
+        lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
+        box = np.stack(np.meshgrid(*zip(lo, hi, strict=True), indexing="ij"), -1).reshape(-1, 3)
+        m = world[:, j] @ mesh.object_to_world  # (N, 4, 4): the mesh's frame in the world
+        corners.append(box @ m[:, :3, :3].transpose(0, 2, 1) + m[:, None, :3, 3])
+    points = np.concatenate(corners, axis=1)  # (N, 8 M, 3)
+    if camera is None:
+        camera = Camera.fit(points, size)
+    if ground == "auto":
+        height_of_figure = float(np.ptp(points[0, :, 1]))
+        ground = Ground(height=float(points[..., 1].min()), tile=_nice(height_of_figure / 4.0))
+
+    def frames() -> Iterator[list[object]]:
+        for i in range(world.shape[0]):
+            yield [mesh.transformed(world[i, j]) for j, mesh in meshes]
+
+    images = render_frames(
+        frames(), camera, size, supersample=supersample, ground=ground, onion=onion
+    )
+    count = int(world.shape[0])
+    return write_video(path, images, fps, total=count, progress=progress, **writer_options)

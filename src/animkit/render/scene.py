@@ -26,7 +26,7 @@ from animkit.render.writers import write_video
 if TYPE_CHECKING:
     from animkit.io.scene import Scene
 
-__all__ = ["render_scene", "scene_frames"]
+__all__ = ["render_scene", "scene_frames", "urdf_link_meshes"]
 
 FloatArray = NDArray[np.float64]
 
@@ -39,16 +39,22 @@ def _frame_selection(n: int, frames: slice | None) -> NDArray[np.intp]:
 
 
 def _link_meshes(entry: Any) -> list[tuple[int, Mesh]]:
-    """(joint index, mesh in the joint's frame) of a scene skeleton's URDF visual meshes
-    (:func:`animkit.io.load_urdf_visuals`); empty when it has none."""
+    """:func:`urdf_link_meshes` of a scene skeleton loaded from a URDF; else empty."""
     if getattr(entry, "source", None) != "urdf" or getattr(entry, "file", None) is None:
         return []
+    return urdf_link_meshes(entry.file, entry.skeleton)
+
+
+def urdf_link_meshes(path: str | os.PathLike[str], skeleton: Any) -> list[tuple[int, Mesh]]:
+    """(joint index, mesh in the joint's frame) of the URDF visual meshes at ``path``
+    (:func:`animkit.io.load_urdf_visuals`) on the links of ``skeleton`` (its joint names);
+    empty when none of the files is present."""
     from animkit.io.urdf_visual import load_urdf_visuals
 
-    index = {n: j for j, n in enumerate(entry.skeleton.names)}
+    index = {n: j for j, n in enumerate(skeleton.names)}
     return [
         (index[v.link], Mesh(v.vertices, v.faces, v.color, normals=v.normals, name=v.link))
-        for v in load_urdf_visuals(entry.file)
+        for v in load_urdf_visuals(path)
         if v.link in index
     ]
 
