@@ -108,6 +108,14 @@ def test_a_static_camera_file_reads_renders_and_is_described(
     (png,) = (tmp_path / "f").iterdir()
     with Image.open(png) as img:
         assert img.size == (32, 24)
+    # only a scaled node (no rigid joint): described, and refused by render in one line
+    path.write_text(json.dumps({"asset": {"version": "2.0"}, "nodes": [{"scale": [2, 1, 2]}]}))
+    assert main(["info", str(path)]) == 0
+    assert "  joints: 0, parameters: 0\n" in capsys.readouterr().out
+    assert main(["render", str(path), "-o", str(tmp_path / "g")]) == 2
+    assert capsys.readouterr().err == (
+        "animkit: error: motion: nothing to render (the skeleton has no joints)\n"
+    )
 
 
 def test_info_lists_an_exported_scene_s_camera_and_parents(

@@ -124,6 +124,8 @@ def render_motion(
             onion, supersample, progress, writer_options,
         )  # fmt: skip
     positions = np.asarray(sk.fk(params[chosen[picks]])[..., :3, 3], dtype=np.float64)
+    if positions.shape[1] == 0:
+        raise InputError("motion: nothing to render (the skeleton has no joints)")
     parents = check_parents(sk.parents, positions.shape[1])
     names = list(getattr(sk, "joint_names", getattr(sk, "names", ())))
     st = (
