@@ -175,7 +175,7 @@ class CameraItem:
                 gltf["extras"] = {
                     "animkit": {"yfov": {"times": grid.tolist(), "values": fov.tolist()}}
                 }
-        parent_name = getattr(cam, "parent", None)
+        parent_name = graph_parent(self.scene, "camera", cam)
         parent = -1
         local = np.array(c2w)
         if parent_name is not None:
@@ -186,6 +186,21 @@ class CameraItem:
             ex, "camera", parent, local, grid, extras={"animkit": {"camera": "camera"}}
         )
         ex.nodes[node].camera = len(ex.cameras) - 1
+
+
+def graph_parent(scene: Any, owner: str, item: Any) -> str | None:
+    """The export name of ``owner``'s parent (``objects/<name>``, ``camera`` or
+    ``skeletons/<name>``): an object's name or ``skeleton/joint``, from the scene graph
+    (``scene.graph``) or else ``item.parent``; None for a root."""
+    for entry in getattr(scene, "graph", ()) or ():
+        if entry.owner == owner and entry.parent is not None:
+            parent = str(entry.parent)
+            for prefix in ("objects/", "skeletons/"):
+                if parent.startswith(prefix):
+                    return parent[len(prefix) :]
+            return parent
+    found = getattr(item, "parent", None)
+    return None if found is None else str(found)
 
 
 def parent_of(ex: Any, name: str, where: str, grid: FloatArray) -> tuple[int, FloatArray]:

@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.io._gltf_export import Exporter
+from animkit.io._gltf_graph import graph_parent
 from animkit.io._gltf_tracks import (
     Track,
     classify,
@@ -171,7 +172,7 @@ class _ObjectItem:
         size = _shape_size(obj.shape, dict(obj.dimensions))
         offset = np.asarray(obj.offset, dtype=np.float64)
         factor = float(ex.scale)
-        parent_name = getattr(obj, "parent", None)
+        parent_name = graph_parent(self.scene, f"objects/{self.name}", obj)
         extras = {"animkit": {"object": self.name}}
         ex.worlds[self.name] = lambda t: self.node_world(t, factor)
         if "stretch" in obj.paths or parent_name is not None or not self._channels_place(grid):
@@ -325,7 +326,7 @@ class _Placement(_JointWorlds):
         root = int(sk.roots[0])
         placement = world[:, root] @ rigid_inverse(fk[:, root])
         placement[:, :3, :] *= ex.scale
-        parent, name = -1, getattr(entry, "parent", None)
+        parent, name = -1, graph_parent(self.scene, f"skeletons/{self.name}", entry)
         if name is not None and str(name) in ex.attach:
             parent, parent_world = parent_of(ex, str(name), f"skeletons[{self.name!r}]", grid)
             placement = rigid_inverse(parent_world) @ placement
@@ -364,7 +365,7 @@ def _parents_first(scene: Any) -> list[str]:
         while name is not None and name in scene.objects and state.get(name, 0) == 0:
             state[name] = 1
             path.append(name)
-            parent = getattr(scene.objects[name], "parent", None)
+            parent = graph_parent(scene, f"objects/{name}", scene.objects[name])
             name = str(parent) if parent is not None else None
         if name is not None and state.get(name) == 1:
             raise CycleError(f"objects[{name!r}].parent: the parents form a cycle through it")
