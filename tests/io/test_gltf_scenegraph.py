@@ -406,3 +406,33 @@ def test_an_orthographic_camera(tmp_path: Path, three: ThreeSampler) -> None:
     result = three.world(path, node_indices(path, ("camera",)), times.tolist())
     assert result["cameras"][0]["type"] == "OrthographicCamera"
     np.testing.assert_allclose(result["matrices"][:, 0], camera_reference(sc, times), atol=1e-5)
+
+
+def test_three_js_places_the_parents_of_a_scene_file(three: ThreeSampler) -> None:
+    """``parent:`` written in the scene file (an object, an animated object, a joint of an
+    animated skeleton) exports as a node hierarchy that three.js places where the scene's
+    own evaluation does, to 1e-5 at every frame."""
+    moon = "  - name: moon\n    shape: sphere\n"
+    text = SCENE.replace(moon, moon + "    parent: base\n")
+    text = text.replace("size: 0.05, transform", "size: 0.05, parent: moon, transform")
+    text = text.replace("size: 0.1, transform", "size: 0.1, parent: arm/hand, transform")
+    sc = parse_scene(text)
+    assert {g.owner: g.parent for g in sc.graph}["objects/hat"] == "skeletons/arm/hand"
+    path = three.files / "file_parents.glb"
+    save_gltf(path, sc)
+    times = sc.times
+    names = tuple(f"{n}_shape" for n in sc.objects)
+    result = three.world(path, node_indices(path, names), times.tolist())
+    poses = sc.sample(times)
+    for k, name in enumerate(sc.objects):
+        np.testing.assert_allclose(
+            result["matrices"][:, k], sc.object_to_world(name, poses), atol=1e-5
+        )
+    parents = dict(zip(names, result["parents"], strict=True))
+    assert parents["moon_shape"].startswith("moon")  # "moon_stretch" under a scaled parent
+    nodes = read_json(path)["nodes"]
+    by_name = {n["name"]: i for i, n in enumerate(nodes)}
+    children = {c: n["name"] for n in nodes for c in n.get("children", [])}
+    assert children[by_name["moon"]].startswith("base")
+    assert children[by_name["pebble"]].startswith("moon")
+    assert children[by_name["hat"]] == "hand"
