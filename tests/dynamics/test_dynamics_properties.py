@@ -100,7 +100,7 @@ def test_the_two_derivative_kernels_agree() -> None:
     for kernel in (KD.rnea_derivatives_kernel, KD.rnea_derivatives_composite_kernel):
         out = (np.empty_like(p), np.empty((4, FIGURE.dof, FIGURE.dof)),
                np.empty((4, FIGURE.dof, FIGURE.dof)))  # fmt: skip
-        kernel(p, pd, pdd, g, *model, *out)
+        kernel(p, pd, pdd, g, model, *out)
         outs.append(out)
     for a, b in zip(outs[0], outs[1], strict=True):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(a).max())

@@ -76,7 +76,7 @@ class Flight:
         """A_c (6, P) at p, or None where the root chain does not span the six directions."""
         matrix = np.empty((1, 6, p.shape[0]))
         first = np.empty((1, 3))
-        _MOMENTUM(p[None], *self.model, matrix, first)
+        _MOMENTUM(p[None], self.model, matrix, first)
         a = matrix[0]
         com = first[0] / self.mass
         a[3:] -= np.cross(com[:, None], a[:3], axis=0)

@@ -1,9 +1,10 @@
 """Compiled analytic derivatives of the RNEA: ∂τ/∂p and ∂τ/∂ṗ (∂τ/∂p̈ is the mass matrix).
 
 Two independent forms, tested equal: :func:`rnea_derivatives_composite_kernel` (the one the
-library calls, O(nodes x depth) from composite inertias) and
+library calls: one forward and one backward sweep of composite quantities, then
+O(nodes x depth) products, after Carpentier and Mansard 2018) and
 :func:`rnea_derivatives_kernel`, forward-mode differentiation of the world-frame recursion
-of :mod:`._kernels`, one parameter direction at a time (exact, no finite differences).
+of :mod:`._kernels_core`, one parameter direction at a time (exact, no finite differences).
 Moving parameter i by δ turns every node k below a primitive of i by the twist
 δV_k = Σ S_l over those primitives l on k's path, so that its motion subspace changes by
 δV_k × S_k and its inertia I by δV_k ×* I - I δV_k ×; the recursion's velocities,
@@ -13,358 +14,310 @@ are skipped in the forward sweep.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
-from animkit.dynamics._kernels import _crf_add, _crm, _dot6, _frames, _inertia_mul, _rnea_one
+from animkit.dynamics import _kernels_core as core
+from animkit.dynamics._kernels_core import inline, jit
 
 
-@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
-def rnea_derivatives_kernel(
-    p, pd, pdd, gravity, parents, offsets, prim_start, kinds, axes, params, scales, biases,
-    node_parent, attach, body_mass, body_com, body_inertia,
-    pre_rot, pre_org, turned, node_mass, node_com, node_inertia, tau, dtau_dp, dtau_dpd,
-):  # fmt: skip
+@inline
+def _forward_direction(n_nodes, direction, node_parent, params, active):
+    """active[k]: some primitive of ``direction`` is on node k's path (k included)."""
+    for k in range(n_nodes):
+        par = node_parent[k]
+        active[k] = params[k] == direction or (par >= 0 and active[par])
+
+
+@inline
+def _backward_direction(model, motion, d_motion, force, d_force, active, out_col):
+    """out_col[p] += δS_k · F_k + S_k · δF_k over the nodes, δF summed over subtrees."""
+    node_parent, params = model.node_parent, model.params
+    for k in range(node_parent.shape[0] - 1, -1, -1):
+        if not active[k]:
+            continue
+        out_col[params[k]] += core.dot6(d_motion[k], force[k]) + core.dot6(motion[k], d_force[k])
+        par = node_parent[k]
+        if par >= 0:
+            active[par] = True
+            for a in range(6):
+                d_force[par, a] += d_force[k, a]
+
+
+@jit
+def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
     """τ (N, P), ∂τ/∂p (N, P, P) and ∂τ/∂ṗ (N, P, P), entry [i, j] = ∂τ_i/∂(p or ṗ)_j."""
+    node_parent, params = model.node_parent, model.params
     n_nodes = node_parent.shape[0]
     n_params = p.shape[1]
-    rot = np.empty((n_nodes, 3, 3))
-    org = np.empty((n_nodes, 3))
-    motion = np.empty((n_nodes, 6))
-    mass = np.empty(n_nodes)
-    first = np.empty((n_nodes, 3))
-    inertia = np.empty((n_nodes, 3, 3))
-    vel = np.empty((n_nodes, 6))
-    acc = np.empty((n_nodes, 6))
-    force = np.empty((n_nodes, 6))
-    d_twist = np.empty((n_nodes, 6))
-    d_motion = np.empty((n_nodes, 6))
-    d_vel = np.empty((n_nodes, 6))
-    d_acc = np.empty((n_nodes, 6))
-    d_force = np.empty((n_nodes, 6))
+    ws = core.workspace(n_nodes)
+    motion, mass, first, inertia = ws.motion, ws.mass, ws.first, ws.inertia
+    vel, acc, force = ws.vel, ws.acc, ws.force
+    d_twist = np.zeros((n_nodes, 6))
+    d_motion = np.zeros((n_nodes, 6))
+    d_vel = np.zeros((n_nodes, 6))
+    d_acc = np.zeros((n_nodes, 6))
+    d_force = np.zeros((n_nodes, 6))
     active = np.empty(n_nodes, dtype=np.bool_)
-    touched = np.empty(n_nodes, dtype=np.bool_)
-    mom_acc = np.empty((n_nodes, 6))  # I a
-    mom_vel = np.empty((n_nodes, 6))  # I v
+    mom_acc = np.zeros((n_nodes, 6))  # I a
+    mom_vel = np.zeros((n_nodes, 6))  # I v
     sq = np.empty(6)
     tmp = np.empty(6)
     tmp2 = np.empty(6)
     tmp3 = np.empty(6)
+    still = np.zeros((n_nodes, 6))  # δS for a rate direction
+    col = np.empty(n_params)
     for n in range(p.shape[0]):
-        _frames(
-            p[n], parents, offsets, prim_start, kinds, axes, params, scales, biases,
-            node_parent, pre_rot, pre_org, turned, node_mass, node_com, node_inertia,
-            rot, org, motion, mass, first, inertia,
-        )  # fmt: skip
-        _rnea_one(
-            pd[n], pdd[n], gravity[n], node_parent, params, motion, mass, first, inertia,
-            vel, acc, force, tmp, tmp2, tau[n],
-        )  # fmt: skip
+        core.frames(p[n], model, ws)
+        core.rnea_sweep(pd[n], pdd[n], gravity[n], model, ws, tau[n])
         for k in range(n_nodes):
-            if mass[k] != 0.0:
-                _inertia_mul(mass[k], first[k], inertia[k], acc[k], mom_acc[k])
-                _inertia_mul(mass[k], first[k], inertia[k], vel[k], mom_vel[k])
-        for i in range(n_params):
-            for j in range(n_params):
-                dtau_dp[n, i, j] = 0.0
-                dtau_dpd[n, i, j] = 0.0
+            core.inertia_mul(mass[k], first[k], inertia[k], acc[k], mom_acc[k])
+            core.inertia_mul(mass[k], first[k], inertia[k], vel[k], mom_vel[k])
         for direction in range(n_params):
             # --- with respect to p[direction] ---
+            _forward_direction(n_nodes, direction, node_parent, params, active)
             for k in range(n_nodes):
-                par = node_parent[k]
-                own = params[k] == direction
-                active[k] = own or (par >= 0 and active[par])
+                d_force[k, :] = 0.0
                 if not active[k]:
-                    for a in range(6):
-                        d_twist[k, a] = 0.0
-                        d_motion[k, a] = 0.0
-                        d_vel[k, a] = 0.0
-                        d_acc[k, a] = 0.0
-                        d_force[k, a] = 0.0
+                    d_twist[k, :] = 0.0
+                    d_motion[k, :] = 0.0
+                    d_vel[k, :] = 0.0
+                    d_acc[k, :] = 0.0
                     continue
+                par = node_parent[k]
+                inherited = par >= 0 and active[par]
                 qd = pd[n, params[k]]
                 qdd = pdd[n, params[k]]
                 for a in range(6):
-                    base = d_twist[par, a] if par >= 0 and active[par] else 0.0
-                    d_twist[k, a] = base + (motion[k, a] if own else 0.0)
-                _crm(d_twist[k], motion[k], d_motion[k])
+                    base = d_twist[par, a] if inherited else 0.0
+                    d_twist[k, a] = base + (motion[k, a] if params[k] == direction else 0.0)
+                core.crm(d_twist[k], motion[k], d_motion[k])
                 for a in range(6):
                     sq[a] = motion[k, a] * qd
                     tmp[a] = d_motion[k, a] * qd
-                for a in range(6):
-                    if par >= 0 and active[par]:
-                        d_vel[k, a] = d_vel[par, a] + tmp[a]
-                        d_acc[k, a] = d_acc[par, a] + d_motion[k, a] * qdd
-                    else:
-                        d_vel[k, a] = tmp[a]
-                        d_acc[k, a] = d_motion[k, a] * qdd
-                _crm(vel[k], tmp, tmp2)
+                    d_vel[k, a] = (d_vel[par, a] if inherited else 0.0) + tmp[a]
+                    d_acc[k, a] = (d_acc[par, a] if inherited else 0.0) + d_motion[k, a] * qdd
+                core.crm(vel[k], tmp, tmp2)
                 for a in range(6):
                     d_acc[k, a] += tmp2[a]
-                _crm(d_vel[k], sq, tmp2)
+                core.crm(d_vel[k], sq, tmp2)
                 for a in range(6):
                     d_acc[k, a] += tmp2[a]
-                for a in range(6):
-                    d_force[k, a] = 0.0
-                m = mass[k]
-                if m == 0.0:
+                if mass[k] == 0.0:
                     continue
-                h = first[k]
-                io = inertia[k]
                 # δf = δV ×* (I a) + I (δa - δV × a) + δv ×* (I v)
                 #      + v ×* (δV ×* (I v) + I (δv - δV × v))
-                _crf_add(d_twist[k], mom_acc[k], d_force[k])
-                _crf_add(d_vel[k], mom_vel[k], d_force[k])
-                _crm(d_twist[k], acc[k], tmp)
+                core.crf_add(d_twist[k], mom_acc[k], d_force[k])
+                core.crf_add(d_vel[k], mom_vel[k], d_force[k])
+                core.crm(d_twist[k], acc[k], tmp)
                 for a in range(6):
                     tmp[a] = d_acc[k, a] - tmp[a]
-                _inertia_mul(m, h, io, tmp, tmp2)
+                core.inertia_mul(mass[k], first[k], inertia[k], tmp, tmp2)
                 for a in range(6):
                     d_force[k, a] += tmp2[a]
-                _crm(d_twist[k], vel[k], tmp)
+                core.crm(d_twist[k], vel[k], tmp)
                 for a in range(6):
                     tmp[a] = d_vel[k, a] - tmp[a]
-                _inertia_mul(m, h, io, tmp, tmp3)
-                _crf_add(d_twist[k], mom_vel[k], tmp3)
-                _crf_add(vel[k], tmp3, d_force[k])
-            for k in range(n_nodes):
-                touched[k] = active[k]
-            for k in range(n_nodes - 1, -1, -1):
-                if not touched[k]:
-                    continue
-                dtau_dp[n, params[k], direction] += _dot6(d_motion[k], force[k]) + _dot6(
-                    motion[k], d_force[k]
-                )
-                par = node_parent[k]
-                if par >= 0:
-                    touched[par] = True
-                    for a in range(6):
-                        d_force[par, a] += d_force[k, a]
+                core.inertia_mul(mass[k], first[k], inertia[k], tmp, tmp3)
+                core.crf_add(d_twist[k], mom_vel[k], tmp3)
+                core.crf_add(vel[k], tmp3, d_force[k])
+            col[:] = 0.0
+            _backward_direction(model, motion, d_motion, force, d_force, active, col)
+            dtau_dp[n, :, direction] = col
             # --- with respect to pd[direction] ---
+            _forward_direction(n_nodes, direction, node_parent, params, active)
             for k in range(n_nodes):
-                par = node_parent[k]
-                own = params[k] == direction
-                active[k] = own or (par >= 0 and active[par])
+                d_force[k, :] = 0.0
                 if not active[k]:
-                    for a in range(6):
-                        d_vel[k, a] = 0.0
-                        d_acc[k, a] = 0.0
-                        d_force[k, a] = 0.0
+                    d_vel[k, :] = 0.0
+                    d_acc[k, :] = 0.0
                     continue
+                par = node_parent[k]
+                inherited = par >= 0 and active[par]
+                own = params[k] == direction
                 qd = pd[n, params[k]]
                 for a in range(6):
                     sq[a] = motion[k, a] * qd
-                    inherited = par >= 0 and active[par]
                     d_vel[k, a] = (d_vel[par, a] if inherited else 0.0) + (
                         motion[k, a] if own else 0.0
                     )
                     d_acc[k, a] = d_acc[par, a] if inherited else 0.0
-                _crm(d_vel[k], sq, tmp2)
+                core.crm(d_vel[k], sq, tmp2)
                 for a in range(6):
                     d_acc[k, a] += tmp2[a]
                 if own:
-                    _crm(vel[k], motion[k], tmp2)
+                    core.crm(vel[k], motion[k], tmp2)
                     for a in range(6):
                         d_acc[k, a] += tmp2[a]
-                for a in range(6):
-                    d_force[k, a] = 0.0
-                m = mass[k]
-                if m == 0.0:
+                if mass[k] == 0.0:
                     continue
-                h = first[k]
-                io = inertia[k]
-                _inertia_mul(m, h, io, d_acc[k], d_force[k])
-                _crf_add(d_vel[k], mom_vel[k], d_force[k])
-                _inertia_mul(m, h, io, d_vel[k], tmp)
-                _crf_add(vel[k], tmp, d_force[k])
-            for k in range(n_nodes):
-                touched[k] = active[k]
-            for k in range(n_nodes - 1, -1, -1):
-                if not touched[k]:
-                    continue
-                dtau_dpd[n, params[k], direction] += _dot6(motion[k], d_force[k])
-                par = node_parent[k]
-                if par >= 0:
-                    touched[par] = True
-                    for a in range(6):
-                        d_force[par, a] += d_force[k, a]
+                core.inertia_mul(mass[k], first[k], inertia[k], d_acc[k], d_force[k])
+                core.crf_add(d_vel[k], mom_vel[k], d_force[k])
+                core.inertia_mul(mass[k], first[k], inertia[k], d_vel[k], tmp)
+                core.crf_add(vel[k], tmp, d_force[k])
+            col[:] = 0.0
+            _backward_direction(model, motion, still, force, d_force, active, col)
+            dtau_dpd[n, :, direction] = col
 
 
-@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy", inline="always")
-def _skew_into(out, r0, c0, sign, x0, x1, x2):
-    """out[r0:r0+3, c0:c0+3] = sign * [x]x."""
-    out[r0, c0] = 0.0
-    out[r0, c0 + 1] = -sign * x2
-    out[r0, c0 + 2] = sign * x1
-    out[r0 + 1, c0] = sign * x2
-    out[r0 + 1, c0 + 1] = 0.0
-    out[r0 + 1, c0 + 2] = -sign * x0
-    out[r0 + 2, c0] = -sign * x1
-    out[r0 + 2, c0 + 1] = sign * x0
-    out[r0 + 2, c0 + 2] = 0.0
+@inline
+def _six(a):
+    return a[0], a[1], a[2], a[3], a[4], a[5]
 
 
-@numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
-def rnea_derivatives_composite_kernel(
-    p, pd, pdd, gravity, parents, offsets, prim_start, kinds, axes, params, scales, biases,
-    node_parent, attach, body_mass, body_com, body_inertia,
-    pre_rot, pre_org, turned, node_mass, node_com, node_inertia, tau, dtau_dp, dtau_dpd,
-):  # fmt: skip
-    """As :func:`rnea_derivatives_kernel`, in O(nodes x depth) from composite quantities.
+@inline
+def _dot(r, x):
+    """r · x for six scalars r and a (6,) array x."""
+    return r[0] * x[0] + r[1] * x[1] + r[2] * x[2] + r[3] * x[3] + r[4] * x[4] + r[5] * x[5]
+
+
+@inline
+def _pair(r, q, c, b, s):
+    """∂τ_j/∂q_i and ∂τ_j/∂q̇_i for node j's rows r = IC_j S_j and q = (BC_jᵀ S_j)[:3]
+    against node i's c_i, β_i and S_i."""
+    dp = _dot(r, c) + q[0] * b[0] + q[1] * b[1] + q[2] * b[2]
+    return dp, 2.0 * _dot(r, b) + q[0] * s[0] + q[1] * s[1] + q[2] * s[2]
+
+
+@inline
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@inline
+def _coriolis_own(k, ws, sym, mom):
+    """Body k's share of the composite operator B (see the kernel below): mom[k] = I v and
+    sym[k] = [w] I - I [w] - [h][u] - [u][h] (symmetric: 00 11 22 01 02 12)."""
+    io, h, v = ws.inertia[k], ws.first[k], ws.vel[k]
+    core.inertia_mul(ws.mass[k], h, io, v, mom[k])
+    w0, w1, w2, u0, u1, u2 = v[0], v[1], v[2], v[3], v[4], v[5]
+    a00 = -w2 * io[1, 0] + w1 * io[2, 0]  # A = [w] I
+    a01 = -w2 * io[1, 1] + w1 * io[2, 1]
+    a02 = -w2 * io[1, 2] + w1 * io[2, 2]
+    a10 = w2 * io[0, 0] - w0 * io[2, 0]
+    a11 = w2 * io[0, 1] - w0 * io[2, 1]
+    a12 = w2 * io[0, 2] - w0 * io[2, 2]
+    a20 = -w1 * io[0, 0] + w0 * io[1, 0]
+    a21 = -w1 * io[0, 1] + w0 * io[1, 1]
+    a22 = -w1 * io[0, 2] + w0 * io[1, 2]
+    hu = h[0] * u0 + h[1] * u1 + h[2] * u2  # [h][u] + [u][h] = u hᵀ + h uᵀ - 2 (h·u) 1
+    sym[k, 0] = 2.0 * (a00 - u0 * h[0] + hu)
+    sym[k, 1] = 2.0 * (a11 - u1 * h[1] + hu)
+    sym[k, 2] = 2.0 * (a22 - u2 * h[2] + hu)
+    sym[k, 3] = a01 + a10 - u0 * h[1] - h[0] * u1
+    sym[k, 4] = a02 + a20 - u0 * h[2] - h[0] * u2
+    sym[k, 5] = a12 + a21 - u1 * h[2] - h[1] * u2
+
+
+@inline
+def _coriolis_apply(sym, mom, x0, x1, x2, sign):
+    """(Σ + sign [N]) x for the composite Σ = sym (6,) and angular momentum N = mom[:3]."""
+    n0, n1, n2 = _cross(mom[0], mom[1], mom[2], x0, x1, x2)
+    return (
+        sym[0] * x0 + sym[3] * x1 + sym[4] * x2 + sign * n0,
+        sym[3] * x0 + sym[1] * x1 + sym[5] * x2 + sign * n1,
+        sym[4] * x0 + sym[5] * x1 + sym[2] * x2 + sign * n2,
+    )
+
+
+@jit
+def rnea_derivatives_composite_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
+    """As :func:`rnea_derivatives_kernel`, from composite quantities in O(nodes x depth).
 
     Moving primitive i carries its subtree rigidly along S_i; what the rigid motion does
     not explain is a change β_i = v_λ × S_i of every subtree velocity and c_i = a_λ × S_i -
-    β_i × v_λ of every acceleration (λ: the node above i). With the per-node 6x6 operator
-    B_k β = I_k (β × v_k) + β ×* (I_k v_k) + v_k ×* (I_k β) summed over subtrees (BC), and
-    the composite inertias IC:
+    β_i × v_λ of every acceleration (λ: the node above i). With the composite inertias IC
+    and the operator B_k β = I_k (β × v_k) + β ×* (I_k v_k) + v_k ×* (I_k β) summed over
+    subtrees (BC):
 
         ∂τ_j/∂q_i = S_jᵀ (IC_j c_i + BC_j β_i)                      j in subtree(i)
         ∂τ_j/∂q_i = S_jᵀ (S_i ×* F_i + IC_i c_i + BC_i β_i)         j above i
         ∂τ_j/∂q̇_i = S_jᵀ (BC_j S_i + 2 IC_j β_i)                    j in subtree(i)
         ∂τ_j/∂q̇_i = S_jᵀ (BC_i S_i + 2 IC_i β_i)                    j above i
+
+    In world coordinates B = [[Σ - [n], 0], [-2 [f], 0]] for the body's momentum I v = (n,
+    f) and the symmetric Σ = [ω] I_O - I_O [ω] - [h][u] - [u][h], so BC is kept as Σ summed
+    (6 numbers) and the subtree momentum (6).
     """
+    node_parent, params, ancestors, start = (
+        model.node_parent, model.params, model.ancestors, model.ancestor_start
+    )  # fmt: skip
     n_nodes = node_parent.shape[0]
-    n_params = p.shape[1]
-    rot = np.empty((n_nodes, 3, 3))
-    org = np.empty((n_nodes, 3))
-    motion = np.empty((n_nodes, 6))
-    mass = np.empty(n_nodes)
-    first = np.empty((n_nodes, 3))
-    inertia = np.empty((n_nodes, 3, 3))
-    vel = np.empty((n_nodes, 6))
-    acc = np.empty((n_nodes, 6))
-    force = np.empty((n_nodes, 6))
-    tmp = np.empty(6)
-    tmp2 = np.empty(6)
-    ic = np.empty((n_nodes, 6, 6))
-    bc = np.empty((n_nodes, 6, 6))
-    six = np.empty((6, 6))
-    op = np.empty((6, 6))
-    row_i = np.empty((n_nodes, 6))
-    row_b = np.empty((n_nodes, 6))
+    ws = core.workspace(n_nodes)
+    motion, vel, acc, force = ws.motion, ws.vel, ws.acc, ws.force
+    sym = np.empty((n_nodes, 6))
+    mom = np.empty((n_nodes, 6))
     beta = np.empty((n_nodes, 6))
     cvec = np.empty((n_nodes, 6))
+    row_i = np.empty((n_nodes, 6))  # IC_j S_j
+    row_b = np.empty((n_nodes, 3))  # BC_jᵀ S_j (its linear part is zero)
     g_pos = np.empty((n_nodes, 6))
     g_vel = np.empty((n_nodes, 6))
+    tmp = np.empty(6)
     base = np.zeros(6)
     zero = np.zeros(6)
     for n in range(p.shape[0]):
-        _frames(
-            p[n], parents, offsets, prim_start, kinds, axes, params, scales, biases,
-            node_parent, pre_rot, pre_org, turned, node_mass, node_com, node_inertia,
-            rot, org, motion, mass, first, inertia,
-        )  # fmt: skip
-        _rnea_one(
-            pd[n], pdd[n], gravity[n], node_parent, params, motion, mass, first, inertia,
-            vel, acc, force, tmp, tmp2, tau[n],
-        )  # fmt: skip
+        core.frames(p[n], model, ws)
+        core.rnea_sweep(pd[n], pdd[n], gravity[n], model, ws, tau[n])
         base[3], base[4], base[5] = -gravity[n, 0], -gravity[n, 1], -gravity[n, 2]
         for k in range(n_nodes):
-            # the node's spatial inertia as 6x6
-            m = mass[k]
-            h = first[k]
-            for a in range(3):
-                for b in range(3):
-                    six[a, b] = inertia[k, a, b]
-                    six[3 + a, 3 + b] = m if a == b else 0.0
-            _skew_into(six, 0, 3, 1.0, h[0], h[1], h[2])
-            _skew_into(six, 3, 0, -1.0, h[0], h[1], h[2])
-            for a in range(6):
-                for b in range(6):
-                    ic[k, a, b] = six[a, b]
-            # B = -I crm(v) + Hbar(I v) + crf(v) I
-            v = vel[k]
-            _inertia_mul(m, h, inertia[k], v, tmp)  # I v = (n, f)
-            for a in range(6):
-                for b in range(6):
-                    op[a, b] = 0.0
-            _skew_into(op, 0, 0, -1.0, tmp[0], tmp[1], tmp[2])
-            _skew_into(op, 0, 3, -1.0, tmp[3], tmp[4], tmp[5])
-            _skew_into(op, 3, 0, -1.0, tmp[3], tmp[4], tmp[5])
-            for b in range(6):
-                for a in range(6):
-                    tmp2[a] = six[a, b]
-                # column b of crf(v) I
-                c0 = v[1] * tmp2[2] - v[2] * tmp2[1] + v[4] * tmp2[5] - v[5] * tmp2[4]
-                c1 = v[2] * tmp2[0] - v[0] * tmp2[2] + v[5] * tmp2[3] - v[3] * tmp2[5]
-                c2 = v[0] * tmp2[1] - v[1] * tmp2[0] + v[3] * tmp2[4] - v[4] * tmp2[3]
-                c3 = v[1] * tmp2[5] - v[2] * tmp2[4]
-                c4 = v[2] * tmp2[3] - v[0] * tmp2[5]
-                c5 = v[0] * tmp2[4] - v[1] * tmp2[3]
-                op[0, b] += c0
-                op[1, b] += c1
-                op[2, b] += c2
-                op[3, b] += c3
-                op[4, b] += c4
-                op[5, b] += c5
-            # - I crm(v): column b of crm(v) is v x e_b
-            for b in range(6):
-                for a in range(6):
-                    tmp2[a] = 0.0
-                tmp2[b] = 1.0
-                _crm(v, tmp2, tmp)
-                for a in range(6):
-                    acc_a = 0.0
-                    for e in range(6):
-                        acc_a += six[a, e] * tmp[e]
-                    op[a, b] -= acc_a
-            for a in range(6):
-                for b in range(6):
-                    bc[k, a, b] = op[a, b]
-        for k in range(n_nodes - 1, -1, -1):
-            par = node_parent[k]
-            if par >= 0:
-                for a in range(6):
-                    for b in range(6):
-                        ic[par, a, b] += ic[k, a, b]
-                        bc[par, a, b] += bc[k, a, b]
-        for k in range(n_nodes):
+            _coriolis_own(k, ws, sym, mom)
+        for k in range(n_nodes - 1, -1, -1):  # k's subtree is complete
             par = node_parent[k]
             s = motion[k]
-            for b in range(6):
-                ri = 0.0
-                rb = 0.0
-                for a in range(6):
-                    ri += s[a] * ic[k, a, b]
-                    rb += s[a] * bc[k, a, b]
-                row_i[k, b] = ri
-                row_b[k, b] = rb
             v_up = vel[par] if par >= 0 else zero
             a_up = acc[par] if par >= 0 else base
-            _crm(v_up, s, beta[k])
-            _crm(a_up, s, cvec[k])
-            _crm(beta[k], v_up, tmp)
+            core.crm(v_up, s, beta[k])
+            core.crm(a_up, s, cvec[k])
+            core.crm(beta[k], v_up, tmp)
             for a in range(6):
                 cvec[k, a] -= tmp[a]
+            m, h, io = ws.mass[k], ws.first[k], ws.inertia[k]
+            core.inertia_mul(m, h, io, s, row_i[k])
+            b0, b1, b2 = _coriolis_apply(sym[k], mom[k], s[0], s[1], s[2], 1.0)
+            f0, f1, f2 = _cross(mom[k, 3], mom[k, 4], mom[k, 5], s[3], s[4], s[5])
+            row_b[k, 0], row_b[k, 1], row_b[k, 2] = b0 + 2.0 * f0, b1 + 2.0 * f1, b2 + 2.0 * f2
             # G (position) = S x* F + IC c + BC beta ; H (velocity) = BC S + 2 IC beta
-            for a in range(6):
-                g_pos[k, a] = 0.0
-            _crf_add(s, force[k], g_pos[k])
-            for a in range(6):
-                gp = 0.0
-                gv = 0.0
-                for b in range(6):
-                    gp += ic[k, a, b] * cvec[k, b] + bc[k, a, b] * beta[k, b]
-                    gv += bc[k, a, b] * s[b] + 2.0 * ic[k, a, b] * beta[k, b]
-                g_pos[k, a] += gp
-                g_vel[k, a] = gv
-        for i in range(n_params):
-            for j in range(n_params):
-                dtau_dp[n, i, j] = 0.0
-                dtau_dpd[n, i, j] = 0.0
+            core.inertia_mul(m, h, io, cvec[k], g_pos[k])
+            core.crf_add(s, force[k], g_pos[k])
+            bk = beta[k]
+            b0, b1, b2 = _coriolis_apply(sym[k], mom[k], bk[0], bk[1], bk[2], -1.0)
+            f0, f1, f2 = _cross(mom[k, 3], mom[k, 4], mom[k, 5], bk[0], bk[1], bk[2])
+            g_pos[k, 0] += b0
+            g_pos[k, 1] += b1
+            g_pos[k, 2] += b2
+            g_pos[k, 3] -= 2.0 * f0
+            g_pos[k, 4] -= 2.0 * f1
+            g_pos[k, 5] -= 2.0 * f2
+            core.inertia_mul(m, h, io, bk, g_vel[k])
+            b0, b1, b2 = _coriolis_apply(sym[k], mom[k], s[0], s[1], s[2], -1.0)
+            f0, f1, f2 = _cross(mom[k, 3], mom[k, 4], mom[k, 5], s[0], s[1], s[2])
+            g_vel[k, 0] = 2.0 * g_vel[k, 0] + b0
+            g_vel[k, 1] = 2.0 * g_vel[k, 1] + b1
+            g_vel[k, 2] = 2.0 * g_vel[k, 2] + b2
+            g_vel[k, 3] = 2.0 * g_vel[k, 3] - 2.0 * f0
+            g_vel[k, 4] = 2.0 * g_vel[k, 4] - 2.0 * f1
+            g_vel[k, 5] = 2.0 * g_vel[k, 5] - 2.0 * f2
+            if par >= 0:
+                core.add_composite(k, par, ws)
+                for a in range(6):
+                    sym[par, a] += sym[k, a]
+                    mom[par, a] += mom[k, a]
+        dp_n = dtau_dp[n]
+        dv_n = dtau_dpd[n]
+        dp_n[:, :] = 0.0
+        dv_n[:, :] = 0.0
         for j in range(n_nodes):
             pj = params[j]
-            i = j
-            while i >= 0:  # i: j itself, then every node above it
+            r, q = _six(row_i[j]), (row_b[j, 0], row_b[j, 1], row_b[j, 2])
+            gp, gv = _six(g_pos[j]), _six(g_vel[j])
+            dp, dv = _pair(r, q, cvec[j], beta[j], motion[j])
+            dp_n[pj, pj] += dp
+            dv_n[pj, pj] += dv
+            for e in range(start[j], start[j + 1]):  # i: every node above j
+                i = ancestors[e]
                 pi = params[i]
-                dp = 0.0
-                dv = 0.0
-                for a in range(6):
-                    dp += row_i[j, a] * cvec[i, a] + row_b[j, a] * beta[i, a]
-                    dv += row_b[j, a] * motion[i, a] + 2.0 * row_i[j, a] * beta[i, a]
-                dtau_dp[n, pj, pi] += dp
-                dtau_dpd[n, pj, pi] += dv
-                if i != j:  # the node above (i) against the one below (j)
-                    dtau_dp[n, pi, pj] += _dot6(motion[i], g_pos[j])
-                    dtau_dpd[n, pi, pj] += _dot6(motion[i], g_vel[j])
-                i = node_parent[i]
+                dp, dv = _pair(r, q, cvec[i], beta[i], motion[i])
+                dp_n[pj, pi] += dp
+                dv_n[pj, pi] += dv
+                dp_n[pi, pj] += _dot(gp, motion[i])
+                dv_n[pi, pj] += _dot(gv, motion[i])

@@ -48,6 +48,8 @@ class Model(NamedTuple):
     node_mass: FloatArray  # (K,) the bodies hanging on node k, merged into one:
     node_com: FloatArray  # (K, 3) centre of mass in the node's frame (after its primitive)
     node_inertia: FloatArray  # (K, 3, 3) about that centre of mass, node axes
+    ancestors: IntArray  # the nodes above node k, nearest first, are
+    ancestor_start: IntArray  # ancestors[ancestor_start[k]:ancestor_start[k + 1]] (K + 1,)
 
 
 class Compiled(NamedTuple):
@@ -90,11 +92,13 @@ def compile_model(sk: Skeleton, bodies: Bodies) -> Compiled:
     nodes = node_tables(
         t.parents, t.offsets, t.prim_start, attach, arrays.mass, arrays.com, arrays.inertia
     )
-    for a in (node_parent, attach, *nodes):
+    ancestors, ancestor_start = ancestor_lists(node_parent)
+    for a in (node_parent, attach, *nodes, ancestors, ancestor_start):
         a.flags.writeable = False
     model = Model(
         t.parents, t.offsets, t.prim_start, t.kinds, t.axes, t.params, t.scales, t.biases,
         node_parent, attach, arrays.mass, arrays.com, arrays.inertia, *nodes,
+        ancestors, ancestor_start,
     )  # fmt: skip
     return Compiled(
         model,
@@ -102,6 +106,19 @@ def compile_model(sk: Skeleton, bodies: Bodies) -> Compiled:
         tuple(int(i) for i in np.flatnonzero(~moved)),
         float(arrays.mass.sum()),
     )
+
+
+def ancestor_lists(node_parent: IntArray) -> tuple[IntArray, IntArray]:
+    """Every node's ancestors, nearest first, flattened: (ancestors (A,), start (K + 1,))."""
+    chains: list[int] = []
+    start = [0]
+    for k in range(node_parent.shape[0]):
+        node = int(node_parent[k])
+        while node >= 0:
+            chains.append(node)
+            node = int(node_parent[node])
+        start.append(len(chains))
+    return np.array(chains, dtype=np.int64), np.array(start, dtype=np.int64)
 
 
 def node_tables(

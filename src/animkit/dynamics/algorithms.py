@@ -66,7 +66,7 @@ def inverse_dynamics(
         sk, {"p": p, "pd": pd, "pdd": pdd}, gravity_vectors(sk, gravity)
     )
     tau = np.empty_like(p_)
-    _RNEA(p_, pd_, pdd_, g, *model, tau)
+    _RNEA(p_, pd_, pdd_, g, model, tau)
     return tau.reshape(*batch, sk.dof)
 
 
@@ -83,7 +83,7 @@ def mass_matrix(sk: Skeleton, p: ArrayLike) -> FloatArray:
     model = compiled(sk).model
     (p_,), _, batch = batch_states(sk, {"p": p}, None)
     out = np.empty((p_.shape[0], sk.dof, sk.dof))
-    _CRBA(p_, *model, out)
+    _CRBA(p_, model, out)
     return out.reshape(*batch, sk.dof, sk.dof)
 
 
@@ -129,7 +129,7 @@ def forward_dynamics(
         return _forward_by_crba(sk, p, pd, tau, g)
     (p_, pd_, tau_), g_, batch = batch_states(sk, {"p": p, "pd": pd, "tau": tau}, g)
     out = np.empty_like(p_)
-    _ABA(p_, pd_, tau_, g_, *comp.model, out)
+    _ABA(p_, pd_, tau_, g_, comp.model, out)
     return out.reshape(*batch, sk.dof)
 
 
@@ -163,5 +163,5 @@ def inverse_dynamics_derivatives(
     tau = np.empty_like(p_)
     dp = np.empty((n, dof, dof))
     dpd = np.empty((n, dof, dof))
-    _RNEA_DERIVATIVES(p_, pd_, pdd_, g, *model, tau, dp, dpd)
+    _RNEA_DERIVATIVES(p_, pd_, pdd_, g, model, tau, dp, dpd)
     return dp.reshape(*batch, dof, dof), dpd.reshape(*batch, dof, dof)

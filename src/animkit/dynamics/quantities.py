@@ -55,7 +55,7 @@ def _momentum(sk: Skeleton, p: ArrayLike) -> tuple[FloatArray, FloatArray, tuple
     (p_,), _, batch = batch_states(sk, {"p": p}, None)
     matrix = np.empty((p_.shape[0], 6, sk.dof))
     first = np.empty((p_.shape[0], 3))
-    _MOMENTUM(p_, *comp.model, matrix, first)
+    _MOMENTUM(p_, comp.model, matrix, first)
     com = (first + _fixed_first_moment(sk, comp)) / comp.mass
     return matrix, com, batch
 

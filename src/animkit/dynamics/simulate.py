@@ -129,7 +129,7 @@ class _System:
     def gradient(self, p: FloatArray, pd: FloatArray) -> FloatArray:
         """∂L/∂p at (p, ṗ), (P,)."""
         out = np.empty((1, p.shape[0]))
-        _GRADIENT(p[None], pd[None], self.gravity, *self.model, out)
+        _GRADIENT(p[None], pd[None], self.gravity, self.model, out)
         return out[0]
 
     def momentum_derivative(self, p: FloatArray, pd: FloatArray) -> FloatArray:
@@ -139,19 +139,19 @@ class _System:
         tau = np.empty((1, n))
         dp = np.empty((1, n, n))
         dpd = np.empty((1, n, n))
-        _DERIVATIVES(p[None], self._zero, pd[None], self.no_gravity, *self.model, tau, dp, dpd)
+        _DERIVATIVES(p[None], self._zero, pd[None], self.no_gravity, self.model, tau, dp, dpd)
         return dp[0]
 
     def mass(self, p: FloatArray) -> FloatArray:
         out = np.empty((1, p.shape[0], p.shape[0]))
-        _CRBA(p[None], *self.model, out)
+        _CRBA(p[None], self.model, out)
         return out[0]
 
     def velocity(self, p: FloatArray, momentum: FloatArray) -> FloatArray:
         """M(p)⁻¹ π (P,): the articulated-body algorithm at rest without gravity."""
         if self.aba:
             out = np.empty((1, p.shape[0]))
-            _ABA(p[None], self._zero, momentum[None], self.no_gravity, *self.model, out)
+            _ABA(p[None], self._zero, momentum[None], self.no_gravity, self.model, out)
             return out[0]
         return np.asarray(np.linalg.solve(self.mass(p), momentum), dtype=np.float64)
 
