@@ -20,6 +20,7 @@ from animkit.skeleton import (
     Mimic,
     Prismatic,
     Revolute,
+    Skeleton,
     SkeletonBuilder,
     Universal,
 )
@@ -134,6 +135,36 @@ def test_gravity_default_is_down_the_up_axis() -> None:
     tau = dyn.inverse_dynamics(FIGURE, p, zero, zero)
     total = dyn.Bodies(FIGURE.bodies).total_mass
     np.testing.assert_allclose(tau[0, ty], 9.81 * total, rtol=1e-12)
+
+
+def test_gravity_of_a_figure_without_a_unit() -> None:
+    """A figure without a unit is in metres only when it is sized like one; a BVH-sized
+    figure (centimetres) needs its unit, and gravity then comes in that unit."""
+    body = dyn.Body(1.0, (0, 0.3, 0), (0.1, 0.1, 0.1))
+    bodies = dyn.Bodies({"Hips": body, "Spine": body})
+    metres = (
+        SkeletonBuilder()
+        .add("Hips", Revolute((0, 0, 1)))
+        .add("Spine", Revolute((0, 0, 1)), parent="Hips", offset=(0, 0.9, 0))
+        .build()
+    )
+    np.testing.assert_allclose(dyn.gravity_vector(metres), (0.0, -9.81, 0.0))
+    cm = (
+        SkeletonBuilder()
+        .add("Hips", Revolute((0, 0, 1)))
+        .add("Spine", Revolute((0, 0, 1)), parent="Hips", offset=(0, 90.0, 0))
+        .build()
+    )
+    cm = cm.with_bodies(bodies)
+    with pytest.raises(InputError, match=r"rooted at 'Hips' \(2 joints\) has no length unit"):
+        dyn.inverse_dynamics(cm, [0.0, 0.0], [0.0, 0.0], [0.0, 0.0])
+    with pytest.raises(InputError, match="measures 90 units"):
+        dyn.simulate(cm, [0.0, 0.0], [0.0, 0.0], 0.1)
+    # an explicit gravity needs no unit
+    tau = dyn.inverse_dynamics(cm, [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], gravity=(-981.0, 0, 0))
+    assert np.isfinite(tau).all()
+    in_cm = Skeleton(cm.names, cm.parents, cm.offsets, cm.joints, up_axis="y", unit="cm")
+    np.testing.assert_allclose(dyn.gravity_vector(in_cm), (0.0, -981.0, 0.0))
 
 
 def test_bad_bodies_are_refused_naming_the_joint() -> None:

@@ -24,6 +24,9 @@ STANDARD_GRAVITY = 9.81  # m/s²
 
 _METRES_PER_UNIT = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "inch": 0.0254, "ft": 0.3048}
 _AXES = {"x": 0, "y": 1, "z": 2}
+# A figure without a unit is taken to be in metres when its size (root to farthest joint)
+# lies in this range; outside it (a BVH file in centimetres or inches) gravity needs a unit.
+_METRE_SIZES = (0.05, 5.0)
 
 
 class Model(NamedTuple):
@@ -197,7 +200,10 @@ def gravity_vectors(sk: Skeleton, gravity: ArrayLike | None) -> FloatArray:
 
     None: 9.81 m/s² in the figure's length unit against its up axis (``sk.up_axis``: "x",
     "y", "z" with an optional sign, or a 3-vector; "z" when the figure does not say; the unit
-    from ``sk.unit``: "m", "cm", "mm", "in", "ft" or metres per unit, default metres).
+    from ``sk.unit``: "m", "cm", "mm", "in", "ft" or metres per unit). A figure without a
+    unit counts as metres when it measures 0.05 to 5 units from its root to its farthest
+    joint (``sk.characteristic_length``); otherwise (a BVH file in centimetres) InputError
+    names the skeleton and asks for its unit or an explicit gravity.
     """
     if gravity is not None:
         try:
@@ -207,18 +213,35 @@ def gravity_vectors(sk: Skeleton, gravity: ArrayLike | None) -> FloatArray:
         if g.ndim == 0 or g.shape[-1] != 3 or not np.isfinite(g).all():
             raise InputError(f"gravity: expected 3 finite numbers (or (..., 3)), found {g.shape}")
         return g
+    unit = getattr(sk, "unit", None)
+    if unit is None:
+        metres = 1.0
+        size = float(getattr(sk, "characteristic_length", 1.0))
+        if not _METRE_SIZES[0] <= size <= _METRE_SIZES[1]:
+            root = sk.names[0] if sk.names else "?"
+            raise InputError(
+                f"gravity: the skeleton rooted at {root!r} ({sk.num_joints} joints) has no "
+                f"length unit and measures {size:.4g} units from its root to its farthest "
+                "joint, which is no figure in metres; give it a unit (sk.unit, e.g. "
+                "load_bvh(..., unit='cm') or scale=0.01, unit='m') or pass gravity= in its unit"
+            )
+    else:
+        metres = _METRES_PER_UNIT.get(unit, 1.0) if isinstance(unit, str) else float(unit)
+    return -STANDARD_GRAVITY / metres * up_vector(sk)
+
+
+def up_vector(sk: Skeleton) -> FloatArray:
+    """The figure's unit up vector (3,): ``sk.up_axis`` ("x", "y", "z" with an optional
+    sign, or a 3-vector), +z when the figure does not say."""
     up_attr = getattr(sk, "up_axis", "z")
     if isinstance(up_attr, str):
         text = up_attr.strip().lower()
         sign = -1.0 if text.startswith("-") else 1.0
         up = np.zeros(3)
         up[_AXES[text.lstrip("+-")]] = sign
-    else:
-        up = np.asarray(up_attr, dtype=np.float64)
-        up = up / np.linalg.norm(up)
-    unit = getattr(sk, "unit", None) or "m"
-    metres = _METRES_PER_UNIT.get(unit, 1.0) if isinstance(unit, str) else float(unit)
-    return -STANDARD_GRAVITY / metres * up
+        return up
+    up = np.asarray(up_attr, dtype=np.float64)
+    return up / np.linalg.norm(up)
 
 
 def batch_states(

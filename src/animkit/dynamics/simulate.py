@@ -40,7 +40,7 @@ from animkit.channels.clip import Animation
 from animkit.dynamics import _kernels as K
 from animkit.dynamics import _kernels_derivatives as KD
 from animkit.dynamics._flight import Flight, root_params
-from animkit.dynamics._model import compiled, gravity_vectors
+from animkit.dynamics._model import compiled, gravity_vectors, up_vector
 from animkit.errors import InputError
 from animkit.skeleton import Motion, Skeleton
 
@@ -424,8 +424,7 @@ def simulate(
     g = np.asarray(gravity_vectors(sk, gravity), dtype=np.float64)
     if g.shape != (3,):
         raise InputError(f"gravity: expected 3 numbers, found shape {g.shape}")
-    up_g = gravity_vectors(sk, None)
-    up = -up_g / np.linalg.norm(up_g)
+    up = up_vector(sk)
     system = _System(sk, g, damping)
     if contacts is None:
         grounds: list[Ground] = []
