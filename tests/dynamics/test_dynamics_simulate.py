@@ -159,6 +159,29 @@ def test_joint_limits_hold_a_falling_pendulum() -> None:
     assert angle[-1] == pytest.approx(-0.5, abs=1e-6)  # it fell onto the limit and stays
 
 
+def test_a_ragdoll_at_a_long_step_stays_out_of_the_ground_and_inside_its_limits() -> None:
+    """The demo's figure at one step per 1/240 s (the step the demo uses): the impulses and
+    the position correction after each step keep every joint above the ground and inside
+    its limits while it tumbles onto it, and it comes to rest."""
+    from animkit.demos.ragdoll import ragdoll_skeleton
+
+    sk = ragdoll_skeleton()
+    pd0 = np.zeros(sk.dof)
+    pd0[sk.param_index("Hips.tx")] = 1.0
+    pd0[sk.param_index("Hips.z")] = -2.0  # falling forward, spinning
+    p0 = sk.rest.copy()
+    p0[sk.param_index("Hips.ty")] = 1.2
+    floor = dyn.Ground(height=0.0, friction=0.8, up=(0, 1, 0))
+    motion = dyn.simulate(sk, p0, pd0, 2.0, dt=1 / 240, contacts=floor, damping=0.5,
+                          gravity=(0, -9.81, 0))  # fmt: skip
+    heights = motion.positions()[..., 1]
+    assert heights.min() > -1e-3  # a millimetre
+    p = motion.params
+    assert (p >= sk.lower - 2e-3).all() and (p <= sk.upper + 2e-3).all()
+    kinetic, _ = dyn.energy(sk, p, motion.velocities, gravity=(0, -9.81, 0))
+    assert kinetic[-1] < 0.02 * kinetic.max()
+
+
 def test_damping_drains_energy_and_tau_drives() -> None:
     sk = _pendulum_chain()
     p0, pd0 = np.array([1.0, 0.3, -0.2, 0.4, 0.5]), np.zeros(5)

@@ -31,7 +31,7 @@ DURATION = 3.0
 #: The ledge's top above the ground, metres.
 LEDGE_HEIGHT = 1.0
 _HIP_HEIGHT = 0.97  # the toes on the ledge
-_STEP = 1 / 960  # longest simulation step, seconds (the hands' twist is quick)
+_STEP = 1 / 240  # longest simulation step, seconds
 _UP = (0.0, 1.0, 0.0)
 _GRAVITY = (0.0, -9.81, 0.0)
 

@@ -22,7 +22,11 @@ Constraints act on the velocity of the drift, as impulses λ from a projected Ga
 solve of the contact problem (Delassus matrix G M⁻¹ Gᵀ): a joint limit is one-sided
 (ṗ may not carry p past it within the step), a contact point may not move into the ground
 (its gap closes at most to zero within the step; a penetration is pushed out over a few
-steps), with restitution on impact and Coulomb friction inside the cone |λ_t| <= μ λ_n.
+steps), with restitution on impact and Coulomb friction inside the cone |λ_t| <= μ λ_n. The
+impulses act on the linearized step, so after the drift what it still pushed into the
+ground or past a limit is lifted back by the smallest correction δp in the kinetic metric
+(post-stabilization, from the same solve on the position rows): steps of 1/240 s hold a
+tumbling figure on the ground and in its limits to a millimetre.
 """
 
 from __future__ import annotations
@@ -57,6 +61,9 @@ _PGS_ITERATIONS = 60
 _PUSH_OUT = 0.2  # fraction of a penetration removed per step ...
 _PUSH_TIME = 0.05  # ... but taking at least this long (seconds), whatever the step
 _BOUNCE_SPEED = 1e-3  # impacts slower than this (length unit / s) do not bounce
+_SLOP = 1e-6  # penetrations and limit violations below this are left to the impulses
+_CORRECTIONS = 3  # position corrections after a step, at most
+_DEEP = 1e-2  # ... and so are those deeper than this before the step (x the figure's size)
 
 
 @dataclass(frozen=True)
@@ -327,6 +334,55 @@ def _impulses(
     return impulse
 
 
+def _position_correction(
+    sk: Skeleton, system: _System, contacts: _Constraints, p_old: FloatArray, p: FloatArray
+) -> FloatArray | None:
+    """δp (P,) of least kinetic metric |δp|_M that lifts the contact points that the step
+    from p_old took into the ground back onto it, and the parameters it took past their
+    limits back to them (post-stabilization: the velocity-level impulses act on the
+    linearized step, which at long steps leaves a small penetration); None when nothing
+    is violated. What was already deep before the step (a point that came in from the side
+    of a bounded ground) is left to the impulses' gentle push-out."""
+    rows: list[FloatArray] = []
+    targets: list[float] = []
+    for i in contacts.limited:
+        for sign, lim in ((1.0, contacts.lower[i]), (-1.0, contacts.upper[i])):
+            gap, before = sign * (p[i] - lim), sign * (p_old[i] - lim)
+            if gap < -_SLOP and before > -_DEEP:
+                row = np.zeros(sk.dof)
+                row[i] = sign
+                rows.append(row)
+                targets.append(-gap)
+    deep = _DEEP * sk.characteristic_length
+    for c in contacts.grounds:
+        ground = c.ground
+        if ground is None or not c.joints:
+            continue
+        both = np.stack([sk.fk(p_old)[c.joint_array], sk.fk(p)[c.joint_array]])
+        x = np.einsum("tcab,cb->tca", both[..., :3, :3], c.point_array) + both[..., :3, 3]
+        before, gap = x @ c.up - ground.height
+        below = (gap < -_SLOP) & (before > -deep)
+        if c.bounds is not None:
+            lo, hi = c.bounds
+            inside = ((x[1] >= lo) | c.along_up) & ((x[1] <= hi) | c.along_up)
+            below &= inside.all(axis=1)
+        for k in np.flatnonzero(below):
+            rows.append(c.up @ sk.jacobian(p, c.joints[k], c.points[k])[:3])
+            targets.append(-float(gap[k]))
+    if not rows:
+        return None
+    g = np.array(rows)
+    minv_gt = np.linalg.solve(system.mass(p), g.T)
+    delassus = g @ minv_gt
+    n = len(rows)
+    lam = np.zeros(n)
+    kinds = np.where(np.diag(delassus) > 1e-12 * np.abs(delassus).max(), 0, 2)  # 2: skipped
+    _PGS(delassus, np.zeros(n), np.array(targets), kinds, np.zeros(n), lam,
+         _PGS_ITERATIONS)  # fmt: skip
+    correction: FloatArray = minv_gt @ lam
+    return correction
+
+
 def _torque(tau: object, sk: Skeleton) -> Callable[[float, FloatArray, FloatArray], FloatArray]:
     dof = sk.dof
     if tau is None:
@@ -499,6 +555,11 @@ def _step(
         d = system.momentum_derivative(p_new, v_new)
         jac = eye + 0.5 * h * np.linalg.solve(system.mass(p_new), d)
         p_new = p_new - np.linalg.solve(jac, residual)
+    for _ in range(_CORRECTIONS):  # lift what the step pushed in (linearized: twice)
+        correction = _position_correction(system.sk, system, contacts, p, p_new)
+        if correction is None:
+            break
+        p_new = p_new + correction
     v_end = system.velocity(p_new, half)
     tau1 = force(t + h, p_new, v_end)
     new_momentum = half + 0.5 * h * (system.gradient(p_new, v_end) + tau1 - c * v_end)
