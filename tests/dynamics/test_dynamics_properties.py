@@ -13,6 +13,7 @@ from animkit.dynamics._model import compiled
 from animkit.errors import InputError, UnknownNameError
 from animkit.skeleton import (
     Ball,
+    BallExp,
     Channels,
     Fixed,
     Free,
@@ -185,7 +186,7 @@ def test_bad_bodies_are_refused_naming_the_joint() -> None:
         dyn.mass_matrix(bare, [0.0])
 
 
-def test_a_massless_parameter_is_refused() -> None:
+def test_massless_parameter_and_exp_joints_are_refused() -> None:
     sk = (
         SkeletonBuilder()
         .add("a", Revolute((0, 0, 1)))
@@ -195,6 +196,10 @@ def test_a_massless_parameter_is_refused() -> None:
     one = sk.with_bodies(dyn.Bodies({"a": dyn.Body(1.0, (0.5, 0, 0), (0.1, 0.1, 0.1))}))
     with pytest.raises(InputError, match=r"'b\.angle' move no mass"):
         dyn.forward_dynamics(one, [0, 0], [0, 0], [0, 0])
+    exp = SkeletonBuilder().add("a", BallExp()).build()
+    exp = exp.with_bodies(dyn.Bodies({"a": dyn.Body(1.0, (0, 0, 1), (1, 1, 1))}))
+    with pytest.raises(InputError, match=r"joint 'a'.*exp-map"):
+        dyn.mass_matrix(exp, [0.0, 0.0, 0.0])
 
 
 def test_a_pendulum_by_hand() -> None:

@@ -20,7 +20,7 @@ def rnea_kernel(p, pd, pdd, gravity, model, tau):
     ws = core.workspace(model.node_parent.shape[0])
     for n in range(p.shape[0]):
         core.frames(p[n], model, ws)
-        core.rnea_sweep(p[n], pd[n], pdd[n], gravity[n], model, ws, tau[n])
+        core.rnea_sweep(pd[n], pdd[n], gravity[n], model, ws, tau[n])
 
 
 @jit
@@ -81,10 +81,6 @@ def aba_kernel(p, pd, tau, gravity, model, pdd):
             for a in range(6):
                 tmp[a] = motion[k, a] * qd
             core.crm(vel[k], tmp, bias[k])
-            if model.kinds[k] == core.EXP_NODES[2]:
-                e = core.exp_bias(k, p[n], pd[n], model, ws)
-                for a in range(6):
-                    bias[k, a] += e[a]
             # the body's spatial inertia as a 6x6 matrix, and its bias force v x* I v
             m = ws.mass[k]
             h = ws.first[k]

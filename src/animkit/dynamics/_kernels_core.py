@@ -32,14 +32,11 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from animkit.skeleton.primitives import axis_angle, exp_coefficients, skew_series
+from animkit.skeleton.primitives import axis_angle
 from animkit.skeleton.tables import ROT, ROTX, ROTY, ROTZ, TX, TY, TZ
 
 _R0, _R1, _R2, _R3 = ROT, ROTX, ROTY, ROTZ
 _T1, _T2, _T3 = TX, TY, TZ
-#: Node kinds of the three components of an exp-map (BallExp) primitive (past the tables').
-EXP_NODES = (16, 17, 18)
-_E0, _E1, _E2 = EXP_NODES
 
 FloatArray = NDArray[np.float64]
 
@@ -179,27 +176,9 @@ def frames(p, model, ws):
             o1 = org[par, 1] + a[3] * t0 + a[4] * t1 + a[5] * t2
             o2 = org[par, 2] + a[6] * t0 + a[7] * t1 + a[8] * t2
             r = _mul3(a, _load3(pre_rot[k])) if model.turned[k] else a
-        kind = model.kinds[k]
-        if kind >= _E0:  # a column of R J_l(r) about the joint's origin
-            column = kind - _E0
-            first = model.params[k] - column
-            rx, ry, rz = p[first], p[first + 1], p[first + 2]
-            a, b, c = exp_coefficients(rx * rx + ry * ry + rz * rz)
-            jl = skew_series(rx, ry, rz, b, c)
-            j0, j1, j2 = jl[column], jl[3 + column], jl[6 + column]
-            wx = r[0] * j0 + r[1] * j1 + r[2] * j2
-            wy = r[3] * j0 + r[4] * j1 + r[5] * j2
-            wz = r[6] * j0 + r[7] * j1 + r[8] * j2
-            motion[k, 0], motion[k, 1], motion[k, 2] = wx, wy, wz
-            motion[k, 3] = o1 * wz - o2 * wy
-            motion[k, 4] = o2 * wx - o0 * wz
-            motion[k, 5] = o0 * wy - o1 * wx
-            if kind == _E2:
-                r = _mul3(r, skew_series(rx, ry, rz, a, b))
-            _store_frame(k, o0, o1, o2, r, model, ws)
-            continue
         s = model.scales[k]
         value = s * p[model.params[k]] + model.biases[k]
+        kind = model.kinds[k]
         ax, ay, az = model.axes[k, 0], model.axes[k, 1], model.axes[k, 2]
         if kind in (_R1, _T1):  # the axis is the frame's x column
             wx, wy, wz = r[0], r[3], r[6]
@@ -223,66 +202,14 @@ def frames(p, model, ws):
             o0 += wx * value
             o1 += wy * value
             o2 += wz * value
-        _store_frame(k, o0, o1, o2, r, model, ws)
-
-
-@inline
-def _store_frame(k, o0, o1, o2, r, model, ws):
-    """Node k's frame (origin, rotation as nine scalars) and its body in world coordinates."""
-    org, rot = ws.org, ws.rot
-    org[k, 0], org[k, 1], org[k, 2] = o0, o1, o2
-    rot[k, 0, 0], rot[k, 0, 1], rot[k, 0, 2] = r[0], r[1], r[2]
-    rot[k, 1, 0], rot[k, 1, 1], rot[k, 1, 2] = r[3], r[4], r[5]
-    rot[k, 2, 0], rot[k, 2, 1], rot[k, 2, 2] = r[6], r[7], r[8]
-    _store_body(
-        k, model.node_mass[k], model.node_com[k], model.node_inertia[k], r, org[k],
-        ws.mass, ws.first, ws.inertia,
-    )  # fmt: skip
-
-
-@inline
-def _exp_rates(t2, a, b, c):
-    """d/d(t²) of (1 - cos t)/t² and of (t - sin t)/t³, series near 0."""
-    if t2 < 1e-2:
-        return (
-            -1.0 / 24.0 + t2 * (1.0 / 360.0 - t2 * (1.0 / 13440.0 - t2 / 907200.0)),
-            -1.0 / 120.0 + t2 * (1.0 / 2520.0 - t2 * (1.0 / 120960.0 - t2 / 9979200.0)),
-        )
-    return (a - 2.0 * b) / (2.0 * t2), (b - 3.0 * c) / (2.0 * t2)
-
-
-@inline
-def exp_bias(k, p, pd, model, ws):
-    """What the node recursion misses of an exp-map joint's acceleration, added at its last
-    node k: R (dJ_l/dt) ṙ - Σ_{d<e} ω_d × ω_e (ω_d = S_d ṙ_d, its three columns' angular
-    velocities), a rotation about the joint's origin, as six scalars."""
-    first = model.params[k] - 2
-    rx, ry, rz = p[first], p[first + 1], p[first + 2]
-    dx, dy, dz = pd[first], pd[first + 1], pd[first + 2]
-    t2 = rx * rx + ry * ry + rz * rz
-    a, b, c = exp_coefficients(t2)
-    b2, c2 = _exp_rates(t2, a, b, c)
-    rd = 2.0 * (rx * dx + ry * dy + rz * dz)
-    x0, x1, x2 = ry * dz - rz * dy, rz * dx - rx * dz, rx * dy - ry * dx  # r × ṙ
-    y0, y1, y2 = ry * x2 - rz * x1, rz * x0 - rx * x2, rx * x1 - ry * x0  # r × (r × ṙ)
-    z0, z1, z2 = dy * x2 - dz * x1, dz * x0 - dx * x2, dx * x1 - dy * x0  # ṙ × (r × ṙ)
-    l0 = rd * (b2 * x0 + c2 * y0) + c * z0
-    l1 = rd * (b2 * x1 + c2 * y1) + c * z1
-    l2 = rd * (b2 * x2 + c2 * y2) + c * z2
-    m = ws.rot[k - 1]  # the frame before the joint's rotation
-    w0 = m[0, 0] * l0 + m[0, 1] * l1 + m[0, 2] * l2
-    w1 = m[1, 0] * l0 + m[1, 1] * l1 + m[1, 2] * l2
-    w2 = m[2, 0] * l0 + m[2, 1] * l1 + m[2, 2] * l2
-    s = ws.motion
-    for d in range(3):
-        for e in range(d + 1, 3):
-            qd, qe = pd[first + d], pd[first + e]
-            u, v = s[k - 2 + d], s[k - 2 + e]
-            w0 -= qd * qe * (u[1] * v[2] - u[2] * v[1])
-            w1 -= qd * qe * (u[2] * v[0] - u[0] * v[2])
-            w2 -= qd * qe * (u[0] * v[1] - u[1] * v[0])
-    o = ws.org[k]
-    return w0, w1, w2, o[1] * w2 - o[2] * w1, o[2] * w0 - o[0] * w2, o[0] * w1 - o[1] * w0
+        org[k, 0], org[k, 1], org[k, 2] = o0, o1, o2
+        rot[k, 0, 0], rot[k, 0, 1], rot[k, 0, 2] = r[0], r[1], r[2]
+        rot[k, 1, 0], rot[k, 1, 1], rot[k, 1, 2] = r[3], r[4], r[5]
+        rot[k, 2, 0], rot[k, 2, 1], rot[k, 2, 2] = r[6], r[7], r[8]
+        _store_body(
+            k, model.node_mass[k], model.node_com[k], model.node_inertia[k], r, org[k],
+            ws.mass, ws.first, ws.inertia,
+        )  # fmt: skip
 
 
 @inline
@@ -344,7 +271,7 @@ def velocities(pd, model, ws):
 
 
 @inline
-def rnea_sweep(p, pd, pdd, gravity, model, ws, tau):
+def rnea_sweep(pd, pdd, gravity, model, ws, tau):
     """One RNEA over the nodes (frames already computed): ws.vel, acc, force (the subtree
     forces after the backward sweep) and tau (P,)."""
     node_parent, params = model.node_parent, model.params
@@ -377,16 +304,6 @@ def rnea_sweep(p, pd, pdd, gravity, model, ws, tau):
         a3 += v1 * x5 - v2 * x4 + v4 * x2 - v5 * x1
         a4 += v2 * x3 - v0 * x5 + v5 * x0 - v3 * x2
         a5 += v0 * x4 - v1 * x3 + v3 * x1 - v4 * x0
-        if model.kinds[k] == _E2:
-            e = exp_bias(k, p, pd, model, ws)
-            a0, a1, a2, a3, a4, a5 = (
-                a0 + e[0],
-                a1 + e[1],
-                a2 + e[2],
-                a3 + e[3],
-                a4 + e[4],
-                a5 + e[5],
-            )
         vel[k, 0], vel[k, 1], vel[k, 2], vel[k, 3], vel[k, 4], vel[k, 5] = v0, v1, v2, v3, v4, v5
         acc[k, 0], acc[k, 1], acc[k, 2], acc[k, 3], acc[k, 4], acc[k, 5] = a0, a1, a2, a3, a4, a5
         m = mass[k]

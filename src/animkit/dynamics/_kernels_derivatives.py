@@ -68,7 +68,7 @@ def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
     col = np.empty(n_params)
     for n in range(p.shape[0]):
         core.frames(p[n], model, ws)
-        core.rnea_sweep(p[n], pd[n], pdd[n], gravity[n], model, ws, tau[n])
+        core.rnea_sweep(pd[n], pdd[n], gravity[n], model, ws, tau[n])
         for k in range(n_nodes):
             core.inertia_mul(mass[k], first[k], inertia[k], acc[k], mom_acc[k])
             core.inertia_mul(mass[k], first[k], inertia[k], vel[k], mom_vel[k])
@@ -257,7 +257,7 @@ def rnea_derivatives_composite_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, 
     zero = np.zeros(6)
     for n in range(p.shape[0]):
         core.frames(p[n], model, ws)
-        core.rnea_sweep(p[n], pd[n], pdd[n], gravity[n], model, ws, tau[n])
+        core.rnea_sweep(pd[n], pdd[n], gravity[n], model, ws, tau[n])
         base[3], base[4], base[5] = -gravity[n, 0], -gravity[n, 1], -gravity[n, 2]
         for k in range(n_nodes):
             _coriolis_own(k, ws, sym, mom)

@@ -12,11 +12,10 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from animkit.dynamics._kernels_core import EXP_NODES
 from animkit.dynamics.bodies import Bodies
 from animkit.errors import InputError
 from animkit.skeleton import Skeleton
-from animkit.skeleton.tables import EXP, KinematicTables
+from animkit.skeleton.tables import EXP
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -35,12 +34,12 @@ class Model(NamedTuple):
 
     parents: IntArray
     offsets: FloatArray
-    node_start: IntArray  # (J + 1,) joint j owns nodes node_start[j]:node_start[j + 1]
-    kinds: IntArray  # (K,) per node: the tables' kinds, an exp map's three EXP_NODES
-    axes: FloatArray  # (K, 3)
-    params: IntArray  # (K,) the parameter a node moves along
-    scales: FloatArray  # (K,)
-    biases: FloatArray  # (K,)
+    prim_start: IntArray
+    kinds: IntArray
+    axes: FloatArray
+    params: IntArray
+    scales: FloatArray
+    biases: FloatArray
     node_parent: IntArray  # (K,) parent node, -1 for the world
     attach: IntArray  # (J,) node a joint's body hangs on, -1 for the world
     body_mass: FloatArray
@@ -61,20 +60,25 @@ class Compiled(NamedTuple):
     one_node_per_param: bool  # the articulated-body algorithm applies
     massless_params: tuple[int, ...]  # parameters that move no mass (M is singular)
     mass: float  # total mass of the bodies that hang on some node or on the world
-    exp_joints: tuple[str, ...]  # the BallExp joints (no derivatives, no simulation yet)
 
 
 def compile_model(sk: Skeleton, bodies: Bodies) -> Compiled:
     t = sk.tables
     arrays = bodies.arrays(sk.names)
-    kinds, axes, params, scales, biases, node_start = expand_nodes(t)
-    n_nodes = int(node_start[-1])
+    exp = np.flatnonzero(t.kinds == EXP)
+    if exp.size:
+        j = int(np.searchsorted(t.prim_start, exp[0], side="right") - 1)
+        raise InputError(
+            f"joint {sk.names[j]!r}: the dynamics do not support exp-map (BallExp) joints; "
+            "use a Ball joint"
+        )
+    n_nodes = t.num_primitives
     node_parent = np.full(n_nodes, -1, dtype=np.int64)
     attach = np.full(t.num_joints, -1, dtype=np.int64)
     for j in range(t.num_joints):
         par = int(t.parents[j])
         above = attach[par] if par >= 0 else -1
-        k0, k1 = int(node_start[j]), int(node_start[j + 1])
+        k0, k1 = int(t.prim_start[j]), int(t.prim_start[j + 1])
         for k in range(k0, k1):
             node_parent[k] = above if k == k0 else k - 1
         attach[j] = k1 - 1 if k1 > k0 else above
@@ -86,17 +90,16 @@ def compile_model(sk: Skeleton, bodies: Bodies) -> Compiled:
         if node_parent[k] >= 0:
             node_mass[node_parent[k]] += node_mass[k]
     moved = np.zeros(t.num_params, dtype=bool)
-    np.logical_or.at(moved, params, node_mass > 0.0)
-    counts = np.bincount(params, minlength=t.num_params)
+    np.logical_or.at(moved, t.params, node_mass > 0.0)
+    counts = np.bincount(t.params, minlength=t.num_params)
     nodes = node_tables(
-        t.parents, t.offsets, node_start, attach, arrays.mass, arrays.com, arrays.inertia
+        t.parents, t.offsets, t.prim_start, attach, arrays.mass, arrays.com, arrays.inertia
     )
     ancestors, ancestor_start = ancestor_lists(node_parent)
-    for a in (kinds, axes, params, scales, biases, node_start, node_parent, attach, *nodes,
-              ancestors, ancestor_start):  # fmt: skip
+    for a in (node_parent, attach, *nodes, ancestors, ancestor_start):
         a.flags.writeable = False
     model = Model(
-        t.parents, t.offsets, node_start, kinds, axes, params, scales, biases,
+        t.parents, t.offsets, t.prim_start, t.kinds, t.axes, t.params, t.scales, t.biases,
         node_parent, attach, arrays.mass, arrays.com, arrays.inertia, *nodes,
         ancestors, ancestor_start,
     )  # fmt: skip
@@ -105,48 +108,6 @@ def compile_model(sk: Skeleton, bodies: Bodies) -> Compiled:
         bool(np.all(counts == 1)),
         tuple(int(i) for i in np.flatnonzero(~moved)),
         float(arrays.mass.sum()),
-        tuple(
-            sk.names[j]
-            for j in range(t.num_joints)
-            if np.isin(t.kinds[t.prim_start[j] : t.prim_start[j + 1]], EXP).any()
-        ),
-    )
-
-
-def expand_nodes(
-    t: KinematicTables,
-) -> tuple[IntArray, FloatArray, IntArray, FloatArray, FloatArray, IntArray]:
-    """The tables' primitives as one-parameter nodes: an exp-map (BallExp) primitive of
-    three parameters becomes three nodes at the joint's origin, kinds ``EXP_NODES``, whose
-    motion subspaces are the columns of R J_l(r) (the last one turns the frame by exp(r)).
-    Returns kinds, axes, params, scales, biases (per node) and node_start (J + 1,)."""
-    kinds: list[int] = []
-    rows: list[int] = []
-    params: list[int] = []
-    node_start = [0]
-    for j in range(t.num_joints):
-        for k in range(int(t.prim_start[j]), int(t.prim_start[j + 1])):
-            if t.kinds[k] == EXP:
-                kinds += list(EXP_NODES)
-                rows += [k, k, k]
-                params += [int(t.params[k]) + c for c in range(3)]
-            else:
-                kinds.append(int(t.kinds[k]))
-                rows.append(k)
-                params.append(int(t.params[k]))
-        node_start.append(len(kinds))
-    exp = np.isin(np.array(kinds, dtype=np.int64), EXP_NODES)
-    index = np.array(rows, dtype=np.int64)
-    axes = np.where(exp[:, None], 0.0, t.axes[index]) if index.size else np.zeros((0, 3))
-    scales = np.where(exp, 1.0, t.scales[index]) if index.size else np.zeros(0)
-    biases = np.where(exp, 0.0, t.biases[index]) if index.size else np.zeros(0)
-    return (
-        np.array(kinds, dtype=np.int64),
-        np.ascontiguousarray(axes, dtype=np.float64),
-        np.array(params, dtype=np.int64),
-        np.ascontiguousarray(scales, dtype=np.float64),
-        np.ascontiguousarray(biases, dtype=np.float64),
-        np.array(node_start, dtype=np.int64),
     )
 
 
@@ -166,7 +127,7 @@ def ancestor_lists(node_parent: IntArray) -> tuple[IntArray, IntArray]:
 def node_tables(
     parents: IntArray,
     offsets: FloatArray,
-    node_start: IntArray,
+    prim_start: IntArray,
     attach: IntArray,
     body_mass: FloatArray,
     body_com: FloatArray,
@@ -180,14 +141,14 @@ def node_tables(
     turned (K,), node_mass (K,), node_com (K, 3), node_inertia (K, 3, 3) (see :class:`Model`).
     """
     n_joints = parents.shape[0]
-    n_nodes = int(node_start[-1])
+    n_nodes = int(prim_start[-1])
     eye = np.eye(4)
     fixed = np.empty((n_joints, 4, 4))  # joint j's frame in node attach[j]'s (or the world's)
     pre = np.tile(eye, (n_nodes, 1, 1))
     for j in range(n_joints):
         par = int(parents[j])
         before = (fixed[par] if par >= 0 else eye) @ offsets[j]
-        k0, k1 = int(node_start[j]), int(node_start[j + 1])
+        k0, k1 = int(prim_start[j]), int(prim_start[j + 1])
         if k1 > k0:
             pre[k0] = before
             fixed[j] = eye

@@ -155,13 +155,7 @@ def inverse_dynamics_derivatives(
     """Analytic partial derivatives of the RNEA: (∂τ/∂p, ∂τ/∂ṗ), each (..., P, P) with entry
     [i, j] = ∂τ_i/∂p_j (∂τ/∂p̈ is :func:`mass_matrix`). Exact (forward-mode through the
     recursion), not finite differences."""
-    comp = compiled(sk)
-    if comp.exp_joints:
-        raise InputError(
-            f"inverse_dynamics_derivatives: joint {comp.exp_joints[0]!r} is an exp-map "
-            "(BallExp) joint, whose derivatives are not implemented; use a Ball joint"
-        )
-    model = comp.model
+    model = compiled(sk).model
     (p_, pd_, pdd_), g, batch = batch_states(
         sk, {"p": p, "pd": pd, "pdd": pdd}, gravity_vectors(sk, gravity)
     )

@@ -124,11 +124,6 @@ class _System:
         if comp.massless_params:
             names = ", ".join(repr(sk.param_names[i]) for i in comp.massless_params)
             raise InputError(f"simulate: parameter(s) {names} move no mass; give them bodies")
-        if comp.exp_joints:
-            raise InputError(
-                f"simulate: joint {comp.exp_joints[0]!r} is an exp-map (BallExp) joint, which "
-                "the integrator does not support yet (it needs the RNEA derivatives); use a Ball"
-            )
         self.sk = sk
         self.model = comp.model
         self.aba = comp.one_node_per_param
