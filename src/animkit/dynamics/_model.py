@@ -24,6 +24,9 @@ STANDARD_GRAVITY = 9.81  # m/s²
 
 _METRES_PER_UNIT = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "inch": 0.0254, "ft": 0.3048}
 _AXES = {"x": 0, "y": 1, "z": 2}
+# A figure without a unit is taken to be in metres when its size (root to farthest joint)
+# lies in this range; outside it (a BVH file in centimetres or inches) gravity needs a unit.
+_METRE_SIZES = (0.05, 5.0)
 
 
 class Model(NamedTuple):
@@ -48,6 +51,8 @@ class Model(NamedTuple):
     node_mass: FloatArray  # (K,) the bodies hanging on node k, merged into one:
     node_com: FloatArray  # (K, 3) centre of mass in the node's frame (after its primitive)
     node_inertia: FloatArray  # (K, 3, 3) about that centre of mass, node axes
+    ancestors: IntArray  # the nodes above node k, nearest first, are
+    ancestor_start: IntArray  # ancestors[ancestor_start[k]:ancestor_start[k + 1]] (K + 1,)
 
 
 class Compiled(NamedTuple):
@@ -90,11 +95,13 @@ def compile_model(sk: Skeleton, bodies: Bodies) -> Compiled:
     nodes = node_tables(
         t.parents, t.offsets, t.prim_start, attach, arrays.mass, arrays.com, arrays.inertia
     )
-    for a in (node_parent, attach, *nodes):
+    ancestors, ancestor_start = ancestor_lists(node_parent)
+    for a in (node_parent, attach, *nodes, ancestors, ancestor_start):
         a.flags.writeable = False
     model = Model(
         t.parents, t.offsets, t.prim_start, t.kinds, t.axes, t.params, t.scales, t.biases,
         node_parent, attach, arrays.mass, arrays.com, arrays.inertia, *nodes,
+        ancestors, ancestor_start,
     )  # fmt: skip
     return Compiled(
         model,
@@ -102,6 +109,19 @@ def compile_model(sk: Skeleton, bodies: Bodies) -> Compiled:
         tuple(int(i) for i in np.flatnonzero(~moved)),
         float(arrays.mass.sum()),
     )
+
+
+def ancestor_lists(node_parent: IntArray) -> tuple[IntArray, IntArray]:
+    """Every node's ancestors, nearest first, flattened: (ancestors (A,), start (K + 1,))."""
+    chains: list[int] = []
+    start = [0]
+    for k in range(node_parent.shape[0]):
+        node = int(node_parent[k])
+        while node >= 0:
+            chains.append(node)
+            node = int(node_parent[node])
+        start.append(len(chains))
+    return np.array(chains, dtype=np.int64), np.array(start, dtype=np.int64)
 
 
 def node_tables(
@@ -180,7 +200,10 @@ def gravity_vectors(sk: Skeleton, gravity: ArrayLike | None) -> FloatArray:
 
     None: 9.81 m/s² in the figure's length unit against its up axis (``sk.up_axis``: "x",
     "y", "z" with an optional sign, or a 3-vector; "z" when the figure does not say; the unit
-    from ``sk.unit``: "m", "cm", "mm", "in", "ft" or metres per unit, default metres).
+    from ``sk.unit``: "m", "cm", "mm", "in", "ft" or metres per unit). A figure without a
+    unit counts as metres when it measures 0.05 to 5 units from its root to its farthest
+    joint (``sk.characteristic_length``); otherwise (a BVH file in centimetres) InputError
+    names the skeleton and asks for its unit or an explicit gravity.
     """
     if gravity is not None:
         try:
@@ -190,18 +213,35 @@ def gravity_vectors(sk: Skeleton, gravity: ArrayLike | None) -> FloatArray:
         if g.ndim == 0 or g.shape[-1] != 3 or not np.isfinite(g).all():
             raise InputError(f"gravity: expected 3 finite numbers (or (..., 3)), found {g.shape}")
         return g
+    unit = getattr(sk, "unit", None)
+    if unit is None:
+        metres = 1.0
+        size = float(getattr(sk, "characteristic_length", 1.0))
+        if not _METRE_SIZES[0] <= size <= _METRE_SIZES[1]:
+            root = sk.names[0] if sk.names else "?"
+            raise InputError(
+                f"gravity: the skeleton rooted at {root!r} ({sk.num_joints} joints) has no "
+                f"length unit and measures {size:.4g} units from its root to its farthest "
+                "joint, which is no figure in metres; give it a unit (sk.unit, e.g. "
+                "load_bvh(..., unit='cm') or scale=0.01, unit='m') or pass gravity= in its unit"
+            )
+    else:
+        metres = _METRES_PER_UNIT.get(unit, 1.0) if isinstance(unit, str) else float(unit)
+    return -STANDARD_GRAVITY / metres * up_vector(sk)
+
+
+def up_vector(sk: Skeleton) -> FloatArray:
+    """The figure's unit up vector (3,): ``sk.up_axis`` ("x", "y", "z" with an optional
+    sign, or a 3-vector), +z when the figure does not say."""
     up_attr = getattr(sk, "up_axis", "z")
     if isinstance(up_attr, str):
         text = up_attr.strip().lower()
         sign = -1.0 if text.startswith("-") else 1.0
         up = np.zeros(3)
         up[_AXES[text.lstrip("+-")]] = sign
-    else:
-        up = np.asarray(up_attr, dtype=np.float64)
-        up = up / np.linalg.norm(up)
-    unit = getattr(sk, "unit", None) or "m"
-    metres = _METRES_PER_UNIT.get(unit, 1.0) if isinstance(unit, str) else float(unit)
-    return -STANDARD_GRAVITY / metres * up
+        return up
+    up = np.asarray(up_attr, dtype=np.float64)
+    return up / np.linalg.norm(up)
 
 
 def batch_states(
