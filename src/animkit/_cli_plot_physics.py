@@ -133,10 +133,35 @@ def _figure_motion(path: str, suffix: str, name: str | None) -> tuple[Any, Any]:
                 f"{path}: {exc}; for other figures give bodies in a scene's physics section"
             ) from None
         sk = motion.skeleton.with_bodies(bodies)
-        return Motion(sk, motion.params, motion.frame_time, motion.start_time), None
+        return Motion(sk, motion.params, motion.frame_time, motion.start_time), _human_gravity(sk)
     raise InputError(
         f"{path}: --dynamics expects a scene (.yaml, .yml, .json), .bvh, .glb or .gltf file"
     )
+
+
+HUMAN_STATURE_M = 1.75  # the stature a capture with no length unit is taken at
+
+
+def _human_gravity(sk: Any) -> Any:
+    """Gravity (3,) in the figure's own unit for a capture with no length unit (None when
+    it has one): the figure is taken as a human of :data:`HUMAN_STATURE_M`, its rest
+    pose's extent along its up axis giving the units per metre; a note says so."""
+    if sk.unit is not None:
+        return None
+    axis = "xyz".index(str(sk.up_axis)[-1])
+    sign = -1.0 if str(sk.up_axis).startswith("-") else 1.0
+    extent = float(np.ptp(np.asarray(sk.fk(sk.rest))[:, axis, 3]))
+    if not np.isfinite(extent) or extent <= 0.0:
+        return None  # the dynamics name the problem
+    per_metre = extent / HUMAN_STATURE_M
+    print(
+        f"animkit: note: the capture has no length unit; taken as a {HUMAN_STATURE_M} m tall "
+        f"human ({per_metre:.4g} units per metre)",
+        file=sys.stderr,
+    )
+    gravity = np.zeros(3)
+    gravity[axis] = -sign * 9.81 * per_metre
+    return gravity
 
 
 def info_lines(scene: Any) -> list[str]:
