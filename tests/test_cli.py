@@ -113,7 +113,7 @@ def test_info_lists_joints_and_frames(tmp_path, data_dir):
     assert proc.returncode == 0, proc.stderr
     assert "frames: 1096 at 120 fps" in proc.stdout
     assert "joints: 38, parameters: 96" in proc.stdout
-    assert "  Hips  [Hips.tx, Hips.ty, Hips.tz, Hips.z, Hips.y, Hips.x]" in proc.stdout
+    assert "  Hips  [Hips.tx, Hips.ty, Hips.tz, Hips.rz, Hips.ry, Hips.rx]" in proc.stdout
 
 
 @pytest.mark.parametrize(
@@ -308,7 +308,8 @@ def test_render_info_and_plot_take_urdf_and_gltf(tmp_path, capsys):
     assert code == 0, err
     assert "up axis: z, lengths in m" in out
     assert (
-        "upper (revolute about (0, 1, 0))  [shoulder: [-1.5, 1.5] rad ([-85.9, 85.9] deg)]" in out
+        "upper (revolute about (0, 1, 0))  [upper.ry (shoulder): [-1.5, 1.5] rad "
+        "([-85.9, 85.9] deg)]" in out
     )
     code, _, err = in_process(
         capsys, "render", str(urdf), "-o", str(tmp_path / "u"), "--frames", "0:0", "--size", "32x24"

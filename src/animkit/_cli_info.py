@@ -101,20 +101,26 @@ def _limits(sk: Any, j: int) -> str:
     lengths = translation_params(sk)
     if np.isinf(sk.lower[sl]).all() and np.isinf(sk.upper[sl]).all():
         return ""
+    # a parameter the file names otherwise (a URDF joint) shows that name too
+    own = {n: a for a, n in sk.param_aliases.items() if not a.startswith(f"{sk.names[j]}.")}
+    label = {i: sk.param_names[i] for i in range(sl.start, sl.stop)}
+    for i, name in label.items():
+        if name in own:
+            label[i] = f"{name} ({own[name]})"
     parts = []
     for i in range(sl.start, sl.stop):
         lo, hi = float(sk.lower[i]), float(sk.upper[i])
         if math.isinf(lo) and math.isinf(hi):
             if not isinstance(sk.joints[j], Prismatic) and not lengths[i]:
-                parts.append(f"{sk.param_names[i]}: unlimited (continuous)")
+                parts.append(f"{label[i]}: unlimited (continuous)")
             else:
-                parts.append(f"{sk.param_names[i]}: unlimited")
+                parts.append(f"{label[i]}: unlimited")
             continue
         if lengths[i]:
-            parts.append(f"{sk.param_names[i]}: [{lo:g}, {hi:g}] {sk.unit or 'length units'}")
+            parts.append(f"{label[i]}: [{lo:g}, {hi:g}] {sk.unit or 'length units'}")
         else:
             parts.append(
-                f"{sk.param_names[i]}: [{lo:.4g}, {hi:.4g}] rad "
+                f"{label[i]}: [{lo:.4g}, {hi:.4g}] rad "
                 f"([{math.degrees(lo):.1f}, {math.degrees(hi):.1f}] deg)"
             )
     return "; ".join(parts)

@@ -163,7 +163,7 @@ def test_massless_parameter_and_exp_joints_are_refused() -> None:
         .build()
     )
     one = sk.with_bodies(dyn.Bodies({"a": dyn.Body(1.0, (0.5, 0, 0), (0.1, 0.1, 0.1))}))
-    with pytest.raises(InputError, match=r"'b\.angle' move no mass"):
+    with pytest.raises(InputError, match=r"'b\.rx' move no mass"):
         dyn.forward_dynamics(one, [0, 0], [0, 0], [0, 0])
     exp = SkeletonBuilder().add("a", BallExp()).build()
     exp = exp.with_bodies(dyn.Bodies({"a": dyn.Body(1.0, (0, 0, 1), (1, 1, 1))}))

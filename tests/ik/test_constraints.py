@@ -113,16 +113,16 @@ def test_compiled_residuals_equal_the_numpy_constraints(which, request, rng):
 def test_parameters_outside_the_chains_are_not_variables(panda):
     t = panda.joint_to_world(np.zeros(panda.dof), "panda_hand_tcp")
     solver = ak.ik.Solver(panda, [ak.ik.Pose("panda_hand_tcp", t)])
-    assert panda.param_names[solver.free[-1]] == "panda_joint7"  # no finger
+    assert solver.free[-1] == panda.param_index("panda_joint7")  # no finger
     solver = ak.ik.Solver(
         panda, [ak.ik.Pose("panda_hand_tcp", t)], locked=["panda_joint2", "panda_link4"]
     )
     assert [panda.param_names[i] for i in solver.free] == [
-        "panda_joint1",
-        "panda_joint3",
-        "panda_joint5",
-        "panda_joint6",
-        "panda_joint7",
+        "panda_link1.rz",
+        "panda_link3.rz",
+        "panda_link5.rz",
+        "panda_link6.rz",
+        "panda_link7.rz",
     ]
 
 

@@ -27,7 +27,7 @@ def _pinocchio_tcp(panda_path, panda, params):
         q = np.zeros(model.nq)
         for j in range(1, model.njoints):
             name = model.names[j]
-            source = name if name in panda.param_names else "panda_finger_joint1"  # the mimic
+            source = name if panda.has_param(name) else "panda_finger_joint1"  # the mimic
             q[model.joints[j].idx_q] = p[panda.param_index(source)]
         pin.framesForwardKinematics(model, data, q)
         out.append(data.oMf[frame].homogeneous.copy())

@@ -771,7 +771,8 @@ def test_loaded_motion_layout(tmp_path: Path) -> None:
     assert sk.parents.tolist() == [-1, 0, 1]
     assert sk.joints == (Channels([*POS, *rot("ZXY")]), Channels(rot("ZXY")), Fixed())
     assert sk.param_names == (
-        "Hips.tx", "Hips.ty", "Hips.tz", "Hips.z", "Hips.x", "Hips.y", "Knee.z", "Knee.x", "Knee.y",
+        "Hips.tx", "Hips.ty", "Hips.tz", "Hips.rz", "Hips.rx", "Hips.ry",
+        "Knee.rz", "Knee.rx", "Knee.ry",
     )  # fmt: skip
     # replace: the root's OFFSET is in its rest parameters, not in its offset
     np.testing.assert_array_equal(sk.offsets[:, :3, 3], [[0, 0, 0], [0, -10, 0], [0, -10, 0]])
@@ -787,7 +788,7 @@ def test_rotation_channels_before_position_channels_are_reordered(blender: Blend
     motion = load_bvh(blender.sources["rotation_before_position"])
     sk = motion.skeleton
     assert sk.joints[0] == Channels([*POS, *rot("ZXY")])
-    assert sk.param_names[:6] == ("Hips.tx", "Hips.ty", "Hips.tz", "Hips.z", "Hips.x", "Hips.y")
+    assert sk.param_names[:6] == ("Hips.tx", "Hips.ty", "Hips.tz", "Hips.rz", "Hips.rx", "Hips.ry")
     data = blender.synthetic["rotation_before_position"].data  # file columns: z x y tx ty tz
     np.testing.assert_array_equal(motion.params[:, :3], data[:, 3:6])
     np.testing.assert_allclose(motion.params[:, 3:6], np.radians(data[:, :3]), rtol=1e-15)

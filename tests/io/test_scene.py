@@ -345,7 +345,7 @@ def test_mocap_plays_the_file_and_overrides_one_channel() -> None:
     direct = ak.io.load_bvh(EXAMPLES / "mocap.bvh")
     np.testing.assert_array_equal(direct.params, motion.params)
     params = scene.skeleton_params("dancer", scene.sample(motion.times))
-    head = list(motion.skeleton.param_names).index("Head.y")
+    head = list(motion.skeleton.param_names).index("Head.ry")
     others = [i for i in range(motion.skeleton.dof) if i != head]
     np.testing.assert_allclose(params[:, others], motion.params[:, others], atol=1e-12)
     # Head.y: keyed in degrees, eased (sine in-out) from frame 18 to frame 30
@@ -381,7 +381,10 @@ def test_urdf_skeleton_and_pose_target() -> None:
     scene = load_scene(SCENES / "arm_urdf.yaml")
     entry = scene.skeletons["robot"]
     assert entry.source == "urdf" and entry.file == (SCENES / "arm.urdf").resolve()
-    assert entry.skeleton.param_names == ("shoulder", "elbow")
+    # the file binds the URDF joints' names, aliases of the parameters named by the rule
+    assert entry.skeleton.param_names == ("upper.ry", "fore.ry")
+    aliases = entry.skeleton.param_aliases
+    assert (aliases["shoulder"], aliases["elbow"]) == ("upper.ry", "fore.ry")
     poses = scene.sample_frames()
     t = scene.times
     params = scene.skeleton_params("robot", poses)
@@ -448,9 +451,9 @@ def test_modifiers_are_the_library_functions_applied_in_order(tmp_path: Path) ->
     np.testing.assert_allclose(poses["objects/box/position.y"], y.sample(t), atol=1e-14)
     chart = ch.timing_chart(3, "halves", "out")
     angle = ch.retime_keys(ak.curves.linear([0, 1], [0, 1]), [0, 1], [0, 2], [chart])
-    np.testing.assert_allclose(poses["skeletons/arm/j.angle"], angle.sample(t), atol=1e-14)
+    np.testing.assert_allclose(poses["skeletons/arm/j.rz"], angle.sample(t), atol=1e-14)
     # the retimed keys keep their values at their new times
-    np.testing.assert_allclose(scene.sample([0.0, 2.0])["skeletons/arm/j.angle"], [0, 1])
+    np.testing.assert_allclose(scene.sample([0.0, 2.0])["skeletons/arm/j.rz"], [0, 1])
 
 
 def test_camera_channels_and_render_settings(tmp_path: Path) -> None:
@@ -797,7 +800,7 @@ def test_error_unknown_joint_and_parameter(tmp_path: Path) -> None:
     path = tmp_path / "scene.yaml"
     assert _refused(tmp_path, text).split("\n") == [
         f"{path}:7: skeletons[0].channels.base.angel: unknown parameter 'base.angel' of skeleton "
-        "'arm' (did you mean 'base.angle'?); known: base.angle",
+        "'arm' (did you mean 'base.angle'?); known: base.rz",
         f"{path}:9: skeletons[0].ik[0].position.joint: unknown joint 'hnad' of skeleton 'arm' "
         "(did you mean 'hand'?); known: base, hand",
         f"{path}:10: skeletons[0].ik[1].orientation.joint: unknown joint 'elbow' of skeleton "

@@ -55,7 +55,7 @@ def test_scale_multiplies_every_length_and_keeps_angles(data_dir: Path) -> None:
     p_cm = np.where(translation_params(panda), 100.0 * p, p)  # the fingers slide in cm
     np.testing.assert_allclose(big.fk(p_cm)[..., :3, 3], 100.0 * panda.fk(p)[..., :3, 3], atol=1e-9)
     # the prismatic fingers' limits are lengths too
-    finger = panda.param_names.index("panda_finger_joint1")
+    finger = panda.param_index("panda_finger_joint1")
     assert big.upper[finger] == pytest.approx(100.0 * panda.upper[finger])
 
 

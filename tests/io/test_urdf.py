@@ -154,7 +154,10 @@ def test_panda_structure() -> None:
         "panda_link5", "panda_link6", "panda_link7", "panda_link8", "panda_hand",
         "panda_hand_tcp", "panda_leftfinger", "panda_rightfinger",
     )  # fmt: skip
-    assert sk.param_names == (*(f"panda_joint{i}" for i in range(1, 8)), "panda_finger_joint1")
+    # named by the rule, <link>.<channel>; the URDF joint names are aliases
+    assert sk.param_names == (*(f"panda_link{i}.rz" for i in range(1, 8)), "panda_leftfinger.ty")
+    names = [*(f"panda_joint{i}" for i in range(1, 8)), "panda_finger_joint1"]
+    assert [sk.param_index(n) for n in names] == list(range(8))
     np.testing.assert_array_equal(sk.lower[:4], [-2.8973, -1.7628, -2.8973, -3.0718])
     np.testing.assert_array_equal(sk.upper[3], -0.0698)
     np.testing.assert_array_equal(sk.rest, np.zeros(8))
@@ -162,7 +165,7 @@ def test_panda_structure() -> None:
     assert sk.joints[1] == Revolute((0, 0, 1))
     finger = sk.joints[sk.joint_index("panda_rightfinger")]
     assert isinstance(finger, Mimic)
-    assert finger.master == ("panda_finger_joint1",) and finger.multiplier == (1.0,)
+    assert finger.master == ("panda_leftfinger.ty",) and finger.multiplier == (1.0,)
     assert isinstance(finger.joint, Prismatic)
     assert sk.param_slice("panda_rightfinger") == slice(8, 8)
 
@@ -236,12 +239,15 @@ def test_edge_cases_agree_with_pinocchio(tmp_path: Path) -> None:
     assert sk.names == (
         "base", "arm", "late", "tip", "spinner", "welded", "carriage", "follower", "follower2"
     )  # fmt: skip
-    assert sk.param_names == ("spin", "late_joint", "default_axis", "slide")
+    # axes other than +X, +Y, +Z give "r" and "t"; URDF's default axis is +X
+    assert sk.param_names == ("arm.r", "late.r", "tip.rx", "carriage.t")
+    names = ["spin", "late_joint", "default_axis", "slide"]
+    assert [sk.param_name(n) for n in names] == list(sk.param_names)
     np.testing.assert_array_equal(sk.lower, [-np.inf, -1, -np.inf, -0.2])
     np.testing.assert_array_equal(sk.upper, [np.inf, 1.5, np.inf, 0.3])
     follower2 = sk.joints[sk.joint_index("follower2")]
     assert isinstance(follower2, Mimic)
-    assert follower2.master == ("slide",)
+    assert follower2.master == ("carriage.t",)
     assert follower2.multiplier == (-7.5,) and follower2.offset == pytest.approx((0.05,))
     assert isinstance(sk.joints[sk.joint_index("welded")], Fixed)
     assert sk.joints[sk.joint_index("tip")] == Revolute((1, 0, 0))

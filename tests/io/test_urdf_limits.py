@@ -52,7 +52,7 @@ def test_a_chain_of_twenty_thousand_links_loads(tmp_path: Path) -> None:
 
 def test_a_mimic_chain_of_twenty_thousand_joints_follows_the_first(tmp_path: Path) -> None:
     sk = load_urdf(write(tmp_path, chain(N, kind="prismatic", mimic="1")))
-    assert sk.dof == 1 and sk.param_names == ("j0",)
+    assert sk.dof == 1 and sk.param_names == ("l1.tz",) and sk.param_index("j0") == 0
     assert all(isinstance(j, Mimic) for j in sk.joints[2:])
     assert sk.fk(np.array([0.01]))[-1, 2, 3] == pytest.approx(0.11 * (N - 1))
 

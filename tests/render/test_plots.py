@@ -150,8 +150,8 @@ def test_a_motion_graph_draws_angles_in_degrees(tmp_path, data_dir):
     panels = motion_panels(motion)
     hips = panels[0]
     assert hips.title == "Hips" and hips.lines[0].label == "Hips.tx (length)"
-    z = next(line for line in hips.lines if line.label == "Hips.z (deg)")
-    i = motion.skeleton.param_names.index("Hips.z")
+    z = next(line for line in hips.lines if line.label == "Hips.rz (deg)")
+    i = motion.skeleton.param_index("Hips.z")  # the former name, an alias
     np.testing.assert_allclose(z.values, np.degrees(motion.params[:, i]))
     assert all(line.label for p in panels for line in p.lines)
     save_motion_plot(motion, tmp_path / "m.png")

@@ -96,23 +96,26 @@ def test_default_parameter_names() -> None:
     names = ["Hips", "Chest", "Knee", "Slide", "Wrist", "Neck", "End", "Odd", "Euler"]
     sk = Skeleton(names, list(range(-1, len(names) - 1)), np.zeros((len(names), 3)), joints)
     assert sk.param_names == (
-        "Hips.tx", "Hips.ty", "Hips.tz", "Hips.z", "Hips.x", "Hips.y",
-        "Chest.y", "Chest.x", "Chest.z",
-        "Knee.angle",
-        "Slide.offset",
-        "Wrist.angle1", "Wrist.angle2",
+        "Hips.tx", "Hips.ty", "Hips.tz", "Hips.rz", "Hips.rx", "Hips.ry",
+        "Chest.ry", "Chest.rx", "Chest.rz",
+        "Knee.rz",
+        "Slide.tx",
+        "Wrist.r1", "Wrist.r2",
         "Neck.rx", "Neck.ry", "Neck.rz",
-        "Odd.z", "Odd.tx", "Odd.z_2", "Odd.z_3",
-        "Euler.z", "Euler.x", "Euler.z_2",
+        "Odd.rz", "Odd.tx", "Odd.rz_2", "Odd.rz_3",
+        "Euler.rz", "Euler.rx", "Euler.rz_2",
     )  # fmt: skip
+    # the names of earlier releases still answer, as aliases
+    former = ["Hips.z", "Chest.y", "Knee.angle", "Slide.offset", "Wrist.angle1", "Odd.z_2"]
+    assert [sk.param_index(n) for n in former] == [3, 6, 9, 10, 11, 18]
     assert sk.dof == 23
     assert sk.param_slice("Wrist") == slice(11, 13)
     assert sk.param_slice("End") == slice(16, 16)
 
 
 def test_mimic_validation() -> None:
-    m = Mimic(Revolute((0, 0, 1)), "a.angle", 2, -1)
-    assert (m.master, m.multiplier, m.offset, m.dof) == (("a.angle",), (2.0,), (-1.0,), 0)
+    m = Mimic(Revolute((0, 0, 1)), "a.rz", 2, -1)
+    assert (m.master, m.multiplier, m.offset, m.dof) == (("a.rz",), (2.0,), (-1.0,), 0)
     u = Mimic(Universal((1, 0, 0), (0, 1, 0)), ["a", "b"], [1, -1], 0.5)
     assert u.multiplier == (1.0, -1.0) and u.offset == (0.5, 0.5)
     with pytest.raises(InputError, match=r"Mimic master: expected 2 parameter name\(s\)"):

@@ -37,7 +37,7 @@ def test_layout_attributes() -> None:
     sk = arm()
     assert sk.names == sk.joint_names == ("base", "shoulder", "elbow", "hand")
     assert sk.num_joints == 4 and sk.dof == 4
-    assert sk.param_names == ("shoulder.x", "shoulder.y", "shoulder.z", "elbow.angle")
+    assert sk.param_names == ("shoulder.rx", "shoulder.ry", "shoulder.rz", "elbow.ry")
     assert sk.parents.tolist() == [-1, 0, 1, 2]
     assert sk.parents.dtype == np.int64
     assert sk.offsets.shape == (4, 4, 4)
@@ -48,7 +48,7 @@ def test_layout_attributes() -> None:
     assert sk.param_slice(2) == slice(3, 4)
     assert sk.param_joint.tolist() == [1, 1, 1, 2]
     assert sk.joint_index("elbow") == 2 and sk.joint_index(-1) == 3
-    assert sk.param_index("elbow.angle") == 3
+    assert sk.param_index("elbow.ry") == sk.param_index("elbow.angle") == 3
     assert sk.ancestors("hand") == (0, 1, 2, 3)
     assert sk.roots == (0,)
     assert isinstance(sk.joints[1], Ball)
@@ -77,12 +77,12 @@ def test_skeleton_is_immutable() -> None:
 
 def test_unknown_names_list_the_known_ones() -> None:
     sk = arm()
-    msg = "unknown joint 'Elbow'; known: base, shoulder, elbow, hand"
+    msg = "unknown joint 'Elbow' (did you mean 'elbow'?); known: base, shoulder, elbow, hand"
     with pytest.raises(UnknownNameError, match=re.escape(msg)):
         sk.joint_index("Elbow")
     with pytest.raises(UnknownNameError, match=re.escape(msg)):
         sk.jacobian(np.zeros(4), "Elbow")
-    with pytest.raises(UnknownNameError, match=re.escape("known: shoulder.x, shoulder.y")):
+    with pytest.raises(UnknownNameError, match=re.escape("known: shoulder.rx, shoulder.ry")):
         sk.param_index("elbow")
     with pytest.raises(InputError, match=r"joint index: expected 0\.\.3 \(or a name\), found 4"):
         sk.points(np.zeros(4), 4)
@@ -152,11 +152,11 @@ J3 = (["a", "b", "c"], [(0, 0, 0)] * 3, [Fixed(), Revolute((1, 0, 0)), Fixed()])
         (
             {"lower": [1.0], "upper": [0.5]},
             InputError,
-            "limits of parameter 'b.angle': expected lower <= upper, found lower 1.0 > upper 0.5",
+            "limits of parameter 'b.rx': expected lower <= upper, found lower 1.0 > upper 0.5",
         ),
         ({"lower": [math.nan]}, InputError, "lower: expected numbers, found NaN at index 0"),
         ({"upper": [1.0, 2.0]}, InputError, "upper: expected shape (1,) (one per parameter)"),
-        ({"rest": [math.inf]}, InputError, "rest[0] ('b.angle'): expected a finite number"),
+        ({"rest": [math.inf]}, InputError, "rest[0] ('b.rx'): expected a finite number"),
         (
             {"param_names": ["x", "y"]},
             InputError,
@@ -187,7 +187,7 @@ def test_duplicate_parameter_names_are_refused() -> None:
 def test_mimic_master_must_be_a_parameter() -> None:
     with pytest.raises(
         UnknownNameError,
-        match=re.escape("unknown Mimic master parameter of joint 'b': 'a'; known: a.angle"),
+        match=re.escape("unknown Mimic master parameter of joint 'b': 'a'; known: a.rx"),
     ):
         Skeleton(
             ["a", "b"],
@@ -238,7 +238,7 @@ def test_builder_parameter_names() -> None:
         .add("c", Mimic(Prismatic((0, 1, 0)), "theta", 0.01), parent="b")
         .build()
     )
-    assert sk.param_names == ("theta", "b.offset")
+    assert sk.param_names == ("theta", "b.tz")
 
 
 def test_builder_refuses_unknown_parents_and_cycles() -> None:
@@ -286,7 +286,7 @@ def test_builder_limits_are_checked_by_the_skeleton() -> None:
     with pytest.raises(
         InputError,
         match=re.escape(
-            "limits of parameter 'a.angle': expected lower <= upper, found lower 1.0 > upper 0.0"
+            "limits of parameter 'a.rx': expected lower <= upper, found lower 1.0 > upper 0.0"
         ),
     ):
         b.build()

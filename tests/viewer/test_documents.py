@@ -109,7 +109,7 @@ def test_scene_keys_go_into_its_channels_and_save(tmp_path: Path) -> None:
     assert [k["time"] for k in elbow] == [0, 0.5, 1]
     assert elbow[1]["value"] == pytest.approx(math.degrees(pose[sk.param_index("elbow.angle")]))
     # parameters without a channel got one; the hand is where it was put
-    assert {"base.angle", "wrist.angle"} <= set(channels)
+    assert {"base.ry", "wrist.rz"} <= set(channels)  # named by the rule
     np.testing.assert_allclose(
         sk.points(params[12], "hand"), editor.effector_to_world()[:3, 3], atol=1e-9
     )

@@ -105,7 +105,9 @@ def test_effectors_are_the_end_joints(walk_bvh: Path) -> None:
     assert HAND in editor.effectors and editor.effector == HAND
     assert editor.select("LeftForeArm") == "LeftForeArm"  # any joint may be dragged
     assert editor.select(0) == "Hips"
-    with pytest.raises(InputError, match="unknown joint 'lefthand'; known: Hips"):
+    with pytest.raises(
+        InputError, match="unknown joint 'lefthand' \\(did you mean 'LeftHand'\\?\\); known: Hips"
+    ):
         editor.select("lefthand")
 
 

@@ -15,6 +15,7 @@ that component of the whole-vector channel, if any.
 
 from __future__ import annotations
 
+import difflib
 import importlib
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -214,12 +215,20 @@ class Poses(Mapping[str, FloatArray]):
     def __repr__(self) -> str:
         return f"Poses(times={self.times.shape}, paths={list(self._values)})"
 
-    def gather(self, owner: str, names: Sequence[str], rest: ArrayLike | None = None) -> FloatArray:
+    def gather(
+        self,
+        owner: str,
+        names: Sequence[str],
+        rest: ArrayLike | None = None,
+        aliases: Mapping[str, str] | None = None,
+    ) -> FloatArray:
         """Scalar properties ``<owner>/<name>`` side by side: ``times.shape + (N,)`` in
         ``names`` order (a skeleton's pose vectors ``p`` from ``owner="skeletons/walker"``).
 
         Names not bound take ``rest`` (N,) (default zeros). A bound scalar directly
-        under ``owner`` that is not among ``names`` is refused, listing the known names.
+        under ``owner`` that is not among ``names`` or ``aliases`` (alias -> name, a
+        skeleton's :attr:`~animkit.skeleton.Skeleton.param_aliases`) is refused, naming the
+        closest and listing the known names; a name bound twice (by an alias) is refused.
         """
         names = list(names)
         prefix = f"{owner}/"
@@ -228,24 +237,40 @@ class Poses(Mapping[str, FloatArray]):
         if r.shape != (len(names),):
             raise ChannelError(f"rest: expected shape ({len(names)},), found {r.shape}")
         index = {n: i for i, n in enumerate(names)}
+        for alias, name in (aliases or {}).items():
+            if alias not in index and name in index:
+                index[alias] = index[name]
+        seen: dict[int, str] = {}
         out = np.broadcast_to(r, (*self.times.shape, len(names))).copy()
         for path, value in self._values.items():
             if not path.startswith(prefix) or path.count("/") != depth:
                 continue
             pname = path[len(prefix) :]
             if pname not in index:
+                close = difflib.get_close_matches(pname, list(index), n=1, cutoff=0.6)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
                 raise UnknownNameError(
-                    f"{path}: {owner} has no parameter {pname!r}; known: {', '.join(names)}"
+                    f"{path}: {owner} has no parameter {pname!r}{hint}; known: {', '.join(names)}"
                 )
+            if index[pname] in seen:
+                raise UnknownNameError(
+                    f"{path}: binds {names[index[pname]]!r}, which {seen[index[pname]]} binds "
+                    "too: bind it once"
+                )
+            seen[index[pname]] = path
             out[..., index[pname]] = value
         return out
 
     def skeleton_params(
-        self, skeleton: str, param_names: Sequence[str], rest: ArrayLike | None = None
+        self,
+        skeleton: str,
+        param_names: Sequence[str],
+        rest: ArrayLike | None = None,
+        aliases: Mapping[str, str] | None = None,
     ) -> FloatArray:
-        """``gather("skeletons/<skeleton>", param_names, rest)``: a scene skeleton's pose
-        vectors ``times.shape + (P,)``."""
-        return self.gather(f"skeletons/{skeleton}", param_names, rest)
+        """``gather("skeletons/<skeleton>", param_names, rest, aliases)``: a scene
+        skeleton's pose vectors ``times.shape + (P,)``."""
+        return self.gather(f"skeletons/{skeleton}", param_names, rest, aliases)
 
 
 class Animation(Protocol):

@@ -250,7 +250,7 @@ def walk(fps: float = 24.0) -> Walk:
         position_tolerance=1e-7,
         orientation_tolerance=1e-7,
     )
-    upper = poses.skeleton_params("walker", sk.param_names, sk.rest)
+    upper = poses.skeleton_params("walker", sk.param_names, sk.rest, sk.param_aliases)
     params = motion.params.copy()
     bound = [sk.param_index(p.split("/", 2)[2]) for p in poses if p.count("/") == 2]
     params[:, bound] = upper[:, bound]

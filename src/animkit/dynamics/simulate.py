@@ -367,10 +367,14 @@ def _clip_torque(
             f"(skeletons/<name>/<parameter>), found skeletons {sorted(names)}"
         )
     (name,) = names
-    clip.sample(np.zeros(1)).skeleton_params(name, sk.param_names)  # names checked here
+    clip.sample(np.zeros(1)).skeleton_params(
+        name, sk.param_names, None, sk.param_aliases
+    )  # names checked here
 
     def call(t: float, p: FloatArray, pd: FloatArray) -> FloatArray:
-        out = clip.sample(np.array([t])).skeleton_params(name, sk.param_names)[0]
+        out = clip.sample(np.array([t])).skeleton_params(
+            name, sk.param_names, None, sk.param_aliases
+        )[0]
         return np.asarray(out, dtype=np.float64)
 
     return call

@@ -103,7 +103,7 @@ def locked_mask(sk: Skeleton, locked: Sequence[str | int] | ArrayLike | None) ->
     items = [locked] if isinstance(locked, str | int) else list(locked)  # type: ignore[arg-type]
     for k, item in enumerate(items):
         if isinstance(item, str):
-            if item in sk.param_names:
+            if sk.has_param(item):  # a parameter name or alias
                 mask[sk.param_index(item)] = True
             elif item in sk.names:
                 mask[sk.param_slice(item)] = True

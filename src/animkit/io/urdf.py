@@ -18,9 +18,14 @@ the URDF joint that connects it to its parent link:
 
 The root link's joint is Fixed at the identity. Each link's offset is its joint's
 ``<origin xyz rpy>``; URDF's rpy is extrinsic roll-pitch-yaw, R = Rz(yaw) Ry(pitch) Rx(roll).
-Parameters are named by their URDF joints. Lengths in metres, angles in radians, as in the
-file. The rest pose is zero for every parameter (the URDF's own zero configuration, which
-may lie outside a joint's limits).
+Parameters are named by the rule every source follows (:mod:`animkit.skeleton.joints`):
+``<link>.<channel>``, a revolute joint about +Z moving link ``panda_link1`` giving
+``panda_link1.rz``, one about another axis ``<link>.r``, a prismatic one along +X
+``<link>.tx``; the URDF joint's own name (``panda_joint1``, as Pinocchio's ``model.names``
+has it) is an alias that every API taking a parameter name accepts
+(:attr:`Skeleton.param_aliases <animkit.skeleton.Skeleton.param_aliases>`). Lengths in
+metres, angles in radians, as in the file. The rest pose is zero for every parameter (the
+URDF's own zero configuration, which may lie outside a joint's limits).
 
 Refused with a :class:`~animkit.errors.FileFormatError` that starts with ``file:line:`` and
 names the joint or link: malformed XML, a missing attribute, a number that does not parse, an
@@ -336,7 +341,7 @@ def parse_urdf(data: bytes | str, source: str = "<string>") -> Skeleton:
     offsets = np.tile(np.eye(4), (len(order), 1, 1))
     lower: list[float] = []
     upper: list[float] = []
-    param_names: list[str] = []
+    urdf_names: dict[int, str] = {}  # joint index -> the URDF joint that moves it
     index = {link: i for i, link in enumerate(order)}
     for i, link in enumerate(order):
         pj = parent_joint.get(link)
@@ -362,9 +367,20 @@ def parse_urdf(data: bytes | str, source: str = "<string>") -> Skeleton:
             continue
         types.append(base)
         if base.dof:
-            param_names.append(pj.name)
+            urdf_names[i] = pj.name
             lower.append(pj.lower)
             upper.append(pj.upper)
+    # Parameters are named by the rule (<link>.rz, <link>.t); the URDF joint's own name is
+    # an alias (where no parameter is so named), so Pinocchio's names work everywhere.
+    rule = {i: f"{order[i]}.{types[i].param_suffixes[0]}" for i in urdf_names}
+    taken = set(rule.values())
+    by_urdf_name = {name: rule[i] for i, name in urdf_names.items()}
+    for i, jt in enumerate(types):
+        if isinstance(jt, Mimic):  # masters by parameter name, not by alias
+            types[i] = Mimic(jt.joint, by_urdf_name[jt.master[0]], jt.multiplier, jt.offset)
+    aliases = {
+        name: rule[i] for i, name in urdf_names.items() if name not in taken and name != rule[i]
+    }
     try:
         return Skeleton(
             order,
@@ -373,7 +389,8 @@ def parse_urdf(data: bytes | str, source: str = "<string>") -> Skeleton:
             types,
             lower=lower,
             upper=upper,
-            param_names=param_names,
+            param_names=[rule[i] for i in sorted(rule)],
+            param_aliases=aliases,
             up_axis="z",
             unit="m",
         )
@@ -388,8 +405,8 @@ def load_urdf(
     scale: float = 1.0,
     unit: str | None = None,
 ) -> Skeleton:
-    """Read a URDF file into a :class:`Skeleton` (one joint per link, parameters named by
-    URDF joints). See :mod:`animkit.io.urdf`.
+    """Read a URDF file into a :class:`Skeleton` (one joint per link, parameters named
+    ``<link>.<channel>``, the URDF joint names as aliases). See :mod:`animkit.io.urdf`.
 
     The skeleton records ``up_axis="z"`` and ``unit="m"`` (ROS REP 103); ``up_axis``
     overrides the first for a model authored otherwise, ``scale`` multiplies every

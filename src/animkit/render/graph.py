@@ -159,7 +159,7 @@ def scene_panels(scene: Any, *, quaternions: bool = False) -> list[Panel]:
         parts = prop.split("/")
         if parts[0] == "skeletons" and len(parts) == 3:
             sk = scene.skeletons[parts[1]].skeleton
-            i = sk.param_names.index(parts[2])
+            i = sk.param_index(parts[2])
             length = bool(translation_params(sk)[i])
             v = np.asarray(poses[prop], dtype=np.float64)
             line = Line(

@@ -24,7 +24,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import InputError, UnknownNameError
 from animkit.skeleton.joints import Fixed, JointType
-from animkit.skeleton.skeleton import Skeleton, _list_names, _rigid_offsets
+from animkit.skeleton.naming import list_names
+from animkit.skeleton.skeleton import Skeleton, _rigid_offsets
 
 __all__ = ["SkeletonBuilder", "UniqueNames", "unique_names"]
 
@@ -182,7 +183,7 @@ class SkeletonBuilder:
         for e in entries:
             if e.parent is not None and e.parent not in self._names:
                 raise UnknownNameError(
-                    f"joint {e.name!r}: unknown parent {e.parent!r}; known: {_list_names(known)}"
+                    f"joint {e.name!r}: unknown parent {e.parent!r}; known: {list_names(known)}"
                 )
         order: list[int] = []
         state = [0] * len(entries)  # 0 new, 1 on the path, 2 placed

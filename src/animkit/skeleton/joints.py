@@ -12,6 +12,22 @@ primitive takes a rotation vector of three.
 Joint types are small immutable values; they hold no offsets, limits or names (the
 :class:`~animkit.skeleton.Skeleton` does). Angles are in radians, translations in the
 skeleton's length unit.
+
+Parameter names follow one rule whatever the source (inline joints, BVH, URDF, glTF):
+``<joint>.<channel>``, the channel from one vocabulary (:data:`CHANNEL_VOCABULARY`):
+
+- ``tx``, ``ty``, ``tz``: translation along the joint frame's X, Y or Z axis;
+- ``rx``, ``ry``, ``rz``: rotation about the joint frame's X, Y or Z axis (one Euler angle;
+  for :class:`BallExp` the rotation vector's components);
+- ``t`` / ``r``: a prismatic / revolute joint's motion along / about an axis that is none
+  of +X, +Y, +Z (``r1``, ``r2`` for a universal joint's two);
+- a channel repeated within a joint gets ``_2``, ``_3`` (``rz``, ``rx``, ``rz_2``).
+
+So a BVH ``Zrotation`` channel, a revolute joint about +Z written inline or read from a
+URDF, and a glTF node's rotation about Z are all ``<joint>.rz``, as Pinocchio calls those
+joints RZ (and RevoluteUnaligned otherwise) and Blender's F-curves Z Euler rotation. The
+names of earlier releases (``knee.angle``, ``slider.offset``, ``Hips.z``) are kept as
+aliases, listed by :attr:`JointType.former_suffixes`.
 """
 
 from __future__ import annotations
@@ -26,6 +42,7 @@ from animkit.rotations import EULER_ORDERS as _ROTATION_ORDERS
 
 __all__ = [
     "AXIS_NAMES",
+    "CHANNEL_VOCABULARY",
     "EULER_ORDERS",
     "Ball",
     "BallExp",
@@ -59,6 +76,9 @@ _CHANNELS: dict[str, tuple[PrimitiveKind, str]] = {
     "YROTATION": ("rotate", "Y"),
     "ZROTATION": ("rotate", "Z"),
 }
+#: Every channel a parameter name may end in (before a "_2", "_3" repeat mark).
+CHANNEL_VOCABULARY: tuple[str, ...] = ("tx", "ty", "tz", "rx", "ry", "rz", "t", "r", "r1", "r2")
+
 _CHANNEL_NAMES = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
 
 
@@ -100,6 +120,15 @@ def _axis(value: object, what: str) -> Vec3:
     return (unit[0] / norm, unit[1] / norm, unit[2] / norm)
 
 
+def _axis_channel(kind: str, axis: Vec3, unaligned: str) -> str:
+    """``rx``/``ry``/``rz`` (``tx``...) for a motion about (along) +X, +Y or +Z, else
+    ``unaligned``."""
+    for letter, unit in AXIS_NAMES.items():
+        if axis == unit:
+            return ("t" if kind == "translate" else "r") + letter.lower()
+    return unaligned
+
+
 def _unique_suffixes(suffixes: Sequence[str]) -> tuple[str, ...]:
     """Make repeated suffixes unique: the second "x" becomes "x_2", the third "x_3"."""
     seen: dict[str, int] = {}
@@ -134,8 +163,15 @@ class JointType:
 
     @property
     def param_suffixes(self) -> tuple[str, ...]:
-        """Default name suffix of each parameter, shape (dof,)."""
+        """Default name suffix of each parameter, shape (dof,): its channel (see the module
+        docstring for the rule)."""
         raise NotImplementedError
+
+    @property
+    def former_suffixes(self) -> tuple[str, ...]:
+        """The suffixes earlier releases gave (``angle``, ``offset``, ``z``), shape (dof,):
+        the skeleton accepts ``<joint>.<former>`` as an alias of each parameter."""
+        return self.param_suffixes
 
 
 class _PrimitiveList(JointType):
@@ -155,9 +191,17 @@ class _PrimitiveList(JointType):
     def param_suffixes(self) -> tuple[str, ...]:
         return tuple(p.suffix for p in self._prims)
 
+    @property
+    def former_suffixes(self) -> tuple[str, ...]:
+        # rotations about named axes were "x", "y", "z" (and "z_2")
+        return tuple(
+            p.suffix[1:] if p.kind == "rotate" and p.suffix[:2] in ("rx", "ry", "rz") else p.suffix
+            for p in self._prims
+        )
+
 
 def _euler_prims(order: str, start: int) -> list[Primitive]:
-    letters = _unique_suffixes([c.lower() for c in order])
+    letters = _unique_suffixes([f"r{c.lower()}" for c in order])
     return [
         Primitive("rotate", AXIS_NAMES[c], start + i, s)
         for i, (c, s) in enumerate(zip(order, letters, strict=True))
@@ -168,7 +212,8 @@ def _euler_prims(order: str, start: int) -> list[Primitive]:
 class Revolute(_PrimitiveList):
     """One rotation about a unit axis of the joint's frame (1 DOF: a knee, an elbow).
 
-    The axis, shape (3,), is normalized by the constructor. Parameter suffix: "angle".
+    The axis, shape (3,), is normalized by the constructor. Parameter suffix: "rx", "ry"
+    or "rz" for an axis of +X, +Y or +Z, else "r" (formerly "angle").
     """
 
     axis: Vec3
@@ -177,12 +222,17 @@ class Revolute(_PrimitiveList):
     def __post_init__(self) -> None:
         a = _axis(self.axis, "Revolute axis")
         object.__setattr__(self, "axis", a)
-        object.__setattr__(self, "_prims", (Primitive("rotate", a, 0, "angle"),))
+        object.__setattr__(self, "_prims", (Primitive("rotate", a, 0, _axis_channel("r", a, "r")),))
+
+    @property
+    def former_suffixes(self) -> tuple[str, ...]:
+        return ("angle",)
 
 
 @dataclass(frozen=True)
 class Prismatic(_PrimitiveList):
-    """One translation along a unit axis (1 DOF). Parameter suffix: "offset"."""
+    """One translation along a unit axis (1 DOF). Parameter suffix: "tx", "ty" or "tz" for
+    an axis of +X, +Y or +Z, else "t" (formerly "offset")."""
 
     axis: Vec3
     _prims: tuple[Primitive, ...] = field(init=False, repr=False, compare=False)
@@ -190,14 +240,20 @@ class Prismatic(_PrimitiveList):
     def __post_init__(self) -> None:
         a = _axis(self.axis, "Prismatic axis")
         object.__setattr__(self, "axis", a)
-        object.__setattr__(self, "_prims", (Primitive("translate", a, 0, "offset"),))
+        prim = Primitive("translate", a, 0, _axis_channel("translate", a, "t"))
+        object.__setattr__(self, "_prims", (prim,))
+
+    @property
+    def former_suffixes(self) -> tuple[str, ...]:
+        return ("offset",)
 
 
 @dataclass(frozen=True)
 class Universal(_PrimitiveList):
     """Two rotations, about ``axis1`` then about ``axis2`` of the rotated frame (2 DOF).
 
-    The axes must not be parallel. Parameter suffixes: "angle1", "angle2".
+    The axes must not be parallel. Parameter suffixes: "r1", "r2" (formerly "angle1",
+    "angle2").
     """
 
     axis1: Vec3
@@ -219,8 +275,12 @@ class Universal(_PrimitiveList):
             )
         object.__setattr__(self, "axis1", a1)
         object.__setattr__(self, "axis2", a2)
-        prims = (Primitive("rotate", a1, 0, "angle1"), Primitive("rotate", a2, 1, "angle2"))
+        prims = (Primitive("rotate", a1, 0, "r1"), Primitive("rotate", a2, 1, "r2"))
         object.__setattr__(self, "_prims", prims)
+
+    @property
+    def former_suffixes(self) -> tuple[str, ...]:
+        return ("angle1", "angle2")
 
 
 @dataclass(frozen=True)
@@ -228,8 +288,8 @@ class Ball(_PrimitiveList):
     """Three rotations about the joint's own axes in ``order`` (3 DOF: a shoulder, a hip).
 
     ``order="ZXY"`` gives R = Rz(q0) @ Rx(q1) @ Ry(q2) (intrinsic, as BVH applies channels).
-    Any order of :data:`EULER_ORDERS`. Parameter suffixes: the axis letters, in order
-    ("z", "x", "y"); a repeated axis gets "_2" ("z", "x", "z_2").
+    Any order of :data:`EULER_ORDERS`. Parameter suffixes: "r" and the axis letters, in
+    order ("rz", "rx", "ry"); a repeated axis gets "_2" ("rz", "rx", "rz_2").
     """
 
     order: str = "ZXY"
@@ -272,7 +332,7 @@ class Fixed(_PrimitiveList):
 class Free(_PrimitiveList):
     """A free root: translations tx, ty, tz along the joint's axes, then Ball(order) (6 DOF).
 
-    Parameter suffixes: "tx", "ty", "tz", then the rotation letters in ``order``.
+    Parameter suffixes: "tx", "ty", "tz", then "r" and the rotation letters in ``order``.
     """
 
     order: str = "ZYX"
@@ -294,8 +354,8 @@ class Channels(_PrimitiveList):
 
     ``Channels(["Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation",
     "Yrotation"])``. Channel names are matched case-insensitively and stored in the BVH
-    spelling. Parameter suffixes: "tx"/"ty"/"tz" for positions, "x"/"y"/"z" for rotations; a
-    repeated one gets "_2", "_3".
+    spelling. Parameter suffixes: "tx"/"ty"/"tz" for positions, "rx"/"ry"/"rz" for
+    rotations (formerly "x"/"y"/"z"); a repeated one gets "_2", "_3".
     """
 
     channels: tuple[str, ...]
@@ -317,7 +377,7 @@ class Channels(_PrimitiveList):
             kinds.append(_CHANNELS[key])
             names.append(f"{key[0]}{key[1:].lower()}")
         suffixes = _unique_suffixes(
-            [("t" if k == "translate" else "") + a.lower() for k, a in kinds]
+            [("t" if k == "translate" else "r") + a.lower() for k, a in kinds]
         )
         prims = tuple(
             Primitive(k, AXIS_NAMES[a], i, s)

@@ -12,16 +12,18 @@ and its joint_to_world transform is ``joint_to_world[parent] @ child_to_parent``
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from typing import Any, NoReturn
+from collections.abc import Mapping, Sequence
+from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from animkit.errors import InputError, UnknownNameError
+from animkit.errors import InputError
 from animkit.skeleton import _kernels as K
 from animkit.skeleton.compiling import first_call
 from animkit.skeleton.joints import JointType, Mimic
+from animkit.skeleton.naming import resolve_aliases, unknown_name
 from animkit.skeleton.tables import ChainTables, KinematicTables, chain_tables, flatten_primitives
 
 __all__ = ["Skeleton"]
@@ -39,15 +41,6 @@ def _readonly(a: np.ndarray) -> Any:
     base = np.array(a, order="C", copy=True)
     base.flags.writeable = False
     return base.view()
-
-
-def _list_names(names: Sequence[str], limit: int = 60) -> str:
-    shown = ", ".join(names[:limit])
-    return shown + (f", ... ({len(names)} in all)" if len(names) > limit else "")
-
-
-def _unknown(kind: str, name: object, known: Sequence[str]) -> NoReturn:
-    raise UnknownNameError(f"unknown {kind} {name!r}; known: {_list_names(known)}")
 
 
 def _param_vector(value: ArrayLike | None, n: int, default: float, what: str) -> FloatArray:
@@ -107,8 +100,13 @@ class Skeleton:
         joints: J joint types (:mod:`animkit.skeleton.joints`).
         lower, upper: (P,) joint limits; default -inf / +inf.
         rest: (P,) rest pose; default zeros.
-        param_names: (P,) unique parameter names; default ``f"{joint}.{suffix}"`` with the
-            joint type's suffixes ("x", "tx", "angle", "rx", ...).
+        param_names: (P,) unique parameter names; default ``f"{joint}.{channel}"`` with the
+            joint type's channels ("tx", "rz", "r", ...): one rule for every source, see
+            :mod:`animkit.skeleton.joints`.
+        param_aliases: alias -> parameter name, other names that every API taking a
+            parameter name accepts (a URDF joint's own name). Every parameter also answers
+            to its rule name and to its former default name (``knee.angle``, ``Hips.z``)
+            where these are not taken.
         up_axis: the axis that points up in the figure's own frame, ``"x"``, ``"y"``
             (default) or ``"z"``: loaders record their format's (URDF ``"z"``; BVH and
             glTF ``"y"``). :meth:`fk` keeps this frame; scenes, the renderer and glTF
@@ -118,7 +116,8 @@ class Skeleton:
 
     Parameters are laid out joint by joint in order; :meth:`param_slice` gives a joint's.
     A :class:`~animkit.skeleton.Mimic` joint owns no parameter and follows others by name.
-    The skeleton is immutable: its arrays are read-only.
+    The skeleton is immutable: its arrays are read-only. :meth:`param_index` and
+    :meth:`param_name` resolve a name or an alias; :attr:`param_aliases` lists aliases.
 
     Attributes:
         characteristic_length: the figure's size in its length unit, the longest path of
@@ -138,6 +137,7 @@ class Skeleton:
     num_joints: int
     dof: int
     param_names: tuple[str, ...]
+    param_aliases: Mapping[str, str]
     lower: FloatArray
     upper: FloatArray
     rest: FloatArray
@@ -161,6 +161,7 @@ class Skeleton:
         upper: ArrayLike | None = None,
         rest: ArrayLike | None = None,
         param_names: Sequence[str] | None = None,
+        param_aliases: Mapping[str, str] | None = None,
         up_axis: str = "y",
         unit: str | None = None,
     ) -> None:
@@ -228,14 +229,14 @@ class Skeleton:
                 f"rest[{i}] ({pnames[i]!r}): expected a finite number, found {rest_a[i]}"
             )
 
+        aliases = resolve_aliases(names_t, joints_t, pnames, param_aliases)
+        lookup = {**first_seen, **aliases}
         parents_ro, offsets_ro, starts_ro = (
             _readonly(parents_a),
             _readonly(offsets_a),
             _readonly(starts),
         )
-        tables = flatten_primitives(
-            joints_t, starts_ro, parents_ro, offsets_ro, first_seen, names_t
-        )
+        tables = flatten_primitives(joints_t, starts_ro, parents_ro, offsets_ro, lookup, names_t)
         param_joint = np.repeat(np.arange(n, dtype=np.int64), np.diff(starts))
         # The figure's size: the longest path of rest offsets from a root to a joint.
         reach = np.zeros(n)
@@ -268,7 +269,12 @@ class Skeleton:
         init(self, "length_params", _readonly(length_params))
         init(self, "_starts", starts_ro)
         init(self, "_joint_lookup", {name: j for j, name in enumerate(names_t)})
-        init(self, "_param_lookup", first_seen)
+        init(self, "_param_lookup", lookup)
+        init(
+            self,
+            "param_aliases",
+            MappingProxyType({a: pnames[i] for a, i in aliases.items()}),
+        )
         init(self, "tables", tables)
         init(self, "_chains", {})
         init(self, "_chain_tables", {})
@@ -371,7 +377,7 @@ class Skeleton:
         if isinstance(joint, str):
             index = self._joint_lookup.get(joint)  # type: ignore[attr-defined]
             if index is None:
-                _unknown("joint", joint, self.names)
+                unknown_name("joint", joint, self.names)
             return int(index)
         if isinstance(joint, int | np.integer) and not isinstance(joint, bool):
             if -self.num_joints <= joint < self.num_joints:
@@ -382,11 +388,21 @@ class Skeleton:
         raise InputError(f"joint: expected a joint name or index, found {joint!r}")
 
     def param_index(self, name: str) -> int:
-        """Index of a parameter by name; UnknownNameError (listing the names) if unknown."""
-        index = self._param_lookup.get(name)  # type: ignore[attr-defined]
+        """Index of a parameter by name or alias (:attr:`param_aliases`);
+        UnknownNameError (with the closest name, listing the names) if unknown."""
+        index = self._param_lookup.get(name) if isinstance(name, str) else None  # type: ignore[attr-defined]
         if index is None:
-            _unknown("parameter", name, self.param_names)
+            unknown_name("parameter", name, self.param_names, tuple(self.param_aliases))
         return int(index)
+
+    def param_name(self, name: str) -> str:
+        """The parameter name that ``name`` (a name or an alias) stands for; UnknownNameError
+        as :meth:`param_index`."""
+        return self.param_names[self.param_index(name)]
+
+    def has_param(self, name: object) -> bool:
+        """Whether ``name`` is a parameter name or alias."""
+        return isinstance(name, str) and name in self._param_lookup  # type: ignore[attr-defined]
 
     def param_slice(self, joint: str | int) -> slice:
         """The slice of ``p`` that holds a joint's own parameters (empty for Fixed, Mimic)."""

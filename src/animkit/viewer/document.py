@@ -45,6 +45,7 @@ from numpy.typing import NDArray
 from animkit._files import atomic_path
 from animkit.errors import InputError
 from animkit.skeleton import Motion, Skeleton
+from animkit.skeleton.frames import placed
 
 __all__ = ["KINDS", "Document", "Figure", "SceneItem", "load_document"]
 
@@ -176,9 +177,11 @@ class Document:
             spec = next(s for s in specs if s.get("name") == figure.name)
             channels = spec.setdefault("channels", {})
             current = figure.params[frame]
-            names = figure.skeleton.param_names
+            sk = figure.skeleton
+            # a channel the file gives by an alias (a URDF joint's name) takes the key
+            given = {sk.param_name(c): c for c in channels if sk.has_param(c)}
             for k in np.flatnonzero(np.abs(pose - current) > _KEY_CHANGE):
-                pn = names[int(k)]
+                pn = given.get(sk.param_names[int(k)], sk.param_names[int(k)])
                 channel = channels.get(pn)
                 where = f"skeletons[{specs.index(spec)}].channels.{pn}"
                 if channel is None:
@@ -194,13 +197,15 @@ class Document:
                         f"{self.path.name}: {where}: the channel is not keyed "
                         f"({', '.join(sorted(channel))}); only keyed channels take keys"
                     )
-                value = float(pose[k])
+                value = float(pose[k] / self._extras["factors"][index][k])  # the file's unit
                 if channel.get("unit") == "degrees":
                     value = math.degrees(value)
                 _insert_key(channel["keys"], t, absolute, scene.fps, value)
         text = json.dumps(data)
         rebuilt = parse_scene(text, format="json", name=str(self.path), base_dir=scene.base_dir)
-        fresh = _scene_params(rebuilt)
+        fresh = [
+            p * f for p, f in zip(_scene_params(rebuilt), self._extras["factors"], strict=True)
+        ]
         for index, pose in poses:
             got = fresh[index][frame]
             if np.abs(got - pose).max() > 1e-6:
@@ -364,9 +369,12 @@ def load_document(path: str | os.PathLike[str]) -> Document:
 
         scene = load_scene(p)
         params = _scene_params(scene)
+        # each figure stands in the scene's frame as the renderer places it (its transform,
+        # its up axis turned to +Y): the viewer's gizmos move it there
+        placements = [placed(e.skeleton, e.to_world) for e in scene.skeletons.values()]
         figures = [
-            Figure(name, entry.skeleton, par)
-            for (name, entry), par in zip(scene.skeletons.items(), params, strict=True)
+            Figure(name, sk, par * factors)
+            for name, (sk, factors), par in zip(scene.skeletons, placements, params, strict=True)
         ]
         doc = Document(
             p,
@@ -380,6 +388,7 @@ def load_document(path: str | os.PathLike[str]) -> Document:
             frames=scene.num_frames,
         )
         doc._extras["scene"] = scene
+        doc._extras["factors"] = [factors for _, factors in placements]
         return doc
     from animkit.io.urdf import parse_urdf
 

@@ -456,19 +456,32 @@ class ChannelSection(Section):
         prefix: str,
         what: str,
         check_only: bool = False,
+        aliases: Mapping[str, str] | None = None,
     ) -> tuple[dict[str, Channel], dict[str, Slot], dict[str, DataPath]]:
-        """Channels by name (``what`` names the kind of name, e.g. "object property")."""
+        """Channels by name (``what`` names the kind of name, e.g. "object property").
+
+        ``aliases`` (alias -> name in ``table``): other names a channel may be given by (a
+        skeleton's parameter aliases); the result is keyed by the names they stand for."""
         chans: dict[str, Channel] = {}
         slots: dict[str, Slot] = {}
         origins: dict[str, DataPath] = {}
-        for key, cspec in specs.items():
-            cp = (*path, key)
+        given: dict[str, str] = {}
+        for given_key, cspec in specs.items():
+            cp = (*path, given_key)
+            key = given_key
+            if aliases and key not in table:
+                key = aliases.get(key, key)
             slot = table.get(key)
             if slot is None:
                 known = list(table)
                 named = what.format(repr(key)) if "{}" in what else f"{what} {key!r}"
-                self.add(cp, f"unknown {named}{suggest(key, known)}; known: {known_list(known)}")
+                hint = suggest(key, [*known, *(aliases or ())])
+                self.add(cp, f"unknown {named}{hint}; known: {known_list(known)}")
                 continue
+            if key in given:
+                self.add(cp, f"binds {key!r}, which {given[key]!r} binds too: bind it once")
+                continue
+            given[key] = given_key
             if check_only:
                 try:
                     cspec = _CHANNEL_ADAPTER.validate_python(cspec)

@@ -177,7 +177,7 @@ class Scene:
         """Pose vectors of skeleton ``name`` in ``poses``: ``times.shape + (P,)``
         (parameters no channel drives are at the skeleton's rest pose)."""
         sk = self._skeleton(name).skeleton
-        return poses.skeleton_params(name, sk.param_names, sk.rest)
+        return poses.skeleton_params(name, sk.param_names, sk.rest, sk.param_aliases)
 
     def skeleton_to_world(self, name: str) -> FloatArray:
         """Where skeleton ``name`` stands in the scene: (4, 4), its ``transform`` after its

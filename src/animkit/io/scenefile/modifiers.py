@@ -35,6 +35,7 @@ class ModifierSection(Section):
     def __init__(self, ctx: Context) -> None:
         super().__init__(ctx)
         self.declared: set[str] = set()  # the channels the owner's file gives
+        self.aliases: dict[str, str] = {}
 
     def apply(
         self,
@@ -45,13 +46,17 @@ class ModifierSection(Section):
         owner: str,
         base: Mapping[str, FloatArray] | None = None,
         declared: Collection[str] = (),
+        aliases: Mapping[str, str] | None = None,
     ) -> None:
         """Apply the modifiers, in order, to ``chans`` (property -> channel), in place.
 
         ``declared`` names the channels the file gives: one of them missing from ``chans``
         failed (its problem is reported), so a modifier of it is skipped without another.
+        ``aliases`` (alias -> name) are other names a modifier may give a channel by (a
+        skeleton's parameter aliases).
         """
         self.declared = set(declared)
+        self.aliases = dict(aliases or {})
         kinds = list(type(mods[0]).model_fields) if mods else []
         for j, m in enumerate(mods):
             mp = (*path, j)
@@ -70,7 +75,7 @@ class ModifierSection(Section):
                 if kind == "squash_stretch":
                     self.squash(spec, kp, chans, base or {})
                 elif kind in ("anticipation", "follow_through"):
-                    target = spec.channel
+                    target = self.aliases.get(spec.channel, spec.channel)
                     if target not in chans and target in self.declared:
                         continue  # the channel's own problem is reported
                     if target not in chans:
@@ -215,8 +220,9 @@ class ModifierSection(Section):
                 f"expected one of hold, ease, retime_keys; found {', '.join(chosen) or 'none'}",
             )
             return
-        if spec.channel is not None and spec.channel not in chans:
-            if spec.channel in self.declared:
+        channel = self.aliases.get(spec.channel, spec.channel) if spec.channel else spec.channel
+        if channel is not None and channel not in chans:
+            if channel in self.declared:
                 return  # the channel's own problem is reported
             self.add(
                 (*path, "channel"),
@@ -224,7 +230,7 @@ class ModifierSection(Section):
                 f"{owner}'s channels: {known_list(list(chans))}",
             )
             return
-        targets = [spec.channel] if spec.channel is not None else list(chans)
+        targets = [channel] if channel is not None else list(chans)
         if not targets:
             self.add(path, f"the {owner} has no channels to retime")
             return

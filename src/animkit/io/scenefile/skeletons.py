@@ -276,6 +276,7 @@ class SkeletonSection(Section):
             table,
             f"skeletons/{name}",
             f"parameter {{}} of skeleton {name!r}",
+            aliases=sk.param_aliases,
         )
         if motion is not None and spec.motion and motion.num_frames > 0:
             times = motion.times
@@ -286,7 +287,14 @@ class SkeletonSection(Section):
                     slots[pname] = SCALAR
                     origins[pname] = (*path, source)
         self.modifiers.apply(
-            spec.modifiers, (*path, "modifiers"), chans, slots, "skeleton", None, spec.channels
+            spec.modifiers,
+            (*path, "modifiers"),
+            chans,
+            slots,
+            "skeleton",
+            None,
+            [sk.param_name(k) if sk.has_param(k) else k for k in spec.channels],
+            sk.param_aliases,
         )
         for j, m in enumerate(spec.modifiers):
             for kind in ("anticipation", "follow_through", "timing"):
