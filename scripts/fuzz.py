@@ -8,13 +8,17 @@ tests/io/scenes, the URDFs of example-robot-data, glTF written by animkit from t
 tests/fuzz/targets.py. Input ``i`` of target ``T`` in run ``--seed S`` is reproduced by
 ``python -m tests.fuzz.targets T S i``.
 
-Each input runs in a worker process and is judged (tests/fuzz/targets.py: ``judge``): it must
-load with finite results or be refused with an AnimkitError naming the place, within
-``--time-limit`` seconds of CPU time (a profiling timer interrupts it) and ``--memory-limit``
-MiB more than the worker's own size (an address-space limit makes a larger allocation a
-MemoryError). A worker that stops answering for ``--wall-limit`` seconds is killed and the
-input counted as a hang. Failing inputs are written to ``--failures``; the summary goes to
-stdout and, with ``--report``, to a JSON file. The exit status is 1 when anything failed.
+Each target has persistent worker processes (``--workers`` each) that judge jobs of
+``--chunk`` consecutive inputs without waiting for the runner between them
+(tests/fuzz/targets.py: ``judge``): an input must load with finite results or be refused
+with an AnimkitError naming the place, within ``--time-limit`` seconds of CPU time (a
+profiling timer interrupts it) and ``--memory-limit`` MiB more than the worker's own size
+(an address-space limit makes a larger allocation a MemoryError). A worker is replaced only
+after a timeout, a memory error or its death; one that stops answering for ``--wall-limit``
+seconds is killed and the input counted as a hang. The rest of its job goes on in the new
+worker, so every index is judged once. Failing inputs are written to ``--failures``; the
+summary goes to stdout and, with ``--report``, to a JSON file. The exit status is 1 when
+anything failed.
 """
 
 from __future__ import annotations
@@ -76,41 +80,56 @@ def _warm_up(names: list[str]) -> None:
         shutil.rmtree(folder, ignore_errors=True)
 
 
-def _worker(conn: Connection, names: list[str], time_limit: float, memory_mib: int) -> None:
-    """Judge inputs sent as (target, seed, index) until None; answer (outcome, detail, cpu)."""
+def _worker(conn: Connection, name: str, time_limit: float, memory_mib: int) -> None:
+    """Judge the inputs of target ``name``: each job is (seed, first, stop), the indices
+    first..stop-1 in turn; every input is answered at once with (index, outcome, detail,
+    cpu), and the job with ("done", stop). After a timeout or a memory failure the worker
+    exits (the runner starts a fresh one for the rest of the job); None ends it."""
     folder = Path(tempfile.mkdtemp(prefix="animkit-fuzz-"))
     limit = _vm_bytes() + memory_mib * 2**20
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
     signal.signal(signal.SIGPROF, _on_timer)
     conn.send("ready")
-    while True:
-        job = conn.recv()
-        if job is None:
-            break
-        name, seed, index = job
+    try:
+        while True:
+            job = conn.recv()
+            if job is None:
+                return
+            seed, first, stop = job
+            for index in range(first, stop):
+                outcome, detail, cpu = _judge_one(name, seed, index, folder, time_limit)
+                conn.send((index, outcome, detail, cpu))
+                if outcome in ("memory", "timeout"):
+                    return  # a fresh worker for what follows
+            conn.send(("done", stop))
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def _judge_one(
+    name: str, seed: int, index: int, folder: Path, time_limit: float
+) -> tuple[str, str, float]:
+    """(outcome, detail, CPU seconds) of one input, under the CPU timer."""
+    start = time.process_time()
+    try:
+        _clear(folder)
+        case = tg.case_for(name, seed, index)
         start = time.process_time()
+        signal.setitimer(signal.ITIMER_PROF, time_limit)
         try:
-            _clear(folder)
-            case = tg.case_for(name, seed, index)
-            start = time.process_time()
-            signal.setitimer(signal.ITIMER_PROF, time_limit)
-            try:
-                outcome, detail = tg.judge(case, folder)
-            finally:
-                signal.setitimer(signal.ITIMER_PROF, 0)
-        except tg.Timeout:
-            outcome, detail = "timeout", "over the time limit"
-        except MemoryError as exc:
-            outcome, detail = "memory", f"{type(exc).__name__} outside the loader: {exc}"
-        except Exception as exc:
-            outcome, detail = "harness", f"{type(exc).__name__}: {exc}"
-        cpu = time.process_time() - start
-        if outcome in GOOD and cpu > time_limit:
-            outcome, detail = "timeout", f"{cpu:.2f} s of CPU time"
-        conn.send((outcome, detail, cpu))
-        if outcome in ("memory", "timeout"):
-            break  # a fresh worker for what follows
-    shutil.rmtree(folder, ignore_errors=True)
+            outcome, detail = tg.judge(case, folder)
+        finally:
+            signal.setitimer(signal.ITIMER_PROF, 0)
+    except tg.Timeout:
+        outcome, detail = "timeout", "over the time limit"
+    except MemoryError as exc:
+        outcome, detail = "memory", f"{type(exc).__name__} outside the loader: {exc}"
+    except Exception as exc:
+        outcome, detail = "harness", f"{type(exc).__name__}: {exc}"
+    cpu = time.process_time() - start
+    if outcome in GOOD and cpu > time_limit:
+        outcome, detail = "timeout", f"{cpu:.2f} s of CPU time"
+    return outcome, detail, cpu
 
 
 def _clear(folder: Path) -> None:
@@ -122,24 +141,36 @@ def _clear(folder: Path) -> None:
 
 
 class _Worker:
-    def __init__(self, names: list[str], options: argparse.Namespace) -> None:
+    """A worker process of one target and the job it is running: (seed, first, stop) and
+    the next index it has not answered."""
+
+    def __init__(self, name: str, options: argparse.Namespace) -> None:
         ctx = mp.get_context("fork")
+        self.name = name
         self.conn, child = ctx.Pipe()
         self.process = ctx.Process(
             target=_worker,
-            args=(child, names, options.time_limit, options.memory_limit),
+            args=(child, name, options.time_limit, options.memory_limit),
             daemon=True,
         )
         self.process.start()
         child.close()
         self.ready = False
-        self.job: tuple[str, int, int] | None = None
+        self.job: tuple[int, int, int] | None = None
+        self.next = 0
         self.since = time.monotonic()
 
-    def send(self, job: tuple[str, int, int]) -> None:
+    def send(self, job: tuple[int, int, int]) -> None:
         self.job = job
+        self.next = job[1]
         self.since = time.monotonic()
         self.conn.send(job)
+
+    def rest(self) -> tuple[int, int, int] | None:
+        """What is left of the job after the input in flight, or None."""
+        if self.job is None or self.next + 1 >= self.job[2]:
+            return None
+        return (self.job[0], self.next + 1, self.job[2])
 
     def stop(self, kill: bool = False) -> None:
         if kill:
@@ -154,22 +185,33 @@ class _Worker:
 
 
 def run(options: argparse.Namespace) -> dict[str, Any]:
-    """Run the fuzzing pass that ``options`` describe; return the report."""
+    """Run the fuzzing pass that ``options`` describe; return the report.
+
+    Each target has ``options.workers`` persistent worker processes, each judging a job
+    of consecutive indices (``options.chunk``) without waiting for the runner between
+    inputs; a worker is replaced only after a failure that may have left it unsound (a
+    timeout, a memory error, a hang, its death), and the rest of its job goes on in the
+    new one."""
     names = options.targets
-    jobs = [(name, options.seed, i) for i in range(options.inputs) for name in names]
-    jobs.reverse()
+    chunk = max(1, int(getattr(options, "chunk", 100)))
+    queues: dict[str, list[tuple[int, int, int]]] = {
+        name: [
+            (options.seed, a, min(a + chunk, options.inputs))
+            for a in range(0, options.inputs, chunk)
+        ][::-1]
+        for name in names
+    }
     counts: dict[str, Counter[str]] = {name: Counter() for name in names}
     cpu: dict[str, float] = dict.fromkeys(names, 0.0)
     failures: list[dict[str, Any]] = []
     _warm_up(names)
-    workers = [_Worker(names, options) for _ in range(options.workers)]
+    workers = [_Worker(name, options) for name in names for _ in range(options.workers)]
     start = time.monotonic()
     last_print = start
 
-    def record(job: tuple[str, int, int], outcome: str, detail: str, seconds: float) -> None:
-        name, seed, index = job
+    def record(name: str, seed: int, index: int, outcome: str, detail: str, sec: float) -> None:
         counts[name][outcome] += 1
-        cpu[name] += seconds
+        cpu[name] += sec
         if outcome not in GOOD:
             failures.append(
                 {"target": name, "seed": seed, "index": index, "outcome": outcome, "detail": detail}
@@ -182,11 +224,23 @@ def run(options: argparse.Namespace) -> dict[str, Any]:
     def out_of_time() -> bool:
         return options.seconds is not None and time.monotonic() - start > options.seconds
 
+    def replace(w: _Worker, outcome: str | None, detail: str) -> None:
+        """Retire ``w``; the input in flight failed with ``outcome`` (None: it was answered)."""
+        assert w.job is not None
+        if outcome is not None:
+            record(w.name, w.job[0], w.next, outcome, detail, 0.0)
+        rest = w.rest()
+        if rest is not None:
+            queues[w.name].append(rest)
+        workers.remove(w)
+        w.stop(kill=outcome is not None)
+        workers.append(_Worker(w.name, options))
+
     while workers:
         for w in list(workers):
             if w.ready and w.job is None:
-                if jobs and not out_of_time():
-                    w.send(jobs.pop())
+                if queues[w.name] and not out_of_time():
+                    w.send(queues[w.name].pop())
                 else:
                     w.stop()
                     workers.remove(w)
@@ -194,36 +248,40 @@ def run(options: argparse.Namespace) -> dict[str, Any]:
             break
         ready = wait([w.conn for w in workers], timeout=1.0)
         for w in list(workers):
-            if w.conn in ready:
+            if w.conn not in ready:
+                if w.job is not None and time.monotonic() - w.since > options.wall_limit:
+                    replace(w, "hang", f"no answer in {options.wall_limit:g} s")
+                continue
+            while w in workers and w.conn.poll():
                 try:
                     message = w.conn.recv()
                 except (EOFError, OSError):
                     message = None
                 if message == "ready":
                     w.ready = True
-                    continue
+                    break
                 if message is None:  # the worker died (a signal, the kernel's OOM killer)
                     if w.job is not None:
-                        record(w.job, "died", f"exit code {w.process.exitcode}", 0.0)
+                        replace(w, "died", f"exit code {w.process.exitcode}")
                     elif not w.ready:
                         raise SystemExit(f"a fuzz worker failed to start: {w.process.exitcode}")
-                    workers.remove(w)
-                    w.stop(kill=True)
-                    workers.append(_Worker(names, options))
-                    continue
+                    else:
+                        workers.remove(w)
+                        w.stop(kill=True)
+                        workers.append(_Worker(w.name, options))
+                    break
                 assert w.job is not None
-                outcome, detail, seconds = message
-                record(w.job, outcome, detail, seconds)
-                w.job = None
+                w.since = time.monotonic()
+                if message[0] == "done":
+                    w.job = None
+                    break
+                index, outcome, detail, seconds = message
+                record(w.name, w.job[0], index, outcome, detail, seconds)
+                w.next = index
                 if outcome in ("memory", "timeout"):
-                    workers.remove(w)
-                    w.stop()
-                    workers.append(_Worker(names, options))
-            elif w.job is not None and time.monotonic() - w.since > options.wall_limit:
-                record(w.job, "hang", f"no answer in {options.wall_limit:g} s", 0.0)
-                workers.remove(w)
-                w.stop(kill=True)
-                workers.append(_Worker(names, options))
+                    replace(w, None, "")
+                    break
+                w.next = index + 1
         if not options.quiet and time.monotonic() - last_print > 60:
             last_print = time.monotonic()
             done = sum(sum(c.values()) for c in counts.values())
@@ -262,7 +320,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--inputs", type=int, default=1000, help="inputs per target (default 1000)")
     p.add_argument("--targets", default=",".join(tg.TARGETS), help="comma-separated targets")
     p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
-    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--workers", type=int, default=1, help="worker processes per target (1)")
+    p.add_argument("--chunk", type=int, default=100, help="inputs per job of a worker (100)")
     p.add_argument("--time-limit", type=float, default=2.0, help="CPU seconds per input (2)")
     p.add_argument("--memory-limit", type=int, default=1024, help="MiB per input (1024)")
     p.add_argument("--wall-limit", type=float, default=120.0, help="seconds before a hang")

@@ -139,3 +139,46 @@ def test_the_runner_tells_each_kind_of_failure(monkeypatch: pytest.MonkeyPatch) 
         assert report["targets"][name]["outcomes"] == {outcome: 1}, name
     failed = {f["target"] for f in report["failures"]}
     assert failed == set(kinds) - {"located"}
+
+
+class _Mixed(Target):
+    """Inputs that spin (about one in four, by the input's own random stream) or are
+    refused: a worker's job goes on past a timeout, in a fresh worker."""
+
+    warm_up = False
+    name = "mixed"
+
+    def make(self, rng: random.Random) -> Case:
+        spin = rng.random() < 0.25
+        return Case(
+            {"input.txt": b"x"}, _spin if spin else _located, ("input.txt:",), note=str(spin)
+        )
+
+
+def test_a_job_goes_on_after_a_failure_and_every_index_is_judged_once(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    fuzz = _load_runner()
+    monkeypatch.setitem(fuzz.tg.TARGETS, "mixed", _Mixed())
+    n = 12
+    spins = [i for i in range(n) if tg.case_for("mixed", 3, i).note == "True"]
+    assert 0 < len(spins) < n
+    options = argparse.Namespace(
+        targets=["mixed"],
+        inputs=n,
+        seed=3,
+        workers=1,
+        chunk=5,
+        time_limit=0.2,
+        memory_limit=512,
+        wall_limit=30.0,
+        seconds=None,
+        failures=None,
+        quiet=True,
+    )
+    report = fuzz.run(options)
+    assert report["targets"]["mixed"]["outcomes"] == {
+        "refused": n - len(spins),
+        "timeout": len(spins),
+    }
+    assert sorted(f["index"] for f in report["failures"]) == spins
