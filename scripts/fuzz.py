@@ -17,8 +17,8 @@ profiling timer interrupts it) and ``--memory-limit`` MiB more than the worker's
 after a timeout, a memory error or its death; one that stops answering for ``--wall-limit``
 seconds is killed and the input counted as a hang. The rest of its job goes on in the new
 worker, so every index is judged once. Failing inputs are written to ``--failures``; the
-summary goes to stdout and, with ``--report``, to a JSON file. The exit status is 1 when
-anything failed.
+summary goes to stdout and, with ``--report``, to a JSON file (also when SIGTERM stops the
+run early: the inputs judged so far). The exit status is 1 when anything failed.
 """
 
 from __future__ import annotations
@@ -221,6 +221,9 @@ def run(options: argparse.Namespace) -> dict[str, Any]:
             if not options.quiet:
                 print(f"FAIL {name} #{index}: {outcome}: {detail[:200]}", flush=True)
 
+    stop_now: list[int] = []  # SIGTERM: stop at once, report what was judged
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: stop_now.append(signum))
+
     def out_of_time() -> bool:
         return options.seconds is not None and time.monotonic() - start > options.seconds
 
@@ -237,6 +240,11 @@ def run(options: argparse.Namespace) -> dict[str, Any]:
         workers.append(_Worker(w.name, options))
 
     while workers:
+        if stop_now:
+            for w in workers:
+                w.stop(kill=True)
+            workers.clear()
+            break
         for w in list(workers):
             if w.ready and w.job is None:
                 if queues[w.name] and not out_of_time():
@@ -286,8 +294,10 @@ def run(options: argparse.Namespace) -> dict[str, Any]:
             last_print = time.monotonic()
             done = sum(sum(c.values()) for c in counts.values())
             print(f"... {done} inputs, {len(failures)} failures", flush=True)
+    signal.signal(signal.SIGTERM, previous)
     report = {
         "seed": options.seed,
+        "stopped": bool(stop_now),
         "time_limit_s": options.time_limit,
         "memory_limit_mib": options.memory_limit,
         "seconds": round(time.monotonic() - start, 1),
