@@ -10,6 +10,7 @@ repeated thousands of times, nesting thousands deep, truncation, stray bytes and
 from __future__ import annotations
 
 import json
+import math
 import random
 import re
 from typing import Any
@@ -247,20 +248,45 @@ def _text(node: Any) -> str:
         return "deep"
 
 
-def _copy(node: Any) -> Any:
-    try:
-        if isinstance(node, dict):
-            return {k: _copy(v) for k, v in node.items()}
-        if isinstance(node, list):
-            return [_copy(v) for v in node]
-    except RecursionError:  # deep values are shared, not copied
+def _copy(node: Any, depth: int = 0) -> Any:
+    """A copy of plain data; below 200 levels, values are shared, not copied (a deep value
+    copied thousands of times would otherwise cost a recursion error each time)."""
+    if depth > 200:
         return node
+    if isinstance(node, dict):
+        return {k: _copy(v, depth + 1) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_copy(v, depth + 1) for v in node]
     return node
 
 
 # ----------------------------------------------------------------------- writing
+#: Most values a document is written with by the dumpers (shared deep values repeated
+#: thousands of times would expand to millions) and most characters of a document.
+MAX_VALUES = 200_000
+MAX_CHARS = 2_000_000
+
+
+def _count(data: Any, cap: int) -> int:
+    """How many values ``data`` holds, shared ones counted each time, up to ``cap``."""
+    n = 0
+    todo = [data]
+    while todo and n < cap:
+        node = todo.pop()
+        n += 1
+        if isinstance(node, dict):
+            todo.extend(node.values())
+        elif isinstance(node, list):
+            todo.extend(node)
+    return n
+
+
 def dump_document(rng: random.Random, data: Any, fmt: str) -> str:
-    """Plain data as JSON or YAML text (deep data as flow-style text, without recursion)."""
+    """Plain data as JSON or YAML text (deep data as flow-style text, without recursion;
+    data of more than :data:`MAX_VALUES` values as flow-style text cut at
+    :data:`MAX_CHARS`, itself a hostile input)."""
+    if _count(data, MAX_VALUES + 1) > MAX_VALUES:
+        return flow(data)
     try:
         if fmt == "json":
             return json.dumps(data, allow_nan=True)
@@ -282,10 +308,12 @@ class _Raw(str):
 
 
 def flow(data: Any) -> str:
-    """JSON (also YAML flow style) written iteratively, for data too deep for json.dumps."""
+    """JSON (also YAML flow style) written iteratively, for data too deep for json.dumps;
+    cut after :data:`MAX_CHARS` characters."""
     out: list[str] = []
     todo: list[Any] = [data]
-    while todo:
+    written = 0
+    while todo and written < MAX_CHARS:
         item = todo.pop()
         if isinstance(item, _Raw):
             out.append(item)
@@ -300,9 +328,16 @@ def flow(data: Any) -> str:
             for i, v in enumerate(item):
                 parts += [_Raw("" if i == 0 else ", "), v]
             todo += [_Raw("]"), *reversed(parts), _Raw("[")]
+        elif item is None or isinstance(item, bool):
+            out.append("null" if item is None else "true" if item else "false")
+        elif isinstance(item, int):
+            out.append(str(item) if item.bit_length() < 13_000 else "1e4000")
+        elif isinstance(item, float):
+            out.append(repr(item) if math.isfinite(item) else json.dumps(item))
         else:
             try:
                 out.append(json.dumps(item, ensure_ascii=False))
             except (TypeError, ValueError):
                 out.append("null")
-    return "".join(out)
+        written += len(out[-1]) if out else 0
+    return "".join(out)[:MAX_CHARS]
