@@ -76,6 +76,20 @@ class Document:
     _locations: dict[Path, int] = field(default_factory=dict)
     _links: dict[Path, Path] = field(default_factory=dict)
     _lazy: Callable[[], tuple[dict[Path, int], list[TextProblem]]] | None = None
+    #: the path of each mapping or sequence -> the lines of its values (dict or list)
+    _tables: dict[Path, Any] = field(default_factory=dict)
+
+    def _line(self, path: Path) -> int | None:
+        line = self._locations.get(path)
+        if line is not None or not path:
+            return line if path else 1
+        table = self._tables.get(path[:-1])
+        if table is None:
+            return None
+        k = path[-1]
+        if isinstance(table, dict):
+            return table.get(k) if isinstance(k, str) else None
+        return table[k] if isinstance(k, int) and 0 <= k < len(table) else None
 
     def _ensure(self) -> None:
         if self._lazy is not None:
@@ -90,13 +104,14 @@ class Document:
         is written.
         """
         self._ensure()
-        locations, links = self._locations, self._links
+        links = self._links
         p = tuple(path)
         for _ in range(256):  # each round follows one alias
             for n in range(len(p), -1, -1):
                 pre = p[:n]
-                if pre in locations and (n == len(p) or pre not in links):
-                    return locations[pre]
+                line = self._line(pre)
+                if line is not None and (n == len(p) or pre not in links):
+                    return line
                 if pre in links:
                     p = links[pre] + p[n:]
                     break
@@ -135,7 +150,7 @@ def read_yaml(text: str) -> Document:
         raise TextError(TextProblem(None, (), f"not valid YAML: {exc}")) from None
     finally:
         parser.dispose()
-    return Document(builder.root, builder.problems, builder.locations, builder.links)
+    return Document(builder.root, builder.problems, {}, builder.links, None, builder.tables)
 
 
 # ================================================================================ JSON

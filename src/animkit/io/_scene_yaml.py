@@ -60,24 +60,24 @@ _CACHE_LIMIT = 4096  # distinct plain scalars (keys, names, numbers) resolved on
 
 
 class _Open:
-    """A mapping or sequence being read."""
+    """A mapping or sequence being read, and the line of each of its values: a list (one
+    per item) or a dict (key -> line of the key)."""
 
-    __slots__ = ("anchor", "is_map", "key", "key_lines", "key_path", "line", "merges", "path",
-                 "start_count", "value")  # fmt: skip
+    __slots__ = ("anchor", "is_map", "key", "line", "lines", "merges", "path", "start_count",
+                 "value")  # fmt: skip
 
     def __init__(
-        self, value: Any, path: Path, anchor: str | None, start_count: int, line: int
+        self, mapping: bool, path: Path, anchor: str | None, start_count: int, line: int
     ) -> None:
-        self.value = value
+        self.value: Any = {} if mapping else []
+        self.lines: Any = {} if mapping else []
         self.path = path
         self.anchor = anchor
         self.start_count = start_count
         self.line = line
-        self.is_map = isinstance(value, dict)
+        self.is_map = mapping
         self.key: object = None  # pending key of a mapping (None: the next scalar is a key)
-        self.key_path: Path = ()
-        self.key_lines: dict[str, int] = {}
-        self.merges: list[tuple[Any, Path, int]] = []
+        self.merges: list[tuple[Any, Path, int]] | None = None  # "<<" values, when any
 
 
 def _fatal(line: int | None, path: Path, message: str) -> TextError:
@@ -128,43 +128,63 @@ def _tagged_scalar(ev: Any, line: int, path: Path, problems: list[TextProblem]) 
     return None
 
 
+_SLOW = object()  # a scalar the fast path does not decide
+
+
 class _Scalars:
     """Scalar values, fast for the common cases: a quoted string, a plain word that no
-    resolver looks at, a decimal number; plain words met again come from a cache."""
+    resolver looks at, a decimal number; plain scalars met again come from a cache."""
 
     def __init__(self, problems: list[TextProblem]) -> None:
         self.problems = problems
         self.cache: dict[str, tuple[Any]] = {}
 
+    def fast(self, ev: Any) -> Any:
+        """The value of an untagged scalar without looking at its place, or _SLOW."""
+        v = ev.value
+        if not ev.implicit[0] or (v and v[0] not in _FIRST):
+            return v  # quoted, or plain and no resolver's first character: a string
+        hit = self.cache.get(v)
+        if hit is not None:
+            return hit[0]
+        m = _SIMPLE_NUMBER.fullmatch(v)
+        if m is None:
+            return _SLOW
+        out = float(v) if m.group(1) is not None else int(v)
+        self.remember(v, out)
+        return out
+
+    def remember(self, v: str, out: Any) -> None:
+        if len(self.cache) >= _CACHE_LIMIT:
+            self.cache.clear()
+        self.cache[v] = (out,)
+
     def value(self, ev: Any, line: int, path: Path) -> Any:
+        """The value of any scalar (``path`` names it in a problem)."""
         if ev.tag is None:
-            v = ev.value
-            if not ev.implicit[0] or (v and v[0] not in _FIRST):
-                return v  # quoted, or plain and no resolver's first character: a string
-            hit = self.cache.get(v)
-            if hit is not None:
-                return hit[0]
-            m = _SIMPLE_NUMBER.fullmatch(v)
+            out = self.fast(ev)
+            if out is not _SLOW:
+                return out
             before = len(self.problems)
-            if m is not None:
-                out = float(v) if m.group(1) is not None else int(v)
-            else:
-                out = _tagged_scalar(ev, line, path, self.problems)
+            out = _tagged_scalar(ev, line, path, self.problems)
             if len(self.problems) == before and out is not _MERGE_KEY:
-                if len(self.cache) >= _CACHE_LIMIT:
-                    self.cache.clear()
-                self.cache[v] = (out,)
+                self.remember(ev.value, out)
             return out
         return _tagged_scalar(ev, line, path, self.problems)
 
 
 class YamlBuilder:
-    """Plain data from a YAML event stream, in one pass and without recursion."""
+    """Plain data from a YAML event stream, in one pass and without recursion.
+
+    Attributes after :meth:`run`: ``root`` (the data), ``problems``, ``tables`` (the path of
+    each mapping and sequence -> the lines of its values, a dict or a list) and ``links``
+    (the path of a value reached through an alias or a merge -> where it is written).
+    """
 
     def __init__(self) -> None:
         self.stack: list[_Open] = []
         self.anchors: dict[str, tuple[Any, Path, int]] = {}
-        self.locations: dict[Path, int] = {(): 1}
+        self.tables: dict[Path, Any] = {}
         self.links: dict[Path, Path] = {}
         self.problems: list[TextProblem] = []
         self.count = 0
@@ -177,19 +197,19 @@ class YamlBuilder:
             return ()
         top = self.stack[-1]
         if not top.is_map:
-            path = (*top.path, len(top.value))
-            self.locations[path] = line
-            return path
+            top.lines.append(line)
+            return (*top.path, len(top.value))
         key = top.key
         if key is _MERGE_KEY:
             return (*top.path, "<<")
         if key is _SKIP_KEY:
             self.skipped += 1
             return ("\x00skipped", self.skipped)
-        return top.key_path
+        return (*top.path, str(key))
 
     def attach(self, value: Any, line: int, path: Path, source: Path | None = None) -> None:
-        """Put a finished value (read at ``path``, or aliased from ``source``) in place."""
+        """Put a finished value (read at ``path``, or aliased from ``source``) in place
+        (a sequence's item has its line recorded already)."""
         if not self.stack:
             self.root = value
             return
@@ -204,10 +224,12 @@ class YamlBuilder:
         if key is _SKIP_KEY:
             return
         if key is _MERGE_KEY:
+            if top.merges is None:
+                top.merges = []
             top.merges.append((value, source if source is not None else path, line))
             return
         if source is not None:
-            self.links[top.key_path] = source
+            self.links[(*top.path, str(key))] = source
         top.value[key] = value
 
     def key(self, top: _Open, value: Any, raw: str, line: int) -> None:
@@ -225,21 +247,18 @@ class YamlBuilder:
             )
             top.key = _SKIP_KEY
             return
-        if value in top.key_lines:
+        if value in top.lines:  # the keys read so far (merges come at the end)
             self.problems.append(
                 TextProblem(
                     line,
                     (*top.path, value),
-                    f"duplicate key {value!r} (first at line {top.key_lines[value]})",
+                    f"duplicate key {value!r} (first at line {top.lines[value]})",
                 )
             )
             top.key = _SKIP_KEY
             return
-        top.key_lines[value] = line
-        path = (*top.path, value)
-        self.locations[path] = line
+        top.lines[value] = line
         top.key = value
-        top.key_path = path
 
     def start(self, ev: Any, line: int, mapping: bool) -> None:
         stack = self.stack
@@ -259,18 +278,20 @@ class YamlBuilder:
         self.count += 1
         if self.count > MAX_NODES:
             raise _too_large(line)
-        stack.append(_Open({} if mapping else [], path, ev.anchor, self.count, line))
+        frame = _Open(mapping, path, ev.anchor, self.count, line)
+        self.tables[path] = frame.lines
+        stack.append(frame)
 
     def end(self) -> None:
         top = self.stack.pop()
-        if top.is_map and top.merges:
+        if top.merges:
             self.apply_merges(top)
         if top.anchor is not None:
             self.anchors[top.anchor] = (top.value, top.path, self.count - top.start_count + 1)
         self.attach(top.value, top.line, top.path)
 
     def apply_merges(self, top: _Open) -> None:
-        assert isinstance(top.value, dict)
+        assert isinstance(top.value, dict) and top.merges is not None
         for value, source, line in top.merges:
             parts = value if isinstance(value, list) else [value]
             for j, part in enumerate(parts):
@@ -306,8 +327,8 @@ class YamlBuilder:
 
     def run(self, get_event: Callable[[], Any]) -> None:
         """Read every event of one document (``get_event`` returns them in turn)."""
-        stack, locations, scalars = self.stack, self.locations, _Scalars(self.problems)
-        scalar_value = scalars.value
+        stack, scalars = self.stack, _Scalars(self.problems)
+        fast, scalar_value = scalars.fast, scalars.value
         first_chars = _FIRST
         documents = 0
         while True:
@@ -321,44 +342,59 @@ class YamlBuilder:
                     continue
                 top = stack[-1]
                 key = top.key
-                v = ev.value
-                plain_string = ev.tag is None and (
-                    not ev.implicit[0] or (v and v[0] not in first_chars)
-                )
-                if not top.is_map:
-                    path = (*top.path, len(top.value))
-                    locations[path] = line
-                elif key is None:
-                    k = v if plain_string else scalar_value(ev, line, top.path)
-                    if k.__class__ is str and k not in top.key_lines:
-                        top.key_lines[k] = line
-                        top.key = k
-                        top.key_path = locations_key = (*top.path, k)
-                        locations[locations_key] = line
-                    else:
-                        self.key(top, k, v, line)
-                    continue
+                if ev.tag is not None:
+                    value = _SLOW
                 else:
-                    path = top.key_path if key.__class__ is str else self.child_path(line)
+                    value = ev.value
+                    if ev.implicit[0] and (not value or value[0] in first_chars):
+                        value = fast(ev)  # a plain scalar that a resolver may read
+                if top.is_map and key is None:  # a key
+                    if value.__class__ is not str or value in top.lines:
+                        if value is _SLOW:
+                            value = scalar_value(ev, line, top.path)
+                        self.key(top, value, ev.value, line)
+                    else:
+                        top.lines[value] = line
+                        top.key = value
+                    continue
                 self.count += 1
                 if self.count > MAX_NODES:
                     raise _too_large(line)
-                value = v if plain_string else scalar_value(ev, line, path)
-                if value is _MERGE_KEY:
-                    value = "<<"
-                if ev.anchor is not None:
-                    self.anchors[ev.anchor] = (value, path, 1)
+                if value is _SLOW or ev.anchor is not None:
+                    path = self.child_path(line) if top.is_map else (*top.path, len(top.value))
+                    if value is _SLOW:
+                        value = scalar_value(ev, line, path)
+                    if value is _MERGE_KEY:
+                        value = "<<"
+                    if ev.anchor is not None:
+                        self.anchors[ev.anchor] = (value, path, 1)
+                    if top.is_map and key.__class__ is not str:
+                        self.attach(value, line, path)  # a merge key's value, or dropped
+                        continue
                 if not top.is_map:
+                    top.lines.append(line)
                     top.value.append(value)
                 elif key.__class__ is str:
                     top.key = None
                     top.value[key] = value
-                else:
-                    self.attach(value, line, path)  # a merge key's value, or a dropped one
+                else:  # a merge key's value, or a dropped one
+                    self.attach(value, line, self.child_path(line))
             elif cls is _MappingStart or cls is _SequenceStart:
                 self.start(ev, ev.start_mark.line + 1, cls is _MappingStart)
             elif cls is _MappingEnd or cls is _SequenceEnd:
-                self.end()
+                top = stack.pop()
+                if top.merges or top.anchor is not None or not stack:
+                    stack.append(top)
+                    self.end()
+                    continue
+                parent = stack[-1]  # the common end, inline: into a list or under a key
+                if not parent.is_map:
+                    parent.value.append(top.value)
+                elif parent.key.__class__ is str:
+                    parent.value[parent.key] = top.value
+                    parent.key = None
+                else:
+                    self.attach(top.value, top.line, top.path)
             elif cls is _AliasEvent:
                 self.alias(ev, ev.start_mark.line + 1)
             elif cls is _DocumentStart:
