@@ -223,15 +223,15 @@ def tree_edit(rng: random.Random, data: Any) -> Any:
         del parent[key]
     elif kind == 5:  # duplicate a list entry or copy a value to another key
         if isinstance(parent, list):
-            parent.insert(rng.randrange(len(parent) + 1), _copy(node))
+            parent.insert(rng.randrange(len(parent) + 1), copy_value(node))
         else:
             other = rng.choice(list(parent))
-            parent[other] = _copy(node)
+            parent[other] = copy_value(node)
     elif kind == 6:  # many copies of an entry (thousands of repeated names)
         if isinstance(parent, list):
-            parent.extend(_copy(node) for _ in range(rng.choice((2, 100, 3000))))
+            parent.extend(copy_value(node) for _ in range(rng.choice((2, 100, 3000))))
         else:
-            parent[str(key) + rng.choice(("", "_", "x"))] = _copy(node)
+            parent[str(key) + rng.choice(("", "_", "x"))] = copy_value(node)
     else:  # rename a key / change a type
         if isinstance(parent, dict):
             new = rng.choice((str(key).upper(), str(key)[:-1], str(key) + "s", "", "<<", "a/b"))
@@ -248,15 +248,15 @@ def _text(node: Any) -> str:
         return "deep"
 
 
-def _copy(node: Any, depth: int = 0) -> Any:
+def copy_value(node: Any, depth: int = 0) -> Any:
     """A copy of plain data; below 200 levels, values are shared, not copied (a deep value
     copied thousands of times would otherwise cost a recursion error each time)."""
     if depth > 200:
         return node
     if isinstance(node, dict):
-        return {k: _copy(v, depth + 1) for k, v in node.items()}
+        return {k: copy_value(v, depth + 1) for k, v in node.items()}
     if isinstance(node, list):
-        return [_copy(v, depth + 1) for v in node]
+        return [copy_value(v, depth + 1) for v in node]
     return node
 
 

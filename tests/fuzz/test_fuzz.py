@@ -182,3 +182,19 @@ def test_a_job_goes_on_after_a_failure_and_every_index_is_judged_once(
         "timeout": len(spins),
     }
     assert sorted(f["index"] for f in report["failures"]) == spins
+
+
+def test_the_harness_writes_deep_shared_values_within_its_bounds() -> None:
+    """A value nested 3,000 deep, copied 3,000 times into a document (the edit that once
+    exhausted the harness itself): copied without recursion errors and written cut at
+    MAX_CHARS, for both formats."""
+    from tests.fuzz import mutate as mu
+
+    deep: Any = 0
+    for _ in range(3000):
+        deep = {"a": deep}
+    doc = {"objects": [mu.copy_value(deep) for _ in range(3000)]}
+    for fmt in ("json", "yaml"):
+        text = mu.dump_document(random.Random(0), doc, fmt)
+        assert 1000 < len(text) <= mu.MAX_CHARS
+        assert text.startswith('{"objects": [{"a": {"a": ')
