@@ -176,3 +176,22 @@ def test_a_python_clip_binds_a_skeleton_by_alias_and_refuses_a_misspelling() -> 
     bad = ak.channels.Clip({"skeletons/robot/panda_joint_3": ak.channels.Constant(0.7)})
     with pytest.raises(UnknownNameError, match=r"did you mean 'panda_joint3'"):
         bad.sample(np.zeros(1)).skeleton_params("robot", sk.param_names, None, sk.param_aliases)
+
+
+def test_an_inline_figure_keeps_its_names_through_bvh(tmp_path: Path) -> None:
+    sk = (
+        SkeletonBuilder()
+        .add("root", Free("ZXY"))
+        .add("knee", Revolute((1, 0, 0)), parent="root", offset=(0, 1, 0))
+        .add("slide", Prismatic((0, 1, 0)), parent="knee", offset=(0, 1, 0))
+        .add("hip", Ball("ZXY"), parent="slide", offset=(0, 1, 0))
+        .build()
+    )
+    p = np.tile(np.linspace(0.1, 0.5, sk.dof), (3, 1))
+    save_bvh(tmp_path / "fig.bvh", ak.Motion(sk, p, 1 / 24))
+    back = load_bvh(tmp_path / "fig.bvh")
+    assert set(sk.param_names) <= set(back.skeleton.param_names)
+    for i, name in enumerate(sk.param_names):  # the same angle under the same name
+        if not sk.length_params[i]:  # (positions are read with the OFFSET in them)
+            np.testing.assert_allclose(back.params[:, back.skeleton.param_index(name)], p[:, i])
+    np.testing.assert_allclose(back.positions()[:, :4], sk.fk(p)[:, :, :3, 3], atol=1e-9)
