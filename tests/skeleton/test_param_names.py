@@ -105,6 +105,8 @@ def test_ik_locks_and_the_viewer_names_accept_aliases() -> None:
 
     by_alias = locked_mask(sk, ["panda_joint2", "panda_link3.rz", "panda_link4.angle"])
     assert np.flatnonzero(by_alias).tolist() == [1, 2, 3]
+    with pytest.raises(UnknownNameError, match=r"locked\[0\]: .*'panda_jiont2' \(did you mean "):
+        locked_mask(sk, ["panda_jiont2"])
 
 
 def test_gltf_parameters_follow_the_rule(tmp_path: Path) -> None:

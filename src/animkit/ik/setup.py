@@ -8,6 +8,7 @@ lengths of the origin, so that no residual overflows).
 
 from __future__ import annotations
 
+import difflib
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -108,8 +109,11 @@ def locked_mask(sk: Skeleton, locked: Sequence[str | int] | ArrayLike | None) ->
             elif item in sk.names:
                 mask[sk.param_slice(item)] = True
             else:
+                known = [*sk.param_names, *sk.names, *sk.param_aliases]
+                close = difflib.get_close_matches(item, known, n=1, cutoff=0.6)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
                 raise UnknownNameError(
-                    f"locked[{k}]: unknown joint or parameter {item!r}; parameters: "
+                    f"locked[{k}]: unknown joint or parameter {item!r}{hint}; parameters: "
                     f"{', '.join(sk.param_names[:40])}{' ...' if sk.dof > 40 else ''}"
                 )
         elif isinstance(item, int | np.integer) and not isinstance(item, bool):
