@@ -20,7 +20,7 @@ A scene file says (names fixed by the design; see :func:`scene_json_schema` for 
           position.y: {expression: "abs(sin(omega*t + theta0)) * exp(-k*t)", params: {omega: 6}}
         modifiers: [{squash_stretch: {strength: 0.6}}]
     skeletons:
-      - {name: walker, bvh: walk.bvh, channels: {"LeftKnee.x": {keys: [...]}},
+      - {name: walker, bvh: walk.bvh, channels: {"LeftKnee.rx": {keys: [...]}},
          ik: [{position: {joint: LeftHand, target: {keys: [...]}}}]}
       - {name: robot, urdf: arm.urdf, ik: [{position: {joint: tool, target: objects/ball}}],
          transform: {position: [1, 0, 0], rotation: {euler: [0, 90, 0], degrees: true}}}

@@ -277,7 +277,7 @@ class SkeletonSpec(StrictModel):
     motion: bool = Field(True, description="play the BVH file's own motion")
     position_channels: Literal["replace", "add"] = Field("replace", description="BVH reading")
     channels: dict[str, ChannelSpec] = Field(
-        default_factory=dict, description="parameter name (e.g. LeftKnee.x) -> channel"
+        default_factory=dict, description="parameter name (LeftKnee.rx) or alias -> channel"
     )
     modifiers: list[SkeletonModifier] = Field(default_factory=list)
     ik: list[IKEntry] = Field(default_factory=list)
