@@ -721,6 +721,12 @@ def _k(**kw: Any) -> Key:
             r"expected a value greater than keys\[1\]\.time = 1",
         ),
         ([_k(), _k(time=0.0)], r"keys\[1\]\.time = 0 is repeated"),
+        (  # a gap no slope survives (found by the fuzzer: 1e-320 s)
+            [_k(), _k(time=1e-320, value=2.0)],
+            r"keys\[1\]\.time = 9\.99989e-321 is closer than 1e-12 \(relative\) to the previous "
+            r"one: key times must be strictly increasing, expected a value at least 1e-12 x "
+            r"max\(1, \|t\|\) above keys\[0\]\.time = 0",
+        ),
         (
             [_k(), _k(time=1.0, value=float("nan"))],
             r"keys\[1\]\.value: expected a finite number, found nan",

@@ -12,11 +12,13 @@ from numpy.typing import ArrayLike, NDArray
 from animkit.errors import CurveError
 
 __all__ = [
+    "KEY_GAP",
     "check_choice",
     "check_tangents",
     "check_times",
     "check_values",
     "curve_error",
+    "first_close_step",
     "not_increasing",
 ]
 
@@ -55,17 +57,30 @@ def curve_error(
     )
 
 
+KEY_GAP = 1e-12
+"""The smallest gap between two key times, relative to max(1, |t|) (seconds): closer
+keys would make slopes overflow (a key at 1e-320 s after another)."""
+
+
 @numba.njit(cache=True, nogil=True)
 def _first_bad_time(t: NDArray[np.float64]) -> int:
-    """Index of the first non-finite or not strictly increasing time, or -1."""
+    """Index of the first non-finite time or one not above the previous by the key gap,
+    or -1."""
     n = t.shape[0]
     for i in range(n):
         v = t[i]
         if not np.isfinite(v):
             return i
-        if i > 0 and not v > t[i - 1]:
+        if i > 0 and not v - t[i - 1] >= KEY_GAP * max(1.0, abs(v)):
             return i
     return -1
+
+
+def first_close_step(times: NDArray[np.float64]) -> int:
+    """Index of the first time not above the previous one by the key gap, or -1."""
+    gap = KEY_GAP * np.maximum(1.0, np.abs(times[1:]))
+    bad = np.flatnonzero(~(np.diff(times) >= gap))
+    return int(bad[0]) + 1 if bad.size else -1
 
 
 @numba.njit(cache=True, nogil=True)
@@ -80,8 +95,14 @@ def _first_non_finite(v: NDArray[np.float64]) -> int:
 def not_increasing(t: NDArray[np.float64], i: int, place: str, noun: str) -> CurveError:
     """The error for time ``t[i]`` not greater than ``t[i - 1]``; ``place`` formats an
     index into the place (``"times[{}]"``, ``"keys[{}].time"``), ``noun`` names the times."""
-    what = "repeated" if t[i] == t[i - 1] else "out of order"
     want = f"a value greater than {place.format(i - 1)} = {t[i - 1]:g}"
+    if t[i] == t[i - 1]:
+        what = "repeated"
+    elif t[i] > t[i - 1]:
+        what = f"closer than {KEY_GAP:g} (relative) to the previous one"
+        want = f"a value at least {KEY_GAP:g} x max(1, |t|) above {want[21:]}"
+    else:
+        what = "out of order"
     return curve_error(
         place.format(i),
         f"= {t[i]:g} is {what}: {noun} must be strictly increasing, expected {want}",

@@ -14,7 +14,7 @@ from typing import TypeAlias
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from animkit.curves._validate import check_choice, curve_error, not_increasing
+from animkit.curves._validate import check_choice, curve_error, first_close_step, not_increasing
 from animkit.easing import AUTO_MODES, KINDS
 from animkit.errors import CurveError
 
@@ -361,9 +361,8 @@ def parse_keys(keys: Sequence[Key | Mapping[str, object]]) -> KeyTable:
                 store[i, :, 1] = values[i]
             else:
                 store[i] = _handle_point(f"{at}.{side}", given, d, scalar, False, "")
-    steps = np.diff(times)
-    bad = np.flatnonzero(~(steps > 0.0))
-    if bad.size:
-        raise not_increasing(times, int(bad[0]) + 1, "keys[{}].time", "key times")
+    bad = first_close_step(times)
+    if bad >= 0:
+        raise not_increasing(times, bad, "keys[{}].time", "key times")
     times.setflags(write=False)
     return KeyTable(parsed, scalar, times, values, ipo, mode, (back, amp, per), tl, tr, hl, hr)
