@@ -10,6 +10,7 @@ import scipy.sparse as sp
 import animkit.spacetime as st
 from animkit.spacetime._ldl import SparseLDL
 from animkit.spacetime.luxo import hop_sequence, luxo_jump
+from animkit.spacetime.solver import _least_norm_step
 
 
 @pytest.mark.parametrize(
@@ -34,6 +35,17 @@ def test_rows_kernel_matches_the_numpy_model(prob):
     Ycr, dYcr = tr.rows_reference(Zc)
     np.testing.assert_allclose(Yc, Ycr, atol=1e-12)
     np.testing.assert_allclose(dYc, dYcr, atol=1e-12)
+    # the line search's values-only evaluation: the same Y, bit for bit, and functions()
+    # the same whether the full rows are cached or not
+    fresh = st.Transcription(prob)
+    f0, c0, g0 = fresh.functions(x)
+    _, _, Yfull, _ = fresh._rows_at(x)
+    np.testing.assert_array_equal(fresh._values_at(x)[1], Yfull)
+    np.testing.assert_array_equal(Y, Yfull)
+    f1, c1, g1 = fresh.functions(x)
+    assert f0 == f1
+    np.testing.assert_array_equal(c0, c1)
+    np.testing.assert_array_equal(g0, g1)
 
 
 def _kkt(rng, n, m, shift):
@@ -58,6 +70,7 @@ def test_ldl_inertia_and_solve_match_dense_linear_algebra(shift):
     np.testing.assert_allclose(ldl.solve(b), np.linalg.solve(K, b), rtol=1e-8, atol=1e-10)
     L, d = ldl.lower().toarray(), ldl.diagonal
     np.testing.assert_allclose((L * d) @ L.T, K[ldl.order][:, ldl.order], atol=1e-12)
+
     # the same factorization from the assembled matrix
     whole = SparseLDL(sp.csc_matrix(K))
     assert whole.factor(sp.csc_matrix(K))
@@ -98,3 +111,14 @@ def test_hessian_blocks_match_complex_steps_through_the_numpy_rows():
         ref[:, k, :] = np.einsum("ri,rin->rn", omega, dYc.imag) / 1e-30
     np.testing.assert_allclose(out, 0.5 * (ref + np.swapaxes(ref, 1, 2)), atol=1e-9)
     np.testing.assert_allclose(ref, np.swapaxes(ref, 1, 2), atol=1e-9)
+
+
+def test_least_norm_step_by_ldl_matches_the_pseudo_inverse():
+    rng = np.random.default_rng(5)
+    n, m = 50, 20
+    H, A = _kkt(rng, n, m, -3.0)
+    ldl = SparseLDL.from_parts(n + m, [(H, 0, 0), (A, n, 0)])
+    c = rng.standard_normal(m)
+    ref = -np.linalg.pinv(A.toarray()) @ c
+    np.testing.assert_allclose(_least_norm_step(ldl, A, c), ref, atol=1e-10)
+    np.testing.assert_allclose(_least_norm_step(None, A, c), ref, atol=1e-10)

@@ -145,6 +145,25 @@ class Assembler:
         self.col_sel = (tr.col_phase[None, :] == np.arange(tr.nT)[:, None]).astype(np.float64)
         self.row_sel = (tr.row_phase[None, :] == np.arange(tr.nT)[:, None]).astype(np.float64)
         self.A2T = A2.T.tocsr()
+        # the constant products of Transcription.functions, stacked: one mat-vec each
+        self._x_stack = sp.vstack([*tr.col_A, tr.lin_A, tr.gl_A], format="csr")
+        self._y_stack = sp.vstack([tr.ey_A, tr.gy_A], format="csr")
+        self.force_reg = sp.csr_matrix(tr.force_reg)
+        self._tr = tr
+
+    def values(self, xu: Array, T: Array, Y: Array) -> tuple[Array, Array]:
+        """The scaled equalities (m_eq,) and the linear and row inequalities (the first
+        rows of g, scaled) at unscaled variables xu (n,), durations T and rows Y."""
+        tr = self._tr
+        ncol, nlin, ney = tr.col_A[0].shape[0], tr.lin_A.shape[0], tr.ey_A.shape[0]
+        hc = T[tr.col_phase] / np.array(tr.nint)[tr.col_phase]
+        ax = self._x_stack @ xu
+        col = ax[:ncol] + hc * ax[ncol : 2 * ncol] + hc**2 * ax[2 * ncol : 3 * ncol]
+        lin = ax[3 * ncol : 3 * ncol + nlin] - tr.lin_b
+        ay = self._y_stack @ Y.reshape(-1)
+        c = np.concatenate([col, lin, ay[:ney] - tr.ey_b]) / tr.c_scale
+        g = np.concatenate([ax[3 * ncol + nlin :] - tr.gl_b, ay[ney:] - tr.gy_b])
+        return c, g / tr.g_scale[: g.size]
 
     def jacobians(
         self, hc: Array, dT: Array, jy_data: Array, d: Array

@@ -25,6 +25,7 @@ __all__ = [
     "rows_kernel",
     "rows_numpy",
     "second_kernel",
+    "values_kernel",
 ]
 
 Array = NDArray[Any]
@@ -122,9 +123,9 @@ def _workspace(z, P, coms, cps, pts):
 
 
 @numba.njit(cache=True)
-def _row(z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y, dY, ws):
-    """Y (nY,) and dY (nY, nz) of one row z (nz,) = (p, v, a, f); ``ws`` from
-    :func:`_workspace`."""
+def _row(z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y, dY, ws, with_jac):
+    """Y (nY,) and, when ``with_jac``, dY (nY, nz) of one row z (nz,) = (p, v, a, f);
+    ``ws`` from :func:`_workspace`. Y takes the same operations either way."""
     (u, w, rate, acc, cpos, jac, cdd, ddv, ddp, yb) = ws[:10]
     (uk, wk, ratek, acck, kpos, kjac, up, wp, ratep, accp, ppos, pjac) = ws[10:]
     p = z[:P]
@@ -132,7 +133,8 @@ def _row(z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y, dY, ws):
     a = z[2 * P : 3 * P]
     f = z[3 * P :]
     Y[:] = 0.0
-    dY[:, :] = 0.0
+    if with_jac:
+        dY[:, :] = 0.0
     # --- Newton-Euler forces of the bodies
     Tc = coms[3].shape[0]
     B = coms[0].shape[0]
@@ -152,6 +154,8 @@ def _row(z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y, dY, ws):
         r2 = rate[t] * rate[t]
         for d in range(2):
             cdd[b, d] = cdd[b, d] + w[t, d] * acc[t] - u[t, d] * r2
+            if not with_jac:
+                continue
             for j in range(P):
                 st = sel[t, j]
                 if st != 0.0:
@@ -169,6 +173,8 @@ def _row(z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y, dY, ws):
                 spin = spin + body_sel[b, k] * a[k]
             x = x + inertias[b] * spin * body_sel[b, j]
         Y[j] = x
+        if not with_jac:
+            continue
         for k in range(P):
             m_jk = a[0] * 0.0
             dv_jk = a[0] * 0.0
@@ -184,6 +190,8 @@ def _row(z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y, dY, ws):
             dY[j, P + k] = dv_jk
             dY[j, k] = dp_jk
     for t in range(Tc):
+        if not with_jac:
+            break
         b = tq[t]
         uy = u[t, 0] * yb[b, 0] + u[t, 1] * yb[b, 1]
         for j in range(P):
@@ -204,9 +212,10 @@ def _row(z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y, dY, ws):
             x = v[0] * 0.0
             for j in range(P):
                 Y[j] = Y[j] - kjac[k, d, j] * fk
-                dY[j, 3 * P + 2 * k + d] = -kjac[k, d, j]
                 x = x + cps[1][k, d, j] * v[j]
-                dY[o + 2 * k + d, P + j] = kjac[k, d, j]
+                if with_jac:
+                    dY[j, 3 * P + 2 * k + d] = -kjac[k, d, j]
+                    dY[o + 2 * k + d, P + j] = kjac[k, d, j]
             Y[o + 2 * k + d] = x
     ksel = cps[3]
     for t in range(Tk):
@@ -214,6 +223,8 @@ def _row(z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y, dY, ws):
         uf = uk[t, 0] * f[2 * k] + uk[t, 1] * f[2 * k + 1]
         for d in range(2):
             Y[o + 2 * k + d] = Y[o + 2 * k + d] + wk[t, d] * ratek[t]
+        if not with_jac:
+            continue
         for j in range(P):
             sj = ksel[t, j]
             if sj != 0.0:
@@ -228,12 +239,14 @@ def _row(z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y, dY, ws):
     for q in range(Qn):
         for d in range(2):
             Y[P + 2 * q + d] = ppos[q, d]
-            for j in range(P):
-                dY[P + 2 * q + d, j] = pjac[q, d, j]
+            if with_jac:
+                for j in range(P):
+                    dY[P + 2 * q + d, j] = pjac[q, d, j]
     o2 = o + 2 * K
     for j in range(P):
         Y[o2 + j] = v[j]
-        dY[o2 + j, P + j] = 1.0
+        if with_jac:
+            dY[o2 + j, P + j] = 1.0
 
 
 @numba.njit(cache=True)
@@ -243,7 +256,18 @@ def rows_kernel(Z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y, dY
         return
     ws = _workspace(Z[0], P, coms, cps, pts)
     for r in range(Z.shape[0]):
-        _row(Z[r], P, coms, masses, inertias, body_sel, gravity, cps, pts, Y[r], dY[r], ws)
+        _row(Z[r], P, coms, masses, inertias, body_sel, gravity, cps, pts, Y[r], dY[r], ws, True)
+
+
+@numba.njit(cache=True)
+def values_kernel(Z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y):
+    """Y (R, nY) of rows Z (R, nz), in place: :func:`rows_kernel` without dY."""
+    if Z.shape[0] == 0:
+        return
+    ws = _workspace(Z[0], P, coms, cps, pts)
+    dY = np.zeros((1, 1), Z.dtype)
+    for r in range(Z.shape[0]):
+        _row(Z[r], P, coms, masses, inertias, body_sel, gravity, cps, pts, Y[r], dY, ws, False)
 
 
 @numba.njit(cache=True)
@@ -271,7 +295,7 @@ def second_kernel(Z, omega, P, coms, masses, inertias, body_sel, gravity, cps, p
             for m in range(nz):
                 zc[m] = Z[r, m]
             zc[k] = zc[k] + 1j * step
-            _row(zc, P, coms, masses, inertias, body_sel, gravity, cps, pts, Yc, dYc, ws)
+            _row(zc, P, coms, masses, inertias, body_sel, gravity, cps, pts, Yc, dYc, ws, True)
             for n in range(nz):
                 acc_n = 0.0
                 for i in range(nY):

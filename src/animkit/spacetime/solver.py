@@ -141,6 +141,29 @@ def _fraction_to_boundary(v: Array, dv: Array, tau: float) -> float:
     return float(min(1.0, np.min(-tau * v[neg] / dv[neg])))
 
 
+def _least_norm_step(ldl: SparseLDL | None, A: sp.csr_matrix, c: Array) -> Array:
+    """The least-norm dx with A dx = -c: the quasi-definite system [I A^T; A -eps I] by the
+    KKT pattern's LDL^T (its pivots need no exchange), refined against it; SuperLU
+    before the first factorization."""
+    n, me = A.shape[1], A.shape[0]
+    rhs = np.concatenate([np.zeros(n), -c])
+    eps = 1e-14
+    A = sp.csr_matrix(A)
+    diag = np.concatenate([np.ones(n), np.full(me, -eps)])
+    if ldl is None or not ldl.factor_parts([(A, n, 0)], diag):
+        Kp = sp.bmat([[sp.eye(n), A.T], [A, -eps * sp.eye(me)]], format="csc")  # type: ignore[call-overload]
+        return np.asarray(spla.spsolve(Kp, rhs))[:n]
+    AT = A.T
+    sol = ldl.solve(rhs)
+    for _ in range(3):
+        vx, vy = sol[:n], sol[n:]
+        res = rhs - np.concatenate([vx + AT @ vy, A @ vx - eps * vy])
+        if np.abs(res).max() <= 1e-15 * max(1.0, np.abs(rhs).max()):
+            break
+        sol = sol + ldl.solve(res)
+    return sol[:n]
+
+
 def interior_point(
     nlp: NLP,
     x0: Array,
@@ -183,8 +206,7 @@ def interior_point(
         if kkt <= opt.tolerance and viol > opt.constraint_tolerance and me:
             # polish: least-norm Newton projections onto the equalities
             for _ in range(4):
-                Kp = sp.bmat([[sp.eye(n), A.T], [A, -1e-14 * sp.eye(me)]], format="csc")  # type: ignore[call-overload]
-                step = spla.spsolve(Kp, np.concatenate([np.zeros(n), -c]))[:n]
+                step = _least_norm_step(ldl, A, c)
                 xt = x + step
                 ft, ct, gt = nlp.functions(xt)
                 if np.abs(ct).max() >= np.abs(c).max():

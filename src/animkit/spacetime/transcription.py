@@ -36,6 +36,7 @@ from animkit.spacetime._rows import (
     rows_kernel,
     rows_numpy,
     second_kernel,
+    values_kernel,
 )
 from animkit.spacetime._sparse import Triplets
 from animkit.spacetime.problem import Problem
@@ -398,6 +399,8 @@ class Transcription:
         self._jy_cache: tuple[Array, sp.csr_matrix] | None = None
         self._assembly = Assembler(self)
         self._cache: tuple[Array, Array] | None = None
+        self._vcache_key: bytes | None = None
+        self._vcache: Array | None = None
         self.spans0 = np.array(spans)
 
     # --- layout helpers -----------------------------------------------------------------------
@@ -449,6 +452,17 @@ class Transcription:
             self._cache_key = key
         Z, T = self.unscale(x)
         return Z, T, *self._cache
+
+    def _values_at(self, x: Array) -> tuple[Array, Array]:
+        """T and Y at scaled x without dY (the rows' full evaluation when cached)."""
+        key = x.tobytes()
+        Z, T = self.unscale(x)
+        if key == self._cache_key and self._cache is not None:
+            return T, self._cache[0]
+        if key != self._vcache_key or self._vcache is None:
+            self._vcache, self._vcache_key = np.zeros((self.R, self.nY)), key
+            values_kernel(np.ascontiguousarray(Z), self.P, *self._kernel_model, self._vcache)
+        return T, self._vcache
 
     def _objective_terms(self, Y: Array, value_only: bool = False) -> tuple[Array, Array, Array]:
         """phi (R,), d phi / dY (R, nY), d2 phi / dY2 (R, nY, nY) of the effort integrand."""
@@ -505,22 +519,14 @@ class Transcription:
 
     def functions(self, x: Array) -> tuple[float, Array, Array]:
         """Scaled objective, equalities (m_eq,) and inequalities (m_in,) at scaled x."""
-        _, T, Y, _ = self._rows_at(x)
-        xu = x * self.D
+        T, Y = self._values_at(x)
         h = self.row_h(T)
         phi, _, _ = self._objective_terms(Y, value_only=True)
         f = float((h * self.row_weight * phi).sum()) / self.f_scale
-        f += 0.5 * float(x @ (self.force_reg @ x))
-        hc = T[self.col_phase] / np.array(self.nint)[self.col_phase]
-        col = self.col_A[0] @ xu + hc * (self.col_A[1] @ xu) + hc**2 * (self.col_A[2] @ xu)
-        yf = Y.reshape(-1)
-        c = (
-            np.concatenate([col, self.lin_A @ xu - self.lin_b, self.ey_A @ yf - self.ey_b])
-            / self.c_scale
-        )
+        f += 0.5 * float(x @ (self._assembly.force_reg @ x))
+        c, g = self._assembly.values(x * self.D, T, Y)
         obs, _ = self._obstacle_values(Y)
-        g = np.concatenate([self.gl_A @ xu - self.gl_b, self.gy_A @ yf - self.gy_b, obs])
-        return f, c, g / self.g_scale
+        return f, c, np.concatenate([g, obs / self.g_scale[g.size :]])
 
     def derivatives(self, x: Array) -> tuple[Array, sp.csr_matrix, sp.csr_matrix]:
         """Scaled objective gradient (n,) and sparse Jacobians of c (m_eq, n) and g (m_in, n)."""
