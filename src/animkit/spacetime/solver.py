@@ -143,19 +143,19 @@ def _fraction_to_boundary(v: Array, dv: Array, tau: float) -> float:
 
 def _least_norm_step(ldl: SparseLDL | None, A: sp.csr_matrix, c: Array) -> Array:
     """The least-norm dx with A dx = -c: the quasi-definite system [I A^T; A -eps I] by the
-    KKT pattern's LDL^T (its pivots need no exchange), refined against it; SuperLU
-    before the first factorization."""
+    KKT pattern's LDL^T (its pivots need no exchange; factored with the KKT system's
+    constraint regularization, refined against eps); SuperLU where that fails."""
     n, me = A.shape[1], A.shape[0]
     rhs = np.concatenate([np.zeros(n), -c])
     eps = 1e-14
     A = sp.csr_matrix(A)
-    diag = np.concatenate([np.ones(n), np.full(me, -eps)])
+    diag = np.concatenate([np.ones(n), np.full(me, -1e-10)])  # factored: a pivot may come first
     if ldl is None or not ldl.factor_parts([(A, n, 0)], diag):
         Kp = sp.bmat([[sp.eye(n), A.T], [A, -eps * sp.eye(me)]], format="csc")  # type: ignore[call-overload]
         return np.asarray(spla.spsolve(Kp, rhs))[:n]
     AT = A.T
     sol = ldl.solve(rhs)
-    for _ in range(3):
+    for _ in range(6):
         vx, vy = sol[:n], sol[n:]
         res = rhs - np.concatenate([vx + AT @ vy, A @ vx - eps * vy])
         if np.abs(res).max() <= 1e-15 * max(1.0, np.abs(rhs).max()):
