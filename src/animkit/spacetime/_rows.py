@@ -274,7 +274,8 @@ def values_kernel(Z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y):
 def second_kernel(Z, omega, P, coms, masses, inertias, body_sel, gravity, cps, pts, out, step):
     """out (R, nz, nz) = d2 (omega[r] . Y(z_r)) / dz2.
 
-    Complex steps in p give every second derivative with a position coordinate; Y is
+    Complex steps in p give every second derivative with a position coordinate (those of
+    the coordinates that turn some term; dY does not depend on the others); Y is
     linear in a and f and at most quadratic in v, only through the bodies' centripetal
     accelerations -u_t rate_t^2, whose (v, v) block is added in closed form.
     """
@@ -287,11 +288,22 @@ def second_kernel(Z, omega, P, coms, masses, inertias, body_sel, gravity, cps, p
     wr = _workspace(Z[0], P, coms, cps, pts) if R else _workspace(zc.real, P, coms, cps, pts)
     u, w, rate, acc, cpos, jac = wr[0], wr[1], wr[2], wr[3], wr[4], wr[5]
     tq, sel = coms[2], coms[3]
+    # dY depends on a position coordinate only through the terms' angles: a coordinate no
+    # term selects (a root translation) adds nothing, its complex step is skipped
+    angular = np.zeros(P, np.bool_)
+    for tab in (coms, cps, pts):
+        tsel = tab[3]
+        for t in range(tsel.shape[0]):
+            for k in range(P):
+                if tsel[t, k] != 0.0:
+                    angular[k] = True
     for r in range(R):
         for m in range(nz):
             for n in range(nz):
                 out[r, m, n] = 0.0
         for k in range(P):
+            if not angular[k]:
+                continue
             for m in range(nz):
                 zc[m] = Z[r, m]
             zc[k] = zc[k] + 1j * step
