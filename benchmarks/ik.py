@@ -20,6 +20,7 @@ batch mode, so their figure is the mean of their single calls).
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib.metadata
 import math
 import os
@@ -170,6 +171,15 @@ def bench_animkit(sk, row, targets, p0, batch_targets) -> list[Outcome]:
     ok_batch = success(sk, row, res.params, batch_targets)
     from animkit.ik import _kernel
 
+    fast_path = _kernel.solve_batch
+    _kernel.solve_batch = functools.partial(fast_path, fast=False)  # the general kernel
+    general = math.inf
+    for _ in range(BATCH_REPEAT):
+        t0 = time.perf_counter()
+        ak.ik.solve(sk, constraint(batch_targets), p0)
+        general = min(general, (time.perf_counter() - t0) / batch_targets.shape[0] * 1e6)
+    _kernel.solve_batch = fast_path
+
     every = _kernel.PARALLEL_FROM
     _kernel.PARALLEL_FROM = 1 << 62  # the same batch on one thread
     t0 = time.perf_counter()
@@ -184,7 +194,9 @@ def bench_animkit(sk, row, targets, p0, batch_targets) -> list[Outcome]:
             batch,
             f"single calls on a held Solver; ak.ik.solve per call: median "
             f"{np.median(face_times) * 1e3:.3f} ms; batch of {batch_targets.shape[0]}: "
-            f"{ok_batch.mean():.1%} solved; {one_thread:.1f} µs/target on one thread",
+            f"{ok_batch.mean():.1%} solved, {res.iterations.mean():.1f} iterations and "
+            f"{res.attempts.mean():.2f} attempts per target; {one_thread:.1f} µs/target on one "
+            f"thread; general kernel (no revolute-chain path): {general:.1f} µs/target",
         )
     ]
     # the numpy reference path, batch mode on the first targets (for the record)

@@ -4,7 +4,9 @@ It runs the algorithm of :func:`animkit.ik.differential.iterate` (and the restar
 :class:`animkit.ik.Solver`) for one problem at a time with no Python in the loop: the
 residuals of :mod:`animkit.ik._kernel_residuals`, the damped least-norm step of
 :mod:`animkit.ik._kernel_step`, Levenberg-Marquardt control of the damping, restarts.
-Batches run in parallel over problems, each problem scheduling its own restarts. The numpy
+Batches run in parallel over problems, each problem scheduling its own restarts. A pose on a
+serial chain of revolute primitives takes the specialized path of
+:mod:`animkit.ik._kernel_revolute` (the same algorithm; the tests compare the two). The numpy
 path stays the reference: the tests compare the two.
 """
 
@@ -17,22 +19,28 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.ik._kernel_residuals import KernelChain, KernelProblem, evaluate, residuals
+from animkit.ik._kernel_revolute import (
+    ATTEMPT_ITERATIONS,
+    LAM_DOWN,
+    LAM_MAX,
+    LAM_MIN,
+    LAM_UP,
+    STALL_RATIO,
+    STALL_WINDOW,
+    revolute_chain,
+    solve_one_revolute,
+)
 from animkit.ik._kernel_step import CLAMP_PASSES, damped_step
 from animkit.ik._random import problem_key_one, uniform_one
 from animkit.skeleton.compiling import first_call
 from animkit.skeleton.tables import ChainTables
 
 __all__ = [
-    "CLAMP_PASSES", "SOLVE_PARALLEL", "SOLVE_SERIAL", "KernelProblem", "evaluate", "solve_batch"
+    "ATTEMPT_ITERATIONS", "CLAMP_PASSES", "LAM_DOWN", "LAM_MAX", "LAM_MIN", "LAM_UP",
+    "SOLVE_PARALLEL", "SOLVE_SERIAL", "STALL_RATIO", "STALL_WINDOW", "KernelProblem",
+    "evaluate", "solve_batch",
 ]  # fmt: skip
 
-STALL_WINDOW = 4
-STALL_RATIO = 5e-2
-LAM_MIN = 1e-9
-LAM_MAX = 1e9
-LAM_DOWN = 0.7  # lam *= LAM_DOWN after an accepted step
-LAM_UP = 4.0  # lam *= LAM_UP after a rejected one
-ATTEMPT_ITERATIONS = 1000000  # iterations of an attempt that a restart follows
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -231,14 +239,19 @@ def _solve_serial(
     targets: np.ndarray,
     bits: np.ndarray,
     sequential: bool,
+    fast: bool,
     out_p: np.ndarray,
     out_f: np.ndarray,
     out_i: np.ndarray,
     *tables: Any,
 ) -> None:
-    """Every problem in turn; ``sequential``: problem i starts from problem i - 1's answer."""
+    """Every problem in turn; ``sequential``: problem i starts from problem i - 1's answer;
+    ``fast``: a serial revolute chain under a pose takes the path of
+    :mod:`animkit.ik._kernel_revolute`."""
     chain = KernelChain(*tables[:5])
     prob = KernelProblem(*tables[5:])
+    rc = revolute_chain(chain, prob)
+    use_rc = fast and rc[0]
     free = prob.free
     start = np.empty(starts.shape[1])
     for i in range(starts.shape[0]):
@@ -247,18 +260,26 @@ def _solve_serial(
         if sequential and i > 0:
             for j in range(free.shape[0]):
                 start[free[j]] = out_p[i - 1, free[j]]
-        _solve_one(i, start, targets, bits, chain, prob, out_p, out_f, out_i)
+        if use_rc:
+            solve_one_revolute(i, start, targets, bits, rc, prob, out_p, out_f, out_i)
+        else:
+            _solve_one(i, start, targets, bits, chain, prob, out_p, out_f, out_i)
 
 
 @numba.njit(cache=True, fastmath={"contract"}, parallel=True)
 def _solve_parallel(starts: np.ndarray, targets: np.ndarray, bits: np.ndarray, *rest: Any) -> None:
     """Every problem, in parallel; ``rest``: the serial entry's arguments after ``bits``
     (``sequential`` is False)."""
-    out_p, out_f, out_i = rest[1], rest[2], rest[3]
-    chain = KernelChain(*rest[4:9])
-    prob = KernelProblem(*rest[9:])
+    out_p, out_f, out_i = rest[2], rest[3], rest[4]
+    chain = KernelChain(*rest[5:10])
+    prob = KernelProblem(*rest[10:])
+    rc = revolute_chain(chain, prob)
+    use_rc = rest[1] and rc[0]
     for i in numba.prange(starts.shape[0]):
-        _solve_one(i, starts[i].copy(), targets, bits, chain, prob, out_p, out_f, out_i)
+        if use_rc:
+            solve_one_revolute(i, starts[i].copy(), targets, bits, rc, prob, out_p, out_f, out_i)
+        else:
+            _solve_one(i, starts[i].copy(), targets, bits, chain, prob, out_p, out_f, out_i)
 
 
 SOLVE_SERIAL: Any = _solve_serial
@@ -272,8 +293,10 @@ def solve_batch(
     starts: FloatArray,
     targets: FloatArray,
     sequential: bool = False,
+    fast: bool = True,
 ) -> tuple[FloatArray, FloatArray, IntArray]:
-    """Run the compiled solver on N problems: starts (N, P), packed targets (N, T).
+    """Run the compiled solver on N problems: starts (N, P), packed targets (N, T);
+    ``fast``: problems of the revolute-chain shape take its path (False: the general one).
 
     Returns (params (N, P), floats (N, 3) = E, position error, orientation error,
     ints (N, 3) = iterations, attempts, converged)."""
@@ -284,5 +307,5 @@ def solve_batch(
     bits = targets.view(np.uint64)
     tables = (chain.slot_parent, chain.slot_offset, chain.prim_start, chain.prim_i, chain.prim_f)
     kernel = SOLVE_SERIAL if sequential or n_batch < PARALLEL_FROM else SOLVE_PARALLEL
-    first_call(kernel, starts, targets, bits, sequential, out_p, out_f, out_i, *tables, *prob)
+    first_call(kernel, starts, targets, bits, sequential, fast, out_p, out_f, out_i, *tables, *prob)
     return out_p, out_f, out_i
