@@ -64,4 +64,35 @@ window.sampleWorld = async (url, nodeIndices, times, animation = 0) => {
   });
   return { matrices, cameras, parents, meshes, vertices, duration: clip.duration };
 };
+// The textured meshes three.js made of a file: window.sampleTextures(url) -> one entry per
+// mesh with a colour map (its name, the map's pixels as RGBA rows, the material's alpha
+// settings, the geometry's positions and uvs).
+window.sampleTextures = async (url) => {
+  const gltf = await new GLTFLoader().loadAsync(url);
+  const out = [];
+  gltf.scene.traverse((o) => {
+    if (!o.isMesh || !o.material.map) return;
+    const img = o.material.map.image;
+    const canvas = document.createElement("canvas");
+    canvas.width = img.width;
+    canvas.height = img.height;
+    const ctx = canvas.getContext("2d");
+    ctx.drawImage(img, 0, 0);
+    const data = ctx.getImageData(0, 0, img.width, img.height).data;
+    out.push({
+      name: o.name,
+      width: img.width,
+      height: img.height,
+      pixels: Array.from(data),
+      transparent: o.material.transparent,
+      alphaTest: o.material.alphaTest,
+      opacity: o.material.opacity,
+      basic: o.material.isMeshBasicMaterial === true,
+      side: o.material.side,
+      positions: Array.from(o.geometry.attributes.position.array),
+      uvs: Array.from(o.geometry.attributes.uv.array),
+    });
+  });
+  return out;
+};
 window.samplerReady = true;

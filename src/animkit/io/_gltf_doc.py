@@ -115,6 +115,10 @@ class Builder:
         self._bin.extend(data)
         return self.add("bufferViews", view)
 
+    def blob(self, data: bytes) -> int:
+        """A buffer view (no target) holding ``data`` (an embedded image); its index."""
+        return self._view(data, None)
+
     def accessor(
         self,
         values: NDArray[Any],

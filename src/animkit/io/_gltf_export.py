@@ -31,6 +31,7 @@ from animkit.io._gltf_doc import (
     check_float32,
     encode,
 )
+from animkit.io._gltf_image import textured_material
 from animkit.io._gltf_tracks import (
     Track,
     decompose,
@@ -84,6 +85,8 @@ class _Mesh:
     color: tuple[float, float, float]
     joints: NDArray[np.int64] | None = None  # (V,) one joint (skin-local index) per vertex
     skin: int | None = None
+    texcoords: FloatArray | None = None  # (V, 2) with ``image``: a textured image plane
+    image: Any = None  # an animkit.io._gltf_image.ImageSource
 
 
 @dataclass
@@ -256,7 +259,8 @@ class Exporter:
         materials: dict[tuple[float, float, float], int] = {}
         mesh_index: list[int] = []
         for m in self.meshes:
-            if m.color not in materials:
+            textured = m.image is not None and m.texcoords is not None
+            if m.color not in materials and not textured:
                 materials[m.color] = b.add(
                     "materials",
                     {
@@ -285,11 +289,16 @@ class Exporter:
                 weights[:, 0] = 1.0
                 attributes["JOINTS_0"] = b.accessor(joints, kind, target=ARRAY_BUFFER)
                 attributes["WEIGHTS_0"] = b.accessor(weights, FLOAT, target=ARRAY_BUFFER)
+            if m.image is not None and m.texcoords is not None:
+                material = textured_material(b, m.name, m.image)
+                attributes["TEXCOORD_0"] = b.accessor(m.texcoords, FLOAT, target=ARRAY_BUFFER)
+            else:
+                material = materials[m.color]
             index_kind = UNSIGNED_SHORT if m.positions.shape[0] < 65535 else UNSIGNED_INT
             prim = {
                 "attributes": attributes,
                 "indices": b.accessor(m.indices, index_kind, target=ELEMENT_ARRAY_BUFFER),
-                "material": materials[m.color],
+                "material": material,
                 "mode": 4,
             }
             mesh_index.append(b.add("meshes", {"name": m.name, "primitives": [prim]}))

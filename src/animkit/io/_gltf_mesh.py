@@ -171,6 +171,15 @@ def _plane(size: FloatArray) -> Mesh:
     return positions, normals, np.array([0, 1, 2, 0, 2, 3], dtype=np.int64)
 
 
+def _quad(size: FloatArray) -> Mesh:
+    """An image plane: (width, height) in the x-y plane facing +z, corners bottom-left,
+    bottom-right, top-right, top-left (the order of ``_gltf_image.texcoords``)."""
+    hx, hy = 0.5 * float(size[0]), 0.5 * float(size[1])
+    positions = np.array([[-hx, -hy, 0], [hx, -hy, 0], [hx, hy, 0], [-hx, hy, 0]], dtype=np.float64)
+    normals = np.tile([0.0, 0.0, 1.0], (4, 1))
+    return positions, normals, np.array([0, 1, 2, 0, 2, 3], dtype=np.int64)
+
+
 def _sizes(size: object, n: int, default: tuple[float, ...]) -> FloatArray:
     if size is None:
         return np.array(default, dtype=np.float64)
@@ -183,7 +192,8 @@ def _sizes(size: object, n: int, default: tuple[float, ...]) -> FloatArray:
 def shape(kind: str, size: object) -> Mesh:
     """The mesh of a scene object's ``shape`` and ``size`` (the scene file's meanings:
     sphere radius; box edge or [x, y, z]; cylinder radius or [radius, height]; capsule
-    radius or [radius, length]; plane edge or [x, z]; lamp scale). Unknown shapes get a box."""
+    radius or [radius, length]; plane edge or [x, z]; lamp scale; image [width, height] in
+    the x-y plane). Unknown shapes get a box."""
     if kind == "sphere":
         return _sphere(float(_sizes(size, 1, (0.5,))[0]))
     if kind == "cylinder":
@@ -194,6 +204,8 @@ def shape(kind: str, size: object) -> Mesh:
         return _capsule(float(s[0]), float(s[1]) if s.size > 1 else 4.0 * float(s[0]))
     if kind == "plane":
         return _plane(_sizes(size, 2, (1.0, 1.0)))
+    if kind == "image":
+        return _quad(_sizes(size, 2, (1.0, 1.0)))
     if kind == "lamp":
         scale = float(_sizes(size, 1, (1.0,))[0])
         return _sphere(0.15 * scale)

@@ -7,7 +7,8 @@ between its translation and its rotation) is sampled at the frame rate and writt
 ``node (translation, rotation U V, scale Λ) -> child (rotation Vᵀ) -> mesh`` from the polar
 decomposition ``M R S = U V Λ Vᵀ``, which is exact at every frame. Colour and visibility
 channels are not written (core glTF cannot animate them); the static colour is the
-material's. Skeletons with IK constraints are solved (:meth:`Scene.solve_ik`) and written
+material's; an image object (``shape: image``) is a textured quad in its x-y plane
+(:mod:`animkit.io._gltf_image`). Skeletons with IK constraints are solved (:meth:`Scene.solve_ik`) and written
 as motions; the others as :class:`~animkit.io.gltf.SkeletonAnimation`.
 """
 
@@ -61,6 +62,8 @@ def _shape_size(shape: str, dims: dict[str, Any]) -> object:
         return [dims["radius"], dims.get("length", 4.0 * float(dims["radius"]))]
     if shape == "lamp":
         return dims.get("scale")
+    if shape == "image":
+        return dims.get("size")
     return dims.get("radius")
 
 
@@ -225,6 +228,14 @@ class _ObjectItem:
             color,  # type: ignore[arg-type]
         )
         ex.nodes[holder].parent = parent
+        dims = self.scene.objects[self.name].dimensions
+        index = ex.nodes[holder].mesh
+        if shape == "image" and dims.get("image") is not None and index is not None:
+            from animkit.io._gltf_image import image_source, texcoords
+
+            mesh = ex.meshes[index]
+            mesh.texcoords = texcoords()
+            mesh.image = image_source(dims["image"], float(dims.get("alpha", 1.0)))
         return holder
 
 
