@@ -89,8 +89,8 @@ class ParentedScene:
     def __getattr__(self, name: str) -> Any:
         return getattr(self._scene, name)
 
-    def joint_to_world(self, name: str, params: Any) -> np.ndarray:
-        out: np.ndarray = self._scene.joint_to_world(name, params)
+    def joint_to_world(self, name: str, params: Any, t: Any = None) -> np.ndarray:
+        out: np.ndarray = self._scene.joint_to_world(name, params, t)
         return out
 
     def node_to_world(self, name: str, poses: Any) -> np.ndarray:
@@ -349,7 +349,7 @@ class _SkeletonOnObject(ParentedScene):
             n: _Parented(e, "moon" if n == "arm" else None) for n, e in scene.skeletons.items()
         }
 
-    def joint_to_world(self, name: str, params: Any) -> np.ndarray:
+    def joint_to_world(self, name: str, params: Any, t: Any = None) -> np.ndarray:
         own = self._scene.joint_to_world(name, params)
         if name != "arm":
             return own

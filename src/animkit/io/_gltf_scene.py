@@ -8,8 +8,10 @@ between its translation and its rotation) is sampled at the frame rate and writt
 decomposition ``M R S = U V Λ Vᵀ``, which is exact at every frame. Colour and visibility
 channels are not written (core glTF cannot animate them); the static colour is the
 material's; an image object (``shape: image``) is a textured quad in its x-y plane
-(:mod:`animkit.io._gltf_image`). Skeletons with IK constraints are solved (:meth:`Scene.solve_ik`) and written
-as motions; the others as :class:`~animkit.io.gltf.SkeletonAnimation`.
+(:mod:`animkit.io._gltf_image`). Skeletons with IK constraints are solved
+(:meth:`Scene.solve_ik`) and written as motions; the others as
+:class:`~animkit.io.gltf.SkeletonAnimation`. A skeleton with a ``parent`` is placed by a
+sampled node under its parent's (``scene.joint_to_world(name, params, times)``).
 """
 
 from __future__ import annotations
@@ -300,7 +302,8 @@ class _JointWorlds:
         def joint_world(j: int, t: FloatArray) -> FloatArray:
             key = t.tobytes()
             if key not in cache:  # the scene's own evaluation (placement, parents included)
-                cache[key] = factor @ np.asarray(self.scene.joint_to_world(self.name, params_at(t)))
+                world = self.scene.joint_to_world(self.name, params_at(t), t)
+                cache[key] = factor @ np.asarray(world)
             return cache[key][:, j]
 
         for j, joint in enumerate(sk.names):
@@ -330,7 +333,7 @@ class _Placement(_JointWorlds):
         grid = frame_grid(start, end, fps)
         params = self.params_at(grid)
         fk = sk.fk(params)
-        world = np.asarray(self.scene.joint_to_world(self.name, params))
+        world = np.asarray(self.scene.joint_to_world(self.name, params, grid))
         static = np.asarray(entry.to_world) @ fk
         if np.abs(world - static).max(initial=0.0) <= 1e-9 * max(1.0, float(np.abs(world).max())):
             return  # placed by its static transform: the frame node written with it is right
