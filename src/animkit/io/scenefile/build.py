@@ -286,6 +286,9 @@ def build(
         _raise(b, name, line_of)
     assert made is not None
     evaluation, graph = made
+    if b.layers.rotations:  # layers.py: 3-DOF joints blend as rotations
+        evaluation.joint_blend = b.layers.rotations
+        evaluation.joint_paths = b.layers.rotations.paths
     evaluation.attach(clip)
     times = frame_times(first, last, b.ctx.fps)
     if evaluation.active:

@@ -152,6 +152,9 @@ class SceneEvaluation:
         #: skeleton name -> its solved poses (t (T...,) -> (T..., P)) for the joints used
         #: as parents or targets of a skeleton with IK; None while it is being solved
         self.param_sources: dict[str, Callable[[FloatArray], FloatArray | None]] = {}
+        #: re-blends skeleton joint rotations (layers.JointRotations), or None
+        self.joint_blend: Callable[[LayerStack, FloatArray, Poses], Poses] | None = None
+        self.joint_paths: tuple[str, ...] = ()  # the parameters it re-blends
 
     def attach(self, base: Clip) -> None:
         """Give the scene's own channels (the bottom of the stack)."""
@@ -177,6 +180,8 @@ class SceneEvaluation:
             for layer in self.stack.layers[1:]:
                 for prop, target in layer.source.targets.items():
                     out[prop] = target.shape
+            for prop in self.joint_paths:
+                out[prop] = ()
         for node in self.evaluated:
             if node == "camera":
                 out["camera/position"] = (3,)
@@ -242,6 +247,8 @@ class SceneEvaluation:
         if key == self._key and self._poses is not None:
             return self._poses
         blended = self.stack.sample(tt) if self.stack is not None else self.base.sample(tt)
+        if self.stack is not None and self.joint_blend is not None:
+            blended = self.joint_blend(self.stack, tt, blended)
         self._blended = blended
         self._fk = {}
         values = {path: blended[path] for path in blended}

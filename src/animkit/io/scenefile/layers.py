@@ -5,6 +5,16 @@ A scene layer binds channels by clip path (``objects/ball/position.y``, ``camera
 ``mode`` (override or additive), a ``weight`` (a number or a channel), ``mute`` and
 ``solo``: when a layer of a scope (the scene, or one skeleton) is solo, only the solo
 layers of that scope play. The scene's own channels are always the bottom of the stack.
+
+A skeleton's parameters blend one by one (lerp, or add), except the three of a rotational
+joint of three degrees of freedom (a ball joint's Euler angles, a rotation vector of the
+exponential map, the three rotations of a BVH joint): :class:`JointRotations` blends those
+as rotations, as :class:`~animkit.channels.LayerStack` does for object rotations; an
+override layer by ``slerp(below, layer, w)``, an additive layer by
+``below ⊗ slerp(1, layer, w)``, in the joint's own frame. The layer's rotation takes the
+parameters it binds, the others from the rotation below (override) or zero (additive);
+the result goes back to the joint's parameters (Euler angles on the branch nearest to
+the per-parameter blend).
 """
 
 from __future__ import annotations
@@ -29,9 +39,131 @@ from animkit.io.scenefile.context import (
 )
 from animkit.io.scenefile.evaluate import SceneLayer
 from animkit.io.scenefile.messages import DataPath, known_list, suggest
-from animkit.io.scenefile.settings import SceneObject, SceneSkeleton
+from animkit.io.scenefile.settings import FloatArray, SceneObject, SceneSkeleton
+from animkit.rotations import (
+    EULER_ORDERS,
+    euler_from_quat,
+    quat_from_euler,
+    quat_from_rotvec,
+    quat_multiply,
+    rotvec_from_quat,
+    slerp,
+)
+from animkit.skeleton import Skeleton
 
-__all__ = ["LayerSection"]
+__all__ = ["JointRotations", "LayerSection", "rotation_groups"]
+
+_IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
+
+
+def rotation_groups(sk: Skeleton) -> list[tuple[tuple[int, int, int], str]]:
+    """The rotational 3-DOF parameter triples of ``sk``: (parameter indices, ``"exp"`` or
+    the Euler order of the three rotations, intrinsic)."""
+    from animkit.skeleton import Mimic
+
+    out: list[tuple[tuple[int, int, int], str]] = []
+    for j, jt in enumerate(sk.joints):
+        if isinstance(jt, Mimic):
+            continue
+        start = sk.param_slice(j).start
+        rotations = [p for p in jt.primitives if p.kind in ("rotate", "exp")]
+        if len(rotations) == 1 and rotations[0].kind == "exp":
+            k = start + rotations[0].param
+            out.append(((k, k + 1, k + 2), "exp"))
+            continue
+        if len(rotations) != 3 or any(p.kind != "rotate" for p in rotations):
+            continue
+        letters: dict[tuple[float, ...], str] = {
+            (1.0, 0.0, 0.0): "X",
+            (0.0, 1.0, 0.0): "Y",
+            (0.0, 0.0, 1.0): "Z",
+        }
+        order = "".join(letters.get(tuple(map(float, p.axis)), "?") for p in rotations)
+        if order in EULER_ORDERS:
+            a, b, c = (start + p.param for p in rotations)
+            out.append(((a, b, c), order))
+    return out
+
+
+def _to_quat(p: FloatArray, kind: str) -> FloatArray:
+    return quat_from_rotvec(p) if kind == "exp" else quat_from_euler(p, kind)
+
+
+def _from_quat(q: FloatArray, kind: str, near: FloatArray) -> FloatArray:
+    if kind == "exp":
+        return rotvec_from_quat(q)
+    angles = euler_from_quat(q, kind)
+    return angles + 2.0 * np.pi * np.round((near - angles) / (2.0 * np.pi))
+
+
+class JointRotations:
+    """Blends the rotational 3-DOF joints of the skeletons that playing layers drive (see
+    the module's text); called with the stack, the times and the per-parameter blend."""
+
+    def __init__(self, layers: Sequence[SceneLayer], skeletons: Mapping[str, SceneSkeleton]):
+        driven = {p for layer in layers if layer.playing for p in layer.clip.targets}
+        #: (parameter paths (3), the rest values (3), "exp" or an Euler order)
+        self.groups: list[tuple[tuple[str, str, str], FloatArray, str]] = []
+        for name, entry in skeletons.items():
+            sk = entry.skeleton
+            for idx, kind in rotation_groups(sk):
+                paths = tuple(f"skeletons/{name}/{sk.param_names[k]}" for k in idx)
+                if driven.intersection(paths):
+                    rest = np.asarray(sk.rest, dtype=np.float64)[list(idx)]
+                    self.groups.append((paths, rest, kind))  # type: ignore[arg-type]
+
+    def __bool__(self) -> bool:
+        return bool(self.groups)
+
+    @property
+    def paths(self) -> tuple[str, ...]:
+        """The clip paths of every parameter it re-blends."""
+        return tuple(p for paths, _, _ in self.groups for p in paths)
+
+    def __call__(self, stack: Any, tt: FloatArray, blended: Any) -> Any:
+        """``blended`` (:class:`~animkit.channels.Poses`) with the joint rotations of
+        ``stack`` (a :class:`~animkit.channels.LayerStack`, the base first) re-blended."""
+        from animkit.channels import Poses
+
+        needed = {p for paths, _, _ in self.groups for p in paths}
+        sampled = []
+        for layer in stack.layers:
+            values: dict[str, FloatArray] = {}
+            for target, channel in layer.source.bindings.values():
+                if target.property_path in needed:
+                    values[target.property_path] = np.broadcast_to(
+                        np.asarray(channel.sample(tt), dtype=np.float64), tt.shape
+                    )
+            w = np.broadcast_to(np.asarray(layer.weight.sample(tt), dtype=np.float64), tt.shape)
+            sampled.append((layer.mode, w, values))
+        out = {path: blended[path] for path in blended}
+        for paths, rest, kind in self.groups:
+            _, _, base = sampled[0]
+            p = np.stack(
+                [base.get(path, np.full(tt.shape, r)) for path, r in zip(paths, rest, strict=True)],
+                axis=-1,
+            )
+            q = _to_quat(p, kind)
+            moved = np.zeros(tt.shape, dtype=bool)
+            for mode, w, values in sampled[1:]:
+                if not any(path in values for path in paths):
+                    continue
+                fill = p if mode == "override" else np.zeros_like(p)
+                own = np.stack(
+                    [values.get(path, fill[..., i]) for i, path in enumerate(paths)], axis=-1
+                )
+                q_layer = _to_quat(own, kind)
+                if mode == "override":
+                    q = slerp(q, q_layer, w)
+                else:
+                    q = quat_multiply(q, slerp(np.broadcast_to(_IDENTITY, q.shape), q_layer, w))
+                moved = moved | (w != 0.0)
+                near = np.stack([np.asarray(blended[path]) for path in paths], axis=-1)
+                p = np.where(moved[..., None], _from_quat(q, kind, near), p)
+            for i, path in enumerate(paths):
+                if path in out:
+                    out[path] = p[..., i]
+        return Poses(tt, out, blended.targets, blended.bound)
 
 
 class LayerSection(Section):
@@ -42,6 +174,8 @@ class LayerSection(Section):
         self.channels = channels
         #: (skeleton, parameter) pairs a layer drives that the scene's own channels do not
         self.unbound: list[tuple[str, str]] = []
+        #: the skeleton joints whose rotations the layers blend (after :meth:`layers`)
+        self.rotations = JointRotations((), {})
 
     def slot_of(
         self,
@@ -184,11 +318,13 @@ class LayerSection(Section):
             ]
             group.append((spec, self.layer(spec, lpath, "scene", keys)))
         out.extend(self._scope(group, ("layers",)))
-        for layer in out:
-            for prop in layer.clip.targets:
-                parts = prop.split("/")
-                if parts[0] == "skeletons" and prop not in self.ctx.bindings:
-                    self.unbound.append((parts[1], parts[2]))
+        self.rotations = JointRotations(out, skeletons)
+        props = [prop for layer in out for prop in layer.clip.targets]
+        props += [prop for paths, _, _ in self.rotations.groups for prop in paths]
+        for prop in dict.fromkeys(props):
+            parts = prop.split("/")
+            if parts[0] == "skeletons" and prop not in self.ctx.bindings:
+                self.unbound.append((parts[1], parts[2]))
         return out
 
     def _scope(
