@@ -221,12 +221,13 @@ class ViewerApp:
             if move_gizmo:
                 # The gizmo sits on the effector: world-aligned for position drags, turned
                 # with the effector when its orientation is constrained too.
-                effector = ed.effector_to_world()
+                effector = ed.figure_to_world() @ ed.effector_to_world()
+                effector[:3, :3] /= np.cbrt(np.linalg.det(effector[:3, :3]))
                 self.gizmo.position = _vec(effector[:3, 3])
                 self.gizmo.wxyz = (
                     _wxyz(effector[:3, :3]) if ed.orientation else (1.0, 0.0, 0.0, 0.0)
                 )
-                self._target.value = _vec(effector[:3, 3])
+                self._target.value = _vec(ed.effector_to_world()[:3, 3])  # the figure's frame
             self._pin.label = "Unpin effector" if ed.effector in ed.pins else "Pin effector"
         self._frame_slider.value = ed.frame
         self._status.content = self._status_text()
@@ -520,8 +521,14 @@ class ViewerApp:
 
     def _gizmo_event(self, event: Any) -> None:
         handle = event.target
-        wxyz = np.asarray(handle.wxyz, dtype=np.float64) if self.editor.orientation else None
-        self.on_drag(np.asarray(handle.position, dtype=np.float64), wxyz, event.phase)
+        # the gizmo is drawn where the figure stands: back into the figure's own frame
+        place = np.linalg.inv(self.editor.figure_to_world())
+        position = place[:3, :3] @ np.asarray(handle.position, dtype=np.float64) + place[:3, 3]
+        wxyz = None
+        if self.editor.orientation:
+            turn = place[:3, :3] / np.cbrt(np.linalg.det(place[:3, :3]))
+            wxyz = np.asarray(_wxyz(turn @ matrix_from_quat(handle.wxyz)), dtype=np.float64)
+        self.on_drag(position, wxyz, event.phase)
 
     def _clicked_joint(self, event: Any, figure: int) -> None:
         """A click on a figure's joints: edit that figure, drag the joint nearest to the

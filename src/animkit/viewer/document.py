@@ -72,11 +72,14 @@ class Figure:
         name: shown in the viewer.
         skeleton: the articulated figure.
         params: (F, P) parameters at every frame (a writable copy).
+        placement: (F, 4, 4) where the skeleton stands at every frame (a scene's skeleton:
+            its transform, following its ``parent``), or None (the file's own frame).
     """
 
     name: str
     skeleton: Skeleton
     params: FloatArray
+    placement: FloatArray | None = None
 
 
 @dataclass(eq=False)
@@ -266,6 +269,11 @@ def _scene_params(scene: Any) -> list[FloatArray]:
     return [np.array(scene.motion(name).params, dtype=np.float64) for name in scene.skeletons]
 
 
+def _placement(scene: Any, name: str) -> FloatArray:
+    """(F, 4, 4) skeleton ``name``'s placement at every frame (its parent followed)."""
+    return np.array(scene.skeleton_to_world(name, scene.times), dtype=np.float64)
+
+
 def _scene_objects(scene: Any) -> list[SceneItem]:
     from animkit.render import shapes
 
@@ -371,7 +379,7 @@ def load_document(path: str | os.PathLike[str]) -> Document:
         scene = load_scene(p)
         params = _scene_params(scene)
         figures = [
-            Figure(name, entry.skeleton, par)
+            Figure(name, entry.skeleton, par, _placement(scene, name))
             for (name, entry), par in zip(scene.skeletons.items(), params, strict=True)
         ]
         doc = Document(

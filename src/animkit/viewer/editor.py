@@ -214,9 +214,21 @@ class Editor:
         self._active = index
 
     def figure_positions(self, figure: int) -> FloatArray:
-        """(J, 3) world positions of any figure's joints at its shown pose."""
+        """(J, 3) world positions of any figure's joints at its shown pose, placed where
+        the figure stands at the shown frame (:meth:`figure_to_world`)."""
         fig = self.document.figures[figure]
-        return np.asarray(fig.skeleton.fk(self._states[figure].pose), dtype=np.float64)[:, :3, 3]
+        x = np.asarray(fig.skeleton.fk(self._states[figure].pose), dtype=np.float64)[:, :3, 3]
+        m = self.figure_to_world(figure)
+        return np.asarray(x @ m[:3, :3].T + m[:3, 3])
+
+    def figure_to_world(self, figure: int | None = None) -> FloatArray:
+        """(4, 4) where a figure (default: the one edited) stands at the shown frame: a
+        scene skeleton's placement (following its parent), else the identity. Poses, pins
+        and targets stay in the figure's own frame."""
+        fig = self.document.figures[self._active if figure is None else figure]
+        if fig.placement is None:
+            return np.eye(4)
+        return np.array(fig.placement[min(self.frame, fig.placement.shape[0] - 1)])
 
     # --- the document and the timeline ------------------------------------------------------
 
