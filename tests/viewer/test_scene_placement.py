@@ -71,3 +71,67 @@ def test_the_gizmo_is_drawn_and_dragged_where_the_figure_stands(tmp_path: Path) 
     finally:
         app.stop()
         server.stop()
+
+
+CELS = """fps: 12
+frame_range: [0, 12]
+objects:
+  - name: cel
+    shape: image
+    image: cel.png
+    size: 2
+    alpha: 0.5
+    channels:
+      position: {interpolation: linear, keys: [{time: 0, value: [0, 1, 0]},
+                 {time: 1, value: [2, 1, -1]}]}
+      rotation: {axis: [0.3, 1, 0.2], angle: {interpolation: linear,
+                 keys: [{time: 0, value: 0}, {time: 1, value: 2.0}]}}
+      scale: {interpolation: linear, keys: [{time: 0, value: [1, 1, 1]},
+              {time: 1, value: [1.5, 0.5, 1]}]}
+"""
+
+
+def test_image_objects_are_textured_planes_where_the_renderer_has_them(tmp_path: Path) -> None:
+    """viser's image plane (a plane of render_width x render_height turned by pi about x,
+    its texture's row 0 at the plane's +y before the turn) lands on the renderer's image
+    plane: the four corners (row 0 at the top) at every frame; the texture is the file's,
+    its alpha times the object's."""
+    import io
+
+    from PIL import Image
+    from scipy.spatial.transform import Rotation
+
+    from animkit.render.image import image_plane
+    from animkit.viewer import serve
+
+    rgba = np.zeros((4, 8, 4), np.uint8)
+    rgba[..., 0], rgba[..., 3] = 250, 255
+    rgba[0, 0] = (0, 0, 255, 128)
+    Image.fromarray(rgba, "RGBA").save(tmp_path / "cel.png")
+    path = tmp_path / "cels.yaml"
+    path.write_text(CELS)
+    scene = load_scene(path)
+    editor = Editor(load_document(path))
+    server, app = serve(editor, "127.0.0.1", 0)
+    try:
+        (handle,) = app.objects
+        assert (handle.render_width, handle.render_height) == (2.0, 1.0)
+        to_world = scene.object_to_world("cel", scene.sample(scene.times))
+        w, h = 2.0, 1.0
+        viser_corners = np.array([[-w, h, 0], [w, h, 0], [w, -h, 0], [-w, -h, 0]]) * 0.5
+        turn = np.diag([1.0, -1.0, -1.0])  # viser's own Rx(pi)
+        for frame in (0, 5, 12):
+            app.on_frame(frame)
+            r = Rotation.from_quat(np.asarray(handle.wxyz), scalar_first=True).as_matrix()
+            placed = (viser_corners @ turn.T) * np.asarray(handle.scale) @ r.T + handle.position
+            plane = image_plane(tmp_path / "cel.png", (w, h), to_world[frame])
+            bl, br, tr, tl = plane.camera_corners(np.eye(4))
+            np.testing.assert_allclose(placed, [tl, tr, br, bl], atol=1e-6)
+        with Image.open(io.BytesIO(handle._impl.props._data)) as im:
+            sent = np.asarray(im.convert("RGBA")).astype(int)
+        want = rgba.astype(int)
+        want[..., 3] = np.round(want[..., 3] * 0.5)
+        np.testing.assert_allclose(sent, want, atol=1)
+    finally:
+        app.stop()
+        server.stop()

@@ -1,11 +1,27 @@
-"""Geometry for drawing a skeleton: unit meshes and per-bone instance transforms."""
+"""Geometry for drawing a skeleton: unit meshes and per-bone instance transforms; image
+objects as viser images.
+
+viser draws an image as a plane of (render_width, render_height) turned by pi about its
+x axis (row 0 of the image towards -y, facing -z, the camera convention of computer
+vision); :func:`image_pose` turns it back so that the image lies in the object's x-y plane
+facing +z with row 0 at +y, as the renderer and the glTF export have it.
+"""
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["bone_instances", "unit_cylinder", "unit_sphere"]
+__all__ = [
+    "add_image",
+    "bone_instances",
+    "image_pose",
+    "place_image",
+    "unit_cylinder",
+    "unit_sphere",
+]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -88,3 +104,39 @@ def bone_instances(
     scales = np.stack((np.full_like(length, radius), np.full_like(length, radius), length), -1)
     scales[length <= 0.0] = 0.0
     return q, start.copy(), scales
+
+
+def image_pose(object_to_world: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(wxyz (4,), position (3,), scale (3,)) of a viser image for an image object placed
+    by ``object_to_world`` (4, 4; rotation times per-axis scale)."""
+    from animkit.rotations import quat_from_matrix
+
+    m = np.asarray(object_to_world, dtype=np.float64)
+    scale = np.linalg.norm(m[:3, :3], axis=0)
+    rotation = m[:3, :3] / np.where(scale > 1e-12, scale, 1.0)
+    turn = np.diag([1.0, -1.0, -1.0])  # undoes viser's own turn by pi about x
+    wxyz = np.asarray(quat_from_matrix(rotation @ turn), dtype=np.float64)
+    return wxyz, m[:3, 3].copy(), scale * np.array([1.0, 1.0, 1.0])
+
+
+def add_image(scene: Any, name: str, item: Any) -> Any:
+    """Add a document's image object (:class:`~animkit.viewer.document.SceneItem` with an
+    ``image``) to a viser scene as a textured plane; returns its handle."""
+    from animkit.render.image import load_texture
+
+    tex = load_texture(item.image, str(item.image))  # premultiplied: undone for the PNG
+    alpha = tex[..., 3:] * float(item.alpha)
+    rgb = np.where(tex[..., 3:] > 0.0, tex[..., :3] / np.maximum(tex[..., 3:], 1e-12), 0.0)
+    rgba = np.round(255.0 * np.clip(np.concatenate([rgb, alpha], axis=-1), 0.0, 1.0))
+    w, h = item.image_size
+    handle = scene.add_image(name, rgba.astype(np.uint8), float(w), float(h), format="png")
+    place_image(handle, item.image_to_world[0])
+    return handle
+
+
+def place_image(handle: Any, object_to_world: FloatArray) -> None:
+    """Move a viser image handle to an image object's placement (4, 4)."""
+    wxyz, position, scale = image_pose(object_to_world)
+    handle.wxyz = tuple(float(v) for v in wxyz)
+    handle.position = tuple(float(v) for v in position)
+    handle.scale = tuple(float(v) for v in scale)

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.rotations import matrix_from_quat, quat_from_matrix
+from animkit.viewer import _drawing
 from animkit.viewer._drawing import bone_instances, unit_cylinder, unit_sphere
 from animkit.viewer.editor import Editor, StepReport
 
@@ -169,6 +170,9 @@ class ViewerApp:
             )
         self.objects: list[Any] = []
         for k, item in enumerate(ed.document.objects):
+            if item.image is not None and item.image_size is not None:
+                self.objects.append(_drawing.add_image(scene, f"/objects/{k}", item))
+                continue
             self.objects.append(
                 scene.add_mesh_simple(
                     f"/objects/{k}",
@@ -213,8 +217,11 @@ class ViewerApp:
                 bones.batched_scales = scales.astype(np.float32)
         f = ed.frame
         for handle, item in zip(self.objects, ed.document.objects, strict=True):
-            m = item.object_to_world[f]
-            handle.vertices = (item.vertices @ m[:3, :3].T + m[:3, 3]).astype(np.float32)
+            if item.image_to_world is not None and item.image is not None:
+                _drawing.place_image(handle, item.image_to_world[f])
+            else:
+                m = item.object_to_world[f]
+                handle.vertices = (item.vertices @ m[:3, :3].T + m[:3, 3]).astype(np.float32)
             handle.visible = bool(item.visible[f])
         if ed.figures:
             self.joints.batched_colors = self._joint_colors()

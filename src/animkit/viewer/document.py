@@ -92,6 +92,10 @@ class SceneItem:
         color: (3,) RGB in [0, 1].
         object_to_world: (F, 4, 4) placement at every frame.
         visible: (F,) whether it shows at each frame.
+        image: an image object's (``shape: image``) file, drawn as a texture of
+            ``image_size`` (width, height) in the x-y plane of ``image_to_world``
+            (F, 4, 4), facing +z; else None.
+        alpha: the image's overall opacity.
     """
 
     name: str
@@ -100,6 +104,10 @@ class SceneItem:
     color: FloatArray
     object_to_world: FloatArray
     visible: NDArray[np.bool_]
+    image: Path | None = None
+    image_size: tuple[float, float] | None = None
+    alpha: float = 1.0
+    image_to_world: FloatArray | None = None
 
 
 @dataclass(eq=False)
@@ -284,7 +292,7 @@ def _scene_objects(scene: Any) -> list[SceneItem]:
         kwargs = dict(obj.dimensions)
         if obj.color is not None:
             kwargs["color"] = tuple(obj.color)
-        if obj.shape == "image":  # a cel: its rectangle (x-y, facing +z), untextured here
+        if obj.shape == "image":  # a cel: its rectangle (x-y, facing +z); the viewer textures it
             w, h = obj.dimensions["size"]
             turn = np.diag([1.0, 1.0, 1.0, 1.0])
             turn[1:3, 1:3] = [[0.0, -1.0], [1.0, 0.0]]
@@ -296,14 +304,20 @@ def _scene_objects(scene: Any) -> list[SceneItem]:
         else:
             visible = np.full(n, bool(obj.visible))
         local = mesh.object_to_world
+        image = obj.dimensions.get("image") if obj.shape == "image" else None
+        world = np.asarray(scene.object_to_world(name, poses), dtype=np.float64)
         out.append(
             SceneItem(
                 name,
                 np.asarray(mesh.vertices, dtype=np.float64),
                 np.asarray(mesh.faces, dtype=np.int64),
                 np.asarray(mesh.color, dtype=np.float64),
-                scene.object_to_world(name, poses) @ local,
+                world @ local,
                 visible,
+                None if image is None else Path(image),
+                None if image is None else tuple(obj.dimensions["size"]),
+                float(obj.dimensions.get("alpha", 1.0)),
+                None if image is None else world,
             )
         )
     return out
