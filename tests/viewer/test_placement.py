@@ -53,11 +53,12 @@ def test_a_urdf_in_a_scene_stands_as_the_renderer_places_it(tmp_path: Path, tran
     doc = load_document(path)
     scene = load_scene(path)
     (figure,) = doc.figures
-    assert figure.skeleton.up_axis == "y"
+    assert figure.skeleton.up_axis == "z"  # the figure keeps its own frame and unit...
     entry = scene.skeletons["robot"]
     params = scene.motion("robot").params
     rendered = scene.joint_to_world("robot", params)[..., :3, 3]  # what the renderer draws
-    shown = figure.skeleton.fk(figure.params)[..., :3, 3]
+    assert figure.placement is not None  # ... and stands where the scene places it
+    shown = (figure.placement[:, None] @ figure.skeleton.fk(figure.params))[..., :3, 3]
     np.testing.assert_allclose(shown, rendered, atol=1e-9)
     hand = entry.skeleton.joint_index("panda_hand")
     # upright: the hand is well above the ground (y = 0) at every frame, not lying on it
@@ -65,7 +66,8 @@ def test_a_urdf_in_a_scene_stands_as_the_renderer_places_it(tmp_path: Path, tran
     scale = float(np.cbrt(np.linalg.det(to_world[:3, :3])))
     assert (shown[:, hand, 1] - to_world[1, 3] > 0.5 * scale).all()
     editor = Editor(doc)
-    np.testing.assert_allclose(editor.joint_positions(), rendered[0], atol=1e-9)
+    placed = editor.figure_to_world() @ editor.joint_to_world()
+    np.testing.assert_allclose(placed[:, :3, 3], rendered[0], atol=1e-9)
 
 
 def test_a_key_set_in_the_scene_frame_plays_back_in_the_file(tmp_path: Path) -> None:
@@ -74,7 +76,7 @@ def test_a_key_set_in_the_scene_frame_plays_back_in_the_file(tmp_path: Path) -> 
     editor.select("panda_hand")
     editor.set_frame(12)
     start = editor.effector_to_world()[:3, 3]
-    goal = start + np.array([0.1, -0.15, 0.1])  # in the scene's frame (the scale is 2.5)
+    goal = start + np.array([0.1, -0.15, 0.1])  # in the figure's frame (the scene scales it)
     for k in range(1, 11):
         editor.drag(start + (goal - start) * k / 10)
     editor.reach(goal)
@@ -85,4 +87,6 @@ def test_a_key_set_in_the_scene_frame_plays_back_in_the_file(tmp_path: Path) -> 
     scene = load_scene(path)
     params = scene.motion("robot").params
     hand = scene.skeletons["robot"].skeleton.joint_index("panda_hand")
-    np.testing.assert_allclose(scene.joint_to_world("robot", params)[12, hand, :3, 3], reached)
+    placed = editor.figure_to_world() @ np.append(reached, 1.0)  # the editor works in the
+    # figure's own frame; the viewer draws it placed in the scene
+    np.testing.assert_allclose(scene.joint_to_world("robot", params)[12, hand, :3, 3], placed[:3])

@@ -7,8 +7,11 @@ between its translation and its rotation) is sampled at the frame rate and writt
 ``node (translation, rotation U V, scale Λ) -> child (rotation Vᵀ) -> mesh`` from the polar
 decomposition ``M R S = U V Λ Vᵀ``, which is exact at every frame. Colour and visibility
 channels are not written (core glTF cannot animate them); the static colour is the
-material's. Skeletons with IK constraints are solved (:meth:`Scene.solve_ik`) and written
-as motions; the others as :class:`~animkit.io.gltf.SkeletonAnimation`.
+material's; an image object (``shape: image``) is a textured quad in its x-y plane
+(:mod:`animkit.io._gltf_image`). Skeletons with IK constraints are solved
+(:meth:`Scene.solve_ik`) and written as motions; the others as
+:class:`~animkit.io.gltf.SkeletonAnimation`. A skeleton with a ``parent`` is placed by a
+sampled node under its parent's (``scene.joint_to_world(name, params, times)``).
 """
 
 from __future__ import annotations
@@ -61,6 +64,8 @@ def _shape_size(shape: str, dims: dict[str, Any]) -> object:
         return [dims["radius"], dims.get("length", 4.0 * float(dims["radius"]))]
     if shape == "lamp":
         return dims.get("scale")
+    if shape == "image":
+        return dims.get("size")
     return dims.get("radius")
 
 
@@ -225,6 +230,14 @@ class _ObjectItem:
             color,  # type: ignore[arg-type]
         )
         ex.nodes[holder].parent = parent
+        dims = self.scene.objects[self.name].dimensions
+        index = ex.nodes[holder].mesh
+        if shape == "image" and dims.get("image") is not None and index is not None:
+            from animkit.io._gltf_image import image_source, texcoords
+
+            mesh = ex.meshes[index]
+            mesh.texcoords = texcoords()
+            mesh.image = image_source(dims["image"], float(dims.get("alpha", 1.0)))
         return holder
 
 
@@ -289,7 +302,8 @@ class _JointWorlds:
         def joint_world(j: int, t: FloatArray) -> FloatArray:
             key = t.tobytes()
             if key not in cache:  # the scene's own evaluation (placement, parents included)
-                cache[key] = factor @ np.asarray(self.scene.joint_to_world(self.name, params_at(t)))
+                world = self.scene.joint_to_world(self.name, params_at(t), t)
+                cache[key] = factor @ np.asarray(world)
             return cache[key][:, j]
 
         for j, joint in enumerate(sk.names):
@@ -319,7 +333,7 @@ class _Placement(_JointWorlds):
         grid = frame_grid(start, end, fps)
         params = self.params_at(grid)
         fk = sk.fk(params)
-        world = np.asarray(self.scene.joint_to_world(self.name, params))
+        world = np.asarray(self.scene.joint_to_world(self.name, params, grid))
         static = np.asarray(entry.to_world) @ fk
         if np.abs(world - static).max(initial=0.0) <= 1e-9 * max(1.0, float(np.abs(world).max())):
             return  # placed by its static transform: the frame node written with it is right

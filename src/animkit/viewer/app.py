@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.rotations import matrix_from_quat, quat_from_matrix
+from animkit.viewer import _drawing
 from animkit.viewer._drawing import bone_instances, unit_cylinder, unit_sphere
 from animkit.viewer.editor import Editor, StepReport
 
@@ -169,6 +170,9 @@ class ViewerApp:
             )
         self.objects: list[Any] = []
         for k, item in enumerate(ed.document.objects):
+            if item.image is not None and item.image_size is not None:
+                self.objects.append(_drawing.add_image(scene, f"/objects/{k}", item))
+                continue
             self.objects.append(
                 scene.add_mesh_simple(
                     f"/objects/{k}",
@@ -213,20 +217,24 @@ class ViewerApp:
                 bones.batched_scales = scales.astype(np.float32)
         f = ed.frame
         for handle, item in zip(self.objects, ed.document.objects, strict=True):
-            m = item.object_to_world[f]
-            handle.vertices = (item.vertices @ m[:3, :3].T + m[:3, 3]).astype(np.float32)
+            if item.image_to_world is not None and item.image is not None:
+                _drawing.place_image(handle, item.image_to_world[f])
+            else:
+                m = item.object_to_world[f]
+                handle.vertices = (item.vertices @ m[:3, :3].T + m[:3, 3]).astype(np.float32)
             handle.visible = bool(item.visible[f])
         if ed.figures:
             self.joints.batched_colors = self._joint_colors()
             if move_gizmo:
                 # The gizmo sits on the effector: world-aligned for position drags, turned
                 # with the effector when its orientation is constrained too.
-                effector = ed.effector_to_world()
+                effector = ed.figure_to_world() @ ed.effector_to_world()
+                effector[:3, :3] /= np.cbrt(np.linalg.det(effector[:3, :3]))
                 self.gizmo.position = _vec(effector[:3, 3])
                 self.gizmo.wxyz = (
                     _wxyz(effector[:3, :3]) if ed.orientation else (1.0, 0.0, 0.0, 0.0)
                 )
-                self._target.value = _vec(effector[:3, 3])
+                self._target.value = _vec(ed.effector_to_world()[:3, 3])  # the figure's frame
             self._pin.label = "Unpin effector" if ed.effector in ed.pins else "Pin effector"
         self._frame_slider.value = ed.frame
         self._status.content = self._status_text()
@@ -520,8 +528,14 @@ class ViewerApp:
 
     def _gizmo_event(self, event: Any) -> None:
         handle = event.target
-        wxyz = np.asarray(handle.wxyz, dtype=np.float64) if self.editor.orientation else None
-        self.on_drag(np.asarray(handle.position, dtype=np.float64), wxyz, event.phase)
+        # the gizmo is drawn where the figure stands: back into the figure's own frame
+        place = np.linalg.inv(self.editor.figure_to_world())
+        position = place[:3, :3] @ np.asarray(handle.position, dtype=np.float64) + place[:3, 3]
+        wxyz = None
+        if self.editor.orientation:
+            turn = place[:3, :3] / np.cbrt(np.linalg.det(place[:3, :3]))
+            wxyz = np.asarray(_wxyz(turn @ matrix_from_quat(handle.wxyz)), dtype=np.float64)
+        self.on_drag(position, wxyz, event.phase)
 
     def _clicked_joint(self, event: Any, figure: int) -> None:
         """A click on a figure's joints: edit that figure, drag the joint nearest to the

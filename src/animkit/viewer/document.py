@@ -45,7 +45,6 @@ from numpy.typing import NDArray
 from animkit._files import atomic_path
 from animkit.errors import InputError
 from animkit.skeleton import Motion, Skeleton
-from animkit.skeleton.frames import placed
 
 __all__ = ["KINDS", "Document", "Figure", "SceneItem", "load_document"]
 
@@ -73,11 +72,14 @@ class Figure:
         name: shown in the viewer.
         skeleton: the articulated figure.
         params: (F, P) parameters at every frame (a writable copy).
+        placement: (F, 4, 4) where the skeleton stands at every frame (a scene's skeleton:
+            its transform, following its ``parent``), or None (the file's own frame).
     """
 
     name: str
     skeleton: Skeleton
     params: FloatArray
+    placement: FloatArray | None = None
 
 
 @dataclass(eq=False)
@@ -90,6 +92,10 @@ class SceneItem:
         color: (3,) RGB in [0, 1].
         object_to_world: (F, 4, 4) placement at every frame.
         visible: (F,) whether it shows at each frame.
+        image: an image object's (``shape: image``) file, drawn as a texture of
+            ``image_size`` (width, height) in the x-y plane of ``image_to_world``
+            (F, 4, 4), facing +z; else None.
+        alpha: the image's overall opacity.
     """
 
     name: str
@@ -98,6 +104,10 @@ class SceneItem:
     color: FloatArray
     object_to_world: FloatArray
     visible: NDArray[np.bool_]
+    image: Path | None = None
+    image_size: tuple[float, float] | None = None
+    alpha: float = 1.0
+    image_to_world: FloatArray | None = None
 
 
 @dataclass(eq=False)
@@ -197,15 +207,13 @@ class Document:
                         f"{self.path.name}: {where}: the channel is not keyed "
                         f"({', '.join(sorted(channel))}); only keyed channels take keys"
                     )
-                value = float(pose[k] / self._extras["factors"][index][k])  # the file's unit
+                value = float(pose[k])  # the figure's own frame and unit: the file's
                 if channel.get("unit") == "degrees":
                     value = math.degrees(value)
                 _insert_key(channel["keys"], t, absolute, scene.fps, value)
         text = json.dumps(data)
         rebuilt = parse_scene(text, format="json", name=str(self.path), base_dir=scene.base_dir)
-        fresh = [
-            p * f for p, f in zip(_scene_params(rebuilt), self._extras["factors"], strict=True)
-        ]
+        fresh = _scene_params(rebuilt)
         for index, pose in poses:
             got = fresh[index][frame]
             if np.abs(got - pose).max() > 1e-6:
@@ -271,6 +279,11 @@ def _scene_params(scene: Any) -> list[FloatArray]:
     return [np.array(scene.motion(name).params, dtype=np.float64) for name in scene.skeletons]
 
 
+def _placement(scene: Any, name: str) -> FloatArray:
+    """(F, 4, 4) skeleton ``name``'s placement at every frame (its parent followed)."""
+    return np.array(scene.skeleton_to_world(name, scene.times), dtype=np.float64)
+
+
 def _scene_objects(scene: Any) -> list[SceneItem]:
     from animkit.render import shapes
 
@@ -281,7 +294,7 @@ def _scene_objects(scene: Any) -> list[SceneItem]:
         kwargs = dict(obj.dimensions)
         if obj.color is not None:
             kwargs["color"] = tuple(obj.color)
-        if obj.shape == "image":  # a cel: its rectangle (x-y, facing +z), untextured here
+        if obj.shape == "image":  # a cel: its rectangle (x-y, facing +z); the viewer textures it
             w, h = obj.dimensions["size"]
             turn = np.diag([1.0, 1.0, 1.0, 1.0])
             turn[1:3, 1:3] = [[0.0, -1.0], [1.0, 0.0]]
@@ -293,14 +306,20 @@ def _scene_objects(scene: Any) -> list[SceneItem]:
         else:
             visible = np.full(n, bool(obj.visible))
         local = mesh.object_to_world
+        image = obj.dimensions.get("image") if obj.shape == "image" else None
+        world = np.asarray(scene.object_to_world(name, poses), dtype=np.float64)
         out.append(
             SceneItem(
                 name,
                 np.asarray(mesh.vertices, dtype=np.float64),
                 np.asarray(mesh.faces, dtype=np.int64),
                 np.asarray(mesh.color, dtype=np.float64),
-                scene.object_to_world(name, poses) @ local,
+                world @ local,
                 visible,
+                None if image is None else Path(image),
+                None if image is None else tuple(obj.dimensions["size"]),
+                float(obj.dimensions.get("alpha", 1.0)),
+                None if image is None else world,
             )
         )
     return out
@@ -375,12 +394,11 @@ def load_document(path: str | os.PathLike[str]) -> Document:
 
         scene = load_scene(p)
         params = _scene_params(scene)
-        # each figure stands in the scene's frame as the renderer places it (its transform,
-        # its up axis turned to +Y): the viewer's gizmos move it there
-        placements = [placed(e.skeleton, e.to_world) for e in scene.skeletons.values()]
+        # each figure keeps its own frame and unit, drawn where the scene places it (its
+        # transform, its up axis turned to +Y, its parent) at every frame
         figures = [
-            Figure(name, sk, par * factors)
-            for name, (sk, factors), par in zip(scene.skeletons, placements, params, strict=True)
+            Figure(name, entry.skeleton, par, _placement(scene, name))
+            for (name, entry), par in zip(scene.skeletons.items(), params, strict=True)
         ]
         doc = Document(
             p,
@@ -394,7 +412,6 @@ def load_document(path: str | os.PathLike[str]) -> Document:
             frames=scene.num_frames,
         )
         doc._extras["scene"] = scene
-        doc._extras["factors"] = [factors for _, factors in placements]
         return doc
     from animkit.io.urdf import parse_urdf
 
