@@ -35,7 +35,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _fill(x0, y0, k0, x1, y1, k1, x2, y2, k2, c, i0, i1, i2, smooth, cbuf, kbuf):
     """Z-buffer one screen triangle ``(x, y, key)`` x 3 (samples).
 
@@ -98,7 +98,7 @@ def _fill(x0, y0, k0, x1, y1, k1, x2, y2, k2, c, i0, i1, i2, smooth, cbuf, kbuf)
         row2 += b2
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _screen(p, proj):
     f = proj[0]
     d = -p[2]
@@ -107,7 +107,7 @@ def _screen(p, proj):
     return proj[1] + f * p[0] / d, proj[2] - f * p[1] / d, 1.0 / d
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _shade(nx, ny, nz, px, py, pz, rough, light, ortho):
     """Light reaching a surface of normal n (unit, camera space) at point p: the diffuse
     factor (ambient + key + fill) and the specular term of a Blinn-Phong highlight whose
@@ -516,7 +516,7 @@ def downsample_tiles(tiles, tile, cbuf, s, out):
     _downsample_tiles(tiles, tile, cbuf, s, out)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _downsample_tiles(tiles, tile, cbuf, s, out):
     h, w, _ = out.shape
     nty, ntx = tiles.shape
@@ -542,7 +542,7 @@ def _downsample_tiles(tiles, tile, cbuf, s, out):
                     out[y, x, 2] = _byte(b * scale + half)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _byte(v):
     if v <= 0.0:
         return np.uint8(0)

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import InputError
-from animkit.render import raster
+from animkit.render import _paths as raster
 from animkit.render._settings import Ground, Lighting, OnionSkin, Sky, direction, unit_interval
 from animkit.render._triangles import Triangles, as_items, gather, spans_of, to_screen
 from animkit.render.camera import Camera, check_size

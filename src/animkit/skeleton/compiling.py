@@ -102,19 +102,21 @@ def _cached(dispatcher: Any) -> bool:
         return False
 
 
-def use_compiled(dispatcher: Any, work: int) -> bool:
+def use_compiled(
+    dispatcher: Any, work: int, small: int = SMALL_WORK, budget: int = SMALL_BUDGET
+) -> bool:
     """Whether a call of ``work`` units runs the compiled ``dispatcher`` (else its numpy
     path): yes once the dispatcher was called in this process or when the cache holds it,
-    for a call of more than ``SMALL_WORK`` units, and once small calls have spent
-    ``SMALL_BUDGET`` units."""
-    if dispatcher in _warm or dispatcher in _on_disk or work > SMALL_WORK:
+    for a call of more than ``small`` units, and once small calls have spent ``budget``
+    units (a caller whose unit is not a primitive-pose gives its own two figures)."""
+    if dispatcher in _warm or dispatcher in _on_disk or work > small:
         return True
     if dispatcher not in _small and _cached(dispatcher):
         _on_disk.add(dispatcher)
         return True
     spent = _small.get(dispatcher, 0) + work
     _small[dispatcher] = spent
-    return spent > SMALL_BUDGET
+    return spent > budget
 
 
 def first_call(dispatcher: Any, *args: Any) -> Any:
