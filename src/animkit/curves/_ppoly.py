@@ -21,13 +21,27 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["evaluate", "evaluate_reference", "evaluate_scalar", "hermite_coefficients"]
+from animkit.skeleton.compiling import first_call, use_compiled
+
+__all__ = [
+    "evaluate",
+    "evaluate_reference",
+    "evaluate_scalar",
+    "hermite_coefficients",
+    "hermite_reference",
+]
 
 FloatArray = NDArray[np.float64]
 
 # Below this many samples the thread start-up costs more than it saves.
 _PARALLEL_MIN = 1 << 15
 _BLOCKS = 64
+# While a kernel is cold (a first run), calls of up to _SMALL samples take the numpy
+# reference (equal bit for bit) until they have spent _BUDGET samples, each call counting
+# at least _CALL (numpy's overhead per call); see animkit.skeleton.compiling.use_compiled.
+_SMALL = 1 << 14
+_BUDGET = 1 << 21
+_CALL = 256
 
 
 @numba.njit(cache=True, nogil=True, fastmath=False, boundscheck=False)
@@ -146,11 +160,13 @@ def _scalar_parallel(x: FloatArray, c: FloatArray, t: FloatArray, out: FloatArra
 def evaluate_scalar(x: FloatArray, c: FloatArray, t: FloatArray) -> FloatArray:
     """Values (N,) of a one-component piecewise cubic, ``c`` (S, 4) C-contiguous, at flat
     times ``t`` (N,); the same contract as :func:`evaluate` with order 0."""
+    if not use_compiled(_scalar_block, max(t.shape[0], _CALL), _SMALL, _BUDGET):
+        return evaluate_reference(x, c[:, :, None], t)[:, 0]
     out = np.empty(t.shape[0])
     if t.shape[0] >= _PARALLEL_MIN:
         _scalar_parallel(x, c, t, out)
     else:
-        _scalar_block(x, c, t, out, 0, t.shape[0])
+        first_call(_scalar_block, x, c, t, out, 0, t.shape[0])
     return out
 
 
@@ -159,11 +175,13 @@ def evaluate(x: FloatArray, c: FloatArray, t: FloatArray, order: int = 0) -> Flo
 
     ``x`` (S + 1,) and ``c`` (S, 4, D) must be float64 and C-contiguous.
     """
+    if not use_compiled(_eval_block, max(t.shape[0] * c.shape[2], _CALL), _SMALL, _BUDGET):
+        return evaluate_reference(x, c, t, order)
     out = np.empty((t.shape[0], c.shape[2]))
     if t.shape[0] >= _PARALLEL_MIN:
         _eval_parallel(x, c, t, order, out)
     else:
-        _eval_block(x, c, t, order, out, 0, t.shape[0])
+        first_call(_eval_block, x, c, t, order, out, 0, t.shape[0])
     return out
 
 
@@ -182,7 +200,21 @@ def evaluate_reference(x: FloatArray, c: FloatArray, t: FloatArray, order: int =
         return 2.0 * a[:, 2] + s * 6.0 * a[:, 3]
     if order == 3:
         return 6.0 * a[:, 3] + 0.0 * s
-    return np.zeros((t.shape[0], c.shape[2]))
+    return np.zeros((t.shape[0], c.shape[2])) + 0.0 * s  # NaN in, NaN out
+
+
+def hermite_reference(
+    x: FloatArray, y: FloatArray, m_out: FloatArray, m_in: FloatArray
+) -> FloatArray:
+    """Plain-numpy :func:`hermite_coefficients` (the same operations in the same order)."""
+    inv = (1.0 / (x[1:] - x[:-1]))[:, None]
+    y0 = y[:-1]
+    delta = (y[1:] - y0) * inv
+    m0 = m_out[:-1]
+    m1 = m_in[1:]
+    c2 = (3.0 * delta - 2.0 * m0 - m1) * inv
+    c3 = (m0 + m1 - 2.0 * delta) * inv * inv
+    return np.ascontiguousarray(np.stack([y0, m0, c2, c3], axis=1), dtype=np.float64)
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False)
@@ -213,8 +245,15 @@ def hermite_coefficients(
     per second; both (K, D)). Equal in and out slopes give a C1 curve; different ones
     give the broken tangents of a bouncing ball.
     """
+    if not use_compiled(_hermite_kernel, max(y.size, _CALL), _SMALL, _BUDGET):
+        return hermite_reference(x, y, m_out, m_in)
     c = np.empty((x.shape[0] - 1, 4, y.shape[1]))
-    _hermite_kernel(
-        x, np.ascontiguousarray(y), np.ascontiguousarray(m_out), np.ascontiguousarray(m_in), c
+    first_call(
+        _hermite_kernel,
+        x,
+        np.ascontiguousarray(y),
+        np.ascontiguousarray(m_out),
+        np.ascontiguousarray(m_in),
+        c,
     )
     return c

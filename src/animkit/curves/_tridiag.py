@@ -6,7 +6,15 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["pchip_slopes", "solve_cyclic", "solve_tridiagonal", "spline_slopes"]
+from animkit.skeleton.compiling import first_call, use_compiled
+
+__all__ = [
+    "pchip_slopes",
+    "solve_cyclic",
+    "solve_tridiagonal",
+    "spline_slopes",
+    "spline_slopes_reference",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -159,7 +167,73 @@ _BC_CODES = {"natural": 0, "clamped": 1, "not-a-knot": 2}
 def spline_slopes(x: FloatArray, y: FloatArray, bc: str) -> FloatArray:
     """Key slopes (K, D) of the C2 cubic spline with ``bc`` "natural", "clamped" or
     "not-a-knot", for K >= 4 keys (K, D) at times ``x`` (K,)."""
-    return _spline_slopes(x, np.ascontiguousarray(y), _BC_CODES[bc])
+    y = np.ascontiguousarray(y)
+    if use_compiled(_spline_slopes, max(y.size, 256), 1 << 12, 1 << 16):
+        return first_call(_spline_slopes, x, y, _BC_CODES[bc])
+    return spline_slopes_reference(x, y, bc)
+
+
+def spline_slopes_reference(x: FloatArray, y: FloatArray, bc: str) -> FloatArray:
+    """Plain-numpy :func:`spline_slopes`, equal to the kernel bit for bit (the same
+    operations in the same order); what a first run uses while the kernel is cold."""
+    k = x.shape[0]
+    d = y.shape[1]
+    lower = np.empty(k)
+    diag = np.empty(k)
+    upper = np.empty(k)
+    rhs = np.empty((k, d))
+    h0 = x[1:-1] - x[:-2]
+    h1 = x[2:] - x[1:-1]
+    lower[1:-1] = h1
+    diag[1:-1] = 2.0 * (h0 + h1)
+    upper[1:-1] = h0
+    d0 = (y[1:-1] - y[:-2]) / h0[:, None]
+    d1 = (y[2:] - y[1:-1]) / h1[:, None]
+    rhs[1:-1] = 3.0 * (h1[:, None] * d0 + h0[:, None] * d1)
+    h0, h1 = x[1] - x[0], x[2] - x[1]
+    hl = x[k - 1] - x[k - 2]
+    hp = x[k - 2] - x[k - 3]
+    lower[0] = 0.0
+    upper[k - 1] = 0.0
+    code = _BC_CODES[bc]
+    if code < 2:
+        natural = 1.0 if code == 0 else 0.0
+        diag[0] = diag[k - 1] = 1.0 + natural
+        upper[0] = lower[k - 1] = natural
+        rhs[0] = natural * 3.0 * (y[1] - y[0]) / h0
+        rhs[k - 1] = natural * 3.0 * (y[k - 1] - y[k - 2]) / hl
+    else:
+        s0 = x[2] - x[0]
+        diag[0] = h1
+        upper[0] = s0
+        s1 = x[k - 1] - x[k - 3]
+        lower[k - 1] = s1
+        diag[k - 1] = hp
+        d0, d1 = (y[1] - y[0]) / h0, (y[2] - y[1]) / h1
+        rhs[0] = ((h0 + 2.0 * s0) * h1 * d0 + h0 * h0 * d1) / s0
+        e0, e1 = (y[k - 2] - y[k - 3]) / hp, (y[k - 1] - y[k - 2]) / hl
+        rhs[k - 1] = (hl * hl * e0 + (2.0 * s1 + hl) * hp * e1) / s1
+    return _thomas_reference(lower, diag, upper, rhs)
+
+
+def _thomas_reference(
+    lower: FloatArray, diag: FloatArray, upper: FloatArray, rhs: FloatArray
+) -> FloatArray:
+    """Plain-numpy ``_thomas``: the kernel's loop, one row of ``rhs`` at a time."""
+    n = diag.shape[0]
+    cp = np.empty(n)
+    x = np.empty_like(rhs)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        beta = diag[0]
+        cp[0] = upper[0] / beta
+        x[0] = rhs[0] / beta
+        for i in range(1, n):
+            beta = diag[i] - lower[i] * cp[i - 1]
+            cp[i] = upper[i] / beta
+            x[i] = (rhs[i] - lower[i] * x[i - 1]) / beta
+        for i in range(n - 2, -1, -1):
+            x[i] -= cp[i] * x[i + 1]
+    return x
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False)
