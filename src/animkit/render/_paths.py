@@ -39,14 +39,14 @@ def _marked(tiles: Any, tile: int) -> int:
 
 def ground_and_sky(cam: Any, proj: Any, ground: Any, colors: Any, *bufs: Any) -> None:
     work = bufs[1].size
-    if use_compiled(raster.ground_and_sky, work, 1 << 23, 1 << 23):
+    if use_compiled(raster.ground_and_sky, work, 1 << 22, 1 << 22):
         first_call(raster.ground_and_sky, cam, proj, ground, colors, *bufs)
     else:
         npk.ground_and_sky(cam, proj, ground, colors, *bufs)
 
 
 def downsample(cbuf: Any, s: int, out: Any) -> None:
-    if use_compiled(raster.downsample, cbuf.shape[0] * cbuf.shape[1], 1 << 23, 1 << 24):
+    if use_compiled(raster.downsample, cbuf.shape[0] * cbuf.shape[1], 1 << 23, 1 << 25):
         first_call(raster.downsample, cbuf, s, out)
     else:
         npk.downsample(cbuf, s, out)
@@ -60,7 +60,7 @@ def downsample_tiles(tiles: Any, tile: int, cbuf: Any, s: int, out: Any) -> None
 
 
 def mark_triangles(tris: Any, proj: Any, tiles: Any, tile: int) -> None:
-    if use_compiled(raster.mark_triangles, tris.shape[0], 1 << 16, 1 << 22):
+    if use_compiled(raster.mark_triangles, tris.shape[0], 1 << 16, 1 << 21):
         first_call(raster.mark_triangles, tris, proj, tiles, tile)
     else:
         npk.mark_triangles(tris, proj, tiles, tile)

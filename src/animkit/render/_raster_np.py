@@ -181,18 +181,20 @@ def shadow_blobs(blobs, boxes, s, uv, mask, dark) -> None:  # type: ignore[no-un
 
 
 def apply_darkness(tiles, tile, s, cbuf, mask, dark) -> None:  # type: ignore[no-untyped-def]
-    for y0, y1, x0, x1 in spans_of(tiles, tile // s * s, s):
-        d = dark[y0 // s : y1 // s, x0 // s : x1 // s]
-        m = (1.0 - d).astype(F32)
-        big = np.repeat(np.repeat(m, s, axis=0), s, axis=1)
-        hs = min(y1, cbuf.shape[0]) - y0
-        ws = min(x1, cbuf.shape[1]) - x0
-        big = big[:hs, :ws]
-        on = (mask[y0 : y0 + hs, x0 : x0 + ws] != 0) & (
-            np.repeat(np.repeat(d > 0.0, s, axis=0), s, axis=1)[:hs, :ws]
-        )
-        region = cbuf[y0 : y0 + hs, x0 : x0 + ws]
-        region[on] *= big[on][:, None]
+    h, w = dark.shape
+    tp = tile // s
+    marked = np.repeat(np.repeat(tiles != 0, tp, axis=0), tp, axis=1)[:h, :w]
+    on = marked & (dark > 0.0)
+    rows, cols = np.flatnonzero(on.any(axis=1)), np.flatnonzero(on.any(axis=0))
+    if rows.size == 0:
+        return
+    y0, y1, x0, x1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+    one = F32(1.0)  # a factor of exactly 1 where the kernel leaves the sample alone
+    m = np.where(on[y0:y1, x0:x1], (1.0 - dark[y0:y1, x0:x1]).astype(F32), one)
+    for j in range(s):
+        for i in range(s):
+            sl = (slice(y0 * s + j, y1 * s, s), slice(x0 * s + i, x1 * s, s))
+            cbuf[sl] *= np.where(mask[sl] != 0, m, one)[:, :, None]
 
 
 def _down(cbuf, s: int, out, y0: int, y1: int, x0: int, x1: int) -> None:  # type: ignore[no-untyped-def]
