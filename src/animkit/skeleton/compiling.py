@@ -103,12 +103,15 @@ def _cached(dispatcher: Any) -> bool:
 
 
 def use_compiled(
-    dispatcher: Any, work: int, small: int = SMALL_WORK, budget: int = SMALL_BUDGET
+    dispatcher: Any, work: int, small: int | None = None, budget: int | None = None
 ) -> bool:
     """Whether a call of ``work`` units runs the compiled ``dispatcher`` (else its numpy
     path): yes once the dispatcher was called in this process or when the cache holds it,
     for a call of more than ``small`` units, and once small calls have spent ``budget``
-    units (a caller whose unit is not a primitive-pose gives its own two figures)."""
+    units (``SMALL_WORK`` and ``SMALL_BUDGET`` unless given: a caller whose unit is not
+    a primitive-pose gives its own two figures)."""
+    small = SMALL_WORK if small is None else small
+    budget = SMALL_BUDGET if budget is None else budget
     if dispatcher in _warm or dispatcher in _on_disk or work > small:
         return True
     if dispatcher not in _small and _cached(dispatcher):
