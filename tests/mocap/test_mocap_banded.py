@@ -98,3 +98,24 @@ def test_held_solve_matches_numpy_and_holds(rng):
         free = ~held.reshape(-1)
         resid = dense @ x.reshape(-1) + g.reshape(-1)
         np.testing.assert_allclose(resid[free], 0.0, atol=1e-9)
+
+
+def test_free_unknown_solve_matches_the_dense_one(rng):
+    """Each frame factored on its free unknowns (LAPACK, two-block triangular inverse) gives
+    the dense row-by-row elimination's step, with frames all held and blocks past the size
+    where the triangular inverse goes in two blocks."""
+    from animkit.mocap._banded import solve_held
+    from animkit.mocap._compact import SMALL
+
+    for frames, p in ((1, 5), (6, SMALL + 1), (9, 2 * SMALL + 7), (30, 78)):
+        a, b, g = _system(rng, frames, p)
+        diag = rng.uniform(0, 1, size=(frames, p))
+        held = rng.random((frames, p)) < 0.25
+        if frames > 1:
+            held[frames // 2] = True  # one frame with nothing free
+        d = rng.normal(size=(frames, p))
+        fast = solve_held(a, diag, b, g, held, d)
+        dense = solve_held(a, diag, b, g, held, d, dense=True)
+        np.testing.assert_allclose(fast, dense, rtol=1e-9, atol=1e-11)
+        np.testing.assert_array_equal(fast[held], d[held])
+        assert np.abs(fast[~held]).max() > 1e-6  # the free unknowns moved

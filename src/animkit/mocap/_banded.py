@@ -15,6 +15,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from animkit.mocap._compact import compact_kernel
+
 __all__ = [
     "accumulate",
     "accumulate_reference",
@@ -248,6 +250,8 @@ def solve_held(
     g: FloatArray,
     held: NDArray[np.bool_],
     d: FloatArray,
+    *,
+    dense: bool = False,
 ) -> FloatArray:
     """The step x (F, P) of the block-tridiagonal system with some unknowns held (compiled):
     ``(A_f + diag(diag_f)) x_f + b_{f-1} x_{f-1} + b_f x_{f+1} = -g_f`` (off-diagonal
@@ -258,11 +262,15 @@ def solve_held(
         b: (F - 1, P) the off-diagonal diagonals; g: (F, P) the gradient; held: (F, P);
         d: (F, P) the held unknowns' values (read where held).
 
-    The blocks with their held rows and columns taken out must be positive definite.
+    The blocks with their held rows and columns taken out must be positive definite. Each
+    frame is factored on its free unknowns only, with LAPACK and BLAS
+    (:func:`animkit.mocap._compact.compact_kernel`); ``dense``: every block whole, by rows
+    (:func:`held_kernel`, the same numbers).
     """
     out = np.empty_like(g)
     bb = b if len(b) else np.zeros((1, a.shape[1]))
-    held_kernel(
+    kernel = held_kernel if dense else compact_kernel
+    kernel(
         np.ascontiguousarray(a),
         np.ascontiguousarray(diag),
         np.ascontiguousarray(bb),

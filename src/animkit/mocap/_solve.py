@@ -263,13 +263,17 @@ def _box_step(
     q: FloatArray,
     lo: FloatArray,
     hi: FloatArray,
+    frozen: NDArray[np.bool_] | None = None,
 ) -> FloatArray:
     """The damped Gauss-Newton step within the joint limits (a box), of the system with
     blocks h (F, n, n) + diag(diag) (F, n), off-diagonals b and gradient g: parameters on a
     bound that the gradient pushes out are held, then any the step carries past a bound are
     held there and the rest solved again (an active set that only grows,
-    :data:`BOX_ROUNDS` rounds; the step is then clipped into the box by the caller)."""
+    :data:`BOX_ROUNDS` rounds; the step is then clipped into the box by the caller). The
+    frames ``frozen`` (F,) do not move (all their parameters held where they are)."""
     held = ((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0))
+    if frozen is not None:
+        held |= frozen[:, None]
     d = np.zeros_like(q)
     step = q
     for _round in range(BOX_ROUNDS):
@@ -302,6 +306,9 @@ def _smoothness(
 
 #: Rounds of the active set in each box-constrained step (:func:`_box_step`).
 BOX_ROUNDS = 2
+#: Frames whose cost has settled stop moving for the rest of the stage (their blocks then
+#: cost no factorization; the others still see them through the smoothness).
+FREEZE = True
 #: Steps of each key frame of the warm start after the first (from the one before).
 WARM_ITERATIONS = 12
 
@@ -348,26 +355,29 @@ class _Steps:
         local = cost + self._shares(q, ref)
         converged = False
         taken = 0
+        frozen = np.zeros(len(q), dtype=bool)  # settled frames: held where they are
         for _it in range(iterations):
             taken += 1
             g = g0.copy()
             diag = mu[:, None] * (np.einsum("fii->fi", h0) + 1e-9 * self.scale**2)
             b = _smoothness(q, ref, self.s2, diag, g)
-            step = _box_step(h0, diag, b, g, q, self.lo, self.hi)
+            step = _box_step(h0, diag, b, g, q, self.lo, self.hi, frozen)
             q_new = np.clip(q + step, self.lo, self.hi)
             cost_new, raw_new, h_new, g_new = ev(q_new, True, first)
             assert h_new is not None and g_new is not None
             local_new = cost_new + self._shares(q_new, ref)
-            better = np.isfinite(local_new) & (local_new <= local)
+            better = np.isfinite(local_new) & ((local_new <= local) | frozen)
             decrease = np.where(better, local - local_new, 0.0)
             q[better], cost[better], raw[better] = q_new[better], cost_new[better], raw_new[better]
             local[better] = local_new[better]
             np.copyto(h0, h_new, where=better[:, None, None])
             g0[better] = g_new[better]
-            mu[:] = np.where(better, np.maximum(mu / 3.0, 1e-12), mu * 4.0)
+            mu[:] = np.where(frozen, mu, np.where(better, np.maximum(mu / 3.0, 1e-12), mu * 4.0))
             settled = better & (decrease <= tolerance * np.maximum(local, 1e-30))
+            if FREEZE:
+                frozen |= settled
             stuck = ~better & (mu > 1e2)
-            if np.mean(settled | stuck | (local < 1e-30)) >= 0.99:
+            if np.mean(settled | stuck | frozen | (local < 1e-30)) >= 0.99:
                 converged = True
                 break
         return q, cost, raw, taken, converged
