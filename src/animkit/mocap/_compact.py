@@ -3,10 +3,11 @@
 The same elimination as :func:`animkit.mocap._banded.held_kernel` (its dense form, kept as
 the reference beside it), but each frame's Schur complement is factored on its free unknowns
 only (k of the P: a frame whose unknowns are all held costs no factorization at all), by
-LAPACK's Cholesky (``np.linalg.cholesky`` compiled), a two-block inverse of the triangular
-factor whose off-diagonal block is two BLAS products, and the inverse as one more BLAS
-product. The held rows and columns of the stored inverse are those of the identity, as in the
-dense form, so the forward and backward sweeps are the dense form's.
+LAPACK's Cholesky (``np.linalg.cholesky`` compiled), a blocked inverse of the triangular
+factor (its off-diagonal blocks by BLAS products), and the inverse as the factor's Gram
+matrix in two block columns (BLAS). The held rows and columns of the stored inverse are
+those of the identity, as in the dense form, so the forward and backward sweeps are the
+dense form's.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 
 __all__ = ["compact_kernel"]
 
-#: Factors up to this size are inverted by rows; larger ones in two blocks.
+#: Block size of the triangular inverse (smaller factors are inverted by rows).
 SMALL = 24
 
 
@@ -44,24 +45,46 @@ def _lower_inverse_rows(lo: Any, out: Any) -> None:  # pragma: no cover
 
 @numba.njit(cache=True, nogil=True, boundscheck=False, fastmath={"reassoc", "contract"})
 def _lower_inverse(lo: Any) -> Any:  # pragma: no cover
-    """lo^-1 (k, k) of a lower-triangular lo: [[X11, 0], [-X22 L21 X11, X22]] with the
-    diagonal blocks by rows and the corner by two BLAS products."""
+    """lo^-1 (k, k) of a lower-triangular lo, in block rows of at most :data:`SMALL`: the
+    diagonal blocks X_II by rows, the others X_IJ = -X_II sum_K L_IK X_KJ (J <= K < I) by
+    BLAS products."""
     k = lo.shape[0]
     out = np.zeros((k, k))
-    if k <= SMALL:
-        _lower_inverse_rows(lo, out)
-        return out
-    h = k // 2
-    x11 = np.empty((h, h))
-    x22 = np.empty((k - h, k - h))
-    _lower_inverse_rows(np.ascontiguousarray(lo[:h, :h]), x11)
-    _lower_inverse_rows(np.ascontiguousarray(lo[h:, h:]), x22)
-    t = np.dot(np.ascontiguousarray(lo[h:, :h]), x11)
-    x21 = np.dot(x22, t)
-    out[:h, :h] = x11
-    out[h:, h:] = x22
-    out[h:, :h] = -x21
+    nb = (k + SMALL - 1) // SMALL
+    edge = np.empty(nb + 1, dtype=np.int64)
+    for i in range(nb + 1):
+        edge[i] = (i * k) // nb
+    for i in range(nb):
+        a0, a1 = edge[i], edge[i + 1]
+        xii = np.empty((a1 - a0, a1 - a0))
+        _lower_inverse_rows(np.ascontiguousarray(lo[a0:a1, a0:a1]), xii)
+        out[a0:a1, a0:a1] = xii
+        for j in range(i):
+            b0, b1 = edge[j], edge[j + 1]
+            acc = np.dot(
+                np.ascontiguousarray(lo[a0:a1, b0:a0]), np.ascontiguousarray(out[b0:a0, b0:b1])
+            )
+            out[a0:a1, b0:b1] = -np.dot(xii, acc)
     return out
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False, fastmath={"reassoc", "contract"})
+def _gram(x: Any) -> Any:  # pragma: no cover
+    """x^T x (k, k) of a lower-triangular x, in two block columns: the products of the zero
+    block left out (BLAS)."""
+    k = x.shape[0]
+    if k <= SMALL:
+        return np.dot(np.ascontiguousarray(x.T), x)
+    h = k // 2
+    top = np.ascontiguousarray(x[:, :h])  # (k, h): all rows of the first block column
+    low = np.ascontiguousarray(x[h:, h:])  # (k - h, k - h)
+    s = np.empty((k, k))
+    s[:h, :h] = np.dot(np.ascontiguousarray(top.T), top)
+    corner = np.dot(np.ascontiguousarray(low.T), np.ascontiguousarray(x[h:, :h]))
+    s[h:, :h] = corner
+    s[:h, h:] = corner.T
+    s[h:, h:] = np.dot(np.ascontiguousarray(low.T), low)
+    return s
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False, fastmath={"reassoc", "contract"})
@@ -83,7 +106,7 @@ def _spd_inverse_free(blk: Any, free: Any, inv: Any) -> None:  # pragma: no cove
             sub[a, b] = ra[free[b]]
     lo = np.linalg.cholesky(sub)
     x = _lower_inverse(lo)
-    s = np.dot(np.ascontiguousarray(x.T), x)
+    s = _gram(x)
     for a in range(k):
         row = inv[free[a]]
         sa = s[a]
