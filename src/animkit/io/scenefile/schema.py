@@ -60,13 +60,13 @@ from animkit.io.scenefile.schema_channels import (
     TimingSpec,
     Vec3,
 )
-from animkit.io.scenefile.schema_physics import PhysicsSpec, SpacetimeSpec
 from animkit.io.scenefile.schema_graph import (
     ConstraintEntry,
     LayerSpec,
     NodeRef,
     SkeletonLayerSpec,
 )
+from animkit.io.scenefile.schema_physics import PhysicsSpec, SpacetimeSpec
 
 __all__ = [
     "EXTRAPOLATION_NAMES",
