@@ -79,7 +79,7 @@ def test_a_passive_pendulum_needs_no_torque_and_keeps_its_energy(
     (fig,) = figures
     top, bottom = fig.axes
     assert top.get_title(loc="left") == "joint torques" and bottom.get_title(loc="left") == "energy"
-    torque = lines_of(top)["pivot.angle"].get_ydata()
+    torque = lines_of(top)["pivot.rx"].get_ydata()
     weight = 2 * 9.81 * 1.5
     assert np.abs(torque[5:-5]).max() < 0.02 * weight  # the simulated swing is passive
     energies = lines_of(bottom)
@@ -122,7 +122,7 @@ def test_spacetime_plot_draws_torques_forces_and_history(
     assert out.exists() and "solve: iteration" in stderr
     ((fig, res),) = made
     torques, forces, history = fig.axes
-    assert set(lines_of(torques)) == {"lower.angle", "upper.angle", "head.angle"}
+    assert set(lines_of(torques)) == {"lower.ry", "upper.ry", "head.ry"}
     force_lines = lines_of(forces)
     assert len(force_lines) == 2 * res.contact_forces.shape[1]
     takeoff, landing = res.phase_times[1], res.phase_times[2]

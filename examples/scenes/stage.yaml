@@ -72,7 +72,7 @@ skeletons:
       - name: wave
         mode: additive
         channels:
-          elbow.angle: {expression: "0.6*sin(5*t)"}
+          elbow.rz: {expression: "0.6*sin(5*t)"}
 
 layers:
   - name: bounce

@@ -63,8 +63,8 @@ def test_solvers_put_the_elbow_in_the_pole_plane(method: str) -> None:
     target = np.array([0.35, 0.8, 0.2])
     pole = np.array([0.1, 1.4, -0.6])
     p0 = np.zeros(sk.dof)
-    p0[sk.param_names.index("elbow.angle")] = 0.6
-    p0[sk.param_names.index("shoulder.x")] = -1.2  # the elbow starts on the far side
+    p0[sk.param_index("elbow.angle")] = 0.6
+    p0[sk.param_index("shoulder.x")] = -1.2  # the elbow starts on the far side
     cons = [ak.ik.Position("hand", target), PolePlane("elbow", "shoulder", "hand", pole)]
     res = ak.ik.solve(sk, cons, p0=p0, method=method, position_tolerance=1e-12)
     assert res.converged

@@ -208,7 +208,7 @@ def test_secondary_chain_lags_behind_a_moving_primary_and_follows_through() -> N
     swing = np.abs(params[:, 1])
     assert swing[1:30].max() > 1e-2
     assert swing[31:].max() > 1e-2  # follow-through after the primary stops
-    assert "skeletons/tail/t1.angle" in scene.skeletons["tail"].paths.values()
+    assert "skeletons/tail/t1.rz" in scene.skeletons["tail"].paths.values()
 
 
 def test_bad_physics_sections_are_refused_with_located_problems() -> None:

@@ -151,7 +151,7 @@ def test_skeleton_layer_adds_to_a_parameter_from_its_rest() -> None:
     t = scene.times
     params = scene.skeleton_params("arm", scene.sample_frames())
     np.testing.assert_allclose(params[:, 0], 0.25 + 0.5 * np.sin(3 * t), atol=1e-12)
-    assert scene.skeletons["arm"].paths["elbow.angle"] == "skeletons/arm/elbow.angle"
+    assert scene.skeletons["arm"].paths["elbow.rz"] == "skeletons/arm/elbow.rz"  # by the rule
     assert [layer.scope for layer in scene.layers] == ["skeletons/arm"]
 
 

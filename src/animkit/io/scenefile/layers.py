@@ -166,6 +166,21 @@ class JointRotations:
         return Poses(tt, out, blended.targets, blended.bound)
 
 
+def _canonical(entry: SceneSkeleton, param: str) -> str:
+    """The parameter name ``param`` (a name or an alias) stands for (itself if unknown:
+    the caller reports it)."""
+    sk = entry.skeleton
+    return sk.param_name(param) if sk.has_param(param) else param
+
+
+def _canonical_path(key: str, skeletons: Mapping[str, SceneSkeleton]) -> str:
+    """A scene layer's clip path with a skeleton parameter's alias turned to its name."""
+    parts = key.split("/")
+    if len(parts) == 3 and parts[0] == "skeletons" and parts[1] in skeletons:
+        return f"skeletons/{parts[1]}/{_canonical(skeletons[parts[1]], parts[2])}"
+    return key
+
+
 class LayerSection(Section):
     """Builds the layers; :meth:`layers` returns them bottom first."""
 
@@ -232,7 +247,7 @@ class LayerSection(Section):
 
     def param_slot(self, param: str, path: DataPath, entry: SceneSkeleton) -> Slot | None:
         names = list(entry.skeleton.param_names)
-        if param not in names:
+        if not entry.skeleton.has_param(param):  # a name or an alias
             self.add(
                 path,
                 f"unknown parameter {param!r} of skeleton {entry.name!r}{suggest(param, names)}; "
@@ -302,7 +317,7 @@ class LayerSection(Section):
                 keys = [
                     (
                         k,
-                        f"skeletons/{entry.name}/{k}",
+                        f"skeletons/{entry.name}/{_canonical(entry, k)}",
                         self.param_slot(k, (*path, "channels", k), entry),
                     )
                     for k in spec.channels
@@ -313,7 +328,11 @@ class LayerSection(Section):
         for i, spec in scene_layers:
             lpath: DataPath = ("layers", i)
             keys = [
-                (k, k, self.slot_of(k, (*lpath, "channels", k), objects, skeletons, camera))
+                (
+                    k,
+                    _canonical_path(k, skeletons),
+                    self.slot_of(k, (*lpath, "channels", k), objects, skeletons, camera),
+                )
                 for k in spec.channels
             ]
             group.append((spec, self.layer(spec, lpath, "scene", keys)))

@@ -197,7 +197,7 @@ class SpacetimeSection(Section):
     def _pose(self, prob: Any, pose: Any, velocity: float | None, t: float, path: DataPath) -> None:
         sk = prob.skeleton
         if isinstance(pose, dict):
-            bad = [n for n in pose if n not in sk.param_names]
+            bad = [n for n in pose if not sk.has_param(n)]  # names or aliases
             if bad:
                 self.add(
                     (*path, "pose", bad[0]),
@@ -206,7 +206,7 @@ class SpacetimeSection(Section):
                     f"{known_list(list(sk.param_names))}",
                 )
                 return
-            names, values = list(pose), [pose[n] for n in pose]
+            names, values = [sk.param_name(n) for n in pose], [pose[n] for n in pose]
         else:
             if len(pose) != sk.dof:
                 self.add(
