@@ -1,4 +1,5 @@
-"""``animkit convert SCENE OUT.glb --clip-per-layer``: one glTF clip per layer."""
+"""``animkit convert SCENE OUT.glb --clip-per-layer``: the blended scene, then one glTF
+animation per layer, in one file."""
 
 from __future__ import annotations
 
@@ -9,8 +10,11 @@ from animkit.errors import InputError
 __all__ = ["convert_layers"]
 
 
-def convert_layers(src: str, out: str, *, fps: float | None, scale: float) -> None:
-    """Write ``OUT.<layer>.glb`` for every layer of the scene ``src`` (printing each)."""
+def convert_layers(
+    src: str, out: str, *, fps: float | None, up_axis: str | None, scale: float
+) -> None:
+    """Write ``out`` with the scene ``src`` blended as its first animation and one
+    animation per layer after it (printing their names)."""
     from animkit.io.scene import load_scene
     from animkit.io.scenefile.variants import save_layer_clips
 
@@ -19,5 +23,5 @@ def convert_layers(src: str, out: str, *, fps: float | None, scale: float) -> No
     scene = load_scene(src)
     if not scene.layers:
         raise InputError(f"--clip-per-layer: {src} has no layers")
-    for path in save_layer_clips(scene, out, fps=fps, scale=scale):
-        print(f"wrote {path}")
+    names = save_layer_clips(scene, out, fps=fps, up_axis=up_axis, scale=scale)
+    print(f"animations: {', '.join(names)}")

@@ -271,12 +271,13 @@ def _cmd_convert(args: argparse.Namespace) -> int:
     if args.fps is not None and not args.fps > 0:
         raise InputError(f"--fps: expected a positive number, found {args.fps}")
     scale = 1.0 if args.scale is None else args.scale
-    convert(args.input, args.output, fps=args.fps, up_axis=args.up_axis, scale=scale)
-    print(f"wrote {args.output}")
     if args.clip_per_layer:
         from animkit._cli_layers import convert_layers
 
-        convert_layers(args.input, args.output, fps=args.fps, scale=scale)
+        convert_layers(args.input, args.output, fps=args.fps, up_axis=args.up_axis, scale=scale)
+    else:
+        convert(args.input, args.output, fps=args.fps, up_axis=args.up_axis, scale=scale)
+    print(f"wrote {args.output}")
     return 0
 
 
@@ -355,7 +356,7 @@ def _build_parser() -> argparse.ArgumentParser:
     conv.add_argument(
         "--clip-per-layer",
         action="store_true",
-        help="scene -> glTF: also one file per layer (OUT.LAYER.glb): the scene with that layer",
+        help="scene -> glTF: after the blended animation, one per layer (named after it)",
     )
     conv.set_defaults(func=_cmd_convert)
 

@@ -182,25 +182,50 @@ def test_the_example_stage_loads_renders_and_exports(tmp_path: Path) -> None:
 
 
 def test_convert_writes_one_clip_per_layer(tmp_path: Path) -> None:
+    """One file: the blended scene, then each layer over the scene's own channels, all
+    animations of the same nodes, each read back as that variant evaluates."""
+    from animkit.io.scenefile.variants import with_layers
+    from tests.web.harness import validate
+
     (tmp_path / "s.yaml").write_text(SCENE)
     out = _cli("convert", "s.yaml", "s.glb", "--clip-per-layer", cwd=tmp_path)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.splitlines() == ["wrote s.glb", "wrote s.wave.glb", "wrote s.shift.glb"]
-    t = parse_scene(SCENE).times
+    assert out.stdout.splitlines() == ["animations: s, wave, shift", "wrote s.glb"]
+    assert sorted(p.name for p in tmp_path.glob("*.glb")) == ["s.glb"]
+    (report,) = validate([tmp_path / "s.glb"])
+    assert report["issues"]["numErrors"] == 0, report["issues"]["messages"][:5]
+    assert report["info"]["animationCount"] == 3
+    scene = load_scene(tmp_path / "s.yaml")
+    t = scene.times
+    variants = {"s": scene, "wave": with_layers(scene, ["wave"])}
+    variants["shift"] = with_layers(scene, ["shift"])
     moon = {}
-    for name in ("s", "s.wave", "s.shift"):
-        back = load_gltf(tmp_path / f"{name}.glb")
-        moon[name] = back.node_to_world(t)[:, back.node_names.index("moon_shape"), :3, 3]
+    driven = set()
+    for clip, variant in variants.items():
+        back = load_gltf(tmp_path / "s.glb", animation=clip)
+        assert back.name == clip
+        # the camera stands still under "shift": a constant track, so that no clip
+        # leaves a node where another one put it
+        driven.add(tuple(sorted(back.animated_nodes)))
+        world = back.node_to_world(t)
+        poses = variant.sample_frames()
+        for name in ("ball", "moon", "lamp"):
+            node = back.node_names.index(f"{name}_shape")
+            expected = variant.object_to_world(name, poses)
+            np.testing.assert_allclose(world[:, node], expected, atol=2e-6, err_msg=clip)
+        moon[clip] = world[:, back.node_names.index("moon_shape"), :3, 3]
+    assert len(driven) == 1
     wave = 1 + 0.5 * np.sin(6 * t)
     np.testing.assert_allclose(moon["s"][:, 1], wave, atol=2e-6)
-    np.testing.assert_allclose(moon["s.wave"][:, 1], wave, atol=2e-6)
-    np.testing.assert_allclose(moon["s.wave"][:, 0], 3 * t + 1, atol=2e-6)
-    np.testing.assert_allclose(moon["s.shift"][:, 0], 10.0, atol=2e-6)  # override x = 9
-    np.testing.assert_allclose(moon["s.shift"][:, 1], 1.0, atol=2e-6)  # no wave
+    np.testing.assert_allclose(moon["wave"][:, 1], wave, atol=2e-6)
+    np.testing.assert_allclose(moon["wave"][:, 0], 3 * t + 1, atol=2e-6)
+    np.testing.assert_allclose(moon["shift"][:, 0], 10.0, atol=2e-6)  # override x = 9
+    np.testing.assert_allclose(moon["shift"][:, 1], 1.0, atol=2e-6)  # no wave
     (tmp_path / "plain.yaml").write_text(SCENE.split("layers:")[0])
     refused = _cli("convert", "plain.yaml", "p.glb", "--clip-per-layer", cwd=tmp_path)
     assert refused.returncode == 2
     assert refused.stderr.strip() == "animkit: error: --clip-per-layer: plain.yaml has no layers"
+    assert not (tmp_path / "p.glb").exists()
 
 
 def test_viewer_document_places_objects_at_their_evaluated_world_transforms() -> None:

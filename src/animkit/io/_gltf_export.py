@@ -120,6 +120,7 @@ class Exporter:
         self.meshes: list[_Mesh] = []
         self.skins: list[_Skin] = []
         self.tracks: list[Track] = []
+        self.clips: list[tuple[str, list[Track]]] = []  # further animations (add_clip)
         self.cameras: list[dict[str, Any]] = []  # glTF camera objects, as written
         self.scene_extras: dict[str, Any] = {}
         self.scale = 1.0  # multiplies the lengths of scene objects and cameras (save_gltf)
@@ -251,6 +252,25 @@ class Exporter:
         return node
 
     # ---------------------------------------------------------------------- writing
+    def add_clip(self, name: str, other: Exporter) -> None:
+        """``other``'s tracks as a further animation ``name`` of these nodes (``other``
+        holds the same nodes); a property that ``other`` holds still is a constant track
+        of its value there when it moves in another animation or rests elsewhere here."""
+        tracks = list(other.tracks)
+        spans = [(tr.times[0], tr.times[-1]) for tr in [*self.tracks, *tracks] if tr.times.size]
+        if spans:
+            times = np.array([min(a for a, _ in spans), max(b for _, b in spans)])
+            moved = {(tr.node, tr.path) for tr in self.tracks}
+            moved |= {(tr.node, tr.path) for _, clip in self.clips for tr in clip}
+            own = {(tr.node, tr.path) for tr in tracks}
+            for i, (mine, theirs) in enumerate(zip(self.nodes, other.nodes, strict=True)):
+                for path, here, there in _rest_values(mine, theirs):
+                    if (i, path) not in own and (
+                        (i, path) in moved or not np.array_equal(here, there)
+                    ):
+                        tracks.append(Track(i, path, "LINEAR", times, np.stack([there, there])))
+        self.clips.append((name, tracks))
+
     def encode(self, binary: bool, animation: str, extras: dict[str, Any] | None = None) -> bytes:
         b = Builder(GENERATOR)
         children: dict[int, list[int]] = {}
@@ -348,8 +368,25 @@ class Exporter:
         if self.tracks:
             names = [n.name for n in self.nodes]
             b.add("animations", animation_json(b, names, self.tracks, animation, extras))
+        for clip_name, tracks in self.clips:
+            names = [n.name for n in self.nodes]
+            b.add("animations", animation_json(b, names, tracks, clip_name, extras))
         doc, data = b.finish()
         return encode(doc, data, binary)
+
+
+def _rest_values(mine: _Node, theirs: _Node) -> list[tuple[Any, FloatArray, FloatArray]]:
+    """(path, this node's rest value, the other's) for translation, rotation, scale."""
+    one = np.ones(3)
+    return [
+        ("translation", mine.translation, theirs.translation),
+        ("rotation", mine.rotation, theirs.rotation / np.linalg.norm(theirs.rotation)),
+        (
+            "scale",
+            one if mine.scale is None else mine.scale,
+            one if theirs.scale is None else theirs.scale,
+        ),
+    ]
 
 
 def check_start(time: float, what: str) -> None:

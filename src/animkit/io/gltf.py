@@ -216,6 +216,7 @@ def save_gltf(
     up_axis: str | None = None,
     scale: float = 1.0,
     visuals: Sequence[Any] | None = None,
+    clips: Sequence[tuple[str, Any]] = (),
 ) -> None:
     """Write a motion, an animated skeleton, several of them, or a scene as glTF 2.0.
 
@@ -242,6 +243,12 @@ def save_gltf(
         visuals: URDF link meshes (:func:`animkit.io.load_urdf_visuals`) for the figures
             whose joints are those links (a SkeletonAnimation's own ``visuals`` first): a
             mesh on each link's node instead of the bone mesh.
+        clips: further animations after the first, ``(name, source)`` each: a source
+            with the same nodes as ``source`` (a scene with other layers playing,
+            :func:`animkit.io.scenefile.variants.with_layers`), its tracks written as
+            the animation ``name`` over the same node hierarchy; a property it holds
+            still that moves in another animation, or rests elsewhere, gets a constant
+            track.
 
     Raises:
         InputError: an unknown suffix, a parameter name the skeleton does not have (an
@@ -253,6 +260,32 @@ def save_gltf(
     if suffix not in (".glb", ".gltf"):
         raise InputError(f"{target}: expected a .glb or .gltf file name, found {suffix!r}")
     stem = target.stem or "animation"
+    ex, extras = _export(source, stem, fps, time_range, bones, up_axis, scale, visuals)
+    for k, (clip_name, clip) in enumerate(clips):
+        other, _ = _export(clip, stem, fps, time_range, bones, up_axis, scale, visuals)
+        if [n.name for n in other.nodes] != [n.name for n in ex.nodes]:
+            raise InputError(f"clips[{k}] ({clip_name!r}): expected the nodes of the source")
+        ex.add_clip(str(clip_name), other)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        try:
+            data = ex.encode(suffix == ".glb", animation or stem, extras)
+        except InputError as exc:
+            raise InputError(f"{target}: {exc}") from None
+    with atomic_path(target) as tmp:
+        tmp.write_bytes(data)
+
+
+def _export(
+    source: Any,
+    stem: str,
+    fps: float | None,
+    time_range: tuple[float, float] | None,
+    bones: bool,
+    up_axis: str | None,
+    scale: float,
+    visuals: Sequence[Any] | None,
+) -> tuple[Exporter, dict[str, Any]]:
+    """The exporter holding ``source`` (nodes and tracks) and the animation's extras."""
     ex = Exporter()
     extras: dict[str, Any] = {}
     scene_fps: float | None = None
@@ -313,9 +346,4 @@ def save_gltf(
             }
         else:
             extras = {"fps": rate, "frame_time": 1.0 / rate}
-        try:
-            data = ex.encode(suffix == ".glb", animation or stem, extras)
-        except InputError as exc:
-            raise InputError(f"{target}: {exc}") from None
-    with atomic_path(target) as tmp:
-        tmp.write_bytes(data)
+    return ex, extras

@@ -3,7 +3,7 @@
 :func:`with_layers` rebuilds a loaded scene from its document with every layer muted but
 the named ones (solo cleared), so that its clip is the scene's own channels with just
 those layers over them, parents and constraints evaluated as usual.
-:func:`save_layer_clips` writes one glTF file per layer beside the blended one.
+:func:`save_layer_clips` writes them as further animations of the blended scene's glTF.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from typing import Any
 from animkit.errors import UnknownNameError
 from animkit.io.scenefile.model import Scene
 
-__all__ = ["layer_clip_paths", "save_layer_clips", "with_layers"]
+__all__ = ["layer_keys", "save_layer_clips", "with_layers"]
 
 
 def _layer_lists(data: dict[str, Any]) -> list[tuple[str, list[dict[str, Any]]]]:
@@ -48,26 +48,25 @@ def with_layers(scene: Scene, names: Iterable[str]) -> Scene:
     return build(data, name, scene.base_dir, scene.path, None, (), True)
 
 
-def layer_clip_paths(scene: Scene, out: str | os.PathLike[str]) -> dict[str, Path]:
-    """Layer key -> the file its clip goes to: ``stage.glb`` -> ``stage.bounce.glb``
-    (a skeleton's layer ``stage.arm.wave.glb``)."""
-    target = Path(os.fspath(out))
-    paths: dict[str, Path] = {}
-    for layer in scene.layers:
-        key = layer.name if layer.scope == "scene" else f"{layer.scope}/{layer.name}"
-        label = key.removeprefix("skeletons/").replace("/", ".")
-        paths[key] = target.with_name(f"{target.stem}.{label}{target.suffix}")
-    return paths
+def layer_keys(scene: Scene) -> list[str]:
+    """The scene's layers as :func:`with_layers` names them (``"wave"``, a skeleton's
+    ``"skeletons/arm/wave"``), in order."""
+    return [
+        layer.name if layer.scope == "scene" else f"{layer.scope}/{layer.name}"
+        for layer in scene.layers
+    ]
 
 
-def save_layer_clips(scene: Scene, out: str | os.PathLike[str], **options: Any) -> list[Path]:
-    """One glTF file per layer (the scene's own channels with that layer alone over them,
-    at its weight), named by :func:`layer_clip_paths`; ``options`` go to ``save_gltf``.
-    Returns the paths written."""
+def save_layer_clips(scene: Scene, out: str | os.PathLike[str], **options: Any) -> list[str]:
+    """One glTF file ``out`` whose first animation is the blended scene (named after the
+    file's stem), then one animation per layer, named after it (a skeleton's
+    ``arm/wave``): the scene's own channels with that layer alone over them, at its
+    weight, over the same nodes. ``options`` go to ``save_gltf``. Returns the animation
+    names in order."""
     from animkit.io.gltf import save_gltf
 
-    written = []
-    for key, path in layer_clip_paths(scene, out).items():
-        save_gltf(path, with_layers(scene, [key]), animation=path.stem, **options)
-        written.append(path)
-    return written
+    clips = [
+        (key.removeprefix("skeletons/"), with_layers(scene, [key])) for key in layer_keys(scene)
+    ]
+    save_gltf(out, scene, clips=clips, **options)
+    return [Path(os.fspath(out)).stem or "animation", *(name for name, _ in clips)]
