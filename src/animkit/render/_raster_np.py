@@ -190,7 +190,9 @@ def apply_darkness(tiles, tile, s, cbuf, mask, dark) -> None:  # type: ignore[no
         return
     y0, y1, x0, x1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
     one = F32(1.0)  # a factor of exactly 1 where the kernel leaves the sample alone
-    m = np.where(on[y0:y1, x0:x1], (1.0 - dark[y0:y1, x0:x1]).astype(F32), one)
+    on_box = on[y0:y1, x0:x1]  # only these samples hold darkness: the rest is scratch
+    m = np.full(on_box.shape, one, dtype=F32)
+    m[on_box] = (1.0 - dark[y0:y1, x0:x1][on_box]).astype(F32)
     for j in range(s):
         for i in range(s):
             sl = (slice(y0 * s + j, y1 * s, s), slice(x0 * s + i, x1 * s, s))
