@@ -196,7 +196,10 @@ def apply_darkness(tiles, tile, s, cbuf, mask, dark) -> None:  # type: ignore[no
     for j in range(s):
         for i in range(s):
             sl = (slice(y0 * s + j, y1 * s, s), slice(x0 * s + i, x1 * s, s))
-            cbuf[sl] *= np.where(mask[sl] != 0, m, one)[:, :, None]
+            f = np.where(mask[sl] != 0, m, one)
+            sel = f != one  # the darkened samples only: the others may hold scratch
+            view = cbuf[sl]
+            view[sel] *= f[sel][:, None]
 
 
 def _down(cbuf, s: int, out, y0: int, y1: int, x0: int, x1: int) -> None:  # type: ignore[no-untyped-def]
