@@ -253,6 +253,10 @@ def test_bad_physics_sections_are_refused_with_located_problems() -> None:
          "physics.skeletons[0].contacts[0]", "unknown joint 'hnd'"),
         ("physics: {dt: 0}", "physics.dt", "greater than 0"),
         ("physics: {objects: [{name: ball, mass: -2}]}", "physics.objects[0].mass", "greater"),
+        ("physics: {objects: [{name: ball}, {name: ball}]}", "physics.objects[1].name",
+         "object 'ball' appears twice (also physics.objects[0])"),
+        ("physics: {skeletons: [{name: arm, bodies: {pivot: {mass: 1}}}, {name: arm}]}",
+         "physics.skeletons[1].name", "skeleton 'arm' appears twice (also physics.skeletons[0])"),
     ],
 )  # fmt: skip
 def test_each_bad_field_is_named(section: str, where: str, expected: str) -> None:

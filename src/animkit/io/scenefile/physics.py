@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -112,29 +112,43 @@ class PhysicsSection(Section):
             return np.array(spec.gravity, dtype=np.float64)
         return np.array([0.0, -float(spec.gravity), 0.0])
 
-    def _skeleton_entries(
-        self, spec: PhysicsSpec, skeletons: Mapping[str, SceneSkeleton]
+    def _named_entries(
+        self,
+        part: str,
+        noun: str,
+        entries: Sequence[Any],
+        known: Mapping[str, Any],
+        refuse: Callable[[Any], str | None] | None = None,
     ) -> dict[int, tuple[str, Any]]:
+        """index -> (name, entry) for the entries of ``physics.<part>`` that name a known
+        ``noun`` once (``refuse``: a further check, its message or None); each other entry
+        is reported at its name (an unknown name only when its part did not fail to build)."""
         out: dict[int, tuple[str, Any]] = {}
         seen: dict[str, int] = {}
-        for k, e in enumerate(spec.skeletons):
-            path = ("physics", "skeletons", k, "name")
+        for k, e in enumerate(entries):
+            path = ("physics", part, k, "name")
             if e.name in seen:
                 self.add(
-                    path,
-                    f"skeleton {e.name!r} appears twice (also physics.skeletons[{seen[e.name]}])",
+                    path, f"{noun} {e.name!r} appears twice (also physics.{part}[{seen[e.name]}])"
                 )
-            elif e.name not in skeletons:
-                if not self._failed("skeletons", e.name):
+            elif e.name not in known:
+                if not self._failed(part, e.name):
                     self.add(
                         path,
-                        f"unknown skeleton {e.name!r}{suggest(e.name, list(skeletons))}; "
-                        f"the scene's skeletons: {known_list(list(skeletons))}",
+                        f"unknown {noun} {e.name!r}{suggest(e.name, list(known))}; "
+                        f"the scene's {part}: {known_list(list(known))}",
                     )
+            elif refuse is not None and (message := refuse(known[e.name])) is not None:
+                self.add(path, message)
             else:
                 seen[e.name] = k
                 out[k] = (e.name, e)
         return out
+
+    def _skeleton_entries(
+        self, spec: PhysicsSpec, skeletons: Mapping[str, SceneSkeleton]
+    ) -> dict[int, tuple[str, Any]]:
+        return self._named_entries("skeletons", "skeleton", spec.skeletons, skeletons)
 
     def _failed(self, part: str, name: str) -> bool:
         """Whether a part of that name failed to build (its problem is reported)."""
@@ -143,31 +157,15 @@ class PhysicsSection(Section):
     def _object_entries(
         self, spec: PhysicsSpec, objects: Mapping[str, SceneObject]
     ) -> dict[int, tuple[str, Any]]:
-        out: dict[int, tuple[str, Any]] = {}
-        seen: dict[str, int] = {}
-        for k, e in enumerate(spec.objects):
-            path = ("physics", "objects", k, "name")
-            if e.name in seen:
-                self.add(
-                    path, f"object {e.name!r} appears twice (also physics.objects[{seen[e.name]}])"
-                )
-            elif e.name not in objects:
-                if not self._failed("objects", e.name):
-                    self.add(
-                        path,
-                        f"unknown object {e.name!r}{suggest(e.name, list(objects))}; "
-                        f"the scene's objects: {known_list(list(objects))}",
-                    )
-            elif objects[e.name].shape not in _SIMULATED_SHAPES:
-                self.add(
-                    path,
-                    f"object {e.name!r} is a {objects[e.name].shape}: expected a "
-                    "sphere, box, cylinder or capsule to simulate",
-                )
-            else:
-                seen[e.name] = k
-                out[k] = (e.name, e)
-        return out
+        def refuse(obj: SceneObject) -> str | None:
+            if obj.shape in _SIMULATED_SHAPES:
+                return None
+            return (
+                f"object {obj.name!r} is a {obj.shape}: expected a "
+                "sphere, box, cylinder or capsule to simulate"
+            )
+
+        return self._named_entries("objects", "object", spec.objects, objects, refuse)
 
     # ---------------------------------------------------------------------- bodies
     def _bodies(self, entry: Any, ss: SceneSkeleton, path: DataPath) -> dyn.Bodies | None:
