@@ -176,11 +176,7 @@ class CameraItem:
                     "animkit": {"yfov": {"times": grid.tolist(), "values": fov.tolist()}}
                 }
         parent_name = graph_parent(self.scene, "camera", cam)
-        parent = -1
-        local = np.array(c2w)
-        if parent_name is not None:
-            parent, parent_world = parent_of(ex, str(parent_name), "camera.parent", grid)
-            local = rigid_inverse(parent_world) @ local
+        parent, local = under_parent(ex, parent_name, "camera.parent", grid, np.array(c2w))
         ex.cameras.append(gltf)
         node = add_sampled(
             ex, "camera", parent, local, grid, extras={"animkit": {"camera": "camera"}}
@@ -201,6 +197,17 @@ def graph_parent(scene: Any, owner: str, item: Any) -> str | None:
             return parent
     found = getattr(item, "parent", None)
     return None if found is None else str(found)
+
+
+def under_parent(
+    ex: Any, name: str | None, where: str, grid: FloatArray, world: FloatArray
+) -> tuple[int, FloatArray]:
+    """(the parent's node index, -1 for none; ``world`` (F, 4, 4) at ``grid`` made local to
+    parent ``name``'s node: ``parent_to_world⁻¹ · world``)."""
+    if name is None:
+        return -1, world
+    parent, parent_world = parent_of(ex, name, where, grid)
+    return parent, rigid_inverse(parent_world) @ world
 
 
 def parent_of(ex: Any, name: str, where: str, grid: FloatArray) -> tuple[int, FloatArray]:

@@ -181,14 +181,12 @@ class _ObjectItem:
         extras = {"animkit": {"object": self.name}}
         ex.worlds[self.name] = lambda t: self.node_world(t, factor)
         if "stretch" in obj.paths or parent_name is not None or not self._channels_place(grid):
-            from animkit.io._gltf_graph import add_sampled, parent_of, rigid_inverse
+            from animkit.io._gltf_graph import add_sampled, under_parent
 
-            local = self.node_world(grid, factor)
-            parent = -1
-            if parent_name is not None:
-                where = f"objects[{self.name!r}].parent"
-                parent, parent_world = parent_of(ex, str(parent_name), where, grid)
-                local = rigid_inverse(parent_world) @ local
+            where = f"objects[{self.name!r}].parent"
+            parent, local = under_parent(
+                ex, parent_name, where, grid, self.node_world(grid, factor)
+            )
             node = add_sampled(ex, self.name, parent, local, grid, extras, suffix="_stretch")
             ex.attach[self.name] = node
             self._add_shape(ex, node, np.eye(3), offset, obj.shape, size, color)
@@ -323,7 +321,7 @@ class _Placement(_JointWorlds):
         time_range: tuple[float, float] | None,
         place: Any = None,
     ) -> None:
-        from animkit.io._gltf_graph import add_sampled, parent_of, rigid_inverse
+        from animkit.io._gltf_graph import add_sampled, rigid_inverse, under_parent
 
         entry = self.scene.skeletons[self.name]
         sk = entry.skeleton
@@ -340,10 +338,10 @@ class _Placement(_JointWorlds):
         root = int(sk.roots[0])
         placement = world[:, root] @ rigid_inverse(fk[:, root])
         placement[:, :3, :] *= ex.scale
-        parent, name = -1, graph_parent(self.scene, f"skeletons/{self.name}", entry)
-        if name is not None and str(name) in ex.attach:
-            parent, parent_world = parent_of(ex, str(name), f"skeletons[{self.name!r}]", grid)
-            placement = rigid_inverse(parent_world) @ placement
+        name = graph_parent(self.scene, f"skeletons/{self.name}", entry)
+        where = f"skeletons[{self.name!r}]"
+        exported = name if name in ex.attach else None  # a parent not written: at the root
+        parent, placement = under_parent(ex, exported, where, grid, placement)
         node = add_sampled(ex, f"{self.name}_placement", parent, placement, grid)
         for r in sk.roots:
             k = ex.attach[f"{self.name}/{sk.names[int(r)]}"]
