@@ -72,10 +72,14 @@ class _Joint:
     mimic: tuple[str, float, float, int] | None  # master, multiplier, offset, line
 
 
-class _Document:
-    """The parsed XML and the line where each element starts."""
+class URDFDocument:
+    """The parsed XML of a URDF and the line where each element starts (for the messages of
+    :func:`load_urdf` and :func:`animkit.io.load_urdf_visuals`).
 
-    def __init__(self, data: bytes, source: str) -> None:
+    ``refuse_entities``: an XML entity declaration is refused (FileFormatError) instead of
+    expanded."""
+
+    def __init__(self, data: bytes, source: str, refuse_entities: bool = False) -> None:
         self.source = source
         self._lines: dict[int, int] = {}
         builder = ET.TreeBuilder()
@@ -85,8 +89,14 @@ class _Document:
             element = builder.start(tag, attrs)
             self._lines[id(element)] = parser.CurrentLineNumber
 
+        def no_entities(*args: object) -> None:
+            raise FileFormatError(f"{source}: XML entity declarations are not read")
+
         parser.StartElementHandler = start
         parser.EndElementHandler = builder.end
+        parser.CharacterDataHandler = builder.data
+        if refuse_entities:
+            parser.EntityDeclHandler = no_entities
         try:
             parser.Parse(data, True)
         except expat.ExpatError as e:
@@ -154,7 +164,7 @@ def rpy_matrix(roll: float, pitch: float, yaw: float) -> NDArray[np.float64]:
     )
 
 
-def _read_joint(doc: _Document, el: ET.Element) -> _Joint:
+def _read_joint(doc: URDFDocument, el: ET.Element) -> _Joint:
     name = doc.attribute(el, "name", "joint")
     where = f"joint {name!r}"
     jtype = doc.attribute(el, "type", where)
@@ -230,7 +240,7 @@ def parse_urdf(data: bytes | str, source: str = "<string>") -> Skeleton:
 
     See :mod:`animkit.io.urdf` for what is read and what is refused.
     """
-    doc = _Document(data.encode() if isinstance(data, str) else data, source)
+    doc = URDFDocument(data.encode() if isinstance(data, str) else data, source)
     root = doc.root
     if root.tag != "robot":
         raise doc.error(root, f"expected a <robot> root element, found <{root.tag}>")

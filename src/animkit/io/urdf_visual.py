@@ -40,6 +40,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.errors import FileFormatError, InputError
+from animkit.io.urdf import URDFDocument, rpy_matrix
 
 __all__ = ["MAX_MESH_BYTES", "MAX_VISUAL_FACES", "LinkVisual", "load_urdf_visuals"]
 
@@ -75,39 +76,7 @@ class LinkVisual:
     source: str
 
 
-class _Lines:
-    """The URDF's XML with the line where each element starts."""
-
-    def __init__(self, data: bytes, source: str) -> None:
-        from xml.parsers import expat
-
-        self.source = source
-        self.lines: dict[int, int] = {}
-        builder = ET.TreeBuilder()
-        parser = expat.ParserCreate()
-
-        def start(tag: str, attrs: dict[str, str]) -> None:
-            element = builder.start(tag, attrs)
-            self.lines[id(element)] = parser.CurrentLineNumber
-
-        parser.StartElementHandler = start
-        parser.EndElementHandler = builder.end
-        parser.CharacterDataHandler = builder.data
-        parser.EntityDeclHandler = self._no_entities
-        try:
-            parser.Parse(data, True)
-        except expat.ExpatError as e:
-            raise FileFormatError(f"{source}:{e.lineno}: malformed XML") from None
-        self.root = builder.close()
-
-    def _no_entities(self, *args: Any) -> None:
-        raise FileFormatError(f"{self.source}: XML entity declarations are not read")
-
-    def error(self, element: ET.Element, message: str) -> FileFormatError:
-        return FileFormatError(f"{self.source}:{self.lines.get(id(element), 0)}: {message}")
-
-
-def _numbers(doc: _Lines, el: ET.Element, attr: str, default: str, count: int) -> FloatArray:
+def _numbers(doc: URDFDocument, el: ET.Element, attr: str, default: str, count: int) -> FloatArray:
     text = el.get(attr, default)
     try:
         values = [float(v) for v in text.split()]
@@ -118,8 +87,7 @@ def _numbers(doc: _Lines, el: ET.Element, attr: str, default: str, count: int) -
     return np.array(values)
 
 
-def _origin(doc: _Lines, visual: ET.Element) -> FloatArray:
-    from animkit.io.urdf import rpy_matrix
+def _origin(doc: URDFDocument, visual: ET.Element) -> FloatArray:
 
     m = np.eye(4)
     origin = visual.find("origin")
@@ -137,7 +105,7 @@ def _package_root(urdf_dir: Path, name: str) -> Path | None:
     return None
 
 
-def _mesh_file(doc: _Lines, el: ET.Element, where: str, urdf_dir: Path) -> Path | None:
+def _mesh_file(doc: URDFDocument, el: ET.Element, where: str, urdf_dir: Path) -> Path | None:
     """The mesh file ``filename`` names, inside its allowed folder; None when absent."""
     name = el.get("filename")
     if not name:
@@ -171,7 +139,7 @@ def _mesh_file(doc: _Lines, el: ET.Element, where: str, urdf_dir: Path) -> Path 
     return resolved
 
 
-def _read(doc: _Lines, el: ET.Element, where: str, path: Path, limit: int) -> bytes:
+def _read(doc: URDFDocument, el: ET.Element, where: str, path: Path, limit: int) -> bytes:
     import stat
 
     try:
@@ -191,7 +159,7 @@ def _read(doc: _Lines, el: ET.Element, where: str, path: Path, limit: int) -> by
         raise doc.error(el, f"{where}: cannot read {path.name!r}: {exc.strerror}") from None
 
 
-def _trimesh_of(doc: _Lines, el: ET.Element, where: str, path: Path, data: bytes) -> Any:
+def _trimesh_of(doc: URDFDocument, el: ET.Element, where: str, path: Path, data: bytes) -> Any:
     try:
         import trimesh
     except ImportError:
@@ -223,7 +191,7 @@ def _color_of(mesh: Any) -> tuple[float, float, float] | None:
     return (float(rgb[0]), float(rgb[1]), float(rgb[2])) if np.isfinite(rgb).all() else None
 
 
-def _primitive(doc: _Lines, geometry: ET.Element, where: str) -> tuple[Any, str] | None:
+def _primitive(doc: URDFDocument, geometry: ET.Element, where: str) -> tuple[Any, str] | None:
     import trimesh
 
     box, cyl, sphere = geometry.find("box"), geometry.find("cylinder"), geometry.find("sphere")
@@ -239,7 +207,7 @@ def _primitive(doc: _Lines, geometry: ET.Element, where: str) -> tuple[Any, str]
     return None
 
 
-def _urdf_colors(doc: _Lines) -> dict[str, tuple[float, float, float]]:
+def _urdf_colors(doc: URDFDocument) -> dict[str, tuple[float, float, float]]:
     out = {}
     for material in doc.root.iter("material"):
         color = material.find("color")
@@ -291,7 +259,7 @@ def _load(path: str, mtime: int, size: int) -> tuple[LinkVisual, ...]:
     urdf = Path(path)
     if size > _MAX_URDF_BYTES:
         raise FileFormatError(f"{urdf}: {size} bytes, at most {_MAX_URDF_BYTES}")
-    doc = _Lines(urdf.read_bytes(), str(urdf))
+    doc = URDFDocument(urdf.read_bytes(), str(urdf), refuse_entities=True)
     colors = _urdf_colors(doc)
     out: list[LinkVisual] = []
     faces = 0
