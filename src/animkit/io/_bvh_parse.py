@@ -318,40 +318,39 @@ def _parse_end_site(tokens: _Tokens, parent: int, joints: list[ParsedJoint]) -> 
     joints.append(ParsedJoint("", parent, offset, [], end_site=True, line=line))
 
 
-def _parse_motion_header(lines: _Lines, path: str) -> tuple[int, int, float]:
-    """Read ``Frames:`` and ``Frame Time:``; return (frames, the Frames: line, frame_time)."""
+def _header_field(
+    lines: _Lines, path: str, after: str, pattern: re.Pattern[str], expected: str
+) -> str:
+    """The value of the next nonblank line, which must read ``expected`` (``pattern`` with one
+    group); ``after`` names what the file would end after."""
     line = lines.next_nonblank()
     if line is None:
         raise FileFormatError(
-            f"{path}:{lines.number}: the file ends after MOTION: expected Frames:"
+            f"{path}:{lines.number}: the file ends after {after}: expected '{expected}'"
         )
-    match = _FRAMES.fullmatch(line.strip())
+    match = pattern.fullmatch(line.strip())
     if match is None:
         raise FileFormatError(
-            f"{path}:{lines.number}: expected 'Frames: <count>', found {line.strip()[:80]!r}"
+            f"{path}:{lines.number}: expected '{expected}', found {line.strip()[:80]!r}"
         )
-    frames = _count(match.group(1))
+    return match.group(1)
+
+
+def _parse_motion_header(lines: _Lines, path: str) -> tuple[int, int, float]:
+    """Read ``Frames:`` and ``Frame Time:``; return (frames, the Frames: line, frame_time)."""
+    text = _header_field(lines, path, "MOTION", _FRAMES, "Frames: <count>")
+    frames = _count(text)
     if frames is None:
         raise FileFormatError(
             f"{path}:{lines.number}: expected a whole number of frames (digits 0-9) after "
-            f"Frames:, found {match.group(1)[:80]!r}"
+            f"Frames:, found {text[:80]!r}"
         )
     if frames > MAX_FRAMES:
         raise FileFormatError(
             f"{path}:{lines.number}: 'Frames: {frames}': at most {MAX_FRAMES} frames"
         )
     frames_line = lines.number
-    line = lines.next_nonblank()
-    if line is None:
-        raise FileFormatError(
-            f"{path}:{lines.number}: the file ends after Frames: expected 'Frame Time: <seconds>'"
-        )
-    match = _FRAME_TIME.fullmatch(line.strip())
-    if match is None:
-        raise FileFormatError(
-            f"{path}:{lines.number}: expected 'Frame Time: <seconds>', found {line.strip()[:80]!r}"
-        )
-    text = match.group(1)
+    text = _header_field(lines, path, "Frames", _FRAME_TIME, "Frame Time: <seconds>")
     frame_time = float(text) if _NUMBER.fullmatch(text) else math.nan
     if not MIN_FRAME_TIME <= frame_time <= MAX_FRAME_TIME:
         raise FileFormatError(
