@@ -2,17 +2,15 @@
 
 An :class:`Exporter` collects nodes (with their rest TRS), skins, meshes and animation
 tracks, then writes them with :class:`~animkit.io._gltf_doc.Builder`. The planning of the
-tracks of a skeleton whose parameters follow channels lives in :func:`skeleton_tracks`:
-which node properties can keep their curves exactly (STEP, LINEAR, CUBICSPLINE) and which
-must be sampled at the frame rate.
+tracks (which node properties keep their curves exactly and which are sampled at the frame
+rate) lives in :mod:`animkit.io._gltf_tracks`.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,35 +30,14 @@ from animkit.io._gltf_doc import (
     encode,
 )
 from animkit.io._gltf_image import textured_material
-from animkit.io._gltf_tracks import (
-    Track,
-    decompose,
-    frame_grid,
-    joint_structure,
-    motion_tracks,
-    skeleton_tracks,
-)
+from animkit.io._gltf_tracks import Track, decompose
 from animkit.skeleton import Channels, Skeleton
 
-__all__ = [
-    "GENERATOR",
-    "Exporter",
-    "Track",
-    "frame_grid",
-    "joint_structure",
-    "motion_tracks",
-    "skeleton_tracks",
-]
+__all__ = ["GENERATOR", "Exporter", "check_start"]
 
 FloatArray = NDArray[np.float64]
-Interpolation = Literal["STEP", "LINEAR", "CUBICSPLINE"]
-Path_ = Literal["translation", "rotation", "scale"]
 
 GENERATOR = "animkit glTF exporter"
-_HERMITE_KINDS = frozenset(
-    {"hermite", "cubic_spline", "catmull_rom", "cardinal", "kochanek_bartels", "monotone"}
-)
-_MAX_SLERP_STEP = 0.5 * math.pi  # radians: LINEAR rotation keys closer than this slerp right
 
 
 @dataclass

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.errors import InputError
-from animkit.io._gltf_tracks import Track
+from animkit.io._gltf_tracks import TimeRange, Track, export_grid
 from animkit.rotations import continuous_signs, quat_from_matrix
 
 __all__ = [
@@ -112,28 +112,19 @@ def add_sampled(
     return mid
 
 
-def _grid(fps: float, time_range: tuple[float, float] | None) -> FloatArray:
-    from animkit.io._gltf_tracks import frame_grid
-
-    start, end = time_range if time_range is not None else (0.0, 0.0)
-    return frame_grid(start, end, fps)
-
-
 @dataclass
 class CameraItem:
     """The scene's camera (see the module docstring)."""
 
     scene: Any
 
-    def add_to(
-        self, ex: Any, fps: float, time_range: tuple[float, float] | None, place: Any = None
-    ) -> None:
+    def add_to(self, ex: Any, fps: float, time_range: TimeRange, place: Any = None) -> None:
         from animkit.render.camera import Camera
 
         cam = self.scene.camera
         if cam is None:
             return
-        grid = _grid(fps, time_range)
+        grid = export_grid(fps, time_range)
         frames = self.scene.camera_frames(self.scene.clip.sample(grid))
         f = float(ex.scale)
         position = np.asarray(frames.position, dtype=np.float64) * f
@@ -243,12 +234,10 @@ class IKTargetItem:
                             out[body["joint"]] = ref.split("/", 1)[1]
         return out
 
-    def add_to(
-        self, ex: Any, fps: float, time_range: tuple[float, float] | None, place: Any = None
-    ) -> None:
+    def add_to(self, ex: Any, fps: float, time_range: TimeRange, place: Any = None) -> None:
         entry = self.scene.skeletons[self.skeleton]
         follows = self._object_targets()
-        grid = _grid(fps, time_range)
+        grid = export_grid(fps, time_range)
         poses = None
         for spec in entry.ik:
             if spec.position_path is None:

@@ -26,10 +26,11 @@ from numpy.typing import NDArray
 from animkit.io._gltf_export import Exporter
 from animkit.io._gltf_graph import graph_parent
 from animkit.io._gltf_tracks import (
+    TimeRange,
     Track,
     classify,
     distinct_f32,
-    frame_grid,
+    export_grid,
     motion_tracks,
     one_sided,
     source_keys,
@@ -163,16 +164,9 @@ class _ObjectItem:
         scale = max(1.0, float(np.abs(world[:, :3, 3]).max(initial=0.0)))
         return bool(np.abs(world - own).max(initial=0.0) <= 1e-9 * scale)
 
-    def add_to(
-        self,
-        ex: Exporter,
-        fps: float,
-        time_range: tuple[float, float] | None,
-        place: Any = None,
-    ) -> None:
+    def add_to(self, ex: Exporter, fps: float, time_range: TimeRange, place: Any = None) -> None:
         obj = self.scene.objects[self.name]
-        start, end = time_range if time_range is not None else (0.0, 0.0)
-        grid = frame_grid(start, end, fps)
+        grid = export_grid(fps, time_range)
         color = tuple(float(c) for c in obj.color) if obj.color is not None else (0.7, 0.7, 0.72)
         size = _shape_size(obj.shape, dict(obj.dimensions))
         offset = np.asarray(obj.offset, dtype=np.float64)
@@ -200,7 +194,7 @@ class _ObjectItem:
         ex.attach[self.name] = node
         self._add_shape(ex, node, np.eye(3), offset, obj.shape, size, color)
         for prop in ("position", "rotation", "scale"):
-            track = self._track(node, prop, (start, end), grid)
+            track = self._track(node, prop, time_range or (0.0, 0.0), grid)
             if track is not None:
                 if prop != "rotation" and factor != 1.0:
                     track = _scaled(track, factor)
@@ -246,13 +240,7 @@ class _MotionItem:
     to_world: Any = None
     visuals: Any = None
 
-    def add_to(
-        self,
-        ex: Exporter,
-        fps: float,
-        time_range: tuple[float, float] | None,
-        place: Any = None,
-    ) -> None:
+    def add_to(self, ex: Exporter, fps: float, time_range: TimeRange, place: Any = None) -> None:
         from animkit.io._gltf_export import check_start
 
         sk = self.motion.skeleton
@@ -285,13 +273,7 @@ class _JointWorlds:
             return np.stack(cols, axis=-1) if cols else np.zeros((t.shape[0], 0))
         return np.asarray(self.scene.skeleton_params(self.name, self.scene.clip.sample(t)))
 
-    def add_to(
-        self,
-        ex: Exporter,
-        fps: float,
-        time_range: tuple[float, float] | None,
-        place: Any = None,
-    ) -> None:
+    def add_to(self, ex: Exporter, fps: float, time_range: TimeRange, place: Any = None) -> None:
         sk = self.scene.skeletons[self.name].skeleton
         factor = np.diag([ex.scale, ex.scale, ex.scale, 1.0])
         params_at = self.params_at
@@ -314,21 +296,14 @@ class _Placement(_JointWorlds):
     a constraint): its frame node follows the scene's evaluation, sampled at every frame,
     under its parent's node when it has one (after the objects are written)."""
 
-    def add_to(
-        self,
-        ex: Exporter,
-        fps: float,
-        time_range: tuple[float, float] | None,
-        place: Any = None,
-    ) -> None:
+    def add_to(self, ex: Exporter, fps: float, time_range: TimeRange, place: Any = None) -> None:
         from animkit.io._gltf_graph import add_sampled, rigid_inverse, under_parent
 
         entry = self.scene.skeletons[self.name]
         sk = entry.skeleton
         if not sk.roots:
             return
-        start, end = time_range if time_range is not None else (0.0, 0.0)
-        grid = frame_grid(start, end, fps)
+        grid = export_grid(fps, time_range)
         params = self.params_at(grid)
         fk = sk.fk(params)
         world = np.asarray(self.scene.joint_to_world(self.name, params, grid))

@@ -20,10 +20,12 @@ from animkit.skeleton import Mimic, Skeleton
 
 __all__ = [
     "Source",
+    "TimeRange",
     "Track",
     "classify",
     "decompose",
     "distinct_f32",
+    "export_grid",
     "frame_grid",
     "joint_structure",
     "motion_tracks",
@@ -35,6 +37,8 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 Interpolation = Literal["STEP", "LINEAR", "CUBICSPLINE"]
 Path_ = Literal["translation", "rotation", "scale"]
+TimeRange = tuple[float, float] | None
+"""An export's time range (start, end), seconds; None: the single frame at 0."""
 
 _HERMITE_KINDS = frozenset(
     {"hermite", "cubic_spline", "catmull_rom", "cardinal", "kochanek_bartels", "monotone"}
@@ -74,6 +78,12 @@ def frame_grid(start: float, end: float, fps: float) -> FloatArray:
     times = start + np.arange(n + 1, dtype=np.float64) / fps
     times[-1] = max(end, start) if n > 0 else start
     return times
+
+
+def export_grid(fps: float, time_range: TimeRange) -> FloatArray:
+    """The frame times of an export's ``time_range`` at ``fps`` (:func:`frame_grid`)."""
+    start, end = time_range if time_range is not None else (0.0, 0.0)
+    return frame_grid(start, end, fps)
 
 
 # ------------------------------------------------------------------ skeleton structure

@@ -68,7 +68,8 @@ from numpy.typing import NDArray
 
 from animkit._files import atomic_path
 from animkit.errors import InputError
-from animkit.io._gltf_export import Exporter, check_start, motion_tracks, skeleton_tracks
+from animkit.io._gltf_export import Exporter, check_start
+from animkit.io._gltf_tracks import motion_tracks, skeleton_tracks
 from animkit.skeleton import Motion, Skeleton
 from animkit.skeleton.frames import up_to_y
 
