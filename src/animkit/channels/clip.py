@@ -43,6 +43,7 @@ __all__ = [
     "Property",
     "Resolver",
     "Target",
+    "default_poses",
     "parse_path",
     "path_error",
     "property_target",
@@ -287,6 +288,20 @@ def sample_frames(anim: Animation, first: int, last: int, fps: float) -> Poses:
     return anim.sample(frame_times(first, last, fps))
 
 
+def default_poses(
+    targets: Mapping[str, Target], t: FloatArray
+) -> tuple[dict[str, FloatArray], dict[str, np.ndarray]]:
+    """(values, bound) of ``targets`` before any channel drives them: each property's
+    default at times ``t`` (``t.shape + target.shape``, writable) and, per property, which
+    of its components are driven ((C,) bool, all False)."""
+    values: dict[str, FloatArray] = {}
+    bound: dict[str, np.ndarray] = {}
+    for path, target in targets.items():
+        values[path] = np.broadcast_to(target.default, t.shape + target.shape).copy()
+        bound[path] = np.zeros(target.shape[:1], dtype=bool)
+    return values, bound
+
+
 # --------------------------------------------------------------------------- clip
 class Clip:
     """Channels bound to targets by path.
@@ -337,11 +352,7 @@ class Clip:
     def sample(self, t: ArrayLike) -> Poses:
         """Every driven property at times ``t`` (seconds, any shape) -> :class:`Poses`."""
         tt = np.asarray(t, dtype=np.float64)
-        values: dict[str, FloatArray] = {}
-        bound: dict[str, np.ndarray] = {}
-        for prop, target in self.targets.items():
-            values[prop] = np.broadcast_to(target.default, tt.shape + target.shape).copy()
-            bound[prop] = np.zeros(target.shape[:1], dtype=bool)
+        values, bound = default_poses(self.targets, tt)
         # whole properties first, components over them
         for whole_first in (True, False):
             for target, channel in self.bindings.values():

@@ -29,7 +29,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from animkit.channels.clip import Animation, Poses, Target, sample_frames
+from animkit.channels.clip import Animation, Poses, Target, default_poses, sample_frames
 from animkit.channels.protocol import (
     Channel,
     ChannelError,
@@ -146,11 +146,7 @@ class LayerStack:
     def sample(self, t: ArrayLike) -> Poses:
         """Blend every layer at times ``t`` (seconds, any shape) -> :class:`Poses`."""
         tt = np.asarray(t, dtype=np.float64)
-        values: dict[str, FloatArray] = {}
-        bound: dict[str, np.ndarray] = {}
-        for path, target in self.targets.items():
-            values[path] = np.broadcast_to(target.default, tt.shape + target.shape).copy()
-            bound[path] = np.zeros(target.shape[:1], dtype=bool)
+        values, bound = default_poses(self.targets, tt)
         for layer in self.layers:
             poses = layer.source.sample(tt)
             w = np.broadcast_to(np.asarray(layer.weight.sample(tt), dtype=np.float64), tt.shape)

@@ -23,11 +23,10 @@ from animkit.channels.protocol import (
     ChannelError,
     ChannelLike,
     FloatArray,
-    as_channel,
-    channel_shape,
     check_number,
     check_order,
     derivative_of,
+    shaped_channel,
 )
 from animkit.curves.base import Curve
 
@@ -35,8 +34,7 @@ __all__ = ["Offset", "SquashStretch", "anticipation", "follow_through", "squash_
 
 
 def _value_channel(channel: ChannelLike) -> tuple[Channel, tuple[int, ...]]:
-    ch = as_channel(channel, "channel")
-    shape = channel_shape(ch)
+    ch, shape = shaped_channel(channel, "channel")
     if len(shape) > 1:
         raise ChannelError(f"channel: expected a scalar or vector channel, found shape {shape}")
     return ch, shape
@@ -178,8 +176,7 @@ def squash_stretch(
         :class:`SquashStretch`: ``sample(t)`` -> ``t.shape + (3, 3)`` (determinant 1);
         ``scales(t)`` -> ``(along, perp, perp)`` and ``axis(t)`` -> unit axis.
     """
-    ch = as_channel(motion, "motion")
-    shape = channel_shape(ch, "motion")
+    ch, shape = shaped_channel(motion, "motion")
     if shape not in ((), (3,)):
         raise ChannelError(
             f"motion: expected a position channel (3,) or a scalar height channel, found shape "
@@ -275,7 +272,7 @@ def anticipation(
     dd = delta.reshape(1, -1)
     values = np.concatenate([np.zeros_like(dd), -amt * dd, np.zeros_like(dd)])
     curve = _offset_curve(np.array([a - d, a, b]), values, np.zeros_like(values), shape == ())
-    return Offset(ch, as_channel(curve), shape)
+    return Offset(ch, curve, shape)
 
 
 def follow_through(
@@ -329,4 +326,4 @@ def follow_through(
     carried = np.where(np.sign(lost) == np.sign(peak), np.minimum(np.abs(lost), limit), 0.0)
     tangents[0] = np.sign(peak) * carried
     curve = _offset_curve(times, values, tangents, shape == ())
-    return Offset(ch, as_channel(curve), shape)
+    return Offset(ch, curve, shape)

@@ -39,6 +39,7 @@ __all__ = [
     "channel_shape",
     "check_number",
     "frame_times",
+    "shaped_channel",
 ]
 
 FloatArray: TypeAlias = NDArray[np.float64]
@@ -294,6 +295,13 @@ def channel_shape(channel: Channel, name: str = "channel") -> tuple[int, ...]:
         # a Curve: scalar, or D components
         return () if channel.is_scalar else (int(channel.dim),)  # type: ignore[attr-defined]
     return _probe_shape(channel, name)
+
+
+def shaped_channel(value: ChannelLike, name: str = "channel") -> tuple[Channel, tuple[int, ...]]:
+    """(:func:`as_channel` of ``value``, its :func:`channel_shape`); ``name`` is the place
+    named in their errors."""
+    channel = as_channel(value, name)
+    return channel, channel_shape(channel, name)
 
 
 def derivative_of(

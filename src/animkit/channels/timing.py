@@ -31,11 +31,10 @@ from animkit.channels.protocol import (
     ChannelError,
     ChannelLike,
     FloatArray,
-    as_channel,
-    channel_shape,
     check_number,
     check_order,
     derivative_of,
+    shaped_channel,
 )
 
 __all__ = [
@@ -142,13 +141,12 @@ class Retimed(ChannelBase):
     """
 
     def __init__(self, source: ChannelLike, time_map: ChannelLike) -> None:
-        self.source: Channel = as_channel(source, "channel")
-        self.time_map: Channel = as_channel(time_map, "time_map")
-        if channel_shape(self.time_map, "time_map") != ():
-            raise ChannelError(
-                f"time_map: expected a scalar channel, found shape {channel_shape(self.time_map)}"
-            )
-        self.shape = channel_shape(self.source)
+        self.source: Channel
+        self.time_map: Channel
+        self.source, self.shape = shaped_channel(source, "channel")
+        self.time_map, map_shape = shaped_channel(time_map, "time_map")
+        if map_shape != ():
+            raise ChannelError(f"time_map: expected a scalar channel, found shape {map_shape}")
 
     def sample(self, t: ArrayLike) -> FloatArray:
         """Values at times ``t`` (seconds, any shape) -> ``t.shape + shape``."""
