@@ -129,23 +129,23 @@ def _salvage(b: _Sections, data: dict[str, Any]) -> tuple[Any, ...]:
         camera = _validate_part(S.CameraSpec, data["camera"], "camera")
         if camera is None:
             b.channels.salvage(data["camera"], ("camera",), CAMERA_SLOTS, "camera property")
-    objects: list[tuple[int, S.ObjectSpec]] = []
-    if isinstance(data.get("objects"), list):
-        for i, item in enumerate(data["objects"]):
-            obj = _validate_part(S.ObjectSpec, item, "objects")
-            if obj is not None:
-                objects.append((i, obj))
-            else:
-                b.ctx.times_unknown = True
-                b.channels.salvage(item, ("objects", i), OBJECT_SLOTS, "object property")
-    skeletons: list[tuple[int, S.SkeletonSpec]] = []
-    if isinstance(data.get("skeletons"), list):
-        for i, item in enumerate(data["skeletons"]):
-            sk = _validate_part(S.SkeletonSpec, item, "skeletons")
-            if sk is not None:
-                skeletons.append((i, sk))
-            else:
-                b.ctx.times_unknown = True
+
+    def entries(key: str, model: Any) -> list[tuple[int, Any]]:
+        """(index, entry) of the list ``key``'s entries that validate as ``model``; the
+        others leave the key times unknown (their channels salvaged for objects)."""
+        out: list[tuple[int, Any]] = []
+        for i, item in enumerate(data[key] if isinstance(data.get(key), list) else []):
+            entry = _validate_part(model, item, key)
+            if entry is not None:
+                out.append((i, entry))
+                continue
+            b.ctx.times_unknown = True
+            if key == "objects":
+                b.channels.salvage(item, (key, i), OBJECT_SLOTS, "object property")
+        return out
+
+    objects: list[tuple[int, S.ObjectSpec]] = entries("objects", S.ObjectSpec)
+    skeletons: list[tuple[int, S.SkeletonSpec]] = entries("skeletons", S.SkeletonSpec)
     render, _ = field("render", S.RenderSpec.model_validate({}))
     description, _ = field("description", None)
     layers: list[tuple[int, S.LayerSpec]] = []

@@ -8,6 +8,7 @@ segments (:mod:`animkit.curves.hermite_bezier`).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -30,7 +31,7 @@ from animkit.io.scenefile.context import SCALAR, Section, Slot
 from animkit.io.scenefile.messages import DataPath, format_path, known_list, suggest
 from animkit.io.scenefile.settings import FloatArray
 
-__all__ = ["ChannelSection"]
+__all__ = ["ChannelSection", "KeyArrays"]
 
 _NEEDS_TWO = {"hermite", "cubic_spline", "catmull_rom", "cardinal", "kochanek_bartels", "monotone"}
 _FAMILY = _NEEDS_TWO  # piecewise cubics with a slope at every key
@@ -52,6 +53,22 @@ _BLENDER_FIELDS = (
 #: Blender's default period of elastic easing, in frames (its time unit).
 BLENDER_PERIOD_FRAMES = 4.1
 _CHANNEL_ADAPTER: TypeAdapter[Any] = TypeAdapter(S.ChannelSpec)
+
+
+@dataclass(frozen=True)
+class KeyArrays:
+    """A keyed channel's arrays: key times (K,) seconds, values (K,) or (K, D), in and out
+    slopes per second (NaN where the file gives none) and which keys give them (K,) bool."""
+
+    times: FloatArray
+    values: FloatArray
+    m_in: FloatArray
+    m_out: FloatArray
+    given: np.ndarray
+
+    def filled(self) -> tuple[FloatArray, FloatArray]:
+        """(in, out) slopes, the missing ones filled as :func:`fill_tangents` does."""
+        return fill_tangents(self.times, self.values, self.m_in, self.m_out, self.given)
 
 
 class ChannelSection(Section):
@@ -198,21 +215,23 @@ class ChannelSection(Section):
         if self.count() > start or tangents is None:
             return None
         m_in, m_out, given = tangents
-        t_arr = np.array(times, dtype=np.float64)
-        v_arr = np.stack([v for v in values if v is not None]) * factor
-        m_in, m_out = m_in * factor, m_out * factor
+        arrays = KeyArrays(
+            np.array(times, dtype=np.float64),
+            np.stack([v for v in values if v is not None]) * factor,
+            m_in * factor,
+            m_out * factor,
+            given,
+        )
         extrap: Any = (
             spec.extrapolation if isinstance(spec.extrapolation, str) else tuple(spec.extrapolation)
         )
-        self.note_time(float(t_arr[-1]))
+        self.note_time(float(arrays.times[-1]))
         curve: curves.Curve | None
         try:
             if not blender and len(set(kinds[:-1])) <= 1 and default not in _FCURVE_ONLY:
-                curve = self.uniform(default, spec, t_arr, v_arr, m_in, m_out, given, extrap)
+                curve = self.uniform(default, spec, arrays, extrap)
             else:
-                curve = self.fcurve(
-                    spec, keys, kinds, t_arr, v_arr, m_in, m_out, given, extrap, kpath, factor
-                )
+                curve = self.fcurve(spec, keys, kinds, arrays, extrap, kpath, factor)
         except InputError as exc:
             self.add(path, str(exc))
             return None
@@ -293,23 +312,16 @@ class ChannelSection(Section):
         return np.stack(ins), np.stack(outs), np.array(given, dtype=bool)
 
     def uniform(
-        self,
-        kind: str,
-        spec: S.KeyedChannel,
-        t: FloatArray,
-        v: FloatArray,
-        m_in: FloatArray,
-        m_out: FloatArray,
-        given: np.ndarray,
-        extrap: Any,
+        self, kind: str, spec: S.KeyedChannel, arrays: KeyArrays, extrap: Any
     ) -> curves.Curve:
         """One library curve for the whole channel."""
+        t, v = arrays.times, arrays.values
         if kind in ("step", "constant"):
             return curves.step(t, v, extrapolation=extrap)
         if kind == "linear":
             return curves.linear(t, v, extrapolation=extrap)
         if kind == "hermite":
-            m_in, m_out = fill_tangents(t, v, m_in, m_out, given)
+            m_in, m_out = arrays.filled()
             return curves.hermite(t, v, in_tangents=m_in, out_tangents=m_out, extrapolation=extrap)
         if kind == "cubic_spline":
             return curves.cubic_spline(t, v, bc=spec.bc, extrapolation=extrap)
@@ -341,16 +353,13 @@ class ChannelSection(Section):
         spec: S.KeyedChannel,
         keys: Sequence[S.KeySpec],
         kinds: Sequence[str],
-        t: FloatArray,
-        v: FloatArray,
-        m_in: FloatArray,
-        m_out: FloatArray,
-        given: np.ndarray,
+        arrays: KeyArrays,
         extrap: Any,
         kpath: Sequence[DataPath],
         factor: float,
     ) -> curves.Curve | None:
         """A Blender F-curve: per-key kinds; hermite-like segments become Bézier ones."""
+        t, v = arrays.times, arrays.values
         n = t.shape[0]
         if "lagrange" in kinds[:-1]:
             self.add(
@@ -364,10 +373,10 @@ class ChannelSection(Section):
         def slopes(kind: str, i: int) -> tuple[FloatArray, FloatArray]:
             """(in, out) slope at key i for a hermite-like kind."""
             if kind == "hermite":
-                fin, fout = fill_tangents(t, v, m_in, m_out, given)
+                fin, fout = arrays.filled()
                 return fin[i], fout[i]
             if kind not in family:
-                c = self.uniform(kind, spec, t, v, m_in, m_out, given, "constant")
+                c = self.uniform(kind, spec, arrays, "constant")
                 assert isinstance(c, curves.PiecewiseCubic)
                 family[kind] = (np.asarray(c.in_tangents), np.asarray(c.out_tangents))
             fi, fo = family[kind]
@@ -422,8 +431,8 @@ class ChannelSection(Section):
                 if seg in _FAMILY:
                     s_in, s_out = slopes(seg, i)
                     slope = s_out if side == "right" else s_in
-                elif seg == "bezier" and given[i]:
-                    slope = m_out[i] if side == "right" else m_in[i]
+                elif seg == "bezier" and arrays.given[i]:
+                    slope = arrays.m_out[i] if side == "right" else arrays.m_in[i]
                 if slope is None:
                     continue
                 if f"handle_{side}" in entry:

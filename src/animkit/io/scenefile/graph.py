@@ -30,7 +30,7 @@ from animkit.io.scenefile.evaluate import (
     SceneEvaluation,
     SkeletonPlacement,
 )
-from animkit.io.scenefile.messages import DataPath, known_list, suggest
+from animkit.io.scenefile.messages import DataPath, known_list, suggest, unknown_name
 from animkit.io.scenefile.schema_graph import CONSTRAINT_KINDS, ConstraintEntry
 from animkit.io.scenefile.settings import FloatArray, SceneObject, SceneSkeleton
 
@@ -95,22 +95,12 @@ class GraphSection(Section):
         if "/" not in ref:
             if ref in objects:
                 return f"objects/{ref}"
-            known = list(objects)
             hint = " (a skeleton joint is skeleton/joint)" if ref in skeletons else ""
-            self.add(
-                path,
-                f"unknown object {ref!r}{suggest(ref, known)}{hint}; known objects: "
-                f"{known_list(known)}",
-            )
+            self.add(path, unknown_name("object", ref, list(objects), hint))
             return None
         skel, joint = ref.split("/", 1)
         if skel not in skeletons:
-            known = list(skeletons)
-            self.add(
-                path,
-                f"unknown skeleton {skel!r}{suggest(skel, known)}; known skeletons: "
-                f"{known_list(known)}",
-            )
+            self.add(path, unknown_name("skeleton", skel, list(skeletons)))
             return None
         names = list(skeletons[skel].skeleton.joint_names)
         if joint not in names:

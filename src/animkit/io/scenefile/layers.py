@@ -38,7 +38,7 @@ from animkit.io.scenefile.context import (
     Slot,
 )
 from animkit.io.scenefile.evaluate import SceneLayer
-from animkit.io.scenefile.messages import DataPath, known_list, suggest
+from animkit.io.scenefile.messages import DataPath, known_list, suggest, unknown_name
 from animkit.io.scenefile.settings import FloatArray, SceneObject, SceneSkeleton
 from animkit.rotations import (
     EULER_ORDERS,
@@ -206,12 +206,7 @@ class LayerSection(Section):
         if root == "objects" and len(parts) == 3:
             name, prop = parts[1], parts[2]
             if name not in objects:
-                known = list(objects)
-                self.add(
-                    path,
-                    f"unknown object {name!r}{suggest(name, known)}; known objects: "
-                    f"{known_list(known)}",
-                )
+                self.add(path, unknown_name("object", name, list(objects)))
                 return None
             slot = OBJECT_SLOTS.get(prop)
             if slot is None:
@@ -230,12 +225,7 @@ class LayerSection(Section):
         if root == "skeletons" and len(parts) == 3:
             name, param = parts[1], parts[2]
             if name not in skeletons:
-                known = list(skeletons)
-                self.add(
-                    path,
-                    f"unknown skeleton {name!r}{suggest(name, known)}; known skeletons: "
-                    f"{known_list(known)}",
-                )
+                self.add(path, unknown_name("skeleton", name, list(skeletons)))
                 return None
             return self.param_slot(param, path, skeletons[name])
         self.add(

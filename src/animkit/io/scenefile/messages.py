@@ -21,6 +21,7 @@ __all__ = [
     "known_list",
     "suggest",
     "text_problem",
+    "unknown_name",
 ]
 
 DataPath = tuple[str | int, ...]
@@ -115,6 +116,13 @@ def known_list(names: Sequence[str], limit: int = 40) -> str:
     if len(names) <= limit:
         return ", ".join(names)
     return ", ".join(names[:limit]) + f", ... ({len(names) - limit} more)"
+
+
+def unknown_name(what: str, name: str, known: Sequence[str], hint: str = "") -> str:
+    """``unknown {what} 'name' (did you mean ...){hint}; known {what}s: ...``."""
+    return (
+        f"unknown {what} {name!r}{suggest(name, known)}{hint}; known {what}s: {known_list(known)}"
+    )
 
 
 def found(value: object) -> str:

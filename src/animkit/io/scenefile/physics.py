@@ -342,6 +342,32 @@ class PhysicsSection(Section):
         """(p0, ṗ0) from samples at [t0, t0 + probe, frames...]."""
         return values[0], (values[1] - values[0]) / _PROBE
 
+    def _simulated(
+        self,
+        spec: PhysicsSpec,
+        sk: Any,
+        p0: FloatArray,
+        pd0: FloatArray,
+        path: DataPath,
+        **options: Any,
+    ) -> Any | None:
+        """``dyn.simulate`` from (p0, ṗ0) over the scene's frames at its frame rate, with the
+        section's substeps and ``options``; None (noted at ``path``) where it refuses them."""
+        first, last = self.frames
+        try:
+            return dyn.simulate(
+                sk,
+                p0,
+                pd0,
+                (last - first) / self.ctx.fps,
+                dt=1.0 / self.ctx.fps,
+                substeps=self._substeps(spec),
+                **options,
+            )
+        except InputError as exc:
+            self.add(path, str(exc))
+            return None
+
     def _simulate_skeleton(
         self,
         spec: PhysicsSpec,
@@ -368,22 +394,17 @@ class PhysicsSection(Section):
             points = list(entry.contacts)
         values = poses.skeleton_params(name, sk.param_names, sk.rest)
         p0, pd0 = self._start(values)
-        p0 = np.clip(p0, sk.lower, sk.upper)
-        first, last = self.frames
-        try:
-            motion = dyn.simulate(
-                sk,
-                p0,
-                pd0,
-                (last - first) / self.ctx.fps,
-                dt=1.0 / self.ctx.fps,
-                substeps=self._substeps(spec),
-                contacts=self._grounds(spec, ss.to_world, 0.0, points),
-                damping=entry.damping,
-                gravity=self._in_figure(ss, gravity),
-            )
-        except InputError as exc:
-            self.add(path, str(exc))
+        motion = self._simulated(
+            spec,
+            sk,
+            np.clip(p0, sk.lower, sk.upper),
+            pd0,
+            path,
+            contacts=self._grounds(spec, ss.to_world, 0.0, points),
+            damping=entry.damping,
+            gravity=self._in_figure(ss, gravity),
+        )
+        if motion is None:
             return
         new_paths = {}
         for i, pname in enumerate(sk.param_names):
@@ -413,20 +434,16 @@ class PhysicsSection(Section):
         angles = euler_from_quat(quat, "ZYX")
         p = np.concatenate([pos[:2], angles], axis=-1)
         p0, pd0 = self._start(p)
-        first, last = self.frames
-        try:
-            motion = dyn.simulate(
-                sk,
-                p0,
-                pd0,
-                (last - first) / self.ctx.fps,
-                dt=1.0 / self.ctx.fps,
-                substeps=self._substeps(spec),
-                contacts=self._grounds(spec, np.eye(4), lift, [(obj.name, q) for q in points]),
-                gravity=gravity,
-            )
-        except InputError as exc:
-            self.add(path, str(exc))
+        motion = self._simulated(
+            spec,
+            sk,
+            p0,
+            pd0,
+            path,
+            contacts=self._grounds(spec, np.eye(4), lift, [(obj.name, q) for q in points]),
+            gravity=gravity,
+        )
+        if motion is None:
             return
         frames = sk.fk(motion.params)[:, 0]
         for c in "xyz":

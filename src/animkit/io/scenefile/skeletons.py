@@ -18,7 +18,7 @@ from animkit.errors import InputError
 from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.channels import ChannelSection
 from animkit.io.scenefile.context import ROTATION, SCALAR, VECTOR3, Context, Section, Slot
-from animkit.io.scenefile.messages import DataPath, known_list, suggest
+from animkit.io.scenefile.messages import DataPath, known_list, suggest, unknown_name
 from animkit.io.scenefile.modifiers import ModifierSection
 from animkit.io.scenefile.settings import (
     MAX_FILE_BYTES,
@@ -320,11 +320,7 @@ class SkeletonSection(Section):
         whole = f"objects/{name}/{prop}"
         if whole not in self.ctx.bindings:
             known = sorted({p.split("/")[1] for p in self.ctx.bindings if p.startswith("objects/")})
-            self.add(
-                path,
-                f"unknown object {name!r}{suggest(name, known)}; known objects: "
-                f"{known_list(known)}",
-            )
+            self.add(path, unknown_name("object", name, known))
             return None
         base = self.ctx.bindings[whole]
         if prop == "rotation":
