@@ -68,21 +68,35 @@ def _find(x: FloatArray, tv: float, i: int, nseg: int) -> int:
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False)
+def _clamp_time(tv: float, lo_t: float, hi_t: float) -> float:
+    """``tv`` held to the keyed range [lo_t, hi_t]; NaN stays NaN (NaN in, NaN out)."""
+    if tv < lo_t:
+        return lo_t
+    if tv > hi_t:
+        return hi_t
+    return tv
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def _block_range(b: int, n: int) -> tuple[int, int]:
+    """(start, stop) of block ``b`` of the ``_BLOCKS`` even blocks of ``n`` samples."""
+    size = (n + _BLOCKS - 1) // _BLOCKS
+    start = b * size
+    return start, min(n, start + size)
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False)
 def _eval_block(
     x: FloatArray, c: FloatArray, t: FloatArray, order: int, out: FloatArray, start: int, stop: int
 ) -> None:
-    nseg = c.shape[0]
+    nseg: int = c.shape[0]
     d = c.shape[2]
     lo_t = x[0]
     hi_t = x[nseg]
     i = 0
     for n in range(start, stop):
-        tv = t[n]
-        if tv < lo_t:
-            tv = lo_t
-        elif tv > hi_t:
-            tv = hi_t
-        elif tv != tv:  # NaN in, NaN out
+        tv = _clamp_time(t[n], lo_t, hi_t)
+        if tv != tv:
             for k in range(d):
                 out[n, k] = np.nan
             continue
@@ -109,11 +123,8 @@ def _eval_block(
 def _eval_parallel(
     x: FloatArray, c: FloatArray, t: FloatArray, order: int, out: FloatArray
 ) -> None:
-    n = t.shape[0]
-    size = (n + _BLOCKS - 1) // _BLOCKS
     for b in numba.prange(_BLOCKS):
-        start = b * size
-        stop = min(n, start + size)
+        start, stop = _block_range(b, t.shape[0])
         if start < stop:
             _eval_block(x, c, t, order, out, start, stop)
 
@@ -123,19 +134,15 @@ def _scalar_block(
     x: FloatArray, c: FloatArray, t: FloatArray, out: FloatArray, start: int, stop: int
 ) -> None:
     """Values of a one-component curve, ``c`` (S, 4): the playback hot path."""
-    nseg = c.shape[0]
+    nseg: int = c.shape[0]
     lo_t = x[0]
     hi_t = x[nseg]
     i = 0
     xi = x[0]
     xn = x[1]
     for n in range(start, stop):
-        tv = t[n]
-        if tv < lo_t:
-            tv = lo_t
-        elif tv > hi_t:
-            tv = hi_t
-        elif tv != tv:  # NaN in, NaN out
+        tv = _clamp_time(t[n], lo_t, hi_t)
+        if tv != tv:
             out[n] = np.nan
             continue
         if tv < xi or tv >= xn:
@@ -148,11 +155,8 @@ def _scalar_block(
 
 @numba.njit(cache=True, nogil=True, parallel=True, boundscheck=False)
 def _scalar_parallel(x: FloatArray, c: FloatArray, t: FloatArray, out: FloatArray) -> None:
-    n = t.shape[0]
-    size = (n + _BLOCKS - 1) // _BLOCKS
     for b in numba.prange(_BLOCKS):
-        start = b * size
-        stop = min(n, start + size)
+        start, stop = _block_range(b, t.shape[0])
         if start < stop:
             _scalar_block(x, c, t, out, start, stop)
 
@@ -187,7 +191,7 @@ def evaluate(x: FloatArray, c: FloatArray, t: FloatArray, order: int = 0) -> Flo
 
 def evaluate_reference(x: FloatArray, c: FloatArray, t: FloatArray, order: int = 0) -> FloatArray:
     """Plain-numpy evaluation with the same contract as :func:`evaluate`."""
-    nseg = c.shape[0]
+    nseg: int = c.shape[0]
     tc = np.clip(t, x[0], x[-1])
     i = np.clip(np.searchsorted(x, tc, side="right") - 1, 0, nseg - 1)
     s = (tc - x[i])[:, None]
