@@ -11,6 +11,7 @@ demo's first run renders in numpy and a long render compiles once.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -33,57 +34,40 @@ __all__ = [
 composite_ghost = raster.composite_ghost  # onion skins only: compiled when used
 
 
-def _marked(tiles: Any, tile: int) -> int:
+def _kernel_path(
+    name: str, work: Callable[..., int], small: int, budget: int
+) -> Callable[..., None]:
+    """``raster.<name>`` where :func:`use_compiled` says a call of ``work(*args)`` units
+    pays for it (``small`` and ``budget`` as it takes them), else ``_raster_np.<name>``."""
+    kernel, reference = getattr(raster, name), getattr(npk, name)
+
+    def run(*args: Any) -> None:
+        if use_compiled(kernel, work(*args), small, budget):
+            first_call(kernel, *args)
+        else:
+            reference(*args)
+
+    run.__name__ = run.__qualname__ = name
+    run.__doc__ = f"``{name}`` of :mod:`animkit.render.raster`, in numpy while it is cold."
+    return run
+
+
+def _marked(tiles: Any, tile: int, *rest: Any) -> int:
+    """Samples in the marked tiles."""
     return int(np.count_nonzero(tiles)) * tile * tile
 
 
-def ground_and_sky(cam: Any, proj: Any, ground: Any, colors: Any, *bufs: Any) -> None:
-    work = bufs[1].size
-    if use_compiled(raster.ground_and_sky, work, 1 << 22, 1 << 22):
-        first_call(raster.ground_and_sky, cam, proj, ground, colors, *bufs)
-    else:
-        npk.ground_and_sky(cam, proj, ground, colors, *bufs)
-
-
-def downsample(cbuf: Any, s: int, out: Any) -> None:
-    if use_compiled(raster.downsample, cbuf.shape[0] * cbuf.shape[1], 1 << 23, 1 << 25):
-        first_call(raster.downsample, cbuf, s, out)
-    else:
-        npk.downsample(cbuf, s, out)
-
-
-def downsample_tiles(tiles: Any, tile: int, cbuf: Any, s: int, out: Any) -> None:
-    if use_compiled(raster.downsample_tiles, _marked(tiles, tile), 1 << 23, 1 << 26):
-        first_call(raster.downsample_tiles, tiles, tile, cbuf, s, out)
-    else:
-        npk.downsample_tiles(tiles, tile, cbuf, s, out)
-
-
-def mark_triangles(tris: Any, proj: Any, tiles: Any, tile: int) -> None:
-    if use_compiled(raster.mark_triangles, tris.shape[0], 1 << 16, 1 << 21):
-        first_call(raster.mark_triangles, tris, proj, tiles, tile)
-    else:
-        npk.mark_triangles(tris, proj, tiles, tile)
-
-
-def mark_boxes(boxes: Any, tiles: Any, tile: int) -> None:
-    if use_compiled(raster.mark_boxes, boxes.shape[0], 1 << 12, 1 << 20):
-        first_call(raster.mark_boxes, boxes, tiles, tile)
-    else:
-        npk.mark_boxes(boxes, tiles, tile)
-
-
-def shadow_blobs(blobs: Any, boxes: Any, s: int, uv: Any, mask: Any, dark: Any) -> None:
+def _blob_pixels(blobs: Any, boxes: Any, s: int, *rest: Any) -> int:
+    """Pixels in the shadow blobs' boxes."""
     b = np.asarray(boxes)
-    work = int(((b[:, 1] - b[:, 0]) * (b[:, 3] - b[:, 2])).sum()) // (s * s) if b.size else 0
-    if use_compiled(raster.shadow_blobs, work, 1 << 22, 1 << 25):
-        first_call(raster.shadow_blobs, blobs, boxes, s, uv, mask, dark)
-    else:
-        npk.shadow_blobs(blobs, boxes, s, uv, mask, dark)
+    return int(((b[:, 1] - b[:, 0]) * (b[:, 3] - b[:, 2])).sum()) // (s * s) if b.size else 0
 
 
-def apply_darkness(tiles: Any, tile: int, s: int, cbuf: Any, mask: Any, dark: Any) -> None:
-    if use_compiled(raster.apply_darkness, _marked(tiles, tile), 1 << 23, 1 << 26):
-        first_call(raster.apply_darkness, tiles, tile, s, cbuf, mask, dark)
-    else:
-        npk.apply_darkness(tiles, tile, s, cbuf, mask, dark)
+# (name, work units of a call, small, budget): one row per kernel
+ground_and_sky = _kernel_path("ground_and_sky", lambda *a: a[5].size, 1 << 22, 1 << 22)
+downsample = _kernel_path("downsample", lambda c, *a: c.shape[0] * c.shape[1], 1 << 23, 1 << 25)
+downsample_tiles = _kernel_path("downsample_tiles", _marked, 1 << 23, 1 << 26)
+mark_triangles = _kernel_path("mark_triangles", lambda tris, *a: tris.shape[0], 1 << 16, 1 << 21)
+mark_boxes = _kernel_path("mark_boxes", lambda boxes, *a: boxes.shape[0], 1 << 12, 1 << 20)
+shadow_blobs = _kernel_path("shadow_blobs", _blob_pixels, 1 << 22, 1 << 25)
+apply_darkness = _kernel_path("apply_darkness", _marked, 1 << 23, 1 << 26)

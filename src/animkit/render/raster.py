@@ -31,6 +31,7 @@ __all__ = [
     "ground_and_sky",
     "mark_boxes",
     "mark_triangles",
+    "marked_boxes",
     "shadow_blobs",
 ]
 
@@ -460,27 +461,41 @@ def shadow_blobs(blobs, boxes, s, uv, mask, dark):
 
 
 @njit(cache=True, nogil=True)
+def marked_boxes(tiles, size, h, w):
+    """The marked tiles as pixel boxes (N, 4) int64 ``y0, y1, x0, x1`` (end exclusive) of
+    a (h, w) image cut into tiles of ``size`` pixels, row by row."""
+    nty, ntx = tiles.shape
+    out = np.empty((nty * ntx, 4), np.int64)
+    n = 0
+    for ty in range(nty):
+        for tx in range(ntx):
+            if tiles[ty, tx] != 0:
+                out[n, 0] = ty * size
+                out[n, 1] = min(ty * size + size, h)
+                out[n, 2] = tx * size
+                out[n, 3] = min(tx * size + size, w)
+                n += 1
+    return out[:n]
+
+
+@njit(cache=True, nogil=True)
 def apply_darkness(tiles, tile, s, cbuf, mask, dark):
     """``colour *= 1 - dark`` on the ground samples of the marked tiles."""
     h, w = dark.shape
-    nty, ntx = tiles.shape
-    tp = tile // s
-    for ty in range(nty):
-        for tx in range(ntx):
-            if tiles[ty, tx] == 0:
-                continue
-            for py in range(ty * tp, min(ty * tp + tp, h)):
-                for px in range(tx * tp, min(tx * tp + tp, w)):
-                    a = dark[py, px]
-                    if a <= 0.0:
-                        continue
-                    m = np.float32(1.0 - a)
-                    for y in range(py * s, py * s + s):
-                        for x in range(px * s, px * s + s):
-                            if mask[y, x] != 0:
-                                cbuf[y, x, 0] *= m
-                                cbuf[y, x, 1] *= m
-                                cbuf[y, x, 2] *= m
+    boxes = marked_boxes(tiles, tile // s, h, w)
+    for k in range(boxes.shape[0]):
+        for py in range(boxes[k, 0], boxes[k, 1]):
+            for px in range(boxes[k, 2], boxes[k, 3]):
+                a = dark[py, px]
+                if a <= 0.0:
+                    continue
+                m = np.float32(1.0 - a)
+                for y in range(py * s, py * s + s):
+                    for x in range(px * s, px * s + s):
+                        if mask[y, x] != 0:
+                            cbuf[y, x, 0] *= m
+                            cbuf[y, x, 1] *= m
+                            cbuf[y, x, 2] *= m
 
 
 @njit(cache=True, nogil=True)
@@ -490,16 +505,13 @@ def composite_ghost(tiles, tile, cbuf, kbuf, gbuf, gkey, alpha):
     The ghost does not write depth, so it never hides the current frame behind it.
     """
     hs, ws = kbuf.shape
-    nty, ntx = tiles.shape
-    for ty in range(nty):
-        for tx in range(ntx):
-            if tiles[ty, tx] == 0:
-                continue
-            for y in range(ty * tile, min(ty * tile + tile, hs)):
-                for x in range(tx * tile, min(tx * tile + tile, ws)):
-                    if gkey[y, x] > kbuf[y, x]:
-                        for c in range(3):
-                            cbuf[y, x, c] += alpha * (gbuf[y, x, c] - cbuf[y, x, c])
+    boxes = marked_boxes(tiles, tile, hs, ws)
+    for k in range(boxes.shape[0]):
+        for y in range(boxes[k, 0], boxes[k, 1]):
+            for x in range(boxes[k, 2], boxes[k, 3]):
+                if gkey[y, x] > kbuf[y, x]:
+                    for c in range(3):
+                        cbuf[y, x, c] += alpha * (gbuf[y, x, c] - cbuf[y, x, c])
 
 
 @njit(cache=True, nogil=True)
@@ -519,27 +531,23 @@ def downsample_tiles(tiles, tile, cbuf, s, out):
 @njit(cache=True, nogil=True)
 def _downsample_tiles(tiles, tile, cbuf, s, out):
     h, w, _ = out.shape
-    nty, ntx = tiles.shape
-    tp = tile // s
     scale = np.float32(255.0 / (s * s))
     half = np.float32(0.5)
-    for ty in range(nty):
-        for tx in range(ntx):
-            if tiles[ty, tx] == 0:
-                continue
-            for y in range(ty * tp, min(ty * tp + tp, h)):
-                for x in range(tx * tp, min(tx * tp + tp, w)):
-                    r = np.float32(0.0)
-                    g = np.float32(0.0)
-                    b = np.float32(0.0)
-                    for j in range(y * s, y * s + s):
-                        for i in range(x * s, x * s + s):
-                            r += cbuf[j, i, 0]
-                            g += cbuf[j, i, 1]
-                            b += cbuf[j, i, 2]
-                    out[y, x, 0] = _byte(r * scale + half)
-                    out[y, x, 1] = _byte(g * scale + half)
-                    out[y, x, 2] = _byte(b * scale + half)
+    boxes = marked_boxes(tiles, tile // s, h, w)
+    for k in range(boxes.shape[0]):
+        for y in range(boxes[k, 0], boxes[k, 1]):
+            for x in range(boxes[k, 2], boxes[k, 3]):
+                r = np.float32(0.0)
+                g = np.float32(0.0)
+                b = np.float32(0.0)
+                for j in range(y * s, y * s + s):
+                    for i in range(x * s, x * s + s):
+                        r += cbuf[j, i, 0]
+                        g += cbuf[j, i, 1]
+                        b += cbuf[j, i, 2]
+                out[y, x, 0] = _byte(r * scale + half)
+                out[y, x, 1] = _byte(g * scale + half)
+                out[y, x, 2] = _byte(b * scale + half)
 
 
 @njit(cache=True, nogil=True)

@@ -8,7 +8,7 @@ memory does not grow with the frame count.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -58,6 +58,18 @@ def urdf_link_meshes(path: str | os.PathLike[str], skeleton: Any) -> list[tuple[
         for v in load_urdf_visuals(path)
         if v.link in index
     ]
+
+
+def _kwargs(
+    settings: Any, names: Sequence[str], given: Mapping[str, Callable[[Any], Any]]
+) -> dict[str, Any]:
+    """Keyword arguments from ``settings``: its attributes ``names`` as they are, and those of
+    ``given`` that are set (not None), converted by their function."""
+    out = {name: getattr(settings, name) for name in names}
+    for name, convert in given.items():
+        if getattr(settings, name) is not None:
+            out[name] = convert(getattr(settings, name))
+    return out
 
 
 def scene_frames(
@@ -162,31 +174,15 @@ def scene_frames(
     if g is None:
         options["ground"] = None
     else:
-        ground_kw: dict[str, Any] = {
-            "height": g.height,
-            "kind": g.kind,
-            "tile": g.tile,
-            "shadow": g.shadow,
-        }
-        if g.colors is not None:
-            ground_kw["colors"] = tuple(tuple(c) for c in g.colors)
-        options["ground"] = Ground(**ground_kw)
+        colors = {"colors": lambda cs: tuple(tuple(c) for c in cs)}
+        options["ground"] = Ground(**_kwargs(g, ("height", "kind", "tile", "shadow"), colors))
     if settings.background is not None:
         top, horizon = settings.background
         options["sky"] = Sky(top=tuple(top), horizon=tuple(horizon))
     if settings.onion_skin is not None:
-        o = settings.onion_skin
-        onion_kw: dict[str, Any] = {
-            "before": o.before,
-            "after": o.after,
-            "step": o.step,
-            "opacity": o.opacity,
-        }
-        if o.tint_before is not None:
-            onion_kw["tint_before"] = tuple(o.tint_before)
-        if o.tint_after is not None:
-            onion_kw["tint_after"] = tuple(o.tint_after)
-        options["onion"] = OnionSkin(**onion_kw)
+        plain = ("before", "after", "step", "opacity")
+        tints = {"tint_before": tuple, "tint_after": tuple}
+        options["onion"] = OnionSkin(**_kwargs(settings.onion_skin, plain, tints))
     return frames(), camera, options
 
 
