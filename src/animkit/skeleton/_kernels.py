@@ -246,6 +246,13 @@ def _transpose_in(p: np.ndarray, b0: int, nb: int, pt: np.ndarray) -> None:
             pt[k, i] = p[b0 + i, k]
 
 
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _lane_scratch() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The per-block scratch of :func:`_apply`: joint values ``q``, their sines ``s`` and
+    cosines ``c`` (BLOCK,), and the (9, BLOCK) work rows."""
+    return np.empty(BLOCK), np.empty(BLOCK), np.empty(BLOCK), np.empty((9, BLOCK))
+
+
 @numba.njit(cache=True, fastmath={"contract"})
 def fk_kernel(p: np.ndarray, local: bool, out: np.ndarray, *tables: np.ndarray) -> None:
     """out[n, j] = joint_to_world of joint j at pose p[n]; p (N, P), out (N, J, 4, 4); the
@@ -258,10 +265,7 @@ def fk_kernel(p: np.ndarray, local: bool, out: np.ndarray, *tables: np.ndarray) 
     n_joints = parents.shape[0]
     pt = np.empty((max(p.shape[1], 1), BLOCK))
     world = np.empty((max(n_joints, 1), 12, BLOCK))
-    q = np.empty(BLOCK)
-    s = np.empty(BLOCK)
-    c = np.empty(BLOCK)
-    work = np.empty((9, BLOCK))
+    q, s, c, work = _lane_scratch()
     for b0 in range(0, n_poses, BLOCK):
         nb = min(BLOCK, n_poses - b0)
         _transpose_in(p, b0, nb, pt)
@@ -341,10 +345,7 @@ def chain_kernel(
     w = np.empty((12, BLOCK))
     w_next = np.empty((12, BLOCK))
     x = np.empty((3, BLOCK))
-    q = np.empty(BLOCK)
-    s = np.empty(BLOCK)
-    c = np.empty(BLOCK)
-    work = np.empty((9, BLOCK))
+    q, s, c, work = _lane_scratch()
     for b0 in range(0, n_poses, BLOCK):
         nb = min(BLOCK, n_poses - b0)
         _transpose_in(p, b0, nb, pt)

@@ -87,6 +87,18 @@ def _param_vector(
     return a.copy()
 
 
+def _last_axis(value: ArrayLike, name: str, size: int, numbers: str, shape: str) -> FloatArray:
+    """``value`` as float64 with ``size`` entries along its last axis; else InputError
+    ``name: expected {numbers}, found ...`` (not numbers) or ``name: expected {shape}``."""
+    try:
+        a = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected {numbers}, found {value!r}") from None
+    if a.ndim == 0 or a.shape[-1] != size:
+        raise InputError(f"{name}: expected {shape}, found {a.shape}")
+    return a
+
+
 def _rigid_offsets(offsets: ArrayLike, n: int) -> FloatArray:
     try:
         a = np.asarray(offsets, dtype=np.float64)
@@ -459,16 +471,10 @@ class Skeleton:
 
     def _poses(self, p: ArrayLike) -> tuple[FloatArray, tuple[int, ...]]:
         """p as a writable C-contiguous (N, P) float64 array, and the batch shape."""
-        try:
-            a = np.asarray(p, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise InputError(
-                f"p: expected numbers of shape (..., {self.dof}), found {p!r}"
-            ) from None
-        if a.ndim == 0 or a.shape[-1] != self.dof:
-            raise InputError(
-                f"p: expected shape (..., {self.dof}) (one value per parameter), found {a.shape}"
-            )
+        n = self.dof
+        a = _last_axis(
+            p, "p", n, f"numbers of shape (..., {n})", f"shape (..., {n}) (one value per parameter)"
+        )
         batch = a.shape[:-1]
         flat = np.ascontiguousarray(a.reshape(math.prod(batch), self.dof))
         if not flat.flags.writeable:  # one compiled kernel signature: writable arrays
@@ -500,14 +506,9 @@ class Skeleton:
     ) -> tuple[FloatArray, FloatArray, FloatArray, tuple[int, ...]]:
         j = self.joint_index(joint)
         flat, batch = self._poses(p)
-        try:
-            pt = np.asarray(point, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise InputError(
-                f"point: expected 3 numbers (or shape (..., 3)), found {point!r}"
-            ) from None
-        if pt.ndim == 0 or pt.shape[-1] != 3:
-            raise InputError(f"point: expected shape (3,) or (..., 3), found {pt.shape}")
+        pt = _last_axis(
+            point, "point", 3, "3 numbers (or shape (..., 3))", "shape (3,) or (..., 3)"
+        )
         if pt.ndim == 1:  # one point for every pose: the common case, kept cheap
             shape = batch
             n = flat.shape[0]
