@@ -198,6 +198,18 @@ def _bounds(value: Sequence[float | None] | None, fill: float, name: str) -> Flo
     return raw
 
 
+def limit_bounds(
+    low: Sequence[float | None] | None, high: Sequence[float | None] | None, kind: str
+) -> tuple[FloatArray, FloatArray]:
+    """(min, max) per axis (3,) of a limit constraint (None: unbounded on that side),
+    ``min <= max`` on every axis; ``kind`` names the constraint in its errors."""
+    lo = _bounds(low, -np.inf, f"{kind}.min")
+    hi = _bounds(high, np.inf, f"{kind}.max")
+    if np.any(lo > hi):
+        raise InputError(f"{kind}: expected min <= max on every axis")
+    return lo, hi
+
+
 class LimitLocation(Constraint):
     """Clips the owner's world position to [``min``, ``max``] per axis (None: no bound)."""
 
@@ -210,10 +222,7 @@ class LimitLocation(Constraint):
         influence: object = 1.0,
     ):
         super().__init__(influence)
-        self.low = _bounds(min, -np.inf, "limit_location.min")
-        self.high = _bounds(max, np.inf, "limit_location.max")
-        if np.any(self.low > self.high):
-            raise InputError("limit_location: expected min <= max on every axis")
+        self.low, self.high = limit_bounds(min, max, "limit_location")
 
     def apply(self, world: FloatArray, t: FloatArray, lookup: Lookup) -> FloatArray:
         return with_position(world, np.clip(world[..., :3, 3], self.low, self.high))
@@ -233,10 +242,7 @@ class LimitRotation(Constraint):
         influence: object = 1.0,
     ):
         super().__init__(influence)
-        self.low = _bounds(min, -np.inf, "limit_rotation.min")
-        self.high = _bounds(max, np.inf, "limit_rotation.max")
-        if np.any(self.low > self.high):
-            raise InputError("limit_rotation: expected min <= max on every axis")
+        self.low, self.high = limit_bounds(min, max, "limit_rotation")
         matrix_from_euler(np.zeros(3), order)  # refuses an unknown order here
         self.order = order
 
