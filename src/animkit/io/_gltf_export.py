@@ -30,12 +30,10 @@ from animkit.io._gltf_doc import (
     encode,
 )
 from animkit.io._gltf_image import textured_material
-from animkit.io._gltf_tracks import Track, decompose
+from animkit.io._gltf_tracks import FloatArray, Track, decompose
 from animkit.skeleton import Channels, Skeleton
 
 __all__ = ["GENERATOR", "Exporter", "check_start"]
-
-FloatArray = NDArray[np.float64]
 
 GENERATOR = "animkit glTF exporter"
 
