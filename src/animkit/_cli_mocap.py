@@ -92,13 +92,16 @@ def _cmd_batch(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Any) -> None:
     """Add ``retarget`` and ``batch`` to the ``animkit`` subcommands."""
-    fmt = argparse.RawDescriptionHelpFormatter
-    rt = sub.add_parser(
+    from animkit.cli import add_command
+
+    rt = add_command(
+        sub,
         "retarget",
-        help="retarget a motion onto another skeleton (BVH, glTF or URDF) by whole-clip IK",
-        epilog="examples:\n  animkit retarget walk.bvh --onto human.urdf -o walk_human.glb\n"
-        "  animkit retarget walk.bvh --onto lafan.bvh -o out.bvh --map map.yaml",
-        formatter_class=fmt,
+        "retarget a motion onto another skeleton (BVH, glTF or URDF) by whole-clip IK",
+        (
+            "animkit retarget walk.bvh --onto human.urdf -o walk_human.glb",
+            "animkit retarget walk.bvh --onto lafan.bvh -o out.bvh --map map.yaml",
+        ),
     )
     rt.add_argument("input", help="the source motion (.bvh, .glb/.gltf)")
     rt.add_argument("--onto", required=True, help="the target: .bvh, .glb/.gltf or .urdf")
@@ -108,13 +111,15 @@ def add_parser(sub: Any) -> None:
     rt.add_argument("--no-contacts", action="store_true", help="do not plant the feet")
     rt.set_defaults(func=_cmd_retarget)
 
-    bt = sub.add_parser(
+    bt = add_command(
+        sub,
         "batch",
-        help="run retarget, convert, render or info over many files (a pool or a Dask cluster)",
-        epilog="examples:\n  animkit batch convert 'captures/**/*.bvh' -o out/ --workers 2\n"
-        "  animkit batch retarget '*.bvh' --onto human.urdf -o out/ --scheduler tcp://h:8786\n"
-        "  animkit batch info '*.bvh' -o info/ --json report.json",
-        formatter_class=fmt,
+        "run retarget, convert, render or info over many files (a pool or a Dask cluster)",
+        (
+            "animkit batch convert 'captures/**/*.bvh' -o out/ --workers 2",
+            "animkit batch retarget '*.bvh' --onto human.urdf -o out/ --scheduler tcp://h:8786",
+            "animkit batch info '*.bvh' -o info/ --json report.json",
+        ),
     )
     bt.add_argument(
         "command_name",

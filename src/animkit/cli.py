@@ -23,6 +23,23 @@ from animkit.errors import AnimkitError, InputError
 __all__ = ["main"]
 
 
+def add_command(
+    sub: Any, name: str, help: str, examples: Sequence[str] = (), note: str = ""
+) -> argparse.ArgumentParser:
+    """The subcommand ``name`` (``help`` in the command list), its ``examples`` (command
+    lines) and a ``note`` after them shown as written below its options."""
+    word = "example" if len(examples) == 1 else "examples"
+    lines = [f"{word}:", *(f"  {line}" for line in examples)] if examples else []
+    lines += [note] if note else []
+    parser: argparse.ArgumentParser = sub.add_parser(
+        name,
+        help=help,
+        epilog="\n".join(lines) or None,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    return parser
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that reports usage errors as one line and exit status 2."""
 
@@ -309,12 +326,15 @@ def _build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"animkit {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
-    demo = sub.add_parser(
+    demo = add_command(
+        sub,
         "demo",
-        help="run a built-in demo (no files needed)",
-        epilog="examples:\n  animkit demo                 # the lamp hop, to luxo.mp4\n"
-        "  animkit demo bounce -o bounce.gif\n  animkit demo curves -o curves.png",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        "run a built-in demo (no files needed)",
+        (
+            "animkit demo                 # the lamp hop, to luxo.mp4",
+            "animkit demo bounce -o bounce.gif",
+            "animkit demo curves -o curves.png",
+        ),
     )
     demo.add_argument(
         "name",
@@ -329,12 +349,14 @@ def _build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--forces", action="store_true", help="jump: draw the contact forces")
     demo.set_defaults(func=_cmd_demo)
 
-    render = sub.add_parser(
+    render = add_command(
+        sub,
         "render",
-        help="render a scene or a motion to .mp4, .gif or a folder of PNGs",
-        epilog="examples:\n  animkit render examples/scenes/bounce.yaml -o bounce.mp4\n"
-        "  animkit render walk.bvh -o frames/ --size 320x240 --frames 0:120",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        "render a scene or a motion to .mp4, .gif or a folder of PNGs",
+        (
+            "animkit render examples/scenes/bounce.yaml -o bounce.mp4",
+            "animkit render walk.bvh -o frames/ --size 320x240 --frames 0:120",
+        ),
     )
     render.add_argument("input", help=_EVERY_FORMAT)
     render.add_argument(
@@ -366,11 +388,11 @@ def _build_parser() -> argparse.ArgumentParser:
     info.add_argument("input", help=_EVERY_FORMAT)
     info.set_defaults(func=_cmd_info)
 
-    plot = sub.add_parser(
+    plot = add_command(
+        sub,
         "plot",
-        help="draw the channels of a scene, BVH or glTF file as they play (graph editor)",
-        epilog="example:\n  animkit plot examples/scenes/bounce.yaml -o curves.png",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        "draw the channels of a scene, BVH or glTF file as they play (graph editor)",
+        ("animkit plot examples/scenes/bounce.yaml -o curves.png",),
     )
     plot.add_argument("input", help="a scene (.yaml, .yml, .json), .bvh, .glb or .gltf file")
     plot.add_argument("-o", "--output", required=True, help="OUT.png")
@@ -384,12 +406,12 @@ def _build_parser() -> argparse.ArgumentParser:
     add_plot_options(plot)
     plot.set_defaults(func=_cmd_plot)
 
-    view = sub.add_parser(
+    view = add_command(
+        sub,
         "view",
-        help="open a scene, BVH, glTF or URDF in the browser viewer; drag effectors to run IK",
-        epilog="example:\n  animkit view walk.bvh --port 8080   # then open the address it prints\n"
+        "open a scene, BVH, glTF or URDF in the browser viewer; drag effectors to run IK",
+        ("animkit view walk.bvh --port 8080   # then open the address it prints",),
         "(http://127.0.0.1:8080/TOKEN/: the token, new at each launch, is required)",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     view.add_argument("input", help=_EVERY_FORMAT)
     view.add_argument("--host", default="127.0.0.1", help="address to serve on (default local)")
