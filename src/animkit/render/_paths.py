@@ -20,16 +20,8 @@ from animkit.render import _raster_np as npk
 from animkit.render import raster
 from animkit.skeleton.compiling import first_call, use_compiled
 
-__all__ = [
-    "apply_darkness",
-    "composite_ghost",
-    "downsample",
-    "downsample_tiles",
-    "ground_and_sky",
-    "mark_boxes",
-    "mark_triangles",
-    "shadow_blobs",
-]
+# every kernel of the numpy reference, and the onion skins' compiled one
+__all__ = [*npk.__all__, "composite_ghost"]
 
 composite_ghost = raster.composite_ghost  # onion skins only: compiled when used
 

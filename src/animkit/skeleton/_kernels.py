@@ -247,6 +247,19 @@ def _transpose_in(p: np.ndarray, b0: int, nb: int, pt: np.ndarray) -> None:
 
 
 @numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _store_lane(w: np.ndarray, i: int, out: np.ndarray) -> None:
+    """``out`` (4, 4) = lane ``i`` of the (12, BLOCK) rows ``w`` of a 3x4 transform, with
+    the bottom row 0 0 0 1."""
+    for r in range(3):
+        for col in range(4):
+            out[r, col] = w[4 * r + col, i]
+    out[3, 0] = 0.0
+    out[3, 1] = 0.0
+    out[3, 2] = 0.0
+    out[3, 3] = 1.0
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
 def _lane_scratch() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The per-block scratch of :func:`_apply`: joint values ``q``, their sines ``s`` and
     cosines ``c`` (BLOCK,), and the (9, BLOCK) work rows."""
@@ -281,15 +294,7 @@ def fk_kernel(p: np.ndarray, local: bool, out: np.ndarray, *tables: np.ndarray) 
         for i in range(nb):
             o = out[b0 + i]
             for j in range(n_joints):
-                oj = o[j]
-                w = world[j]
-                for r in range(3):
-                    for col in range(4):
-                        oj[r, col] = w[4 * r + col, i]
-                oj[3, 0] = 0.0
-                oj[3, 1] = 0.0
-                oj[3, 2] = 0.0
-                oj[3, 3] = 1.0
+                _store_lane(world[j], i, o[j])
 
 
 @numba.njit(cache=True, fastmath={"contract"})
@@ -387,14 +392,7 @@ def chain_kernel(
                         slot += 1
                 _apply(w, kind, axes[k], pt, first, scales[k], biases[k], nb, q, s, c, work)
         for i in range(nb):
-            t = out_transform[b0 + i]
-            for r in range(3):
-                for col in range(4):
-                    t[r, col] = w[4 * r + col, i]
-            t[3, 0] = 0.0
-            t[3, 1] = 0.0
-            t[3, 2] = 0.0
-            t[3, 3] = 1.0
+            _store_lane(w, i, out_transform[b0 + i])
         for d in range(3):
             for i in range(nb):
                 px = point[b0 + i, 0]
