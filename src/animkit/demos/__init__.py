@@ -29,6 +29,7 @@ and keyword options ``size=(W, H)``, ``fps``, ``frames`` (render only the first 
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -49,96 +50,37 @@ def _curves(out: Path, **options: Any) -> Path:
     return write_curves_demo(out)
 
 
-def _luxo(out: Path, **options: Any) -> Path:
-    from animkit.demos.luxo import write_luxo
+def _video(name: str) -> Callable[..., Path]:
+    """The writer of the video demo ``name``: ``animkit.demos.<name>.write_<name>``,
+    imported when it runs (a demo's imports stay out of ``animkit demo --list``)."""
 
-    return write_luxo(out, **options)
+    def write(out: Path, **options: Any) -> Path:
+        module = importlib.import_module(f"animkit.demos.{name}")
+        written: Path = getattr(module, f"write_{name}")(out, **options)
+        return written
 
-
-def _bounce(out: Path, **options: Any) -> Path:
-    from animkit.demos.bounce import write_bounce
-
-    return write_bounce(out, **options)
-
-
-def _clock(out: Path, **options: Any) -> Path:
-    from animkit.demos.clock import write_clock
-
-    return write_clock(out, **options)
+    write.__name__ = f"_{name}"
+    return write
 
 
-def _reach(out: Path, **options: Any) -> Path:
-    from animkit.demos.reach import write_reach
-
-    return write_reach(out, **options)
-
-
-def _walk(out: Path, **options: Any) -> Path:
-    from animkit.demos.walk import write_walk
-
-    return write_walk(out, **options)
-
-
-def _ragdoll(out: Path, **options: Any) -> Path:
-    from animkit.demos.ragdoll import write_ragdoll
-
-    return write_ragdoll(out, **options)
-
-
-def _jump(out: Path, **options: Any) -> Path:
-    from animkit.demos.jump import write_jump
-
-    return write_jump(out, **options)
-
-
-def _multiplane(out: Path, **options: Any) -> Path:
-    from animkit.demos.multiplane import write_multiplane
-
-    return write_multiplane(out, **options)
-
+#: The video demos, in the order listed: name -> one-line description (each writes
+#: ``<name>.mp4`` with ``animkit.demos.<name>.write_<name>``).
+_VIDEOS = {
+    "luxo": "a desk lamp hops: anticipation, squash and stretch, timing, IK keeps its base down",
+    "bounce": "the bouncing ball abs(sin(omega t + theta0)) exp(-k t), squashed on each impact",
+    "clock": "a clock whose three hands are driven by one 'seconds' parameter",
+    "reach": "an arm reaching for a moving target, solved by IK at every frame",
+    "walk": "a procedural walk cycle on a built skeleton, feet planted by IK",
+    "ragdoll": "a figure with anthropometric masses pushed off a ledge, simulated onto the ground",
+    "jump": "the Luxo jump solved by spacetime optimization: the crouch comes from physics",
+    "multiplane": (
+        "the multiplane camera: a pan across a three-layer landscape with a figure in front"
+    ),
+}
 
 #: name -> (default output file, function writing it, one-line description)
 DEMOS: dict[str, tuple[str, Callable[..., Path], str]] = {
-    "luxo": (
-        "luxo.mp4",
-        _luxo,
-        "a desk lamp hops: anticipation, squash and stretch, timing, IK keeps its base down",
-    ),
-    "bounce": (
-        "bounce.mp4",
-        _bounce,
-        "the bouncing ball abs(sin(omega t + theta0)) exp(-k t), squashed on each impact",
-    ),
-    "clock": (
-        "clock.mp4",
-        _clock,
-        "a clock whose three hands are driven by one 'seconds' parameter",
-    ),
-    "reach": (
-        "reach.mp4",
-        _reach,
-        "an arm reaching for a moving target, solved by IK at every frame",
-    ),
-    "walk": (
-        "walk.mp4",
-        _walk,
-        "a procedural walk cycle on a built skeleton, feet planted by IK",
-    ),
-    "ragdoll": (
-        "ragdoll.mp4",
-        _ragdoll,
-        "a figure with anthropometric masses pushed off a ledge, simulated onto the ground",
-    ),
-    "jump": (
-        "jump.mp4",
-        _jump,
-        "the Luxo jump solved by spacetime optimization: the crouch comes from physics",
-    ),
-    "multiplane": (
-        "multiplane.mp4",
-        _multiplane,
-        "the multiplane camera: a pan across a three-layer landscape with a figure in front",
-    ),
+    **{name: (f"{name}.mp4", _video(name), about) for name, about in _VIDEOS.items()},
     "curves": (
         "curves.png",
         _curves,

@@ -33,6 +33,7 @@ from animkit.rotations import (
 
 __all__ = [
     "Euler",
+    "OutPath",
     "Stack",
     "VideoKeywords",
     "VideoOptions",
@@ -40,10 +41,13 @@ __all__ = [
     "render_to",
     "rotation_about",
     "transforms",
+    "video_frames",
     "video_options",
 ]
 
 FloatArray: TypeAlias = NDArray[np.float64]
+#: Where a demo writes: an ``.mp4`` or ``.gif`` file or a folder (PNG frames).
+OutPath: TypeAlias = str | os.PathLike[str]
 Frame: TypeAlias = Sequence[Drawable]
 
 
@@ -123,6 +127,13 @@ def video_options(
         int(supersample),
         progress,
     )
+
+
+def video_frames(options: VideoKeywords, duration: float) -> tuple[VideoOptions, int]:
+    """(the checked ``options`` of a ``write_<demo>``, its frame count) for an animation
+    ``duration`` seconds long (:meth:`VideoOptions.count`)."""
+    opts = video_options(**options)
+    return opts, opts.count(duration)
 
 
 def render_to(

@@ -34,6 +34,7 @@ from animkit.demos._common import (
     video_options,
 )
 from animkit.render import Camera, Ground, Mesh, OnionSkin
+from animkit.render.shapes import sphere_rings
 
 __all__ = ["DURATION", "RADIUS", "Bounce", "ball_channels", "bounce", "write_bounce"]
 
@@ -66,16 +67,7 @@ def _beach_ball(gores: int = 6, per_gore: int = 8, rings: int = 18) -> list[Mesh
     together a closed sphere), meeting at poles on an axis tipped towards the camera so
     that the spin shows."""
     n = gores * per_gore
-    lat = np.linspace(0.0, np.pi, rings + 1)[1:-1]  # the rings between the poles
-    lon = 2.0 * np.pi * np.arange(n) / n
-    ring = np.stack(
-        [
-            np.sin(lat)[:, None] * np.cos(lon)[None, :],
-            np.sin(lat)[:, None] * np.sin(lon)[None, :],
-            np.broadcast_to(np.cos(lat)[:, None], (lat.size, n)),
-        ],
-        axis=-1,
-    ).reshape(-1, 3)
+    ring = sphere_rings(rings, n)  # the rings between the poles
     verts_local = np.concatenate([ring, [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]])
     north, south = ring.shape[0], ring.shape[0] + 1
     axis = np.array([0.25, 0.45, 1.0]) / np.linalg.norm([0.25, 0.45, 1.0])

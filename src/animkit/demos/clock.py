@@ -11,7 +11,6 @@ The clock hangs on a wall, which catches its shadow.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -22,10 +21,12 @@ import numpy as np
 from animkit import channels as ch
 from animkit.demos._common import (
     FloatArray,
+    OutPath,
     VideoKeywords,
     render_to,
     rotation_about,
     transforms,
+    video_frames,
     video_options,
 )
 from animkit.render import Camera, Ground, Mesh, box, cylinder, sphere
@@ -154,18 +155,11 @@ def clock_animation(fps: float = 24.0, start: float = START, rate: float = RATE)
     return Clock(times, seconds(times), angles, pendulum(times))
 
 
-def write_clock(
-    out: str | os.PathLike[str] = "clock.mp4",
-    **options: Unpack[VideoKeywords],
-) -> Path:
-    """Render the clock to ``out`` (.mp4, .gif, or a folder of PNGs).
-
-    Args:
-        options: :class:`~animkit.demos._common.VideoKeywords`.
-    """
-    opts = video_options(**options)
+def write_clock(out: OutPath = "clock.mp4", **options: Unpack[VideoKeywords]) -> Path:
+    """Render the clock to ``out`` (.mp4, .gif, or a folder of PNGs), with the
+    :class:`~animkit.demos._common.VideoKeywords` ``options``."""
+    opts, n = video_frames(options, DURATION)
     c = clock_animation(opts.fps)
-    n = opts.count(DURATION)
     camera = Camera((0.9, 0.2, 5.6), (0.0, -0.55, 0.0), fov=math.radians(40.0))
     wall = Ground(
         height=-0.2,

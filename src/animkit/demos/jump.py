@@ -9,13 +9,12 @@ next to the keyframed hop of ``animkit demo luxo``.
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Unpack
 
 import numpy as np
 
-from animkit.demos._common import FloatArray, render_to, video_options
+from animkit.demos._common import FloatArray, OutPath, VideoKeywords, render_to, video_options
 from animkit.demos._forces import contact_forces, force_arrows
 from animkit.render import Camera, Ground, Mesh, SkeletonPose, SkeletonStyle, box
 
@@ -55,22 +54,19 @@ def jump_frames(
 
 
 def write_jump(
-    out: str | os.PathLike[str] = "jump.mp4",
+    out: OutPath = "jump.mp4",
     *,
-    size: tuple[int, int] = (640, 480),
-    fps: float = 24.0,
-    frames: int | None = None,
-    supersample: int = 2,
-    progress: bool | None = None,
     samples: int = 40,
     forces: bool = False,
+    **options: Unpack[VideoKeywords],
 ) -> Path:
     """Solve and render the jump to ``out`` (.mp4, .gif, or a folder of PNGs).
 
-    Args: as for :func:`animkit.demos.luxo.write_luxo`; ``samples``, the knots in time;
-    ``forces``, draw the contact forces as arrows (:mod:`animkit.demos._forces`).
+    Args: ``samples``, the knots in time; ``forces``, draw the contact forces as arrows
+    (:mod:`animkit.demos._forces`); ``options``, the
+    :class:`~animkit.demos._common.VideoKeywords`.
     """
-    opts = video_options(size, fps, frames, supersample, progress)
+    opts = video_options(**options)
     solution = jump_solution(samples)
     drawn, pitch = jump_frames(opts.fps, samples, solution)
     n = min(opts.count(1.0), len(drawn))

@@ -12,7 +12,6 @@ limits and lightly damped.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -21,7 +20,7 @@ from typing import Unpack
 import numpy as np
 
 from animkit import dynamics as dyn
-from animkit.demos._common import FloatArray, VideoKeywords, render_to, video_options
+from animkit.demos._common import FloatArray, OutPath, VideoKeywords, render_to, video_frames
 from animkit.render import Camera, Ground, Mesh, SkeletonPose, SkeletonStyle, box, motion_style
 from animkit.skeleton import Ball, Fixed, Free, Revolute, Skeleton, SkeletonBuilder
 
@@ -110,17 +109,10 @@ def ragdoll(fps: float = 24.0, duration: float = DURATION) -> Ragdoll:
     return Ragdoll(sk, motion)
 
 
-def write_ragdoll(
-    out: str | os.PathLike[str] = "ragdoll.mp4",
-    **options: Unpack[VideoKeywords],
-) -> Path:
-    """Render the ragdoll to ``out`` (.mp4, .gif, or a folder of PNGs).
-
-    Args:
-        options: :class:`~animkit.demos._common.VideoKeywords`.
-    """
-    opts = video_options(**options)
-    n = opts.count(DURATION)
+def write_ragdoll(out: OutPath = "ragdoll.mp4", **options: Unpack[VideoKeywords]) -> Path:
+    """Render the ragdoll to ``out`` (.mp4, .gif, or a folder of PNGs), with the
+    :class:`~animkit.demos._common.VideoKeywords` ``options``."""
+    opts, n = video_frames(options, DURATION)
     r = ragdoll(opts.fps, duration=(n - 1) / opts.fps if n > 1 else 1.0 / opts.fps)
     ground = Ground(tile=0.5, colors=("#9aa19a", "#8a918a"), shadow=0.55)
     return render_to(out, (r.meshes(i) for i in range(n)), r.camera(), opts, n, ground=ground)

@@ -13,7 +13,6 @@ to a comfortable pose.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -22,7 +21,14 @@ from typing import Unpack
 import numpy as np
 
 from animkit.curves import Curve, cubic_spline
-from animkit.demos._common import FloatArray, VideoKeywords, render_to, video_options
+from animkit.demos._common import (
+    FloatArray,
+    OutPath,
+    VideoKeywords,
+    render_to,
+    video_frames,
+    video_options,
+)
 from animkit.ik import IKResult, NaturalPose, Position, solve_motion
 from animkit.render import Camera, Ground, Mesh, box, capsule, cylinder, sphere
 from animkit.skeleton import Fixed, Motion, Revolute, Skeleton, SkeletonBuilder
@@ -45,40 +51,24 @@ def arm_skeleton() -> Skeleton:
     """The arm: ``waist`` (about y, on a pedestal 0.45 high), ``shoulder``, ``elbow`` and
     ``wrist`` (about z), and the gripper's ``tip``. Lengths :data:`LINKS`; radians."""
     upper, fore, hand = LINKS
-    return (
-        SkeletonBuilder()
-        .add("pedestal", Fixed())
-        .add("waist", Revolute((0, 1, 0)), parent="pedestal", offset=(0, 0.45, 0))
-        .add(
-            "shoulder",
+    builder = SkeletonBuilder().add("pedestal", Fixed())
+    builder.add("waist", Revolute((0, 1, 0)), parent="pedestal", offset=(0, 0.45, 0))
+    # (joint, parent, its height up the parent's link, rest, +-limit): hinges about z
+    for name, parent, length, rest, limit in (
+        ("shoulder", "waist", 0.25, -0.6, 2.0),
+        ("elbow", "shoulder", upper, -1.0, 2.6),
+        ("wrist", "elbow", fore, -0.6, 2.0),
+    ):
+        builder.add(
+            name,
             Revolute((0, 0, 1)),
-            parent="waist",
-            offset=(0, 0.25, 0),
-            rest=-0.6,
-            lower=-2.0,
-            upper=2.0,
+            parent=parent,
+            offset=(0, length, 0),
+            rest=rest,
+            lower=-limit,
+            upper=limit,
         )
-        .add(
-            "elbow",
-            Revolute((0, 0, 1)),
-            parent="shoulder",
-            offset=(0, upper, 0),
-            rest=-1.0,
-            lower=-2.6,
-            upper=2.6,
-        )
-        .add(
-            "wrist",
-            Revolute((0, 0, 1)),
-            parent="elbow",
-            offset=(0, fore, 0),
-            rest=-0.6,
-            lower=-2.0,
-            upper=2.0,
-        )
-        .add("tip", Fixed(), parent="wrist", offset=(0, hand, 0))
-        .build()
-    )
+    return builder.add("tip", Fixed(), parent="wrist", offset=(0, hand, 0)).build()
 
 
 def target_path() -> Curve:
@@ -167,18 +157,11 @@ def reach(fps: float = 24.0) -> Reach:
     return Reach(times, sk, motion, result, path(times))
 
 
-def write_reach(
-    out: str | os.PathLike[str] = "reach.mp4",
-    **options: Unpack[VideoKeywords],
-) -> Path:
-    """Render the reach to ``out`` (.mp4, .gif, or a folder of PNGs).
-
-    Args:
-        options: :class:`~animkit.demos._common.VideoKeywords`.
-    """
-    opts = video_options(**options)
+def write_reach(out: OutPath = "reach.mp4", **options: Unpack[VideoKeywords]) -> Path:
+    """Render the reach to ``out`` (.mp4, .gif, or a folder of PNGs), with the
+    :class:`~animkit.demos._common.VideoKeywords` ``options``."""
+    opts, n = video_frames(options, DURATION)
     r = reach(opts.fps)
-    n = opts.count(DURATION)
     camera = Camera((2.7, 2.0, 3.6), (0.7, 0.95, 0.0), fov=math.radians(42.0))
     ground = Ground(tile=0.5, colors=("#8e959e", "#7f868f"), shadow=0.6)
     return render_to(out, (r.meshes(i) for i in range(n)), camera, opts, n, ground=ground)

@@ -22,7 +22,6 @@ objective keeps the knees bending forward. The camera travels along with the hip
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -33,7 +32,16 @@ import numpy as np
 import animkit.io.scenefile.paths  # noqa: F401  (registers the scene paths of clips)
 from animkit import channels as ch
 from animkit.curves import Curve, cubic_spline, hermite, linear, monotone
-from animkit.demos._common import Euler, FloatArray, Stack, VideoKeywords, render_to, video_options
+from animkit.demos._common import (
+    Euler,
+    FloatArray,
+    OutPath,
+    Stack,
+    VideoKeywords,
+    render_to,
+    video_frames,
+    video_options,
+)
 from animkit.ik import IKResult, NaturalPose, Pose, solve_motion
 from animkit.render import Camera, Ground, SkeletonPose, SkeletonStyle, motion_style
 from animkit.rotations import transform_from_quat
@@ -258,17 +266,10 @@ def walk(fps: float = 24.0) -> Walk:
     return Walk(times, sk, Motion(sk, params, motion.frame_time), result, targets)
 
 
-def write_walk(
-    out: str | os.PathLike[str] = "walk.mp4",
-    **options: Unpack[VideoKeywords],
-) -> Path:
-    """Render the walk to ``out`` (.mp4, .gif, or a folder of PNGs).
-
-    Args:
-        options: :class:`~animkit.demos._common.VideoKeywords`.
-    """
-    opts = video_options(**options)
+def write_walk(out: OutPath = "walk.mp4", **options: Unpack[VideoKeywords]) -> Path:
+    """Render the walk to ``out`` (.mp4, .gif, or a folder of PNGs), with the
+    :class:`~animkit.demos._common.VideoKeywords` ``options``."""
+    opts, n = video_frames(options, DURATION)
     w = walk(opts.fps)
-    n = opts.count(DURATION)
     ground = Ground(tile=0.5, colors=("#9aa19a", "#8a918a"), shadow=0.55)
     return render_to(out, (w.meshes(i) for i in range(n)), w.camera(n), opts, n, ground=ground)
