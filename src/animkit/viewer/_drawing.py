@@ -29,16 +29,9 @@ IntArray = NDArray[np.int64]
 
 def unit_sphere(rings: int = 8, segments: int = 12) -> tuple[FloatArray, IntArray]:
     """A UV sphere of radius 1: vertices (V, 3) and counter-clockwise faces (F, 3)."""
-    theta = np.linspace(0.0, np.pi, rings + 1)[1:-1]
-    phi = np.linspace(0.0, 2.0 * np.pi, segments, endpoint=False)
-    ring = np.stack(
-        (
-            np.sin(theta)[:, None] * np.cos(phi)[None, :],
-            np.sin(theta)[:, None] * np.sin(phi)[None, :],
-            np.broadcast_to(np.cos(theta)[:, None], (theta.size, segments)),
-        ),
-        axis=-1,
-    ).reshape(-1, 3)
+    from animkit.render.shapes import sphere_rings
+
+    ring = sphere_rings(rings, segments)
     vertices = np.concatenate(([[0.0, 0.0, 1.0]], ring, [[0.0, 0.0, -1.0]]))
     top, bottom = 0, vertices.shape[0] - 1
     faces: list[tuple[int, int, int]] = []
