@@ -23,6 +23,7 @@ from typing import Unpack
 import numpy as np
 
 from animkit import channels as ch
+from animkit._geometry import sphere_rings
 from animkit.demos._common import (
     FloatArray,
     Stack,
@@ -34,7 +35,6 @@ from animkit.demos._common import (
     video_options,
 )
 from animkit.render import Camera, Ground, Mesh, OnionSkin
-from animkit.render.shapes import sphere_rings
 
 __all__ = ["DURATION", "RADIUS", "Bounce", "ball_channels", "bounce", "write_bounce"]
 

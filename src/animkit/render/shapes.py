@@ -83,22 +83,6 @@ def auto_joint_radius(positions: FloatArray, parents: NDArray[np.int64]) -> floa
     return r if r > 0.0 else 1.0
 
 
-def sphere_rings(rings: int, segments: int) -> FloatArray:
-    """Points of the unit sphere on the ``rings - 1`` circles of latitude between its poles
-    (+z, -z), ``segments`` evenly spaced on each from +x towards +y:
-    (``(rings - 1) * segments``, 3), ring by ring from the +z pole."""
-    lat = np.linspace(0.0, np.pi, rings + 1)[1:-1]
-    lon = np.linspace(0.0, 2.0 * np.pi, segments, endpoint=False)
-    return np.stack(
-        (
-            np.sin(lat)[:, None] * np.cos(lon)[None, :],
-            np.sin(lat)[:, None] * np.sin(lon)[None, :],
-            np.broadcast_to(np.cos(lat)[:, None], (lat.size, segments)),
-        ),
-        axis=-1,
-    ).reshape(-1, 3)
-
-
 @functools.lru_cache(maxsize=4)
 def _unit_sphere_triangles(subdivisions: int) -> FloatArray:
     v, f = icosphere(subdivisions)

@@ -14,6 +14,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from animkit._geometry import sphere_rings
+
 __all__ = [
     "add_image",
     "bone_instances",
@@ -29,8 +31,6 @@ IntArray = NDArray[np.int64]
 
 def unit_sphere(rings: int = 8, segments: int = 12) -> tuple[FloatArray, IntArray]:
     """A UV sphere of radius 1: vertices (V, 3) and counter-clockwise faces (F, 3)."""
-    from animkit.render.shapes import sphere_rings
-
     ring = sphere_rings(rings, segments)
     vertices = np.concatenate(([[0.0, 0.0, 1.0]], ring, [[0.0, 0.0, -1.0]]))
     top, bottom = 0, vertices.shape[0] - 1
