@@ -45,14 +45,13 @@ def animation_json(
         values = tr.values[keep]
         at = functools.partial(_at, times)
         check_float32(values, f"animation: node {node!r} {tr.path}", at)
-        for tangents in (tr.in_tangents, tr.out_tangents):
-            if tangents is not None:
-                check_float32(tangents[keep], f"animation: node {node!r} {tr.path} tangent", at)
+        for tangents in tr.tangents or ():
+            check_float32(tangents[keep], f"animation: node {node!r} {tr.path} tangent", at)
         if tr.path == "rotation":
             values = values[:, [1, 2, 3, 0]]
         if tr.interpolation == "CUBICSPLINE":
-            assert tr.in_tangents is not None and tr.out_tangents is not None
-            a, c = tr.in_tangents[keep], tr.out_tangents[keep]
+            assert tr.tangents is not None
+            a, c = tr.tangents[0][keep], tr.tangents[1][keep]
             if tr.path == "rotation":
                 a, c = a[:, [1, 2, 3, 0]], c[:, [1, 2, 3, 0]]
             values = np.stack([a, values, c], axis=1).reshape(-1, values.shape[1])

@@ -17,7 +17,7 @@ sampled node under its parent's (``scene.joint_to_world(name, params, times)``).
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -42,16 +42,6 @@ __all__ = ["scene_items", "scene_visuals"]
 FloatArray = NDArray[np.float64]
 _WIDTH = {"position": 3, "rotation": 4, "scale": 3}
 _GLTF_PATH = {"position": "translation", "rotation": "rotation", "scale": "scale"}
-
-
-def _scaled(track: Track, factor: float) -> Track:
-    """``track`` with its values and tangents times ``factor`` (lengths, scales)."""
-    return replace(
-        track,
-        values=track.values * factor,
-        in_tangents=None if track.in_tangents is None else track.in_tangents * factor,
-        out_tangents=None if track.out_tangents is None else track.out_tangents * factor,
-    )
 
 
 def _shape_size(shape: str, dims: dict[str, Any]) -> object:
@@ -135,7 +125,7 @@ class _ObjectItem:
             # the raw (unnormalized) cubic: glTF normalizes after interpolating, as the clip does
             (_, only), *_ = moving
             values = np.asarray(only.channel(times))
-        return Track(node, path, "CUBICSPLINE", times, values, t_in, t_out)
+        return Track(node, path, "CUBICSPLINE", times, values, (t_in, t_out))
 
     def node_world(self, grid: FloatArray, factor: float) -> FloatArray:
         """World transforms (F, 4, 4) of the object's node at ``grid`` (the object's
@@ -197,7 +187,7 @@ class _ObjectItem:
             track = self._track(node, prop, time_range or (0.0, 0.0), grid)
             if track is not None:
                 if prop != "rotation" and factor != 1.0:
-                    track = _scaled(track, factor)
+                    track = track.scaled(factor)
                 ex.tracks.append(track)
 
     def _add_shape(

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -56,7 +56,7 @@ class Track:
         interpolation: glTF sampler interpolation.
         times: key times (K,), seconds, strictly increasing, >= 0.
         values: (K, D) values at the keys.
-        in_tangents, out_tangents: (K, D) slopes per second (CUBICSPLINE only).
+        tangents: the (in, out) slopes (K, D) per second (CUBICSPLINE only).
     """
 
     node: int
@@ -64,8 +64,14 @@ class Track:
     interpolation: Interpolation
     times: FloatArray
     values: FloatArray
-    in_tangents: FloatArray | None = None
-    out_tangents: FloatArray | None = None
+    tangents: tuple[FloatArray, FloatArray] | None = None
+
+    def scaled(self, factor: float) -> Track:
+        """This track with its values and tangents times ``factor`` (lengths, scales)."""
+        tangents = self.tangents
+        if tangents is not None:
+            tangents = (tangents[0] * factor, tangents[1] * factor)
+        return replace(self, values=self.values * factor, tangents=tangents)
 
 
 def frame_grid(start: float, end: float, fps: float) -> FloatArray:
@@ -355,6 +361,6 @@ def skeleton_tracks(
             t_in = np.einsum("kdi,ki->kd", m, left[:, cols])
             t_out = np.einsum("kdi,ki->kd", m, right[:, cols])
             tracks.append(
-                Track(nodes[j], "translation", "CUBICSPLINE", times, translation, t_in, t_out)
+                Track(nodes[j], "translation", "CUBICSPLINE", times, translation, (t_in, t_out))
             )
     return tracks, counts
