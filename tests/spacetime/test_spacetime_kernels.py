@@ -91,17 +91,23 @@ def test_ldl_grows_its_pattern_and_refuses_a_zero_pivot():
     assert not ldl.factor_parts([(singular, 0, 0)], np.zeros(40))
 
 
-def test_hessian_blocks_match_complex_steps_through_the_numpy_rows():
-    from animkit.spacetime._rows import second_kernel
+@pytest.mark.parametrize(
+    "prob",
+    [
+        luxo_jump(0.6, samples=6).obstacle((0.3, 0.1), 0.05),
+        hop_sequence([0.0, 0.3, 0.7], heights=[0.0, 0.05, 0.0], samples=8),
+    ],
+)
+def test_hessian_blocks_match_complex_steps_through_the_numpy_rows(prob):
+    from animkit.spacetime._rows import hessian_kernel
 
-    prob = luxo_jump(0.6, samples=6).obstacle((0.3, 0.1), 0.05)
     tr = st.Transcription(prob)
     rng = np.random.default_rng(5)
     x = st.initial_guess(prob, tr) + 0.2 * rng.standard_normal(tr.n)
     Z, _ = tr.unscale(x)
     omega = rng.standard_normal((tr.R, tr.nY))
     out = np.empty((tr.R, tr.nz, tr.nz))
-    second_kernel(Z, omega, tr.P, *tr._kernel_model, out, 1e-30)
+    hessian_kernel(Z, omega, tr.P, *tr._kernel_model, out)
     # reference: d/dz_k of omega . dY/dz by complex steps in every coordinate
     ref = np.empty_like(out)
     for k in range(tr.nz):

@@ -45,6 +45,22 @@ def _etree(n, up, ui, parent, lnz, flag):
 
 
 @numba.njit(cache=True)
+def _position(up, ui, row, col):
+    """Where entry (row, col), row <= col, of the permuted upper pattern (CSC) is stored in
+    ``ui``; -1 if it is not in the pattern."""
+    lo, hi = up[col], up[col + 1] - 1
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if ui[mid] < row:
+            lo = mid + 1
+        else:
+            hi = mid
+    if lo > hi or ui[lo] != row:
+        return -1
+    return lo
+
+
+@numba.njit(cache=True)
 def _scatter(kp, ki, kx, inv, up, ui, ux):
     """Add K's entries (CSC) into the permuted upper pattern; False where one is missing."""
     ux[:] = 0.0
@@ -55,16 +71,30 @@ def _scatter(kp, ki, kx, inv, up, ui, ux):
             pi = inv[ki[q]]
             if pi > pj:
                 continue
-            lo, hi = up[pj], up[pj + 1] - 1
-            while lo < hi:
-                mid = (lo + hi) // 2
-                if ui[mid] < pi:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            if lo > hi or ui[lo] != pi:
+            at = _position(up, ui, pi, pj)
+            if at < 0:
                 return False
-            ux[lo] += kx[q]
+            ux[at] += kx[q]
+    return True
+
+
+@numba.njit(cache=True)
+def _part_positions(kp, ki, r0, c0, sym, inv, up, ui, out):
+    """out[q]: where entry q of a block (CSR, at rows r0.., columns c0..) goes in the
+    permuted upper pattern; -1 for the lower half of a symmetric (``sym``) block; False
+    where an entry is missing."""
+    for i in range(kp.size - 1):
+        for q in range(kp[i], kp[i + 1]):
+            j = ki[q]
+            out[q] = -1
+            if sym and j < i:
+                continue
+            a = inv[i + r0]
+            b = inv[j + c0]
+            at = _position(up, ui, min(a, b), max(a, b))
+            if at < 0:
+                return False
+            out[q] = at
     return True
 
 
@@ -72,25 +102,50 @@ def _scatter(kp, ki, kx, inv, up, ui, ux):
 def _scatter_part(kp, ki, kx, r0, c0, sym, inv, up, ui, ux):
     """Add a block (CSR, at rows r0.., columns c0..) into the permuted upper pattern;
     a symmetric block (``sym``) gives only its entries on and above its diagonal."""
-    for i in range(kp.size - 1):
-        for q in range(kp[i], kp[i + 1]):
-            j = ki[q]
-            if sym and j < i:
-                continue
-            a = inv[i + r0]
-            b = inv[j + c0]
-            lo_i, hi_i = (a, b) if a <= b else (b, a)
-            lo, hi = up[hi_i], up[hi_i + 1] - 1
-            while lo < hi:
-                mid = (lo + hi) // 2
-                if ui[mid] < lo_i:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            if lo > hi or ui[lo] != lo_i:
-                return False
-            ux[lo] += kx[q]
+    pos = np.empty(ki.size, np.int64)
+    if not _part_positions(kp, ki, r0, c0, sym, inv, up, ui, pos):
+        return False
+    for q in range(ki.size):
+        if pos[q] >= 0:
+            ux[pos[q]] += kx[q]
     return True
+
+
+@numba.njit(cache=True)
+def _gram_positions(gp, gi, inv, up, ui):
+    """For G (CSR, m x n): every pair q1 <= q2 of entries in one row, its row and where
+    G^T diag(s) G's entry (col q1, col q2) goes in the permuted upper pattern."""
+    m = gp.size - 1
+    count = 0
+    for r in range(m):
+        k = gp[r + 1] - gp[r]
+        count += k * (k + 1) // 2
+    q1 = np.empty(count, np.int64)
+    q2 = np.empty(count, np.int64)
+    rows = np.empty(count, np.int64)
+    pos = np.empty(count, np.int64)
+    t = 0
+    for r in range(m):
+        for a in range(gp[r], gp[r + 1]):
+            for b in range(a, gp[r + 1]):
+                i, j = inv[gi[a]], inv[gi[b]]
+                q1[t], q2[t], rows[t] = a, b, r
+                pos[t] = _position(up, ui, min(i, j), max(i, j))
+                t += 1
+    return q1, q2, rows, pos
+
+
+@numba.njit(cache=True)
+def _scatter_kkt(ux, hpos, hx, apos, ax, q1, q2, grow, gpos, gx, s):
+    """ux = H + G^T diag(s) G (upper) and A below it, by precomputed positions."""
+    ux[:] = 0.0
+    for q in range(hpos.size):
+        if hpos[q] >= 0:
+            ux[hpos[q]] += hx[q]
+    for q in range(apos.size):
+        ux[apos[q]] += ax[q]
+    for t in range(gpos.size):
+        ux[gpos[t]] += s[grow[t]] * gx[q1[t]] * gx[q2[t]]
 
 
 @numba.njit(cache=True)
@@ -182,6 +237,8 @@ class SparseLDL:
         self._ui: Array = np.zeros(0, dtype=np.int64)
         self._grow(Kc)
         self.negative = 0
+        self._kkt_key: tuple[Array, ...] | None = None
+        self._kkt_maps: tuple[Array, ...] = ()
 
     def _grow(self, K: sp.csc_matrix) -> None:
         """Union K's (permuted, upper) pattern into the stored one; redo the symbolic step."""
@@ -243,6 +300,48 @@ class SparseLDL:
             ux = self._ux
         _add_diagonal(np.asarray(diag, dtype=np.float64), self.inv, self._up, ux)
         return self._numeric()
+
+    @classmethod
+    def for_kkt(cls, H: sp.csr_matrix, G: sp.csr_matrix, A: sp.csr_matrix) -> SparseLDL:
+        """The factorization for the interior point's KKT matrices (see :meth:`factor_kkt`)."""
+        n = H.shape[0]
+        return cls.from_parts(n + A.shape[0], [(_kkt_pattern(H, G), 0, 0), (A, n, 0)])
+
+    def factor_kkt(
+        self, H: sp.csr_matrix, G: sp.csr_matrix, s: Array, A: sp.csr_matrix, diag: Array
+    ) -> bool:
+        """Factor [[H + G^T diag(s) G, A^T], [A, 0]] + diag(``diag``) for H (n, n) symmetric,
+        G (m_in, n), s (m_in,), A (m_eq, n), all CSR: their values go straight into the
+        pattern by positions worked out once per sparsity pattern (kept while the patterns'
+        index arrays stay the same)."""
+        key = (H.indptr, H.indices, G.indptr, G.indices, A.indptr, A.indices)
+        old = self._kkt_key
+        same = old is not None and all(
+            a is b or np.array_equal(a, b) for a, b in zip(key, old, strict=True)
+        )
+        if not same:
+            self._kkt_maps = self._kkt_positions(H, G, A)
+            self._kkt_key = key
+        hpos, apos, q1, q2, grow, gpos = self._kkt_maps
+        _scatter_kkt(self._ux, hpos, H.data, apos, A.data, q1, q2, grow, gpos, G.data, s)
+        _add_diagonal(np.asarray(diag, dtype=np.float64), self.inv, self._up, self._ux)
+        return self._numeric()
+
+    def _kkt_positions(
+        self, H: sp.csr_matrix, G: sp.csr_matrix, A: sp.csr_matrix
+    ) -> tuple[Array, ...]:
+        n = H.shape[0]
+        for _attempt in range(2):
+            hpos = np.empty(H.nnz, np.int64)
+            apos = np.empty(A.nnz, np.int64)
+            where = (self.inv, self._up, self._ui)
+            ok = _part_positions(H.indptr, H.indices, 0, 0, True, *where, hpos)
+            ok = ok and _part_positions(A.indptr, A.indices, n, 0, False, *where, apos)
+            q1, q2, grow, gpos = _gram_positions(G.indptr, G.indices, self.inv, self._up, self._ui)
+            if ok and (gpos >= 0).all():
+                return hpos, apos, q1, q2, grow, gpos
+            self._grow(_assemble(self.n, [(_kkt_pattern(H, G), 0, 0), (A, n, 0)]))
+        raise AssertionError("KKT pattern")
 
     @property
     def nnz(self) -> int:
@@ -308,3 +407,10 @@ def _assemble(n: int, parts: list[tuple[sp.csr_matrix, int, int]]) -> sp.csc_mat
         cols += [coo.col + c0, coo.row + r0]
     r, c = np.concatenate(rows), np.concatenate(cols)
     return sp.csc_matrix((np.ones(r.size), (r, c)), shape=(n, n))
+
+
+def _kkt_pattern(H: sp.csr_matrix, G: sp.csr_matrix) -> sp.csr_matrix:
+    """The pattern (values 1) of H + G^T G."""
+    Gs = sp.csr_matrix((np.ones(G.nnz), G.indices, G.indptr), G.shape)
+    Hs = sp.csr_matrix((np.ones(H.nnz), H.indices, H.indptr), H.shape)
+    return sp.csr_matrix(Hs + Gs.T @ Gs)

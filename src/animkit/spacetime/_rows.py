@@ -2,10 +2,9 @@
 
 Row by row this is what :meth:`Transcription.rows_reference` computes with numpy (the
 planar kinematics and Newton-Euler forces of :mod:`animkit.spacetime.model`), written as
-loops over the point sets' terms. Each kernel is generic in the number type: the Hessian
-kernel runs the Jacobian kernel on complex rows, one complex step per position and rate
-coordinate (Y is linear in the accelerations and forces), so its blocks are exact to
-rounding.
+loops over the point sets' terms. The row kernel is generic in the number type (it runs
+on complex rows too, for complex-step references); the Hessian kernel gives the blocks in
+closed form.
 
 Point-set tables (one tuple per set): const (Q, 2), lin (Q, 2, P), term point (T,),
 term selector (T, P), term angle offset (T,), term vector a (T, 2) and E a (T, 2).
@@ -21,10 +20,10 @@ from numpy.typing import NDArray
 
 __all__ = [
     "gauss_newton_kernel",
+    "hessian_kernel",
     "point_tables",
     "rows_kernel",
     "rows_numpy",
-    "second_kernel",
     "values_kernel",
 ]
 
@@ -90,35 +89,38 @@ def _jac(p, tabs, u, w, pos, jac):
 
 
 @numba.njit(cache=True)
+def _term_space(T, dt):
+    """u, w (T, 2), rate, acc (T,) of a point set's terms (see :func:`_terms`)."""
+    return (np.zeros((T, 2), dt), np.zeros((T, 2), dt), np.zeros(T, dt), np.zeros(T, dt))
+
+
+@numba.njit(cache=True)
+def _point_space(Q, P, dt):
+    """Positions (Q, 2) and Jacobians (Q, 2, P) of a point set (see :func:`_jac`)."""
+    return (np.zeros((Q, 2), dt), np.zeros((Q, 2, P), dt))
+
+
+@numba.njit(cache=True)
 def _workspace(z, P, coms, cps, pts):
-    """Scratch arrays of z's number type for :func:`_row`."""
-    Tc, B = coms[3].shape[0], coms[0].shape[0]
-    Tk, K = cps[3].shape[0], cps[0].shape[0]
-    Tp, Qn = pts[3].shape[0], pts[0].shape[0]
+    """Scratch arrays of z's number type for :func:`_row`: the body terms and centres,
+    the centres' acceleration and its derivatives, then the contact points' and the
+    tracked points' terms and positions."""
+    B = coms[0].shape[0]
     dt = z.dtype
+    bodies = (
+        np.zeros((B, 2), dt),
+        np.zeros((B, 2, P), dt),
+        np.zeros((B, 2, P), dt),
+        np.zeros((B, 2), dt),
+    )
     return (
-        np.zeros((Tc, 2), dt),
-        np.zeros((Tc, 2), dt),
-        np.zeros(Tc, dt),
-        np.zeros(Tc, dt),
-        np.zeros((B, 2), dt),
-        np.zeros((B, 2, P), dt),
-        np.zeros((B, 2), dt),
-        np.zeros((B, 2, P), dt),
-        np.zeros((B, 2, P), dt),
-        np.zeros((B, 2), dt),
-        np.zeros((Tk, 2), dt),
-        np.zeros((Tk, 2), dt),
-        np.zeros(Tk, dt),
-        np.zeros(Tk, dt),
-        np.zeros((K, 2), dt),
-        np.zeros((K, 2, P), dt),
-        np.zeros((Tp, 2), dt),
-        np.zeros((Tp, 2), dt),
-        np.zeros(Tp, dt),
-        np.zeros(Tp, dt),
-        np.zeros((Qn, 2), dt),
-        np.zeros((Qn, 2, P), dt),
+        _term_space(coms[3].shape[0], dt)
+        + _point_space(B, P, dt)
+        + bodies
+        + _term_space(cps[3].shape[0], dt)
+        + _point_space(cps[0].shape[0], P, dt)
+        + _term_space(pts[3].shape[0], dt)
+        + _point_space(pts[0].shape[0], P, dt)
     )
 
 
@@ -271,72 +273,141 @@ def values_kernel(Z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y):
 
 
 @numba.njit(cache=True)
-def second_kernel(Z, omega, P, coms, masses, inertias, body_sel, gravity, cps, pts, out, step):
-    """out (R, nz, nz) = d2 (omega[r] . Y(z_r)) / dz2.
+def hessian_kernel(Z, omega, P, coms, masses, inertias, body_sel, gravity, cps, pts, out):
+    """out (R, nz, nz) = d2 (omega[r] . Y(z_r)) / dz2, in closed form.
 
-    Complex steps in p give every second derivative with a position coordinate (those of
-    the coordinates that turn some term; dY does not depend on the others); Y is
-    linear in a and f and at most quadratic in v, only through the bodies' centripetal
-    accelerations -u_t rate_t^2, whose (v, v) block is added in closed form.
+    Every point, Jacobian column and acceleration is a sum of rotating terms u_t (turning
+    with angle phi_t = phi0_t + sel_t . p, d u_t / d phi_t = w_t, d w_t / d phi_t = -u_t), so
+    the second derivatives are sums over terms of sel_t sel_t^T times scalars, plus the
+    products of the bodies' first derivatives (the weighted Jacobian W_b = sum_j omega_j
+    J_b[:, j] against the body force m_b (c''_b + g)). Y is linear in a and f.
     """
-    R, nz = Z.shape
-    nY = omega.shape[1]
-    zc = np.zeros(nz, np.complex128)
-    Yc = np.zeros(nY, np.complex128)
-    dYc = np.zeros((nY, nz), np.complex128)
-    ws = _workspace(zc, P, coms, cps, pts)
-    wr = _workspace(Z[0], P, coms, cps, pts) if R else _workspace(zc.real, P, coms, cps, pts)
-    u, w, rate, acc, cpos, jac = wr[0], wr[1], wr[2], wr[3], wr[4], wr[5]
-    tq, sel = coms[2], coms[3]
-    # dY depends on a position coordinate only through the terms' angles: a coordinate no
-    # term selects (a root translation) adds nothing, its complex step is skipped
-    angular = np.zeros(P, np.bool_)
-    for tab in (coms, cps, pts):
-        tsel = tab[3]
-        for t in range(tsel.shape[0]):
-            for k in range(P):
-                if tsel[t, k] != 0.0:
-                    angular[k] = True
+    R = Z.shape[0]
+    if R == 0:
+        return
+    ws = _workspace(Z[0], P, coms, cps, pts)
+    u, w, rate, acc, cpos, jac = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
+    uk, wk, ratek, acck = ws[10], ws[11], ws[12], ws[13]
+    up, wp, ratep, accp = ws[16], ws[17], ws[18], ws[19]
+    B = coms[0].shape[0]
+    lin, tq, sel = coms[1], coms[2], coms[3]
+    ksel, ktq = cps[3], cps[2]
+    psel, ptq = pts[3], pts[2]
+    Qn = pts[0].shape[0]
+    o = P + 2 * Qn  # contact point velocities in Y
+    W = np.zeros((B, 2))
+    yb = np.zeros((B, 2))
+    dW = np.zeros((B, 2, P))
+    dF = np.zeros((B, 2, 3 * P))  # d (m_b (c''_b + g)) / d(p, v, a)
     for r in range(R):
-        for m in range(nz):
-            for n in range(nz):
-                out[r, m, n] = 0.0
-        for k in range(P):
-            if not angular[k]:
-                continue
-            for m in range(nz):
-                zc[m] = Z[r, m]
-            zc[k] = zc[k] + 1j * step
-            _row(zc, P, coms, masses, inertias, body_sel, gravity, cps, pts, Yc, dYc, ws, True)
-            for n in range(nz):
-                acc_n = 0.0
-                for i in range(nY):
-                    acc_n += omega[r, i] * dYc[i, n].imag
-                acc_n /= step
-                if n < P:
-                    out[r, k, n] += 0.5 * acc_n
-                    out[r, n, k] += 0.5 * acc_n
-                else:
-                    out[r, k, n] += acc_n
-                    out[r, n, k] += acc_n
         z = Z[r]
-        _terms(
-            z[:P], z[P : 2 * P], z[2 * P : 3 * P], sel, coms[4], coms[5], coms[6], u, w, rate, acc
-        )
-        _jac(z[:P], coms, u, w, cpos, jac)
+        om = omega[r]
+        p, v, a, f = z[:P], z[P : 2 * P], z[2 * P : 3 * P], z[3 * P :]
+        out[r, :, :] = 0.0
+        # --- bodies: W_b . m_b (c''_b + g)
+        _terms(p, v, a, sel, coms[4], coms[5], coms[6], u, w, rate, acc)
+        _jac(p, coms, u, w, cpos, jac)
+        dW[:, :, :] = 0.0
+        dF[:, :, :] = 0.0
+        for b in range(B):
+            for d in range(2):
+                wb = 0.0
+                cb = 0.0
+                for j in range(P):
+                    wb += om[j] * jac[b, d, j]
+                    cb += lin[b, d, j] * a[j]
+                    dF[b, d, 2 * P + j] = masses[b] * jac[b, d, j]
+                W[b, d] = wb
+                yb[b, d] = cb
         for t in range(sel.shape[0]):
             b = tq[t]
-            c = 0.0
-            for d in range(2):
-                proj = 0.0
-                for j in range(P):
-                    proj += omega[r, j] * jac[b, d, j]
-                c += proj * u[t, d]
-            c *= -2.0 * masses[b]
+            mb = masses[b]
+            st = 0.0
             for j in range(P):
-                if sel[t, j] != 0.0:
-                    for m in range(P):
-                        out[r, P + j, P + m] += c * sel[t, j] * sel[t, m]
+                st += sel[t, j] * om[j]
+            r2 = rate[t] * rate[t]
+            for d in range(2):
+                yb[b, d] += w[t, d] * acc[t] - u[t, d] * r2
+                for j in range(P):
+                    if sel[t, j] != 0.0:
+                        dW[b, d, j] -= u[t, d] * st * sel[t, j]
+                        dF[b, d, j] += mb * (-u[t, d] * acc[t] - w[t, d] * r2) * sel[t, j]
+                        dF[b, d, P + j] -= 2.0 * mb * u[t, d] * rate[t] * sel[t, j]
+        for b in range(B):
+            yb[b, 0] = masses[b] * yb[b, 0]
+            yb[b, 1] = masses[b] * (yb[b, 1] + gravity)
+        for t in range(sel.shape[0]):
+            b = tq[t]
+            mb = masses[b]
+            st = 0.0
+            for j in range(P):
+                st += sel[t, j] * om[j]
+            r2 = rate[t] * rate[t]
+            c_pp = -st * (w[t, 0] * yb[b, 0] + w[t, 1] * yb[b, 1])
+            c_pv = 0.0
+            c_vv = 0.0
+            c_pa = 0.0
+            for d in range(2):
+                c_pp += mb * W[b, d] * (u[t, d] * r2 - w[t, d] * acc[t])
+                c_pv -= 2.0 * mb * W[b, d] * w[t, d] * rate[t]
+                c_vv -= 2.0 * mb * W[b, d] * u[t, d]
+                c_pa -= mb * W[b, d] * u[t, d]
+            for j in range(P):
+                if sel[t, j] == 0.0:
+                    continue
+                for k in range(P):
+                    ss = sel[t, j] * sel[t, k]
+                    if ss == 0.0:
+                        continue
+                    out[r, j, k] += c_pp * ss
+                    out[r, j, P + k] += c_pv * ss
+                    out[r, P + k, j] += c_pv * ss
+                    out[r, P + j, P + k] += c_vv * ss
+                    out[r, j, 2 * P + k] += c_pa * ss
+                    out[r, 2 * P + k, j] += c_pa * ss
+        for b in range(B):
+            for j in range(P):
+                if dW[b, 0, j] == 0.0 and dW[b, 1, j] == 0.0:
+                    continue
+                for c in range(3 * P):
+                    x = dW[b, 0, j] * dF[b, 0, c] + dW[b, 1, j] * dF[b, 1, c]
+                    out[r, j, c] += x
+                    out[r, c, j] += x
+        # --- contact forces (-W_k . f_k) and contact point velocities
+        _terms(p, v, a, ksel, cps[4], cps[5], cps[6], uk, wk, ratek, acck)
+        for t in range(ksel.shape[0]):
+            k = ktq[t]
+            st = 0.0
+            for j in range(P):
+                st += ksel[t, j] * om[j]
+            f0, f1 = f[2 * k], f[2 * k + 1]
+            o0, o1 = om[o + 2 * k], om[o + 2 * k + 1]
+            c_pp = st * (wk[t, 0] * f0 + wk[t, 1] * f1) - (o0 * wk[t, 0] + o1 * wk[t, 1]) * ratek[t]
+            c_pv = -(o0 * uk[t, 0] + o1 * uk[t, 1])
+            for j in range(P):
+                if ksel[t, j] == 0.0:
+                    continue
+                for d in range(2):
+                    x = uk[t, d] * st * ksel[t, j]
+                    out[r, j, 3 * P + 2 * k + d] += x
+                    out[r, 3 * P + 2 * k + d, j] += x
+                for m in range(P):
+                    ss = ksel[t, j] * ksel[t, m]
+                    if ss == 0.0:
+                        continue
+                    out[r, j, m] += c_pp * ss
+                    out[r, j, P + m] += c_pv * ss
+                    out[r, P + m, j] += c_pv * ss
+        # --- tracked points
+        _terms(p, v, a, psel, pts[4], pts[5], pts[6], up, wp, ratep, accp)
+        for t in range(psel.shape[0]):
+            q = ptq[t]
+            c = -(om[P + 2 * q] * up[t, 0] + om[P + 2 * q + 1] * up[t, 1])
+            for j in range(P):
+                if psel[t, j] == 0.0:
+                    continue
+                for k in range(P):
+                    out[r, j, k] += c * psel[t, j] * psel[t, k]
 
 
 @numba.njit(cache=True)

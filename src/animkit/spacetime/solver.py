@@ -40,6 +40,10 @@ from animkit.spacetime._ldl import SparseLDL
 __all__ = ["NLP", "SolverOptions", "SolverResult", "interior_point"]
 
 Array = NDArray[Any]
+#: the line search gives up (forgets the filter and takes a short step) once the step is
+#: this fraction of the longest one the slacks allow: a filter full of early, far-off
+#: points otherwise blocks every step for many iterations
+ALPHA_MIN = 1e-2
 
 
 class NLP(Protocol):
@@ -126,12 +130,26 @@ def _acceptable(
     return ok and not any(th_t >= tf and ph_t >= pf for tf, pf in filt), armijo
 
 
-def _kkt_times(K11: sp.csr_matrix, A: sp.csr_matrix, AT: sp.spmatrix, dw: float, v: Array) -> Array:
-    """The KKT matrix without its constraint regularization, times v (n + m_eq,);
-    ``AT`` is A's transpose."""
-    n = K11.shape[0]
+def _kkt_times(
+    H: sp.csr_matrix,
+    G: sp.csr_matrix,
+    GT: sp.spmatrix,
+    sigma: Array,
+    A: sp.csr_matrix,
+    AT: sp.spmatrix,
+    dw: float,
+    v: Array,
+) -> Array:
+    """The KKT matrix without its constraint regularization, times v (n + m_eq,): H the
+    Hessian, G and A the inequality and equality Jacobians (``GT``, ``AT`` their
+    transposes), sigma the inequalities' weights z / s."""
+    n = H.shape[0]
     vx, vy = v[:n], v[n:]
-    return np.concatenate([K11 @ vx + dw * vx + AT @ vy, A @ vx])
+    return np.concatenate([H @ vx + GT @ (sigma * (G @ vx)) + dw * vx + AT @ vy, A @ vx])
+
+
+def _csr(M: sp.spmatrix) -> sp.csr_matrix:
+    return M if isinstance(M, sp.csr_matrix) else sp.csr_matrix(M)  # type: ignore[call-overload]
 
 
 def _fraction_to_boundary(v: Array, dv: Array, tau: float) -> float:
@@ -194,6 +212,7 @@ def interior_point(
     it = 0
     for it in range(opt.max_iterations + 1):
         grad, A, G = nlp.derivatives(x)
+        A, G = _csr(A), _csr(G)
         AT, GT = A.T, G.T
         rd = grad + AT @ y - GT @ z
         sd = max(100.0, (np.abs(y).sum() + np.abs(z).sum()) / max(me + mi, 1)) / 100.0
@@ -239,22 +258,13 @@ def interior_point(
                 break
             mu = max(opt.tolerance / 10, min(0.2 * mu, mu**1.5))
             filt = []
-        H = nlp.hessian(x, y, z)
+        H = _csr(nlp.hessian(x, y, z))
         sigma = z / s
         rg = g - s
         rc = mu - s * z
         rhs = np.concatenate([-rd + GT @ ((rc - z * rg) / s), -c])
-        Gw = sp.csr_matrix(
-            (G.data * np.repeat(sigma, np.diff(G.indptr)), G.indices, G.indptr), G.shape
-        )
-        K11 = (H + GT @ Gw).tocsr()
-        K11.sort_indices()
-        A = sp.csr_matrix(A)
-        parts = [(K11, 0, 0), (A, n, 0)] if me else [(K11, 0, 0)]
         if ldl is None:
-            Gs = sp.csr_matrix((np.ones(G.nnz), G.indices, G.indptr), G.shape)
-            Hs = sp.csr_matrix((np.ones(H.nnz), H.indices, H.indptr), H.shape)
-            ldl = SparseLDL.from_parts(n + me, [(Hs + Gs.T @ Gs, 0, 0), (A, n, 0)])
+            ldl = SparseLDL.for_kkt(H, G, A)
         # Inertia correction: factor with diagonal pivots (D's signs are the inertia) and
         # shift the Hessian until it has n positive and m_eq negative eigenvalues.
         dw = dw_last / 3.0 if dw_last > 1e-12 else 0.0  # a Hessian that needed a shift
@@ -263,13 +273,13 @@ def interior_point(
         lin_solve: Callable[[Array], Array] | None = None
         for _attempt in range(30):
             diag = np.concatenate([np.full(n, dw), np.full(me, -dc)])
-            ok = ldl.factor_parts(parts, diag) and ldl.negative == me
+            ok = ldl.factor_kkt(H, G, sigma, A, diag) and ldl.negative == me
             if ok:
                 sol = ldl.solve(rhs)
 
                 # iterative refinement against the unregularized system
                 for _ in range(3):
-                    res_k = rhs - _kkt_times(K11, A, AT, dw, sol)
+                    res_k = rhs - _kkt_times(H, G, GT, sigma, A, AT, dw, sol)
                     if np.abs(res_k).max() <= 1e-14 * max(1.0, np.abs(rhs).max()):
                         break
                     sol = sol + ldl.solve(res_k)
@@ -336,7 +346,7 @@ def interior_point(
                 accepted = True
                 break
             alpha *= 0.5
-            if alpha < 1e-10:
+            if alpha < ALPHA_MIN * a_p:
                 break
         if not accepted:
             # take a short step anyway and forget the filter (a cheap restoration)

@@ -32,10 +32,10 @@ from numpy.typing import NDArray
 from animkit.spacetime._assembly import Assembler
 from animkit.spacetime._rows import (
     gauss_newton_kernel,
+    hessian_kernel,
     point_tables,
     rows_kernel,
     rows_numpy,
-    second_kernel,
     values_kernel,
 )
 from animkit.spacetime._sparse import Triplets
@@ -44,7 +44,6 @@ from animkit.spacetime.problem import Problem
 __all__ = ["Transcription"]
 
 Array = NDArray[Any]
-_CSTEP = 1e-30
 
 
 class Transcription:
@@ -571,16 +570,14 @@ class Transcription:
             base = self.P + 2 * self.obs_q
             np.add.at(hy, (self.obs_row, base, base), -2.0 * z_obs)
             np.add.at(hy, (self.obs_row, base + 1, base + 1), -2.0 * z_obs)
-        # second derivatives of omega . Y(z): complex steps through the analytic Jacobian
-        # in p and v (Y is linear in a and f), compiled
+        # second derivatives of omega . Y(z), in closed form, compiled
         blocks = np.empty((R, nz, nz))
-        second_kernel(
+        hessian_kernel(
             np.ascontiguousarray(Z),
             np.ascontiguousarray(omega),
             self.P,
             *self._kernel_model,
             blocks,
-            _CSTEP,
         )
         gauss_newton_kernel(dY, np.ascontiguousarray(hy), blocks)
         _, _, hsel = self._hess_pattern
