@@ -21,10 +21,12 @@ def _pendulum(samples=25):
     return prob.clearance([]), body
 
 
-def test_nlp_derivatives_by_differences():
+@pytest.mark.parametrize("power", [0.0, 0.5])  # effort alone; effort and power
+def test_nlp_derivatives_by_differences(power):
     prob = luxo_jump(0.6, samples=6)
     prob.obstacle((0.3, 0.2), 0.05)
     prob.limit_torque(50.0)
+    prob.objective(effort=1.0, power=power)
     tr = st.Transcription(prob)
     rng = np.random.default_rng(1)
     x = st.initial_guess(prob, tr) + 0.05 * rng.standard_normal(tr.n)

@@ -156,16 +156,17 @@ def _add_diagonal(diag, inv, up, ux):
 
 
 @numba.njit(cache=True)
-def _numeric(n, up, ui, ux, lp, parent, li, lx, d, y, pattern, flag, lnz):
-    """Up-looking LDL^T; returns -1, or the first column with a zero pivot."""
+def _symbolic(n, up, ui, lp, parent, li, rp, ri, pos, pattern, flag, lnz):
+    """The rows of L in the order the up-looking factorization visits them: row k's
+    columns i < k are ri[rp[k]:rp[k+1]] (the reach of K's column k in the elimination
+    tree, in topological order), L[k, i] is stored at pos; fills L's row indices li."""
+    q = 0
     for k in range(n):
-        y[k] = 0.0
         top = n
         flag[k] = k
         lnz[k] = 0
         for p in range(up[k], up[k + 1]):
             i = ui[p]
-            y[i] += ux[p]
             length = 0
             while flag[i] != k:
                 pattern[length] = i
@@ -176,22 +177,39 @@ def _numeric(n, up, ui, ux, lp, parent, li, lx, d, y, pattern, flag, lnz):
                 top -= 1
                 length -= 1
                 pattern[top] = pattern[length]
-        dk = y[k]
-        y[k] = 0.0
+        rp[k] = q
         while top < n:
             i = pattern[top]
+            at = lp[i] + lnz[i]
+            li[at] = k
+            ri[q] = i
+            pos[q] = at
+            lnz[i] += 1
+            q += 1
+            top += 1
+    rp[n] = q
+
+
+@numba.njit(cache=True)
+def _numeric(n, up, ui, ux, lp, li, lx, d, y, rp, ri, pos):
+    """Up-looking LDL^T on the rows laid out by :func:`_symbolic`; returns -1, or the
+    first column with a zero pivot."""
+    for k in range(n):
+        for p in range(up[k], up[k + 1]):
+            y[ui[p]] += ux[p]
+        dk = y[k]
+        y[k] = 0.0
+        for q in range(rp[k], rp[k + 1]):
+            i = ri[q]
             yi = y[i]
             y[i] = 0.0
-            p2 = lp[i] + lnz[i]
-            for p in range(lp[i], p2):
+            for p in range(lp[i], pos[q]):
                 y[li[p]] -= lx[p] * yi
             lki = yi / d[i]
             dk -= lki * yi
-            li[p2] = k
-            lx[p2] = lki
-            lnz[i] += 1
-            top += 1
+            lx[pos[q]] = lki
         if abs(dk) <= 1e-13 or not np.isfinite(dk):
+            y[:] = 0.0
             return k
         d[k] = dk
     return -1
@@ -262,8 +280,24 @@ class SparseLDL:
         self._lx = np.zeros(int(self._lp[-1]))
         self._d = np.zeros(n)
         self._y = np.zeros(n)
-        self._pattern = np.zeros(n, dtype=np.int64)
-        self._lnz = np.zeros(n, dtype=np.int64)
+        nl = int(self._lp[-1])
+        self._rp = np.zeros(n + 1, dtype=np.int64)
+        self._ri = np.zeros(nl, dtype=np.int64)
+        self._pos = np.zeros(nl, dtype=np.int64)
+        _symbolic(
+            n,
+            self._up,
+            self._ui,
+            self._lp,
+            self._parent,
+            self._li,
+            self._rp,
+            self._ri,
+            self._pos,
+            np.zeros(n, dtype=np.int64),
+            self._flag,
+            lnz,
+        )
 
     @classmethod
     def from_parts(cls, n: int, parts: list[tuple[sp.csr_matrix, int, int]]) -> SparseLDL:
@@ -365,14 +399,13 @@ class SparseLDL:
             self._ui,
             self._ux,
             self._lp,
-            self._parent,
             self._li,
             self._lx,
             self._d,
             self._y,
-            self._pattern,
-            self._flag,
-            self._lnz,
+            self._rp,
+            self._ri,
+            self._pos,
         )
         if bad >= 0:
             return False

@@ -411,21 +411,22 @@ def hessian_kernel(Z, omega, P, coms, masses, inertias, body_sel, gravity, cps, 
 
 
 @numba.njit(cache=True)
-def gauss_newton_kernel(dY, hy, out):
-    """out (R, nz, nz) += dY[r]^T hy[r] dY[r] for the non-zero entries of hy (R, nY, nY)."""
-    R, nY, nz = dY.shape
+def gauss_newton_kernel(dY, hi, hk, hy, out):
+    """out (R, nz, nz) += sum over pairs t of hy[r, t] dY[r, hi[t]]^T dY[r, hk[t]] (a sparse
+    (nY, nY) weight on the index pairs hi, hk)."""
+    R, _, nz = dY.shape
     for r in range(R):
-        for i in range(nY):
-            for k in range(nY):
-                c = hy[r, i, k]
-                if c == 0.0:
+        for t in range(hi.size):
+            c = hy[r, t]
+            if c == 0.0:
+                continue
+            i, k = hi[t], hk[t]
+            for m in range(nz):
+                dm = dY[r, i, m]
+                if dm == 0.0:
                     continue
-                for m in range(nz):
-                    dm = dY[r, i, m]
-                    if dm == 0.0:
-                        continue
-                    for n in range(nz):
-                        out[r, m, n] += c * dm * dY[r, k, n]
+                for n in range(nz):
+                    out[r, m, n] += c * dm * dY[r, k, n]
 
 
 def rows_numpy(tr: Any, Z: Array) -> tuple[Array, Array]:

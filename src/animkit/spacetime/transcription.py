@@ -30,6 +30,7 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from animkit.spacetime._assembly import Assembler
+from animkit.spacetime._objective import hessian_pairs, objective_terms
 from animkit.spacetime._rows import (
     gauss_newton_kernel,
     hessian_kernel,
@@ -397,6 +398,7 @@ class Transcription:
         self._cache_key: bytes | None = None
         self._jy_cache: tuple[Array, sp.csr_matrix] | None = None
         self._assembly = Assembler(self)
+        self._hy_pairs = hessian_pairs(self)
         self._cache: tuple[Array, Array] | None = None
         self._vcache_key: bytes | None = None
         self._vcache: Array | None = None
@@ -463,34 +465,6 @@ class Transcription:
             values_kernel(np.ascontiguousarray(Z), self.P, *self._kernel_model, self._vcache)
         return T, self._vcache
 
-    def _objective_terms(self, Y: Array, value_only: bool = False) -> tuple[Array, Array, Array]:
-        """phi (R,), d phi / dY (R, nY), d2 phi / dY2 (R, nY, nY) of the effort integrand."""
-        P, prob = self.P, self.prob
-        act = self.model.actuated
-        tau, v = Y[:, :P] * act, Y[:, -P:]
-        phi = prob.effort * (tau * tau).sum(-1)
-        if value_only:
-            if prob.power > 0:
-                pw = tau * v
-                phi = phi + prob.power * (pw * pw).sum(-1)
-            return phi, Y[:0], Y[:0]
-        grad = np.zeros_like(Y)
-        hess = np.zeros((Y.shape[0], self.nY, self.nY))
-        grad[:, :P] = 2.0 * prob.effort * tau
-        idx = np.flatnonzero(act)
-        hess[:, idx, idx] = 2.0 * prob.effort
-        if prob.power > 0:
-            pw = tau * v
-            phi = phi + prob.power * (pw * pw).sum(-1)
-            grad[:, :P] += 2.0 * prob.power * pw * v
-            grad[:, -P:] += 2.0 * prob.power * pw * tau
-            iv = idx + self.nY - P
-            hess[:, idx, idx] += 2.0 * prob.power * (v * v)[:, idx]
-            hess[:, iv, iv] += 2.0 * prob.power * (tau * tau)[:, idx]
-            hess[:, idx, iv] += 4.0 * prob.power * pw[:, idx]
-            hess[:, iv, idx] += 4.0 * prob.power * pw[:, idx]
-        return phi, grad, hess
-
     def _obstacle_values(self, Y: Array) -> tuple[Array, Array]:
         base = self.P + 2 * self.obs_q
         pts = np.stack([Y[self.obs_row, base], Y[self.obs_row, base + 1]], axis=-1)
@@ -520,7 +494,7 @@ class Transcription:
         """Scaled objective, equalities (m_eq,) and inequalities (m_in,) at scaled x."""
         T, Y = self._values_at(x)
         h = self.row_h(T)
-        phi, _, _ = self._objective_terms(Y, value_only=True)
+        phi, _, _ = objective_terms(self, Y, value_only=True)
         f = float((h * self.row_weight * phi).sum()) / self.f_scale
         f += 0.5 * float(x @ (self._assembly.force_reg @ x))
         c, g = self._assembly.values(x * self.D, T, Y)
@@ -533,7 +507,7 @@ class Transcription:
         xu = x * self.D
         JY = self._jy(dY)
         h = self.row_h(T)
-        phi, gphi, _ = self._objective_terms(Y)
+        phi, gphi, _ = objective_terms(self, Y)
         wr = self.row_weight
         grad = JY.T @ ((h * wr)[:, None] * gphi).reshape(-1)
         nint = np.array(self.nint, dtype=np.float64)
@@ -560,16 +534,16 @@ class Transcription:
         z_gy, z_obs = zu[ngl : ngl + ngy], zu[ngl + ngy :]
         h = self.row_h(T)
         wr = self.row_weight
-        _phi, gphi, hphi = self._objective_terms(Y)
+        _phi, gphi, hy = objective_terms(self, Y)
         _, d = self._obstacle_values(Y)
         asm = self._assembly
         omega = ((h * wr)[:, None] * gphi).reshape(-1) + asm.eyT @ y_ey - asm.gyT @ z_gy
         omega = (omega - self._obstacle_matrix(d).T @ z_obs).reshape(R, nY)
-        hy = (h * wr)[:, None, None] * hphi
+        hy *= (h * wr)[:, None]
+        hi, hk, obs_pair = self._hy_pairs
         if z_obs.size:
-            base = self.P + 2 * self.obs_q
-            np.add.at(hy, (self.obs_row, base, base), -2.0 * z_obs)
-            np.add.at(hy, (self.obs_row, base + 1, base + 1), -2.0 * z_obs)
+            np.add.at(hy, (self.obs_row, obs_pair), -2.0 * z_obs)
+            np.add.at(hy, (self.obs_row, obs_pair + 1), -2.0 * z_obs)
         # second derivatives of omega . Y(z), in closed form, compiled
         blocks = np.empty((R, nz, nz))
         hessian_kernel(
@@ -579,7 +553,7 @@ class Transcription:
             *self._kernel_model,
             blocks,
         )
-        gauss_newton_kernel(dY, np.ascontiguousarray(hy), blocks)
+        gauss_newton_kernel(dY, hi, hk, hy, blocks)
         _, _, hsel = self._hess_pattern
         # phase durations: collocation is bilinear in h, the effort linear in h
         nint = np.array(self.nint, dtype=np.float64)
