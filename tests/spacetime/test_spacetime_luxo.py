@@ -140,6 +140,12 @@ def test_contact_forces_in_the_friction_cone(jump):
         assert (f[..., 1] >= -1e-9).all()
         assert (np.abs(f[..., 0]) <= mu * f[..., 1] + 1e-9).all()
     assert np.abs(res.contact_forces[_phase_rows(res, 1)]).max() == 0.0
+    # and between the rows, by the collocation polynomials (f quadratic on each interval)
+    t = np.linspace(0.0, res.phase_times[-1], 4001)
+    f = res.sample(t).forces
+    assert f[..., 1].min() >= -1e-9
+    assert (np.abs(f[..., 0]) <= mu * f[..., 1] + 1e-9).all()
+    assert f[..., 1].max() > prob.model.total_mass  # newtons: pushed, not merely touching
     # in stance the ground carries the weight on average
     assert res.contact_forces[_phase_rows(res, 0)][..., 1].sum(-1).max() > prob.model.total_mass
 

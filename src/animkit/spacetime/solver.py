@@ -43,7 +43,7 @@ Array = NDArray[Any]
 #: the line search gives up (forgets the filter and takes a short step) once the step is
 #: this fraction of the longest one the slacks allow: a filter full of early, far-off
 #: points otherwise blocks every step for many iterations
-ALPHA_MIN = 1e-2
+ALPHA_MIN = 3e-3
 
 
 class NLP(Protocol):
