@@ -282,14 +282,14 @@ class Transcription:
                     gl.row([(zi(r, 0, j), -1.0)], rhs=-float(sk.upper[j]), scale=unit_p[j])
         # f is quadratic on each interval, (f_k, 2 f_m - (f_k + f_k1) / 2, f_k1) its Bernstein
         # coefficients: with the middle one in the cone too, the cone holds between the rows
-        for ph, n in enumerate(nint):
+        for ph, nph in enumerate(nint):
             r0 = self.phase_row0[ph]
-            for i, k in itertools.product(range(n), np.flatnonzero(active_cp[r0])):
-                mu = contacts[cp_contact[k]].friction
-                fx, fz = (vi[r0 + 2 * i : r0 + 2 * i + 3, 3 * P + 2 * k + d] for d in (0, 1))
+            for i, kc in itertools.product(range(nph), np.flatnonzero(active_cp[r0])):
+                mu = contacts[cp_contact[kc]].friction
+                bx, bz = (vi[r0 + 2 * i : r0 + 2 * i + 3, 3 * P + 2 * kc + d] for d in (0, 1))
                 for sgn in (-1.0, 1.0):
-                    ent = [(int(v), mu * b) for v, b in zip(fz, (-0.5, 2.0, -0.5), strict=True)]
-                    ent += [(int(v), sgn * b) for v, b in zip(fx, (-0.5, 2.0, -0.5), strict=True)]
+                    ent = [(int(v), mu * b) for v, b in zip(bz, (-0.5, 2.0, -0.5), strict=True)]
+                    ent += [(int(v), sgn * b) for v, b in zip(bx, (-0.5, 2.0, -0.5), strict=True)]
                     gl.row(ent, scale=self.unit_f)
         if prob.free_timing:
             for i in range(self.nT):
