@@ -12,19 +12,24 @@ from animkit.spacetime._ldl import SparseLDL
 from animkit.spacetime.luxo import hop_sequence, luxo_jump
 from animkit.spacetime.solver import _least_norm_step
 
+#: a jump past an obstacle and two hops onto a step and down (contacts in three phases)
+ROW_PROBLEMS = [
+    luxo_jump(0.6, samples=8).obstacle((0.3, 0.1), 0.05),
+    hop_sequence([0.0, 0.3, 0.7], heights=[0.0, 0.05, 0.0], samples=10),
+]
 
-@pytest.mark.parametrize(
-    "prob",
-    [
-        luxo_jump(0.6, samples=8).obstacle((0.3, 0.1), 0.05),
-        hop_sequence([0.0, 0.3, 0.7], heights=[0.0, 0.05, 0.0], samples=10),
-    ],
-)
-def test_rows_kernel_matches_the_numpy_model(prob):
+
+def _rows_near_the_guess(prob, seed, spread):
+    """The transcription, a generator, scaled x and rows Z off the standing guess."""
     tr = st.Transcription(prob)
-    rng = np.random.default_rng(3)
-    x = st.initial_guess(prob, tr) + 0.3 * rng.standard_normal(tr.n)
-    Z, _ = tr.unscale(x)
+    rng = np.random.default_rng(seed)
+    x = st.initial_guess(prob, tr) + spread * rng.standard_normal(tr.n)
+    return tr, rng, x, tr.unscale(x)[0]
+
+
+@pytest.mark.parametrize("prob", ROW_PROBLEMS)
+def test_rows_kernel_matches_the_numpy_model(prob):
+    tr, rng, x, Z = _rows_near_the_guess(prob, 3, 0.3)
     Y, dY = tr.rows(Z)
     Yr, dYr = tr.rows_reference(Z)
     np.testing.assert_allclose(Y, Yr, atol=1e-12)
@@ -91,20 +96,11 @@ def test_ldl_grows_its_pattern_and_refuses_a_zero_pivot():
     assert not ldl.factor_parts([(singular, 0, 0)], np.zeros(40))
 
 
-@pytest.mark.parametrize(
-    "prob",
-    [
-        luxo_jump(0.6, samples=6).obstacle((0.3, 0.1), 0.05),
-        hop_sequence([0.0, 0.3, 0.7], heights=[0.0, 0.05, 0.0], samples=8),
-    ],
-)
+@pytest.mark.parametrize("prob", ROW_PROBLEMS)
 def test_hessian_blocks_match_complex_steps_through_the_numpy_rows(prob):
     from animkit.spacetime._rows import hessian_kernel
 
-    tr = st.Transcription(prob)
-    rng = np.random.default_rng(5)
-    x = st.initial_guess(prob, tr) + 0.2 * rng.standard_normal(tr.n)
-    Z, _ = tr.unscale(x)
+    tr, rng, _, Z = _rows_near_the_guess(prob, 5, 0.2)
     omega = rng.standard_normal((tr.R, tr.nY))
     out = np.empty((tr.R, tr.nz, tr.nz))
     hessian_kernel(Z, omega, tr.P, *tr._kernel_model, out)

@@ -32,6 +32,12 @@ def _phase_rows(res, ph):
     return np.flatnonzero(res.transcription.row_phase == ph)
 
 
+def _flight(solved):
+    """The problem, the result and the rows of the flight phase."""
+    prob, res = solved
+    return prob, res, _phase_rows(res, 1)
+
+
 def _gauss(res, order=8):
     """Gauss-Legendre nodes and weights over every interval of the solved grid."""
     x, w = np.polynomial.legendre.leggauss(order)
@@ -82,8 +88,7 @@ def test_flight_accelerates_the_centre_of_mass_by_gravity(jump):
     "off a parabola by about 4e-3 m (z'' = -g holds at every collocation time)"
 )
 def test_flight_is_a_parabola(jump):
-    prob, res = jump
-    rows = _phase_rows(res, 1)
+    prob, res, rows = _flight(jump)
     t = res.times[rows]
     com = prob.model.center_of_mass(res.params[rows])
     basis = np.c_[np.ones_like(t), t]
@@ -126,8 +131,7 @@ def test_flight_keeps_angular_momentum_where_the_dynamics_hold(jump):
     "its values there drift by about 8e-3 of it over the flight"
 )
 def test_flight_keeps_angular_momentum(jump):
-    prob, res = jump
-    rows = _phase_rows(res, 1)
+    prob, res, rows = _flight(jump)
     ang = prob.model.angular_momentum(res.params[rows], res.rates[rows])
     assert np.ptp(ang) <= 1e-6 * max(1.0, np.abs(ang).max())
 

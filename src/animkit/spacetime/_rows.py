@@ -273,6 +273,36 @@ def values_kernel(Z, P, coms, masses, inertias, body_sel, gravity, cps, pts, Y):
 
 
 @numba.njit(cache=True)
+def _selected(sel, om, out):
+    """out[t] = sel[t] . om[:P] for every term t (sel (T, P))."""
+    for t in range(sel.shape[0]):
+        x = 0.0
+        for j in range(sel.shape[1]):
+            x += sel[t, j] * om[j]
+        out[t] = x
+
+
+@numba.njit(cache=True)
+def _add_outer(out, sel, c_pp, c_pv, c_vv, c_pa):
+    """Add sel sel^T (sel (P,), a term's selector) times c_pp to out's (p, p) block, c_pv to
+    (p, v) and (v, p), c_vv to (v, v), c_pa to (p, a) and (a, p); out (nz, nz)."""
+    P = sel.size
+    for j in range(P):
+        if sel[j] == 0.0:
+            continue
+        for k in range(P):
+            ss = sel[j] * sel[k]
+            if ss == 0.0:
+                continue
+            out[j, k] += c_pp * ss
+            out[j, P + k] += c_pv * ss
+            out[P + k, j] += c_pv * ss
+            out[P + j, P + k] += c_vv * ss
+            out[j, 2 * P + k] += c_pa * ss
+            out[2 * P + k, j] += c_pa * ss
+
+
+@numba.njit(cache=True)
 def hessian_kernel(Z, omega, P, coms, masses, inertias, body_sel, gravity, cps, pts, out):
     """out (R, nz, nz) = d2 (omega[r] . Y(z_r)) / dz2, in closed form.
 
@@ -299,6 +329,8 @@ def hessian_kernel(Z, omega, P, coms, masses, inertias, body_sel, gravity, cps, 
     yb = np.zeros((B, 2))
     dW = np.zeros((B, 2, P))
     dF = np.zeros((B, 2, 3 * P))  # d (m_b (c''_b + g)) / d(p, v, a)
+    sw = np.zeros(sel.shape[0])  # sel_t . omega_tau of every term
+    skw = np.zeros(ksel.shape[0])
     for r in range(R):
         z = Z[r]
         om = omega[r]
@@ -319,12 +351,9 @@ def hessian_kernel(Z, omega, P, coms, masses, inertias, body_sel, gravity, cps, 
                     dF[b, d, 2 * P + j] = masses[b] * jac[b, d, j]
                 W[b, d] = wb
                 yb[b, d] = cb
+        _selected(sel, om, sw)
         for t in range(sel.shape[0]):
-            b = tq[t]
-            mb = masses[b]
-            st = 0.0
-            for j in range(P):
-                st += sel[t, j] * om[j]
+            b, mb, st = tq[t], masses[tq[t]], sw[t]
             r2 = rate[t] * rate[t]
             for d in range(2):
                 yb[b, d] += w[t, d] * acc[t] - u[t, d] * r2
@@ -337,11 +366,7 @@ def hessian_kernel(Z, omega, P, coms, masses, inertias, body_sel, gravity, cps, 
             yb[b, 0] = masses[b] * yb[b, 0]
             yb[b, 1] = masses[b] * (yb[b, 1] + gravity)
         for t in range(sel.shape[0]):
-            b = tq[t]
-            mb = masses[b]
-            st = 0.0
-            for j in range(P):
-                st += sel[t, j] * om[j]
+            b, mb, st = tq[t], masses[tq[t]], sw[t]
             r2 = rate[t] * rate[t]
             c_pp = -st * (w[t, 0] * yb[b, 0] + w[t, 1] * yb[b, 1])
             c_pv = 0.0
@@ -352,19 +377,7 @@ def hessian_kernel(Z, omega, P, coms, masses, inertias, body_sel, gravity, cps, 
                 c_pv -= 2.0 * mb * W[b, d] * w[t, d] * rate[t]
                 c_vv -= 2.0 * mb * W[b, d] * u[t, d]
                 c_pa -= mb * W[b, d] * u[t, d]
-            for j in range(P):
-                if sel[t, j] == 0.0:
-                    continue
-                for k in range(P):
-                    ss = sel[t, j] * sel[t, k]
-                    if ss == 0.0:
-                        continue
-                    out[r, j, k] += c_pp * ss
-                    out[r, j, P + k] += c_pv * ss
-                    out[r, P + k, j] += c_pv * ss
-                    out[r, P + j, P + k] += c_vv * ss
-                    out[r, j, 2 * P + k] += c_pa * ss
-                    out[r, 2 * P + k, j] += c_pa * ss
+            _add_outer(out[r], sel[t], c_pp, c_pv, c_vv, c_pa)
         for b in range(B):
             for j in range(P):
                 if dW[b, 0, j] == 0.0 and dW[b, 1, j] == 0.0:
@@ -375,39 +388,25 @@ def hessian_kernel(Z, omega, P, coms, masses, inertias, body_sel, gravity, cps, 
                     out[r, c, j] += x
         # --- contact forces (-W_k . f_k) and contact point velocities
         _terms(p, v, a, ksel, cps[4], cps[5], cps[6], uk, wk, ratek, acck)
+        _selected(ksel, om, skw)
         for t in range(ksel.shape[0]):
-            k = ktq[t]
-            st = 0.0
-            for j in range(P):
-                st += ksel[t, j] * om[j]
+            k, st = ktq[t], skw[t]
             f0, f1 = f[2 * k], f[2 * k + 1]
             o0, o1 = om[o + 2 * k], om[o + 2 * k + 1]
             c_pp = st * (wk[t, 0] * f0 + wk[t, 1] * f1) - (o0 * wk[t, 0] + o1 * wk[t, 1]) * ratek[t]
             c_pv = -(o0 * uk[t, 0] + o1 * uk[t, 1])
+            _add_outer(out[r], ksel[t], c_pp, c_pv, 0.0, 0.0)
             for j in range(P):
-                if ksel[t, j] == 0.0:
-                    continue
                 for d in range(2):
                     x = uk[t, d] * st * ksel[t, j]
                     out[r, j, 3 * P + 2 * k + d] += x
                     out[r, 3 * P + 2 * k + d, j] += x
-                for m in range(P):
-                    ss = ksel[t, j] * ksel[t, m]
-                    if ss == 0.0:
-                        continue
-                    out[r, j, m] += c_pp * ss
-                    out[r, j, P + m] += c_pv * ss
-                    out[r, P + m, j] += c_pv * ss
         # --- tracked points
         _terms(p, v, a, psel, pts[4], pts[5], pts[6], up, wp, ratep, accp)
         for t in range(psel.shape[0]):
             q = ptq[t]
             c = -(om[P + 2 * q] * up[t, 0] + om[P + 2 * q + 1] * up[t, 1])
-            for j in range(P):
-                if psel[t, j] == 0.0:
-                    continue
-                for k in range(P):
-                    out[r, j, k] += c * psel[t, j] * psel[t, k]
+            _add_outer(out[r], psel[t], c, 0.0, 0.0, 0.0)
 
 
 @numba.njit(cache=True)
