@@ -80,6 +80,11 @@ def main() -> None:
         f" (+ {ip_total - ip_time:.2f} s building the graph)"
     )
     print(f"ratio IPOPT / animkit time: {ip_time / ak_time:.2f} wall, {ip_cpu / ak_cpu:.2f} CPU")
+    ak_it, ip_it = ak_cpu / max(res.iterations, 1), ip_cpu / max(ip.iterations, 1)
+    print(
+        f"CPU per iteration: animkit {1e3 * ak_it:.1f} ms, IPOPT {1e3 * ip_it:.1f} ms "
+        f"({ip_it / ak_it:.2f}x)"
+    )
 
 
 if __name__ == "__main__":
