@@ -1,10 +1,12 @@
 """A sparse LDL^T factorization with static (diagonal) pivots, compiled.
 
 The solver's KKT matrices keep one sparsity pattern from iteration to iteration, so the
-fill-reducing ordering (minimum degree on K + K^T, from SuperLU's symbolic analysis) and
-the elimination tree are computed once; each iteration only scatters the new values into
-the permuted upper triangle and runs the numeric up-looking factorization (row by row:
-the pattern of row k of L is the reach of column k's entries in the elimination tree).
+fill-reducing ordering (minimum degree on K + K^T, from SuperLU's symbolic analysis), the
+elimination tree and the rows of L (row k's pattern is the reach of column k's entries in
+the elimination tree) are computed once; each iteration only scatters the new values into
+the permuted upper triangle (for the interior point's KKT matrices, H + G^T S G and A
+straight from their CSR values, by positions found once) and runs the numeric up-looking
+factorization row by row.
 
 Without pivoting D's signs are K's inertia (Sylvester's law), which is what the interior
 point needs to detect a Hessian that is not positive definite on the constraints' null

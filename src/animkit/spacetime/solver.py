@@ -14,7 +14,8 @@ pivots (:mod:`animkit.spacetime._ldl`, minimum-degree order computed once), so t
 of D give its inertia, and the Hessian is shifted until the inertia is right (n
 positive, m_eq negative). Steps keep s and z inside the positive orthant (fraction to
 the boundary) and are accepted by a filter line search on (violation, barrier
-objective), with second-order corrections of a rejected full step; the barrier parameter
+objective), with second-order corrections of a rejected full step (a step cut below
+``ALPHA_MIN`` of the longest allowed clears the filter instead); the barrier parameter
 falls superlinearly once the barrier problem is solved well enough. Near the end,
 least-norm projections polish the equalities.
 
