@@ -23,14 +23,25 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from animkit.curves import cubic_spline
+from animkit.dynamics import _kernels
 from animkit.dynamics._model import compiled, gravity_vectors
 from animkit.dynamics.algorithms import inverse_dynamics, mass_matrix
+from animkit.dynamics.secondary_numpy import SmallDynamics
 from animkit.errors import InputError
-from animkit.skeleton import Motion
+from animkit.skeleton import Motion, Skeleton
+from animkit.skeleton.compiling import use_compiled
 
 __all__ = ["secondary"]
 
 FloatArray = NDArray[np.float64]
+
+# While the RNEA and CRBA kernels are cold, an integration of up to SMALL_STEPS units (a
+# unit is one primitive at one step, some twenty microseconds in numpy) runs in numpy,
+# until such integrations have spent STEP_BUDGET units (some seconds: the compilation's
+# price); see animkit.skeleton.compiling.use_compiled.
+SMALL_STEPS = 1 << 16
+STEP_BUDGET = 1 << 18
+_KERNELS = (_kernels.rnea_kernel, _kernels.crba_kernel)
 
 
 def _per_param(value: ArrayLike, n: int, what: str) -> FloatArray:
@@ -89,34 +100,82 @@ def secondary(
     frames = motion.num_frames
     if frames < 2:
         return motion
-    times = motion.times
-    spline = cubic_spline(times, motion.params)
     substeps = max(1, math.ceil(motion.frame_time / max_step - 1e-9))
     h = motion.frame_time / substeps
+    times = motion.times
+    spline = cubic_spline(times, motion.params)
+    # the primary at every step's start: (F - 1, substeps) times, flattened
+    step_times = (times[:-1, None] + np.arange(substeps) * h).reshape(-1)
+    q_p = spline(step_times)
+    qd_p = spline.derivative(step_times, 1)
+    qdd_p = spline.derivative(step_times, 2)
+    dynamics = _chain_dynamics(sk, g, step_times.shape[0])
+    hold = dynamics.rnea(q_p, np.zeros_like(q_p), np.zeros_like(q_p))[:, s_index]
+    s_p, sd_p = q_p[:, s_index], qd_p[:, s_index]
+    qdd_p[:, s_index] = 0.0
+    damp_spring = np.diag(h * d + h * h * k)
     out = motion.params.copy()
     s = motion.params[0, s_index].copy()
     sd = spline.derivative(times[0], 1)[s_index]
-    zero = np.zeros(sk.dof)
+    step = 0
     for frame in range(1, frames):
-        for sub in range(substeps):
-            t = times[frame - 1] + sub * h
-            q_p = spline(t)
-            qd_p = spline.derivative(t, 1)
-            qdd_p = spline.derivative(t, 2)
-            q, qd, qdd = q_p.copy(), qd_p.copy(), qdd_p.copy()
-            q[s_index], qd[s_index], qdd[s_index] = s, sd, 0.0
-            hold = inverse_dynamics(sk, q_p, zero, zero, g)[s_index]
-            bias = inverse_dynamics(sk, q, qd, qdd, g)[s_index]
-            m_ss = mass_matrix(sk, q)[np.ix_(s_index, s_index)]
+        for _ in range(substeps):
+            q, qd = q_p[step].copy(), qd_p[step].copy()
+            q[s_index], qd[s_index] = s, sd
+            bias, m = dynamics.bias_and_mass(q, qd, qdd_p[step])
+            m_ss = m[np.ix_(s_index, s_index)]
             # semi-implicit Euler with the spring and damper taken at the new state:
             # (M + h d + h² k) ṡ' = M ṡ + h (g_s(q_p) - bias - k (s - s_p) + d ṡ_p)
-            lhs = m_ss + np.diag(h * d + h * h * k)
-            rhs = m_ss @ sd + h * (hold - bias - k * (s - q_p[s_index]) + d * qd_p[s_index])
-            sd = np.linalg.solve(lhs, rhs)
+            rhs = m_ss @ sd + h * (
+                hold[step] - bias[s_index] - k * (s - s_p[step]) + d * sd_p[step]
+            )
+            sd = np.linalg.solve(m_ss + damp_spring, rhs)
             s = s + h * sd
+            step += 1
         if not np.isfinite(s).all():
             raise InputError(
                 f"secondary: the chain left the finite numbers at frame {frame} (lower max_step)"
             )
         out[frame, s_index] = s
     return Motion(sk, out, motion.frame_time, motion.start_time)
+
+
+class _Compiled:
+    """The chain's dynamics by the compiled kernels."""
+
+    def __init__(self, sk: Skeleton, gravity: FloatArray) -> None:
+        self.sk, self.gravity = sk, gravity
+
+    def rnea(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
+        return inverse_dynamics(self.sk, q, qd, qdd, self.gravity)
+
+    def bias_and_mass(
+        self, q: FloatArray, qd: FloatArray, qdd: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        return self.rnea(q, qd, qdd), mass_matrix(self.sk, q)
+
+
+class _Numpy:
+    """The chain's dynamics in numpy (:class:`SmallDynamics`), while the kernels are cold."""
+
+    def __init__(self, sk: Skeleton, gravity: FloatArray) -> None:
+        self.small = SmallDynamics(compiled(sk).model, sk.dof)
+        self.gravity = gravity
+
+    def rnea(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
+        return self.small.rnea(q, qd, qdd, self.gravity)
+
+    def bias_and_mass(
+        self, q: FloatArray, qd: FloatArray, qdd: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        tau, m = self.small.rnea_and_mass(q[None], qd[None], qdd[None], self.gravity)
+        return tau[0], m[0]
+
+
+def _chain_dynamics(sk: Skeleton, gravity: FloatArray, steps: int) -> _Compiled | _Numpy:
+    """The compiled kernels when they are loaded or cached (or the integration is long);
+    numpy while they are cold (:func:`~animkit.skeleton.compiling.use_compiled`, a unit
+    being one primitive at one step)."""
+    work = steps * sk.tables.num_primitives
+    warm = [use_compiled(kernel, work, SMALL_STEPS, STEP_BUDGET) for kernel in _KERNELS]
+    return _Compiled(sk, gravity) if all(warm) else _Numpy(sk, gravity)
