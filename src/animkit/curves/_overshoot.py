@@ -6,7 +6,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
 from animkit.curves.base import FloatArray, Overshoot
 
@@ -27,6 +26,8 @@ def sampled_extrema(curve: Curve) -> Extrema:
     Each segment's slope is sampled on a fine grid; every sign change of a component's
     slope is refined to its root with Brent's method.
     """
+    from scipy.optimize import brentq  # on first use: its import costs a second
+
     segs: list[int] = []
     comps: list[int] = []
     times: list[float] = []

@@ -12,8 +12,6 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 from numpy.typing import ArrayLike, NDArray
 
 from animkit._files import atomic_path
@@ -81,6 +79,9 @@ def save_dynamics_plot(
         chosen = [int(i) for i in np.argsort(-peak)[: max(params, 1)]]
     else:
         chosen = [sk.param_index(name) for name in params]
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # only when drawing
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(8, 6), facecolor="#303030")
     FigureCanvasAgg(fig)
     top, bottom = fig.subplots(2, 1, sharex=True)

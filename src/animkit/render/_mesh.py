@@ -27,12 +27,15 @@ Color: TypeAlias = str | Sequence[float] | NDArray[np.floating]
 
 #: Largest distance (samples) between a curved outline and its polygon.
 OUTLINE_TOLERANCE = 0.3
+_HEX = frozenset("0123456789abcdefABCDEF")
 
 
 def as_color(value: object, name: str = "color") -> NDArray[np.float32]:
     """An RGB colour (3,) float32 in [0, 1] from a triple or a matplotlib colour string."""
     if isinstance(value, str):
-        from matplotlib.colors import to_rgb
+        if len(value) == 7 and value[0] == "#" and all(ch in _HEX for ch in value[1:]):
+            return np.array([int(value[i : i + 2], 16) / 255 for i in (1, 3, 5)], np.float32)
+        from matplotlib.colors import to_rgb  # names: matplotlib's table (its import is slow)
 
         try:
             return np.array(to_rgb(value), dtype=np.float32)

@@ -9,17 +9,17 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 from numpy.typing import ArrayLike, NDArray
 
 from animkit._files import atomic_path
 from animkit.curves.base import Curve
 from animkit.errors import InputError
+
+if TYPE_CHECKING:  # matplotlib is imported when a plot is drawn (it costs a second)
+    from matplotlib.axes import Axes
 
 __all__ = [
     "IK_METHODS",
@@ -154,6 +154,9 @@ def save_curve_plot(
         raise InputError(f"{path}: expected a .png output file")
     if not panels:
         raise InputError("save_curve_plot: expected at least one panel")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(size[0], size[1] * len(panels)), facecolor=BACKGROUND)
     FigureCanvasAgg(fig)
     axes = fig.subplots(len(panels), 1, squeeze=False)[:, 0]
@@ -230,6 +233,9 @@ def save_scene_plot(
 
     stack = layer_rows(scene)
     rows = len(stack) + len(panels) + len(convergence) + (1 if curves else 0)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(11.0, 2.8 * rows), facecolor=BACKGROUND)
     FigureCanvasAgg(fig)
     axes = fig.subplots(rows, 1, squeeze=False)[:, 0]
@@ -356,6 +362,9 @@ def save_ik_convergence_plot(
     """Plot f per iteration for each method (log scale) as a PNG at ``path``."""
     if not str(path).lower().endswith(".png"):
         raise InputError(f"{path}: expected a .png output file")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(8.0, 4.0), facecolor=BACKGROUND)
     FigureCanvasAgg(fig)
     ax = fig.subplots()
