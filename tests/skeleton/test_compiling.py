@@ -27,7 +27,8 @@ def test_a_long_first_call_is_announced_once(monkeypatch, capsys):
     kernel = _Dispatcher()
     assert compiling.first_call(kernel, 21) == 42
     err = capsys.readouterr().err
-    assert err.count("preparing the compiled kernels") == 1
+    assert err.count("animkit: compiling animkit's kernels to machine code") == 1
+    assert err.count("\n") == 1  # one line
     assert compiling.first_call(kernel, 1) == 2  # compiled: no timer, no line
     assert capsys.readouterr().err == ""
 
@@ -58,6 +59,23 @@ def test_any_compilation_past_the_notice_time_is_announced(monkeypatch, capsys):
         return x * 3.0
 
     assert fresh(2.0) == 6.0
-    assert capsys.readouterr().err.count("preparing the compiled kernels") == 1
+    assert capsys.readouterr().err.count("animkit: compiling animkit's kernels") == 1
     assert fresh(1.0) == 3.0  # compiled: nothing more
     assert capsys.readouterr().err == ""
+
+
+def test_the_notice_says_what_compiles(monkeypatch, capsys):
+    """In words: the renderer, forward kinematics, the dynamics ... by the kernel's package."""
+    from animkit.dynamics import _kernels
+    from animkit.render import raster
+
+    assert compiling.describe(raster.draw_triangles) == "the renderer"
+    assert compiling.describe(_kernels.rnea_kernel).startswith("the dynamics kernels")
+    assert compiling.describe(len) == "animkit's kernels"
+    monkeypatch.setattr(compiling, "NOTICE_AFTER", 0.0)
+    monkeypatch.setattr(compiling, "_said", compiling.threading.Event())
+    monkeypatch.setattr(compiling, "_warm", set())
+    kernel = _Dispatcher()
+    kernel.__module__ = "animkit.render.raster"
+    assert compiling.first_call(kernel, 1) == 2
+    assert "animkit: compiling the renderer to machine code" in capsys.readouterr().err

@@ -15,9 +15,10 @@ one (a demo's first run) not at all.
 
 :func:`first_call` runs a kernel and, when the call is the dispatcher's first in this
 process and it has not returned after ``NOTICE_AFTER`` seconds (so it is compiling, not
-loading), says so once per process, so that a fresh install does not sit silent. A
-listener of numba's compile events says the same once the compilations of this process
-(any kernel's: the renderer's too) have run ``NOTICE_AFTER`` seconds in all.
+loading), says so once per process, naming what the kernel is for (:func:`describe`), so
+that a fresh install does not sit silent. A listener of numba's compile events says the
+same once the compilations of this process (any kernel's: the renderer's too) have run
+``NOTICE_AFTER`` seconds in all.
 """
 
 from __future__ import annotations
@@ -30,7 +31,14 @@ from typing import Any
 
 from numba.core import event
 
-__all__ = ["NOTICE_AFTER", "SMALL_BUDGET", "SMALL_WORK", "first_call", "use_compiled"]
+__all__ = [
+    "NOTICE_AFTER",
+    "SMALL_BUDGET",
+    "SMALL_WORK",
+    "describe",
+    "first_call",
+    "use_compiled",
+]
 
 NOTICE_AFTER = 2.0  # seconds
 SMALL_WORK = 1 << 14  # units of a call that the numpy path takes while a kernel is cold
@@ -38,12 +46,33 @@ SMALL_BUDGET = 1 << 17  # units of small calls after which the kernel is compile
 _said = threading.Event()
 
 
-def _notice() -> None:
+#: What a package's kernels do, in the notice of their first compilation.
+_WHAT = {
+    "curves": "the curve kernels",
+    "dynamics": "the dynamics kernels (RNEA, CRBA, ABA)",
+    "ik": "the IK solver",
+    "render": "the renderer",
+    "simulate": "the simulator",
+    "skeleton": "forward kinematics",
+    "spacetime": "the spacetime solver",
+}
+
+
+def describe(dispatcher: Any) -> str:
+    """What a kernel is for, in words: "the renderer" for ``animkit.render.raster.…``."""
+    module = getattr(getattr(dispatcher, "py_func", dispatcher), "__module__", None) or ""
+    parts = module.split(".")
+    if parts[0] == "animkit" and len(parts) > 1 and parts[1] in _WHAT:
+        return _WHAT[parts[1]]
+    return "animkit's kernels"
+
+
+def _notice(dispatcher: Any = None) -> None:
     if not _said.is_set():
         _said.set()
         print(
-            "animkit: preparing the compiled kernels (the first run compiles them, later runs "
-            "load them from the cache)...",
+            f"animkit: compiling {describe(dispatcher)} to machine code, once (a first run "
+            "takes some seconds more; later runs load it from the cache)...",
             file=sys.stderr,
             flush=True,
         )
@@ -57,17 +86,19 @@ class _CompileNotice(event.Listener):
         self.spent = 0.0
         self.began = 0.0
         self.timer: threading.Timer | None = None
+        self.compiling: Any = None  # the outermost dispatcher being compiled
 
     def on_start(self, ev: event.Event) -> None:
         self.depth += 1
         if self.depth > 1 or _said.is_set():
             return
         self.began = time.perf_counter()
+        self.compiling = ev.data.get("dispatcher") if isinstance(ev.data, dict) else None
         left = NOTICE_AFTER - self.spent
         if left <= 0.0:
-            _notice()
+            _notice(self.compiling)
             return
-        self.timer = threading.Timer(left, _notice)
+        self.timer = threading.Timer(left, _notice, (self.compiling,))
         self.timer.daemon = True
         self.timer.start()
 
@@ -126,7 +157,7 @@ def first_call(dispatcher: Any, *args: Any) -> Any:
     """``dispatcher(*args)``, announcing a long compilation on stderr."""
     if dispatcher in _warm or _said.is_set():
         return dispatcher(*args)
-    timer = threading.Timer(NOTICE_AFTER, _notice)
+    timer = threading.Timer(NOTICE_AFTER, _notice, (dispatcher,))
     timer.daemon = True
     timer.start()
     try:
