@@ -14,23 +14,16 @@ from numpy.typing import NDArray
 from animkit.dynamics._model import compiled, gravity_vectors
 from animkit.rotations import matrix_from_quat, quat_from_rotvec
 from animkit.skeleton import Skeleton
+from animkit.skeleton._reference import skew
 from animkit.skeleton.tables import ROT, ROTX, ROTY, ROTZ
 
 FloatArray = NDArray[np.float64]
 
 
-def _skew(v: FloatArray) -> FloatArray:
-    out = np.zeros((*v.shape[:-1], 3, 3))
-    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
-    return out
-
-
 def _crm(v: FloatArray) -> FloatArray:
     """(N, 6, 6) operator of v ×_motion."""
     out = np.zeros((*v.shape[:-1], 6, 6))
-    w, u = _skew(v[..., :3]), _skew(v[..., 3:])
+    w, u = skew(v[..., :3]), skew(v[..., 3:])
     out[..., :3, :3] = w
     out[..., 3:, 3:] = w
     out[..., 3:, :3] = u
@@ -71,7 +64,7 @@ def node_quantities(sk: Skeleton, p: FloatArray) -> tuple[FloatArray, FloatArray
         r = world[:, j, :3, :3]
         c = world[:, j, :3, 3] + r @ model.body_com[j]
         i_c = r @ model.body_inertia[j] @ np.swapaxes(r, -1, -2)
-        cx = _skew(c)
+        cx = skew(c)
         six = np.zeros((n, 6, 6))
         six[:, :3, :3] = i_c + m * cx @ np.swapaxes(cx, -1, -2)
         six[:, :3, 3:] = m * cx

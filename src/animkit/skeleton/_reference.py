@@ -16,13 +16,13 @@ from scipy.spatial.transform import Rotation
 from animkit.skeleton.joints import Mimic, Primitive
 from animkit.skeleton.skeleton import Skeleton
 
-__all__ = ["fk_reference", "jacobian_reference"]
+__all__ = ["fk_reference", "jacobian_reference", "skew"]
 
 FloatArray = NDArray[np.float64]
 
 
-def _skew(v: FloatArray) -> FloatArray:
-    """(..., 3) -> (..., 3, 3) cross-product matrices."""
+def skew(v: FloatArray) -> FloatArray:
+    """(..., 3) -> (..., 3, 3) cross-product matrices (the numpy references' one)."""
     out = np.zeros((*v.shape[:-1], 3, 3))
     out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
     out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
@@ -71,10 +71,10 @@ def _factors(
                 e[i] = 1.0
                 cross = np.cross(r, e - np.einsum("nab,b->na", rot, e))
                 with np.errstate(invalid="ignore", divide="ignore"):
-                    omega_hat = (r[:, i, None, None] * _skew(r) + _skew(cross)) / theta2[
+                    omega_hat = (r[:, i, None, None] * skew(r) + skew(cross)) / theta2[
                         :, None, None
                     ]
-                omega_hat[theta2 < 1e-20] = _skew(e)
+                omega_hat[theta2 < 1e-20] = skew(e)
                 derivs.append((start + i, 1.0, _derivative(omega_hat @ rot, None, n)))
             out.append((_homogeneous(rot, np.zeros((n, 3))), derivs))
             continue
@@ -87,7 +87,7 @@ def _factors(
         axis = np.asarray(prim.axis)
         if prim.kind == "rotate":
             rot = Rotation.from_rotvec(q[:, None] * axis).as_matrix()
-            d = _derivative(_skew(axis) @ rot, None, n)
+            d = _derivative(skew(axis) @ rot, None, n)
             out.append((_homogeneous(rot, np.zeros((n, 3))), [(index, scale, d)]))
         else:
             d = _derivative(None, np.broadcast_to(axis, (n, 3)), n)

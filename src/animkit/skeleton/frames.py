@@ -14,14 +14,13 @@ frames meet, :func:`up_to_y` gives the one rotation that stands it up in a Y-up 
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.skeleton.skeleton import Skeleton
 
 __all__ = [
     "UP_AXES",
-    "placed",
     "scaled",
     "stand_up",
     "translation_params",
@@ -117,35 +116,6 @@ def scaled(sk: Skeleton, factor: float, unit: str | None = None) -> Skeleton:
     for a in (lower, upper, rest):
         a[lengths] *= f
     return _rebuild(sk, offsets, lower, upper, rest, sk.up_axis, unit)
-
-
-def placed(sk: Skeleton, to_world: ArrayLike) -> tuple[Skeleton, FloatArray]:
-    """``sk`` standing where ``to_world`` (4, 4: a rotation times a uniform scale s > 0,
-    and a translation, as a scene's ``transform`` after :func:`up_to_y`) puts it, recording
-    ``up_axis="y"``; and the (P,) factors from ``sk``'s parameters to the new one's (s for
-    the translation parameters, 1 for angles).
-
-    With ``q = p * factors``, ``placed.fk(q)[..., :3, 3]`` equals
-    ``(to_world @ sk.fk(p))[..., :3, 3]`` and the rotations are those of ``to_world``
-    without its scale: the figure in the scene's frame, for a tool that moves it there
-    (the viewer's gizmos). Raises InputError when ``to_world`` is not of that form."""
-    m = np.asarray(to_world, dtype=np.float64)
-    if m.shape != (4, 4) or not np.isfinite(m).all():
-        raise InputError(f"to_world: expected a finite (4, 4) matrix, found shape {m.shape}")
-    det = float(np.linalg.det(m[:3, :3]))
-    s = float(np.cbrt(det)) if det > 0.0 else 0.0
-    rigid = m.copy()
-    if s > 0.0:
-        rigid[:3, :3] /= s
-    if not (s > 0.0 and np.allclose(rigid[:3, :3].T @ rigid[:3, :3], np.eye(3), atol=1e-9)):
-        raise InputError("to_world: expected a rotation times a uniform positive scale")
-    factors = np.where(translation_params(sk), s, 1.0)
-    big = sk if s == 1.0 else scaled(sk, s, unit=sk.unit)
-    offsets = np.array(big.offsets, dtype=np.float64)
-    roots = np.flatnonzero(np.asarray(sk.parents) < 0)
-    offsets[roots] = rigid @ offsets[roots]
-    out = _rebuild(big, offsets, big.lower.copy(), big.upper.copy(), big.rest.copy(), "y", sk.unit)
-    return out, factors
 
 
 def stand_up(sk: Skeleton) -> Skeleton:
