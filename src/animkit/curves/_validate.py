@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import CurveError
+from animkit.skeleton.compiling import first_call, use_compiled
 
 __all__ = [
     "KEY_GAP",
@@ -76,6 +77,35 @@ def _first_bad_time(t: NDArray[np.float64]) -> int:
     return -1
 
 
+# While the two checks are cold, arrays of up to _SMALL values take numpy (one vectorized
+# pass, equal results) until such calls have spent _BUDGET values: a first run compiles
+# neither (see animkit.skeleton.compiling.use_compiled).
+_SMALL = 1 << 16
+_BUDGET = 1 << 20
+
+
+def _first(bad: NDArray[np.bool_]) -> int:
+    found = np.flatnonzero(bad)
+    return int(found[0]) if found.size else -1
+
+
+def first_bad_time(t: NDArray[np.float64]) -> int:
+    """:func:`_first_bad_time`, in numpy while the kernel is cold."""
+    if use_compiled(_first_bad_time, t.shape[0], _SMALL, _BUDGET):
+        return int(first_call(_first_bad_time, t))
+    bad = ~np.isfinite(t)
+    with np.errstate(invalid="ignore", over="ignore"):  # the non-finite ones are bad anyway
+        bad[1:] |= ~(np.diff(t) >= KEY_GAP * np.maximum(1.0, np.abs(t[1:])))
+    return _first(bad)
+
+
+def first_non_finite(v: NDArray[np.float64]) -> int:
+    """:func:`_first_non_finite`, in numpy while the kernel is cold."""
+    if use_compiled(_first_non_finite, v.shape[0], _SMALL, _BUDGET):
+        return int(first_call(_first_non_finite, v))
+    return _first(~np.isfinite(v))
+
+
 def first_close_step(times: NDArray[np.float64]) -> int:
     """Index of the first time not above the previous one by the key gap, or -1."""
     gap = KEY_GAP * np.maximum(1.0, np.abs(times[1:]))
@@ -133,7 +163,7 @@ def _as_floats(name: str, value: ArrayLike) -> NDArray[np.float64]:
 def _finite(flat: NDArray[np.float64], name: str, scalar: bool) -> NDArray[np.float64]:
     """``flat`` (K, D) if every entry is finite, else the error at the first one that is
     not (``name[i]`` for scalar keys, ``name[i][j]`` otherwise)."""
-    first = int(_first_non_finite(flat.reshape(-1)))
+    first = first_non_finite(flat.reshape(-1))
     if first >= 0:
         i, j = divmod(first, flat.shape[1])
         where = f"{name}[{i}]" if scalar else f"{name}[{i}][{j}]"
@@ -156,7 +186,7 @@ def check_times(times: ArrayLike, minimum: int = 1, kind: str = "curve") -> NDAr
     if t.shape[0] < minimum:
         want = f"at least {minimum} key{'s' if minimum > 1 else ''}"
         raise curve_error("times", f"a {kind} needs {want}, found {t.shape[0]}", want, t.shape[0])
-    i = int(_first_bad_time(t))
+    i = first_bad_time(t)
     if i >= 0:
         if not np.isfinite(t[i]):
             raise curve_error(
