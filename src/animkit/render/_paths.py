@@ -83,7 +83,8 @@ def shadow_blobs(blobs: Any, boxes: Any, s: int, uv: Any, mask: Any, dark: Any) 
 
 
 def apply_darkness(tiles: Any, tile: int, s: int, cbuf: Any, mask: Any, dark: Any) -> None:
-    if use_compiled(raster.apply_darkness, _marked(tiles, tile), 1 << 23, 1 << 26):
+    # about 26 ns a sample in numpy: the budget is some 0.2 s, under the 0.45 s compilation
+    if use_compiled(raster.apply_darkness, _marked(tiles, tile), 1 << 23, 1 << 23):
         first_call(raster.apply_darkness, tiles, tile, s, cbuf, mask, dark)
     else:
         npk.apply_darkness(tiles, tile, s, cbuf, mask, dark)
