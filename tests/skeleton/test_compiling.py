@@ -79,3 +79,24 @@ def test_the_notice_says_what_compiles(monkeypatch, capsys):
     kernel.__module__ = "animkit.render.raster"
     assert compiling.first_call(kernel, 1) == 2
     assert "animkit: compiling the renderer to machine code" in capsys.readouterr().err
+
+
+def test_a_first_run_says_once_what_it_compiles(tmp_path):
+    """A fresh process on an empty compiled-code cache: the first frame compiles the
+    renderer's triangle kernel, and stderr says so in one line; run again, nothing."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "from animkit.demos.bounce import write_bounce\n"
+        f"write_bounce({str(tmp_path / 'b.gif')!r}, size=(64, 48), frames=1, onion=False)\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    for expected in (1, 0):
+        run = subprocess.run(
+            [sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600
+        )
+        assert run.returncode == 0, run.stderr
+        assert run.stderr.count("animkit: compiling the renderer to machine code") == expected
+        assert run.stderr.count("\n") == expected  # that line only
