@@ -11,7 +11,10 @@ figure's weight at the primary pose, so a figure that does not move keeps its po
 figure accelerates, overshoots when it stops and settles with the damping d. Steps are of a
 fixed length in time (at most ``max_step``), whatever the frame rate, semi-implicit with
 the spring and damper taken at the step's end (stable however stiff), and the result is
-sampled at the primary's frames.
+sampled at the primary's frames. The dynamics run in the compiled kernels once they are
+loaded or cached; while they are cold (a first run), a chain of a demo's size runs them
+in numpy (:mod:`animkit.dynamics.secondary_numpy`, equal to rounding) rather than wait
+seconds for their compilation.
 """
 
 from __future__ import annotations
