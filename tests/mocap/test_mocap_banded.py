@@ -7,9 +7,10 @@ import scipy.linalg
 
 from animkit.mocap._banded import (
     accumulate,
-    accumulate_reference,
     solve_block_tridiagonal,
     solve_block_tridiagonal_reference,
+    solve_held,
+    solve_held_reference,
 )
 
 
@@ -37,7 +38,7 @@ def _banded(a, b):
 
 
 def test_solve_matches_scipy(rng):
-    for frames, p in ((1, 5), (2, 3), (17, 6), (40, 11)):
+    for frames, p in ((1, 5), (2, 3), (17, 6), (40, 11), (5, 30)):
         a, b, r = _system(rng, frames, p)
         x = solve_block_tridiagonal(a, b, r)
         dense, ab, _ = _banded(a, b) if frames > 1 else (a[0], None, 0)
@@ -50,19 +51,23 @@ def test_solve_matches_scipy(rng):
         np.testing.assert_allclose(dense @ x.reshape(-1), r.reshape(-1), atol=1e-9)
 
 
-def test_accumulate_matches_numpy(rng):
+def test_accumulate_adds_the_terms_gram_matrix(rng):
+    """J^T J and J^T r of the term's full Jacobian (zero outside its columns), frame by
+    frame; a frame with zero rows gets nothing."""
     frames, p = 9, 12
     cols = np.array([0, 3, 4, 7, 11])
     jac = rng.normal(size=(frames, 6, len(cols)))
+    jac[2] = 0.0
     r = rng.normal(size=(frames, 6))
-    mask = rng.random(frames) > 0.3
-    h1, g1 = rng.normal(size=(frames, p, p)), rng.normal(size=(frames, p))
-    h2, g2 = h1.copy(), g1.copy()
-    accumulate(h1, g1, jac, r, mask, cols)
-    accumulate_reference(h2, g2, jac, r, mask, cols)
-    np.testing.assert_allclose(h1, h2, atol=1e-12)
-    np.testing.assert_allclose(g1, g2, atol=1e-12)
-    assert not np.allclose(h1[mask], h1[mask] * 0)  # something was added
+    h, g = rng.normal(size=(frames, p, p)), rng.normal(size=(frames, p))
+    h0, g0 = h.copy(), g.copy()
+    accumulate(h, g, jac, r, cols)
+    for f in range(frames):
+        full = np.zeros((6, p))
+        full[:, cols] = jac[f]
+        np.testing.assert_allclose(h[f], h0[f] + full.T @ full, atol=1e-12)
+        np.testing.assert_allclose(g[f], g0[f] + full.T @ r[f], atol=1e-12)
+    np.testing.assert_array_equal(h[2], h0[2])
 
 
 def test_rotation_vector_jacobian_by_finite_differences(rng):
@@ -82,15 +87,20 @@ def test_rotation_vector_jacobian_by_finite_differences(rng):
 
 
 def test_held_solve_matches_numpy_and_holds(rng):
-    from animkit.mocap._banded import solve_held, solve_held_reference
+    from animkit.mocap._compact import SMALL
 
-    for frames, p in ((1, 4), (2, 3), (23, 7)):
+    # blocks past the size where the triangular inverse goes in blocks, frames all held
+    sizes = ((1, 4), (2, 3), (23, 7), (1, 40), (6, SMALL + 1), (9, 2 * SMALL + 7), (30, 78))
+    for frames, p in sizes:
         a, b, g = _system(rng, frames, p)
         diag = rng.uniform(0, 1, size=(frames, p))
         held = rng.random((frames, p)) < 0.3
+        if frames > 3:
+            held[frames // 2] = True  # one frame with nothing free
         d = rng.normal(size=(frames, p))
         x = solve_held(a, diag, b, g, held, d)
         np.testing.assert_allclose(x, solve_held_reference(a, diag, b, g, held, d), atol=1e-10)
+        assert np.abs(x[~held]).max() > 1e-6  # the free unknowns moved
         np.testing.assert_array_equal(x[held], d[held])
         # the free unknowns solve the full system's rows with the held ones in place
         dense, _, _ = _banded(a, b) if frames > 1 else (a[0], None, 0)
@@ -98,24 +108,3 @@ def test_held_solve_matches_numpy_and_holds(rng):
         free = ~held.reshape(-1)
         resid = dense @ x.reshape(-1) + g.reshape(-1)
         np.testing.assert_allclose(resid[free], 0.0, atol=1e-9)
-
-
-def test_free_unknown_solve_matches_the_dense_one(rng):
-    """Each frame factored on its free unknowns (LAPACK, two-block triangular inverse) gives
-    the dense row-by-row elimination's step, with frames all held and blocks past the size
-    where the triangular inverse goes in two blocks."""
-    from animkit.mocap._banded import solve_held
-    from animkit.mocap._compact import SMALL
-
-    for frames, p in ((1, 5), (6, SMALL + 1), (9, 2 * SMALL + 7), (30, 78)):
-        a, b, g = _system(rng, frames, p)
-        diag = rng.uniform(0, 1, size=(frames, p))
-        held = rng.random((frames, p)) < 0.25
-        if frames > 1:
-            held[frames // 2] = True  # one frame with nothing free
-        d = rng.normal(size=(frames, p))
-        fast = solve_held(a, diag, b, g, held, d)
-        dense = solve_held(a, diag, b, g, held, d, dense=True)
-        np.testing.assert_allclose(fast, dense, rtol=1e-9, atol=1e-11)
-        np.testing.assert_array_equal(fast[held], d[held])
-        assert np.abs(fast[~held]).max() > 1e-6  # the free unknowns moved

@@ -99,7 +99,14 @@ def test_compiled_evaluator_matches_numpy_on_every_primitive(rng):
         prior_weight=0.05,
     )
     cp = _compare(prob, q, 0.01 * rng.normal(size=(frames, 2, 3)))
-    assert len(cp.solved) == sk.dof
+    assert len(cp.solved) == sk.dof  # the prior pulls every parameter
+    # without it, the leaf hinge with a position target only turns about its own origin:
+    # it moves no term, and is not solved (the numpy gradient there is zero)
+    prob.prior = None
+    cp = _compare(prob, q, 0.01 * rng.normal(size=(frames, 2, 3)))
+    assert [sk.param_names[i] for i in np.setdiff1d(np.arange(sk.dof), cp.solved)] == [
+        sk.param_names[sk.param_slice(7).start]
+    ]
 
 
 def test_compiled_evaluator_matches_numpy_on_a_retarget(rng, cmu, human):

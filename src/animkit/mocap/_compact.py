@@ -1,13 +1,15 @@
-"""The held block-tridiagonal solve on each frame's free unknowns only, with LAPACK and BLAS.
+"""The block-tridiagonal solve with held unknowns, compiled: each frame factored on its free
+unknowns only, with LAPACK and BLAS.
 
-The same elimination as :func:`animkit.mocap._banded.held_kernel` (its dense form, kept as
-the reference beside it), but each frame's Schur complement is factored on its free unknowns
-only (k of the P: a frame whose unknowns are all held costs no factorization at all), by
-LAPACK's Cholesky (``np.linalg.cholesky`` compiled), a blocked inverse of the triangular
-factor (its off-diagonal blocks by BLAS products), and the inverse as the factor's Gram
-matrix in two block columns (BLAS). The held rows and columns of the stored inverse are
-those of the identity, as in the dense form, so the forward and backward sweeps are the
-dense form's.
+The clip's system couples frame f only with frames f - 1 and f + 1, by diagonal blocks
+diag(b_f); some unknowns are held at given values (the box of the joint limits). The forward
+sweep takes frame f's Schur complement on its k free unknowns (a frame whose unknowns are all
+held costs no factorization at all), factors it by LAPACK's Cholesky (``np.linalg.cholesky``
+compiled) and keeps its inverse for the next frame: a blocked inverse of the triangular factor
+(its off-diagonal blocks by BLAS products) and its Gram matrix in two block columns (BLAS),
+stored compactly (k x k). The last frame needs no inverse: its factor is solved by
+substitution (the whole solve of a single frame). The numpy references are in
+:mod:`animkit.mocap._banded`.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from typing import Any
 import numba
 import numpy as np
 
-__all__ = ["compact_kernel"]
+__all__ = ["held_kernel"]
 
 #: Block size of the triangular inverse (smaller factors are inverted by rows).
 SMALL = 24
@@ -88,96 +90,121 @@ def _gram(x: Any) -> Any:  # pragma: no cover
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False, fastmath={"reassoc", "contract"})
-def _spd_inverse_free(blk: Any, free: Any, inv: Any) -> None:  # pragma: no cover
-    """inv (P, P) = the inverse of blk (P, P) on its free unknowns ``free`` (k,) and the
-    identity on the others (blk's held rows and columns are ignored)."""
-    p = blk.shape[0]
-    k = free.shape[0]
-    for i in range(p):
-        for j in range(p):
-            inv[i, j] = 0.0
-        inv[i, i] = 1.0
-    if k == 0:
-        return
-    sub = np.empty((k, k))
-    for a in range(k):
-        ra = blk[free[a]]
-        for b in range(k):
-            sub[a, b] = ra[free[b]]
-    lo = np.linalg.cholesky(sub)
-    x = _lower_inverse(lo)
-    s = _gram(x)
-    for a in range(k):
-        row = inv[free[a]]
-        sa = s[a]
-        for b in range(k):
-            row[free[b]] = sa[b]
+def _cholesky_solve(lo: Any, r: Any, out: Any) -> None:  # pragma: no cover
+    """out = (lo lo^T)^-1 r for a lower-triangular lo (k, k): two substitutions."""
+    k = lo.shape[0]
+    for i in range(k):
+        li = lo[i]
+        s = r[i]
+        for m in range(i):
+            s -= li[m] * out[m]
+        out[i] = s / li[i]
+    for i in range(k - 1, -1, -1):
+        s = out[i]
+        for m in range(i + 1, k):
+            s -= lo[m, i] * out[m]
+        out[i] = s / lo[i, i]
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False, fastmath={"reassoc", "contract"})
-def compact_kernel(
-    a: Any, diag: Any, b: Any, g: Any, held: Any, d: Any, out: Any
+def held_kernel(
+    a: Any, diag: Any, b: Any, g: Any, held: Any, d: Any, out: Any, inv: Any
 ) -> None:  # pragma: no cover
-    """:func:`animkit.mocap._banded.held_kernel` with each frame factored on its free
-    unknowns (same arguments: contiguous, b of at least one row; the step into out)."""
+    """The step into out (F, P) of ``(A_f + diag(diag_f)) x_f + b_{f-1} x_{f-1} + b_f x_{f+1}
+    = -g_f`` for the free unknowns and ``x = d`` where held (F, P); contiguous arrays, b of
+    at least one row (see :func:`animkit.mocap._banded.solve_held`). inv: at least
+    (F - 1, P * P), room for each frame's inverse on its free unknowns (k x k)."""
     n_frames, p, _ = a.shape
-    inv = np.empty((n_frames, p, p))
+    last = n_frames - 1
+    free = np.empty((n_frames, p), dtype=np.int64)  # free unknowns of each frame, in order
+    where = np.empty((n_frames, p), dtype=np.int64)  # an unknown's place among them, or -1
+    count = np.zeros(n_frames, dtype=np.int64)
     y = np.empty((n_frames, p))
-    blk = np.empty((p, p))
     r = np.empty(p)
-    bx = np.empty(p)
-    bb = np.zeros(p)
-    idx = np.empty(p, dtype=np.int64)
+    bb = np.empty(p)
+    at = np.empty(p, dtype=np.int64)
+    buf = np.empty(p * p)
     for f in range(n_frames):
-        af = a[f]
-        hf = held[f]
+        af, hf, df = a[f], held[f], d[f]
         k = 0
         for i in range(p):
-            if not hf[i]:
-                idx[k] = i
+            if hf[i]:
+                where[f, i] = -1
+            else:
+                where[f, i] = k
+                free[f, k] = i
                 k += 1
-        free = idx[:k]
-        for i in range(p):
-            for j in range(p):
-                blk[i, j] = af[i, j]
-            blk[i, i] += diag[f, i]
+        count[f] = k
         for i in range(p):  # rhs: -g minus what the held steps move
-            acc = -g[f, i]
-            for j in range(p):
-                if hf[j]:
-                    acc -= blk[i, j] * d[f, j]
-            if f > 0 and held[f - 1, i]:
-                acc -= b[f - 1, i] * d[f - 1, i]
-            if f < n_frames - 1 and held[f + 1, i]:
-                acc -= b[f, i] * d[f + 1, i]
-            r[i] = acc if not hf[i] else d[f, i]
+            r[i] = -g[f, i]
+        if k < p:
+            for i in range(p):
+                ai = af[i]
+                acc = 0.0
+                for j in range(p):
+                    if hf[j]:
+                        acc += ai[j] * df[j]
+                r[i] -= acc
         if f > 0:
-            prev = inv[f - 1]
             for i in range(p):
-                bb[i] = 0.0 if (hf[i] or held[f - 1, i]) else b[f - 1, i]
+                if held[f - 1, i]:
+                    r[i] -= b[f - 1, i] * d[f - 1, i]
+        if f < last:
             for i in range(p):
-                bi = bb[i]
-                if bi != 0.0:
-                    for j in range(p):
-                        blk[i, j] -= bi * prev[i, j] * bb[j]
-            yp = y[f - 1]
-            for i in range(p):
-                r[i] -= bb[i] * yp[i]
-        inv_f = inv[f]
-        _spd_inverse_free(blk, free, inv_f)
+                if held[f + 1, i]:
+                    r[i] -= b[f, i] * d[f + 1, i]
         for i in range(p):
-            acc = 0.0
-            for j in range(p):
-                acc += inv_f[i, j] * r[j]
-            y[f, i] = acc
-    out[n_frames - 1] = y[n_frames - 1]
-    for f in range(n_frames - 2, -1, -1):
-        for i in range(p):
-            bi = 0.0 if (held[f, i] or held[f + 1, i]) else b[f, i]
-            bx[i] = bi * out[f + 1, i]
-        inv_f = inv[f]
-        for i in range(p):
-            acc = 0.0
-            for j in range(p):
-                acc += inv_f[i, j] * bx[j]
-            out[f, i] = y[f, i] - acc
+            y[f, i] = df[i]
+        if k == 0:
+            continue
+        idx = free[f, :k]
+        sub = buf[: k * k].reshape((k, k))
+        rc = np.empty(k)
+        for u in range(k):
+            row = af[idx[u]]
+            su = sub[u]
+            for v in range(k):
+                su[v] = row[idx[v]]
+            su[u] += diag[f, idx[u]]
+            rc[u] = r[idx[u]]
+        if f > 0 and count[f - 1] > 0:  # minus b_{f-1} S_{f-1}^-1 b_{f-1} on the shared unknowns
+            kp = count[f - 1]
+            prev = inv[f - 1, : kp * kp].reshape((kp, kp))
+            for u in range(k):
+                i = idx[u]
+                w = where[f - 1, i]
+                at[u] = max(w, 0)
+                bb[u] = b[f - 1, i] if w >= 0 else 0.0
+                rc[u] -= bb[u] * y[f - 1, i]
+            for u in range(k):
+                bu = bb[u]
+                if bu != 0.0:
+                    pu = prev[at[u]]
+                    su = sub[u]
+                    for v in range(k):
+                        su[v] -= bu * pu[at[v]] * bb[v]
+        lo = np.linalg.cholesky(sub)
+        yf = np.empty(k)
+        if f == last:
+            _cholesky_solve(lo, rc, yf)
+        else:
+            s = _gram(_lower_inverse(lo))
+            inv[f, : k * k] = s.reshape(k * k)
+            yf[:] = np.dot(s, rc)
+        for u in range(k):
+            y[f, idx[u]] = yf[u]
+    out[last] = y[last]
+    bx = np.empty(p)
+    for f in range(last - 1, -1, -1):
+        out[f] = y[f]
+        k = count[f]
+        if k == 0:
+            continue
+        idx = free[f, :k]
+        s = inv[f, : k * k].reshape((k, k))
+        for u in range(k):
+            i = idx[u]
+            bx[u] = 0.0 if held[f + 1, i] else b[f, i] * out[f + 1, i]
+        corr = np.dot(s, bx[:k])
+        for u in range(k):
+            out[f, idx[u]] -= corr[u]

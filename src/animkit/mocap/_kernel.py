@@ -24,9 +24,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.skeleton import Skeleton
-from animkit.skeleton.tables import EXP, PRIMITIVE_KINDS, TRANS, TX, TY, TZ
+from animkit.skeleton.tables import EXP, PRIMITIVE_KINDS, TRANS, TX, TY, TZ, ChainTables
 
-__all__ = ["Compiled", "Tables", "evaluate", "log_rotation", "param_scale", "tables"]
+__all__ = [
+    "Compiled",
+    "Tables",
+    "evaluate",
+    "log_rotation",
+    "moving_params",
+    "param_scale",
+    "tables",
+]
 
 # the kernels read "kind >= TX" as "a translation along a coordinate axis"
 assert (TX, TY, TZ) == (TX, TX + 1, TX + 2) and max(PRIMITIVE_KINDS) == TZ
@@ -63,34 +71,64 @@ class Tables(NamedTuple):
     col_index: IntArray
 
 
+def _chain_prims(ct: ChainTables, j: int) -> list[int]:
+    """The primitives on joint j's chain (j among ``ct.joints``), root first."""
+    r = int(np.searchsorted(ct.joints, j))
+    return [
+        k
+        for s in np.flatnonzero(ct.on_chain[r])
+        for k in range(int(ct.prim_start[s]), int(ct.prim_start[s + 1]))
+    ]
+
+
+def _prim_params(ct: ChainTables, k: int) -> range:
+    first = int(ct.prim_i[k, 1])
+    return range(first, first + 3) if ct.prim_i[k, 0] == EXP else range(first, first + 1)
+
+
+def moving_params(sk: Skeleton, placed: list[int], turned: list[int]) -> IntArray:
+    """The sorted parameters that move a term: the position of a joint in ``placed`` or the
+    orientation of one in ``turned``. A joint's own rotations after its last translation
+    turn it about its own origin: they move its orientation, not its position (a toe with a
+    position target only, a finger tip), and are left out unless something else needs them."""
+    joints = sorted(set(placed) | set(turned))
+    if not joints:
+        return np.zeros(0, dtype=np.int64)
+    ct = sk.chains(joints)
+    moving: set[int] = set()
+    for j in joints:
+        prims = _chain_prims(ct, j)
+        if j not in turned:
+            own = int(ct.slot_of[j])
+            while (
+                prims
+                and ct.prim_i[prims[-1], 2] == own
+                and ct.prim_i[prims[-1], 0] not in (TRANS, TX, TY, TZ)
+            ):
+                prims.pop()
+        for k in prims:
+            moving.update(_prim_params(ct, k))
+    return np.array(sorted(moving), dtype=np.int64)
+
+
 def tables(sk: Skeleton, joints: list[int], solved: IntArray) -> Tables:
     """The :class:`Tables` of the constrained ``joints`` (R,) of ``sk``, whose columns index
-    ``solved`` (the sorted skeleton parameters that are solved; every parameter that moves a
-    joint in ``joints`` must be among them)."""
+    ``solved`` (the sorted skeleton parameters that are solved); the primitives of the other
+    parameters are walked by the kinematics but have no column (they move no term)."""
     ct = sk.chains(joints)
     position = np.full(sk.dof, -1, dtype=np.int64)
     position[solved] = np.arange(len(solved))
     chain_start, chain_prim, chain_col = [0], [], []
     col_start, col_index = [0], []
     for j in joints:
-        r = int(np.searchsorted(ct.joints, j))
-        on = ct.on_chain[r].astype(bool)
-        prims = [
-            k
-            for s in np.flatnonzero(on)
-            for k in range(int(ct.prim_start[s]), int(ct.prim_start[s + 1]))
-        ]
-        params: set[int] = set()
-        for k in prims:
-            first = int(ct.prim_i[k, 1])
-            params.update(range(first, first + 3) if ct.prim_i[k, 0] == EXP else (first,))
-        cols = sorted(params)
+        prims = [k for k in _chain_prims(ct, j) if position[int(ct.prim_i[k, 1])] >= 0]
+        cols = sorted({p for k in prims for p in _prim_params(ct, k)})
         local = {p: i for i, p in enumerate(cols)}
         chain_prim += prims
         chain_col += [local[int(ct.prim_i[k, 1])] for k in prims]
         chain_start.append(len(chain_prim))
         if (position[cols] < 0).any():
-            raise ValueError(f"joint {j}: a parameter on its chain is not solved")
+            raise ValueError(f"joint {j}: a parameter on its chain is only partly solved")
         col_index += [int(position[p]) for p in cols]
         col_start.append(len(col_index))
     i64 = np.int64
@@ -207,56 +245,28 @@ def _accumulate(
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False)
-def evaluate(
-    q: Any,
-    first: int,
-    full: Any,
-    solved: Any,
-    normal: bool,
-    slot_parent: Any,
-    slot_offset: Any,
-    prim_start: Any,
-    prim_i: Any,
-    prim_f: Any,
-    joint_slot: Any,
-    chain_start: Any,
-    chain_prim: Any,
-    chain_col: Any,
-    col_start: Any,
-    col_index: Any,
-    pos_r: Any,
-    pos_w: Any,
-    pos_t: Any,
-    ori_r: Any,
-    ori_w: Any,
-    ori_t: Any,
-    con_r: Any,
-    con_w: Any,
-    con_mask: Any,
-    con_t: Any,
-    shift: Any,
-    prior: Any,
-    prior_s: Any,
-    cost: Any,
-    con_raw: Any,
-    h: Any,
-    g: Any,
-) -> None:  # pragma: no cover
+def evaluate(q: Any, first: int, problem: Any, normal: bool, out: Any) -> None:  # pragma: no cover
     """Every frame's cost, contact residuals and (``normal``) normal equations, in place.
 
     Args:
-        q: (F, n) the solved parameters of the problem's frames ``first:first + F``;
-            full: (P,) the skeleton's parameters, whose ``solved`` (n,) entries are
-            replaced by q's in each frame (the others move no term).
-        The tables (see :class:`Tables`); the terms, weights already divided by the length L:
-        pos_r (K,) joint (row of the tables), pos_w (K,), pos_t (F, K, 3) places / L;
-        ori_r (M,), ori_w (M,), ori_t (F, M, 3, 3) rotations; con_r (C,), con_w (2,)
-        1 / L and the contact weight, con_mask (F, C), con_t (F, C, 3) places / L,
-        shift (F, C, 3) the multipliers' shifts;
-        prior (n,) and prior_s (n,) (no prior where prior_s is 0).
-        cost: (F,) out, half the sum of squares; con_raw: (F, C, 3) out, (x - place) / L on
-        planted frames, 0 elsewhere; h (F, n, n) and g (F, n) out (zeroed here).
+        q: (F, n) the solved parameters of the problem's frames ``first:first + F``.
+        problem: the tuple :attr:`Compiled.problem`: full (P,) the skeleton's parameters,
+            whose ``solved`` (n,) entries are replaced by q's in each frame (the others move
+            no term); the tables (see :class:`Tables`); the terms, weights already divided
+            by the length L: pos_r (K,) joint (row of the tables), pos_w (K,), pos_t
+            (F, K, 3) places / L; ori_r (M,), ori_w (M,), ori_t (F, M, 3, 3) rotations;
+            con_r (C,), con_w (2,) 1 / L and the contact weight, con_mask (F, C), con_t
+            (F, C, 3) places / L, shift (F, C, 3) the multipliers' shifts; prior (n,) and
+            prior_s (n,) (no prior where prior_s is 0).
+        out: (cost, con_raw, h, g): cost (F,), half the sum of squares; con_raw (F, C, 3),
+            (x - place) / L on planted frames, 0 elsewhere; h (F, n, n) and g (F, n) (zeroed
+            here; written only when ``normal``).
     """
+    full, solved, slot_parent, slot_offset, prim_start, prim_i, prim_f = problem[:7]
+    joint_slot, chain_start, chain_prim, chain_col, col_start, col_index = problem[7:13]
+    pos_r, pos_w, pos_t, ori_r, ori_w, ori_t = problem[13:19]
+    con_r, con_w, con_mask, con_t, shift, prior, prior_s = problem[19:]
+    cost, con_raw, h, g = out
     n_frames, n = q.shape
     n_slots = slot_parent.shape[0]
     n_prims = prim_i.shape[0]
@@ -498,8 +508,7 @@ class Compiled:
         sk: Skeleton = prob.skeleton
         joints = sorted(set(prob.pos_joint) | set(prob.ori_joint) | set(prob.con_joint))
         moving = np.zeros(sk.dof, dtype=bool)
-        if joints:
-            moving[sk.chains(joints).params] = True
+        moving[moving_params(sk, prob.pos_joint + prob.con_joint, prob.ori_joint)] = True
         if prob.prior is not None:
             moving |= np.broadcast_to(np.asarray(prob.prior_weight) != 0, (sk.dof,))
         self.solved: IntArray = np.flatnonzero(moving).astype(np.int64)
@@ -541,30 +550,25 @@ class Compiled:
         else:
             self.prior = (np.zeros(n), np.zeros(n))
         self.full = np.zeros(sk.dof)
+        #: everything :func:`evaluate` reads of the problem, in its order
+        self.problem = (self.full, self.solved, *self.tables, *self.pos, *self.ori, *self.con,
+                        self.shift, *self.prior)  # fmt: skip
 
     def __call__(
-        self, q: FloatArray, normal: bool = True, first: int = 0
+        self, q: FloatArray, normal: bool = True, first: int = 0, into: FloatArray | None = None
     ) -> tuple[FloatArray, FloatArray, FloatArray | None, FloatArray | None]:
+        """``into``: an (F, n, n) array to write h into (a buffer kept between calls: a
+        fresh one of a whole clip's blocks costs more to map in than to fill)."""
         f, n = q.shape
         cost = np.empty(f)
         raw = np.empty((f, len(self.con[0]), 3))
-        h = np.empty((f, n, n)) if normal else np.empty((0, 0, 0))
+        if not normal:
+            h = np.empty((0, 0, 0))
+        elif into is None:
+            h = np.empty((f, n, n))
+        else:
+            h = into
         g = np.empty((f, n)) if normal else np.empty((0, 0))
-        evaluate(
-            np.ascontiguousarray(q, dtype=np.float64),
-            first,
-            self.full,
-            self.solved,
-            normal,
-            *self.tables,
-            *self.pos,
-            *self.ori,
-            *self.con,
-            self.shift,
-            *self.prior,
-            cost,
-            raw,
-            h,
-            g,
-        )
+        evaluate(np.ascontiguousarray(q, dtype=np.float64), first, self.problem, normal,
+                 (cost, raw, h, g))  # fmt: skip
         return cost, raw, (h if normal else None), (g if normal else None)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import itertools
 import os
 import re
-from collections.abc import Mapping
+from collections.abc import Container, Iterable, Mapping
 from pathlib import Path
 
 from animkit.errors import FileFormatError, InputError
@@ -32,6 +32,7 @@ __all__ = [
     "find_roles",
     "joint_map",
     "load_map",
+    "missing_chain",
 ]
 
 JointMap = dict[str, tuple[str, str]]
@@ -163,6 +164,18 @@ def find_roles(sk: Skeleton) -> dict[str, str]:
     return {role: sk.names[found[role]] for role in ROLES if role in found}
 
 
+def missing_chain(
+    roles: Container[str], chains: Iterable[str] = tuple(CHAINS)
+) -> tuple[str, list[str]] | None:
+    """The first of ``chains`` (names in :data:`CHAINS`) that ``roles`` lack a role of, and
+    the roles it lacks; None when every chain is there."""
+    for chain in chains:
+        missing = [r for r in CHAINS[chain] if r not in roles]
+        if missing:
+            return chain, missing
+    return None
+
+
 def _same_structure(a: Skeleton, b: Skeleton) -> bool:
     return a.names == b.names and a.parents.tolist() == b.parents.tolist()
 
@@ -181,13 +194,12 @@ def joint_map(source: Skeleton, target: Skeleton) -> JointMap:
     """
     roles_s, roles_t = find_roles(source), find_roles(target)
     for which, roles in (("source", roles_s), ("target", roles_t)):
-        for chain, parts in CHAINS.items():
-            missing = [r for r in parts if r not in roles]
-            if missing:
-                raise InputError(
-                    f"joint map: the {which} skeleton has no {chain} chain (no joint found for "
-                    f"{', '.join(missing)}); give a map (role: [source joint, target joint])"
-                )
+        gap = missing_chain(roles)
+        if gap:
+            raise InputError(
+                f"joint map: the {which} skeleton has no {gap[0]} chain (no joint found for "
+                f"{', '.join(gap[1])}); give a map (role: [source joint, target joint])"
+            )
     out: JointMap = {r: (roles_s[r], roles_t[r]) for r in ROLES if r in roles_s and r in roles_t}
     if _same_structure(source, target):
         used = {s for s, _ in out.values()}
@@ -222,13 +234,13 @@ def check_map(jmap: Mapping[str, object], source: Skeleton, target: Skeleton) ->
         source.joint_index(value[0])
         target.joint_index(value[1])
         out[key] = (value[0], value[1])
+    gap = missing_chain(out)
+    if gap:
+        raise InputError(
+            f"joint_map: the {gap[0]} chain is missing ({', '.join(gap[1])}); a map needs "
+            f"{', '.join(CHAINS)}"
+        )
     for chain, parts in CHAINS.items():
-        missing = [r for r in parts if r not in out]
-        if missing:
-            raise InputError(
-                f"joint_map: the {chain} chain is missing ({', '.join(missing)}); a map needs "
-                f"{', '.join(CHAINS)}"
-            )
         for sk, side in ((source, 0), (target, 1)):
             for upper, lower in itertools.pairwise(parts):
                 a, b = sk.joint_index(out[upper][side]), sk.joint_index(out[lower][side])

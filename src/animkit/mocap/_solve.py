@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from animkit.mocap._banded import accumulate, solve_held
+from animkit.mocap._banded import accumulate, solve_held, workspace
 from animkit.mocap._kernel import Compiled, param_scale
 from animkit.mocap._warm import solve_keys
 from animkit.skeleton import Skeleton
@@ -140,7 +140,6 @@ class NumpyEvaluator:
         c = len(prob.con_joint)
         self.shift = np.zeros((f, c, 3))
         self.con_mask = prob.con_mask if prob.con_mask is not None else np.zeros((f, c), bool)
-        self.all_frames = np.ones(f, dtype=bool)
         self.columns = {j: _columns(sk, j) for j in self.joints}
 
     def relative(self, q: FloatArray) -> FloatArray:
@@ -206,18 +205,11 @@ class NumpyEvaluator:
                     rows.append(left_jacobian_inverse(phi) @ jac[:, 3:] * w)
                     resid.append(res["ori"][:, m])
             if rows:
-                accumulate(
-                    h,
-                    g,
-                    np.concatenate(rows, axis=1),
-                    np.concatenate(resid, axis=1),
-                    self.all_frames,
-                    cols,
-                )
+                accumulate(h, g, np.concatenate(rows, axis=1), np.concatenate(resid, axis=1), cols)
             for c, jc in enumerate(p.con_joint):
                 if jc == j:
-                    w = p.con_weight * inv_l
-                    accumulate(h, g, jac[:, :3] * w, res["con"][:, c], self.con_mask[:, c], cols)
+                    w = np.where(self.con_mask[:, c, None, None], p.con_weight * inv_l, 0.0)
+                    accumulate(h, g, jac[:, :3] * w, res["con"][:, c], cols)
         if p.prior is not None:
             s2 = (self.scale * p.prior_weight) ** 2
             g += (q - p.prior) * s2
@@ -235,26 +227,6 @@ class NumpyEvaluator:
         return h, g, b
 
 
-def _subsample(prob: Problem, k: int) -> Problem:
-    """The problem on every k-th frame (smoothness per frame rescaled to the longer step)."""
-    return Problem(
-        prob.skeleton,
-        prob.length,
-        prob.pos_joint,
-        prob.pos_weight,
-        prob.pos_target[::k],
-        prob.ori_joint,
-        prob.ori_weight,
-        None if prob.ori_target is None else prob.ori_target[::k],
-        prob.con_joint,
-        None if prob.con_mask is None else prob.con_mask[::k],
-        None if prob.con_target is None else prob.con_target[::k],
-        smooth=prob.smooth / np.sqrt(k),
-        con_weight=prob.con_weight,
-        smooth_reference=None if prob.smooth_reference is None else prob.smooth_reference[::k],
-    )
-
-
 def _box_step(
     h: FloatArray,
     diag: FloatArray,
@@ -264,20 +236,22 @@ def _box_step(
     lo: FloatArray,
     hi: FloatArray,
     frozen: NDArray[np.bool_] | None = None,
+    work: FloatArray | None = None,
 ) -> FloatArray:
     """The damped Gauss-Newton step within the joint limits (a box), of the system with
     blocks h (F, n, n) + diag(diag) (F, n), off-diagonals b and gradient g: parameters on a
     bound that the gradient pushes out are held, then any the step carries past a bound are
     held there and the rest solved again (an active set that only grows,
     :data:`BOX_ROUNDS` rounds; the step is then clipped into the box by the caller). The
-    frames ``frozen`` (F,) do not move (all their parameters held where they are)."""
+    frames ``frozen`` (F,) do not move (all their parameters held where they are); ``work``:
+    the solve's buffer (:func:`animkit.mocap._banded.solve_held`)."""
     held = ((q <= lo) & (g > 0)) | ((q >= hi) & (g < 0))
     if frozen is not None:
         held |= frozen[:, None]
     d = np.zeros_like(q)
     step = q
     for _round in range(BOX_ROUNDS):
-        step = solve_held(h, diag, b, g, held, d)
+        step = solve_held(h, diag, b, g, held, d, work)
         target = q + step
         past = ((target < lo) | (target > hi)) & ~held
         if not past.any():
@@ -309,6 +283,11 @@ BOX_ROUNDS = 2
 #: Frames whose cost has settled stop moving for the rest of the stage (their blocks then
 #: cost no factorization; the others still see them through the smoothness).
 FREEZE = True
+#: Stages of the method of multipliers when there are contacts (each after the first
+#: shifts the contact residuals by what is left of them).
+STAGES = 2
+#: A frame has settled when a step lowers its cost by less than this fraction.
+TOLERANCE = 1e-3
 #: Steps of each key frame of the warm start after the first (from the one before).
 WARM_ITERATIONS = 12
 
@@ -327,6 +306,17 @@ class _Steps:
         self.s2 = (self.scale * prob.smooth) ** 2 if prob.smooth > 0 else np.zeros(len(sel))
         ref = prob.smooth_reference
         self.ref = None if ref is None else np.ascontiguousarray(ref[:, sel])
+        self._buffers: dict[tuple[int, int], tuple[FloatArray, FloatArray, FloatArray]] = {}
+
+    def buffers(self, frames: int, n: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Two (F, n, n) blocks for the normal matrices and the solve's room, kept between
+        steps and stages (mapping in fresh memory for a whole clip costs as much as a step's
+        kinematics)."""
+        key = (frames, n)
+        if key not in self._buffers:
+            self._buffers = {key: (np.empty((frames, n, n)), np.empty((frames, n, n)),
+                                   workspace(None, frames, n))}  # fmt: skip
+        return self._buffers[key]
 
     def _shares(self, q: FloatArray, ref: FloatArray | None) -> FloatArray:
         """(F,) each frame's share of the smoothness cost: half of each difference it is in."""
@@ -350,7 +340,8 @@ class _Steps:
         (q, cost (F,), con_raw (F, C, 3), steps taken, converged)."""
         ev = self.ev
         ref = None if self.ref is None else self.ref[first : first + len(q)]
-        cost, raw, h0, g0 = ev(q, True, first)
+        h_this, h_next, work = self.buffers(*q.shape)
+        cost, raw, h0, g0 = ev(q, True, first, into=h_this)
         assert h0 is not None and g0 is not None
         local = cost + self._shares(q, ref)
         converged = False
@@ -361,16 +352,17 @@ class _Steps:
             g = g0.copy()
             diag = mu[:, None] * (np.einsum("fii->fi", h0) + 1e-9 * self.scale**2)
             b = _smoothness(q, ref, self.s2, diag, g)
-            step = _box_step(h0, diag, b, g, q, self.lo, self.hi, frozen)
+            step = _box_step(h0, diag, b, g, q, self.lo, self.hi, frozen, work)
             q_new = np.clip(q + step, self.lo, self.hi)
-            cost_new, raw_new, h_new, g_new = ev(q_new, True, first)
+            cost_new, raw_new, h_new, g_new = ev(q_new, True, first, into=h_next)
             assert h_new is not None and g_new is not None
             local_new = cost_new + self._shares(q_new, ref)
             better = np.isfinite(local_new) & ((local_new <= local) | frozen)
             decrease = np.where(better, local - local_new, 0.0)
             q[better], cost[better], raw[better] = q_new[better], cost_new[better], raw_new[better]
             local[better] = local_new[better]
-            np.copyto(h0, h_new, where=better[:, None, None])
+            h_new[~better] = h0[~better]  # the rejected frames keep their blocks
+            h0, h_next = h_new, h0
             g0[better] = g_new[better]
             mu[:] = np.where(frozen, mu, np.where(better, np.maximum(mu / 3.0, 1e-12), mu * 4.0))
             settled = better & (decrease <= tolerance * np.maximum(local, 1e-30))
@@ -410,13 +402,12 @@ def warm_start(
     iterations = np.full(len(keys), WARM_ITERATIONS, dtype=np.int64)
     iterations[0] = 12
     if compiled:
-        solve_keys(np.ascontiguousarray(q0[0, sel]), keys, iterations, 1e-3, BOX_ROUNDS,
-                   steps.lo, steps.hi, steps.scale, ev.full, sel, *ev.tables, *ev.pos,
-                   *ev.ori, *ev.con, ev.shift, *ev.prior, solved)  # fmt: skip
+        box = (TOLERANCE, BOX_ROUNDS, steps.lo, steps.hi, steps.scale)
+        solve_keys(np.ascontiguousarray(q0[0, sel]), keys, iterations, box, ev.problem, solved)
     else:
         q = np.clip(q0[:1, sel], steps.lo, steps.hi)
         for i, k in enumerate(keys):
-            q = steps.run(q, np.full(1, 1e-4), int(iterations[i]), 1e-3, first=int(k))[0]
+            q = steps.run(q, np.full(1, 1e-4), int(iterations[i]), TOLERANCE, first=int(k))[0]
             solved[i] = q[0]
     out = np.array(q0, dtype=np.float64)
     t = np.arange(f)
@@ -425,37 +416,14 @@ def warm_start(
     return out
 
 
-def solve(
-    prob: Problem,
-    q0: FloatArray,
-    *,
-    max_iterations: int = 6,
-    stages: int = 2,
-    tolerance: float = 1e-3,
-    coarse: int = 1,
-) -> Solution:
+def solve(prob: Problem, q0: FloatArray, *, max_iterations: int = 6) -> Solution:
     """Minimize the problem's objective from q0 (F, P); see the module docstring.
 
-    Only the parameters that move a term are solved (the others keep q0's values). A long
-    clip is first solved on every ``coarse``-th frame (recursively), and that answer,
-    interpolated, starts the full solve: most of the work is done where frames are few.
+    Only the parameters that move a term are solved (the others keep q0's values). The first
+    stage takes at most ``max_iterations`` steps; with contacts, :data:`STAGES` - 1 more
+    stages (the multipliers updated before each) take a third as many.
     """
     f = prob.num_frames
-    if coarse > 1 and f >= 8 * coarse:
-        sub = _subsample(prob, coarse)
-        rough = solve(
-            sub,
-            q0[::coarse],
-            max_iterations=max_iterations,
-            stages=stages,
-            tolerance=tolerance,
-            coarse=coarse,
-        )
-        frames = np.arange(0, f, coarse)
-        t = np.arange(f)
-        q0 = np.stack(
-            [np.interp(t, frames, rough.params[:, i]) for i in range(q0.shape[1])], axis=1
-        )
     sk = prob.skeleton
     out = np.clip(np.asarray(q0, dtype=np.float64), sk.lower, sk.upper)
     steps = _Steps(prob)
@@ -463,13 +431,13 @@ def solve(
     q = np.ascontiguousarray(out[:, sel])
     iterations = 0
     converged = False
-    n_stages = stages if prob.con_joint else 1
+    n_stages = STAGES if prob.con_joint else 1
     mu = np.full(f, 1e-4)  # damping per frame: frames converge at their own pace
     cost = np.zeros(f)
     raw = np.zeros((f, len(prob.con_joint), 3))
     for stage in range(n_stages):
         limit = max_iterations if stage == 0 else max(max_iterations // 3, 1)
-        q, cost, raw, taken, converged = steps.run(q, mu, limit, tolerance)
+        q, cost, raw, taken, converged = steps.run(q, mu, limit, TOLERANCE)
         iterations += taken
         if prob.con_joint:
             steps.ev.shift += raw

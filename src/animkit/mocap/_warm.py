@@ -4,7 +4,7 @@ Each key frame is solved alone (no smoothness, no contacts), from the answer of 
 before, by the same projected Levenberg-Marquardt steps as the whole clip
 (:class:`animkit.mocap._solve._Steps` on one frame): the compiled evaluator
 (:func:`animkit.mocap._kernel.evaluate`), the held-unknown solve
-(:func:`animkit.mocap._banded.solve_held`) for the box of the joint limits, a damping that
+(:func:`animkit.mocap._compact.held_kernel`) for the box of the joint limits, a damping that
 falls by 3 on success and grows by 4 on failure, and a stop on a relative decrease below the
 tolerance. :func:`animkit.mocap._solve.warm_start` runs the same steps from Python, key by
 key, as its reference (the tests compare them).
@@ -17,7 +17,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from animkit.mocap._banded import held_kernel
+from animkit.mocap._compact import held_kernel
 from animkit.mocap._kernel import evaluate
 
 __all__ = ["solve_keys"]
@@ -31,44 +31,13 @@ def _clip(x: Any, lo: Any, hi: Any, out: Any) -> None:  # pragma: no cover
 
 @numba.njit(cache=True, nogil=True)
 def solve_keys(
-    q0: Any,
-    keys: Any,
-    iterations: Any,
-    tolerance: float,
-    rounds: int,
-    lo: Any,
-    hi: Any,
-    scale: Any,
-    full: Any,
-    solved: Any,
-    slot_parent: Any,
-    slot_offset: Any,
-    prim_start: Any,
-    prim_i: Any,
-    prim_f: Any,
-    joint_slot: Any,
-    chain_start: Any,
-    chain_prim: Any,
-    chain_col: Any,
-    col_start: Any,
-    col_index: Any,
-    pos_r: Any,
-    pos_w: Any,
-    pos_t: Any,
-    ori_r: Any,
-    ori_w: Any,
-    ori_t: Any,
-    con_r: Any,
-    con_w: Any,
-    con_mask: Any,
-    con_t: Any,
-    shift: Any,
-    prior: Any,
-    prior_s: Any,
-    out: Any,
+    q0: Any, keys: Any, iterations: Any, box: Any, problem: Any, out: Any
 ) -> None:  # pragma: no cover
     """out (K, n): the key frames ``keys`` (K,) solved in turn from q0 (n,), key i with at
-    most ``iterations[i]`` steps; the problem's arrays as :func:`evaluate` takes them."""
+    most ``iterations[i]`` steps. ``box``: (tolerance, active-set rounds, lower (n,), upper
+    (n,), the parameters' scales (n,)); ``problem``: as :func:`evaluate` takes it."""
+    tolerance, rounds, lo, hi, scale = box
+    con_r = problem[19]
     n = q0.shape[0]
     c = con_r.shape[0]
     q = np.empty((1, n))
@@ -83,14 +52,12 @@ def solve_keys(
     held = np.empty((1, n), dtype=np.bool_)
     d = np.empty((1, n))
     step = np.empty((1, n))
+    inv = np.empty((1, n * n))
     target = np.empty(n)
-    args = (slot_parent, slot_offset, prim_start, prim_i, prim_f, joint_slot, chain_start,
-            chain_prim, chain_col, col_start, col_index, pos_r, pos_w, pos_t, ori_r, ori_w,
-            ori_t, con_r, con_w, con_mask, con_t, shift, prior, prior_s)  # fmt: skip
     for i in range(keys.shape[0]):
         k = keys[i]
         mu = 1e-4
-        evaluate(q, k, full, solved, True, *args, cost, raw, h, g)
+        evaluate(q, k, problem, True, (cost, raw, h, g))
         for _it in range(iterations[i]):
             for j in range(n):
                 diag[0, j] = mu * (h[0, j, j] + 1e-9 * scale[j] * scale[j])
@@ -99,7 +66,7 @@ def solve_keys(
                 )
                 d[0, j] = 0.0
             for _round in range(rounds):
-                held_kernel(h, diag, b, g, held, d, step)
+                held_kernel(h, diag, b, g, held, d, step, inv)
                 past = False
                 for j in range(n):
                     target[j] = q[0, j] + step[0, j]
@@ -111,7 +78,7 @@ def solve_keys(
                     break
             for j in range(n):
                 q_new[0, j] = min(max(q[0, j] + step[0, j], lo[j]), hi[j])
-            evaluate(q_new, k, full, solved, True, *args, cost_new, raw_new, h_new, g_new)
+            evaluate(q_new, k, problem, True, (cost_new, raw_new, h_new, g_new))
             settled = False
             better = np.isfinite(cost_new[0]) and cost_new[0] <= cost[0]
             if better:

@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.mocap._figure import figure_of
-from animkit.mocap._names import CHAINS, find_roles
+from animkit.mocap._names import find_roles, missing_chain
 from animkit.skeleton import Motion, Skeleton
 
 __all__ = ["contact_runs", "foot_contacts", "foot_joints", "foot_skate"]
@@ -24,13 +24,11 @@ MIN_RUN = 0.05
 
 def _roles(sk: Skeleton) -> dict[str, int]:
     found = find_roles(sk)
-    for chain in ("spine", "left leg", "right leg"):
-        missing = [r for r in CHAINS[chain] if r not in found]
-        if missing:
-            raise InputError(
-                f"foot contacts: the skeleton has no {chain} chain (no joint for "
-                f"{', '.join(missing)})"
-            )
+    gap = missing_chain(found, ("spine", "left leg", "right leg"))
+    if gap:
+        raise InputError(
+            f"foot contacts: the skeleton has no {gap[0]} chain (no joint for {', '.join(gap[1])})"
+        )
     return {r: sk.joint_index(n) for r, n in found.items()}
 
 
