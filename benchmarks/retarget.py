@@ -42,6 +42,11 @@ def robots_dir() -> Path:
     return Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
 
 
+def link_param(sk, link: str) -> int:
+    """animkit's parameter of the one-parameter URDF joint whose child is ``link``."""
+    return sk.param_slice(sk.joint_index(link)).start
+
+
 def metrics(positions, joints, report, frame_time, metres, lower=None, upper=None, q=None):
     """Skate (mm/frame), violations, key error median/p95 (mm), jerk (m/s^3) of (F, J, 3)."""
     idx = [joints.index(n) for n in report.position_joints]
@@ -86,9 +91,9 @@ def run_pink(urdf: Path, report, frames: int, iterations: int, q0_animkit, sk_fl
     first = sk_float.fk(q0_animkit[None])[0]
     q[:3] = first[0, :3, 3]
     q[3:7] = pin.Quaternion(first[0, :3, :3]).coeffs()
+    links = {f.parentJoint: f.name for f in model.frames if f.type == pin.FrameType.BODY}
     for jid in range(2, model.njoints):
-        name = model.names[jid]
-        q[model.joints[jid].idx_q] = q0_animkit[sk_float.param_index(name)]
+        q[model.joints[jid].idx_q] = q0_animkit[link_param(sk_float, links[jid])]
     q = np.clip(q, model.lowerPositionLimit, model.upperPositionLimit)
     limits = [ConfigurationLimit(model)]
     out = np.empty((frames, model.nq))
@@ -161,7 +166,8 @@ def run_mink(urdf: Path, report, frames: int, iterations: int, q0_animkit, sk_fl
     q[:3] = first[0, :3, 3]
     mujoco.mju_mat2Quat(q[3:7], first[0, :3, :3].reshape(-1).copy())
     for j in range(1, model.njnt):
-        q[model.jnt_qposadr[j]] = q0_animkit[sk_float.param_index(model.joint(j).name)]
+        link = model.body(model.jnt_bodyid[j]).name
+        q[model.jnt_qposadr[j]] = q0_animkit[link_param(sk_float, link)]
     lo, hi = model.jnt_range[1:, 0], model.jnt_range[1:, 1]
     adr = model.jnt_qposadr[1:]
     q[adr] = np.clip(q[adr], lo, hi)

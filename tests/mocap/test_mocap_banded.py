@@ -6,6 +6,7 @@ import numpy as np
 import scipy.linalg
 
 from animkit.mocap._banded import (
+    HeldSystem,
     accumulate,
     solve_block_tridiagonal,
     solve_block_tridiagonal_reference,
@@ -98,8 +99,9 @@ def test_held_solve_matches_numpy_and_holds(rng):
         if frames > 3:
             held[frames // 2] = True  # one frame with nothing free
         d = rng.normal(size=(frames, p))
-        x = solve_held(a, diag, b, g, held, d)
-        np.testing.assert_allclose(x, solve_held_reference(a, diag, b, g, held, d), atol=1e-10)
+        system = HeldSystem(a, diag, b, g, held, d)
+        x = solve_held(system)
+        np.testing.assert_allclose(x, solve_held_reference(system), atol=1e-10)
         assert np.abs(x[~held]).max() > 1e-6  # the free unknowns moved
         np.testing.assert_array_equal(x[held], d[held])
         # the free unknowns solve the full system's rows with the held ones in place

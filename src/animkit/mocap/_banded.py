@@ -11,12 +11,15 @@ evaluator, the compiled one's reference).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numpy.typing import NDArray
 
 from animkit.mocap._compact import held_kernel
 
 __all__ = [
+    "HeldSystem",
     "accumulate",
     "solve_block_tridiagonal",
     "solve_block_tridiagonal_reference",
@@ -45,29 +48,32 @@ def accumulate(
     g[:, cols] += np.einsum("fka,fk->fa", jac, r)
 
 
-def solve_held(
-    a: FloatArray,
-    diag: FloatArray,
-    b: FloatArray,
-    g: FloatArray,
-    held: NDArray[np.bool_],
-    d: FloatArray,
-    work: FloatArray | None = None,
-) -> FloatArray:
-    """The step x (F, P) of the block-tridiagonal system with some unknowns held (compiled):
+class HeldSystem(NamedTuple):
+    """The block-tridiagonal system of a step with some unknowns held:
     ``(A_f + diag(diag_f)) x_f + b_{f-1} x_{f-1} + b_f x_{f+1} = -g_f`` (off-diagonal
     products elementwise) for the free unknowns, and ``x = d`` where ``held`` (F, P).
 
-    Args:
-        a: (F, P, P) diagonal blocks (not changed); diag: (F, P) added to their diagonals;
-        b: (F - 1, P) the off-diagonal diagonals; g: (F, P) the gradient; held: (F, P);
-        d: (F, P) the held unknowns' values (read where held).
-        work: room for the frames' inverses, at least (F - 1, P * P) (a buffer kept between
-            calls saves mapping in fresh memory each time); None: allocated here.
-
-    The blocks with their held rows and columns taken out must be positive definite. Each
-    frame is factored on its free unknowns only (:func:`animkit.mocap._compact.held_kernel`).
+    Attributes:
+        a: (F, P, P) diagonal blocks; diag: (F, P) added to their diagonals; b: (F - 1, P)
+        the off-diagonal diagonals; g: (F, P) the gradient; held: (F, P) bool; d: (F, P) the
+        held unknowns' values (read where held). The blocks with their held rows and columns
+        taken out must be positive definite.
     """
+
+    a: FloatArray
+    diag: FloatArray
+    b: FloatArray
+    g: FloatArray
+    held: NDArray[np.bool_]
+    d: FloatArray
+
+
+def solve_held(system: HeldSystem, work: FloatArray | None = None) -> FloatArray:
+    """The step x (F, P) of a :class:`HeldSystem` (compiled): each frame factored on its free
+    unknowns only (:func:`animkit.mocap._compact.held_kernel`). ``work``: room for the
+    frames' inverses, at least (F - 1, P * P) (a buffer kept between calls saves mapping in
+    fresh memory each time); None: allocated here."""
+    a, diag, b, g, held, d = system
     out = np.empty_like(g)
     bb = b if len(b) else np.zeros((1, a.shape[1]))
     held_kernel(
@@ -92,16 +98,10 @@ def workspace(work: FloatArray | None, frames: int, p: int) -> FloatArray:
     return np.empty((rows, size))
 
 
-def solve_held_reference(
-    a: FloatArray,
-    diag: FloatArray,
-    b: FloatArray,
-    g: FloatArray,
-    held: NDArray[np.bool_],
-    d: FloatArray,
-) -> FloatArray:
+def solve_held_reference(system: HeldSystem) -> FloatArray:
     """numpy reference of :func:`solve_held`: the held unknowns moved to the right-hand
     side, their rows and columns replaced by the identity, then the plain solve."""
+    a, diag, b, g, held, d = system
     n = a.shape[1]
     h = a.copy()
     h[:, np.arange(n), np.arange(n)] += diag
@@ -132,7 +132,7 @@ def solve_block_tridiagonal(a: FloatArray, b: FloatArray, rhs: FloatArray) -> Fl
         (F, P) the solution.
     """
     zero = np.zeros_like(rhs)
-    return solve_held(a, zero, b, -rhs, np.zeros(rhs.shape, dtype=bool), zero)
+    return solve_held(HeldSystem(a, zero, b, -rhs, np.zeros(rhs.shape, dtype=bool), zero))
 
 
 def solve_block_tridiagonal_reference(a: FloatArray, b: FloatArray, rhs: FloatArray) -> FloatArray:

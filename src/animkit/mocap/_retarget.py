@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from typing import Literal, overload
+from typing import Literal, TypedDict, Unpack, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -106,7 +106,7 @@ class RetargetReport:
 
 
 def _resolve_map(
-    jmap: str | os.PathLike[str] | Mapping[str, object], source: Skeleton, target: Skeleton
+    jmap: JointMapSpec, source: Skeleton, target: Skeleton
 ) -> dict[str, tuple[str, str]]:
     if isinstance(jmap, str) and jmap == "auto":
         return joint_map(source, target)
@@ -188,36 +188,45 @@ def _match(
     return solve(prob, q0, max_iterations=60).params
 
 
+#: A joint map as :func:`retarget` takes it: "auto", a dict or the path of a YAML file.
+JointMapSpec = str | os.PathLike[str] | Mapping[str, object]
+#: What :func:`retarget` retargets onto: a skeleton, or a motion whose first frame starts.
+Target = Skeleton | Motion
+
+
+class RetargetOptions(TypedDict, total=False):
+    """The keyword options of :func:`retarget` (see there)."""
+
+    scale: float | str
+    contacts: str | NDArray[np.bool_] | None
+    smoothness: float
+
+
+class _WithoutReport(RetargetOptions, total=False):
+    report: Literal[False]
+
+
 @overload
 def retarget(
-    source: Motion,
-    target: Skeleton | Motion,
-    joint_map: str | os.PathLike[str] | Mapping[str, object] = ...,
-    *,
-    scale: float | str = ...,
-    contacts: str | NDArray[np.bool_] | None = ...,
-    smoothness: float = ...,
-    report: Literal[False] = ...,
+    source: Motion, target: Target, joint_map: JointMapSpec = ..., **options: Unpack[_WithoutReport]
 ) -> Motion: ...
 
 
 @overload
 def retarget(
     source: Motion,
-    target: Skeleton | Motion,
-    joint_map: str | os.PathLike[str] | Mapping[str, object] = ...,
+    target: Target,
+    joint_map: JointMapSpec = ...,
     *,
-    scale: float | str = ...,
-    contacts: str | NDArray[np.bool_] | None = ...,
-    smoothness: float = ...,
     report: Literal[True],
+    **options: Unpack[RetargetOptions],
 ) -> tuple[Motion, RetargetReport]: ...
 
 
 def retarget(
     source: Motion,
-    target: Skeleton | Motion,
-    joint_map: str | os.PathLike[str] | Mapping[str, object] = "auto",
+    target: Target,
+    joint_map: JointMapSpec = "auto",
     *,
     scale: float | str = "auto",
     contacts: str | NDArray[np.bool_] | None = "auto",
@@ -344,7 +353,7 @@ def retarget(
     for i, (c, k) in enumerate(con_cols):
         for a, b in contact_runs(mask[:, c]):
             con_mask[a:b, i] = True
-            con_target[a:b, i] = pos_target[a:b, k].mean(axis=0)
+            con_target[a:b, i] = pos_target[a:b, k].mean(axis=0)  # nearest its targets
 
     # start: the matched pose, carried by the root along the pelvis's path
     q0 = _initial(source, tgt_sk, base, q_match, pos_target, ori_target, pairs, oriented, fig_t)

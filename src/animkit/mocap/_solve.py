@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from animkit.mocap._banded import accumulate, solve_held, workspace
+from animkit.mocap._banded import HeldSystem, accumulate, solve_held, workspace
 from animkit.mocap._kernel import Compiled, param_scale
 from animkit.mocap._warm import solve_keys
 from animkit.skeleton import Skeleton
@@ -251,7 +251,7 @@ def _box_step(
     d = np.zeros_like(q)
     step = q
     for _round in range(BOX_ROUNDS):
-        step = solve_held(h, diag, b, g, held, d, work)
+        step = solve_held(HeldSystem(h, diag, b, g, held, d), work)
         target = q + step
         past = ((target < lo) | (target > hi)) & ~held
         if not past.any():
