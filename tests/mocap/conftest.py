@@ -37,6 +37,13 @@ def cmu(cmu_full: ak.Motion) -> ak.Motion:
 
 
 @pytest.fixture(scope="session")
+def cmu_planted(cmu_full: ak.Motion) -> ak.Motion:
+    """The same capture, 1.5 s from 0.83 s: both ankles planted in it (and in its first
+    third), where the 1.5 s from 5 s turn on sliding feet."""
+    return trimmed(cmu_full, slice(100, 280))
+
+
+@pytest.fixture(scope="session")
 def cmu_old(data_dir: Path) -> ak.Motion:
     return ak.io.load_bvh(data_dir / "bvh" / "cmu_94_01.bvh")
 

@@ -45,6 +45,17 @@ def test_contacts_where_the_feet_stop(cmu):
     )
 
 
+def test_a_foot_that_creeps_off_its_place_is_not_planted(cmu):
+    """Slower than the speed threshold all along, but 1.2 units (0.08 leg lengths) in all:
+    a slide, not a plant, unless the radius allows that much."""
+    sk = cmu.skeleton
+    still = ak.mocap.foot_contacts(_gliding(sk, np.zeros(100), cmu.frame_time))
+    assert still.all()
+    creeping = _gliding(sk, 0.012 * np.arange(100), cmu.frame_time)
+    assert not ak.mocap.foot_contacts(creeping).any()
+    assert ak.mocap.foot_contacts(creeping, radius=0.1).all()
+
+
 def test_contacts_do_not_depend_on_the_unit(lafan):
     sk = lafan.skeleton
     metres = _scaled(sk, 0.01)

@@ -23,7 +23,8 @@ def _inside_limits(out: ak.Motion) -> bool:
     return bool(np.isfinite(p).all() and (p >= sk.lower).all() and (p <= sk.upper).all())
 
 
-def test_onto_a_glb_skeleton_written_from_another_capture(cmu, lafan, tmp_path):
+def test_onto_a_glb_skeleton_written_from_another_capture(cmu_planted, lafan, tmp_path):
+    cmu = cmu_planted
     path = tmp_path / "lafan.glb"
     ak.io.save_gltf(path, lafan)
     loaded = ak.io.load_gltf(path).motion()

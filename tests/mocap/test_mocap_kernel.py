@@ -109,7 +109,8 @@ def test_compiled_evaluator_matches_numpy_on_every_primitive(rng):
     ]
 
 
-def test_compiled_evaluator_matches_numpy_on_a_retarget(rng, cmu, human):
+def test_compiled_evaluator_matches_numpy_on_a_retarget(rng, cmu_planted, human):
+    cmu = cmu_planted
     captured: list[tuple[Problem, np.ndarray]] = []
     import animkit.mocap._retarget as rt
 

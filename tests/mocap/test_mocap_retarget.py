@@ -39,11 +39,12 @@ def test_round_trip_onto_its_own_skeleton(clip, request):
 
 
 @pytest.fixture(scope="module")
-def onto_human(cmu, human):
-    return ak.mocap.retarget(cmu, human, report=True)
+def onto_human(cmu_planted, human):
+    return ak.mocap.retarget(cmu_planted, human, report=True)
 
 
-def test_cmu_onto_the_human_urdf(cmu, human, onto_human):
+def test_cmu_onto_the_human_urdf(cmu_planted, human, onto_human):
+    cmu = cmu_planted
     out, report = onto_human
     assert out.skeleton.dof == human.dof + 6  # the fixed base became a free root
     assert out.num_frames == cmu.num_frames and out.frame_time == cmu.frame_time

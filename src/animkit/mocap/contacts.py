@@ -20,6 +20,10 @@ HEIGHT = 0.08
 SPEED = 0.15
 #: Shorter contacts (or gaps between contacts) than this are dropped (filled), seconds.
 MIN_RUN = 0.05
+#: A contact keeps its joint within this distance of its mean place, in leg lengths (about
+#: 2 cm on a human): a run along which it wanders farther is a slide (a dragged or turning
+#: foot), not a plant, and is dropped whole.
+RADIUS = 0.02
 
 
 def _roles(sk: Skeleton) -> dict[str, int]:
@@ -70,18 +74,21 @@ def foot_contacts(
     *,
     height: float = HEIGHT,
     speed: float = SPEED,
+    radius: float = RADIUS,
 ) -> NDArray[np.bool_]:
     """Which joints are planted at which frames: (F, C) bool, one column per joint.
 
     A joint is planted where it is within ``height`` leg lengths of its own lowest height
     (the 5th percentile over the clip) and moves slower than ``speed`` leg lengths per
-    second; runs and gaps shorter than 0.05 s are dropped. Heights are along the figure's
-    up axis (see :mod:`animkit.mocap`), so any unit and up axis works.
+    second; gaps shorter than 0.05 s are filled and shorter runs dropped; a run along which
+    the joint strays farther than ``radius`` leg lengths from its mean place is dropped (a
+    slide, not a plant). Heights are along the figure's up axis (see :mod:`animkit.mocap`),
+    so any unit and up axis works.
 
     Args:
         motion: the clip.
         joints: C joint names; default the ankles and toes (:func:`foot_joints`).
-        height, speed: thresholds, in leg lengths (per second).
+        height, speed, radius: thresholds, in leg lengths (per second).
     """
     if not isinstance(motion, Motion):
         raise InputError(f"motion: expected a Motion, found {type(motion).__name__}")
@@ -95,7 +102,13 @@ def foot_contacts(
     slow = np.linalg.norm(v, axis=-1) < speed * fig.leg
     planted = near & slow
     shortest = max(2, round(MIN_RUN / motion.frame_time))
-    return np.stack([_clean(planted[:, c], shortest) for c in range(len(idx))], axis=1)
+    out = np.stack([_clean(planted[:, c], shortest) for c in range(len(idx))], axis=1)
+    for c in range(len(idx)):  # a run that wanders off its place is a slide
+        for a, b in contact_runs(out[:, c]):
+            off = np.linalg.norm(x[a:b, c] - x[a:b, c].mean(axis=0), axis=-1)
+            if off.max() > radius * fig.leg:
+                out[a:b, c] = False
+    return out
 
 
 def foot_skate(
