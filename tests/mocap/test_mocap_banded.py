@@ -102,6 +102,9 @@ def test_held_solve_matches_numpy_and_holds(rng):
         system = HeldSystem(a, diag, b, g, held, d)
         x = solve_held(system)
         np.testing.assert_allclose(x, solve_held_reference(system), atol=1e-10)
+        # a kept buffer, larger than needed and full of NaN, gives the same step
+        work = np.full((frames + 2, p * p + 5), np.nan)
+        np.testing.assert_array_equal(solve_held(system, work), x)
         assert np.abs(x[~held]).max() > 1e-6  # the free unknowns moved
         np.testing.assert_array_equal(x[held], d[held])
         # the free unknowns solve the full system's rows with the held ones in place

@@ -54,6 +54,8 @@ def _compare(prob: Problem, q: np.ndarray, shift: np.ndarray | None = None) -> C
     assert not np.abs(g[:, rest]).any()  # the parameters left out move nothing
     if prob.con_joint:
         np.testing.assert_allclose(raw, res["con_raw"], atol=1e-13)
+    _, _, h4, _ = cp(q[:, sel], into=np.full_like(h2, np.nan))  # a kept buffer, refilled
+    np.testing.assert_array_equal(h4, h2)
     c3, raw3, _, _ = cp(q[:, sel], normal=False)
     np.testing.assert_array_equal(c3, c2)
     np.testing.assert_array_equal(raw3, raw)
