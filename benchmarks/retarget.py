@@ -42,6 +42,16 @@ def robots_dir() -> Path:
     return Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
 
 
+def goal_rotations(report) -> np.ndarray:
+    """(F, K, 3, 3) the orientation goal of each position joint: its target where it has
+    one, else the identity (the tasks' orientation cost is 0 there)."""
+    frames, k = report.position_targets.shape[:2]
+    out = np.tile(np.eye(3), (frames, k, 1, 1))
+    for m, name in enumerate(report.orientation_joints):
+        out[:, report.position_joints.index(name)] = report.orientation_targets[:, m]
+    return out
+
+
 def link_param(sk, link: str) -> int:
     """animkit's parameter of the one-parameter URDF joint whose child is ``link``."""
     return sk.param_slice(sk.joint_index(link)).start
@@ -97,14 +107,11 @@ def run_pink(urdf: Path, report, frames: int, iterations: int, q0_animkit, sk_fl
     q = np.clip(q, model.lowerPositionLimit, model.upperPositionLimit)
     limits = [ConfigurationLimit(model)]
     out = np.empty((frames, model.nq))
-    pos_t, ori_t = report.position_targets, report.orientation_targets
+    pos_t, rot_t = report.position_targets, goal_rotations(report)
     start = time.process_time()
     for f in range(frames):
         for k, name in enumerate(report.position_joints):
-            rot = np.eye(3)
-            if name in wori:
-                rot = ori_t[f, report.orientation_joints.index(name)]
-            tasks[name].set_target(pin.SE3(rot, pos_t[f, k]))
+            tasks[name].set_target(pin.SE3(rot_t[f, k], pos_t[f, k]))
         for _ in range(iterations):
             conf = Configuration(model, data, q)
             v = solve_ik(conf, tasks.values(), 1.0, solver="daqp", damping=1e-6, limits=limits)
@@ -174,15 +181,12 @@ def run_mink(urdf: Path, report, frames: int, iterations: int, q0_animkit, sk_fl
     conf = mink.Configuration(model, q)
     limits = [mink.ConfigurationLimit(model)]
     out = np.empty((frames, model.nq))
-    pos_t, ori_t = report.position_targets, report.orientation_targets
+    pos_t, rot_t = report.position_targets, goal_rotations(report)
     start = time.process_time()
     for f in range(frames):
         for k, name in enumerate(report.position_joints):
-            rot = np.eye(3)
-            if name in wori:
-                rot = ori_t[f, report.orientation_joints.index(name)]
             tasks[name].set_target(mink.SE3.from_rotation_and_translation(
-                mink.SO3.from_matrix(rot), pos_t[f, k]))  # fmt: skip
+                mink.SO3.from_matrix(rot_t[f, k]), pos_t[f, k]))  # fmt: skip
         for _ in range(iterations):
             v = mink.solve_ik(conf, list(tasks.values()), 1.0, solver="daqp", damping=1e-6,
                               limits=limits)  # fmt: skip
