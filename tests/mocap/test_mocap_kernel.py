@@ -54,6 +54,8 @@ def _compare(prob: Problem, q: np.ndarray, shift: np.ndarray | None = None) -> C
     assert not np.abs(g[:, rest]).any()  # the parameters left out move nothing
     if prob.con_joint:
         np.testing.assert_allclose(raw, res["con_raw"], atol=1e-13)
+    _, _, h4, _ = cp(q[:, sel], into=np.full_like(h2, np.nan))  # a kept buffer, refilled
+    np.testing.assert_array_equal(h4, h2)
     c3, raw3, _, _ = cp(q[:, sel], normal=False)
     np.testing.assert_array_equal(c3, c2)
     np.testing.assert_array_equal(raw3, raw)
@@ -99,10 +101,18 @@ def test_compiled_evaluator_matches_numpy_on_every_primitive(rng):
         prior_weight=0.05,
     )
     cp = _compare(prob, q, 0.01 * rng.normal(size=(frames, 2, 3)))
-    assert len(cp.solved) == sk.dof
+    assert len(cp.solved) == sk.dof  # the prior pulls every parameter
+    # without it, the leaf hinge with a position target only turns about its own origin:
+    # it moves no term, and is not solved (the numpy gradient there is zero)
+    prob.prior = None
+    cp = _compare(prob, q, 0.01 * rng.normal(size=(frames, 2, 3)))
+    assert [sk.param_names[i] for i in np.setdiff1d(np.arange(sk.dof), cp.solved)] == [
+        sk.param_names[sk.param_slice(7).start]
+    ]
 
 
-def test_compiled_evaluator_matches_numpy_on_a_retarget(rng, cmu, human):
+def test_compiled_evaluator_matches_numpy_on_a_retarget(rng, cmu_planted, human):
+    cmu = cmu_planted
     captured: list[tuple[Problem, np.ndarray]] = []
     import animkit.mocap._retarget as rt
 
