@@ -10,7 +10,9 @@ read by all three), N random states are evaluated:
 - RNEA τ(p, ṗ, p̈): ``inverse_dynamics`` on the whole batch vs ``pin.rnea`` per state, and
   MuJoCo ``mj_kinematics`` + ``mj_comPos`` + ``mj_comVel`` + ``mj_rne`` per state;
 - CRBA M(p): ``mass_matrix`` vs ``pin.crba`` per state, and MuJoCo ``mj_kinematics`` +
-  ``mj_comPos`` + ``mj_crb`` + ``mj_fullM``;
+  ``mj_comPos`` + ``mj_crb`` + ``mj_fullM``; once into fresh memory (the first touch of
+  N P² doubles is part of the time) and once with ``out=`` a reused array, as both peers
+  write into the same matrix on every call;
 - ABA p̈(p, ṗ, τ): ``forward_dynamics`` vs ``pin.aba`` per state (the humanoid only: the
   Panda's mimic finger takes animkit's CRBA path), and MuJoCo ``mj_forward`` (no contacts).
 - RNEA derivatives: ``inverse_dynamics_derivatives`` vs ``pin.computeRNEADerivatives``.
@@ -89,9 +91,6 @@ class Peers:
             self.mj = mujoco.MjModel.from_xml_string(without_geometry(text))
             self.mj.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
             self.mjd = mujoco.MjData(self.mj)
-            self.mj_index = np.array(
-                [self.mj.joint(self.sk.param_names[i]).dofadr[0] for i in range(self.sk.dof)]
-            )
             self.mj_g = np.zeros((self.mj.nv, self.sk.dof))
             for jid in range(self.mj.njnt):
                 name = self.mj.joint(jid).name
@@ -132,8 +131,12 @@ def rows_for(label: str, peers: Peers, n: int, repeat: int) -> list[tuple[str, f
 
     t_rnea = best(lambda: dyn.inverse_dynamics(sk, p, pd, pdd), repeat)
     t_crba = best(lambda: dyn.mass_matrix(sk, p), repeat)
+    reused = np.empty((n, sk.dof, sk.dof))
+    t_crba_out = best(lambda: dyn.mass_matrix(sk, p, out=reused), repeat)
+    t_pin_crba = best(pin_crba, repeat)
     rows.append((f"{label} RNEA", t_rnea, "Pinocchio rnea (loop)", best(pin_rnea, repeat)))
-    rows.append((f"{label} CRBA", t_crba, "Pinocchio crba (loop)", best(pin_crba, repeat)))
+    rows.append((f"{label} CRBA", t_crba, "Pinocchio crba (loop)", t_pin_crba))
+    rows.append((f"{label} CRBA, out=", t_crba_out, "Pinocchio crba (loop)", t_pin_crba))
     one_node = dyn.algorithms.compiled(sk).one_node_per_param
     t_aba = best(lambda: dyn.forward_dynamics(sk, p, pd, tau), repeat)
     if one_node:
@@ -179,8 +182,10 @@ def rows_for(label: str, peers: Peers, n: int, repeat: int) -> list[tuple[str, f
                 mujoco.mj_fullM(m, d, full)
 
         rows.append((f"{label} RNEA", t_rnea, "MuJoCo mj_rne (loop)", best(mj_rne, repeat)))
-        rows.append((f"{label} CRBA", t_crba, "MuJoCo mj_crb+mj_fullM (loop)",
-                     best(mj_mass, repeat)))  # fmt: skip
+        t_mj_mass = best(mj_mass, repeat)
+        rows.append((f"{label} CRBA", t_crba, "MuJoCo mj_crb+mj_fullM (loop)", t_mj_mass))
+        rows.append((f"{label} CRBA, out=", t_crba_out, "MuJoCo mj_crb+mj_fullM (loop)",
+                     t_mj_mass))  # fmt: skip
         if one_node:
             mt = tau @ mg.T
 
@@ -210,9 +215,9 @@ def main() -> None:
         f", mujoco {mujoco.__version__}" if mujoco is not None else ", mujoco not installed"
     )
     print(f"{n} states, best of {args.repeat}; {versions}")
-    print(f"{'task':<28} {'animkit':>10} {'evals/s':>11}   {'peer':<40} {'peer':>10} {'ratio':>7}")
+    print(f"{'task':<30} {'animkit':>10} {'evals/s':>11}   {'peer':<40} {'peer':>10} {'ratio':>7}")
     for task, ours, peer, theirs in rows:
-        print(f"{task:<28} {ours * 1e3:8.1f}ms {n / ours:11,.0f}   {peer:<40} "
+        print(f"{task:<30} {ours * 1e3:8.1f}ms {n / ours:11,.0f}   {peer:<40} "
               f"{theirs * 1e3:8.1f}ms {theirs / ours:6.2f}x")  # fmt: skip
 
 

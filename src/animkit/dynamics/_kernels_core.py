@@ -53,6 +53,8 @@ class Workspace(NamedTuple):
     vel: FloatArray  # (K, 6) spatial velocities
     acc: FloatArray  # (K, 6) spatial accelerations (gravity folded in at the roots)
     force: FloatArray  # (K, 6) body forces; the subtree's after the RNEA's backward sweep
+    cos: FloatArray  # (K,) cosine and sine of each node's primitive value
+    sin: FloatArray
 
 
 jit = numba.njit(cache=True, fastmath={"contract"}, error_model="numpy")
@@ -73,7 +75,55 @@ def workspace(n_nodes):
         np.empty((n_nodes, 6)),
         np.empty((n_nodes, 6)),
         np.empty((n_nodes, 6)),
+        np.empty(n_nodes),
+        np.empty(n_nodes),
     )
+
+
+# π/2 as two 33-bit parts and a remainder: k·HI and k·MID are exact for |k| < 2^20, so the
+# reduced argument is good to the last bit for |x| below _TRIG_LIMIT (libm beyond it).
+_HALF_PI_HI = 1.5707963267341256
+_HALF_PI_MID = 6.077100506303966e-11
+_HALF_PI_LO = 2.0222662487959506e-21
+_TWO_OVER_PI = 0.6366197723675814
+_TRIG_LIMIT = 1.0e5
+
+
+@inline
+def sincos(x):
+    """(cos x, sin x) for |x| < _TRIG_LIMIT without branches (so that a loop over nodes
+    vectorizes): x = k π/2 + r, |r| <= π/4, Taylor series to r^17 (truncation below 1e-19),
+    then the quadrant k mod 4 picks and signs the pair."""
+    k = math.floor(x * _TWO_OVER_PI + 0.5)
+    r = ((x - k * _HALF_PI_HI) - k * _HALF_PI_MID) - k * _HALF_PI_LO
+    z = r * r
+    sr = r + r * z * (
+        -1.0 / 6 + z * (1.0 / 120 + z * (-1.0 / 5040 + z * (1.0 / 362880 + z * (
+            -1.0 / 39916800 + z * (1.0 / 6227020800 + z * (-1.0 / 1307674368000
+            + z * (1.0 / 355687428096000)))))))
+    )  # fmt: skip
+    cr = 1.0 + z * (
+        -0.5 + z * (1.0 / 24 + z * (-1.0 / 720 + z * (1.0 / 40320 + z * (
+            -1.0 / 3628800 + z * (1.0 / 479001600 + z * (-1.0 / 87178291200
+            + z * (1.0 / 20922789888000)))))))
+    )  # fmt: skip
+    q = np.int64(k) & 3
+    odd = (q & 1) == 1
+    sin_abs = cr if odd else sr
+    cos_abs = sr if odd else cr
+    sin_sign = 1.0 - 2.0 * ((q >> 1) & 1)
+    cos_sign = 1.0 - 2.0 * (((q + 1) >> 1) & 1)
+    return cos_sign * cos_abs, sin_sign * sin_abs
+
+
+@inline
+def _node_trig(p, model, ws):
+    """ws.cos, ws.sin of every node's value s p + b (a loop with no dependencies)."""
+    params, scales, biases, cos, sin = model.params, model.scales, model.biases, ws.cos, ws.sin
+    for k in range(params.shape[0]):
+        c, s = sincos(scales[k] * p[params[k]] + biases[k])
+        cos[k] = c
+        sin[k] = s
 
 
 @inline
@@ -98,10 +148,9 @@ def _mul3(a, b):
 
 
 @inline
-def _turn(r, kind, ax, ay, az, value):
-    """r (nine scalars) times the rotation of a primitive of ``kind`` by ``value``."""
-    c = math.cos(value)
-    s = math.sin(value)
+def _turn(r, kind, ax, ay, az, c, s):
+    """r (nine scalars) times the rotation of a primitive of ``kind`` by the angle whose
+    cosine and sine are c, s."""
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
     if kind == _R1:  # about x: columns 1 and 2 turn
         return (
@@ -164,6 +213,7 @@ def frames(p, model, ws):
     """
     rot, org, motion = ws.rot, ws.org, ws.motion
     node_parent, pre_rot, pre_org = model.node_parent, model.pre_rot, model.pre_org
+    _node_trig(p, model, ws)
     for k in range(node_parent.shape[0]):
         par = node_parent[k]
         t0, t1, t2 = pre_org[k, 0], pre_org[k, 1], pre_org[k, 2]
@@ -195,7 +245,10 @@ def frames(p, model, ws):
             motion[k, 3] = s * (o1 * wz - o2 * wy)
             motion[k, 4] = s * (o2 * wx - o0 * wz)
             motion[k, 5] = s * (o0 * wy - o1 * wx)
-            r = _turn(r, kind, ax, ay, az, value)
+            if abs(value) < _TRIG_LIMIT:
+                r = _turn(r, kind, ax, ay, az, ws.cos[k], ws.sin[k])
+            else:
+                r = _turn(r, kind, ax, ay, az, math.cos(value), math.sin(value))
         else:
             motion[k, 0], motion[k, 1], motion[k, 2] = 0.0, 0.0, 0.0
             motion[k, 3], motion[k, 4], motion[k, 5] = s * wx, s * wy, s * wz

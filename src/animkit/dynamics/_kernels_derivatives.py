@@ -29,6 +29,20 @@ def _forward_direction(n_nodes, direction, node_parent, params, active):
 
 
 @inline
+def _start_node(k, node_parent, active, d_force, d_vel, d_acc):
+    """Zeroes node k's force derivative (and, when the direction does not move it, its
+    velocity and acceleration derivatives); returns whether k's parent node carries
+    derivatives down to it."""
+    d_force[k, :] = 0.0
+    if not active[k]:
+        d_vel[k, :] = 0.0
+        d_acc[k, :] = 0.0
+        return False
+    par = node_parent[k]
+    return par >= 0 and active[par]
+
+
+@inline
 def _backward_direction(model, motion, d_motion, force, d_force, active, out_col):
     """out_col[p] += δS_k · F_k + S_k · δF_k over the nodes, δF summed over subtrees."""
     node_parent, params = model.node_parent, model.params
@@ -76,15 +90,12 @@ def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
             # --- with respect to p[direction] ---
             _forward_direction(n_nodes, direction, node_parent, params, active)
             for k in range(n_nodes):
-                d_force[k, :] = 0.0
+                inherited = _start_node(k, node_parent, active, d_force, d_vel, d_acc)
                 if not active[k]:
                     d_twist[k, :] = 0.0
                     d_motion[k, :] = 0.0
-                    d_vel[k, :] = 0.0
-                    d_acc[k, :] = 0.0
                     continue
                 par = node_parent[k]
-                inherited = par >= 0 and active[par]
                 qd = pd[n, params[k]]
                 qdd = pdd[n, params[k]]
                 for a in range(6):
@@ -126,13 +137,10 @@ def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
             # --- with respect to pd[direction] ---
             _forward_direction(n_nodes, direction, node_parent, params, active)
             for k in range(n_nodes):
-                d_force[k, :] = 0.0
+                inherited = _start_node(k, node_parent, active, d_force, d_vel, d_acc)
                 if not active[k]:
-                    d_vel[k, :] = 0.0
-                    d_acc[k, :] = 0.0
                     continue
                 par = node_parent[k]
-                inherited = par >= 0 and active[par]
                 own = params[k] == direction
                 qd = pd[n, params[k]]
                 for a in range(6):

@@ -53,6 +53,7 @@ class Model(NamedTuple):
     node_inertia: FloatArray  # (K, 3, 3) about that centre of mass, node axes
     ancestors: IntArray  # the nodes above node k, nearest first, are
     ancestor_start: IntArray  # ancestors[ancestor_start[k]:ancestor_start[k + 1]] (K + 1,)
+    params_are_nodes: bool  # params[k] == k for every node (no mimic, no reordering)
 
 
 class Compiled(NamedTuple):
@@ -102,6 +103,7 @@ def compile_model(sk: Skeleton, bodies: Bodies) -> Compiled:
         t.parents, t.offsets, t.prim_start, t.kinds, t.axes, t.params, t.scales, t.biases,
         node_parent, attach, arrays.mass, arrays.com, arrays.inertia, *nodes,
         ancestors, ancestor_start,
+        bool(np.array_equal(t.params, np.arange(n_nodes))),
     )  # fmt: skip
     return Compiled(
         model,

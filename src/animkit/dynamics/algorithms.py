@@ -77,14 +77,34 @@ def bias_forces(
     return inverse_dynamics(sk, p, pd, np.zeros(sk.dof), gravity)
 
 
-def mass_matrix(sk: Skeleton, p: ArrayLike) -> FloatArray:
+def mass_matrix(sk: Skeleton, p: ArrayLike, out: FloatArray | None = None) -> FloatArray:
     """The joint-space inertia matrix M(p) (..., P, P) by the composite-rigid-body algorithm
-    (symmetric; positive definite when every parameter moves some mass)."""
+    (symmetric; positive definite when every parameter moves some mass).
+
+    ``out``: a C-contiguous float64 array of shape (..., P, P) to write M into and return
+    (a loop over batches then reuses its memory rather than touching fresh pages per call).
+    """
     model = compiled(sk).model
     (p_,), _, batch = batch_states(sk, {"p": p}, None)
-    out = np.empty((p_.shape[0], sk.dof, sk.dof))
-    _CRBA(p_, model, out)
-    return out.reshape(*batch, sk.dof, sk.dof)
+    shape = (*batch, sk.dof, sk.dof)
+    if out is None:
+        result = np.empty(shape)
+    elif (
+        not isinstance(out, np.ndarray)
+        or out.shape != shape
+        or out.dtype != np.float64
+        or not out.flags.c_contiguous
+        or not out.flags.writeable
+    ):
+        found = f"{out.dtype} {out.shape}" if isinstance(out, np.ndarray) else "no numpy array"
+        raise InputError(
+            f"mass_matrix out: expected a writeable C-contiguous float64 array of shape "
+            f"{shape}, found {found}"
+        )
+    else:
+        result = out
+    _CRBA(p_, model, result.reshape(p_.shape[0], sk.dof, sk.dof))
+    return result
 
 
 def forward_dynamics(

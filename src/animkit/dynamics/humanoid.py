@@ -71,19 +71,35 @@ def humanoid_urdf() -> str:
     joint("waist_yaw", "revolute", "abdomen", "chest", "0 0 0.2", "0 0 1")
     link("head", 5.0, (0.18, 0.2, 0.22), "0 0 0.12")
     joint("neck_pitch", "revolute", "chest", "head", "0 0 0.35", "0 1 0")
+    Segment = tuple[str, str, float, tuple[float, float, float], str, str, str]
+
+    def limb(parent: str, segments: tuple[Segment, ...]) -> None:
+        """A ball joint to the first segment, then one revolute joint per further segment;
+        a segment is (joint, link, mass, box size, centre of mass, the joint's origin in
+        the previous link, the joint's axis)."""
+        prefix, name, mass, size, com, xyz, _ = segments[0]
+        parent = ball(prefix, parent, xyz, name, mass, size, com)
+        for prefix, name, mass, size, com, xyz, axis in segments[1:]:
+            link(name, mass, size, com)
+            joint(prefix, "revolute", parent, name, xyz, axis)
+            parent = name
+
     for side, y in (("left", 0.2), ("right", -0.2)):
-        parent = ball(f"{side}_shoulder", "chest", f"0 {y} 0.3", f"{side}_upper_arm",
-                      2.0, (0.08, 0.08, 0.28), "0 0 -0.14")  # fmt: skip
-        link(f"{side}_forearm", 1.2, (0.07, 0.07, 0.26), "0 0 -0.13")
-        joint(f"{side}_elbow", "revolute", parent, f"{side}_forearm", "0 0 -0.28", "0 1 0")
-        link(f"{side}_hand", 0.45, (0.08, 0.03, 0.15), "0 0 -0.07")
-        joint(f"{side}_wrist", "revolute", f"{side}_forearm", f"{side}_hand", "0 0 -0.26",
-              "1 0 0")  # fmt: skip
-        parent = ball(f"{side}_hip", "pelvis", f"0 {y / 2} -0.05", f"{side}_thigh",
-                      9.0, (0.14, 0.14, 0.42), "0 0 -0.2")  # fmt: skip
-        link(f"{side}_shank", 3.5, (0.1, 0.1, 0.42), "0 0 -0.2")
-        joint(f"{side}_knee", "revolute", parent, f"{side}_shank", "0 0 -0.42", "0 1 0")
-        link(f"{side}_foot", 1.0, (0.22, 0.09, 0.06), "0.05 0 -0.03")
-        joint(f"{side}_ankle", "revolute", f"{side}_shank", f"{side}_foot", "0 0 -0.42",
-              "0 1 0")  # fmt: skip
+        s = side
+        limb("chest", (
+            (f"{s}_shoulder", f"{s}_upper_arm", 2.0, (0.08, 0.08, 0.28), "0 0 -0.14",
+             f"0 {y} 0.3", ""),
+            (f"{s}_elbow", f"{s}_forearm", 1.2, (0.07, 0.07, 0.26), "0 0 -0.13", "0 0 -0.28",
+             "0 1 0"),
+            (f"{s}_wrist", f"{s}_hand", 0.45, (0.08, 0.03, 0.15), "0 0 -0.07", "0 0 -0.26",
+             "1 0 0"),
+        ))  # fmt: skip
+        limb("pelvis", (
+            (f"{s}_hip", f"{s}_thigh", 9.0, (0.14, 0.14, 0.42), "0 0 -0.2", f"0 {y / 2} -0.05",
+             ""),
+            (f"{s}_knee", f"{s}_shank", 3.5, (0.1, 0.1, 0.42), "0 0 -0.2", "0 0 -0.42",
+             "0 1 0"),
+            (f"{s}_ankle", f"{s}_foot", 1.0, (0.22, 0.09, 0.06), "0.05 0 -0.03", "0 0 -0.42",
+             "0 1 0"),
+        ))  # fmt: skip
     return '<robot name="humanoid29">\n' + "".join(links) + "".join(joints) + "</robot>\n"
