@@ -29,17 +29,18 @@ def _forward_direction(n_nodes, direction, node_parent, params, active):
 
 
 @inline
-def _start_node(k, node_parent, active, d_force, d_vel, d_acc):
-    """Zeroes node k's force derivative (and, when the direction does not move it, its
-    velocity and acceleration derivatives); returns whether k's parent node carries
-    derivatives down to it."""
-    d_force[k, :] = 0.0
-    if not active[k]:
-        d_vel[k, :] = 0.0
-        d_acc[k, :] = 0.0
-        return False
-    par = node_parent[k]
-    return par >= 0 and active[par]
+def _start_direction(direction, node_parent, params, active, d_force, d_vel, d_acc):
+    """Marks the nodes that ``direction`` moves (``active``) and clears the force
+    derivatives, and the velocity and acceleration derivatives of the nodes it does not
+    move, for one forward pass."""
+    n_nodes = node_parent.shape[0]
+    _forward_direction(n_nodes, direction, node_parent, params, active)
+    for k in range(n_nodes):
+        for a in range(6):
+            d_force[k, a] = 0.0
+            if not active[k]:
+                d_vel[k, a] = 0.0
+                d_acc[k, a] = 0.0
 
 
 @inline
@@ -88,14 +89,14 @@ def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
             core.inertia_mul(mass[k], first[k], inertia[k], vel[k], mom_vel[k])
         for direction in range(n_params):
             # --- with respect to p[direction] ---
-            _forward_direction(n_nodes, direction, node_parent, params, active)
+            _start_direction(direction, node_parent, params, active, d_force, d_vel, d_acc)
             for k in range(n_nodes):
-                inherited = _start_node(k, node_parent, active, d_force, d_vel, d_acc)
                 if not active[k]:
                     d_twist[k, :] = 0.0
                     d_motion[k, :] = 0.0
                     continue
                 par = node_parent[k]
+                inherited = par >= 0 and active[par]
                 qd = pd[n, params[k]]
                 qdd = pdd[n, params[k]]
                 for a in range(6):
@@ -135,12 +136,12 @@ def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
             _backward_direction(model, motion, d_motion, force, d_force, active, col)
             dtau_dp[n, :, direction] = col
             # --- with respect to pd[direction] ---
-            _forward_direction(n_nodes, direction, node_parent, params, active)
+            _start_direction(direction, node_parent, params, active, d_force, d_vel, d_acc)
             for k in range(n_nodes):
-                inherited = _start_node(k, node_parent, active, d_force, d_vel, d_acc)
                 if not active[k]:
                     continue
                 par = node_parent[k]
+                inherited = par >= 0 and active[par]
                 own = params[k] == direction
                 qd = pd[n, params[k]]
                 for a in range(6):
