@@ -28,66 +28,41 @@ def crba_kernel(p, model, out):
     """M (N, P, P), the joint-space mass matrix, for a batch of N poses, by the
     composite-rigid-body algorithm: M[p_l, p_k] = S_l · (IC_k S_k) for l = k and every node
     above it (IC_k the composite inertia of k's subtree); the entries of the non-ancestor
-    pairs (the zero blocks of a branching tree) are never computed."""
-    ws = core.workspace(model.node_parent.shape[0])
+    pairs (the zero blocks of a branching tree) are never computed. When node k is
+    parameter k each entry is stored once; otherwise (mimic joints) the nodes' entries are
+    summed into their parameters'."""
+    node_parent, params, ancestors, start = (
+        model.node_parent, model.params, model.ancestors, model.ancestor_start
+    )  # fmt: skip
+    once = model.params_are_nodes
+    ws = core.workspace(node_parent.shape[0])
     col = np.empty(6)
     for n in range(p.shape[0]):
         core.frames(p[n], model, ws)
         m = out[n]
         m[:, :] = 0.0
-        if model.params_are_nodes:
-            _crba_node_entries(model, ws, m, col)
-        else:
-            _crba_param_entries(model, ws, m, col)
-
-
-@core.inline
-def _crba_node_entries(model, ws, m, col):
-    """The CRBA's entries when node k is parameter k: each stored once, no accumulation."""
-    node_parent, ancestors, start = model.node_parent, model.ancestors, model.ancestor_start
-    motion = ws.motion
-    for k in range(node_parent.shape[0] - 1, -1, -1):  # k's subtree is complete
-        core.inertia_mul(ws.mass[k], ws.first[k], ws.inertia[k], motion[k], col)
-        if node_parent[k] >= 0:
-            core.add_composite(k, node_parent[k], ws)
-        c0, c1, c2, c3, c4, c5 = col[0], col[1], col[2], col[3], col[4], col[5]
-        m[k, k] = (motion[k, 0] * c0 + motion[k, 1] * c1 + motion[k, 2] * c2) + (
-            motion[k, 3] * c3 + motion[k, 4] * c4 + motion[k, 5] * c5
-        )
-        for e in range(start[k], start[k + 1]):
-            node = ancestors[e]
-            value = (motion[node, 0] * c0 + motion[node, 1] * c1 + motion[node, 2] * c2) + (
-                motion[node, 3] * c3 + motion[node, 4] * c4 + motion[node, 5] * c5
+        motion = ws.motion
+        for k in range(node_parent.shape[0] - 1, -1, -1):  # k's subtree is complete
+            core.inertia_mul(ws.mass[k], ws.first[k], ws.inertia[k], motion[k], col)
+            if node_parent[k] >= 0:
+                core.add_composite(k, node_parent[k], ws)
+            c0, c1, c2, c3, c4, c5 = col[0], col[1], col[2], col[3], col[4], col[5]
+            pk = params[k]
+            m[pk, pk] += (motion[k, 0] * c0 + motion[k, 1] * c1 + motion[k, 2] * c2) + (
+                motion[k, 3] * c3 + motion[k, 4] * c4 + motion[k, 5] * c5
             )
-            m[k, node] = value
-            m[node, k] = value
-
-
-@core.inline
-def _crba_param_entries(model, ws, m, col):
-    """The CRBA's entries summed into the parameters' (mimic joints: several nodes per
-    parameter)."""
-    node_parent, params, ancestors, start = (
-        model.node_parent, model.params, model.ancestors, model.ancestor_start
-    )  # fmt: skip
-    motion = ws.motion
-    for k in range(node_parent.shape[0] - 1, -1, -1):
-        core.inertia_mul(ws.mass[k], ws.first[k], ws.inertia[k], motion[k], col)
-        if node_parent[k] >= 0:
-            core.add_composite(k, node_parent[k], ws)
-        c0, c1, c2, c3, c4, c5 = col[0], col[1], col[2], col[3], col[4], col[5]
-        pk = params[k]
-        m[pk, pk] += (motion[k, 0] * c0 + motion[k, 1] * c1 + motion[k, 2] * c2) + (
-            motion[k, 3] * c3 + motion[k, 4] * c4 + motion[k, 5] * c5
-        )
-        for e in range(start[k], start[k + 1]):
-            node = ancestors[e]
-            value = (motion[node, 0] * c0 + motion[node, 1] * c1 + motion[node, 2] * c2) + (
-                motion[node, 3] * c3 + motion[node, 4] * c4 + motion[node, 5] * c5
-            )
-            pl = params[node]
-            m[pk, pl] += value
-            m[pl, pk] += value
+            for e in range(start[k], start[k + 1]):
+                node = ancestors[e]
+                value = (motion[node, 0] * c0 + motion[node, 1] * c1 + motion[node, 2] * c2) + (
+                    motion[node, 3] * c3 + motion[node, 4] * c4 + motion[node, 5] * c5
+                )
+                pl = params[node]
+                if once:
+                    m[pk, pl] = value
+                    m[pl, pk] = value
+                else:
+                    m[pk, pl] += value
+                    m[pl, pk] += value
 
 
 @jit

@@ -117,16 +117,6 @@ def sincos(x):
 
 
 @inline
-def _node_trig(p, model, ws):
-    """ws.cos, ws.sin of every node's value s p + b (a loop with no dependencies)."""
-    params, scales, biases, cos, sin = model.params, model.scales, model.biases, ws.cos, ws.sin
-    for k in range(params.shape[0]):
-        c, s = sincos(scales[k] * p[params[k]] + biases[k])
-        cos[k] = c
-        sin[k] = s
-
-
-@inline
 def _load3(m):
     return (m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2])
 
@@ -209,11 +199,13 @@ def frames(p, model, ws):
     node) moved by the fixed ``pre_rot[k]``, ``pre_org[k]`` (``turned[k]`` false when that
     rotation is the identity); the bodies that hang on it are merged once per model
     (:func:`animkit.dynamics._model.node_tables`). Writes ws.rot, org, motion, mass, first,
-    inertia.
+    inertia, and ws.cos, ws.sin of the node values.
     """
     rot, org, motion = ws.rot, ws.org, ws.motion
     node_parent, pre_rot, pre_org = model.node_parent, model.pre_rot, model.pre_org
-    _node_trig(p, model, ws)
+    params, scales, biases, cos, sin = model.params, model.scales, model.biases, ws.cos, ws.sin
+    for k in range(params.shape[0]):  # no dependencies: the loop vectorizes
+        cos[k], sin[k] = sincos(scales[k] * p[params[k]] + biases[k])
     for k in range(node_parent.shape[0]):
         par = node_parent[k]
         t0, t1, t2 = pre_org[k, 0], pre_org[k, 1], pre_org[k, 2]
