@@ -8,7 +8,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -101,9 +101,9 @@ class Scene:
             ev.forget()  # sampled while building, before the solved poses were known
 
     def _solved_source(self, name: str) -> Any:
-        """Skeleton ``name``'s IK-solved poses as a function of time (linear between the
-        solved frames), for the objects parented to its joints; None while solving (the
-        solve sees the channel-driven pose)."""
+        """Skeleton ``name``'s IK-solved poses (with its secondary chains) as a function of
+        time (linear between the solved frames), for the objects parented to its joints;
+        None while solving (the solve sees the channel-driven pose)."""
         state: dict[str, Any] = {}
 
         def params(t: FloatArray) -> FloatArray | None:
@@ -260,7 +260,8 @@ class Scene:
 
     def motion(self, name: str) -> Motion:
         """Skeleton ``name`` over every frame, driven by its channels (forward kinematics;
-        IK is :meth:`solve_ik`): a :class:`~animkit.Motion` of :attr:`num_frames` frames."""
+        IK is :meth:`solve_ik`, and so are the ``secondary`` chains of a skeleton with IK):
+        a :class:`~animkit.Motion` of :attr:`num_frames` frames."""
         entry = self._skeleton(name)
         params = self.skeleton_params(name, self.sample_frames())
         first = self.frame_range[0]
@@ -298,12 +299,21 @@ class Scene:
             out.append(c if t is None else c.at(t))
         return out
 
-    def solve_ik(self, name: str, **options: Any) -> Motion:
+    def solve_ik(self, name: str, *, secondary: bool = True, **options: Any) -> Motion:
         """Skeleton ``name`` over every frame with its IK constraints solved.
 
         Each frame is solved from the previous one (:func:`animkit.ik.solve_motion`),
         the first from the channel-driven pose (:meth:`motion`), with the skeleton's
         ``ik_method``; ``options`` go to :func:`animkit.ik.solve_motion`.
+
+        The skeleton's ``secondary`` modifiers then act on the solved motion: each chain
+        is integrated (:func:`animkit.dynamics.secondary`) from the solved motion, the
+        chains of several modifiers each from the solved one, a later one overwriting the
+        parameters it shares with an earlier one (as for a skeleton without IK, whose
+        chains are driven by its keys). The solve does not see the chains: a chain joint
+        that an IK constraint depends on is refused when the scene loads. This is what
+        renders, converts and carries the objects parented to the skeleton's joints;
+        ``secondary=False`` gives the solved motion alone.
         """
         from animkit.ik import solve_motion
 
@@ -314,10 +324,19 @@ class Scene:
             raise InputError("frame_range: solving IK over time needs 2 frames or more")
         start = self.motion(name)
         options.setdefault("method", entry.ik_method)
-        result: Motion = solve_motion(
+        result: Any = solve_motion(
             entry.skeleton, self.ik_constraints(name), self.times, p0=start.params[0], **options
         )
-        return result
+        if not secondary or not entry.secondary:
+            return cast(Motion, result)
+        solved: Motion = result[0] if options.get("return_result") else result
+        params = np.array(solved.params, dtype=np.float64)
+        for chain in entry.secondary:
+            moved = chain(solved).params
+            for i in chain.params(entry.skeleton):
+                params[:, i] = moved[:, i]
+        out = Motion(solved.skeleton, params, solved.frame_time, start_time=solved.start_time)
+        return cast(Motion, (out, result[1]) if options.get("return_result") else out)
 
     # ------------------------------------------------------------------- saving
     def to_dict(self, folder: str | os.PathLike[str] | None = None) -> dict[str, Any]:

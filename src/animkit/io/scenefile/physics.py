@@ -3,7 +3,9 @@
 Run once the frame range is known and every channel is bound. Skeletons get their bodies
 (explicit, ``anthropometric``, ``bodies_from_bones`` or a URDF's inertials); each
 ``secondary`` modifier re-binds its chain's parameters to the spring motion driven by the
-skeleton's primary animation (:func:`animkit.dynamics.secondary`); each simulated skeleton
+skeleton's primary animation (:func:`animkit.dynamics.secondary`), or, on a skeleton with IK,
+is kept as a :class:`SecondaryChain` that :meth:`Scene.solve_ik` applies to the solved
+motion (a chain joint that an IK constraint depends on is refused); each simulated skeleton
 or object starts from its keyed pose at the first frame (its rates from the keys there)
 and the simulation (:func:`animkit.dynamics.simulate`) over the frame range replaces its
 channels, so that what plays, renders, plots and converts is the simulated motion.
@@ -35,7 +37,7 @@ from animkit.io.scenefile.settings import FloatArray, SceneObject, SceneSkeleton
 from animkit.rotations import continuous_signs, euler_from_quat, quat_from_matrix
 from animkit.skeleton import Free, Motion, SkeletonBuilder
 
-__all__ = ["PhysicsSection"]
+__all__ = ["PhysicsSection", "SecondaryChain"]
 
 _PROBE = 1e-4  # seconds: the forward difference that gives the start rates
 _SIMULATED_SHAPES = ("sphere", "box", "cylinder", "capsule")
@@ -94,6 +96,9 @@ class PhysicsSection(Section):
                     f"skeleton {s.name!r} is simulated (physics.skeletons): its "
                     "keys, and so a secondary motion, do not play",
                 )
+                continue
+            if skeletons[s.name].ik:
+                self._secondary_after_ik(sec, s, i, skeletons, poses, gravity, path)
                 continue
             paths = self._secondary(sec, skeletons[s.name], poses, gravity, path)
             skeletons[s.name] = dataclasses.replace(skeletons[s.name], paths=paths)
@@ -302,10 +307,11 @@ class PhysicsSection(Section):
         self.ctx.curves.pop(clip_path, None)
 
     # -------------------------------------------------------------------- secondary
-    def _secondary(
+    def _chain(
         self, sec: Any, ss: SceneSkeleton, poses: Poses, gravity: FloatArray, path: DataPath
-    ) -> dict[str, str]:
-        """The chain re-bound to its spring motion; the skeleton's new clip paths."""
+    ) -> tuple[SecondaryChain, Motion] | None:
+        """The modifier as a :class:`SecondaryChain` and the keyed primary motion; None
+        (noted) for an unknown joint."""
         sk = ss.skeleton
         unknown = [j for j in sec.joints if j not in sk.names]
         if unknown:
@@ -314,28 +320,78 @@ class PhysicsSection(Section):
                 f"unknown joint {unknown[0]!r}{suggest(unknown[0], list(sk.names))}; the "
                 f"skeleton's joints: {known_list(list(sk.names))}",
             )
-            return ss.paths
+            return None
         params = poses.skeleton_params(ss.name, sk.param_names, sk.rest)[2:]
         primary = Motion(sk, params, 1.0 / self.ctx.fps, start_time=float(self.times[0]))
+        g = self._in_figure(ss, gravity)
+        return SecondaryChain(
+            tuple(sec.joints), sec.stiffness, sec.damping, g, sec.max_step
+        ), primary
+
+    def _secondary(
+        self, sec: Any, ss: SceneSkeleton, poses: Poses, gravity: FloatArray, path: DataPath
+    ) -> dict[str, str]:
+        """The chain re-bound to its spring motion; the skeleton's new clip paths."""
+        made = self._chain(sec, ss, poses, gravity, path)
+        if made is None:
+            return ss.paths
+        chain, primary = made
         try:
-            moved = dyn.secondary(
-                primary,
-                sec.joints,
-                stiffness=sec.stiffness,
-                damping=sec.damping,
-                gravity=self._in_figure(ss, gravity),
-                max_step=sec.max_step,
-            )
+            moved = chain(primary)
         except InputError as exc:
             self.add(path, str(exc))
             return ss.paths
-        chain = sorted({i for j in sec.joints for i in range(*sk.param_slice(j).indices(sk.dof))})
+        sk = ss.skeleton
         paths = dict(ss.paths)
-        for i in chain:
+        for i in chain.params(sk):
             name = sk.param_names[i]
             paths[name] = f"skeletons/{ss.name}/{name}"
             self._rebind(paths[name], curves.linear(self.times, moved.params[:, i]), path)
         return paths
+
+    def _secondary_after_ik(
+        self,
+        sec: Any,
+        spec: S.SkeletonSpec,
+        index: int,
+        skeletons: dict[str, SceneSkeleton],
+        poses: Poses,
+        gravity: FloatArray,
+        path: DataPath,
+    ) -> None:
+        """A chain of a skeleton with IK: kept on the skeleton, to be integrated from the
+        IK-solved motion (:meth:`Scene.solve_ik`). A chain joint that an IK constraint
+        depends on (the constrained joints and their ancestors) is refused."""
+        ss = skeletons[spec.name]
+        made = self._chain(sec, ss, poses, gravity, path)
+        if made is None:
+            return
+        chain, primary = made
+        sk = ss.skeleton
+        for n, entry in enumerate(spec.ik):
+            kind = next(
+                k
+                for k in ("position", "orientation", "pose", "pole")
+                if getattr(entry, k) is not None
+            )
+            c = getattr(entry, kind)
+            named = [c.joint, c.root, c.effector] if kind == "pole" else [c.joint]
+            moved = {j for name in named for j in sk.ancestors(name)}
+            for k, joint in enumerate(sec.joints):
+                if sk.joint_index(joint) in moved:
+                    self.add(
+                        (*path, "joints", k),
+                        f"joint {joint!r} is moved by the IK constraint skeletons[{index}]."
+                        f"ik[{n}].{kind} (on {c.joint!r}): expected secondary joints that no "
+                        "IK constraint depends on (not a constrained joint or its ancestor)",
+                    )
+                    return
+        try:  # its settings checked on the first two keyed frames
+            chain(Motion(sk, primary.params[:2], primary.frame_time, primary.start_time))
+        except InputError as exc:
+            self.add(path, str(exc))
+            return
+        skeletons[spec.name] = dataclasses.replace(ss, secondary=(*ss.secondary, chain))
 
     # ------------------------------------------------------------------- simulation
     def _start(self, values: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -454,6 +510,33 @@ class PhysicsSection(Section):
         self._rebind(obj.paths["position"], curves.linear(self.times, frames[:, :3, 3]), path)
         q = continuous_signs(quat_from_matrix(frames[:, :3, :3]))
         self._rebind(obj.paths["rotation"], curves.slerp(self.times, q), path)
+
+
+@dataclasses.dataclass(frozen=True)
+class SecondaryChain:
+    """A ``secondary`` modifier as a function of the primary motion: ``chain(motion)`` is
+    :func:`animkit.dynamics.secondary` with its joints, stiffness, damping, gravity (3,) in
+    the figure's frame and longest step (seconds)."""
+
+    joints: tuple[str, ...]
+    stiffness: float | list[float]
+    damping: float | list[float]
+    gravity: FloatArray
+    max_step: float
+
+    def __call__(self, motion: Motion) -> Motion:
+        return dyn.secondary(
+            motion,
+            list(self.joints),
+            stiffness=self.stiffness,
+            damping=self.damping,
+            gravity=self.gravity,
+            max_step=self.max_step,
+        )
+
+    def params(self, sk: Any) -> list[int]:
+        """The indices of the chain's parameters in skeleton ``sk``'s pose vector."""
+        return sorted({i for j in self.joints for i in range(*sk.param_slice(j).indices(sk.dof))})
 
 
 def _rigid_body(

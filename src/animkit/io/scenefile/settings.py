@@ -9,13 +9,16 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from animkit.errors import FileFormatError
 from animkit.skeleton import Motion, Skeleton
+
+if TYPE_CHECKING:
+    from animkit.io.scenefile.physics import SecondaryChain
 
 __all__ = [
     "MAX_FILE_BYTES",
@@ -203,6 +206,10 @@ class SceneSkeleton:
             (:func:`animkit.skeleton.frames.up_to_y`); ``to_world @ skeleton.fk(p)`` are
             its joints in the scene. IK targets are given in the scene's frame and solved
             in the skeleton's own.
+        secondary: for a skeleton with ``ik``, its ``secondary`` modifiers
+            (:class:`~animkit.io.scenefile.physics.SecondaryChain`), applied to the solved
+            motion by :meth:`Scene.solve_ik`; empty otherwise (the chains driven by the keys
+            are bound to the clip).
     """
 
     name: str
@@ -214,6 +221,7 @@ class SceneSkeleton:
     ik_method: str
     paths: dict[str, str]
     to_world: FloatArray = field(default_factory=lambda: np.eye(4))
+    secondary: tuple[SecondaryChain, ...] = ()
 
 
 @dataclass(frozen=True)
