@@ -128,3 +128,17 @@ def test_a_skeleton_without_ik_keeps_its_chain_on_the_clip() -> None:
     scene = parse_scene(before + "    modifiers:" + after.split("    modifiers:")[1])
     entry = scene.skeletons["arm"]
     assert entry.secondary == () and "a1.rz" in entry.paths  # bound to the keyed spring
+
+
+def test_the_rendered_skeleton_carries_the_spring(moving: ak.io.Scene) -> None:
+    from animkit.render.scene import scene_frames
+    from animkit.render.shapes import SkeletonPose
+
+    frames, _, _ = scene_frames(moving, moving.times)
+    drawn = np.stack([next(x for x in items if isinstance(x, SkeletonPose)).positions
+                      for items in frames])  # fmt: skip
+    final = moving.solve_ik("arm")
+    expected = moving.joint_to_world("arm", final.params, final.times)[..., :3, 3]
+    np.testing.assert_allclose(drawn, expected, atol=1e-9)
+    tip = moving.skeletons["arm"].skeleton.joint_index("tip")
+    assert np.abs(drawn[:, tip] - moving.sample_frames()["objects/bead/position"]).max() < 1e-9
