@@ -102,13 +102,9 @@ def test_the_converted_scene_carries_the_spring(moving: ak.io.Scene, tmp_path: P
     sk, bk = moving.skeletons["arm"].skeleton, back.skeleton
     tips = [sk.joint_index("tip"), bk.joint_index("tip")]
     drawn = sk.fk(final.params)[:, tips[0], :3, 3]
+    still = sk.fk(moving.solve_ik("arm", secondary=False).params)[:, tips[0], :3, 3]
     assert back.params.shape[0] == final.params.shape[0]
-    assert (
-        np.abs(
-            drawn - sk.fk(moving.solve_ik("arm", secondary=False).params)[:, tips[0], :3, 3]
-        ).max()
-        > 0.01
-    )
+    assert np.abs(drawn - still).max() > 0.01  # the spring is what was written
     np.testing.assert_allclose(bk.fk(back.params)[:, tips[1], :3, 3], drawn, atol=1e-4)
 
 
