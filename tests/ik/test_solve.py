@@ -188,9 +188,10 @@ def test_restarts_rescue_what_a_single_attempt_misses(panda, rng):
     many = ak.ik.solve(panda, [ak.ik.Pose("panda_hand_tcp", t)], restarts=30)
     assert not once.converged.all()
     assert many.converged.all()
-    # with restarts to follow, an attempt stops early at a stall: nearly all problems that
-    # converge alone still converge at the first attempt
-    assert (many.attempts[once.converged] == 1).mean() >= 0.9
+    # with restarts to follow, an attempt stops early at a stall (E down by less than
+    # STALL_RATIO over STALL_WINDOW iterations): most problems that converge alone still
+    # converge at the first attempt, a few slow ones are cut short for a restart
+    assert (many.attempts[once.converged] == 1).mean() >= 0.85
 
 
 @pytest.mark.parametrize("method", ["differential", "penalty", "sqp"])

@@ -60,8 +60,8 @@ def test_the_options_class_names_the_method(panda, rng):
 def test_damping_factor_and_its_former_name(panda, rng):
     t = _targets(panda, rng, 3)
     con = ak.ik.Pose("panda_hand_tcp", t)
-    a = ak.ik.solve(panda, con, restarts=0, damping_factor=0.05)
-    b = ak.ik.solve(panda, con, restarts=0, damping=0.05)
+    a = ak.ik.solve(panda, con, restarts=0, damping_factor=0.3)
+    b = ak.ik.solve(panda, con, restarts=0, damping=0.3)
     c = ak.ik.solve(panda, con, restarts=0)
     np.testing.assert_array_equal(a.params, b.params)
     assert not np.array_equal(a.params, c.params)  # the factor is used

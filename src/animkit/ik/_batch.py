@@ -28,11 +28,12 @@ IntArray = NDArray[np.int64]
 
 
 class Restarts:
-    """Seeded restart poses of the free variables (n,): uniform between the limits where
-    both are finite, else the start value + (2u - 1) span; clipped into the limits.
+    """Seeded restart poses of the free variables (n,): uniform over the middle fraction
+    ``spread`` of the limit interval where both limits are finite, else the start value +
+    (2u - 1) span; clipped into the limits.
 
     lower, upper, span: (n,) in the file's units (span -1 where both limits are finite);
-    cols: (n,) the variables' scales; keys: (N,) problem keys."""
+    cols: (n,) the variables' scales; keys: (N,) problem keys; spread: in (0, 1]."""
 
     def __init__(
         self,
@@ -41,8 +42,10 @@ class Restarts:
         span: FloatArray,
         cols: FloatArray,
         keys: NDArray[np.uint64],
+        spread: float,
     ) -> None:
         self.lower, self.upper, self.span, self.cols, self.keys = lower, upper, span, cols, keys
+        self.spread = spread
 
     def starts(self, idx: IntArray, attempt: int, z_start: FloatArray) -> FloatArray:
         """(len(idx), n) scaled start variables of ``attempt`` for the problems idx, whose
@@ -50,7 +53,8 @@ class Restarts:
         u = uniform(self.keys[idx], attempt, self.span.size)
         finite = self.span < 0.0
         lo = np.where(finite, self.lower, 0.0)
-        inside = lo + u * (np.where(finite, self.upper, 0.0) - lo)
+        hi = np.where(finite, self.upper, 0.0)
+        inside = 0.5 * (lo + hi) + (u - 0.5) * (hi - lo) * self.spread
         around = z_start * self.cols + (2.0 * u - 1.0) * self.span
         z = np.clip(np.where(finite, inside, around), self.lower, self.upper)
         return np.asarray(z / self.cols, dtype=np.float64)

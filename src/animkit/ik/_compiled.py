@@ -52,7 +52,9 @@ def layout(solver: Solver) -> _kernel.KernelProblem:
         h_free = np.ascontiguousarray(quad[1][solver.free])
     o = solver.options
     tol_p, tol_o = o.tolerances
-    opt_f = np.array([o.alpha, o.nullspace_gain, o.damping_factor, o.min_damping, tol_p, tol_o])
+    opt_f = np.array(
+        [o.alpha, o.nullspace_gain, o.damping_factor, o.min_damping, tol_p, tol_o, o.restart_spread]
+    )
     opt_i = np.array(
         [
             o.max_iterations,

@@ -3,11 +3,12 @@
 It runs the algorithm of :func:`animkit.ik.differential.iterate` (and the restarts of
 :class:`animkit.ik.Solver`) for one problem at a time with no Python in the loop: the
 residuals of :mod:`animkit.ik._kernel_residuals`, the damped least-norm step of
-:mod:`animkit.ik._kernel_step`, Levenberg-Marquardt control of the damping, restarts.
-Batches run in parallel over problems, each problem scheduling its own restarts. A pose on a
-serial chain of revolute primitives takes the specialized path of
-:mod:`animkit.ik._kernel_revolute` (the same algorithm; the tests compare the two). The numpy
-path stays the reference: the tests compare the two.
+:mod:`animkit.ik._kernel_step`, Levenberg-Marquardt control of the damping and restarts on
+the schedule of :mod:`animkit.ik.schedule`. Batches run in parallel over problems, each
+problem scheduling its own restarts in its lane. A pose on a serial chain of revolute
+primitives evaluates the specialized residuals of :mod:`animkit.ik._kernel_revolute` (the
+same iterations; the tests compare the two). The numpy path stays the reference: the tests
+compare the two.
 """
 
 from __future__ import annotations
@@ -19,7 +20,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.ik._kernel_residuals import KernelChain, KernelProblem, evaluate, residuals
-from animkit.ik._kernel_revolute import (
+from animkit.ik._kernel_revolute import RevoluteChain, revolute_chain, revolute_residuals
+from animkit.ik._kernel_step import damped_step, step_diagonal
+from animkit.ik._random import problem_key_one, uniform_one
+from animkit.ik.schedule import (
     ATTEMPT_ITERATIONS,
     LAM_DOWN,
     LAM_MAX,
@@ -27,23 +31,44 @@ from animkit.ik._kernel_revolute import (
     LAM_UP,
     STALL_RATIO,
     STALL_WINDOW,
-    revolute_chain,
-    solve_one_revolute,
 )
-from animkit.ik._kernel_step import CLAMP_PASSES, damped_step
-from animkit.ik._random import problem_key_one, uniform_one
 from animkit.skeleton.compiling import first_call
 from animkit.skeleton.tables import ChainTables
 
-__all__ = [
-    "ATTEMPT_ITERATIONS", "CLAMP_PASSES", "LAM_DOWN", "LAM_MAX", "LAM_MIN", "LAM_UP",
-    "SOLVE_PARALLEL", "SOLVE_SERIAL", "STALL_RATIO", "STALL_WINDOW", "KernelProblem",
-    "evaluate", "solve_batch",
-]  # fmt: skip
+__all__ = ["SOLVE_PARALLEL", "SOLVE_SERIAL", "KernelProblem", "evaluate", "solve_batch"]
 
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _energy(
+    p: np.ndarray,
+    target: np.ndarray,
+    use_rc: bool,
+    rc: RevoluteChain,
+    cols: np.ndarray,
+    chain: ChainTables | KernelChain,
+    prob: KernelProblem,
+    r: np.ndarray,
+    jac: np.ndarray,
+    errs: np.ndarray,
+    world: np.ndarray,
+    waxis: np.ndarray,
+    worigin: np.ndarray,
+    s33: np.ndarray,
+    e3: np.ndarray,
+    org: np.ndarray,
+) -> float:
+    """E at p, with r, jac and errs: the revolute chain's residuals when ``use_rc``, else
+    the general ones (the rest is scratch)."""
+    if use_rc:
+        return revolute_residuals(
+            p, rc, cols, prob.con_f[0, 3], prob.con_f[0, 4], target, r, jac, errs, s33[0],
+            s33[1], e3, org,
+        )  # fmt: skip
+    return residuals(p, chain, prob, target, r, jac, True, world, waxis, worigin, errs, s33, e3)
 
 
 @numba.njit(cache=True, fastmath={"contract"})
@@ -54,32 +79,28 @@ def _solve_one(
     bits: np.ndarray,
     chain: ChainTables | KernelChain,
     prob: KernelProblem,
+    rc: RevoluteChain,
+    use_rc: bool,
     out_p: np.ndarray,
     out_f: np.ndarray,
     out_i: np.ndarray,
 ) -> None:
     """Solve problem i from the full pose ``start`` (P,), with restarts; write the results.
+    ``use_rc``: evaluate the residuals on the revolute chain ``rc`` (a problem that
+    :func:`revolute_chain` accepts).
 
-    opt_f: alpha, nullspace gain, lam0, min_damping, position tol, orientation tol.
+    opt_f: alpha, nullspace gain, lam0, min_damping, position tol, orientation tol,
+    restart spread.
     opt_i: max_iterations, restarts, has objective (0/1), seed, m_inv diagonal (0/1).
     out_f[i]: E, position error, orientation error; out_i[i]: iterations, attempts,
     converged (0/1). The algorithm is animkit.ik.differential.iterate's, attempt by attempt.
     """
     free, lower, upper, span = prob.free, prob.lower, prob.upper, prob.span
-    m_inv, g_rows, h_free, opt_f, opt_i = (
-        prob.m_inv,
-        prob.g_rows,
-        prob.h_free,
-        prob.opt_f,
-        prob.opt_i,
-    )
+    m_inv, g_rows, h_free = prob.m_inv, prob.g_rows, prob.h_free
+    opt_f, opt_i = prob.opt_f, prob.opt_i
     m = prob.rows
-    alpha = opt_f[0]
-    gain = opt_f[1]
-    lam0 = opt_f[2]
-    min_damping = opt_f[3]
-    tol_p = opt_f[4]
-    tol_o = opt_f[5]
+    alpha, gain, lam0, min_damping = opt_f[0], opt_f[1], opt_f[2], opt_f[3]
+    tol_p, tol_o, spread = opt_f[4], opt_f[5], opt_f[6]
     max_iter = opt_i[0]
     restarts = opt_i[1]
     has_obj = opt_i[2] != 0 and gain != 0.0
@@ -97,6 +118,11 @@ def _solve_one(
     worigin = np.empty((n_prims, 3))
     s33 = np.empty((2, 3, 3))
     e3 = np.empty(3)
+    org = np.empty((n, 6))
+    cols = np.empty(n, dtype=np.int64)
+    if use_rc:
+        for k in range(n):
+            cols[k] = prob.colmap[rc[3][k]]
     p = start.copy()
     pt = start.copy()
     best_p = start.copy()
@@ -117,6 +143,9 @@ def _solve_one(
     mb = np.empty((n, m + n))
     locked = np.zeros(n, dtype=np.bool_)
     d_lock = np.zeros(n)
+    d_inv = np.empty(n)
+    for j in range(n):
+        d_inv[j] = m_inv[j, j]
     best_e = np.inf
     best_pos = 0.0
     best_ori = 0.0
@@ -125,20 +154,21 @@ def _solve_one(
     attempts = 0
     for attempt in range(restarts + 1):
         attempts += 1
-        for j in range(n):
+        for j in range(n):  # the start: p0, then seeded draws (animkit.ik._batch.Restarts)
             if attempt == 0:
                 v = start[free[j]]
             else:
                 u = uniform_one(key, attempt, j)
                 if span[j] < 0.0:
-                    v = lower[j] + u * (upper[j] - lower[j])
+                    v = 0.5 * (lower[j] + upper[j]) + (u - 0.5) * (upper[j] - lower[j]) * spread
                 else:
                     v = start[free[j]] + (2.0 * u - 1.0) * span[j]
             z[j] = min(max(v, lower[j]), upper[j])
             p[free[j]] = z[j]
-        energy = residuals(
-            p, chain, prob, target, r, jac, True, world, waxis, worigin, errs, s33, e3
-        )
+        energy = _energy(
+            p, target, use_rc, rc, cols, chain, prob, r, jac, errs, world, waxis, worigin, s33,
+            e3, org,
+        )  # fmt: skip
         stall = attempt < restarts
         limit = min(max_iter, ATTEMPT_ITERATIONS) if stall else max_iter
         lam = lam0
@@ -152,13 +182,13 @@ def _solve_one(
             for a in range(m):
                 for j in range(n):
                     if diag:
-                        v = m_inv[j, j] * jac[a, j]
+                        v = d_inv[j] * jac[a, j]
                     else:
                         v = 0.0
                         for t in range(n):
                             v += m_inv[j, t] * jac[a, t]
                     trace += jac[a, j] * v
-            mu = lam * energy + min_damping * (1.0 + trace / m)
+            mu = lam * np.sqrt(2.0 * energy) + min_damping * (1.0 + trace / m)
             if has_obj:
                 for j in range(n):  # grad g / 2 on the free variables: G p - h
                     v = -h_free[j]
@@ -167,7 +197,7 @@ def _solve_one(
                     dz[j] = v
                 for j in range(n):
                     if diag:
-                        v = m_inv[j, j] * dz[j]
+                        v = d_inv[j] * dz[j]
                     else:
                         v = 0.0
                         for t in range(n):
@@ -178,16 +208,26 @@ def _solve_one(
                 for j in range(n):
                     v -= jac[a, j] * dz0[j]
                 rhs[a] = v
-            damped_step(
-                jac, rhs, m_inv, mu, dz0, z, lower, upper, dz, bmat, amat, yv, mb, locked,
-                d_lock, diag,
-            )  # fmt: skip
+            if use_rc:  # six rows: fixed trip counts
+                step_diagonal(
+                    jac, rhs, d_inv, mu, dz0, z, lower, upper, dz, amat, yv, mb, locked, d_lock, 6
+                )  # fmt: skip
+            elif diag:
+                step_diagonal(
+                    jac, rhs, d_inv, mu, dz0, z, lower, upper, dz, amat, yv, mb, locked, d_lock, m
+                )  # fmt: skip
+            else:
+                damped_step(
+                    jac, rhs, m_inv, mu, dz0, z, lower, upper, dz, bmat, amat, yv, mb, locked,
+                    d_lock,
+                )  # fmt: skip
             for j in range(n):
                 zt[j] = min(max(z[j] + dz[j], lower[j]), upper[j])
                 pt[free[j]] = zt[j]
-            e_t = residuals(
-                pt, chain, prob, target, rt, jt, True, world, waxis, worigin, errs_t, s33, e3
-            )
+            e_t = _energy(
+                pt, target, use_rc, rc, cols, chain, prob, rt, jt, errs_t, world, waxis,
+                worigin, s33, e3, org,
+            )  # fmt: skip
             if e_t < energy:  # accept: the trial's buffers become the current ones
                 energy = e_t
                 z, zt = zt, z
@@ -246,7 +286,7 @@ def _solve_serial(
     *tables: Any,
 ) -> None:
     """Every problem in turn; ``sequential``: problem i starts from problem i - 1's answer;
-    ``fast``: a serial revolute chain under a pose takes the path of
+    ``fast``: a serial revolute chain under a pose evaluates the residuals of
     :mod:`animkit.ik._kernel_revolute`."""
     chain = KernelChain(*tables[:5])
     prob = KernelProblem(*tables[5:])
@@ -260,10 +300,7 @@ def _solve_serial(
         if sequential and i > 0:
             for j in range(free.shape[0]):
                 start[free[j]] = out_p[i - 1, free[j]]
-        if use_rc:
-            solve_one_revolute(i, start, targets, bits, rc, prob, out_p, out_f, out_i)
-        else:
-            _solve_one(i, start, targets, bits, chain, prob, out_p, out_f, out_i)
+        _solve_one(i, start, targets, bits, chain, prob, rc, use_rc, out_p, out_f, out_i)
 
 
 @numba.njit(cache=True, fastmath={"contract"}, parallel=True)
@@ -276,10 +313,7 @@ def _solve_parallel(starts: np.ndarray, targets: np.ndarray, bits: np.ndarray, *
     rc = revolute_chain(chain, prob)
     use_rc = rest[1] and rc[0]
     for i in numba.prange(starts.shape[0]):
-        if use_rc:
-            solve_one_revolute(i, starts[i].copy(), targets, bits, rc, prob, out_p, out_f, out_i)
-        else:
-            _solve_one(i, starts[i].copy(), targets, bits, chain, prob, out_p, out_f, out_i)
+        _solve_one(i, starts[i].copy(), targets, bits, chain, prob, rc, use_rc, out_p, out_f, out_i)
 
 
 SOLVE_SERIAL: Any = _solve_serial

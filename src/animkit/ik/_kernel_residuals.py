@@ -40,7 +40,9 @@ from animkit.skeleton.primitives import (
 )
 from animkit.skeleton.tables import EXP, ROT, ROTX, ROTY, ROTZ, TRANS, TX, TY, TZ, ChainTables
 
-__all__ = ["KernelChain", "KernelProblem", "evaluate", "forward_chain", "residuals"]
+__all__ = [
+    "KernelChain", "KernelProblem", "evaluate", "forward_chain", "residuals", "rotate_frame",
+]  # fmt: skip
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -69,7 +71,8 @@ class KernelProblem(NamedTuple):
         lower, upper, span: (n,) bounds and restart spreads (file units).
         m_inv: (n, n) inverse metric (file units).
         g_rows, h_free: the quadratic objective's rows (n, P) and (n,), or (0, P) and zeros.
-        opt_f: alpha, null-space gain, lam0, min damping, position and orientation tolerances.
+        opt_f: alpha, null-space gain, lam0, min damping, position and orientation tolerances,
+            restart spread.
         opt_i: max iterations, restarts, has objective (0/1), seed, diagonal metric (0/1).
         rows: m, the number of residual rows.
     """
@@ -88,6 +91,38 @@ class KernelProblem(NamedTuple):
     opt_f: FloatArray
     opt_i: IntArray
     rows: int
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def rotate_frame(
+    axis: int,
+    c: float,
+    sn: float,
+    m00: float,
+    m01: float,
+    m02: float,
+    m10: float,
+    m11: float,
+    m12: float,
+    m20: float,
+    m21: float,
+    m22: float,
+) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """The rotation part of a running transform times a rotation by the angle (cos c,
+    sin sn) about its local axis ``axis`` (0 x, 1 y, 2 z): the nine entries, row-major."""
+    if axis == 2:
+        m00, m01 = c * m00 + sn * m01, c * m01 - sn * m00
+        m10, m11 = c * m10 + sn * m11, c * m11 - sn * m10
+        m20, m21 = c * m20 + sn * m21, c * m21 - sn * m20
+    elif axis == 0:
+        m01, m02 = c * m01 + sn * m02, c * m02 - sn * m01
+        m11, m12 = c * m11 + sn * m12, c * m12 - sn * m11
+        m21, m22 = c * m21 + sn * m22, c * m22 - sn * m21
+    else:
+        m00, m02 = c * m00 - sn * m02, c * m02 + sn * m00
+        m10, m12 = c * m10 - sn * m12, c * m12 + sn * m10
+        m20, m22 = c * m20 - sn * m22, c * m22 + sn * m20
+    return m00, m01, m02, m10, m11, m12, m20, m21, m22
 
 
 @numba.njit(cache=True, fastmath={"contract"})
@@ -137,51 +172,23 @@ def forward_chain(
                 worigin[k, 0] = m03
                 worigin[k, 1] = m13
                 worigin[k, 2] = m23
-            if kind in (ROTZ, TZ):
+            if kind in (ROTX, ROTY, ROTZ, TX, TY, TZ):
+                ax = 0 if kind in (ROTX, TX) else (1 if kind in (ROTY, TY) else 2)
+                if kind in (ROTX, ROTY, ROTZ):  # (the axis column is left unchanged)
+                    m00, m01, m02, m10, m11, m12, m20, m21, m22 = rotate_frame(
+                        ax, math.cos(q), math.sin(q), m00, m01, m02, m10, m11, m12, m20, m21, m22
+                    )
+                a0 = m00 if ax == 0 else (m01 if ax == 1 else m02)
+                a1 = m10 if ax == 0 else (m11 if ax == 1 else m12)
+                a2 = m20 if ax == 0 else (m21 if ax == 1 else m22)
                 if want:
-                    waxis[k, 0, 0] = m02
-                    waxis[k, 0, 1] = m12
-                    waxis[k, 0, 2] = m22
-                if kind == TZ:
-                    m03 += q * m02
-                    m13 += q * m12
-                    m23 += q * m22
-                else:
-                    c = math.cos(q)
-                    sn = math.sin(q)
-                    m00, m01 = c * m00 + sn * m01, c * m01 - sn * m00
-                    m10, m11 = c * m10 + sn * m11, c * m11 - sn * m10
-                    m20, m21 = c * m20 + sn * m21, c * m21 - sn * m20
-            elif kind in (ROTX, TX):
-                if want:
-                    waxis[k, 0, 0] = m00
-                    waxis[k, 0, 1] = m10
-                    waxis[k, 0, 2] = m20
-                if kind == TX:
-                    m03 += q * m00
-                    m13 += q * m10
-                    m23 += q * m20
-                else:
-                    c = math.cos(q)
-                    sn = math.sin(q)
-                    m01, m02 = c * m01 + sn * m02, c * m02 - sn * m01
-                    m11, m12 = c * m11 + sn * m12, c * m12 - sn * m11
-                    m21, m22 = c * m21 + sn * m22, c * m22 - sn * m21
-            elif kind in (ROTY, TY):
-                if want:
-                    waxis[k, 0, 0] = m01
-                    waxis[k, 0, 1] = m11
-                    waxis[k, 0, 2] = m21
-                if kind == TY:
-                    m03 += q * m01
-                    m13 += q * m11
-                    m23 += q * m21
-                else:
-                    c = math.cos(q)
-                    sn = math.sin(q)
-                    m00, m02 = c * m00 - sn * m02, c * m02 + sn * m00
-                    m10, m12 = c * m10 - sn * m12, c * m12 + sn * m10
-                    m20, m22 = c * m20 - sn * m22, c * m22 + sn * m20
+                    waxis[k, 0, 0] = a0
+                    waxis[k, 0, 1] = a1
+                    waxis[k, 0, 2] = a2
+                if kind in (TX, TY, TZ):
+                    m03 += q * a0
+                    m13 += q * a1
+                    m23 += q * a2
             elif kind == TRANS:
                 x, y, z = prim_f[k, 0], prim_f[k, 1], prim_f[k, 2]
                 a0 = m00 * x + m01 * y + m02 * z

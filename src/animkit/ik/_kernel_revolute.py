@@ -1,12 +1,13 @@
-"""The compiled solver's path for the commonest problem: one full-pose constraint on a serial
+"""The compiled residuals for the commonest problem: one full-pose constraint on a serial
 chain whose every variable is one revolute primitive (an arm: the Panda, a UR5, a limb).
 
 The chain is flattened once per call into K steps, "fixed transform ``pre[k]``, then a
 rotation about local axis ``axis[k]``", and a ``tail`` to the constrained frame (the
-constraint's point folded in), so that an iteration walks K steps in registers: no table
+constraint's point folded in), so that an evaluation walks K steps in registers: no table
 lookups, no per-slot world transforms, Jacobian columns a_k x (x - o_k) and J_l(e)^-1 a_k as
-the walk goes. The algorithm is :func:`animkit.ik._kernel._solve_one`'s, step for step (the
-tests compare the two); problems outside this shape take the general kernel.
+the walk goes. :func:`animkit.ik._kernel._solve_one` runs the same iterations on these
+residuals or on the general ones of :mod:`animkit.ik._kernel_residuals` (the tests compare
+the two); problems outside this shape take the general residuals.
 """
 
 from __future__ import annotations
@@ -16,26 +17,14 @@ import math
 import numba
 import numpy as np
 
-from animkit.ik._kernel_residuals import KernelChain, KernelProblem
-from animkit.ik._kernel_step import CLAMP_PASSES, lock_crossings
-from animkit.ik._random import problem_key_one, uniform_one
+from animkit.ik._kernel_residuals import KernelChain, KernelProblem, rotate_frame
 from animkit.ik.constraints import POSE
 from animkit.skeleton.primitives import left_jacobian_inverse, rotation_log
 from animkit.skeleton.tables import ROTX, ROTY, ROTZ, ChainTables
 
-__all__ = ["RevoluteChain", "revolute_chain", "revolute_residuals", "solve_one_revolute"]
+__all__ = ["RevoluteChain", "revolute_chain", "revolute_residuals"]
 
 RevoluteChain = tuple[bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-
-# the Levenberg-Marquardt and restart constants of animkit.ik._kernel (which imports this
-# module, so they are defined here and re-exported there)
-STALL_WINDOW = 4
-STALL_RATIO = 5e-2
-LAM_MIN = 1e-9
-LAM_MAX = 1e9
-LAM_DOWN = 0.7  # lam *= LAM_DOWN after an accepted step
-LAM_UP = 4.0  # lam *= LAM_UP after a rejected one
-ATTEMPT_ITERATIONS = 1000000  # iterations of an attempt that a restart follows
 
 
 @numba.njit(cache=True, inline="always")
@@ -162,24 +151,13 @@ def revolute_residuals(
         m23 = a0 * o[0, 3] + a1 * o[1, 3] + a2 * o[2, 3] + m23
         org[k, 0], org[k, 1], org[k, 2] = m03, m13, m23
         q = sb[k, 0] * p[param[k]] + sb[k, 1]
-        c = math.cos(q)
-        sn = math.sin(q)
         ax = axis[k]
-        if ax == 2:
-            org[k, 3], org[k, 4], org[k, 5] = m02, m12, m22
-            m00, m01 = c * m00 + sn * m01, c * m01 - sn * m00
-            m10, m11 = c * m10 + sn * m11, c * m11 - sn * m10
-            m20, m21 = c * m20 + sn * m21, c * m21 - sn * m20
-        elif ax == 0:
-            org[k, 3], org[k, 4], org[k, 5] = m00, m10, m20
-            m01, m02 = c * m01 + sn * m02, c * m02 - sn * m01
-            m11, m12 = c * m11 + sn * m12, c * m12 - sn * m11
-            m21, m22 = c * m21 + sn * m22, c * m22 - sn * m21
-        else:
-            org[k, 3], org[k, 4], org[k, 5] = m01, m11, m21
-            m00, m02 = c * m00 - sn * m02, c * m02 + sn * m00
-            m10, m12 = c * m10 - sn * m12, c * m12 + sn * m10
-            m20, m22 = c * m20 - sn * m22, c * m22 + sn * m20
+        org[k, 3] = m00 if ax == 0 else (m01 if ax == 1 else m02)
+        org[k, 4] = m10 if ax == 0 else (m11 if ax == 1 else m12)
+        org[k, 5] = m20 if ax == 0 else (m21 if ax == 1 else m22)
+        m00, m01, m02, m10, m11, m12, m20, m21, m22 = rotate_frame(
+            ax, math.cos(q), math.sin(q), m00, m01, m02, m10, m11, m12, m20, m21, m22
+        )
     o = tail
     x0 = m00 * o[0, 3] + m01 * o[1, 3] + m02 * o[2, 3] + m03
     x1 = m10 * o[0, 3] + m11 * o[1, 3] + m12 * o[2, 3] + m13
@@ -225,232 +203,3 @@ def revolute_residuals(
     for i in range(6):
         energy += r[i] * r[i]
     return 0.5 * energy
-
-
-@numba.njit(cache=True, fastmath={"contract"}, inline="always")
-def _cholesky6(a: np.ndarray, b: np.ndarray) -> bool:
-    """:func:`animkit.ik._kernel_step.cholesky_solve` for k = 6 (fixed trip counts)."""
-    for j in range(6):
-        d = a[j, j]
-        for t in range(j):
-            d -= a[j, t] * a[j, t]
-        if not d > 0.0:
-            return False
-        d = math.sqrt(d)
-        a[j, j] = d
-        for i in range(j + 1, 6):
-            v = a[i, j]
-            for t in range(j):
-                v -= a[i, t] * a[j, t]
-            a[i, j] = v / d
-    for i in range(6):
-        v = b[i]
-        for t in range(i):
-            v -= a[i, t] * b[t]
-        b[i] = v / a[i, i]
-    for i in range(5, -1, -1):
-        v = b[i]
-        for t in range(i + 1, 6):
-            v -= a[t, i] * b[t]
-        b[i] = v / a[i, i]
-    return True
-
-
-@numba.njit(cache=True, fastmath={"contract"})
-def step6(
-    jac: np.ndarray,
-    rhs: np.ndarray,
-    d_inv: np.ndarray,
-    mu: float,
-    z: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    dz: np.ndarray,
-    amat: np.ndarray,
-    y: np.ndarray,
-    mb: np.ndarray,
-    locked: np.ndarray,
-    d_lock: np.ndarray,
-) -> None:
-    """:func:`animkit.ik._kernel_step.damped_step` for 6 rows, a diagonal metric d_inv (n,)
-    and no null-space step: a locked variable's column moves to the right-hand side."""
-    n = jac.shape[1]
-    for j in range(n):
-        locked[j] = False
-    for it in range(CLAMP_PASSES + 1):
-        for j in range(n):  # mb = D_free J^T
-            d = 0.0 if locked[j] else d_inv[j]
-            for i in range(6):
-                mb[j, i] = d * jac[i, j]
-        for i in range(6):
-            for c in range(i + 1):
-                v = 0.0
-                for t in range(n):
-                    v += jac[i, t] * mb[t, c]
-                amat[i, c] = v
-                amat[c, i] = v
-            amat[i, i] += mu
-            v = rhs[i]
-            for j in range(n):
-                if locked[j]:
-                    v -= jac[i, j] * d_lock[j]
-            y[i] = v
-        if not _cholesky6(amat, y):
-            for j in range(n):
-                dz[j] = 0.0
-            return
-        for j in range(n):
-            if locked[j]:
-                dz[j] = d_lock[j]
-                continue
-            v = 0.0
-            for i in range(6):
-                v += mb[j, i] * y[i]
-            dz[j] = v
-        if it == CLAMP_PASSES:
-            break
-        if lock_crossings(z, dz, lower, upper, locked, d_lock) == 0:
-            break
-
-
-@numba.njit(cache=True, fastmath={"contract"})
-def solve_one_revolute(
-    i: int,
-    start: np.ndarray,
-    targets: np.ndarray,
-    bits: np.ndarray,
-    rc: RevoluteChain,
-    prob: KernelProblem,
-    out_p: np.ndarray,
-    out_f: np.ndarray,
-    out_i: np.ndarray,
-) -> None:
-    """:func:`animkit.ik._kernel._solve_one` on a chain that :func:`revolute_chain` accepts
-    (no objective pull, a diagonal metric): the same attempts, steps and outputs."""
-    free, lower, upper, span = prob.free, prob.lower, prob.upper, prob.span
-    m_inv, opt_f, opt_i = prob.m_inv, prob.opt_f, prob.opt_i
-    m = 6
-    alpha = opt_f[0]
-    lam0 = opt_f[2]
-    min_damping = opt_f[3]
-    tol_p = opt_f[4]
-    tol_o = opt_f[5]
-    max_iter = opt_i[0]
-    restarts = opt_i[1]
-    sw = prob.con_f[0, 3]
-    swp = prob.con_f[0, 4]
-    n = free.shape[0]
-    dof = start.shape[0]
-    cols = np.empty(n, dtype=np.int64)
-    param = rc[3]
-    for k in range(n):
-        cols[k] = prob.colmap[param[k]]
-    key = np.uint64(0)
-    if restarts > 0:
-        key = problem_key_one(np.uint64(opt_i[3]), bits[i])
-    target = targets[i]
-    rot = np.empty((3, 3))
-    jli = np.empty((3, 3))
-    e3 = np.empty(3)
-    org = np.empty((n, 6))
-    p = start.copy()
-    pt = start.copy()
-    best_p = start.copy()
-    z = np.empty(n)
-    zt = np.empty(n)
-    r = np.empty(m)
-    rt = np.empty(m)
-    jac = np.empty((m, n))
-    jt = np.empty((m, n))
-    errs = np.empty(2)
-    errs_t = np.empty(2)
-    dz = np.empty(n)
-    rhs = np.empty(m)
-    amat = np.empty((m, m))
-    yv = np.empty(m)
-    mb = np.empty((n, m))
-    d_inv = np.empty(n)
-    for j in range(n):
-        d_inv[j] = m_inv[j, j]
-    locked = np.zeros(n, dtype=np.bool_)
-    d_lock = np.zeros(n)
-    trace_d = 0.0
-    best_e = np.inf
-    best_pos = 0.0
-    best_ori = 0.0
-    best_conv = False
-    total = 0
-    attempts = 0
-    for attempt in range(restarts + 1):
-        attempts += 1
-        for j in range(n):
-            if attempt == 0:
-                v = start[free[j]]
-            else:
-                u = uniform_one(key, attempt, j)
-                if span[j] < 0.0:
-                    v = lower[j] + u * (upper[j] - lower[j])
-                else:
-                    v = start[free[j]] + (2.0 * u - 1.0) * span[j]
-            z[j] = min(max(v, lower[j]), upper[j])
-            p[free[j]] = z[j]
-        energy = revolute_residuals(p, rc, cols, sw, swp, target, r, jac, errs, rot, jli, e3, org)
-        stall = attempt < restarts
-        limit = min(max_iter, ATTEMPT_ITERATIONS) if stall else max_iter
-        lam = lam0
-        check = energy
-        since = 0
-        conv = errs[0] <= tol_p and errs[1] <= tol_o
-        it = 0
-        while not conv and it < limit:
-            it += 1
-            trace_d = 0.0
-            for a in range(m):
-                for j in range(n):
-                    v = d_inv[j] * jac[a, j]
-                    trace_d += jac[a, j] * v
-            mu = lam * energy + min_damping * (1.0 + trace_d / m)
-            for a in range(m):
-                rhs[a] = -alpha * r[a]
-            step6(jac, rhs, d_inv, mu, z, lower, upper, dz, amat, yv, mb, locked, d_lock)
-            for j in range(n):
-                zt[j] = min(max(z[j] + dz[j], lower[j]), upper[j])
-                pt[free[j]] = zt[j]
-            e_t = revolute_residuals(
-                pt, rc, cols, sw, swp, target, rt, jt, errs_t, rot, jli, e3, org
-            )
-            if e_t < energy:  # accept: the trial's buffers become the current ones
-                energy = e_t
-                z, zt = zt, z
-                p, pt = pt, p
-                r, rt = rt, r
-                jac, jt = jt, jac
-                errs, errs_t = errs_t, errs
-                lam = max(lam * LAM_DOWN, LAM_MIN)
-            else:
-                lam = min(lam * LAM_UP, LAM_MAX)
-            conv = errs[0] <= tol_p and errs[1] <= tol_o
-            since += 1
-            if since >= STALL_WINDOW:
-                if stall and energy > (1.0 - STALL_RATIO) * check:
-                    break
-                check = energy
-                since = 0
-        total += it
-        if attempt == 0 or (conv and not best_conv) or (conv == best_conv and energy < best_e):
-            best_e = energy
-            best_pos = errs[0]
-            best_ori = errs[1]
-            best_conv = conv
-            for j in range(dof):
-                best_p[j] = p[j]
-        if conv:
-            break
-    for j in range(dof):
-        out_p[i, j] = best_p[j]
-    out_f[i, 0] = best_e
-    out_f[i, 1] = best_pos
-    out_f[i, 2] = best_ori
-    out_i[i, 0] = total
-    out_i[i, 1] = attempts
-    out_i[i, 2] = 1 if best_conv else 0

@@ -8,15 +8,16 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["CLAMP_PASSES", "cholesky_solve", "damped_step", "lock_crossings"]
+from animkit.ik.schedule import CLAMP_PASSES
 
-CLAMP_PASSES = 3
+__all__ = ["cholesky_solve", "damped_step", "lock_crossings", "step_diagonal"]
 
 
-@numba.njit(cache=True, fastmath={"contract"})
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
 def cholesky_solve(a: np.ndarray, b: np.ndarray, k: int) -> bool:
     """Solve a[:k, :k] y = b[:k] in place (b becomes y) by Cholesky; a is overwritten.
-    Returns False (b untouched beyond use) when a is not numerically positive definite."""
+    Returns False (b untouched beyond use) when a is not numerically positive definite.
+    Inlined, so that a caller's constant k gives fixed trip counts."""
     for j in range(k):
         d = a[j, j]
         for t in range(j):
@@ -70,11 +71,24 @@ def lock_crossings(
     return new
 
 
-@numba.njit(cache=True, fastmath={"contract"})
-def _step_diagonal(
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _gram(b: np.ndarray, mb: np.ndarray, amat: np.ndarray, k: int) -> None:
+    """amat[:k, :k] = b[:k] @ mb[:, :k] (symmetric: the lower triangle mirrored)."""
+    n = mb.shape[0]
+    for i in range(k):
+        for c in range(i + 1):
+            v = 0.0
+            for t in range(n):
+                v += b[i, t] * mb[t, c]
+            amat[i, c] = v
+            amat[c, i] = v
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def step_diagonal(
     jac: np.ndarray,
     rhs: np.ndarray,
-    m_inv: np.ndarray,
+    d_inv: np.ndarray,
     mu: float,
     dz0: np.ndarray,
     z: np.ndarray,
@@ -86,24 +100,22 @@ def _step_diagonal(
     mb: np.ndarray,
     locked: np.ndarray,
     d_lock: np.ndarray,
+    m: int,
 ) -> None:
-    """:func:`_step` for a diagonal metric D: a locked variable drops out of the system (its
-    column moves to the right-hand side), which stays m x m. The same step as the extra
-    rows of the general case, since D is diagonal."""
-    m = jac.shape[0]
+    """:func:`damped_step` for a diagonal metric, d_inv (n,) its inverse's diagonal: a
+    locked variable drops out of the system (its column moves to the right-hand side),
+    which stays m x m (the same step as the extra rows of the general case, since the
+    metric is diagonal). ``m``: the rows of jac (a caller's constant fixes trip counts)."""
     n = jac.shape[1]
+    for j in range(n):
+        locked[j] = False
     for it in range(CLAMP_PASSES + 1):
         for j in range(n):  # mb = D_free J^T
-            d = 0.0 if locked[j] else m_inv[j, j]
+            d = 0.0 if locked[j] else d_inv[j]
             for i in range(m):
                 mb[j, i] = d * jac[i, j]
+        _gram(jac, mb, amat, m)
         for i in range(m):
-            for c in range(i + 1):
-                v = 0.0
-                for t in range(n):
-                    v += jac[i, t] * mb[t, c]
-                amat[i, c] = v
-                amat[c, i] = v
             amat[i, i] += mu
             v = rhs[i]
             for j in range(n):
@@ -124,8 +136,7 @@ def _step_diagonal(
             dz[j] = v
         if it == CLAMP_PASSES:
             break
-        new = lock_crossings(z, dz, lower, upper, locked, d_lock)
-        if new == 0:
+        if lock_crossings(z, dz, lower, upper, locked, d_lock) == 0:
             break
 
 
@@ -146,18 +157,15 @@ def damped_step(
     mb: np.ndarray,
     locked: np.ndarray,
     d_lock: np.ndarray,
-    diag: bool,
 ) -> None:
-    """The damped least-norm step with limit clamping (see differential.least_norm_step).
+    """The damped least-norm step with limit clamping (see differential.least_norm_step)
+    for a full metric inverse m_inv (n, n): locked variables become unit rows of B.
 
-    rhs (m,) = dv - J dz0; ``diag``: m_inv is diagonal. Writes dz (n,)."""
+    rhs (m,) = dv - J dz0. Writes dz (n,)."""
     m = jac.shape[0]
     n = jac.shape[1]
     for i in range(n):
         locked[i] = False
-    if diag:
-        _step_diagonal(jac, rhs, m_inv, mu, dz0, z, lower, upper, dz, amat, y, mb, locked, d_lock)
-        return
     n_locked = 0
     for it in range(CLAMP_PASSES + 1):
         k = m + n_locked
@@ -175,26 +183,13 @@ def damped_step(
                         bmat[row, j] = 0.0
                     bmat[row, i] = 1.0
                     row += 1
-        # mb = M^-1 B^T (n, k); A = B M^-1 B^T
-        if diag:
-            for j in range(n):
-                d = m_inv[j, j]
-                for i in range(k):
-                    mb[j, i] = d * b[i, j]
-        else:
-            for j in range(n):
-                for i in range(k):
-                    v = 0.0
-                    for t in range(n):
-                        v += m_inv[j, t] * b[i, t]
-                    mb[j, i] = v
-        for i in range(k):
-            for c in range(i + 1):
+        for j in range(n):  # mb = M^-1 B^T (n, k)
+            for i in range(k):
                 v = 0.0
                 for t in range(n):
-                    v += b[i, t] * mb[t, c]
-                amat[i, c] = v
-                amat[c, i] = v
+                    v += m_inv[j, t] * b[i, t]
+                mb[j, i] = v
+        _gram(b, mb, amat, k)
         for i in range(m):
             amat[i, i] += mu
             y[i] = rhs[i]

@@ -12,15 +12,16 @@ M^-1 grad g(z) pulls toward the natural pose (only in the null space of J when m
 
 Joint limits: a variable whose step would cross its bound is locked at the bound (an
 extra equality row dz_i = bound_i - z_i) and the step is solved again, up to
-``CLAMP_PASSES`` times; the trial pose is finally clipped into the bounds.
+``schedule.CLAMP_PASSES`` times; the trial pose is finally clipped into the bounds.
 
 The full solve (:func:`iterate`) iterates that step with Levenberg-Marquardt control of the
-damping: mu = lam * E + min_damping * (1 + tr(J M^-1 J^T) / m), with E = |c_w|^2 / 2
-(Chan's damping, so mu -> 0 and convergence is quadratic near a solution); a trial pose
-that lowers E is accepted and lam halves, otherwise it is rejected and lam doubles. A run
-stops when the constraints meet their tolerances, after ``max_iterations``, or (when a
-restart follows) when E fell by less than ``STALL_RATIO`` over ``STALL_WINDOW`` iterations:
-a local minimum, where a restart is the better use of time.
+damping, on the schedule of :mod:`animkit.ik.schedule`: mu = lam |c_w| + min_damping (1 +
+tr(J M^-1 J^T) / m), with |c_w| = sqrt(2 E) the weighted residual's norm (damping from the
+error norm, so mu -> 0 and convergence is quadratic near a solution); a trial pose that
+lowers E is accepted and lam shrinks, otherwise it is rejected and lam grows. A run stops
+when the constraints meet their tolerances, after ``max_iterations``, or (when a restart
+follows) when E fell by less than ``STALL_RATIO`` over ``STALL_WINDOW`` iterations: a local
+minimum, where a restart is the better use of time.
 The compiled solver of :mod:`animkit.ik._kernel` runs the same algorithm.
 """
 
@@ -32,20 +33,11 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from animkit.ik._kernel import (
-    CLAMP_PASSES,
-    LAM_DOWN,
-    LAM_MAX,
-    LAM_MIN,
-    LAM_UP,
-    STALL_RATIO,
-    STALL_WINDOW,
-)
+from animkit.ik import schedule
 from animkit.ik.options import SolverOptions, check_number
 from animkit.ik.problem import Problem
 
 __all__ = [
-    "CLAMP_PASSES",
     "DifferentialOptions",
     "DifferentialRun",
     "adaptive_damping",
@@ -68,16 +60,20 @@ class DifferentialOptions(SolverOptions):
         alpha: step fraction, dv = -alpha c, in (0, 1].
         nullspace_gain: gain of the pull toward the objective's minimum (0: none), >= 0.
         damping_factor: lam0 > 0, the initial factor of the Levenberg-Marquardt damping
-            mu = lam * E + min_damping (E the dimensionless residual energy).
+            mu = lam |r| + min_damping (|r| the norm of the dimensionless weighted
+            residual).
         min_damping: floor of mu (keeps the system solvable at a singularity), > 0.
+        restart_spread: as for every family; by default the middle
+            ``schedule.RESTART_SPREAD`` (a start away from the limits converges more often).
     """
 
     method: ClassVar[str] = "differential"
 
     alpha: float = 1.0
     nullspace_gain: float = 0.1
-    damping_factor: float = 0.3
+    damping_factor: float = 0.05
     min_damping: float = 1e-12
+    restart_spread: float = schedule.RESTART_SPREAD
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -156,7 +152,7 @@ def least_norm_step(
     locked = np.zeros((n_batch, n), dtype=bool)
     d_lock = np.zeros((n_batch, n))
     dz = _solve_locked(jac, rhs, m_inv, mu, dz0, locked, d_lock)
-    for _ in range(CLAMP_PASSES):
+    for _ in range(schedule.CLAMP_PASSES):
         new, locked, d_lock = lock_crossings(z, dz, lower, upper, locked, d_lock)
         if not new:
             break
@@ -244,7 +240,7 @@ def iterate(
         iterations[idx] += 1
         ji = jac[idx]
         trace = np.einsum("nai,ij,naj->n", ji, m_inv, ji)
-        mu = lam[idx] * energy[idx] + o.min_damping * (1.0 + trace / ji.shape[1])
+        mu = lam[idx] * np.sqrt(2.0 * energy[idx]) + o.min_damping * (1.0 + trace / ji.shape[1])
         dz0 = nullspace_pull(sub, zi, m_inv, o.nullspace_gain)
         dv = -o.alpha * c[idx] * sqrt_w
         dz = least_norm_step(ji, dv, m_inv, mu, zi, problem.lower, problem.upper, dz0)
@@ -260,13 +256,15 @@ def iterate(
             post[acc],
             orit[acc],
         )
-        lam[a] = np.maximum(lam[a] * LAM_DOWN, LAM_MIN)
+        lam[a] = np.maximum(lam[a] * schedule.LAM_DOWN, schedule.LAM_MIN)
         r = idx[~acc]
-        lam[r] = np.minimum(lam[r] * LAM_UP, LAM_MAX)
+        lam[r] = np.minimum(lam[r] * schedule.LAM_UP, schedule.LAM_MAX)
         converged[idx] = (pos[idx] <= tol_p) & (ori[idx] <= tol_o)
         since[idx] += 1
-        full = idx[since[idx] >= STALL_WINDOW]
-        stalled = full[energy[full] > (1.0 - STALL_RATIO) * check[full]] if stall else full[:0]
+        full = idx[since[idx] >= schedule.STALL_WINDOW]
+        stalled = (
+            full[energy[full] > (1.0 - schedule.STALL_RATIO) * check[full]] if stall else full[:0]
+        )
         check[full] = energy[full]
         since[full] = 0
         done[idx] = converged[idx]

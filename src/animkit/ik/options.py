@@ -77,6 +77,8 @@ class SolverOptions:
         position_tolerance: length unit; None: ``RELATIVE_TOLERANCE`` times the figure's
             characteristic length.
         orientation_tolerance: radians.
+        restart_spread: in (0, 1], the middle fraction of each finite limit interval that
+            the restarts draw their start values from.
     """
 
     method: ClassVar[str] = ""
@@ -84,12 +86,14 @@ class SolverOptions:
     max_iterations: int = 100
     position_tolerance: float | None = None
     orientation_tolerance: float = 1e-6
+    restart_spread: float = 1.0
 
     def __post_init__(self) -> None:
         check_int(self.max_iterations, "max_iterations", 1)
         if self.position_tolerance is not None:
             check_number(self.position_tolerance, "position_tolerance")
         check_number(self.orientation_tolerance, "orientation_tolerance")
+        check_number(self.restart_spread, "restart_spread", high=1.0, high_open=False)
 
     @property
     def tolerances(self) -> tuple[float, float]:

@@ -295,7 +295,9 @@ class Solver:
         scaled = scaled_problem(problem, self.rows, self.cols)
         z_start = base[:, self.free] / self.cols if z0 is None else z0
         keys = problem_keys(self.seed, np.concatenate(targets, axis=1))
-        draws = _batch.Restarts(self.lower, self.upper, self.span, self.cols, keys)
+        draws = _batch.Restarts(
+            self.lower, self.upper, self.span, self.cols, keys, self.options.restart_spread
+        )
         m_inv = self.m_inv / (self.cols[:, None] * self.cols)
         out = _batch.run_attempts(
             self.method, scaled, z_start, self.options, m_inv, self.restarts, draws, self.rows
