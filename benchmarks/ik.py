@@ -196,7 +196,7 @@ def bench_animkit(sk, row, targets, p0, batch_targets) -> list[Outcome]:
             f"{np.median(face_times) * 1e3:.3f} ms; batch of {batch_targets.shape[0]}: "
             f"{ok_batch.mean():.1%} solved, {res.iterations.mean():.1f} iterations and "
             f"{res.attempts.mean():.2f} attempts per target; {one_thread:.1f} µs/target on one "
-            f"thread; general kernel (no revolute-chain path): {general:.1f} µs/target",
+            f"thread; general residuals (no revolute-chain path): {general:.1f} µs/target",
         )
     ]
     # the numpy reference path, batch mode on the first targets (for the record)

@@ -166,7 +166,11 @@ def test_parallel_batches_equal_serial_ones(panda, rng, monkeypatch):
     parallel = ak.ik.solve(panda, [con], restarts=5)
     monkeypatch.setattr(_kernel, "PARALLEL_FROM", 10**9)
     serial = ak.ik.solve(panda, [con], restarts=5)
-    np.testing.assert_array_equal(parallel.params, serial.params)
+    # the same iterations and attempts; the answers to the last bits, except that kernels
+    # compiled afresh in one process may contract multiply-adds differently (FMA)
+    np.testing.assert_array_equal(parallel.iterations, serial.iterations)
+    np.testing.assert_array_equal(parallel.attempts, serial.attempts)
+    np.testing.assert_allclose(parallel.params, serial.params, rtol=0, atol=1e-12)
     assert parallel.converged.all()
 
 

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from animkit.ik._kernel_residuals import KernelChain, KernelProblem, evaluate, residuals
 from animkit.ik._kernel_revolute import RevoluteChain, revolute_chain, revolute_residuals
-from animkit.ik._kernel_step import damped_step, step_diagonal
+from animkit.ik._kernel_step import damped_step
 from animkit.ik._random import problem_key_one, uniform_one
 from animkit.ik.schedule import (
     ATTEMPT_ITERATIONS,
@@ -42,7 +42,7 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 
-@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+@numba.njit(cache=True, fastmath={"contract"})
 def _energy(
     p: np.ndarray,
     target: np.ndarray,
@@ -141,7 +141,8 @@ def _solve_one(
     amat = np.empty((m + n, m + n))
     yv = np.empty(m + n)
     mb = np.empty((n, m + n))
-    locked = np.zeros(n, dtype=np.bool_)
+    a_keep = np.empty((m, m))
+    locked = np.zeros(n, dtype=np.int8)
     d_lock = np.zeros(n)
     d_inv = np.empty(n)
     for j in range(n):
@@ -208,18 +209,15 @@ def _solve_one(
                 for j in range(n):
                     v -= jac[a, j] * dz0[j]
                 rhs[a] = v
-            if use_rc:  # six rows: fixed trip counts
-                step_diagonal(
-                    jac, rhs, d_inv, mu, dz0, z, lower, upper, dz, amat, yv, mb, locked, d_lock, 6
-                )  # fmt: skip
-            elif diag:
-                step_diagonal(
-                    jac, rhs, d_inv, mu, dz0, z, lower, upper, dz, amat, yv, mb, locked, d_lock, m
+            if use_rc:  # six rows, a diagonal metric: fixed trip counts
+                damped_step(
+                    jac, rhs, m_inv, d_inv, mu, dz0, z, lower, upper, dz, bmat, amat, a_keep,
+                    yv, mb, locked, d_lock, True, 6,
                 )  # fmt: skip
             else:
                 damped_step(
-                    jac, rhs, m_inv, mu, dz0, z, lower, upper, dz, bmat, amat, yv, mb, locked,
-                    d_lock,
+                    jac, rhs, m_inv, d_inv, mu, dz0, z, lower, upper, dz, bmat, amat, a_keep,
+                    yv, mb, locked, d_lock, diag, m,
                 )  # fmt: skip
             for j in range(n):
                 zt[j] = min(max(z[j] + dz[j], lower[j]), upper[j])

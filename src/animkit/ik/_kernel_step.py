@@ -10,7 +10,7 @@ import numpy as np
 
 from animkit.ik.schedule import CLAMP_PASSES
 
-__all__ = ["cholesky_solve", "damped_step", "lock_crossings", "step_diagonal"]
+__all__ = ["cholesky_solve", "damped_step", "lock_crossings"]
 
 
 @numba.njit(cache=True, fastmath={"contract"}, inline="always")
@@ -85,66 +85,11 @@ def _gram(b: np.ndarray, mb: np.ndarray, amat: np.ndarray, k: int) -> None:
 
 
 @numba.njit(cache=True, fastmath={"contract"}, inline="always")
-def step_diagonal(
-    jac: np.ndarray,
-    rhs: np.ndarray,
-    d_inv: np.ndarray,
-    mu: float,
-    dz0: np.ndarray,
-    z: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    dz: np.ndarray,
-    amat: np.ndarray,
-    y: np.ndarray,
-    mb: np.ndarray,
-    locked: np.ndarray,
-    d_lock: np.ndarray,
-    m: int,
-) -> None:
-    """:func:`damped_step` for a diagonal metric, d_inv (n,) its inverse's diagonal: a
-    locked variable drops out of the system (its column moves to the right-hand side),
-    which stays m x m (the same step as the extra rows of the general case, since the
-    metric is diagonal). ``m``: the rows of jac (a caller's constant fixes trip counts)."""
-    n = jac.shape[1]
-    for j in range(n):
-        locked[j] = False
-    for it in range(CLAMP_PASSES + 1):
-        for j in range(n):  # mb = D_free J^T
-            d = 0.0 if locked[j] else d_inv[j]
-            for i in range(m):
-                mb[j, i] = d * jac[i, j]
-        _gram(jac, mb, amat, m)
-        for i in range(m):
-            amat[i, i] += mu
-            v = rhs[i]
-            for j in range(n):
-                if locked[j]:
-                    v -= jac[i, j] * (d_lock[j] - dz0[j])
-            y[i] = v
-        if not cholesky_solve(amat, y, m):
-            for j in range(n):
-                dz[j] = 0.0
-            return
-        for j in range(n):
-            if locked[j]:
-                dz[j] = d_lock[j]
-                continue
-            v = dz0[j]
-            for i in range(m):
-                v += mb[j, i] * y[i]
-            dz[j] = v
-        if it == CLAMP_PASSES:
-            break
-        if lock_crossings(z, dz, lower, upper, locked, d_lock) == 0:
-            break
-
-
-@numba.njit(cache=True, fastmath={"contract"})
 def damped_step(
     jac: np.ndarray,
     rhs: np.ndarray,
     m_inv: np.ndarray,
+    d_inv: np.ndarray,
     mu: float,
     dz0: np.ndarray,
     z: np.ndarray,
@@ -153,56 +98,93 @@ def damped_step(
     dz: np.ndarray,
     bmat: np.ndarray,
     amat: np.ndarray,
+    a_keep: np.ndarray,
     y: np.ndarray,
     mb: np.ndarray,
     locked: np.ndarray,
     d_lock: np.ndarray,
+    diag: bool,
+    m: int,
 ) -> None:
-    """The damped least-norm step with limit clamping (see differential.least_norm_step)
-    for a full metric inverse m_inv (n, n): locked variables become unit rows of B.
+    """The damped least-norm step with limit clamping (see differential.least_norm_step):
+    dz (n,) from jac (m, n), rhs (m,) = dv - J dz0, the metric inverse m_inv (n, n).
 
-    rhs (m,) = dv - J dz0. Writes dz (n,)."""
-    m = jac.shape[0]
+    ``diag``: m_inv is diagonal, d_inv (n,) its diagonal. Then a locked variable drops out
+    of the system (its column moves to the right-hand side), which stays m x m (the same
+    step as the extra rows of the general case, since the metric is diagonal): J D J^T +
+    mu I is built once (a_keep, (m, m)) and a lock subtracts the column's term. Otherwise
+    locked variables become unit rows of B (bmat) and the system grows. ``locked`` (n,)
+    int8: 1 locked by the last pass, 2 before. ``m``: the rows of jac (inlined, a caller's
+    constant fixes trip counts)."""
     n = jac.shape[1]
-    for i in range(n):
-        locked[i] = False
+    for j in range(n):
+        locked[j] = 0
+    if diag:
+        for j in range(n):  # mb = D J^T
+            for i in range(m):
+                mb[j, i] = d_inv[j] * jac[i, j]
+        _gram(jac, mb, a_keep, m)
+        for i in range(m):
+            a_keep[i, i] += mu
     n_locked = 0
     for it in range(CLAMP_PASSES + 1):
-        k = m + n_locked
-        # rows of B: J, then unit rows of the locked variables (in index order)
-        b = jac
-        if n_locked:
-            b = bmat
+        k = m if diag else m + n_locked
+        if diag:
+            for j in range(n):
+                if locked[j] == 1:  # newly locked: its column leaves J D J^T
+                    for i in range(m):
+                        v = mb[j, i]
+                        for c in range(i + 1):
+                            a_keep[i, c] -= v * jac[c, j]
+                        mb[j, i] = 0.0
             for i in range(m):
+                for c in range(i + 1):
+                    amat[i, c] = a_keep[i, c]  # (the lower triangle: all the factoring reads)
+                v = rhs[i]
                 for j in range(n):
-                    bmat[i, j] = jac[i, j]
+                    if locked[j]:
+                        v -= jac[i, j] * (d_lock[j] - dz0[j])
+                y[i] = v
+        else:
+            b = jac  # rows of B: J, then unit rows of the locked variables (index order)
+            if n_locked:
+                b = bmat
+                for i in range(m):
+                    for j in range(n):
+                        bmat[i, j] = jac[i, j]
+                row = m
+                for i in range(n):
+                    if locked[i]:
+                        for j in range(n):
+                            bmat[row, j] = 0.0
+                        bmat[row, i] = 1.0
+                        row += 1
+            for j in range(n):  # mb = M^-1 B^T (n, k)
+                for i in range(k):
+                    v = 0.0
+                    for t in range(n):
+                        v += m_inv[j, t] * b[i, t]
+                    mb[j, i] = v
+            _gram(b, mb, amat, k)
+            for i in range(m):
+                amat[i, i] += mu
+                y[i] = rhs[i]
             row = m
             for i in range(n):
                 if locked[i]:
-                    for j in range(n):
-                        bmat[row, j] = 0.0
-                    bmat[row, i] = 1.0
+                    y[row] = d_lock[i] - dz0[i]
                     row += 1
-        for j in range(n):  # mb = M^-1 B^T (n, k)
-            for i in range(k):
-                v = 0.0
-                for t in range(n):
-                    v += m_inv[j, t] * b[i, t]
-                mb[j, i] = v
-        _gram(b, mb, amat, k)
-        for i in range(m):
-            amat[i, i] += mu
-            y[i] = rhs[i]
-        row = m
-        for i in range(n):
-            if locked[i]:
-                y[row] = d_lock[i] - dz0[i]
-                row += 1
+        for j in range(n):
+            if locked[j]:
+                locked[j] = 2
         if not cholesky_solve(amat, y, k):
             for j in range(n):
                 dz[j] = 0.0
             return
         for j in range(n):
+            if diag and locked[j]:
+                dz[j] = d_lock[j]
+                continue
             v = dz0[j]
             for i in range(k):
                 v += mb[j, i] * y[i]

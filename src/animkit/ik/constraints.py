@@ -31,7 +31,9 @@ from animkit.ik._rotation import left_jacobian_inverse, rotation_log
 from animkit.rotations import matrix_from_quat, quat_from_matrix
 from animkit.skeleton import Skeleton
 
-__all__ = ["ORIENTATION", "POSE", "POSITION", "Constraint", "Orientation", "Pose", "Position"]
+__all__ = [
+    "ORIENTATION", "POSE", "POSITION", "Constraint", "Orientation", "Pose", "Position", "shaped",
+]  # fmt: skip
 
 # Kinds of constraint the compiled solver evaluates (Constraint.kernel_kind).
 POSITION = 0
@@ -112,6 +114,16 @@ def _renormalize(rows: FloatArray, report: FloatArray) -> None:
         rows[off] = matrix_from_quat(quat_from_matrix(r)).reshape(-1, 9)
 
 
+def shaped(target: object, what: str, tail: tuple[int, ...], meaning: str) -> FloatArray:
+    """``target`` as a float array whose trailing dimensions are ``tail``, or an InputError
+    naming ``what`` and what the shape means (e.g. "a position")."""
+    t = _as_array(target, what)  # type: ignore[arg-type]
+    if t.ndim < len(tail) or t.shape[-len(tail) :] != tail:
+        dims = ", ".join(map(str, tail))
+        raise InputError(f"{what}: expected shape (..., {dims}) ({meaning}), found {t.shape}")
+    return t
+
+
 def _weight(weight: float, what: str) -> float:
     try:
         w = float(weight)
@@ -140,7 +152,7 @@ class Constraint:
             least-squares objectives (rows are scaled by sqrt(weight)).
         size: number of residual rows.
         has_position, has_orientation: which error measures the constraint contributes
-            (a position's rows come first).
+            (a position's rows come first); by default a position only.
         kernel_kind: the compiled solver's kind (``POSITION``, ``ORIENTATION``, ``POSE``),
             or None for a constraint it does not evaluate.
     """
@@ -148,8 +160,8 @@ class Constraint:
     kernel_kind: ClassVar[int | None] = None
 
     size: ClassVar[int]
-    has_position: ClassVar[bool]
-    has_orientation: ClassVar[bool]
+    has_position: ClassVar[bool] = True
+    has_orientation: ClassVar[bool] = False
     packed_size: ClassVar[int]  # numbers per target in the packed (..., T) layout
 
     joint: str | int
@@ -199,6 +211,13 @@ class Constraint:
 
     def _with_target(self, target: object) -> Constraint:
         raise NotImplementedError
+
+    @property
+    def target(self) -> FloatArray:
+        """The target(s) as packed numbers (..., packed_size): the (..., 3) positions of
+        :class:`Position` and :class:`~animkit.ik.PolePlane` (:class:`Pose` gives its
+        (..., 4, 4) transforms; see also :attr:`Orientation.rotation`)."""
+        return self.packed
 
     def __repr__(self) -> str:
         if self._packed is None:
@@ -303,24 +322,14 @@ class Position(Constraint):
     """
 
     size = 3
-    has_position = True
-    has_orientation = False
     packed_size = 3
     kernel_kind = POSITION
 
     def _pack(self, target: object, what: str) -> FloatArray:
-        t = _as_array(target, what)  # type: ignore[arg-type]
-        if t.ndim == 0 or t.shape[-1] != 3:
-            raise InputError(f"{what}: expected shape (..., 3) (a position), found {t.shape}")
-        return t.copy()
+        return shaped(target, what, (3,), "a position").copy()
 
     def _with_target(self, target: object) -> Constraint:
         return Position(self.joint, target, self.point, weight=self.weight)
-
-    @property
-    def target(self) -> FloatArray:
-        """(..., 3) target position(s)."""
-        return self.packed
 
     def evaluate(
         self, sk: Skeleton, p: FloatArray, packed: FloatArray, jacobian: bool
@@ -421,17 +430,12 @@ class Pose(Constraint):
     """
 
     size = 6
-    has_position = True
     has_orientation = True
     packed_size = 12
     kernel_kind = POSE
 
     def _pack(self, target: object, what: str) -> FloatArray:
-        t = _as_array(target, what)  # type: ignore[arg-type]
-        if t.ndim < 2 or t.shape[-2:] != (4, 4):
-            raise InputError(
-                f"{what}: expected shape (..., 4, 4) (rigid transforms), found {t.shape}"
-            )
+        t = shaped(target, what, (4, 4), "rigid transforms")
         shape = t.shape[:-2]
         flat = np.ascontiguousarray(t.reshape(-1, 4, 4))
         packed = np.empty((flat.shape[0], 12))

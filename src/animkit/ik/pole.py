@@ -81,11 +81,6 @@ class PolePlane(Constraint):
     def _with_target(self, target: object) -> Constraint:
         return PolePlane(self.joint, self.root, self.effector, target, weight=self.weight)
 
-    @property
-    def target(self) -> FloatArray:
-        """(..., 3) pole position(s)."""
-        return self.packed
-
     def evaluate(
         self, sk: Skeleton, p: FloatArray, packed: FloatArray, jacobian: bool
     ) -> tuple[FloatArray, FloatArray | None]:
