@@ -8,15 +8,16 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["CLAMP_PASSES", "cholesky_solve", "damped_step", "lock_crossings"]
+from animkit.ik.schedule import CLAMP_PASSES
 
-CLAMP_PASSES = 3
+__all__ = ["cholesky_solve", "damped_step", "lock_crossings"]
 
 
-@numba.njit(cache=True, fastmath={"contract"})
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
 def cholesky_solve(a: np.ndarray, b: np.ndarray, k: int) -> bool:
     """Solve a[:k, :k] y = b[:k] in place (b becomes y) by Cholesky; a is overwritten.
-    Returns False (b untouched beyond use) when a is not numerically positive definite."""
+    Returns False (b untouched beyond use) when a is not numerically positive definite.
+    Inlined, so that a caller's constant k gives fixed trip counts."""
     for j in range(k):
         d = a[j, j]
         for t in range(j):
@@ -70,70 +71,25 @@ def lock_crossings(
     return new
 
 
-@numba.njit(cache=True, fastmath={"contract"})
-def _step_diagonal(
-    jac: np.ndarray,
-    rhs: np.ndarray,
-    m_inv: np.ndarray,
-    mu: float,
-    dz0: np.ndarray,
-    z: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    dz: np.ndarray,
-    amat: np.ndarray,
-    y: np.ndarray,
-    mb: np.ndarray,
-    locked: np.ndarray,
-    d_lock: np.ndarray,
-) -> None:
-    """:func:`_step` for a diagonal metric D: a locked variable drops out of the system (its
-    column moves to the right-hand side), which stays m x m. The same step as the extra
-    rows of the general case, since D is diagonal."""
-    m = jac.shape[0]
-    n = jac.shape[1]
-    for it in range(CLAMP_PASSES + 1):
-        for j in range(n):  # mb = D_free J^T
-            d = 0.0 if locked[j] else m_inv[j, j]
-            for i in range(m):
-                mb[j, i] = d * jac[i, j]
-        for i in range(m):
-            for c in range(i + 1):
-                v = 0.0
-                for t in range(n):
-                    v += jac[i, t] * mb[t, c]
-                amat[i, c] = v
-                amat[c, i] = v
-            amat[i, i] += mu
-            v = rhs[i]
-            for j in range(n):
-                if locked[j]:
-                    v -= jac[i, j] * (d_lock[j] - dz0[j])
-            y[i] = v
-        if not cholesky_solve(amat, y, m):
-            for j in range(n):
-                dz[j] = 0.0
-            return
-        for j in range(n):
-            if locked[j]:
-                dz[j] = d_lock[j]
-                continue
-            v = dz0[j]
-            for i in range(m):
-                v += mb[j, i] * y[i]
-            dz[j] = v
-        if it == CLAMP_PASSES:
-            break
-        new = lock_crossings(z, dz, lower, upper, locked, d_lock)
-        if new == 0:
-            break
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _gram(b: np.ndarray, mb: np.ndarray, amat: np.ndarray, k: int) -> None:
+    """amat[:k, :k] = b[:k] @ mb[:, :k] (symmetric: the lower triangle mirrored)."""
+    n = mb.shape[0]
+    for i in range(k):
+        for c in range(i + 1):
+            v = 0.0
+            for t in range(n):
+                v += b[i, t] * mb[t, c]
+            amat[i, c] = v
+            amat[c, i] = v
 
 
-@numba.njit(cache=True, fastmath={"contract"})
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
 def damped_step(
     jac: np.ndarray,
     rhs: np.ndarray,
     m_inv: np.ndarray,
+    d_inv: np.ndarray,
     mu: float,
     dz0: np.ndarray,
     z: np.ndarray,
@@ -142,72 +98,93 @@ def damped_step(
     dz: np.ndarray,
     bmat: np.ndarray,
     amat: np.ndarray,
+    a_keep: np.ndarray,
     y: np.ndarray,
     mb: np.ndarray,
     locked: np.ndarray,
     d_lock: np.ndarray,
     diag: bool,
+    m: int,
 ) -> None:
-    """The damped least-norm step with limit clamping (see differential.least_norm_step).
+    """The damped least-norm step with limit clamping (see differential.least_norm_step):
+    dz (n,) from jac (m, n), rhs (m,) = dv - J dz0, the metric inverse m_inv (n, n).
 
-    rhs (m,) = dv - J dz0; ``diag``: m_inv is diagonal. Writes dz (n,)."""
-    m = jac.shape[0]
+    ``diag``: m_inv is diagonal, d_inv (n,) its diagonal. Then a locked variable drops out
+    of the system (its column moves to the right-hand side), which stays m x m (the same
+    step as the extra rows of the general case, since the metric is diagonal): J D J^T +
+    mu I is built once (a_keep, (m, m)) and a lock subtracts the column's term. Otherwise
+    locked variables become unit rows of B (bmat) and the system grows. ``locked`` (n,)
+    int8: 1 locked by the last pass, 2 before. ``m``: the rows of jac (inlined, a caller's
+    constant fixes trip counts)."""
     n = jac.shape[1]
-    for i in range(n):
-        locked[i] = False
+    for j in range(n):
+        locked[j] = 0
     if diag:
-        _step_diagonal(jac, rhs, m_inv, mu, dz0, z, lower, upper, dz, amat, y, mb, locked, d_lock)
-        return
+        for j in range(n):  # mb = D J^T
+            for i in range(m):
+                mb[j, i] = d_inv[j] * jac[i, j]
+        _gram(jac, mb, a_keep, m)
+        for i in range(m):
+            a_keep[i, i] += mu
     n_locked = 0
     for it in range(CLAMP_PASSES + 1):
-        k = m + n_locked
-        # rows of B: J, then unit rows of the locked variables (in index order)
-        b = jac
-        if n_locked:
-            b = bmat
-            for i in range(m):
-                for j in range(n):
-                    bmat[i, j] = jac[i, j]
-            row = m
-            for i in range(n):
-                if locked[i]:
-                    for j in range(n):
-                        bmat[row, j] = 0.0
-                    bmat[row, i] = 1.0
-                    row += 1
-        # mb = M^-1 B^T (n, k); A = B M^-1 B^T
+        k = m if diag else m + n_locked
         if diag:
             for j in range(n):
-                d = m_inv[j, j]
-                for i in range(k):
-                    mb[j, i] = d * b[i, j]
+                if locked[j] == 1:  # newly locked: its column leaves J D J^T
+                    for i in range(m):
+                        v = mb[j, i]
+                        for c in range(i + 1):
+                            a_keep[i, c] -= v * jac[c, j]
+                        mb[j, i] = 0.0
+            for i in range(m):
+                for c in range(i + 1):
+                    amat[i, c] = a_keep[i, c]  # (the lower triangle: all the factoring reads)
+                v = rhs[i]
+                for j in range(n):
+                    if locked[j]:
+                        v -= jac[i, j] * (d_lock[j] - dz0[j])
+                y[i] = v
         else:
-            for j in range(n):
+            b = jac  # rows of B: J, then unit rows of the locked variables (index order)
+            if n_locked:
+                b = bmat
+                for i in range(m):
+                    for j in range(n):
+                        bmat[i, j] = jac[i, j]
+                row = m
+                for i in range(n):
+                    if locked[i]:
+                        for j in range(n):
+                            bmat[row, j] = 0.0
+                        bmat[row, i] = 1.0
+                        row += 1
+            for j in range(n):  # mb = M^-1 B^T (n, k)
                 for i in range(k):
                     v = 0.0
                     for t in range(n):
                         v += m_inv[j, t] * b[i, t]
                     mb[j, i] = v
-        for i in range(k):
-            for c in range(i + 1):
-                v = 0.0
-                for t in range(n):
-                    v += b[i, t] * mb[t, c]
-                amat[i, c] = v
-                amat[c, i] = v
-        for i in range(m):
-            amat[i, i] += mu
-            y[i] = rhs[i]
-        row = m
-        for i in range(n):
-            if locked[i]:
-                y[row] = d_lock[i] - dz0[i]
-                row += 1
+            _gram(b, mb, amat, k)
+            for i in range(m):
+                amat[i, i] += mu
+                y[i] = rhs[i]
+            row = m
+            for i in range(n):
+                if locked[i]:
+                    y[row] = d_lock[i] - dz0[i]
+                    row += 1
+        for j in range(n):
+            if locked[j]:
+                locked[j] = 2
         if not cholesky_solve(amat, y, k):
             for j in range(n):
                 dz[j] = 0.0
             return
         for j in range(n):
+            if diag and locked[j]:
+                dz[j] = d_lock[j]
+                continue
             v = dz0[j]
             for i in range(k):
                 v += mb[j, i] * y[i]
