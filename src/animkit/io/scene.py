@@ -111,42 +111,13 @@ from pathlib import Path
 from typing import Any
 
 from animkit.errors import InputError
+from animkit.io.scenefile import settings as _settings
 from animkit.io.scenefile.model import Scene
-from animkit.io.scenefile.settings import (
-    MAX_FILE_BYTES,
-    CameraFrames,
-    CameraSettings,
-    GroundSettings,
-    IKConstraintSpec,
-    OnionSkinSettings,
-    RenderSettings,
-    SceneError,
-    SceneObject,
-    SceneProblem,
-    SceneSkeleton,
-    SceneWarning,
-)
+from animkit.io.scenefile.settings import *  # noqa: F403  (the scene's data classes)
+from animkit.io.scenefile.settings import MAX_FILE_BYTES, SceneError, SceneProblem
 
-__all__ = [
-    "FORMATS",
-    "MAX_FILE_BYTES",
-    "CameraFrames",
-    "CameraSettings",
-    "GroundSettings",
-    "IKConstraintSpec",
-    "OnionSkinSettings",
-    "RenderSettings",
-    "Scene",
-    "SceneError",
-    "SceneObject",
-    "SceneProblem",
-    "SceneSkeleton",
-    "SceneWarning",
-    "load_scene",
-    "parse_scene",
-    "save_scene",
-    "scene_json_schema",
-]
+__all__ = ["FORMATS", "Scene", "load_scene", "parse_scene", "save_scene", "scene_json_schema"]
+__all__ += _settings.__all__
 
 #: Most samples a frame of the renderer (width x height x supersample squared).
 MAX_RENDER_SAMPLES = 64_000_000

@@ -8,38 +8,11 @@ rigid (..., 4, 4); times are seconds of any shape.
 
 from __future__ import annotations
 
-from animkit.scenegraph.constraints import (
-    Aim,
-    ChildOf,
-    Constraint,
-    CopyLocation,
-    CopyRotation,
-    CopyTransforms,
-    FollowPath,
-    LimitLocation,
-    LimitRotation,
-    LookAt,
-    Pole,
-    two_bone_ik,
-)
+from animkit.scenegraph import constraints
+from animkit.scenegraph.constraints import *  # noqa: F403  (the constraint classes)
+from animkit.scenegraph.constraints import two_bone_ik
 from animkit.scenegraph.graph import JointParent, Node, SceneGraph
 from animkit.scenegraph.path import ArcLength
 
-__all__ = [
-    "Aim",
-    "ArcLength",
-    "ChildOf",
-    "Constraint",
-    "CopyLocation",
-    "CopyRotation",
-    "CopyTransforms",
-    "FollowPath",
-    "JointParent",
-    "LimitLocation",
-    "LimitRotation",
-    "LookAt",
-    "Node",
-    "Pole",
-    "SceneGraph",
-    "two_bone_ik",
-]
+__all__ = ["ArcLength", "JointParent", "Node", "SceneGraph", "two_bone_ik"]
+__all__ += constraints.__all__

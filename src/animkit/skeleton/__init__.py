@@ -20,38 +20,12 @@ parameters at every frame of a clip.
 
 from __future__ import annotations
 
+from animkit.skeleton import joints
 from animkit.skeleton.builder import SkeletonBuilder
-from animkit.skeleton.joints import (
-    Ball,
-    BallExp,
-    Channels,
-    Fixed,
-    Free,
-    JointType,
-    Mimic,
-    Primitive,
-    Prismatic,
-    Revolute,
-    Universal,
-)
+from animkit.skeleton.joints import *  # noqa: F403  (the joint types)
 from animkit.skeleton.motion import Motion
 from animkit.skeleton.skeleton import Skeleton
 from animkit.skeleton.tables import KinematicTables
 
-__all__ = [
-    "Ball",
-    "BallExp",
-    "Channels",
-    "Fixed",
-    "Free",
-    "JointType",
-    "KinematicTables",
-    "Mimic",
-    "Motion",
-    "Primitive",
-    "Prismatic",
-    "Revolute",
-    "Skeleton",
-    "SkeletonBuilder",
-    "Universal",
-]
+__all__ = ["KinematicTables", "Motion", "Skeleton", "SkeletonBuilder"]
+__all__ += joints.__all__

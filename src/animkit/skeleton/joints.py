@@ -40,10 +40,9 @@ from typing import Literal, NamedTuple
 from animkit.errors import InputError
 from animkit.rotations import EULER_ORDERS as _ROTATION_ORDERS
 
+# The joint types, which animkit.skeleton re-exports; the vocabularies below (AXIS_NAMES,
+# CHANNEL_VOCABULARY, EULER_ORDERS) are imported from this module by name.
 __all__ = [
-    "AXIS_NAMES",
-    "CHANNEL_VOCABULARY",
-    "EULER_ORDERS",
     "Ball",
     "BallExp",
     "Channels",

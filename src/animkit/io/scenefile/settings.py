@@ -17,9 +17,9 @@ from numpy.typing import NDArray
 from animkit.errors import FileFormatError
 from animkit.skeleton import Motion, Skeleton
 
+# What animkit.io.scene re-exports (RGB, a type alias, is imported from here by name).
 __all__ = [
     "MAX_FILE_BYTES",
-    "RGB",
     "CameraFrames",
     "CameraSettings",
     "GroundSettings",
