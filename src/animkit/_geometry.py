@@ -8,7 +8,9 @@ from numpy.typing import NDArray
 
 __all__ = ["sphere_rings"]
 
+#: A mesh's vertices (V, 3) and points; its faces (F, 3) vertex indices.
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
 
 
 def sphere_rings(rings: int, segments: int) -> FloatArray:

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from animkit._checks import float_array
 from animkit.errors import InputError
 from animkit.skeleton import _kernels as K
 from animkit.skeleton import _small
@@ -68,10 +69,7 @@ def _param_vector(
     if value is None:
         return np.full(n, default)
     many = f"a number or {n} numbers" if scalar else f"{n} numbers"
-    try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError(f"{what}: expected {many}, found {value!r}") from None
+    a = float_array(value, what, many)
     if scalar and a.ndim == 0:
         a = np.full(n, float(a))
     if a.shape != (n,) and scalar:
@@ -90,10 +88,7 @@ def _param_vector(
 def _last_axis(value: ArrayLike, name: str, size: int, numbers: str, shape: str) -> FloatArray:
     """``value`` as float64 with ``size`` entries along its last axis; else InputError
     ``name: expected {numbers}, found ...`` (not numbers) or ``name: expected {shape}``."""
-    try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: expected {numbers}, found {value!r}") from None
+    a = float_array(value, name, numbers)
     if a.ndim == 0 or a.shape[-1] != size:
         raise InputError(f"{name}: expected {shape}, found {a.shape}")
     return a

@@ -12,9 +12,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
-from animkit._geometry import sphere_rings
+from animkit._geometry import FloatArray, IntArray, sphere_rings
 
 __all__ = [
     "add_image",
@@ -24,9 +23,6 @@ __all__ = [
     "unit_cylinder",
     "unit_sphere",
 ]
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 
 def unit_sphere(rings: int = 8, segments: int = 12) -> tuple[FloatArray, IntArray]:

@@ -33,6 +33,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from animkit._checks import float_array, positive_number
 from animkit._files import atomic_path
 from animkit.errors import InputError
 from animkit.ik import Constraint, NaturalPose, Orientation, Position, Solver, StepOptions
@@ -83,10 +84,7 @@ def _rotation_angle(a: FloatArray, b: FloatArray) -> float:
 
 
 def _vector3(value: ArrayLike, what: str) -> FloatArray:
-    try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError(f"{what}: expected 3 numbers, found {value!r}") from None
+    a = float_array(value, what, "3 numbers")
     if a.shape != (3,) or not np.isfinite(a).all():
         raise InputError(f"{what}: expected 3 finite numbers, found {a.tolist()}")
     return a
@@ -94,10 +92,7 @@ def _vector3(value: ArrayLike, what: str) -> FloatArray:
 
 def _rotation(value: ArrayLike, what: str) -> FloatArray:
     """A (3, 3) rotation from a matrix or a quaternion (w, x, y, z)."""
-    try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError(f"{what}: expected a quaternion or a rotation matrix") from None
+    a = float_array(value, what, "a quaternion or a rotation matrix")
     if not np.isfinite(a).all():
         raise InputError(f"{what}: expected finite numbers, found {a.tolist()}")
     if a.shape == (4,):
@@ -162,6 +157,13 @@ class Editor:
     All lengths are in the file's unit, angles in radians, frames are indices 0..F-1.
     """
 
+    #: Drag the effector's orientation too (the gizmo's rotation), not only its position.
+    orientation: bool = False
+    #: Pins hold their orientation as well as their position.
+    pin_orientation: bool = False
+    #: The root joints stay where they are while dragging.
+    lock_root: bool = False
+
     def __init__(
         self,
         document: Document,
@@ -171,14 +173,11 @@ class Editor:
         natural: Natural = "frame",
     ) -> None:
         self.document = document
-        stiff = self._positive(root_stiffness, "root_stiffness")
+        stiff = positive_number(root_stiffness, "root_stiffness")
         self._states = [_FigureState.of(figure, stiff) for figure in document.figures]
         self._active = 0
         self.nullspace_gain = nullspace_gain
         self.natural = natural
-        self.orientation = False
-        self.pin_orientation = False
-        self.lock_root = False
         self._frame = 0
         self._dirty = False
         self._backed_up = False
@@ -383,17 +382,9 @@ class Editor:
 
     def set_stiffness(self, joint: str | int, value: float) -> None:
         """Set the stiffness (> 0) of a joint's parameters: stiff joints move less."""
-        self._state.stiffness[self.skeleton.param_slice(joint)] = self._positive(value, "stiffness")
-
-    @staticmethod
-    def _positive(value: float, what: str) -> float:
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise InputError(f"{what}: expected a number > 0, found {value!r}") from None
-        if not (math.isfinite(v) and v > 0.0):
-            raise InputError(f"{what}: expected a finite number > 0, found {value!r}")
-        return v
+        self._state.stiffness[self.skeleton.param_slice(joint)] = positive_number(
+            value, "stiffness"
+        )
 
     # --- IK ---------------------------------------------------------------------------------
 
@@ -486,7 +477,7 @@ class Editor:
         stopping when every error is below ``tolerance`` (default 1e-6 of the figure's
         size; radians for orientations) or after ``max_steps``, or when a step no longer
         changes the pose (an unreachable target)."""
-        tol = 1e-6 * self.size() if tolerance is None else self._positive(tolerance, "tolerance")
+        tol = 1e-6 * self.size() if tolerance is None else positive_number(tolerance, "tolerance")
         total = 0.0
         report = self._report(self.constraints(position, rotation), 0, 0.0)
         steps = 0
