@@ -31,7 +31,7 @@ from animkit.io.scenefile.evaluate import (
     SkeletonPlacement,
 )
 from animkit.io.scenefile.messages import DataPath, known_list, suggest, unknown_name
-from animkit.io.scenefile.schema_graph import CONSTRAINT_KINDS, ConstraintEntry
+from animkit.io.scenefile.schema_graph import ConstraintEntry
 from animkit.io.scenefile.settings import FloatArray, SceneObject, SceneSkeleton
 
 __all__ = ["GraphSection", "rebind_ik_targets"]
@@ -125,8 +125,7 @@ class GraphSection(Section):
         self, entry: ConstraintEntry, path: DataPath, refs: Any
     ) -> tuple[G.Constraint, str] | None:
         """One constraint of the file as a library object and its line for ``info``."""
-        kind = next(k for k in CONSTRAINT_KINDS if getattr(entry, k) is not None)
-        spec = getattr(entry, kind)
+        kind, spec = entry.given()[0]
         p = (*path, kind)
         before = self.count()
         influence = self.influence(spec.influence, (*p, "influence"))

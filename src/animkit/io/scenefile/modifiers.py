@@ -57,21 +57,15 @@ class ModifierSection(Section):
         """
         self.declared = set(declared)
         self.aliases = dict(aliases or {})
-        kinds = list(type(mods[0]).model_fields) if mods else []
         for j, m in enumerate(mods):
             mp = (*path, j)
-            given = [name for name in kinds if getattr(m, name) is not None]
-            if len(given) != 1:
-                self.add(
-                    mp,
-                    f"expected one modifier per entry, one of {', '.join(kinds)}; found "
-                    f"{', '.join(given) or 'none'}",
-                )
+            problem = m.not_one("one modifier per entry, one of")
+            if problem is not None:
+                self.add(mp, problem)
                 continue
-            kind = given[0]
+            kind, spec = m.given()[0]
             if kind == "secondary":
                 continue  # needs the whole primary motion: applied by physics.py
-            spec = getattr(m, kind)
             kp = (*mp, kind)
             try:
                 if kind == "squash_stretch":

@@ -152,12 +152,11 @@ class ObjectSection(Section):
             spec.modifiers, (*path, "modifiers"), chans, slots, "object", base, spec.channels
         )
         for j, m in enumerate(spec.modifiers):
-            for kind in ("squash_stretch", "anticipation", "follow_through", "timing"):
-                if getattr(m, kind) is not None:
-                    target = getattr(getattr(m, kind), "channel", None) or kind
-                    origins.setdefault(
-                        "stretch" if kind == "squash_stretch" else target, (*path, "modifiers", j)
-                    )
+            for kind, sub in m.given():
+                target = getattr(sub, "channel", None) or kind
+                origins.setdefault(
+                    "stretch" if kind == "squash_stretch" else target, (*path, "modifiers", j)
+                )
         if duplicate:  # checked, not bound
             self.ctx.curves = curves_before
             return None

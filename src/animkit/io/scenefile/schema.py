@@ -29,7 +29,6 @@ from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 from animkit.io.scenefile.schema_channels import (
     EXTRAPOLATION_NAMES,
     INTERPOLATION_NAMES,
-    ONE_KIND,
     SHAPE_NAMES,
     AxisAngleChannel,
     BouncingBallChannel,
@@ -50,6 +49,7 @@ from animkit.io.scenefile.schema_channels import (
     Number,
     NumberOrList,
     ObjectModifier,
+    OneKindModel,
     Positive,
     Quat,
     ScaleValue,
@@ -217,20 +217,15 @@ def _ik_target_form(v: object) -> str:
 ObjectRef = Annotated[
     str, Field(pattern=r"^objects/[^/]+$", description="objects/<name>: follow that object")
 ]
+# An IK target is a fixed value, or follows a channel or an object: the two followed forms
+# are the same for every target.
+Followed = Union[Annotated[ChannelSpec, Tag("<channel>")], Annotated[ObjectRef, Tag("<object>")]]  # noqa: UP007
 Vec3Target = Annotated[
-    Union[  # noqa: UP007
-        Annotated[Vec3, Tag("<value>")],
-        Annotated[ChannelSpec, Tag("<channel>")],
-        Annotated[ObjectRef, Tag("<object>")],
-    ],
+    Union[Annotated[Vec3, Tag("<value>")], Followed],  # noqa: UP007
     Discriminator(_ik_target_form),
 ]
 QuatTarget = Annotated[
-    Union[  # noqa: UP007
-        Annotated[Quat, Tag("<value>")],
-        Annotated[ChannelSpec, Tag("<channel>")],
-        Annotated[ObjectRef, Tag("<object>")],
-    ],
+    Union[Annotated[Quat, Tag("<value>")], Followed],  # noqa: UP007
     Discriminator(_ik_target_form),
 ]
 
@@ -267,10 +262,8 @@ class IKPoleSpec(StrictModel):
     weight: Positive = 1.0
 
 
-class IKEntry(StrictModel):
+class IKEntry(OneKindModel):
     """One IK constraint: a mapping with one of position, orientation, pose, pole."""
-
-    model_config = ONE_KIND
 
     position: IKPositionSpec | None = None
     orientation: IKOrientationSpec | None = None

@@ -7,7 +7,7 @@ unknown fields, one form chosen per value by its own type).
 from __future__ import annotations
 
 import typing
-from typing import Annotated, Literal, Union
+from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 
@@ -17,7 +17,6 @@ __all__ = [
     "CHANNEL_KINDS",
     "EXTRAPOLATION_NAMES",
     "INTERPOLATION_NAMES",
-    "ONE_KIND",
     "SHAPE_NAMES",
     "AnticipationSpec",
     "AxisAngleChannel",
@@ -50,6 +49,7 @@ __all__ = [
     "Number",
     "NumberOrList",
     "ObjectModifier",
+    "OneKindModel",
     "ParamValue",
     "Positive",
     "Quat",
@@ -71,6 +71,33 @@ __all__ = [
 
 class StrictModel(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, populate_by_name=False)
+
+
+class OneKindModel(StrictModel):
+    """A mapping that gives one of several kinds (its fields, each None when not given).
+
+    The schema says "one property"; the loader checks it with :meth:`given`, so that a
+    wrong entry is reported with the rest of the file's problems.
+    """
+
+    model_config = ConfigDict(json_schema_extra={"minProperties": 1, "maxProperties": 1})
+
+    @classmethod
+    def kinds(cls) -> list[str]:
+        """Every kind the entry may give, in the order the schema lists them."""
+        return list(cls.model_fields)
+
+    def given(self) -> list[tuple[str, Any]]:
+        """The kinds the entry gives, as (kind, spec) in schema order (one when valid)."""
+        return [(k, spec) for k in self.kinds() if (spec := getattr(self, k)) is not None]
+
+    def not_one(self, expected: str = "one of") -> str | None:
+        """None when the entry gives one kind, else the problem: ``expected <expected>
+        <every kind>; found <the kinds given, or none>``."""
+        given = [k for k, _ in self.given()]
+        if len(given) == 1:
+            return None
+        return f"expected {expected} {', '.join(self.kinds())}; found {', '.join(given) or 'none'}"
 
 
 # ------------------------------------------------------------------------- value types
@@ -486,13 +513,8 @@ class TimingSpec(StrictModel):
     retime_keys: RetimeSpec | None = None
 
 
-ONE_KIND = ConfigDict(json_schema_extra={"minProperties": 1, "maxProperties": 1})
-
-
-class ObjectModifier(StrictModel):
+class ObjectModifier(OneKindModel):
     """One modifier: a mapping with one of its kinds."""
-
-    model_config = ONE_KIND
 
     squash_stretch: SquashStretchSpec | None = None
     anticipation: AnticipationSpec | None = None
@@ -500,10 +522,8 @@ class ObjectModifier(StrictModel):
     timing: TimingSpec | None = None
 
 
-class SkeletonModifier(StrictModel):
+class SkeletonModifier(OneKindModel):
     """One modifier of skeleton parameter channels."""
-
-    model_config = ONE_KIND
 
     anticipation: AnticipationSpec | None = None
     follow_through: FollowThroughSpec | None = None

@@ -301,9 +301,8 @@ class SkeletonSection(Section):
             sk.param_aliases,
         )
         for j, m in enumerate(spec.modifiers):
-            for kind in ("anticipation", "follow_through", "timing"):
-                sub = getattr(m, kind)
-                if sub is not None and getattr(sub, "channel", None):
+            for _, sub in m.given():
+                if getattr(sub, "channel", None):
                     origins.setdefault(sub.channel, (*path, "modifiers", j))
         paths = {}
         for p, c in chans.items():
@@ -352,20 +351,11 @@ class SkeletonSection(Section):
         name = spec.name
         for j, entry in enumerate(spec.ik):
             ep = (*path, "ik", j)
-            given = [
-                k
-                for k in ("position", "orientation", "pose", "pole")
-                if getattr(entry, k) is not None
-            ]
-            if len(given) != 1:
-                self.add(
-                    ep,
-                    "expected one of position, orientation, pose, pole; found "
-                    f"{', '.join(given) or 'none'}",
-                )
+            problem = entry.not_one()
+            if problem is not None:
+                self.add(ep, problem)
                 continue
-            kind = given[0]
-            c = getattr(entry, kind)
+            kind, c = entry.given()[0]
             kp = (*ep, kind)
             if c.joint not in joints:
                 self.add(
