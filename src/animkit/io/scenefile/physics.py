@@ -19,7 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -39,6 +39,15 @@ __all__ = ["PhysicsSection"]
 
 _PROBE = 1e-4  # seconds: the forward difference that gives the start rates
 _SIMULATED_SHAPES = ("sphere", "box", "cylinder", "capsule")
+
+
+class _Run(NamedTuple):
+    """What every simulation of one scene shares: the physics section, the poses sampled
+    at [t0, t0 + probe, frames...] and gravity (3,) in scene units per second squared."""
+
+    spec: PhysicsSpec
+    poses: Poses
+    gravity: FloatArray
 
 
 class PhysicsSection(Section):
@@ -97,14 +106,12 @@ class PhysicsSection(Section):
                 continue
             paths = self._secondary(sec, skeletons[s.name], poses, gravity, path)
             skeletons[s.name] = dataclasses.replace(skeletons[s.name], paths=paths)
+        run = _Run(spec, poses, gravity)
         for k, (name, entry) in entries.items():
             if entry.simulate:
-                path = ("physics", "skeletons", k)
-                self._simulate_skeleton(spec, entry, skeletons, name, poses, gravity, path)
+                self._simulate_skeleton(run, entry, skeletons, name, ("physics", "skeletons", k))
         for k, (name, entry) in objs.items():
-            self._simulate_object(
-                spec, entry, objects[name], poses, gravity, ("physics", "objects", k)
-            )
+            self._simulate_object(run, entry, objects[name], ("physics", "objects", k))
 
     # ---------------------------------------------------------------------- checks
     def _gravity(self, spec: PhysicsSpec) -> FloatArray:
@@ -369,14 +376,7 @@ class PhysicsSection(Section):
             return None
 
     def _simulate_skeleton(
-        self,
-        spec: PhysicsSpec,
-        entry: Any,
-        skeletons: dict[str, SceneSkeleton],
-        name: str,
-        poses: Poses,
-        gravity: FloatArray,
-        path: DataPath,
+        self, run: _Run, entry: Any, skeletons: dict[str, SceneSkeleton], name: str, path: DataPath
     ) -> None:
         ss = skeletons[name]
         sk = ss.skeleton
@@ -392,17 +392,17 @@ class PhysicsSection(Section):
                 )
                 return
             points = list(entry.contacts)
-        values = poses.skeleton_params(name, sk.param_names, sk.rest)
+        values = run.poses.skeleton_params(name, sk.param_names, sk.rest)
         p0, pd0 = self._start(values)
         motion = self._simulated(
-            spec,
+            run.spec,
             sk,
             np.clip(p0, sk.lower, sk.upper),
             pd0,
             path,
-            contacts=self._grounds(spec, ss.to_world, 0.0, points),
+            contacts=self._grounds(run.spec, ss.to_world, 0.0, points),
             damping=entry.damping,
-            gravity=self._in_figure(ss, gravity),
+            gravity=self._in_figure(ss, run.gravity),
         )
         if motion is None:
             return
@@ -412,16 +412,8 @@ class PhysicsSection(Section):
             self._rebind(new_paths[pname], curves.linear(self.times, motion.params[:, i]), path)
         skeletons[name] = dataclasses.replace(ss, paths=new_paths)
 
-    def _simulate_object(
-        self,
-        spec: PhysicsSpec,
-        entry: Any,
-        obj: SceneObject,
-        poses: Poses,
-        gravity: FloatArray,
-        path: DataPath,
-    ) -> None:
-        scale = np.asarray(poses[obj.paths["scale"]][0], dtype=np.float64)
+    def _simulate_object(self, run: _Run, entry: Any, obj: SceneObject, path: DataPath) -> None:
+        scale = np.asarray(run.poses[obj.paths["scale"]][0], dtype=np.float64)
         body, points, lift = _rigid_body(obj, scale, entry)
         sk = (
             SkeletonBuilder()
@@ -429,19 +421,19 @@ class PhysicsSection(Section):
             .build()
             .with_bodies(dyn.Bodies({obj.name: body}))
         )
-        pos = np.asarray(poses[obj.paths["position"]], dtype=np.float64)
-        quat = continuous_signs(np.asarray(poses[obj.paths["rotation"]], dtype=np.float64)[:2])
+        pos = np.asarray(run.poses[obj.paths["position"]], dtype=np.float64)
+        quat = continuous_signs(np.asarray(run.poses[obj.paths["rotation"]], dtype=np.float64)[:2])
         angles = euler_from_quat(quat, "ZYX")
         p = np.concatenate([pos[:2], angles], axis=-1)
         p0, pd0 = self._start(p)
         motion = self._simulated(
-            spec,
+            run.spec,
             sk,
             p0,
             pd0,
             path,
-            contacts=self._grounds(spec, np.eye(4), lift, [(obj.name, q) for q in points]),
-            gravity=gravity,
+            contacts=self._grounds(run.spec, np.eye(4), lift, [(obj.name, q) for q in points]),
+            gravity=run.gravity,
         )
         if motion is None:
             return
