@@ -20,9 +20,9 @@ from animkit.skeleton import Motion, Skeleton
 if TYPE_CHECKING:
     from animkit.io.scenefile.physics import SecondaryChain
 
+# What animkit.io.scene re-exports (RGB, a type alias, is imported from here by name).
 __all__ = [
     "MAX_FILE_BYTES",
-    "RGB",
     "CameraFrames",
     "CameraSettings",
     "GroundSettings",
