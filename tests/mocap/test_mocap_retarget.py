@@ -123,3 +123,26 @@ def test_bad_options(cmu, human):
         ak.mocap.retarget(cmu, human, contacts=np.ones((180, 2), bool))
     with pytest.raises(InputError, match="target: expected a Skeleton or a Motion"):
         ak.mocap.retarget(cmu, "human.urdf")  # type: ignore[call-overload]
+
+
+def _jerk(x: np.ndarray) -> float:
+    """Mean |third difference| of (F, K, 3) positions, per frame cubed."""
+    return float(np.linalg.norm(np.diff(x, n=3, axis=0), axis=-1).mean())
+
+
+def test_cmu_onto_the_cmu_94_01_skeleton_stays_on_one_branch(cmu_full, cmu_old):
+    """The 94_01 skeleton's joints have no limits: through the arm's near-singular poses of
+    frames 760-790 every angle below the root stays within pi of the first guess (no winding
+    round, no flip to the other Euler branch), and the motion is as smooth as the source's."""
+    clip = ak.Motion(cmu_full.skeleton, np.array(cmu_full.params[640:880]), cmu_full.frame_time)
+    target = cmu_old.skeleton
+    assert np.isinf(target.lower[6:]).all()
+    out, report = ak.mocap.retarget(clip, target, report=True)
+    assert _inside_limits(out)
+    drift = np.abs(out.params[:, 6:] - report.start[:, 6:]).max(axis=0)
+    assert drift.max() <= np.pi, target.param_names[6 + int(drift.argmax())]
+    idx = [out.skeleton.joint_index(n) for n in report.position_joints]
+    jerk = _jerk(out.positions()[:, idx])
+    own = _jerk(report.position_targets)  # the source's motion, in the target's proportions
+    assert jerk <= 1.5 * own
+    assert np.median(_key_error(out, report)) <= 0.02 * _size(out)

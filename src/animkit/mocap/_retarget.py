@@ -31,6 +31,7 @@ from animkit.mocap._figure import (
     figure_of,
     motion_or_skeleton,
 )
+from animkit.mocap._kernel import moving_params, param_scale
 from animkit.mocap._names import ORIENTED, ROLES, check_map, joint_map, load_map
 from animkit.mocap._solve import Problem, Solution, solve, warm_start
 from animkit.mocap.contacts import contact_runs, foot_contacts
@@ -56,6 +57,24 @@ WARM_STEP = 0.1
 WARM_FRAMES = 6
 #: First-difference smoothness weight at ``smoothness=1`` (per radian per frame).
 SMOOTH_WEIGHT = 0.03
+#: Weight of the pull toward the matched pose on the angles that have no joint limits (per
+#: radian): without it a joint whose Euler angles reach a singular pose can wind round
+#: freely (each turn of 2 pi, or the flip to the other Euler branch, poses it the same), and
+#: the clip's frames land on branches far apart.
+FREE_PRIOR = 0.003
+
+
+def _free_prior(sk: Skeleton, moving: NDArray[np.int64]) -> FloatArray:
+    """(P,) :data:`FREE_PRIOR` on the solved angles of ``sk`` (its first 6 parameters the free
+    root's) that have no limits within a turn, 0 elsewhere."""
+    weight = np.zeros(sk.dof)
+    scale = param_scale(sk, 1.0)
+    free = (sk.upper - sk.lower >= 2.0 * np.pi) & (scale == 1.0)
+    free[:6] = False
+    sel = np.zeros(sk.dof, dtype=bool)
+    sel[moving] = True
+    weight[free & sel] = FREE_PRIOR
+    return weight
 
 
 def _fixed(sk: Skeleton, j: int) -> bool:
@@ -85,6 +104,10 @@ class RetargetReport:
         position_weights: (K,) and orientation_targets (F, M, 3, 3), orientation_joints,
             orientation_weights (M,): the rest of the objective, so that another solver can
             be given the same problem.
+        start: (F, P') the first guess, the source's motion carried onto the target (its
+            root along the pelvis's path, its body in the matched pose, or the source's own
+            curves on a skeleton of its layout): the smoothness keeps to its velocity, and
+            the angles without limits are pulled weakly toward it (:data:`FREE_PRIOR`).
     """
 
     joint_map: dict[str, tuple[str, str]]
@@ -103,6 +126,7 @@ class RetargetReport:
     orientation_targets: FloatArray
     orientation_joints: list[str]
     orientation_weights: FloatArray
+    start: FloatArray
 
 
 def _resolve_map(
@@ -357,6 +381,15 @@ def retarget(
 
     # start: the matched pose, carried by the root along the pelvis's path
     q0 = _initial(source, tgt_sk, base, q_match, pos_target, ori_target, pairs, oriented, fig_t)
+    start = q0
+    pos_joint = [t for _, _, t, _ in pairs]
+    ori_joint = [t for _, t, _ in oriented]
+    # a skeleton of the source's layout starts on the source's own curves: no pull needed
+    prior_weight = (
+        np.zeros(sk.dof)
+        if identical
+        else _free_prior(sk, moving_params(sk, pos_joint + con_joint, ori_joint))
+    )
     prob = Problem(
         sk,
         fig_t.leg,
@@ -370,7 +403,9 @@ def retarget(
         con_mask,
         con_target,
         smooth=SMOOTH_WEIGHT * float(smoothness),
-        smooth_reference=q0,
+        smooth_reference=start,
+        prior=q_match[0] if prior_weight.any() else None,
+        prior_weight=prior_weight,
     )
     if not identical:
         q0 = warm_start(prob, q0, stride=max(WARM_FRAMES, round(WARM_STEP / source.frame_time)))
@@ -396,6 +431,7 @@ def retarget(
         ori_target,
         [tgt_sk.names[t] for _, t, _ in oriented],
         np.array([w for _, _, w in oriented]),
+        start,
     )
 
 

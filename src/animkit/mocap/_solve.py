@@ -394,6 +394,8 @@ def warm_start(
         prob.ori_joint,
         prob.ori_weight,
         prob.ori_target,
+        prior=prob.prior,
+        prior_weight=prob.prior_weight,
     )
     steps = _Steps(alone)
     ev = steps.ev
