@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 
 from animkit.cli import main
-from animkit.dynamics import report
 from animkit.render import spacetime_plot
 
 PENDULUM = """\
@@ -57,12 +56,14 @@ def figures(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
     """Every Figure the dynamics plot makes."""
     made: list[Any] = []
 
-    class Recorded(report.Figure):  # type: ignore[misc]
+    import matplotlib.figure  # the report imports it when it draws
+
+    class Recorded(matplotlib.figure.Figure):  # type: ignore[misc]
         def __init__(self, *a: Any, **k: Any) -> None:
             super().__init__(*a, **k)
             made.append(self)
 
-    monkeypatch.setattr(report, "Figure", Recorded)
+    monkeypatch.setattr(matplotlib.figure, "Figure", Recorded)
     return made
 
 
