@@ -135,7 +135,15 @@ class GraphSection(Section):
         self, entry: ConstraintEntry, path: DataPath, refs: Any
     ) -> tuple[G.Constraint, str] | None:
         """One constraint of the file as a library object and its line for ``info``."""
-        kind = next(k for k in CONSTRAINT_KINDS if getattr(entry, k) is not None)
+        given = [k for k in CONSTRAINT_KINDS if getattr(entry, k) is not None]
+        if len(given) != 1:  # the schema refuses these; never a StopIteration here
+            self.add(
+                path,
+                f"expected one of {', '.join(CONSTRAINT_KINDS)}; found "
+                f"{', '.join(given) or 'none'}",
+            )
+            return None
+        kind = given[0]
         spec = getattr(entry, kind)
         p = (*path, kind)
         before = self.count()

@@ -196,6 +196,8 @@ def error_message(err: Mapping[str, Any]) -> str:
         return f"expected a name without '/' and without spaces at either end, found {value!r}"
     if kind == "finite_number":
         return f"expected a finite number, found {value!r}"
+    if kind == "one_kind":
+        return str(err["msg"])
     if kind == "channel_kind":
         if isinstance(value, dict):
             fields = ", ".join(str(k) for k in value) or "none"

@@ -9,7 +9,8 @@ from __future__ import annotations
 import typing
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
+from pydantic_core import PydanticCustomError
 
 from animkit.io.scenefile.schema_secondary import SecondarySpec
 
@@ -50,6 +51,7 @@ __all__ = [
     "Number",
     "NumberOrList",
     "ObjectModifier",
+    "OneKindModel",
     "ParamValue",
     "Positive",
     "Quat",
@@ -487,6 +489,25 @@ class TimingSpec(StrictModel):
 
 
 ONE_KIND = ConfigDict(json_schema_extra={"minProperties": 1, "maxProperties": 1})
+
+
+class OneKindModel(StrictModel):
+    """A mapping that holds exactly one of its fields (each a kind): zero or several are
+    refused by the schema itself (error type ``one_kind``), as its JSON schema says."""
+
+    model_config = ONE_KIND
+
+    @model_validator(mode="after")
+    def _exactly_one_kind(self) -> OneKindModel:
+        kinds = list(type(self).model_fields)
+        given = [k for k in kinds if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise PydanticCustomError(
+                "one_kind",
+                "expected one of {kinds}; found {given}",
+                {"kinds": ", ".join(kinds), "given": ", ".join(given) or "none"},
+            )
+        return self
 
 
 class ObjectModifier(StrictModel):

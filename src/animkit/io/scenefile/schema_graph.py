@@ -15,11 +15,11 @@ from typing import Annotated, Literal, Union
 from pydantic import Discriminator, Field, Tag
 
 from animkit.io.scenefile.schema_channels import (
-    ONE_KIND,
     ChannelSpec,
     EulerOrder,
     Name,
     Number,
+    OneKindModel,
     ParamValue,
     StrictModel,
     Vec3,
@@ -130,10 +130,8 @@ class FollowPathSpec(StrictModel):
     influence: Influence = 1.0
 
 
-class ConstraintEntry(StrictModel):
-    """One constraint: a mapping with one kind."""
-
-    model_config = ONE_KIND
+class ConstraintEntry(OneKindModel):
+    """One constraint: a mapping with one kind (zero or several are refused)."""
 
     child_of: ChildOfSpec | None = None
     copy_location: CopyLocationSpec | None = None
