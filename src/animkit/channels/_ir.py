@@ -184,23 +184,28 @@ def locate_non_finite(
 ) -> Node | None:
     """The innermost node whose value is not finite although its arguments are.
 
-    ``env`` holds one sample (0-d values). Returns None when every value is finite.
+    ``env`` holds one sample (0-d values). Returns None when every value is finite. Each
+    distinct node is visited once (derivative trees share sub-trees: walking every path
+    would cost exponentially in the derivative's order), without recursion.
     """
-
-    def walk(n: Node) -> tuple[Value, Node | None]:
+    values: dict[int, Value] = {}
+    todo: list[tuple[Node, bool]] = [(node, False)]
+    while todo:
+        n, ready = todo.pop()
+        if id(n) in values:
+            continue
         if n.op in ("num", "var", "dparam"):
             v = evaluate(n, env, dparam)
-            return v, (None if np.all(np.isfinite(v)) else n)
-        vals = []
-        for a in n.args:
-            v, bad = walk(a)
-            if bad is not None:
-                return v, bad
-            vals.append(v)
-        v = IMPL[n.op](*vals)
-        return v, (None if np.all(np.isfinite(v)) else n)
-
-    return walk(node)[1]
+        elif not ready:  # its arguments first, left to right
+            todo.append((n, True))
+            todo.extend((a, False) for a in reversed(n.args) if id(a) not in values)
+            continue
+        else:
+            v = IMPL[n.op](*[values[id(a)] for a in n.args])
+        if not np.all(np.isfinite(v)):
+            return n
+        values[id(n)] = v
+    return None
 
 
 def contains_var(node: Node) -> bool:
