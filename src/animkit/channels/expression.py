@@ -26,6 +26,7 @@ sub-expression where it first went wrong.
 from __future__ import annotations
 
 import ast
+import functools
 import keyword
 import math
 from collections.abc import Mapping
@@ -393,6 +394,23 @@ def _check_param_name(name: object, where: str) -> str:
     return name
 
 
+@functools.lru_cache(maxsize=512)
+def _parsed_text(source: str, params: frozenset[str]) -> tuple[Node, frozenset[str], str]:
+    parser = _Parser(source, params, "expression")
+    tree = parser.parse()
+    return tree, frozenset(parser.used), parser.source
+
+
+def _parsed(source: str, params: frozenset[str], name: str) -> tuple[Node, frozenset[str], str]:
+    """(tree, parameters used, stripped text) of ``source``: parsed once per distinct text
+    and parameter names (a scene of many copies of one object parses its expression once;
+    the nodes are immutable, so they are shared). Errors name ``name``."""
+    try:
+        return _parsed_text(source, params)
+    except ExpressionError as exc:
+        raise ExpressionError(exc.expression, exc.column, exc.reason, name) from None
+
+
 # --------------------------------------------------------------------------- channel
 class Expression(ChannelBase):
     """A scalar channel given by a formula of ``t`` (seconds) and named parameters.
@@ -420,16 +438,15 @@ class Expression(ChannelBase):
             raise ExpressionError(repr(source), 0, "expected the expression as a string", name)
         given = dict(params or {})
         names = frozenset(_check_param_name(k, name) for k in given)
-        parser = _Parser(source, names, name)
-        self._tree = parser.parse()
-        unused = sorted(names - parser.used)
+        self._tree, used, stripped = _parsed(source, names, name)
+        unused = sorted(names - used)
         if unused:
             raise ExpressionError(
                 source,
                 0,
                 f"parameter{'s' if len(unused) > 1 else ''} {', '.join(map(repr, unused))} "
                 f"not used by the expression (a misspelling?); it uses: "
-                f"{', '.join(sorted(parser.used)) or 'no parameters'}",
+                f"{', '.join(sorted(used)) or 'no parameters'}",
                 name,
             )
         values: dict[str, float | Channel] = {}
@@ -449,7 +466,7 @@ class Expression(ChannelBase):
                     f"channel of shape {shape}"
                 )
             values[key] = ch
-        self.source = parser.source
+        self.source = stripped
         self.name = name
         self.params: dict[str, float | Channel] = values
         self._animated = frozenset(k for k, v in values.items() if not isinstance(v, float))
