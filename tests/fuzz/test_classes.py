@@ -3,19 +3,23 @@ that showed it): scripts/fuzz.py names them by target, seed and index."""
 
 from __future__ import annotations
 
+import ast
+import json
+import sys
 import textwrap
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+import yaml
 from pydantic import ValidationError
 
 from animkit.channels import _ir, expression
 from animkit.channels.expression import ExpressionError
 from animkit.errors import AnimkitError
 from animkit.io import load_scene
-from animkit.io.scenefile.schema_channels import OneKindModel
+from animkit.io.scenefile.schema_channels import OneKindModel, SquashStretchSpec
 from animkit.io.scenefile.schema_graph import CONSTRAINT_KINDS, ConstraintEntry
 
 
@@ -154,3 +158,89 @@ def test_the_culprit_is_the_one_a_walk_of_every_path_names(src: str) -> None:
             env = {"t": np.float64(t)}
             with np.errstate(all="ignore"):
                 assert _ir.locate_non_finite(tree, env) is _located_reference(tree, env)
+
+
+# -------------------------------------------- scene: N copies of one object cost O(N)
+def _copies(tmp_path: Path, n: int, extra: str = "") -> Path:
+    """examples/scenes/bounce.yaml with its ball copied ``n`` times, ``extra`` added to its
+    expression (seed 0 scene #1004: 3,001 copies took ~6 s to load, in squash-and-stretch
+    defaults and expression parses)."""
+    root = Path(__file__).resolve().parents[2]
+    doc = yaml.safe_load((root / "examples/scenes/bounce.yaml").read_text())
+    ball = doc["objects"][0]
+    ball["channels"]["position.y"]["expression"] += extra
+    doc["objects"] = [{**ball, "name": f"ball{i}"} for i in range(n)]
+    path = tmp_path / f"copies{n}{len(extra)}.json"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def _calls(fn: Any) -> int:
+    count = 0
+
+    def tally(frame: Any, event: str, arg: Any) -> None:
+        nonlocal count
+        if event == "call":
+            count += 1
+
+    sys.setprofile(tally)
+    try:
+        fn()
+    finally:
+        sys.setprofile(None)
+    return count
+
+
+def test_a_scene_of_n_copies_costs_linear_work_and_parses_its_expression_once(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from animkit.io.scenefile import modifiers as mods
+
+    load_scene(_copies(tmp_path, 2))  # the other caches warm
+    parses: list[str] = []
+    defaults: list[int] = []
+    parse, find = ast.parse, mods.squash_defaults
+
+    def parse_counted(source: str, *args: Any, **kwargs: Any) -> Any:
+        parses.append(source)
+        return parse(source, *args, **kwargs)
+
+    def find_counted(*args: Any) -> Any:
+        defaults.append(1)
+        return find(*args)
+
+    monkeypatch.setattr(ast, "parse", parse_counted)
+    monkeypatch.setattr(mods, "squash_defaults", find_counted)
+    paths = {n: _copies(tmp_path, n, " + 0.125") for n in (4, 8, 16)}
+    for p in paths.values():
+        load_scene(p)
+    assert len(parses) == 1  # one text, parsed once for all 28 objects
+    assert len(defaults) == 28  # each object's motion looked at once (the sample check)
+    calls = {n: _calls(lambda p=p: load_scene(p)) for n, p in paths.items()}
+    per_object = (calls[8] - calls[4]) / 4
+    assert calls[16] - calls[8] == pytest.approx(8 * per_object, rel=0.02)
+    assert calls[4] > 4 * per_object  # the fixed part: per_object is the copies' own
+
+    # a scene refused before its channels are sampled (all its copies named alike, as in
+    # #1004) looks at no motion for the defaults
+    defaults.clear()
+    alike = json.loads(paths[16].read_text())
+    for obj in alike["objects"]:
+        obj["name"] = "ball"
+    paths[0] = tmp_path / "alike.json"
+    paths[0].write_text(json.dumps(alike))
+    with pytest.raises(AnimkitError, match=r"objects\[15\]\.name: duplicate object name"):
+        load_scene(paths[0])
+    assert defaults == []
+
+    # found when first needed, once, and the same as found at once (as before)
+    scene = load_scene(paths[4])
+    stretch = scene.channels["objects/ball2/stretch"]
+    assert isinstance(stretch, mods.MotionDefaults)
+    defaults.clear()
+    assert stretch.reference_speed > 0 and np.isfinite(stretch.sample(np.arange(3.0))).all()
+    assert defaults == []
+    spec = SquashStretchSpec.model_validate({"strength": 0.35})
+    eager = find(stretch.motion, spec, (0, 96), 24.0, stretch)
+    assert (stretch.reference_speed, stretch.ground, stretch.contact) == eager
+    assert stretch.ground == pytest.approx(0.375, abs=1e-4)  # radius + 0.125: the lowest

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -11,6 +11,7 @@ import numpy as np
 from animkit.channels import (
     Channel,
     Constant,
+    SquashStretch,
     anticipation,
     ease_between,
     follow_through,
@@ -26,7 +27,7 @@ from animkit.io.scenefile.context import COMPONENTS, SCALAR, Context, Section, S
 from animkit.io.scenefile.messages import DataPath, known_list, suggest
 from animkit.io.scenefile.settings import FloatArray
 
-__all__ = ["ModifierSection"]
+__all__ = ["ModifierSection", "MotionDefaults", "squash_defaults"]
 
 
 class ModifierSection(Section):
@@ -140,68 +141,26 @@ class ModifierSection(Section):
                 )
                 return
             driver = chans[motion]
-        reference, ground, contact = self.squash_defaults(driver, spec)
-        chans["stretch"] = squash_stretch(
+        given = (spec.reference_speed, spec.ground, spec.contact)
+        fallback = tuple(g if g is not None else f for g, f in zip(given, _FALLBACK, strict=True))
+        made = squash_stretch(  # the given values checked now, whatever the motion
             driver,
             strength=spec.strength,
-            reference_speed=reference,
+            reference_speed=fallback[0],
             up=spec.up,
-            ground=ground,
-            contact=contact,
+            ground=fallback[1],
+            contact=fallback[2],
         )
-
-    def squash_defaults(
-        self, driver: Channel, spec: S.SquashStretchSpec
-    ) -> tuple[float, float, float]:
-        """(reference_speed, ground, contact) as given, or from the motion over the frame
-        range: its top speed, its lowest height, and half again the height it covers in
-        one frame at its fastest vertical speed (so the frame nearest each contact lies in
-        the contact zone, however the bounce falls between frames)."""
-        given = (spec.reference_speed, spec.ground, spec.contact)
         if all(v is not None for v in given):
-            return given  # type: ignore[return-value]
-        fallback = (1.0, 0.0, 0.05)  # the library's defaults, when the motion cannot tell
+            chans["stretch"] = made
+            return
         span = self.ctx.frame_range
         if span is None and self.ctx.last_time is not None:
             span = (0, max(1, math.ceil(self.ctx.last_time * self.ctx.fps)))
-        out = [g if g is not None else f for g, f in zip(given, fallback, strict=True)]
-        if span is None or span[1] <= span[0]:
-            return out[0], out[1], out[2]
         fps = self.ctx.fps
-        per_frame = 16
-        t = np.arange(span[0] * per_frame, span[1] * per_frame + 1) / (fps * per_frame)
-        up = np.asarray(spec.up, dtype=np.float64)
-        up = up / np.linalg.norm(up) if np.linalg.norm(up) > 0 else np.array([0.0, 1.0, 0.0])
-        try:
-            p = np.asarray(driver.sample(t), dtype=np.float64)
-        except InputError:
-            return out[0], out[1], out[2]  # the channel's own problem is reported later
-        if not np.isfinite(p).all():
-            return out[0], out[1], out[2]
-        pos = p[..., None] * up if p.ndim == 1 else p
-        vel = np.gradient(pos, t, axis=0)
-        height = pos @ up
-        speed = float(np.linalg.norm(vel, axis=-1).max())
-        vertical = float(np.abs(vel @ up).max())
-        if spec.reference_speed is None and speed > 0.0:
-            out[0] = speed
-        if spec.ground is None:  # the lowest height, refined between the samples
-            dt = float(t[1] - t[0])
-            at = float(t[int(np.argmin(height))])
-            low = float(height.min())
-            for _ in range(3):
-                tt = np.linspace(at - dt, at + dt, 65)
-                try:
-                    hh = np.asarray(driver.sample(tt), dtype=np.float64)
-                except InputError:
-                    break
-                hh = hh if hh.ndim == 1 else hh @ up
-                k = int(np.argmin(hh))
-                at, dt, low = float(tt[k]), dt / 32.0, min(low, float(hh[k]))
-            out[1] = low
-        if spec.contact is None and vertical > 0.0:
-            out[2] = 1.5 * vertical / fps
-        return out[0], out[1], out[2]
+        chans["stretch"] = MotionDefaults(
+            made, lambda: squash_defaults(driver, spec, span, fps, made)
+        )
 
     def assembled(self, chans: Mapping[str, Channel], prop: str, base: FloatArray) -> Channel:
         whole = chans.get(prop) or Constant(base)
@@ -255,3 +214,105 @@ class ModifierSection(Section):
                         for x in r.charts
                     ]
                 chans[name] = retime_keys(c, r.key_times, r.new_times, charts)
+
+
+#: The library's defaults of (reference_speed, ground, contact), when the motion cannot tell.
+_FALLBACK = (1.0, 0.0, 0.05)
+
+
+class MotionDefaults(SquashStretch):
+    """Squash and stretch whose unset reference speed, ground and contact are found from
+    its motion (:func:`squash_defaults`) when first needed, not when the scene loads: a
+    scene of many objects samples no motion for the ones it never plays. ``made`` is the
+    same modifier with the fallback values; ``find`` gives the three values."""
+
+    def __init__(self, made: SquashStretch, find: Callable[[], tuple[float, float, float]]):
+        values = dict(vars(made))
+        for key in ("reference_speed", "ground", "contact"):
+            del values[key]
+        self.__dict__.update(values)
+        self._find = find
+        self._found: list[float] | None = None
+
+    def _values(self) -> list[float]:
+        if self._found is None:
+            self._found = list(self._find())
+        return self._found
+
+    @property
+    def reference_speed(self) -> float:
+        return self._values()[0]
+
+    @reference_speed.setter
+    def reference_speed(self, value: float) -> None:
+        self._values()[0] = value
+
+    @property
+    def ground(self) -> float:
+        return self._values()[1]
+
+    @ground.setter
+    def ground(self, value: float) -> None:
+        self._values()[1] = value
+
+    @property
+    def contact(self) -> float:
+        return self._values()[2]
+
+    @contact.setter
+    def contact(self, value: float) -> None:
+        self._values()[2] = value
+
+
+def squash_defaults(
+    driver: Channel,
+    spec: S.SquashStretchSpec,
+    span: tuple[int, int] | None,
+    fps: float,
+    made: SquashStretch,
+) -> tuple[float, float, float]:
+    """(reference_speed, ground, contact) as given, or from the motion over the frame range
+    ``span`` at ``fps``: its top speed, its lowest height, and half again the height it
+    covers in one frame at its fastest vertical speed (so the frame nearest each contact
+    lies in the contact zone, however the bounce falls between frames). A value the motion
+    cannot tell (no range, a sample refused or not finite) is ``made``'s (the fallback)."""
+    out = [made.reference_speed, made.ground, made.contact]
+    if span is None or span[1] <= span[0]:
+        return out[0], out[1], out[2]
+    per_frame = 16
+    t = np.arange(span[0] * per_frame, span[1] * per_frame + 1) / (fps * per_frame)
+    up = made.up
+    try:
+        p = np.asarray(driver.sample(t), dtype=np.float64)
+    except InputError:
+        return out[0], out[1], out[2]  # the channel's own problem is reported later
+    if not np.isfinite(p).all():
+        return out[0], out[1], out[2]
+    with np.errstate(all="ignore"):
+        pos = p[..., None] * up if p.ndim == 1 else p
+        vel = np.gradient(pos, t, axis=0)
+        height = pos @ up
+        speed = float(np.linalg.norm(vel, axis=-1).max())
+        vertical = float(np.abs(vel @ up).max())
+    if spec.reference_speed is None and 0.0 < speed < math.inf:
+        out[0] = speed
+    if spec.ground is None and np.isfinite(height).all():  # the lowest, refined between
+        dt = float(t[1] - t[0])
+        at = float(t[int(np.argmin(height))])
+        low = float(height.min())
+        for _ in range(3):
+            tt = np.linspace(at - dt, at + dt, 65)
+            try:
+                hh = np.asarray(driver.sample(tt), dtype=np.float64)
+            except InputError:
+                break
+            with np.errstate(all="ignore"):
+                hh = hh if hh.ndim == 1 else hh @ up
+            if not np.isfinite(hh).all():
+                break
+            k = int(np.argmin(hh))
+            at, dt, low = float(tt[k]), dt / 32.0, min(low, float(hh[k]))
+        out[1] = low
+    if spec.contact is None and 0.0 < 1.5 * vertical / fps < math.inf:
+        out[2] = 1.5 * vertical / fps
+    return out[0], out[1], out[2]
