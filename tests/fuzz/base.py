@@ -14,6 +14,7 @@ as numpy's RuntimeWarning) or ``exit`` (the command line's status or stderr was 
 
 from __future__ import annotations
 
+import pickle
 import random
 import warnings
 from collections.abc import Callable
@@ -160,6 +161,38 @@ def gltf_seeds() -> tuple[tuple[str, bytes], ...]:
                 save_gltf(path, source, bones=stem == "walk", fps=4.0 if stem == "bounce" else None)
                 out.append((suffix, path.read_bytes()))
     return tuple(out)
+
+
+# ------------------------------------------------- parsed once, copied for each input
+def fresh(value: Any) -> Any:
+    """A deep copy of a parsed seed (shared values stay shared, as a fresh parse of YAML
+    aliases leaves them), for an input to edit in place."""
+    return pickle.loads(pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+@cache
+def scene_seed_data(index: int) -> Any:
+    """``yaml.safe_load`` of :func:`scene_seeds` ``[index]`` (copy it with :func:`fresh`)."""
+    import yaml
+
+    return yaml.safe_load(scene_seeds()[index][1])
+
+
+@cache
+def gltf_seed_parts(index: int) -> tuple[Any, bytes]:
+    """(JSON document, binary buffer) of :func:`gltf_seeds` ``[index]``: a .glb's two
+    chunks, a .gltf's JSON and its data URI decoded (copy the document with :func:`fresh`)."""
+    import base64
+    import json
+    import struct
+
+    suffix, data = gltf_seeds()[index]
+    if suffix == ".glb":
+        length = struct.unpack_from("<I", data, 12)[0]
+        rest = data[20 + length :]
+        return json.loads(data[20 : 20 + length]), rest[8:] if len(rest) >= 8 else b""
+    doc = json.loads(data)
+    return doc, base64.b64decode(doc["buffers"][0]["uri"].split(",", 1)[1])
 
 
 class Target:

@@ -4,7 +4,6 @@ binary buffer (floats at the edges of float32), re-packed or broken."""
 from __future__ import annotations
 
 import base64
-import json
 import random
 import struct
 from pathlib import Path
@@ -13,18 +12,7 @@ from typing import Any
 import numpy as np
 
 from tests.fuzz import mutate as mu
-from tests.fuzz.base import Case, Target, finite, gltf_seeds
-
-
-def _glb_chunks(data: bytes) -> tuple[Any, bytes] | None:
-    try:
-        length = struct.unpack_from("<I", data, 12)[0]
-        doc = json.loads(data[20 : 20 + length])
-        rest = data[20 + length :]
-        binary = rest[8:] if len(rest) >= 8 else b""
-        return doc, binary
-    except (struct.error, ValueError):
-        return None
+from tests.fuzz.base import Case, Target, finite, fresh, gltf_seed_parts, gltf_seeds
 
 
 def _glb(doc: Any, binary: bytes) -> bytes:
@@ -54,15 +42,11 @@ class GLTFTarget(Target):
     name = "gltf"
 
     def make(self, rng: random.Random) -> Case:
-        suffix, data = rng.choice(gltf_seeds())
-        if suffix == ".glb":
-            parts = _glb_chunks(data)
-            assert parts is not None
-            doc, binary = parts
-        else:
-            doc = json.loads(data)
-            uri = doc["buffers"][0]["uri"]
-            binary = base64.b64decode(uri.split(",", 1)[1])
+        seeds = gltf_seeds()
+        pick = rng.randrange(len(seeds))  # as rng.choice(seeds) picks
+        suffix = seeds[pick][0]
+        parsed, binary = gltf_seed_parts(pick)
+        doc = fresh(parsed)
         for _ in range(rng.choice((1, 1, 2, 3))):
             r = rng.random()
             if r < 0.6:

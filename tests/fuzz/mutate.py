@@ -307,7 +307,44 @@ class _Raw(str):
     """Text already written (punctuation), as opposed to a value still to write."""
 
 
+def _plain(data: Any) -> bool:
+    """True when ``json.dumps`` writes ``data`` as :func:`flow_iterative` does: at most
+    :data:`MAX_VALUES` values (shared ones counted each time), only str keys, no int of
+    13,000 bits or more, nothing but dicts, lists, str, int, float, bool and None."""
+    n = 0
+    todo = [data]
+    while todo:
+        node = todo.pop()
+        n += 1
+        if n > MAX_VALUES:
+            return False
+        if isinstance(node, dict):
+            if not all(type(k) is str for k in node):
+                return False
+            todo.extend(node.values())
+        elif isinstance(node, list):
+            todo.extend(node)
+        elif isinstance(node, int) and not isinstance(node, bool):
+            if node.bit_length() >= 13_000:
+                return False
+        elif node is not None and not isinstance(node, str | float | bool):
+            return False
+    return True
+
+
 def flow(data: Any) -> str:
+    """JSON (also YAML flow style), cut after :data:`MAX_CHARS` characters: by
+    ``json.dumps`` where that writes the same text (:func:`_plain`, and not too deep), else
+    by :func:`flow_iterative`."""
+    if _plain(data):
+        try:
+            return json.dumps(data, ensure_ascii=False)[:MAX_CHARS]
+        except (RecursionError, ValueError):
+            pass
+    return flow_iterative(data)
+
+
+def flow_iterative(data: Any) -> str:
     """JSON (also YAML flow style) written iteratively, for data too deep for json.dumps;
     cut after :data:`MAX_CHARS` characters."""
     out: list[str] = []

@@ -9,6 +9,8 @@ prints one input.
 from __future__ import annotations
 
 import contextlib
+import copy
+import functools
 import io
 import random
 import re
@@ -27,8 +29,10 @@ from tests.fuzz.base import (
     Timeout,
     bvh_seeds,
     finite,
+    fresh,
     judge,
     scene_files,
+    scene_seed_data,
     scene_seeds,
     urdf_seeds,
 )
@@ -109,6 +113,11 @@ class BVHTarget(Target):
         return Case({"input.bvh": raw}, run, ("input.bvh:", "input.bvh: "))
 
 
+@functools.cache
+def _seed_tree(index: int) -> ET.Element:
+    return ET.fromstring(urdf_seeds()[index])
+
+
 def _urdf_edit(rng: random.Random, data: bytes) -> bytes:
     kind = rng.randrange(8)
     if kind == 0:
@@ -127,10 +136,14 @@ def _urdf_edit(rng: random.Random, data: bytes) -> bytes:
             for i in range(n - 1)
         )
         return f'<robot name="r">{links}{joints}</robot>'.encode()
-    try:
-        root = ET.fromstring(data)
-    except ET.ParseError:
-        return data
+    seeds = urdf_seeds()
+    if data in seeds:  # parsed once, copied
+        root = copy.deepcopy(_seed_tree(seeds.index(data)))
+    else:
+        try:
+            root = ET.fromstring(data)
+        except ET.ParseError:
+            return data
     elements = list(root.iter())
     el = rng.choice(elements)
     if kind in (2, 3) and el.attrib:
@@ -199,12 +212,12 @@ class SceneTarget(Target):
     name = "scene"
 
     def make(self, rng: random.Random) -> Case:
-        import yaml
-
-        suffix, text = rng.choice(scene_seeds())
+        seeds = scene_seeds()
+        pick = rng.randrange(len(seeds))  # as rng.choice(seeds) picks
+        suffix, text = seeds[pick]
         fmt = rng.choice(("json", "yaml"))
         if rng.random() < 0.85:
-            data = yaml.safe_load(text)
+            data = fresh(scene_seed_data(pick))
             for _ in range(rng.choice((1, 1, 2, 3))):
                 data = mu.tree_edit(rng, data)
             text = mu.dump_document(rng, data, fmt)

@@ -198,3 +198,32 @@ def test_the_harness_writes_deep_shared_values_within_its_bounds() -> None:
         text = mu.dump_document(random.Random(0), doc, fmt)
         assert 1000 < len(text) <= mu.MAX_CHARS
         assert text.startswith('{"objects": [{"a": {"a": ')
+
+
+def test_flow_writes_what_the_iterative_writer_writes() -> None:
+    """The json.dumps path of mutate.flow (the runner's speed) writes the same text as the
+    iterative writer, for edited seed documents and for the data it must step aside for."""
+    from tests.fuzz import base
+    from tests.fuzz import mutate as mu
+
+    rng = random.Random(5)
+    docs: list[Any] = []
+    for i in range(len(base.scene_seeds())):
+        docs.append(base.scene_seed_data(i))
+    for i in range(len(base.gltf_seeds())):
+        docs.append(base.gltf_seed_parts(i)[0])
+    for d in list(docs):
+        for _ in range(6):
+            docs.append(mu.tree_edit(rng, base.fresh(d)))
+    deep: Any = 1
+    for _ in range(5000):
+        deep = [deep]
+    docs += [
+        {True: 1, None: 2, 3: [1.5, float("nan"), -float("inf")]},
+        {"big": 10**5000, "fits": 10**3000, "s": "\ud800 é \x00"},
+        deep,
+        [{"a": [0] * 50} for _ in range(5000)],  # more than MAX_VALUES values
+        ("tuple", 1),
+    ]
+    for d in docs:
+        assert mu.flow(d) == mu.flow_iterative(d)
