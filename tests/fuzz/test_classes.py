@@ -244,3 +244,29 @@ def test_a_scene_of_n_copies_costs_linear_work_and_parses_its_expression_once(
     eager = find(stretch.motion, spec, (0, 96), 24.0, stretch)
     assert (stretch.reference_speed, stretch.ground, stretch.contact) == eager
     assert stretch.ground == pytest.approx(0.375, abs=1e-4)  # radius + 0.125: the lowest
+
+
+# ---------------------------------- scene: file names the file system cannot encode
+@pytest.mark.parametrize("name", ["\ud800", "a\udfff.bvh", "x\ud83d.png"])
+@pytest.mark.parametrize("field", ["bvh", "urdf", "image", "output"])
+def test_a_file_name_with_a_lone_surrogate_is_a_located_refusal(
+    tmp_path: Path, name: str, field: str
+) -> None:
+    """seed 13 scene #4304: ``"bvh": "\\ud800"`` (a JSON escape) ended in UnicodeEncodeError
+    from the file system call."""
+    doc: dict[str, Any] = {"frame_range": [0, 4]}
+    where = {"bvh": "skeletons[0].bvh", "urdf": "skeletons[0].urdf"}.get(field)
+    if field in ("bvh", "urdf"):
+        doc["skeletons"] = [{"name": "s", field: name}]
+    elif field == "image":
+        doc["objects"] = [{"name": "p", "shape": "image", "image": name}]
+        where = "objects[0].image"
+    else:
+        doc["render"] = {"output": name}
+        where = "render.output"
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(AnimkitError) as info:
+        load_scene(path)
+    assert f"{path}:1: {where}: expected a " in str(info.value)
+    assert "file" in str(info.value) and repr(name) in str(info.value)

@@ -13,7 +13,7 @@ from animkit.errors import InputError
 from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.channels import ChannelSection
 from animkit.io.scenefile.context import CAMERA_SLOTS, COMPONENTS, Context, Section
-from animkit.io.scenefile.messages import DataPath, format_path
+from animkit.io.scenefile.messages import DataPath, format_path, unusable_file_name
 from animkit.io.scenefile.settings import (
     CameraSettings,
     FloatArray,
@@ -97,7 +97,7 @@ class CameraSection(Section):
             onion = OnionSkinSettings() if spec.onion_skin else None
         output = None
         if spec.output is not None:
-            if "\x00" in spec.output or not spec.output.strip():
+            if unusable_file_name(spec.output):
                 self.add(
                     (*path, "output"), f"expected a file or folder name, found {spec.output!r}"
                 )

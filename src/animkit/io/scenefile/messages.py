@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import os
 import re
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -21,6 +22,7 @@ __all__ = [
     "known_list",
     "suggest",
     "text_problem",
+    "unusable_file_name",
 ]
 
 DataPath = tuple[str | int, ...]
@@ -94,6 +96,19 @@ def clean_loc(loc: Sequence[str | int]) -> DataPath:
 def text_problem(name: str, problem: TextProblem) -> SceneProblem:
     """A :class:`SceneProblem` of ``name`` from a problem found while reading its text."""
     return SceneProblem(name, problem.line, format_path(problem.path), problem.message)
+
+
+def unusable_file_name(value: str) -> bool:
+    """True for a name no file can have: blank, with a NUL byte, or with characters the
+    file system's encoding cannot write (a lone surrogate such as ``"\\ud800"`` from a
+    JSON escape), which the operating system would refuse with a ValueError."""
+    if "\x00" in value or not value.strip():
+        return True
+    try:
+        os.fsencode(value)
+    except UnicodeError:
+        return True
+    return False
 
 
 def suggest(name: object, known: Sequence[str]) -> str:

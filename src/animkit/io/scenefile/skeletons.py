@@ -18,7 +18,7 @@ from animkit.errors import InputError
 from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.channels import ChannelSection
 from animkit.io.scenefile.context import ROTATION, SCALAR, VECTOR3, Context, Section, Slot
-from animkit.io.scenefile.messages import DataPath, known_list, suggest
+from animkit.io.scenefile.messages import DataPath, known_list, suggest, unusable_file_name
 from animkit.io.scenefile.modifiers import ModifierSection
 from animkit.io.scenefile.settings import (
     MAX_FILE_BYTES,
@@ -61,7 +61,7 @@ class SkeletonSection(Section):
         self, value: str, path: DataPath, suffixes: Sequence[str], kind: str
     ) -> Path | None:
         """A referenced file, resolved safely against the scene's folder, or None."""
-        if "\x00" in value or not value.strip():
+        if unusable_file_name(value):
             self.add(path, f"expected a {kind} file name, found {value!r}")
             return None
         given = Path(value)
