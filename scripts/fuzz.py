@@ -12,8 +12,9 @@ Each target has persistent worker processes (``--workers`` each) that judge jobs
 ``--chunk`` consecutive inputs without waiting for the runner between them
 (tests/fuzz/targets.py: ``judge``): an input must load with finite results or be refused
 with an AnimkitError naming the place, within ``--time-limit`` seconds of CPU time (a
-profiling timer interrupts it) and ``--memory-limit`` MiB more than the worker's own size
-(an address-space limit makes a larger allocation a MemoryError). A worker is replaced only
+profiling timer interrupts it) and ``--memory-limit`` MiB more than the worker's size just
+before it (an address-space limit makes a larger allocation a MemoryError). A worker is
+replaced only
 after a timeout, a memory error or its death; one that stops answering for ``--wall-limit``
 seconds is killed and the input counted as a hang. The rest of its job goes on in the new
 worker, so every index is judged once. Failing inputs are written to ``--failures``; the
@@ -86,8 +87,7 @@ def _worker(conn: Connection, name: str, time_limit: float, memory_mib: int) -> 
     cpu), and the job with ("done", stop). After a timeout or a memory failure the worker
     exits (the runner starts a fresh one for the rest of the job); None ends it."""
     folder = Path(tempfile.mkdtemp(prefix="animkit-fuzz-"))
-    limit = _vm_bytes() + memory_mib * 2**20
-    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    hard = resource.getrlimit(resource.RLIMIT_AS)[1]
     signal.signal(signal.SIGPROF, _on_timer)
     conn.send("ready")
     try:
@@ -97,6 +97,12 @@ def _worker(conn: Connection, name: str, time_limit: float, memory_mib: int) -> 
                 return
             seed, first, stop = job
             for index in range(first, stop):
+                # each input gets memory_mib beyond the worker's size now (what earlier
+                # inputs left allocated is not counted against it)
+                limit = _vm_bytes() + memory_mib * 2**20
+                if hard != resource.RLIM_INFINITY:
+                    limit = min(limit, hard)
+                resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
                 outcome, detail, cpu = _judge_one(name, seed, index, folder, time_limit)
                 conn.send((index, outcome, detail, cpu))
                 if outcome in ("memory", "timeout"):

@@ -184,6 +184,38 @@ def test_a_job_goes_on_after_a_failure_and_every_index_is_judged_once(
     assert sorted(f["index"] for f in report["failures"]) == spins
 
 
+_KEPT: list[Any] = []
+
+
+def _keeps(folder: Path) -> None:
+    _KEPT.append(np.ones(150 * 2**20 // 8))  # held after the input, as a cache would be
+    raise InputError("input.txt:1: refused after allocating")
+
+
+def test_each_input_gets_the_memory_limit_beyond_what_earlier_inputs_kept(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """seed 13 scene #3867 failed 'memory' outside the loader alone of its job: the limit
+    was set once, at the worker's start, so what earlier inputs left allocated counted
+    against later ones. Four inputs that each keep 150 MiB, under a 256 MiB limit."""
+    fuzz = _load_runner()
+    monkeypatch.setitem(fuzz.tg.TARGETS, "keeps", _Bad("keeps", _keeps))
+    options = argparse.Namespace(
+        targets=["keeps"],
+        inputs=4,
+        seed=0,
+        workers=1,
+        time_limit=5.0,
+        memory_limit=256,
+        wall_limit=60.0,
+        seconds=None,
+        failures=None,
+        quiet=True,
+    )
+    report = fuzz.run(options)
+    assert report["targets"]["keeps"]["outcomes"] == {"refused": 4}
+
+
 def test_the_harness_writes_deep_shared_values_within_its_bounds() -> None:
     """A value nested 3,000 deep, copied 3,000 times into a document (the edit that once
     exhausted the harness itself): copied without recursion errors and written cut at
