@@ -263,7 +263,10 @@ def run(options: argparse.Namespace) -> dict[str, Any]:
         ready = wait([w.conn for w in workers], timeout=1.0)
         for w in list(workers):
             if w.conn not in ready:
-                if w.job is not None and time.monotonic() - w.since > options.wall_limit:
+                # an answer that came while the runner was busy (saving a failing input
+                # regenerates it here) is no hang: it is read on the next round
+                stale = time.monotonic() - w.since > options.wall_limit
+                if w.job is not None and stale and not w.conn.poll():
                     replace(w, "hang", f"no answer in {options.wall_limit:g} s")
                 continue
             while w in workers and w.conn.poll():

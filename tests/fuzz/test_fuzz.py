@@ -184,6 +184,45 @@ def test_a_job_goes_on_after_a_failure_and_every_index_is_judged_once(
     assert sorted(f["index"] for f in report["failures"]) == spins
 
 
+def _located_later(folder: Path) -> None:
+    time.sleep(1.0)  # answers while the runner saves the other target's failure
+    _located(folder)
+
+
+def test_a_worker_that_answered_while_the_runner_was_busy_is_no_hang(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """seed 21 expression #3104 was called a hang: the runner spent longer than the wall
+    limit saving another target's failing input (regenerated in the runner), and the
+    expression worker's answers waited unread in its pipe meanwhile."""
+    fuzz = _load_runner()
+    monkeypatch.setitem(fuzz.tg.TARGETS, "crash", _Bad("crash", _crash))
+    monkeypatch.setitem(fuzz.tg.TARGETS, "located", _Bad("located", _located_later))
+    save = fuzz._save
+
+    def slow_save(*args: Any) -> None:
+        time.sleep(3.0)
+        save(*args)
+
+    monkeypatch.setattr(fuzz, "_save", slow_save)
+    options = argparse.Namespace(
+        targets=["crash", "located"],
+        inputs=3,
+        seed=0,
+        workers=1,
+        chunk=1,
+        time_limit=1.0,
+        memory_limit=512,
+        wall_limit=2.0,
+        seconds=None,
+        failures=str(tmp_path / "failures"),
+        quiet=True,
+    )
+    report = fuzz.run(options)
+    assert report["targets"]["crash"]["outcomes"] == {"crash": 3}
+    assert report["targets"]["located"]["outcomes"] == {"refused": 3}
+
+
 _KEPT: list[Any] = []
 
 
