@@ -323,10 +323,34 @@ def run(options: argparse.Namespace) -> dict[str, Any]:
     return report
 
 
+#: Longest the runner waits for a failing input to be made again and written (seconds).
+SAVE_SECONDS = 60.0
+
+
 def _save(folder: Path, name: str, seed: int, index: int, outcome: str, detail: str) -> None:
-    case = tg.case_for(name, seed, index)
+    """Write the failing input and its outcome into ``folder``. The input is made again in
+    a child process under the memory limit and :data:`SAVE_SECONDS` (an input whose making
+    itself explodes must not take the runner down); the outcome is written first."""
     where = folder / f"{name}-{seed}-{index}"
     where.mkdir(parents=True, exist_ok=True)
+    (where / "outcome.txt").write_text(f"{outcome}: {detail}\n", encoding="utf-8")
+    child = mp.get_context("fork").Process(
+        target=_save_files, args=(where, name, seed, index, outcome, detail), daemon=True
+    )
+    child.start()
+    child.join(SAVE_SECONDS)
+    if child.is_alive():
+        child.kill()
+        child.join()
+
+
+def _save_files(where: Path, name: str, seed: int, index: int, outcome: str, detail: str) -> None:
+    hard = resource.getrlimit(resource.RLIMIT_AS)[1]
+    limit = _vm_bytes() + 2048 * 2**20
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    case = tg.case_for(name, seed, index)
     for file, content in case.files.items():
         (where / file).write_bytes(content)
     (where / "outcome.txt").write_text(f"{outcome}: {detail}\n{case.note}\n", encoding="utf-8")

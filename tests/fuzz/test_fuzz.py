@@ -223,6 +223,42 @@ def test_a_worker_that_answered_while_the_runner_was_busy_is_no_hang(
     assert report["targets"]["located"]["outcomes"] == {"refused": 3}
 
 
+class _Explodes(Target):
+    """An input whose making itself allocates without bound (the runner makes a failing
+    input again to save it: seed 21 left a runner of 15 GB doing so)."""
+
+    warm_up = False
+    name = "explodes"
+
+    def make(self, rng: random.Random) -> Case:
+        np.ones(2**40 // 8)  # 1 TiB: refused at once under the limits
+        raise AssertionError("unreachable")  # pragma: no cover
+
+
+def test_an_input_whose_making_explodes_is_saved_without_taking_the_runner_down(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    fuzz = _load_runner()
+    monkeypatch.setitem(fuzz.tg.TARGETS, "explodes", _Explodes())
+    options = argparse.Namespace(
+        targets=["explodes"],
+        inputs=2,
+        seed=4,
+        workers=1,
+        time_limit=1.0,
+        memory_limit=512,
+        wall_limit=30.0,
+        seconds=None,
+        failures=str(tmp_path / "failures"),
+        quiet=True,
+    )
+    report = fuzz.run(options)
+    assert report["targets"]["explodes"]["outcomes"] == {"memory": 2}
+    for i in range(2):
+        saved = tmp_path / "failures" / f"explodes-4-{i}" / "outcome.txt"
+        assert saved.read_text().startswith("memory: MemoryError outside the loader")
+
+
 _KEPT: list[Any] = []
 
 
