@@ -12,8 +12,9 @@ Each target has persistent worker processes (``--workers`` each) that judge jobs
 ``--chunk`` consecutive inputs without waiting for the runner between them
 (tests/fuzz/targets.py: ``judge``): an input must load with finite results or be refused
 with an AnimkitError naming the place, within ``--time-limit`` seconds of CPU time (a
-profiling timer interrupts it) and ``--memory-limit`` MiB more than the worker's own size
-(an address-space limit makes a larger allocation a MemoryError). A worker is replaced only
+profiling timer interrupts it) and ``--memory-limit`` MiB more than the worker's size just
+before it (an address-space limit makes a larger allocation a MemoryError). A worker is
+replaced only
 after a timeout, a memory error or its death; one that stops answering for ``--wall-limit``
 seconds is killed and the input counted as a hang. The rest of its job goes on in the new
 worker, so every index is judged once. Failing inputs are written to ``--failures``; the
@@ -86,8 +87,7 @@ def _worker(conn: Connection, name: str, time_limit: float, memory_mib: int) -> 
     cpu), and the job with ("done", stop). After a timeout or a memory failure the worker
     exits (the runner starts a fresh one for the rest of the job); None ends it."""
     folder = Path(tempfile.mkdtemp(prefix="animkit-fuzz-"))
-    limit = _vm_bytes() + memory_mib * 2**20
-    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    hard = resource.getrlimit(resource.RLIMIT_AS)[1]
     signal.signal(signal.SIGPROF, _on_timer)
     conn.send("ready")
     try:
@@ -97,6 +97,12 @@ def _worker(conn: Connection, name: str, time_limit: float, memory_mib: int) -> 
                 return
             seed, first, stop = job
             for index in range(first, stop):
+                # each input gets memory_mib beyond the worker's size now (what earlier
+                # inputs left allocated is not counted against it)
+                limit = _vm_bytes() + memory_mib * 2**20
+                if hard != resource.RLIM_INFINITY:
+                    limit = min(limit, hard)
+                resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
                 outcome, detail, cpu = _judge_one(name, seed, index, folder, time_limit)
                 conn.send((index, outcome, detail, cpu))
                 if outcome in ("memory", "timeout"):
@@ -257,7 +263,10 @@ def run(options: argparse.Namespace) -> dict[str, Any]:
         ready = wait([w.conn for w in workers], timeout=1.0)
         for w in list(workers):
             if w.conn not in ready:
-                if w.job is not None and time.monotonic() - w.since > options.wall_limit:
+                # an answer that came while the runner was busy (saving a failing input
+                # regenerates it here) is no hang: it is read on the next round
+                stale = time.monotonic() - w.since > options.wall_limit
+                if w.job is not None and stale and not w.conn.poll():
                     replace(w, "hang", f"no answer in {options.wall_limit:g} s")
                 continue
             while w in workers and w.conn.poll():
@@ -314,10 +323,34 @@ def run(options: argparse.Namespace) -> dict[str, Any]:
     return report
 
 
+#: Longest the runner waits for a failing input to be made again and written (seconds).
+SAVE_SECONDS = 60.0
+
+
 def _save(folder: Path, name: str, seed: int, index: int, outcome: str, detail: str) -> None:
-    case = tg.case_for(name, seed, index)
+    """Write the failing input and its outcome into ``folder``. The input is made again in
+    a child process under the memory limit and :data:`SAVE_SECONDS` (an input whose making
+    itself explodes must not take the runner down); the outcome is written first."""
     where = folder / f"{name}-{seed}-{index}"
     where.mkdir(parents=True, exist_ok=True)
+    (where / "outcome.txt").write_text(f"{outcome}: {detail}\n", encoding="utf-8")
+    child = mp.get_context("fork").Process(
+        target=_save_files, args=(where, name, seed, index, outcome, detail), daemon=True
+    )
+    child.start()
+    child.join(SAVE_SECONDS)
+    if child.is_alive():
+        child.kill()
+        child.join()
+
+
+def _save_files(where: Path, name: str, seed: int, index: int, outcome: str, detail: str) -> None:
+    hard = resource.getrlimit(resource.RLIMIT_AS)[1]
+    limit = _vm_bytes() + 2048 * 2**20
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    case = tg.case_for(name, seed, index)
     for file, content in case.files.items():
         (where / file).write_bytes(content)
     (where / "outcome.txt").write_text(f"{outcome}: {detail}\n{case.note}\n", encoding="utf-8")

@@ -184,6 +184,113 @@ def test_a_job_goes_on_after_a_failure_and_every_index_is_judged_once(
     assert sorted(f["index"] for f in report["failures"]) == spins
 
 
+def _located_later(folder: Path) -> None:
+    time.sleep(1.0)  # answers while the runner saves the other target's failure
+    _located(folder)
+
+
+def test_a_worker_that_answered_while_the_runner_was_busy_is_no_hang(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """seed 21 expression #3104 was called a hang: the runner spent longer than the wall
+    limit saving another target's failing input (regenerated in the runner), and the
+    expression worker's answers waited unread in its pipe meanwhile."""
+    fuzz = _load_runner()
+    monkeypatch.setitem(fuzz.tg.TARGETS, "crash", _Bad("crash", _crash))
+    monkeypatch.setitem(fuzz.tg.TARGETS, "located", _Bad("located", _located_later))
+    save = fuzz._save
+
+    def slow_save(*args: Any) -> None:
+        time.sleep(3.0)
+        save(*args)
+
+    monkeypatch.setattr(fuzz, "_save", slow_save)
+    options = argparse.Namespace(
+        targets=["crash", "located"],
+        inputs=3,
+        seed=0,
+        workers=1,
+        chunk=1,
+        time_limit=1.0,
+        memory_limit=512,
+        wall_limit=2.0,
+        seconds=None,
+        failures=str(tmp_path / "failures"),
+        quiet=True,
+    )
+    report = fuzz.run(options)
+    assert report["targets"]["crash"]["outcomes"] == {"crash": 3}
+    assert report["targets"]["located"]["outcomes"] == {"refused": 3}
+
+
+class _Explodes(Target):
+    """An input whose making itself allocates without bound (the runner makes a failing
+    input again to save it: seed 21 left a runner of 15 GB doing so)."""
+
+    warm_up = False
+    name = "explodes"
+
+    def make(self, rng: random.Random) -> Case:
+        np.ones(2**40 // 8)  # 1 TiB: refused at once under the limits
+        raise AssertionError("unreachable")  # pragma: no cover
+
+
+def test_an_input_whose_making_explodes_is_saved_without_taking_the_runner_down(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    fuzz = _load_runner()
+    monkeypatch.setitem(fuzz.tg.TARGETS, "explodes", _Explodes())
+    options = argparse.Namespace(
+        targets=["explodes"],
+        inputs=2,
+        seed=4,
+        workers=1,
+        time_limit=1.0,
+        memory_limit=512,
+        wall_limit=30.0,
+        seconds=None,
+        failures=str(tmp_path / "failures"),
+        quiet=True,
+    )
+    report = fuzz.run(options)
+    assert report["targets"]["explodes"]["outcomes"] == {"memory": 2}
+    for i in range(2):
+        saved = tmp_path / "failures" / f"explodes-4-{i}" / "outcome.txt"
+        assert saved.read_text().startswith("memory: MemoryError outside the loader")
+
+
+_KEPT: list[Any] = []
+
+
+def _keeps(folder: Path) -> None:
+    _KEPT.append(np.ones(150 * 2**20 // 8))  # held after the input, as a cache would be
+    raise InputError("input.txt:1: refused after allocating")
+
+
+def test_each_input_gets_the_memory_limit_beyond_what_earlier_inputs_kept(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """seed 13 scene #3867 failed 'memory' outside the loader alone of its job: the limit
+    was set once, at the worker's start, so what earlier inputs left allocated counted
+    against later ones. Four inputs that each keep 150 MiB, under a 256 MiB limit."""
+    fuzz = _load_runner()
+    monkeypatch.setitem(fuzz.tg.TARGETS, "keeps", _Bad("keeps", _keeps))
+    options = argparse.Namespace(
+        targets=["keeps"],
+        inputs=4,
+        seed=0,
+        workers=1,
+        time_limit=5.0,
+        memory_limit=256,
+        wall_limit=60.0,
+        seconds=None,
+        failures=None,
+        quiet=True,
+    )
+    report = fuzz.run(options)
+    assert report["targets"]["keeps"]["outcomes"] == {"refused": 4}
+
+
 def test_the_harness_writes_deep_shared_values_within_its_bounds() -> None:
     """A value nested 3,000 deep, copied 3,000 times into a document (the edit that once
     exhausted the harness itself): copied without recursion errors and written cut at
@@ -198,3 +305,32 @@ def test_the_harness_writes_deep_shared_values_within_its_bounds() -> None:
         text = mu.dump_document(random.Random(0), doc, fmt)
         assert 1000 < len(text) <= mu.MAX_CHARS
         assert text.startswith('{"objects": [{"a": {"a": ')
+
+
+def test_flow_writes_what_the_iterative_writer_writes() -> None:
+    """The json.dumps path of mutate.flow (the runner's speed) writes the same text as the
+    iterative writer, for edited seed documents and for the data it must step aside for."""
+    from tests.fuzz import base
+    from tests.fuzz import mutate as mu
+
+    rng = random.Random(5)
+    docs: list[Any] = []
+    for i in range(len(base.scene_seeds())):
+        docs.append(base.scene_seed_data(i))
+    for i in range(len(base.gltf_seeds())):
+        docs.append(base.gltf_seed_parts(i)[0])
+    for d in list(docs):
+        for _ in range(6):
+            docs.append(mu.tree_edit(rng, base.fresh(d)))
+    deep: Any = 1
+    for _ in range(5000):
+        deep = [deep]
+    docs += [
+        {True: 1, None: 2, 3: [1.5, float("nan"), -float("inf")]},
+        {"big": 10**5000, "fits": 10**3000, "s": "\ud800 é \x00"},
+        deep,
+        [{"a": [0] * 50} for _ in range(5000)],  # more than MAX_VALUES values
+        ("tuple", 1),
+    ]
+    for d in docs:
+        assert mu.flow(d) == mu.flow_iterative(d)

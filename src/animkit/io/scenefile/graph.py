@@ -125,6 +125,10 @@ class GraphSection(Section):
         self, entry: ConstraintEntry, path: DataPath, refs: Any
     ) -> tuple[G.Constraint, str] | None:
         """One constraint of the file as a library object and its line for ``info``."""
+        problem = entry.not_one()
+        if problem is not None:  # a mapping of no kind or several: never an IndexError
+            self.add(path, problem)
+            return None
         kind, spec = entry.given()[0]
         p = (*path, kind)
         before = self.count()
