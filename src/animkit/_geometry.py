@@ -4,13 +4,12 @@ so that neither pulls in the other)."""
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
+
+from animkit.typing import FloatArray
 
 __all__ = ["sphere_rings"]
 
 #: A mesh's vertices (V, 3) and points; its faces (F, 3) vertex indices.
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 
 def sphere_rings(rings: int, segments: int) -> FloatArray:

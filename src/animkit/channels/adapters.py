@@ -15,7 +15,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 from numpy.typing import ArrayLike
 
-from animkit.channels.protocol import Channel, ChannelBase, FloatArray, derivative_of
+from animkit.channels.protocol import Channel, ChannelBase, derivative_of
 from animkit.errors import InputError
 from animkit.rotations import (
     matrix_from_quat,
@@ -23,6 +23,7 @@ from animkit.rotations import (
     quat_from_matrix,
     quat_multiply,
 )
+from animkit.typing import FloatArray
 
 __all__ = ["Assembled", "AxisAngle", "InFrame", "PoseTarget", "Scaled"]
 

@@ -7,7 +7,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from animkit.curves.base import FloatArray, Overshoot
+from animkit.curves.base import Overshoot
+from animkit.typing import FloatArray
 
 if TYPE_CHECKING:
     from animkit.curves.base import Curve

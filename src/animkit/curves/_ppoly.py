@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.skeleton.compiling import first_call, use_compiled
+from animkit.typing import FloatArray
 
 __all__ = [
     "evaluate",
@@ -31,7 +31,6 @@ __all__ = [
     "hermite_reference",
 ]
 
-FloatArray = NDArray[np.float64]
 
 # Below this many samples the thread start-up costs more than it saves.
 _PARALLEL_MIN = 1 << 15

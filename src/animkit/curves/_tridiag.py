@@ -7,6 +7,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.skeleton.compiling import first_call, use_compiled
+from animkit.typing import FloatArray
 
 __all__ = [
     "pchip_slopes",
@@ -15,8 +16,6 @@ __all__ = [
     "spline_slopes",
     "spline_slopes_reference",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False, error_model="numpy")

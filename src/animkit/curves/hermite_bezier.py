@@ -14,10 +14,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.curves.piecewise import PiecewiseCubic, catmull_rom
+from animkit.typing import FloatArray
 
 __all__ = ["bezier_handle", "fill_tangents"]
-
-FloatArray = NDArray[np.float64]
 
 
 def bezier_handle(time: float, value: FloatArray, slope: FloatArray, dt: float) -> FloatArray:

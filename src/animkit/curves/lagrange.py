@@ -14,7 +14,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from animkit.curves._validate import check_times, check_values
-from animkit.curves.base import Curve, Extrapolation, FloatArray
+from animkit.curves.base import Curve, Extrapolation
+from animkit.typing import FloatArray
 
 __all__ = ["Lagrange", "lagrange"]
 

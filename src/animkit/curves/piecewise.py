@@ -23,8 +23,9 @@ from animkit.curves._validate import (
     check_values,
     curve_error,
 )
-from animkit.curves.base import Curve, Extrapolation, FloatArray
+from animkit.curves.base import Curve, Extrapolation
 from animkit.errors import CurveError
+from animkit.typing import FloatArray
 
 __all__ = [
     "SPLINE_BCS",

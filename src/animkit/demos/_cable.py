@@ -17,10 +17,10 @@ from functools import cached_property
 import numpy as np
 
 from animkit import dynamics as dyn
-from animkit.demos._common import FloatArray
 from animkit.render import Mesh, capsule, sphere
 from animkit.rotations import euler_from_matrix
 from animkit.skeleton import Fixed, Free, Motion, Revolute, Skeleton, SkeletonBuilder
+from animkit.typing import FloatArray
 
 __all__ = ["CABLE_JOINTS", "Cable", "cable_skeleton"]
 

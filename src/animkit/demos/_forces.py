@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from animkit.demos._common import FloatArray
 from animkit.render import Mesh, cylinder
+from animkit.typing import FloatArray
 
 __all__ = ["contact_forces", "force_arrows"]
 

@@ -14,9 +14,10 @@ from typing import Any, Unpack
 
 import numpy as np
 
-from animkit.demos._common import FloatArray, OutPath, VideoKeywords, render_to, video_options
+from animkit.demos._common import OutPath, VideoKeywords, render_to, video_options
 from animkit.demos._forces import contact_forces, force_arrows
 from animkit.render import Camera, Ground, Mesh, SkeletonPose, SkeletonStyle, box
+from animkit.typing import FloatArray
 
 __all__ = ["jump_frames", "jump_solution", "write_jump"]
 

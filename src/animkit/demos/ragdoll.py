@@ -20,9 +20,10 @@ from typing import Unpack
 import numpy as np
 
 from animkit import dynamics as dyn
-from animkit.demos._common import FloatArray, OutPath, VideoKeywords, render_to, video_frames
+from animkit.demos._common import OutPath, VideoKeywords, render_to, video_frames
 from animkit.render import Camera, Ground, Mesh, SkeletonPose, SkeletonStyle, box, motion_style
 from animkit.skeleton import Ball, Fixed, Free, Revolute, Skeleton, SkeletonBuilder
+from animkit.typing import FloatArray
 
 __all__ = ["DURATION", "LEDGE_HEIGHT", "Ragdoll", "ragdoll", "ragdoll_skeleton", "write_ragdoll"]
 

@@ -28,8 +28,7 @@ from numpy.typing import NDArray
 
 from animkit.dynamics import _kernels as K
 from animkit.dynamics._model import Model
-
-FloatArray = NDArray[np.float64]
+from animkit.typing import FloatArray
 
 _MOMENTUM: Any = K.momentum_kernel
 _RANK_TOLERANCE = 1e-9  # relative singular value below which the root chain is not free

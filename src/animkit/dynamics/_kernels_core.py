@@ -30,15 +30,13 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.skeleton.primitives import axis_angle
 from animkit.skeleton.tables import ROT, ROTX, ROTY, ROTZ, TX, TY, TZ
+from animkit.typing import FloatArray
 
 _R0, _R1, _R2, _R3 = ROT, ROTX, ROTY, ROTZ
 _T1, _T2, _T3 = TX, TY, TZ
-
-FloatArray = NDArray[np.float64]
 
 
 class Workspace(NamedTuple):

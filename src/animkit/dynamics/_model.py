@@ -16,9 +16,7 @@ from animkit.dynamics.bodies import Bodies
 from animkit.errors import InputError
 from animkit.skeleton import Skeleton
 from animkit.skeleton.tables import EXP
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
+from animkit.typing import FloatArray, IntArray
 
 STANDARD_GRAVITY = 9.81  # m/s²
 

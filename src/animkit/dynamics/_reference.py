@@ -9,15 +9,13 @@ dynamics from a dense solve, so each compiled algorithm has an independent check
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.dynamics._model import compiled, gravity_vectors
 from animkit.rotations import matrix_from_quat, quat_from_rotvec
 from animkit.skeleton import Skeleton
 from animkit.skeleton._reference import skew
 from animkit.skeleton.tables import ROT, ROTX, ROTY, ROTZ
-
-FloatArray = NDArray[np.float64]
+from animkit.typing import FloatArray
 
 
 def _crm(v: FloatArray) -> FloatArray:

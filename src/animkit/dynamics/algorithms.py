@@ -14,13 +14,14 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from animkit.dynamics import _kernels as K
 from animkit.dynamics import _kernels_derivatives as KD
 from animkit.dynamics._model import batch_states, compiled, gravity_vectors
 from animkit.errors import InputError
 from animkit.skeleton import Skeleton
+from animkit.typing import FloatArray
 
 __all__ = [
     "bias_forces",
@@ -31,7 +32,6 @@ __all__ = [
     "mass_matrix",
 ]
 
-FloatArray = NDArray[np.float64]
 
 _RNEA: Any = K.rnea_kernel
 _CRBA: Any = K.crba_kernel

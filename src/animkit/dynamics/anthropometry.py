@@ -16,15 +16,14 @@ import math
 import re
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.dynamics.bodies import Bodies, Body
 from animkit.errors import InputError
 from animkit.skeleton import Skeleton
+from animkit.typing import FloatArray
 
 __all__ = ["DE_LEVA_MALE", "anthropometric", "bodies_from_bones", "segment_of"]
 
-FloatArray = NDArray[np.float64]
 
 #: de Leva (1996), male: segment -> (mass fraction of the whole body, centre of mass as a
 #: fraction of the segment's length from its proximal end (the end nearer the pelvis), radii

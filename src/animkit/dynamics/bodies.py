@@ -14,13 +14,13 @@ from dataclasses import dataclass
 from typing import TypeVar
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from animkit.errors import InputError, UnknownNameError
+from animkit.typing import FloatArray
 
 __all__ = ["Bodies", "Body", "BodyArrays"]
 
-FloatArray = NDArray[np.float64]
 T = TypeVar("T")
 
 _SYMMETRY_TOL = 1e-9  # relative to the largest entry

@@ -10,13 +10,14 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from animkit.dynamics import _kernels as K
 from animkit.dynamics._model import Compiled, batch_states, compiled, gravity_vectors
 from animkit.dynamics.algorithms import mass_matrix
 from animkit.errors import InputError
 from animkit.skeleton import Skeleton
+from animkit.typing import FloatArray
 
 __all__ = [
     "center_of_mass",
@@ -27,7 +28,6 @@ __all__ = [
     "total_mass",
 ]
 
-FloatArray = NDArray[np.float64]
 
 _MOMENTUM: Any = K.momentum_kernel
 

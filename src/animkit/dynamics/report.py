@@ -12,7 +12,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from animkit._files import atomic_path
 from animkit.curves import cubic_spline
@@ -20,10 +20,10 @@ from animkit.dynamics.algorithms import inverse_dynamics
 from animkit.dynamics.quantities import energy
 from animkit.errors import InputError
 from animkit.skeleton import Motion
+from animkit.typing import FloatArray
 
 __all__ = ["MotionDynamics", "motion_dynamics", "save_dynamics_plot"]
 
-FloatArray = NDArray[np.float64]
 
 _COLORS = ("#5fb3f9", "#e0a030", "#8bd17c", "#e06c5a", "#c38ef0", "#f2d35b", "#6fd6d0")
 

@@ -23,7 +23,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from animkit.curves import cubic_spline
 from animkit.dynamics import _kernels
@@ -33,10 +33,10 @@ from animkit.dynamics.secondary_numpy import SmallDynamics
 from animkit.errors import InputError
 from animkit.skeleton import Motion, Skeleton
 from animkit.skeleton.compiling import use_compiled
+from animkit.typing import FloatArray
 
 __all__ = ["secondary"]
 
-FloatArray = NDArray[np.float64]
 
 # While the RNEA and CRBA kernels are cold, an integration of up to SMALL_STEPS units (a
 # unit is one primitive at one step, some twenty microseconds in numpy) runs in numpy,

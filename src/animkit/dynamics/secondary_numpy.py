@@ -19,14 +19,13 @@ dozen primitives: far below the compilation for the few thousand steps of a demo
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.dynamics._model import Model
 from animkit.skeleton.tables import ROT, ROTX, ROTY, ROTZ, TX, TY, TZ
+from animkit.typing import FloatArray
 
 __all__ = ["SmallDynamics"]
 
-FloatArray = NDArray[np.float64]
 
 _ROTATIONS = (ROT, ROTX, ROTY, ROTZ)
 _FRAME_AXES = {ROTX: 0, ROTY: 1, ROTZ: 2, TX: 0, TY: 1, TZ: 2}

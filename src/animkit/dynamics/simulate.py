@@ -47,10 +47,10 @@ from animkit.dynamics._flight import Flight, root_params
 from animkit.dynamics._model import compiled, gravity_vectors, up_vector
 from animkit.errors import InputError
 from animkit.skeleton import Motion, Skeleton
+from animkit.typing import FloatArray
 
 __all__ = ["Ground", "SimulatedMotion", "simulate"]
 
-FloatArray = NDArray[np.float64]
 
 _GRADIENT: Any = K.lagrangian_gradient_kernel
 _DERIVATIVES: Any = KD.rnea_derivatives_composite_kernel

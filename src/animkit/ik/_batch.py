@@ -20,11 +20,9 @@ from animkit.ik.problem import Problem
 from animkit.ik.result import Outcome
 from animkit.ik.sqp import SQPOptions
 from animkit.ik.sqp import minimize as sqp_minimize
+from animkit.typing import FloatArray, IntArray
 
 __all__ = ["Restarts", "run_attempts", "run_one"]
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 
 class Restarts:

@@ -8,11 +8,11 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.ik import _kernel
 from animkit.ik.result import Outcome
 from animkit.skeleton.compiling import use_compiled
+from animkit.typing import FloatArray
 
 if TYPE_CHECKING:
     from animkit.ik.solver import Batch, Solver
@@ -20,9 +20,6 @@ if TYPE_CHECKING:
 __all__ = ["EVALUATIONS", "layout", "solve", "worth_compiling"]
 
 EVALUATIONS = 8  # kinematic evaluations of a small problem in numpy (its work: that many poses)
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 
 def layout(solver: Solver) -> _kernel.KernelProblem:

@@ -17,7 +17,6 @@ from typing import Any
 
 import numba
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.ik._kernel_residuals import KernelChain, KernelProblem, evaluate, residuals
 from animkit.ik._kernel_revolute import RevoluteChain, revolute_chain, revolute_residuals
@@ -34,12 +33,9 @@ from animkit.ik.schedule import (
 )
 from animkit.skeleton.compiling import first_call
 from animkit.skeleton.tables import ChainTables
+from animkit.typing import FloatArray, IntArray
 
 __all__ = ["SOLVE_PARALLEL", "SOLVE_SERIAL", "KernelProblem", "evaluate", "solve_batch"]
-
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 
 @numba.njit(cache=True, fastmath={"contract"})

@@ -39,13 +39,11 @@ from animkit.skeleton.primitives import (
     skew_series,
 )
 from animkit.skeleton.tables import EXP, ROT, ROTX, ROTY, ROTZ, TRANS, TX, TY, TZ, ChainTables
+from animkit.typing import FloatArray, IntArray
 
 __all__ = [
     "KernelChain", "KernelProblem", "evaluate", "forward_chain", "residuals", "rotate_frame",
 ]  # fmt: skip
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 
 class KernelChain(NamedTuple):

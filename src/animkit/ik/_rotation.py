@@ -10,11 +10,9 @@ skeleton's Jacobian.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.rotations import quat_from_matrix, rotvec_from_quat
-
-FloatArray = NDArray[np.float64]
+from animkit.typing import FloatArray
 
 _SERIES = 1e-3  # below this angle the coefficient of J_l^-1 uses its series
 

@@ -23,13 +23,14 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from animkit.errors import InputError
 from animkit.ik._pack import pack_poses_into, pack_rotations_into
 from animkit.ik._rotation import left_jacobian_inverse, rotation_log
 from animkit.rotations import matrix_from_quat, quat_from_matrix
 from animkit.skeleton import Skeleton
+from animkit.typing import FloatArray
 
 __all__ = [
     "ORIENTATION", "POSE", "POSITION", "Constraint", "Orientation", "Pose", "Position", "shaped",
@@ -40,7 +41,6 @@ POSITION = 0
 ORIENTATION = 1
 POSE = 2
 
-FloatArray = NDArray[np.float64]
 
 _ORTHONORMAL_TOL = 1e-6
 _ORIGIN = (0.0, 0.0, 0.0)

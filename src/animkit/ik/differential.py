@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from animkit.ik import schedule
 from animkit.ik.options import SolverOptions, check_number
 from animkit.ik.problem import Problem
+from animkit.typing import BoolArray, FloatArray, IntArray
 
 __all__ = [
     "DifferentialOptions",
@@ -45,10 +46,6 @@ __all__ = [
     "least_norm_step",
     "lock_crossings",
 ]
-
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
-IntArray = NDArray[np.int64]
 
 
 @dataclass(frozen=True)

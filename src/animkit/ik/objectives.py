@@ -14,14 +14,13 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from animkit.errors import InputError
 from animkit.skeleton import Skeleton
+from animkit.typing import FloatArray
 
 __all__ = ["FunctionObjective", "NaturalPose", "Objective", "Sum"]
-
-FloatArray = NDArray[np.float64]
 
 
 class Objective:

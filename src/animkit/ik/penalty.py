@@ -29,17 +29,14 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.ik.options import SolverOptions, check_number
 from animkit.ik.problem import Problem, backtrack
+from animkit.typing import BoolArray, FloatArray, IntArray
 
 __all__ = ["OPTIMIZERS", "PenaltyOptions", "PenaltyRun", "minimize"]
 
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
-IntArray = NDArray[np.int64]
 
 OPTIMIZERS = ("gradient", "newton", "bfgs")
 _ARMIJO = 1e-4

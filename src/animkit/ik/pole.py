@@ -18,15 +18,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.ik.constraints import Constraint
 from animkit.skeleton import Skeleton
+from animkit.typing import FloatArray
 
 __all__ = ["PolePlane"]
-
-FloatArray = NDArray[np.float64]
 
 
 class PolePlane(Constraint):

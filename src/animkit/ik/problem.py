@@ -20,11 +20,11 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.ik.constraints import Constraint
 from animkit.ik.objectives import Objective
 from animkit.skeleton import Skeleton
+from animkit.typing import BoolArray, FloatArray, IntArray
 
 __all__ = [
     "ConstraintModel",
@@ -36,10 +36,6 @@ __all__ = [
     "backtrack",
     "skeleton_problem",
 ]
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
-BoolArray = NDArray[np.bool_]
 
 
 def backtrack(

@@ -15,15 +15,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-from numpy.typing import NDArray
-
 from animkit.ik.problem import ConstraintModel, ObjectiveModel, Problem
+from animkit.typing import FloatArray, IntArray
 
 __all__ = ["ScaledConstraints", "ScaledObjective", "scaled_problem"]
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 
 class ScaledConstraints:

@@ -14,12 +14,13 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from animkit.errors import InputError, UnknownNameError
 from animkit.ik.constraints import Constraint
 from animkit.skeleton import Skeleton
 from animkit.skeleton.tables import ChainTables
+from animkit.typing import BoolArray, FloatArray, IntArray
 
 __all__ = [
     "MAX_LENGTHS",
@@ -31,9 +32,6 @@ __all__ = [
     "start_bound",
 ]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
-BoolArray = NDArray[np.bool_]
 
 MAX_LENGTHS = 1e15  # largest |target position| and |p0| in characteristic lengths (radians)
 _MAX_ABSOLUTE = 1e150  # and in absolute value (their squares stay finite)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from animkit.errors import InputError
 from animkit.ik import _batch, _compiled
@@ -54,11 +54,10 @@ from animkit.ik.setup import (
     start_bound,
 )
 from animkit.skeleton import Skeleton
+from animkit.typing import FloatArray, IntArray
 
 __all__ = ["AUTO_RESTARTS", "BACKENDS", "Batch", "Solver"]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 BACKENDS = ("auto", "numba", "numpy")
 AUTO_RESTARTS = 50  # restarts=None: attempts for the problems that did not converge

@@ -28,17 +28,14 @@ from functools import partial
 from typing import ClassVar
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.ik.differential import lock_crossings
 from animkit.ik.options import SolverOptions, check_number
 from animkit.ik.problem import Problem, backtrack
+from animkit.typing import BoolArray, FloatArray, IntArray
 
 __all__ = ["SQPOptions", "SQPRun", "kkt_residual", "minimize"]
 
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
-IntArray = NDArray[np.int64]
 
 _EPS = 1e-10
 _ARMIJO = 1e-4

@@ -32,10 +32,10 @@ from animkit.io._gltf_files import (
     read_file,
     resolve_uri,
 )
+from animkit.typing import FloatArray
 
 __all__ = ["Builder", "Document", "encode"]
 
-FloatArray = NDArray[np.float64]
 
 GLB_MAGIC = 0x46546C67  # "glTF"
 CHUNK_JSON = 0x4E4F534A  # "JSON"

@@ -30,8 +30,9 @@ from animkit.io._gltf_doc import (
     encode,
 )
 from animkit.io._gltf_image import textured_material
-from animkit.io._gltf_tracks import FloatArray, Track, decompose
+from animkit.io._gltf_tracks import Track, decompose
 from animkit.skeleton import Channels, Skeleton
+from animkit.typing import FloatArray
 
 __all__ = ["GENERATOR", "Exporter", "check_start"]
 

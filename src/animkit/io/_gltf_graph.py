@@ -25,11 +25,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.io._gltf_tracks import TimeRange, Track, export_grid
 from animkit.rotations import continuous_signs, quat_from_matrix
+from animkit.typing import FloatArray
 
 __all__ = [
     "CameraItem",
@@ -39,8 +39,6 @@ __all__ = [
     "read_cameras",
     "rigid_inverse",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 def rigid_inverse(m: FloatArray) -> FloatArray:

@@ -15,16 +15,15 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.errors import UnknownNameError
 from animkit.io._gltf_doc import FLOAT32_MAX, Document, is_rigid
 from animkit.io._gltf_graph import read_cameras
 from animkit.rotations import quat_from_matrix, slerp
+from animkit.typing import FloatArray
 
 __all__ = ["Node", "Scene", "Track", "read", "sample", "scaled"]
 
-FloatArray = NDArray[np.float64]
 _WIDTH = {"translation": 3, "rotation": 4, "scale": 3}
 _INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
 

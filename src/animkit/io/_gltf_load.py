@@ -8,20 +8,19 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from animkit.errors import InputError
 from animkit.io import _gltf_import as imp
 from animkit.io._gltf_files import MAX_FRAMES, MAX_VALUES
 from animkit.rotations import euler_from_quat, matrix_from_quat, quat_from_matrix
 from animkit.skeleton import Channels, Fixed, JointType, Motion, Skeleton
+from animkit.typing import FloatArray
 
 if TYPE_CHECKING:
     from animkit.channels import Clip
 
 __all__ = ["GLTFAnimation", "GLTFCamera", "load_gltf"]
-
-FloatArray = NDArray[np.float64]
 
 
 def positive_number(value: object, what: str) -> float:

@@ -10,9 +10,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from animkit.typing import FloatArray
+
 __all__ = ["bones", "markers", "shape"]
 
-FloatArray = NDArray[np.float64]
 Mesh = tuple[FloatArray, FloatArray, NDArray[np.int64]]
 
 

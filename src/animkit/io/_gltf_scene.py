@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.io._gltf_export import Exporter
 from animkit.io._gltf_graph import graph_parent
@@ -36,10 +35,10 @@ from animkit.io._gltf_tracks import (
     source_keys,
 )
 from animkit.rotations import continuous_signs, matrix_from_quat
+from animkit.typing import FloatArray
 
 __all__ = ["scene_items", "scene_visuals"]
 
-FloatArray = NDArray[np.float64]
 _WIDTH = {"position": 3, "rotation": 4, "scale": 3}
 _GLTF_PATH = {"position": "translation", "rotation": "rotation", "scale": "scale"}
 

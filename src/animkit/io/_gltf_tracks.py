@@ -11,12 +11,12 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.io._gltf_files import MAX_FRAMES
 from animkit.rotations import continuous_signs, quat_from_matrix
 from animkit.skeleton import Mimic, Skeleton
+from animkit.typing import FloatArray
 
 __all__ = [
     "Source",
@@ -34,7 +34,6 @@ __all__ = [
     "source_keys",
 ]
 
-FloatArray = NDArray[np.float64]
 Interpolation = Literal["STEP", "LINEAR", "CUBICSPLINE"]
 Path_ = Literal["translation", "rotation", "scale"]
 TimeRange = tuple[float, float] | None

@@ -64,7 +64,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit._files import atomic_path
 from animkit.errors import InputError
@@ -77,10 +76,9 @@ if TYPE_CHECKING:
     pass
 
 from animkit.io._gltf_load import GLTFAnimation, GLTFCamera, load_gltf, positive_number
+from animkit.typing import FloatArray
 
 __all__ = ["GLTFAnimation", "GLTFCamera", "SkeletonAnimation", "load_gltf", "save_gltf"]
-
-FloatArray = NDArray[np.float64]
 
 
 # ================================================================================ export

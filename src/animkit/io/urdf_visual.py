@@ -41,6 +41,7 @@ from numpy.typing import NDArray
 
 from animkit.errors import FileFormatError, InputError
 from animkit.io.urdf import URDFDocument, rpy_matrix
+from animkit.typing import FloatArray
 
 __all__ = ["MAX_MESH_BYTES", "MAX_VISUAL_FACES", "LinkVisual", "load_urdf_visuals"]
 
@@ -51,8 +52,6 @@ MAX_VISUAL_FACES = 4_000_000
 _MAX_URDF_BYTES = 64 * 1024 * 1024
 _DEFAULT_COLOR = (0.72, 0.72, 0.75)
 _SUFFIXES = {".stl": "stl", ".obj": "obj", ".dae": "dae"}
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

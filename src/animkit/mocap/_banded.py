@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.mocap._compact import held_kernel
+from animkit.typing import FloatArray, IntArray
 
 __all__ = [
     "HeldSystem",
@@ -27,9 +28,6 @@ __all__ = [
     "solve_held_reference",
     "workspace",
 ]
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 
 def accumulate(

@@ -18,14 +18,13 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.skeleton import Channels, Fixed, Free, JointType, Motion, Skeleton
+from animkit.typing import FloatArray
 
 __all__ = ["Figure", "FloatingBase", "figure_of", "metres_per_unit"]
 
-FloatArray = NDArray[np.float64]
 
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "cmu": 0.0254 / 0.45}
 _NAMES = {

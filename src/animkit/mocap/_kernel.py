@@ -21,10 +21,10 @@ from typing import Any, NamedTuple
 
 import numba
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.skeleton import Skeleton
 from animkit.skeleton.tables import EXP, PRIMITIVE_KINDS, TRANS, TX, TY, TZ, ChainTables
+from animkit.typing import FloatArray, IntArray
 
 __all__ = [
     "Compiled",
@@ -38,9 +38,6 @@ __all__ = [
 
 # the kernels read "kind >= TX" as "a translation along a coordinate axis"
 assert (TX, TY, TZ) == (TX, TX + 1, TX + 2) and max(PRIMITIVE_KINDS) == TZ
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 
 class Tables(NamedTuple):

@@ -36,10 +36,10 @@ from animkit.mocap._names import ORIENTED, ROLES, check_map, joint_map, load_map
 from animkit.mocap._solve import Problem, Solution, solve, warm_start
 from animkit.mocap.contacts import contact_runs, foot_contacts
 from animkit.skeleton import Motion, Skeleton
+from animkit.typing import FloatArray
 
 __all__ = ["RetargetReport", "retarget"]
 
-FloatArray = NDArray[np.float64]
 
 #: Position weight of each role (dimensionless: per leg length of error).
 POSITION_WEIGHT = {

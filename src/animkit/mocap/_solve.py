@@ -38,10 +38,9 @@ from animkit.mocap._banded import HeldSystem, accumulate, solve_held, workspace
 from animkit.mocap._kernel import Compiled, param_scale
 from animkit.mocap._warm import solve_keys
 from animkit.skeleton import Skeleton
+from animkit.typing import FloatArray
 
 __all__ = ["Problem", "Solution", "solve"]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass

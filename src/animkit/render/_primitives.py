@@ -24,10 +24,9 @@ from animkit.render._mesh import (
     merge,
     segments_for,
 )
+from animkit.typing import FloatArray
 
 __all__ = ["box", "capsule", "cylinder", "lamp", "plane", "sphere"]
-
-FloatArray = NDArray[np.float64]
 
 
 @functools.lru_cache(maxsize=8)

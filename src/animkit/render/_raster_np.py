@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.render._triangles import spans_of
+from animkit.typing import FloatArray
 
 __all__ = [
     "apply_darkness",
@@ -25,7 +26,6 @@ __all__ = [
 ]
 
 F32 = np.float32
-FloatArray = NDArray[np.float64]
 
 
 def _mark(tiles: NDArray[np.uint8], tx0, tx1, ty0, ty1) -> None:  # type: ignore[no-untyped-def]

@@ -30,9 +30,10 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from animkit.errors import InputError
+from animkit.typing import FloatArray
 
 __all__ = ["Camera", "Projection"]
 
@@ -40,8 +41,6 @@ Projection = Literal["perspective", "orthographic"]
 _PROJECTIONS = ("perspective", "orthographic")
 _FOV = math.radians(40.0)
 _FIT_FOV = math.radians(35.0)
-
-FloatArray = NDArray[np.float64]
 
 
 def _param(value: ArrayLike, name: str, tail: tuple[int, ...]) -> FloatArray:

@@ -23,10 +23,10 @@ from typing import Any
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from numpy.typing import NDArray
 
 from animkit._files import atomic_path
 from animkit.errors import InputError
+from animkit.typing import FloatArray
 
 __all__ = [
     "EULER_ORDER",
@@ -38,7 +38,6 @@ __all__ = [
     "scene_panels",
 ]
 
-FloatArray = NDArray[np.float64]
 #: The Euler order rotations are drawn in (intrinsic).
 EULER_ORDER = "XYZ"
 #: Samples per frame for lines (at least ``MIN_SAMPLES`` over the range).

@@ -9,11 +9,11 @@ from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
-from numpy.typing import NDArray
+
+from animkit.typing import FloatArray
 
 __all__ = ["LayerRow", "draw_layer_row", "layer_rows"]
 
-FloatArray = NDArray[np.float64]
 _LETTERS = {3: "xyz", 4: "wxyz"}
 
 

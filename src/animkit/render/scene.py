@@ -23,13 +23,12 @@ from animkit.render.image import ImagePlane, image_plane
 from animkit.render.renderer import Ground, OnionSkin, Sky, render_frames
 from animkit.render.shapes import Mesh, SkeletonPose
 from animkit.render.writers import write_video
+from animkit.typing import FloatArray
 
 if TYPE_CHECKING:
     from animkit.io.scene import Scene
 
 __all__ = ["render_scene", "scene_frames", "urdf_link_meshes"]
-
-FloatArray = NDArray[np.float64]
 
 
 def _frame_selection(n: int, frames: slice | None) -> NDArray[np.intp]:

@@ -10,15 +10,14 @@ through Gallego & Yezzi's formula for dR/dr, not the left Jacobian). Slow; for t
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.spatial.transform import Rotation
 
 from animkit.skeleton.joints import Mimic, Primitive
 from animkit.skeleton.skeleton import Skeleton
+from animkit.typing import FloatArray
 
 __all__ = ["fk_reference", "jacobian_reference", "skew"]
-
-FloatArray = NDArray[np.float64]
 
 
 def skew(v: FloatArray) -> FloatArray:

@@ -19,10 +19,10 @@ from numpy.typing import NDArray
 
 from animkit.skeleton.primitives import axis_angle, exp_coefficients, skew_series
 from animkit.skeleton.tables import EXP, TRANS, TX, TY, TZ, KinematicTables
+from animkit.typing import FloatArray
 
 __all__ = ["chain_eval", "fk"]
 
-FloatArray = NDArray[np.float64]
 
 _AXIS_ANGLE: Any = axis_angle.py_func  # the same formulas, elementwise on arrays
 _SKEW_SERIES: Any = skew_series.py_func

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.skeleton.skeleton import Skeleton
+from animkit.typing import FloatArray
 
 __all__ = [
     "UP_AXES",
@@ -28,7 +29,6 @@ __all__ = [
     "with_frame",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: The up axes a figure may record.
 UP_AXES = ("x", "y", "z")

@@ -27,11 +27,10 @@ from animkit.skeleton.compiling import first_call, use_compiled
 from animkit.skeleton.joints import JointType, Mimic
 from animkit.skeleton.naming import resolve_aliases, unknown_name
 from animkit.skeleton.tables import ChainTables, KinematicTables, chain_tables, flatten_primitives
+from animkit.typing import FloatArray, IntArray
 
 __all__ = ["Skeleton"]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 _RIGID_TOL = 1e-6
 _FK_KERNEL: Any = K.fk_kernel  # numba dispatchers, called with the skeleton's tables

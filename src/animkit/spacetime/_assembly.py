@@ -15,10 +15,11 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from animkit.typing import IntArray
+
 __all__ = ["Pattern", "product_map"]
 
 Array = NDArray[Any]
-IntArray = NDArray[np.int64]
 
 
 class Pattern:

@@ -13,7 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from animkit._geometry import FloatArray, IntArray, sphere_rings
+from animkit._geometry import sphere_rings
+from animkit.typing import FloatArray, IntArray
 
 __all__ = [
     "add_image",

@@ -17,13 +17,13 @@ from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.rotations import matrix_from_quat, quat_from_matrix
+from animkit.typing import FloatArray
 from animkit.viewer import _drawing
 from animkit.viewer._drawing import bone_instances, unit_cylinder, unit_sphere
 from animkit.viewer.editor import Editor, StepReport
 
 __all__ = ["ViewerApp"]
 
-FloatArray = NDArray[np.float64]
 
 JOINT_COLOR = (92, 140, 200)
 EFFECTOR_COLOR = (255, 190, 30)

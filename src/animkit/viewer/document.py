@@ -45,10 +45,10 @@ from numpy.typing import NDArray
 from animkit._files import atomic_path
 from animkit.errors import InputError
 from animkit.skeleton import Motion, Skeleton
+from animkit.typing import FloatArray
 
 __all__ = ["KINDS", "Document", "Figure", "SceneItem", "load_document"]
 
-FloatArray = NDArray[np.float64]
 
 KINDS = {
     ".bvh": "bvh",

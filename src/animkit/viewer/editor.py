@@ -39,11 +39,11 @@ from animkit.errors import InputError
 from animkit.ik import Constraint, NaturalPose, Orientation, Position, Solver, StepOptions
 from animkit.rotations import matrix_from_quat
 from animkit.skeleton import Skeleton
+from animkit.typing import FloatArray
 from animkit.viewer.document import Document, Figure
 
 __all__ = ["Editor", "StepReport"]
 
-FloatArray = NDArray[np.float64]
 
 Natural = Literal["frame", "rest"]
 

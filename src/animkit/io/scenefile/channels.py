@@ -29,7 +29,7 @@ from animkit.errors import InputError
 from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.context import SCALAR, Section, Slot
 from animkit.io.scenefile.messages import DataPath, format_path, known_list, suggest
-from animkit.io.scenefile.settings import FloatArray
+from animkit.typing import FloatArray
 
 __all__ = ["ChannelSection", "KeyArrays"]
 

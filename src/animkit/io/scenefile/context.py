@@ -15,8 +15,9 @@ import numpy as np
 from animkit import curves
 from animkit.channels import Channel
 from animkit.io.scenefile.messages import DataPath
-from animkit.io.scenefile.settings import RGB, FloatArray
+from animkit.io.scenefile.settings import RGB
 from animkit.rotations import quat_from_axis_angle, quat_from_euler
+from animkit.typing import FloatArray
 
 __all__ = [
     "CAMERA_SLOTS",

@@ -26,10 +26,10 @@ from numpy.typing import ArrayLike
 from animkit.channels import Channel, Clip, Layer, LayerStack, Poses
 from animkit.channels.protocol import ChannelBase
 from animkit.io.scenefile.messages import DataPath
-from animkit.io.scenefile.settings import FloatArray
 from animkit.rotations import matrix_from_quat, quat_from_matrix, quat_multiply
 from animkit.scenegraph import SceneGraph
 from animkit.skeleton import Skeleton
+from animkit.typing import FloatArray
 
 __all__ = [
     "EvaluatedChannel",

@@ -32,7 +32,8 @@ from animkit.io.scenefile.evaluate import (
 )
 from animkit.io.scenefile.messages import DataPath, known_list, suggest, unknown_name
 from animkit.io.scenefile.schema_graph import ConstraintEntry
-from animkit.io.scenefile.settings import FloatArray, SceneObject, SceneSkeleton
+from animkit.io.scenefile.settings import SceneObject, SceneSkeleton
+from animkit.typing import FloatArray
 
 __all__ = ["GraphSection", "rebind_ik_targets"]
 

@@ -39,7 +39,7 @@ from animkit.io.scenefile.context import (
 )
 from animkit.io.scenefile.evaluate import SceneLayer
 from animkit.io.scenefile.messages import DataPath, known_list, suggest, unknown_name
-from animkit.io.scenefile.settings import FloatArray, SceneObject, SceneSkeleton
+from animkit.io.scenefile.settings import SceneObject, SceneSkeleton
 from animkit.rotations import (
     EULER_ORDERS,
     euler_from_quat,
@@ -50,6 +50,7 @@ from animkit.rotations import (
     slerp,
 )
 from animkit.skeleton import Skeleton
+from animkit.typing import FloatArray
 
 __all__ = ["JointRotations", "LayerSection", "rotation_groups"]
 

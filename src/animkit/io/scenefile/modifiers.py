@@ -25,7 +25,7 @@ from animkit.errors import InputError
 from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.context import COMPONENTS, SCALAR, Context, Section, Slot
 from animkit.io.scenefile.messages import DataPath, known_list, suggest
-from animkit.io.scenefile.settings import FloatArray
+from animkit.typing import FloatArray
 
 __all__ = ["ModifierSection", "MotionDefaults", "squash_defaults"]
 

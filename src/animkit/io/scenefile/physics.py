@@ -33,9 +33,10 @@ from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.context import Section
 from animkit.io.scenefile.messages import DataPath, known_list, suggest
 from animkit.io.scenefile.schema_physics import PhysicsGroundSpec, PhysicsSpec
-from animkit.io.scenefile.settings import FloatArray, SceneObject, SceneSkeleton
+from animkit.io.scenefile.settings import SceneObject, SceneSkeleton
 from animkit.rotations import continuous_signs, euler_from_quat, quat_from_matrix
 from animkit.skeleton import Free, Motion, SkeletonBuilder
+from animkit.typing import FloatArray
 
 __all__ = ["PhysicsSection", "SecondaryChain"]
 

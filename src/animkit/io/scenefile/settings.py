@@ -12,10 +12,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from animkit.errors import FileFormatError
 from animkit.skeleton import Motion, Skeleton
+from animkit.typing import FloatArray
 
 if TYPE_CHECKING:
     from animkit.io.scenefile.physics import SecondaryChain
@@ -39,7 +39,6 @@ __all__ = [
 #: Largest scene file (and file it references) read, in bytes.
 MAX_FILE_BYTES = 50 * 1024 * 1024
 
-FloatArray = NDArray[np.float64]
 RGB = tuple[float, float, float]
 
 

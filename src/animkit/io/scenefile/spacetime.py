@@ -20,9 +20,10 @@ from animkit.errors import InputError
 from animkit.io.scenefile.context import Section
 from animkit.io.scenefile.messages import DataPath, known_list, suggest
 from animkit.io.scenefile.schema_physics import EndSpec, SpacetimeSpec
-from animkit.io.scenefile.settings import FloatArray, SceneSkeleton
+from animkit.io.scenefile.settings import SceneSkeleton
 from animkit.skeleton import Skeleton
 from animkit.skeleton.frames import up_to_y
+from animkit.typing import FloatArray
 
 __all__ = ["SpacetimeSection", "SpacetimeSetup"]
 
