@@ -168,7 +168,7 @@ def test_gravity_of_a_figure_without_a_unit() -> None:
 
 
 def test_bad_bodies_are_refused_naming_the_joint() -> None:
-    with pytest.raises(InputError, match="mass: expected a positive number"):
+    with pytest.raises(InputError, match="mass: expected a finite number > 0"):
         dyn.Body(0.0, (0, 0, 0), (1, 1, 1))
     with pytest.raises(InputError, match=r"bodies\['arm'\]\.inertia: .*positive definite"):
         dyn.Bodies({"arm": {"mass": 1.0, "com": (0, 0, 0), "inertia": (1, 1, -1)}})

@@ -16,6 +16,7 @@ from typing import TypeVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from animkit._checks import positive_number
 from animkit.errors import InputError, UnknownNameError
 from animkit.typing import FloatArray
 
@@ -66,12 +67,7 @@ class Body:
     inertia: FloatArray
 
     def __init__(self, mass: float, com: ArrayLike, inertia: ArrayLike) -> None:
-        try:
-            m = float(mass)
-        except (TypeError, ValueError):
-            raise InputError(f"mass: expected a positive number, found {mass!r}") from None
-        if not (np.isfinite(m) and m > 0.0):
-            raise InputError(f"mass: expected a positive number, found {mass!r}")
+        m = positive_number(mass, "mass")
         c = np.array(com, dtype=np.float64)
         if c.shape != (3,) or not np.isfinite(c).all():
             raise InputError(f"com: expected 3 finite numbers, found {np.asarray(com).tolist()}")

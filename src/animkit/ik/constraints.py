@@ -25,6 +25,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from animkit._checks import positive_number
 from animkit.errors import InputError
 from animkit.ik._pack import pack_poses_into, pack_rotations_into
 from animkit.ik._rotation import left_jacobian_inverse, rotation_log
@@ -125,13 +126,7 @@ def shaped(target: object, what: str, tail: tuple[int, ...], meaning: str) -> Fl
 
 
 def _weight(weight: float, what: str) -> float:
-    try:
-        w = float(weight)
-    except (TypeError, ValueError):
-        raise InputError(f"{what}: expected a positive number, found {weight!r}") from None
-    if not (np.isfinite(w) and w > 0.0):
-        raise InputError(f"{what}: expected a finite number > 0, found {weight!r}")
-    return w
+    return positive_number(weight, what)
 
 
 def _joint_key(joint: object, what: str) -> str | int:

@@ -2,20 +2,23 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import scipy.sparse as sp
 
 __all__ = ["Triplets"]
 
 
+@dataclass(eq=False)
 class Triplets:
-    """Rows of a sparse matrix, appended as (row, column, value)."""
+    """Rows of a sparse matrix, appended as (row, column, value): ``r``, ``c``, ``v`` one
+    entry each; ``b`` and ``scale`` one per row (its right-hand side and scale)."""
 
-    def __init__(self) -> None:
-        self.r: list[int] = []
-        self.c: list[int] = []
-        self.v: list[float] = []
-        self.b: list[float] = []
-        self.scale: list[float] = []
+    r: list[int] = field(default_factory=list)
+    c: list[int] = field(default_factory=list)
+    v: list[float] = field(default_factory=list)
+    b: list[float] = field(default_factory=list)
+    scale: list[float] = field(default_factory=list)
 
     def row(self, entries: list[tuple[int, float]], rhs: float = 0.0, scale: float = 1.0) -> None:
         i = len(self.b)
