@@ -8,7 +8,10 @@ constraint violation 1e-8). Per solver: iterations, wall time, the effort integr
 final constraint violation, judged by animkit's functions for both. IPOPT uses its default
 linear solver (MUMPS) and CasADi's exact Hessian; its graph build is timed apart.
 
-    python benchmarks/spacetime.py [--samples 50] [--distance 0.6]
+With ``--flight-laws`` both impose the flight's conservation laws instead of the root's
+equations of motion in flight (``Problem(flight_laws=True)``; IPOPT's graph mirrors them).
+
+    python benchmarks/spacetime.py [--samples 50] [--distance 0.6] [--flight-laws]
 """
 
 from __future__ import annotations
@@ -44,8 +47,10 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=50)
     ap.add_argument("--distance", type=float, default=0.6)
     ap.add_argument("--repeat", type=int, default=3, help="runs per solver; the fastest counts")
+    ap.add_argument("--flight-laws", action="store_true", help="conservation laws in flight")
     args = ap.parse_args()
     prob = luxo_jump(args.distance, samples=args.samples)
+    prob.flight_laws = args.flight_laws
     st.solve(luxo_jump(args.distance, samples=5), max_iterations=2)  # compile and warm
     load0 = _load()
     ak_runs = []
@@ -62,7 +67,8 @@ def main() -> None:
         ip = solve_ipopt(tr, x0)
         ip_runs.append((ip.seconds, time.perf_counter() - t0, ip.cpu_seconds))
     ip_time, ip_total, ip_cpu = min(ip_runs)
-    print(f"Luxo jump, {args.samples} samples, distance {args.distance} m, free timing")
+    laws = ", flight conservation laws" if args.flight_laws else ""
+    print(f"Luxo jump, {args.samples} samples, distance {args.distance} m, free timing{laws}")
     print(f"n = {tr.n} variables, {tr.m_eq} equalities, {tr.m_in} inequalities")
     print(f"casadi {importlib.metadata.version('casadi')}; load average {load0} -> {_load()}")
     print(f"fastest of {args.repeat} runs each (wall s; process CPU s beside)")

@@ -21,9 +21,12 @@ def _pendulum(samples=25):
     return prob.clearance([]), body
 
 
-@pytest.mark.parametrize("power", [0.0, 0.5])  # effort alone; effort and power
-def test_nlp_derivatives_by_differences(power):
+@pytest.mark.parametrize(
+    ("power", "flight_laws"), [(0.0, False), (0.5, False), (0.0, True), (0.5, True)]
+)  # effort alone; effort and power; with the flight's conservation laws
+def test_nlp_derivatives_by_differences(power, flight_laws):
     prob = luxo_jump(0.6, samples=6)
+    prob.flight_laws = flight_laws
     prob.obstacle((0.3, 0.2), 0.05)
     prob.limit_torque(50.0)
     prob.objective(effort=1.0, power=power)

@@ -119,7 +119,10 @@ class Assembler:
         self.obs, S = product_map(M_obs, self.jy)
         self._obs_S = S
         self._obs_w = np.rint(S.data).astype(np.int64) - 1
-        A_pats = [self.col, self.lin, self.ey]
+        fl = tr.flight
+        self.laws = Pattern((fl.m, n), fl.jac_rows, fl.jac_cols)
+        self._laws_pos = self.laws.where(fl.jac_rows, fl.jac_cols)
+        A_pats = [self.col, self.lin, self.ey, self.laws]
         G_pats = [self.gl, self.gy, self.obs]
         self.A = _stack(A_pats, n)
         self.G = _stack(G_pats, n)
@@ -138,6 +141,14 @@ class Assembler:
         self._h_trow = self.H.where(np.repeat(T, n), np.tile(every, tr.nT)).reshape(tr.nT, n)
         self._h_tcol = self.H.where(np.tile(every, tr.nT), np.repeat(T, n)).reshape(tr.nT, n)
         self._h_fr = self.H.where(fr.row, fr.col)
+        # the flight laws: (p, v) blocks of their rows
+        pv = fl.pv
+        npv = pv.shape[1]
+        self._h_laws = self.H.where(np.repeat(pv, npv, axis=1), np.tile(pv, (1, npv)))
+        self._h_laws_tt = self.H.where(fl.tcol, fl.tcol)
+        v0 = fl.cols[fl.flight][:, 2:4] if fl.rows.size else np.zeros((0, 2), np.int64)
+        tc = np.repeat(fl.tcol[:, None], 2, axis=1)
+        self._h_laws_tv = (self.H.where(tc, v0), self.H.where(v0, tc))
         self._h_fr_val = fr.data.copy()
         self._h_scale = D[self.H.row] * D[self.H.indices] / tr.f_scale
         self.A1T = A1.T.tocsr()
@@ -162,14 +173,15 @@ class Assembler:
         col = ax[:ncol] + hc * ax[ncol : 2 * ncol] + hc**2 * ax[2 * ncol : 3 * ncol]
         lin = ax[3 * ncol : 3 * ncol + nlin] - tr.lin_b
         ay = self._y_stack @ Y.reshape(-1)
-        c = np.concatenate([col, lin, ay[:ney] - tr.ey_b]) / tr.c_scale
+        c = np.concatenate([col, lin, ay[:ney] - tr.ey_b]) / tr.c_scale[: ncol + nlin + ney]
         g = np.concatenate([ax[3 * ncol + nlin :] - tr.gl_b, ay[ney:] - tr.gy_b])
         return c, g / tr.g_scale[: g.size]
 
     def jacobians(
-        self, hc: Array, dT: Array, jy_data: Array, d: Array
+        self, hc: Array, dT: Array, jy_data: Array, d: Array, laws: Array
     ) -> tuple[sp.csr_matrix, sp.csr_matrix]:
-        """The scaled equality and inequality Jacobians (see Transcription.derivatives)."""
+        """The scaled equality and inequality Jacobians (see Transcription.derivatives);
+        ``laws`` the flight laws' Jacobian values (see FlightLaws.jacobian)."""
         col = np.zeros(self.col.nnz)
         (_, _, v0), (r1, _, v1), (r2, _, v2) = self._col_parts
         col[self._col_pos[0]] += v0
@@ -178,7 +190,8 @@ class Assembler:
         col[self._col_tpos] += dT
         lin = np.zeros(self.lin.nnz)
         lin[self._lin_pos] = self._lin_val
-        a_data = np.concatenate([col, lin, self._ey_S @ jy_data]) * self._A_scale
+        lw = np.bincount(self._laws_pos, laws, self.laws.nnz) if laws.size else np.zeros(0)
+        a_data = np.concatenate([col, lin, self._ey_S @ jy_data, lw]) * self._A_scale
         gl = np.zeros(self.gl.nnz)
         gl[self._gl_pos] = self._gl_val
         parts = [gl, self._gy_S @ jy_data]
@@ -191,15 +204,29 @@ class Assembler:
         g_data = np.concatenate(parts) * self._G_scale
         return self.A.matrix(a_data), self.G.matrix(g_data)
 
-    def hessian(self, block_values: Array, cross: Array, tt: Array) -> sp.csr_matrix:
+    def hessian(
+        self,
+        block_values: Array,
+        cross: Array,
+        tt: Array,
+        laws: tuple[Array, Array, Array] | None = None,
+    ) -> sp.csr_matrix:
         """The scaled Hessian from the row blocks' values (in ``_hess_pattern`` order), the
-        phase-duration cross terms (nT, n) and the durations' own second derivatives."""
+        phase-duration cross terms (nT, n), the durations' own second derivatives and the
+        flight laws' (see FlightLaws.hessian)."""
         data = np.zeros(self.H.nnz)
         data[self._h_block] = block_values
+        nzv = self._tr.nzv
         for ph in range(cross.shape[0]):
             data[self._h_trow[ph]] += cross[ph]
             data[self._h_tcol[ph]] += cross[ph]
-            data[self._h_trow[ph, self._h_trow.shape[1] - cross.shape[0] + ph]] += tt[ph]
+            data[self._h_trow[ph, nzv + ph]] += tt[ph]
+        if laws is not None:
+            blocks, ltt, ltv = laws
+            np.add.at(data, self._h_laws.reshape(-1), blocks.reshape(-1))
+            np.add.at(data, self._h_laws_tt, ltt)
+            np.add.at(data, self._h_laws_tv[0].reshape(-1), ltv.reshape(-1))
+            np.add.at(data, self._h_laws_tv[1].reshape(-1), ltv.reshape(-1))
         data *= self._h_scale
         data[self._h_fr] += self._h_fr_val
         return self.H.matrix(data)

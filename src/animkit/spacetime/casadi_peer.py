@@ -93,6 +93,39 @@ def _row_function(ca: Any, tr: Transcription) -> Any:
     return ca.Function("row", [z], [ca.vertcat(*parts)])
 
 
+def _laws_function(ca: Any, tr: Transcription) -> Any:
+    """(C, V, L) of one row (p, v): centre of mass, its velocity, angular momentum."""
+    P = tr.P
+    p, v = ca.SX.sym("p", P), ca.SX.sym("v", P)
+    model = tr.model
+    com, comv = _points(ca, model.coms, p, v)
+    M = float(model.total_mass)
+    C = sum(model.masses[b] * com[2 * b : 2 * b + 2] for b in range(len(model.masses))) / M
+    V = sum(model.masses[b] * comv[2 * b : 2 * b + 2] for b in range(len(model.masses))) / M
+    L = -M * (C[1] * V[0] - C[0] * V[1])
+    for b in range(len(model.masses)):
+        c, u = com[2 * b : 2 * b + 2], comv[2 * b : 2 * b + 2]
+        L = L + model.masses[b] * (c[1] * u[0] - c[0] * u[1])
+    L = L + ca.dot(ca.DM(model.inertias @ model.body_sel), v)
+    return ca.Function("laws", [p, v], [ca.vertcat(C, V, L)])
+
+
+def _flight_residuals(ca: Any, tr: Transcription, Zm: Any, xu: Any, T: Any) -> Any:
+    """The flight laws (see :mod:`animkit.spacetime._flight`) on the CasADi graph."""
+    fl, P = tr.flight, tr.P
+    laws = _laws_function(ca, tr)
+    com, ang, vel = [], [], []
+    for i, r in enumerate(fl.rows):
+        val = laws(Zm[:P, int(r)], Zm[P : 2 * P, int(r)])
+        u = [xu[int(c)] for c in fl.cols[fl.flight[i]]]
+        s = fl.coef[i] * T[int(fl.phase[i])]
+        com += [val[0] - u[0] - u[2] * s, val[1] - u[1] - u[3] * s + 0.5 * fl.g * s * s]
+        ang.append(val[4] - u[4])
+        if fl.coef[i] == 0.0:
+            vel += [val[2] - u[2], val[3] - u[3]]
+    return ca.vertcat(*com, *ang, *vel)
+
+
 def solve_ipopt(
     tr: Transcription,
     x0: NDArray[np.float64],
@@ -116,7 +149,7 @@ def solve_ipopt(
     row = _row_function(ca, tr)
     Ym = row.map(R)(Zm)  # (nY, R)
     yflat = ca.reshape(Ym, R * tr.nY, 1)
-    T = xu[tr.nzv :]
+    T = xu[tr.nzv : tr.nzv + tr.nT]
     nint = np.array(tr.nint, dtype=np.float64)
     hrow = ca.vertcat(*[T[int(ph)] / nint[ph] for ph in tr.row_phase])
     hcol = ca.vertcat(*[T[int(ph)] / nint[ph] for ph in tr.col_phase])
@@ -130,12 +163,14 @@ def solve_ipopt(
     obj = obj + 0.5 * ca.dot(xs, ca.mtimes(_dm(tr.force_reg), xs))
     A0, A1, A2 = (_dm(a) for a in tr.col_A)
     col = ca.mtimes(A0, xu) + hcol * ca.mtimes(A1, xu) + hcol**2 * ca.mtimes(A2, xu)
-    c = (
-        ca.vertcat(
-            col, ca.mtimes(_dm(tr.lin_A), xu) - tr.lin_b, ca.mtimes(_dm(tr.ey_A), yflat) - tr.ey_b
-        )
-        / tr.c_scale
-    )
+    c_parts = [
+        col,
+        ca.mtimes(_dm(tr.lin_A), xu) - tr.lin_b,
+        ca.mtimes(_dm(tr.ey_A), yflat) - tr.ey_b,
+    ]
+    if tr.flight.m:
+        c_parts.append(_flight_residuals(ca, tr, Zm, xu, T))
+    c = ca.vertcat(*c_parts) / tr.c_scale
     g_parts = [ca.mtimes(_dm(tr.gl_A), xu) - tr.gl_b, ca.mtimes(_dm(tr.gy_A), yflat) - tr.gy_b]
     if tr.obs_row.size:
         base = tr.P + 2 * tr.obs_q

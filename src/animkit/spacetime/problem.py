@@ -130,6 +130,11 @@ class Problem:
             :meth:`PlanarModel.with_com_root`): then the flight is an exact parabola. Pose
             targets on those parameters are then centre-of-mass positions; results convert
             back with ``prob.model.skeleton_params``.
+        flight_laws: in every phase without contact, impose the flight's conservation laws
+            at every collocation row (the centre of mass on one parabola, the angular
+            momentum about it constant) instead of the root's equations of motion (kept at
+            take-off); the root's equations of motion then fail at the other flight rows
+            (see :mod:`animkit.spacetime._flight`).
 
     Raises:
         InputError: on a bad duration, sample count, or a skeleton that is not planar.
@@ -147,6 +152,7 @@ class Problem:
         min_phase: float | None = None,
         timing_range: tuple[float, float] = (0.5, 1.5),
         com_root: bool = False,
+        flight_laws: bool = False,
     ) -> None:
         if not (isinstance(duration, int | float) and math.isfinite(duration) and duration > 0):
             raise InputError(f"Problem duration: expected seconds > 0, found {duration!r}")
@@ -166,6 +172,7 @@ class Problem:
         if com_root:
             self.model = self.model.with_com_root()
         self.free_timing = bool(free_timing)
+        self.flight_laws = bool(flight_laws)
         self.min_phase = 0.1 * self.duration / 3 if min_phase is None else float(min_phase)
         self.timing_range = (float(timing_range[0]), float(timing_range[1]))
         self.targets: list[Target] = []

@@ -31,6 +31,7 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from animkit.spacetime._assembly import Assembler
+from animkit.spacetime._flight import FlightLaws
 from animkit.spacetime._objective import hessian_pairs, objective_terms
 from animkit.spacetime._rows import (
     gauss_newton_kernel,
@@ -144,12 +145,15 @@ class Transcription:
         self.var_index = vi
         self.nzv = int(mask.sum())
         self.nT = len(phases)
-        self.n = n_all = self.nzv + self.nT
+        # flights: the conservation laws replace the root's equations of motion
+        self.flight = FlightLaws(self, self.nzv + self.nT)
+        self.n = n_all = self.nzv + self.nT + self.flight.nvar
         tcol = self.nzv  # first phase-duration column
         zunit = np.concatenate(
             [unit_p, unit_p / self.ts, unit_p / self.ts**2, np.full(2 * ncp, self.unit_f)]
         )
-        self.D = np.concatenate([np.broadcast_to(zunit, (R, nz))[mask], np.full(self.nT, self.ts)])
+        dz = np.broadcast_to(zunit, (R, nz))[mask]
+        self.D = np.concatenate([dz, np.full(self.nT, self.ts), self.flight.D])
 
         def zi(r: int, block: int, j: int) -> int:
             return int(vi[r, block * P + j])
@@ -228,7 +232,7 @@ class Transcription:
         ey = Triplets()
         root = np.flatnonzero(model.root_params)
         for r in range(R):
-            for jr in root:
+            for jr in [] if r in self.flight.replaced_rows else root:
                 ey.row([(r * nY + int(jr), 1.0)], scale=float(unit_tau[jr]))
         qy = P  # first point coordinate in Y
         for ph, (_, _, act) in enumerate(phases):
@@ -347,8 +351,10 @@ class Transcription:
         self.obs_c = np.array([o[2].center for o in obs]).reshape(-1, 2)
         self.obs_r = np.array([o[2].radius for o in obs])
         self.m_eq = self.col_A[0].shape[0] + self.lin_A.shape[0] + self.ey_A.shape[0]
+        self.m_eq += self.flight.m
         self.m_in = self.gl_A.shape[0] + self.gy_A.shape[0] + len(obs)
-        self.c_scale = np.concatenate([self.col_scale, self.lin_scale, self.ey_scale])
+        fl = self.flight
+        self.c_scale = np.concatenate([self.col_scale, self.lin_scale, self.ey_scale, fl.scale])
         self.g_scale = np.concatenate([self.gl_scale, self.gy_scale, np.full(len(obs), self.L**2)])
         # Jacobian pattern of Y in x: row r*nY + i, columns var_index[r, mask]
         cols_r = [vi[r, mask[r]] for r in range(R)]
@@ -396,7 +402,10 @@ class Transcription:
         #: where each variable lies in time (its row; phase durations last): the solver
         #: orders the KKT system by it, which makes it banded
         self.variable_time = np.concatenate(
-            [np.broadcast_to(np.arange(R)[:, None], (R, nz))[mask], np.full(self.nT, np.inf)]
+            [
+                np.broadcast_to(np.arange(R)[:, None], (R, nz))[mask],
+                np.full(n_all - self.nzv, np.inf),
+            ]
         ).astype(np.float64)
         self._kernel_model = (
             point_tables(model.coms),
@@ -432,11 +441,13 @@ class Transcription:
         xu = x * self.D
         Z = np.zeros((self.R, self.nz))
         Z[self.mask] = xu[: self.nzv]
-        return Z, xu[self.nzv :]
+        return Z, xu[self.nzv : self.nzv + self.nT]
 
     def scale(self, Z: Array, T: Array) -> Array:
-        """Scaled x from rows (R, nz) and phase durations (nT,)."""
-        return np.concatenate([Z[self.mask], T]) / self.D
+        """Scaled x from rows (R, nz) and phase durations (nT,); the flights' unknowns
+        (parabola and angular momentum) as the rows have them at take-off."""
+        Zf = np.where(self.mask, Z, 0.0)
+        return np.concatenate([Z[self.mask], T, self.flight.unknowns(Zf)]) / self.D
 
     def row_h(self, T: Array) -> Array:
         return T[self.row_phase] / np.array(self.nint)[self.row_phase]
@@ -509,13 +520,16 @@ class Transcription:
         phi, _, _ = objective_terms(self, Y, value_only=True)
         f = float((h * self.row_weight * phi).sum()) / self.f_scale
         f += 0.5 * float(x @ (self._assembly.force_reg @ x))
-        c, g = self._assembly.values(x * self.D, T, Y)
+        xu = x * self.D
+        c, g = self._assembly.values(xu, T, Y)
+        laws = self.flight.values(self.unscale(x)[0], T, xu)
+        c = np.concatenate([c, laws / self.flight.scale])
         obs, _ = self._obstacle_values(Y)
         return f, c, np.concatenate([g, obs / self.g_scale[g.size :]])
 
     def derivatives(self, x: Array) -> tuple[Array, sp.csr_matrix, sp.csr_matrix]:
         """Scaled objective gradient (n,) and sparse Jacobians of c (m_eq, n) and g (m_in, n)."""
-        _, T, Y, dY = self._rows_at(x)
+        Z, T, Y, dY = self._rows_at(x)
         xu = x * self.D
         JY = self._jy(dY)
         h = self.row_h(T)
@@ -523,14 +537,15 @@ class Transcription:
         wr = self.row_weight
         grad = JY.T @ ((h * wr)[:, None] * gphi).reshape(-1)
         nint = np.array(self.nint, dtype=np.float64)
-        grad[self.nzv :] += np.bincount(self.row_phase, wr * phi, self.nT) / nint
+        grad[self.nzv : self.nzv + self.nT] += np.bincount(self.row_phase, wr * phi, self.nT) / nint
         grad = grad * self.D / self.f_scale
         grad += self.force_reg @ x
         hc = T[self.col_phase] / nint[self.col_phase]
         _, A1, A2 = self.col_A
         dT = (A1 @ xu + 2.0 * hc * (A2 @ xu)) / nint[self.col_phase]
         _, d = self._obstacle_values(Y)
-        A, G = self._assembly.jacobians(hc, dT, JY.data, d)
+        laws = self.flight.jacobian(Z, T, xu)
+        A, G = self._assembly.jacobians(hc, dT, JY.data, d, laws)
         return grad, A, G
 
     def hessian(self, x: Array, y: Array, z: Array) -> sp.csr_matrix:
@@ -541,7 +556,7 @@ class Transcription:
         yu = y / self.c_scale * self.f_scale
         zu = z / self.g_scale * self.f_scale
         ncol, nlin = self.col_A[0].shape[0], self.lin_A.shape[0]
-        y_col, y_ey = yu[:ncol], yu[ncol + nlin :]
+        y_col, _, y_ey, y_laws = np.split(yu, np.cumsum([ncol, nlin, self.ey_A.shape[0]]))
         ngl, ngy = self.gl_A.shape[0], self.gy_A.shape[0]
         z_gy, z_obs = zu[ngl : ngl + ngy], zu[ngl + ngy :]
         h = self.row_h(T)
@@ -580,4 +595,5 @@ class Transcription:
             + self._jy(dY).T @ gw.reshape(self.nT, -1).T
         ).T
         tt = 2.0 * (csel @ (y_col * (self.col_A[2] @ xu))) / nint**2
-        return asm.hessian(blocks.reshape(-1)[hsel], cross, tt)
+        laws = self.flight.hessian(Z, y_laws) if self.flight.m else None
+        return asm.hessian(blocks.reshape(-1)[hsel], cross, tt, laws)
