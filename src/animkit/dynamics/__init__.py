@@ -25,6 +25,7 @@ from animkit.dynamics.algorithms import (
 )
 from animkit.dynamics.anthropometry import anthropometric, bodies_from_bones
 from animkit.dynamics.bodies import Bodies, Body
+from animkit.dynamics.collide import Spheres
 from animkit.dynamics.quantities import (
     center_of_mass,
     centroidal_momentum,
@@ -44,6 +45,7 @@ __all__ = [
     "Ground",
     "MotionDynamics",
     "SimulatedMotion",
+    "Spheres",
     "anthropometric",
     "bias_forces",
     "bodies_from_bones",

@@ -45,6 +45,7 @@ from animkit.dynamics import _kernels as K
 from animkit.dynamics import _kernels_derivatives as KD
 from animkit.dynamics._flight import Flight, root_params
 from animkit.dynamics._model import compiled, gravity_vectors, up_vector
+from animkit.dynamics.collide import SpherePairs, Spheres, normal_target, push_out, tangent_pair
 from animkit.errors import InputError
 from animkit.skeleton import Motion, Skeleton
 from animkit.typing import FloatArray
@@ -58,9 +59,6 @@ _ABA: Any = K.aba_kernel
 _CRBA: Any = K.crba_kernel
 _NEWTON = 2  # Newton iterations of each implicit half step
 _PGS_ITERATIONS = 60
-_PUSH_OUT = 0.2  # fraction of a penetration removed per step ...
-_PUSH_TIME = 0.05  # ... but taking at least this long (seconds), whatever the step
-_BOUNCE_SPEED = 1e-3  # impacts slower than this (length unit / s) do not bounce
 _SLOP = 1e-6  # penetrations and limit violations below this are left to the impulses
 _CORRECTIONS = 3  # position corrections after a step, at most
 _DEEP = 1e-2  # ... and so are those deeper than this before the step (x the figure's size)
@@ -193,19 +191,24 @@ class _Contacts:
         self.joint_array = np.array(self.joints, dtype=np.int64)
         self.point_array = np.array(self.points, dtype=np.float64).reshape(-1, 3)
         self.along_up = np.abs(self.up) >= 0.5
-        tangent1 = np.cross(self.up, (1.0, 0.0, 0.0) if abs(self.up[0]) < 0.9 else (0.0, 1.0, 0.0))
-        tangent1 /= np.linalg.norm(tangent1)
-        self.tangents = (tangent1, np.cross(self.up, tangent1))
+        self.tangents = tangent_pair(self.up)
 
 
 class _Constraints:
-    """The joint limits and the grounds of one simulation."""
+    """The joint limits, the grounds and the sphere pairs of one simulation."""
 
-    def __init__(self, sk: Skeleton, grounds: Sequence[Ground], up: FloatArray) -> None:
+    def __init__(
+        self,
+        sk: Skeleton,
+        grounds: Sequence[Ground],
+        up: FloatArray,
+        spheres: Sequence[Spheres] = (),
+    ) -> None:
         self.lower = sk.lower
         self.upper = sk.upper
         self.limited = np.flatnonzero(np.isfinite(sk.lower) | np.isfinite(sk.upper))
         self.grounds = [_Contacts(sk, g, up) for g in grounds]
+        self.pairs = [SpherePairs(sk, s) for s in spheres]
 
 
 def _moving_joints(sk: Skeleton) -> NDArray[np.bool_]:
@@ -250,11 +253,6 @@ def _projected_gauss_seidel(delassus, velocity, targets, kinds, friction, lam, i
 _PGS: Any = _projected_gauss_seidel
 
 
-def _push_out(gap: float, h: float) -> float:
-    """The speed that removes a penetration ``-gap`` (> 0) gently."""
-    return -gap / max(h / _PUSH_OUT, _PUSH_TIME)
-
-
 def _ground_rows(
     sk: Skeleton,
     contacts: _Contacts,
@@ -284,12 +282,9 @@ def _ground_rows(
         j, pt = contacts.joints[c], contacts.points[c]
         jac = sk.jacobian(p, j, pt)[:3]
         normal_row = up @ jac
-        vn = float(normal_row @ pd)
-        if gap[c] > h * max(-vn, 0.0) + 1e-9:
+        target = normal_target(float(gap[c]), float(normal_row @ pd), h, ground.restitution)
+        if target is None:
             continue
-        target = -gap[c] / h if gap[c] > 0 else _push_out(float(gap[c]), h)
-        if vn < -_BOUNCE_SPEED and ground.restitution > 0:
-            target = max(target, -ground.restitution * vn)
         rows += [normal_row, contacts.tangents[0] @ jac, contacts.tangents[1] @ jac]
         targets += [float(target), 0.0, 0.0]
         kinds += [0, 1, 2]
@@ -315,11 +310,13 @@ def _impulses(
                 row = np.zeros(sk.dof)
                 row[i] = sign
                 rows.append(row)
-                targets.append(-gap / h if gap > 0 else _push_out(gap, h))
+                targets.append(-gap / h if gap > 0 else push_out(gap, h))
                 kinds.append(0)
                 friction.append(0.0)
     for ground_contacts in contacts.grounds:
         _ground_rows(sk, ground_contacts, p, pd, h, rows, targets, kinds, friction)
+    for pairs in contacts.pairs:
+        pairs.rows(sk, p, pd, h, rows, targets, kinds, friction)
     if not rows:
         return None
     g = np.array(rows)
@@ -369,6 +366,8 @@ def _position_correction(
         for k in np.flatnonzero(below):
             rows.append(c.up @ sk.jacobian(p, c.joints[k], c.points[k])[:3])
             targets.append(-float(gap[k]))
+    for pairs in contacts.pairs:
+        pairs.corrections(sk, p_old, p, _SLOP, deep, rows, targets)
     if not rows:
         return None
     g = np.array(rows)
@@ -443,7 +442,7 @@ def simulate(
     duration: float,
     dt: float = 1 / 240,
     tau: ArrayLike | Callable[[float, FloatArray, FloatArray], ArrayLike] | Animation | None = None,
-    contacts: Ground | Sequence[Ground] | None = None,
+    contacts: Ground | Spheres | Sequence[Ground | Spheres] | None = None,
     damping: float = 0.0,
     substeps: int = 1,
     gravity: ArrayLike | None = None,
@@ -459,7 +458,10 @@ def simulate(
             :class:`~animkit.channels.Clip` whose ``skeletons/<name>/<parameter>`` channels
             give them over time (parameters it does not drive get none); None for a
             passive figure.
-        contacts: a :class:`Ground` (or several: a floor and a ledge), or None.
+        contacts: a :class:`Ground` (or several: a floor and a ledge), a
+            :class:`~animkit.dynamics.Spheres` contact among the figure's bodies (free
+            bodies simulated together as the roots of one skeleton collide through it),
+            a sequence of these, or None.
         damping: viscous joint damping c >= 0 (τ = -c ṗ).
         gravity: (3,); None for 9.81 against the figure's up axis.
 
@@ -486,16 +488,13 @@ def simulate(
         raise InputError(f"gravity: expected 3 numbers, found shape {g.shape}")
     up = up_vector(sk)
     system = _System(sk, g, damping)
-    if contacts is None:
-        grounds: list[Ground] = []
-    elif isinstance(contacts, Ground):
-        grounds = [contacts]
-    else:
-        grounds = list(contacts)
-        for i, g_ in enumerate(grounds):
-            if not isinstance(g_, Ground):
-                raise InputError(f"contacts[{i}]: expected a Ground, found {g_!r}")
-    limits = _Constraints(sk, grounds, up)
+    items = [contacts] if isinstance(contacts, (Ground, Spheres)) else list(contacts or [])
+    for i, g_ in enumerate(items):
+        if not isinstance(g_, (Ground, Spheres)):
+            raise InputError(f"contacts[{i}]: expected a Ground or Spheres, found {g_!r}")
+    grounds = [g_ for g_ in items if isinstance(g_, Ground)]
+    spheres = [g_ for g_ in items if isinstance(g_, Spheres)]
+    limits = _Constraints(sk, grounds, up, spheres)
     force = _torque(tau, sk)
     frames = round(duration / dt)
     h = dt / substeps

@@ -11,9 +11,13 @@ and the simulation (:func:`animkit.dynamics.simulate`) over the frame range repl
 channels, so that what plays, renders, plots and converts is the simulated motion.
 
 Gravity and grounds are given in the scene's frame (+y up) and turned into each figure's
-own frame (its ``transform`` and up axis). Objects are simulated one by one as free rigid
-bodies (they collide with the grounds, not with each other); a sphere or capsule touches
-the ground with its surface below its centre line (it slides, it does not roll).
+own frame (its ``transform`` and up axis). Objects are simulated as free rigid bodies
+against the grounds; a sphere or capsule touches the ground with its surface below its
+centre line (it slides, it does not roll). Two or more simulated objects are simulated
+together, as the free roots of one skeleton, and touch each other by their bounding
+spheres (a box by the sphere through its corners, a cylinder or capsule by the one about
+its ends; :class:`animkit.dynamics.Spheres`), with the friction and restitution of the
+first ground (0.8 and 0 without one); a single object is simulated alone.
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ from animkit.errors import InputError
 from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.context import Section
 from animkit.io.scenefile.messages import DataPath, known_list, suggest
+from animkit.io.scenefile.physics_objects import bounding_radius, rigid_body
 from animkit.io.scenefile.schema_physics import PhysicsGroundSpec, PhysicsSpec
 from animkit.io.scenefile.settings import SceneObject, SceneSkeleton
 from animkit.rotations import continuous_signs, euler_from_quat, quat_from_matrix
@@ -116,6 +121,9 @@ class PhysicsSection(Section):
         for k, (name, entry) in entries.items():
             if entry.simulate:
                 self._simulate_skeleton(run, entry, skeletons, name, ("physics", "skeletons", k))
+        if len(objs) >= 2:  # together, so that they collide
+            self._simulate_objects(run, [(k, e, objects[n]) for k, (n, e) in objs.items()])
+            return
         for k, (name, entry) in objs.items():
             self._simulate_object(run, entry, objects[name], ("physics", "objects", k))
 
@@ -469,32 +477,75 @@ class PhysicsSection(Section):
             self._rebind(new_paths[pname], curves.linear(self.times, motion.params[:, i]), path)
         skeletons[name] = dataclasses.replace(ss, paths=new_paths)
 
-    def _simulate_object(self, run: _Run, entry: Any, obj: SceneObject, path: DataPath) -> None:
+    def _object_start(
+        self, run: _Run, entry: Any, obj: SceneObject
+    ) -> tuple[dyn.Body, list[Any], float, float, FloatArray, FloatArray]:
+        """(body, ground points, ground lift, bounding radius, p0, ṗ0) of a simulated object
+        as the free joint of its name (x, y, z, then ZYX angles)."""
         scale = np.asarray(run.poses[obj.paths["scale"]][0], dtype=np.float64)
-        body, points, lift = _rigid_body(obj, scale, entry)
+        body, points, lift = rigid_body(obj, scale, entry)
+        pos = np.asarray(run.poses[obj.paths["position"]], dtype=np.float64)
+        quat = continuous_signs(np.asarray(run.poses[obj.paths["rotation"]], dtype=np.float64)[:2])
+        angles = euler_from_quat(quat, "ZYX")
+        p0, pd0 = self._start(np.concatenate([pos[:2], angles], axis=-1))
+        return body, [(obj.name, q) for q in points], lift, bounding_radius(obj, scale), p0, pd0
+
+    def _simulate_object(self, run: _Run, entry: Any, obj: SceneObject, path: DataPath) -> None:
+        body, points, lift, _, p0, pd0 = self._object_start(run, entry, obj)
         sk = (
             SkeletonBuilder()
             .add(obj.name, Free("ZYX"))
             .build()
             .with_bodies(dyn.Bodies({obj.name: body}))
         )
-        pos = np.asarray(run.poses[obj.paths["position"]], dtype=np.float64)
-        quat = continuous_signs(np.asarray(run.poses[obj.paths["rotation"]], dtype=np.float64)[:2])
-        angles = euler_from_quat(quat, "ZYX")
-        p = np.concatenate([pos[:2], angles], axis=-1)
-        p0, pd0 = self._start(p)
         motion = self._simulated(
             run.spec,
             sk,
             p0,
             pd0,
             path,
-            contacts=self._grounds(run.spec, np.eye(4), lift, [(obj.name, q) for q in points]),
+            contacts=self._grounds(run.spec, np.eye(4), lift, points),
+            gravity=run.gravity,
+        )
+        if motion is not None:
+            self._bind_object(obj, sk.fk(motion.params)[:, 0], path)
+
+    def _simulate_objects(self, run: _Run, items: Sequence[tuple[int, Any, SceneObject]]) -> None:
+        """Two or more objects as the free roots of one skeleton, touching each other by
+        their bounding spheres with the friction and restitution of the first ground."""
+        builder = SkeletonBuilder()
+        bodies, contacts, spheres = {}, [], []
+        starts = []
+        for _, entry, obj in items:
+            body, points, lift, radius, p0, pd0 = self._object_start(run, entry, obj)
+            builder.add(obj.name, Free("ZYX"))
+            bodies[obj.name] = body
+            contacts += self._grounds(run.spec, np.eye(4), lift, points)
+            spheres.append((obj.name, radius, tuple(body.com)))
+            starts.append((p0, pd0))
+        sk = builder.build().with_bodies(dyn.Bodies(bodies))
+        g = run.spec.ground
+        first = g[0] if isinstance(g, list) and g else g
+        kw = {}
+        if isinstance(first, PhysicsGroundSpec):
+            kw = {"friction": first.friction, "restitution": first.restitution}
+        motion = self._simulated(
+            run.spec,
+            sk,
+            np.concatenate([s[0] for s in starts]),
+            np.concatenate([s[1] for s in starts]),
+            ("physics", "objects"),
+            contacts=[*contacts, dyn.Spheres(spheres, **kw)],
             gravity=run.gravity,
         )
         if motion is None:
             return
-        frames = sk.fk(motion.params)[:, 0]
+        frames = sk.fk(motion.params)
+        for k, _, obj in items:
+            self._bind_object(obj, frames[:, sk.joint_index(obj.name)], ("physics", "objects", k))
+
+    def _bind_object(self, obj: SceneObject, frames: FloatArray, path: DataPath) -> None:
+        """Re-bind an object's position and rotation to its simulated frames (F, 4, 4)."""
         for c in "xyz":
             for key in (f"objects/{obj.name}/position.{c}",):
                 self.ctx.bindings.pop(key, None)
@@ -530,58 +581,3 @@ class SecondaryChain:
     def params(self, sk: Any) -> list[int]:
         """The indices of the chain's parameters in skeleton ``sk``'s pose vector."""
         return sorted({i for j in self.joints for i in range(*sk.param_slice(j).indices(sk.dof))})
-
-
-def _rigid_body(
-    obj: SceneObject, scale: FloatArray, entry: Any
-) -> tuple[dyn.Body, list[tuple[float, float, float]], float]:
-    """(body, contact points in the object's frame, lift of the ground for them) of a
-    simulated object's shape, scaled by ``scale`` (3,)."""
-    d = obj.dimensions
-    centre = scale * obj.offset
-    corners: list[tuple[float, float, float]] = []
-    lift = 0.0
-    if obj.shape == "box":
-        size = np.broadcast_to(np.asarray(d["size"], dtype=np.float64), (3,)) * scale
-        volume = float(np.prod(size))
-        a, b, c = size
-        moments = np.array([b * b + c * c, a * a + c * c, a * a + b * b]) / 12.0
-        corners = [
-            tuple(centre + 0.5 * size * (x, y, z))
-            for x in (-1, 1)
-            for y in (-1, 1)
-            for z in (-1, 1)
-        ]
-    elif obj.shape == "sphere":
-        r = d["radius"] * scale
-        volume = 4.0 / 3.0 * math.pi * float(np.prod(r))
-        a, b, c = r
-        moments = np.array([b * b + c * c, a * a + c * c, a * a + b * b]) / 5.0
-        corners, lift = [tuple(centre)], float(r[1])
-    else:
-        r = d["radius"] * float(max(scale[0], scale[2]))
-        length = (d["height"] if obj.shape == "cylinder" else d["length"]) * float(scale[1])
-        if obj.shape == "cylinder":
-            volume = math.pi * r * r * length
-            moments = np.array(
-                [(3 * r * r + length**2) / 12, r * r / 2, (3 * r * r + length**2) / 12]
-            )
-            ring = [(r * math.cos(a), r * math.sin(a)) for a in np.linspace(0, 2 * math.pi, 9)[:-1]]
-            corners = [
-                tuple(centre + np.array([x, y, z]))
-                for x, z in ring
-                for y in (-length / 2, length / 2)
-            ]
-        else:  # a capsule: a cylinder and two half balls, touching with the balls
-            cyl, ball = math.pi * r * r * length, 4.0 / 3.0 * math.pi * r**3
-            volume = cyl + ball
-            axial = (cyl * r * r / 2 + ball * 2 * r * r / 5) / volume
-            across = (
-                cyl * (length**2 / 12 + r * r / 4)
-                + ball * (2 * r * r / 5 + length**2 / 4 + 3 * length * r / 8)
-            ) / volume
-            moments = np.array([across, axial, across])
-            corners = [tuple(centre + np.array([0.0, y, 0.0])) for y in (-length / 2, length / 2)]
-            lift = r
-    mass = entry.mass if entry.mass is not None else entry.density * volume
-    return dyn.Body(mass, centre, mass * moments), corners, lift

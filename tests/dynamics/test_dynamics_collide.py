@@ -1,0 +1,139 @@
+"""Contact between simulated bodies: spheres on free roots of one skeleton, one contact law
+with the ground's (restitution, friction, no penetration beyond the tolerance)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import animkit as ak
+from animkit import dynamics as dyn
+from animkit.errors import InputError
+from animkit.skeleton import Free, SkeletonBuilder
+
+RADIUS = 0.5
+
+
+def two_balls(mass_b: float = 1.0) -> ak.Skeleton:
+    """Two free solid balls of radius 0.5 as the roots of one skeleton (12 parameters:
+    a.tx a.ty a.tz, its ZYX angles, then b's)."""
+    sk = SkeletonBuilder().add("a", Free("ZYX")).add("b", Free("ZYX")).build()
+    bodies = {
+        name: dyn.Body(m, (0.0, 0.0, 0.0), np.eye(3) * 0.4 * m * RADIUS**2)
+        for name, m in (("a", 1.0), ("b", mass_b))
+    }
+    return sk.with_bodies(dyn.Bodies(bodies))
+
+
+def collide(e: float, dt: float, vb: float = 0.0, mass_b: float = 1.0, offset: float = 0.0,
+            friction: float = 0.0) -> tuple[ak.Skeleton, dyn.SimulatedMotion]:  # fmt: skip
+    """a at x = -1 moving +x at 1, b at x = 1 (and y = ``offset``) moving at ``vb``."""
+    sk = two_balls(mass_b)
+    p0, pd0 = np.zeros(12), np.zeros(12)
+    p0[0], p0[6], p0[7] = -1.0, 1.0, offset
+    pd0[0], pd0[6] = 1.0, vb
+    contact = dyn.Spheres([("a", RADIUS), ("b", RADIUS)], friction=friction, restitution=e)
+    motion = dyn.simulate(sk, p0, pd0, 2.0, dt=dt, gravity=np.zeros(3), contacts=contact)
+    return sk, motion
+
+
+def centres(sk: ak.Skeleton, motion: dyn.SimulatedMotion) -> np.ndarray:
+    return sk.fk(motion.params)[:, :, :3, 3]  # (F, 2, 3)
+
+
+def linear_momentum(motion: dyn.SimulatedMotion, mass_b: float = 1.0) -> np.ndarray:
+    v = motion.velocities
+    return v[:, 0:3] + mass_b * v[:, 6:9]  # the translations are world coordinates
+
+
+@pytest.mark.parametrize("e", [0.0, 0.5, 1.0])
+def test_a_head_on_collision_conserves_linear_momentum(e: float) -> None:
+    _, motion = collide(e, 1e-2, vb=-0.3, mass_b=2.0)
+    p = linear_momentum(motion, 2.0)
+    np.testing.assert_allclose(p, np.broadcast_to(p[0], p.shape), atol=1e-9)
+    # and they did meet: a no longer moves at its start velocity
+    assert abs(motion.velocities[-1, 0] - 1.0) > 0.1
+
+
+def test_restitution_one_exchanges_the_velocities_of_equal_balls() -> None:
+    for dt in (1e-2, 1e-3):
+        _, motion = collide(1.0, dt, vb=-0.25)
+        v = motion.velocities
+        np.testing.assert_allclose(v[-1, [0, 6]], [-0.25, 1.0], atol=1e-9)
+        ke = 0.5 * (v[:, :3] ** 2).sum(axis=1) + 0.5 * (v[:, 6:9] ** 2).sum(axis=1)
+        assert abs(ke[-1] - ke[0]) <= 1e-6 * ke[0]
+
+
+def test_restitution_zero_makes_them_move_together() -> None:
+    _, motion = collide(0.0, 1e-2, vb=-0.5, mass_b=3.0)
+    v = motion.velocities[-1]
+    common = (1.0 - 0.5 * 3.0) / 4.0  # the velocity of their centre of mass
+    np.testing.assert_allclose([v[0], v[6]], [common, common], atol=1e-9)
+
+
+@pytest.mark.parametrize("e", [0.0, 1.0])
+def test_no_interpenetration_beyond_the_tolerance_at_any_frame(e: float) -> None:
+    sk, motion = collide(e, 1e-2, vb=-2.0)
+    x = centres(sk, motion)
+    gap = np.linalg.norm(x[:, 1] - x[:, 0], axis=1) - 2 * RADIUS
+    assert gap.min() > -1e-6
+    assert gap.min() < 0.1  # they came close: a collision happened
+
+
+def test_a_glancing_impact_with_friction_spins_them_and_keeps_momentum() -> None:
+    sk, motion = collide(0.5, 1e-2, offset=0.6, friction=0.5)
+    p = linear_momentum(motion)
+    np.testing.assert_allclose(p, np.broadcast_to(p[0], p.shape), atol=1e-9)
+    v = motion.velocities[-1]
+    assert v[7] > 0.05 and v[1] < -0.05  # deflected apart across the line of centres
+    w = sk.jacobian(motion.params[-1], "a")[3:] @ v
+    assert np.linalg.norm(w) > 0.01  # friction at the surface set a spinning
+    x = centres(sk, motion)
+    assert (np.linalg.norm(x[:, 1] - x[:, 0], axis=1) - 2 * RADIUS).min() > -1e-6
+
+
+def test_a_ball_dropped_on_a_resting_ball_bounces_off_it() -> None:
+    sk = two_balls()
+    p0, pd0 = np.zeros(12), np.zeros(12)
+    p0[1], p0[7] = 0.5, 2.5  # a rests on the ground, b drops onto it
+    contacts = [
+        dyn.Ground(height=0.5, friction=0.5, points=["a"]),
+        dyn.Ground(height=0.5, friction=0.5, points=["b"]),
+        dyn.Spheres([("a", RADIUS), ("b", RADIUS)], friction=0.5, restitution=0.8),
+    ]
+    motion = dyn.simulate(sk, p0, pd0, 1.5, dt=1 / 240, contacts=contacts)
+    y = motion.params[:, 7]
+    assert y.min() > 1.5 - 1e-3  # never through the lower ball
+    low = int(np.argmin(y))
+    assert y[low:].max() > 1.5 + 0.3  # up again after the impact
+    assert abs(motion.params[:, 1] - 0.5).max() < 1e-3  # the lower ball held by the ground
+
+
+def test_spheres_on_one_joint_do_not_touch_each_other() -> None:
+    sk = two_balls()
+    p0 = np.zeros(12)
+    p0[6] = 3.0
+    contact = dyn.Spheres([("a", 0.5), ("a", 0.5, (0.2, 0, 0)), ("b", 0.5)])
+    motion = dyn.simulate(sk, p0, np.zeros(12), 0.1, dt=1e-2, gravity=np.zeros(3),
+                          contacts=contact)  # fmt: skip
+    np.testing.assert_array_equal(motion.params, np.broadcast_to(p0, motion.params.shape))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "expected"),
+    [
+        ({"spheres": [("a", -1.0)]}, "Spheres.spheres[0]"),
+        ({"spheres": [("a", 1.0, (0, 0))]}, "Spheres.spheres[0]"),
+        ({"spheres": [], "friction": -1.0}, "Spheres.friction"),
+        ({"spheres": [], "restitution": 2.0}, "Spheres.restitution"),
+    ],
+)
+def test_bad_spheres_are_refused(kwargs: dict, expected: str) -> None:
+    with pytest.raises(InputError, match=expected.replace("[", r"\[").replace("]", r"\]")):
+        dyn.Spheres(**kwargs)
+
+
+def test_an_unknown_contact_is_refused() -> None:
+    sk = two_balls()
+    with pytest.raises(InputError, match="expected a Ground or Spheres"):
+        dyn.simulate(sk, np.zeros(12), np.zeros(12), 0.1, contacts=[3])  # type: ignore[list-item]
