@@ -21,15 +21,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.skeleton import Skeleton
 from animkit.typing import FloatArray
 
-__all__ = ["Spheres", "normal_target", "push_out", "tangent_pair"]
+__all__ = ["ContactRows", "SpherePairs", "Spheres", "normal_target", "push_out", "tangent_pair"]
 
 _PUSH_OUT = 0.2  # fraction of a penetration removed per step ...
 _PUSH_TIME = 0.05  # ... but taking at least this long (seconds), whatever the step
@@ -60,6 +61,45 @@ def tangent_pair(normal: FloatArray) -> tuple[FloatArray, FloatArray]:
     t1 = np.cross(normal, helper)
     t1 /= np.linalg.norm(t1)
     return t1, np.cross(normal, t1)
+
+
+@dataclass
+class ContactRows:
+    """The rows of one contact solve: constraint rows (P,) of G, the least speeds they may
+    have after the impulses, their kinds (0 one-sided, 1 and 2 the two friction directions
+    of the contact whose normal row is just before) and friction coefficients."""
+
+    rows: list[FloatArray] = field(default_factory=list)
+    targets: list[float] = field(default_factory=list)
+    kinds: list[int] = field(default_factory=list)
+    friction: list[float] = field(default_factory=list)
+
+    def one_sided(self, row: FloatArray, target: float) -> None:
+        """A frictionless one-sided row (a joint limit)."""
+        self.rows.append(row)
+        self.targets.append(float(target))
+        self.kinds.append(0)
+        self.friction.append(0.0)
+
+    def contact(
+        self,
+        jac: FloatArray,
+        normal: FloatArray,
+        tangents: tuple[FloatArray, FloatArray],
+        target: float,
+        friction: float,
+    ) -> None:
+        """A contact: its normal row and two friction rows, from the Jacobian (3, P) of
+        the (relative) velocity at the contact point, the unit normal (3,) and tangents."""
+        self.rows += [normal @ jac, tangents[0] @ jac, tangents[1] @ jac]
+        self.targets += [float(target), 0.0, 0.0]
+        self.kinds += [0, 1, 2]
+        self.friction += [friction] * 3
+
+    def arrays(self) -> tuple[FloatArray, NDArray[np.int64], FloatArray]:
+        """(targets, kinds, friction) as arrays (R,) for the solve."""
+        kinds = np.array(self.kinds, dtype=np.int64)
+        return np.array(self.targets), kinds, np.array(self.friction, dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -146,10 +186,7 @@ class SpherePairs:
         p: FloatArray,
         pd: FloatArray,
         h: float,
-        rows: list[FloatArray],
-        targets: list[float],
-        kinds: list[int],
-        friction: list[float],
+        out: ContactRows,
     ) -> None:
         """Append the normal and two friction rows of every pair that may touch within
         the step (the rows of :func:`animkit.dynamics.simulate`'s contact solve)."""
@@ -166,11 +203,7 @@ class SpherePairs:
             target = normal_target(gap, float(normal_row @ pd), h, self.spheres.restitution)
             if target is None:
                 continue
-            t1, t2 = tangent_pair(normal)
-            rows += [normal_row, t1 @ jac, t2 @ jac]
-            targets += [float(target), 0.0, 0.0]
-            kinds += [0, 1, 2]
-            friction += [self.spheres.friction] * 3
+            out.contact(jac, normal, tangent_pair(normal), target, self.spheres.friction)
 
     def corrections(
         self,

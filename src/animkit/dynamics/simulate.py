@@ -45,7 +45,14 @@ from animkit.dynamics import _kernels as K
 from animkit.dynamics import _kernels_derivatives as KD
 from animkit.dynamics._flight import Flight, root_params
 from animkit.dynamics._model import compiled, gravity_vectors, up_vector
-from animkit.dynamics.collide import SpherePairs, Spheres, normal_target, push_out, tangent_pair
+from animkit.dynamics.collide import (
+    ContactRows,
+    SpherePairs,
+    Spheres,
+    normal_target,
+    push_out,
+    tangent_pair,
+)
 from animkit.errors import InputError
 from animkit.skeleton import Motion, Skeleton
 from animkit.typing import FloatArray
@@ -259,10 +266,7 @@ def _ground_rows(
     p: FloatArray,
     pd: FloatArray,
     h: float,
-    rows: list[FloatArray],
-    targets: list[float],
-    kinds: list[int],
-    friction: list[float],
+    out: ContactRows,
 ) -> None:
     """Append the normal and two friction rows of every contact point near one ground."""
     ground = contacts.ground
@@ -285,10 +289,7 @@ def _ground_rows(
         target = normal_target(float(gap[c]), float(normal_row @ pd), h, ground.restitution)
         if target is None:
             continue
-        rows += [normal_row, contacts.tangents[0] @ jac, contacts.tangents[1] @ jac]
-        targets += [float(target), 0.0, 0.0]
-        kinds += [0, 1, 2]
-        friction += [ground.friction] * 3
+        out.contact(jac, up, contacts.tangents, target, ground.friction)
 
 
 def _impulses(
@@ -300,33 +301,27 @@ def _impulses(
     h: float,
 ) -> FloatArray | None:
     """Generalized impulse Gᵀ λ (P,) that makes ṗ respect limits and contact, or None."""
-    rows: list[FloatArray] = []
-    targets: list[float] = []
-    kinds: list[int] = []  # 0 one-sided, 1 and 2 the two friction directions of contact c
-    friction: list[float] = []
+    out = ContactRows()
     for i in contacts.limited:
         for sign, gap in ((1.0, p[i] - contacts.lower[i]), (-1.0, contacts.upper[i] - p[i])):
             if math.isfinite(gap) and gap < h * abs(pd[i]) + 1e-9:
                 row = np.zeros(sk.dof)
                 row[i] = sign
-                rows.append(row)
-                targets.append(-gap / h if gap > 0 else push_out(gap, h))
-                kinds.append(0)
-                friction.append(0.0)
+                out.one_sided(row, -gap / h if gap > 0 else push_out(gap, h))
     for ground_contacts in contacts.grounds:
-        _ground_rows(sk, ground_contacts, p, pd, h, rows, targets, kinds, friction)
+        _ground_rows(sk, ground_contacts, p, pd, h, out)
     for pairs in contacts.pairs:
-        pairs.rows(sk, p, pd, h, rows, targets, kinds, friction)
-    if not rows:
+        pairs.rows(sk, p, pd, h, out)
+    if not out.rows:
         return None
-    g = np.array(rows)
+    g = np.array(out.rows)
     m = system.mass(p)
     minv_gt = np.linalg.solve(m, g.T)
     delassus = g @ minv_gt
     velocity = g @ pd
-    lam = np.zeros(len(rows))
-    _PGS(delassus, velocity, np.array(targets), np.array(kinds), np.array(friction), lam,
-         _PGS_ITERATIONS)  # fmt: skip
+    lam = np.zeros(len(out.rows))
+    targets, kinds, friction = out.arrays()
+    _PGS(delassus, velocity, targets, kinds, friction, lam, _PGS_ITERATIONS)
     impulse: FloatArray = g.T @ lam
     return impulse
 
