@@ -5,9 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import minimize
 
 import animkit as ak
 from animkit import dynamics as dyn
+from animkit.dynamics.collide import closest_points
 from animkit.errors import InputError
 from animkit.skeleton import Free, SkeletonBuilder
 
@@ -137,3 +141,72 @@ def test_an_unknown_contact_is_refused() -> None:
     sk = two_balls()
     with pytest.raises(InputError, match="expected a Ground or Spheres"):
         dyn.simulate(sk, np.zeros(12), np.zeros(12), 0.1, contacts=[3])  # type: ignore[list-item]
+
+
+def point_segment_distance(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    length2 = (b - a) @ (b - a)
+    t = np.clip((x - a) @ (b - a) / length2, 0.0, 1.0) if length2 > 1e-24 else 0.0
+    return float(np.linalg.norm(x - (a + t * (b - a))))
+
+
+@settings(max_examples=60)
+@given(
+    st.lists(st.floats(-2, 2, allow_nan=False), min_size=12, max_size=12),
+    st.sampled_from(["segments", "point_a", "point_b"]),
+)
+def test_closest_points_of_two_segments_match_a_bounded_minimization(
+    xs: list[float], case: str
+) -> None:
+    a0, a1, b0, b1 = np.array(xs).reshape(4, 3)
+    if case == "point_a":
+        a1 = a0.copy()
+    if case == "point_b":
+        b1 = b0.copy()
+    ca, cb = closest_points(a0, a1, b0, b1)
+
+    def dist2(st_: np.ndarray) -> float:
+        d = a0 + st_[0] * (a1 - a0) - b0 - st_[1] * (b1 - b0)
+        return float(d @ d)
+
+    best = min(
+        minimize(dist2, x0, bounds=[(0, 1), (0, 1)], method="L-BFGS-B", tol=1e-14).fun
+        for x0 in ([0.5, 0.5], [0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, 0.0])
+    )
+    got = float(np.linalg.norm(cb - ca))
+    assert got <= np.sqrt(best) + 1e-7
+    assert got >= np.sqrt(best) - 1e-7 or np.sqrt(best) < 1e-6  # the minimum, not below it
+    # the points lie on their segments
+    assert point_segment_distance(ca, a0, a1) < 1e-9
+    assert point_segment_distance(cb, b0, b1) < 1e-9
+
+
+def test_a_ball_striking_the_end_of_a_capsule_spins_it_and_never_enters_it() -> None:
+    """A capsule (half length 1, radius 0.2) lies along x; a ball (radius 0.3) comes down
+    at x = 0.8, inside the capsule's bounding sphere but off its centre: it touches the
+    capsule's surface, not the bounding sphere, and sets the capsule turning about z."""
+    sk = SkeletonBuilder().add("rod", Free("ZYX")).add("ball", Free("ZYX")).build()
+    rod_inertia = np.diag([0.01, 0.35, 0.35])
+    sk = sk.with_bodies(dyn.Bodies({
+        "rod": dyn.Body(1.0, (0, 0, 0), rod_inertia),
+        "ball": dyn.Body(0.5, (0, 0, 0), np.eye(3) * 0.4 * 0.5 * 0.09),
+    }))  # fmt: skip
+    p0, pd0 = np.zeros(12), np.zeros(12)
+    p0[6], p0[7] = 0.8, 1.0
+    pd0[7] = -2.0
+    contact = dyn.Spheres(
+        [("rod", 0.2, (-1.0, 0.0, 0.0), (1.0, 0.0, 0.0)), ("ball", 0.3)], friction=0.0,
+        restitution=1.0,
+    )  # fmt: skip
+    motion = dyn.simulate(sk, p0, pd0, 1.0, dt=1e-3, gravity=np.zeros(3), contacts=contact)
+    frames = sk.fk(motion.params)
+    ends = np.einsum("fab,eb->fea", frames[:, 0, :3, :3], [[-1.0, 0, 0], [1.0, 0, 0]])
+    ends += frames[:, 0, None, :3, 3]
+    gap = [point_segment_distance(x, a, b) - 0.5
+           for x, (a, b) in zip(frames[:, 1, :3, 3], ends, strict=True)]  # fmt: skip
+    assert min(gap) > -1e-6 and min(gap) < 1e-2  # touched, never entered
+    v = motion.velocities
+    momentum = v[:, 0:3] + 0.5 * v[:, 6:9]
+    np.testing.assert_allclose(momentum, np.broadcast_to(momentum[0], momentum.shape), atol=1e-9)
+    spin = sk.jacobian(motion.params[-1], "rod")[3:] @ v[-1]
+    assert spin[2] < -0.5  # struck down at +x: the rod turns clockwise about z
+    assert v[-1, 7] > -2.0 + 0.5  # the ball was slowed or thrown back

@@ -105,3 +105,35 @@ def scene_substeps() -> int:
     from animkit.io.scenefile.schema_physics import PhysicsSpec
 
     return int(np.ceil(1.0 / 24 / PhysicsSpec.model_validate({}).dt - 1e-9))
+
+
+def test_a_ball_meets_the_shoulder_of_a_standing_capsule_not_its_bounding_sphere() -> None:
+    """A capsule (radius 0.2, length 1) stands on the ground, its segment from y = 0.2 to
+    1.2; a ball of radius 0.25 falls at x = 0.4 beside its axis. It falls freely until it
+    touches the capsule's top half ball, at y = 1.2 + sqrt(0.45² - 0.4²) (its bounding
+    sphere, radius 0.7 about y = 0.7, would stop it at 0.7 + sqrt(0.95² - 0.4²)), and never
+    enters the capsule."""
+    scene = scene_of(
+        """
+        fps: 240
+        frame_range: [0, 120]
+        objects:
+          - {name: post, shape: capsule, size: [0.2, 1.0], transform: {position: [0, 0.7, 0]}}
+          - {name: ball, shape: sphere, size: 0.25, transform: {position: [0.4, 2.5, 0]}}
+        physics:
+          dt: 0.001
+          ground: {height: 0, restitution: 0.0, friction: 0.8}
+          objects: [{name: post, mass: 20}, {name: ball, mass: 0.2}]
+        """
+    )
+    poses = scene.sample_frames()
+    ball = poses["objects/ball/position"]
+    free = 2.5 - 9.81 * scene.times**2 / 2
+    met = int(np.argmax(np.abs(ball[:, 1] - free) > 1e-6))
+    touch = 1.2 + np.sqrt(0.45**2 - 0.4**2)
+    assert met > 0 and touch - 1e-3 < ball[met - 1, 1] and ball[met, 1] < touch + 0.03
+    post = scene.object_to_world("post", poses)
+    axis = post[:, :3, 1] * 0.5
+    for x, c, a in zip(ball, post[:, :3, 3], axis, strict=True):
+        t = np.clip((x - c) @ a / (a @ a), -1.0, 1.0)
+        assert np.linalg.norm(x - c - t * a) > 0.45 - 1e-3

@@ -30,7 +30,15 @@ from animkit.errors import InputError
 from animkit.skeleton import Skeleton
 from animkit.typing import FloatArray
 
-__all__ = ["ContactRows", "SpherePairs", "Spheres", "normal_target", "push_out", "tangent_pair"]
+__all__ = [
+    "ContactRows",
+    "SpherePairs",
+    "Spheres",
+    "closest_points",
+    "normal_target",
+    "push_out",
+    "tangent_pair",
+]
 
 _PUSH_OUT = 0.2  # fraction of a penetration removed per step ...
 _PUSH_TIME = 0.05  # ... but taking at least this long (seconds), whatever the step
@@ -104,17 +112,23 @@ class ContactRows:
 
 @dataclass(frozen=True)
 class Spheres:
-    """Collision spheres attached to joints; every two on different joints touch.
+    """Collision spheres and capsules attached to joints; every two on different joints
+    touch.
 
     Args:
-        spheres: (joint, radius) or (joint, radius, (x, y, z)) items: a sphere of that
-            radius (length unit, > 0) centred at the point in the joint's frame (default its
-            origin).
-        friction: Coulomb coefficient μ >= 0 between two spheres.
+        spheres: (joint, radius), (joint, radius, (x, y, z)) or
+            (joint, radius, (x0, y0, z0), (x1, y1, z1)) items: a sphere of that radius
+            (length unit, > 0) centred at the point in the joint's frame (default its
+            origin), or a capsule: the sphere swept along the segment between two points.
+        friction: Coulomb coefficient μ >= 0 between two shapes.
         restitution: in [0, 1]; the normal relative speed kept after an impact.
     """
 
-    spheres: Sequence[tuple[str, float] | tuple[str, float, Sequence[float]]]
+    spheres: Sequence[
+        tuple[str, float]
+        | tuple[str, float, Sequence[float]]
+        | tuple[str, float, Sequence[float], Sequence[float]]
+    ]
     friction: float = 0.8
     restitution: float = 0.0
 
@@ -126,18 +140,43 @@ class Spheres:
                 f"Spheres.restitution: expected a number in [0, 1], found {self.restitution!r}"
             )
         for i, item in enumerate(self.spheres):
-            ok = isinstance(item, tuple) and len(item) in (2, 3) and isinstance(item[0], str)
+            ok = isinstance(item, tuple) and len(item) in (2, 3, 4) and isinstance(item[0], str)
             if ok:
                 r = item[1]
                 ok = isinstance(r, (int, float)) and math.isfinite(r) and r > 0
-            if ok and len(item) == 3:
-                c = np.asarray(item[2], dtype=np.float64)
-                ok = c.shape == (3,) and bool(np.isfinite(c).all())
+            for point in item[2:] if ok else ():
+                c = np.asarray(point, dtype=np.float64)
+                ok = ok and c.shape == (3,) and bool(np.isfinite(c).all())
             if not ok:
                 raise InputError(
-                    f"Spheres.spheres[{i}]: expected (joint, radius > 0) or "
-                    f"(joint, radius, (x, y, z)), found {item!r}"
+                    f"Spheres.spheres[{i}]: expected (joint, radius > 0), "
+                    f"(joint, radius, (x, y, z)) or (joint, radius, (x, y, z), (x, y, z)), "
+                    f"found {item!r}"
                 )
+
+
+def closest_points(
+    a0: FloatArray, a1: FloatArray, b0: FloatArray, b1: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """The closest points (3,) of the segments a0-a1 and b0-b1 (either may be a point);
+    of parallel segments, one pair of them."""
+    da, db, r = a1 - a0, b1 - b0, a0 - b0
+    aa, bb, ab = float(da @ da), float(db @ db), float(da @ db)
+    ra, rb = float(da @ r), float(db @ r)
+    tiny = 1e-24
+    if aa <= tiny and bb <= tiny:
+        return a0, b0
+    if aa <= tiny:
+        return a0, b0 + min(max(rb / bb, 0.0), 1.0) * db
+    if bb <= tiny:
+        return a0 + min(max(-ra / aa, 0.0), 1.0) * da, b0
+    denom = aa * bb - ab * ab
+    s = min(max((ab * rb - ra * bb) / denom, 0.0), 1.0) if denom > tiny * aa * bb else 0.0
+    t = (ab * s + rb) / bb
+    if t < 0.0 or t > 1.0:
+        t = min(max(t, 0.0), 1.0)
+        s = min(max((ab * t - ra) / aa, 0.0), 1.0)
+    return a0 + s * da, b0 + t * db
 
 
 class SpherePairs:
@@ -145,62 +184,56 @@ class SpherePairs:
 
     def __init__(self, sk: Skeleton, spheres: Spheres) -> None:
         self.spheres = spheres
-        self.joints = np.array([sk.joint_index(s[0]) for s in spheres.spheres], dtype=np.int64)
-        self.radii = np.array([float(s[1]) for s in spheres.spheres])
-        self.centres = np.array(
-            [s[2] if len(s) == 3 else (0.0, 0.0, 0.0) for s in spheres.spheres],
-            dtype=np.float64,
-        ).reshape(-1, 3)
-        n = len(spheres.spheres)
+        items = spheres.spheres
+        self.joints = np.array([sk.joint_index(s[0]) for s in items], dtype=np.int64)
+        self.radii = np.array([float(s[1]) for s in items])
+        starts = [s[2] if len(s) >= 3 else (0.0, 0.0, 0.0) for s in items]
+        ends = [s[3] if len(s) == 4 else a for s, a in zip(items, starts, strict=True)]
+        self.ends = np.array([starts, ends], dtype=np.float64).reshape(2, -1, 3)
+        n = len(items)
         pairs = [(a, b) for a in range(n) for b in range(a + 1, n)]
         self.pairs = [(a, b) for a, b in pairs if self.joints[a] != self.joints[b]]
 
     def world(self, sk: Skeleton, p: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """(rotations (S, 3, 3), centres (S, 3)) of the spheres in the world at pose p."""
+        """(joint frames (S, 4, 4), segment ends (2, S, 3)) of the shapes in the world."""
         frames = sk.fk(p)[self.joints]
-        rot = frames[:, :3, :3]
-        return rot, np.einsum("sab,sb->sa", rot, self.centres) + frames[:, :3, 3]
+        ends = np.einsum("sab,esb->esa", frames[:, :3, :3], self.ends) + frames[:, :3, 3]
+        return frames, ends
 
-    def gap(self, x: FloatArray, a: int, b: int) -> tuple[float, FloatArray]:
-        """(gap, unit normal from sphere a to sphere b (3,)) of one pair at centres x."""
-        d = x[b] - x[a]
+    def gap(self, x: FloatArray, a: int, b: int) -> tuple[float, FloatArray, FloatArray]:
+        """(gap, unit normal from shape a to shape b (3,), the surface points (2, 3) that
+        face each other) of one pair with segment ends x (2, S, 3)."""
+        ca, cb = closest_points(x[0, a], x[1, a], x[0, b], x[1, b])
+        d = cb - ca
         dist = float(np.linalg.norm(d))
         normal = d / dist if dist > 1e-12 else np.array([0.0, 1.0, 0.0])
-        return dist - self.radii[a] - self.radii[b], normal
+        ra, rb = self.radii[a], self.radii[b]
+        return dist - ra - rb, normal, np.stack([ca + ra * normal, cb - rb * normal])
 
     def jacobian(
-        self, sk: Skeleton, p: FloatArray, rot: FloatArray, x: FloatArray, a: int, b: int
+        self, sk: Skeleton, p: FloatArray, frames: FloatArray, x: FloatArray, a: int, b: int
     ) -> tuple[FloatArray, FloatArray]:
-        """(d(v_b - v_a)/dṗ at the two surface points (3, P), unit normal (3,))."""
-        _, normal = self.gap(x, a, b)
+        """(d(v_b - v_a)/dṗ at the two facing surface points (3, P), unit normal (3,))."""
+        _, normal, surface = self.gap(x, a, b)
         out = []
-        for s, sign in ((a, 1.0), (b, -1.0)):
-            surface = x[s] + sign * self.radii[s] * normal  # world point of s facing the other
-            local = rot[s].T @ (surface - sk.fk(p)[self.joints[s], :3, 3])
+        for k, s in enumerate((a, b)):
+            local = frames[s, :3, :3].T @ (surface[k] - frames[s, :3, 3])
             out.append(sk.jacobian(p, int(self.joints[s]), local)[:3])
         return out[1] - out[0], normal
 
-    def rows(
-        self,
-        sk: Skeleton,
-        p: FloatArray,
-        pd: FloatArray,
-        h: float,
-        out: ContactRows,
-    ) -> None:
+    def rows(self, sk: Skeleton, p: FloatArray, pd: FloatArray, h: float, out: ContactRows) -> None:
         """Append the normal and two friction rows of every pair that may touch within
         the step (the rows of :func:`animkit.dynamics.simulate`'s contact solve)."""
         if not self.pairs:
             return
-        rot, x = self.world(sk, p)
+        frames, x = self.world(sk, p)
         reach = 10.0 * h * (np.abs(pd).sum() + 1.0) + 1e-9  # a cheap test before the Jacobians
         for a, b in self.pairs:
-            gap, _ = self.gap(x, a, b)
+            gap = self.gap(x, a, b)[0]
             if gap > reach:
                 continue
-            jac, normal = self.jacobian(sk, p, rot, x, a, b)
-            normal_row = normal @ jac
-            target = normal_target(gap, float(normal_row @ pd), h, self.spheres.restitution)
+            jac, normal = self.jacobian(sk, p, frames, x, a, b)
+            target = normal_target(gap, float(normal @ jac @ pd), h, self.spheres.restitution)
             if target is None:
                 continue
             out.contact(jac, normal, tangent_pair(normal), target, self.spheres.friction)
@@ -220,10 +253,10 @@ class SpherePairs:
         if not self.pairs:
             return
         _, x_old = self.world(sk, p_old)
-        rot, x = self.world(sk, p)
+        frames, x = self.world(sk, p)
         for a, b in self.pairs:
-            gap, _ = self.gap(x, a, b)
+            gap = self.gap(x, a, b)[0]
             if gap < -slop and self.gap(x_old, a, b)[0] > -deep:
-                jac, normal = self.jacobian(sk, p, rot, x, a, b)
+                jac, normal = self.jacobian(sk, p, frames, x, a, b)
                 rows.append(normal @ jac)
                 targets.append(-gap)

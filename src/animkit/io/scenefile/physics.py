@@ -14,9 +14,9 @@ Gravity and grounds are given in the scene's frame (+y up) and turned into each 
 own frame (its ``transform`` and up axis). Objects are simulated as free rigid bodies
 against the grounds; a sphere or capsule touches the ground with its surface below its
 centre line (it slides, it does not roll). Two or more simulated objects are simulated
-together, as the free roots of one skeleton, and touch each other by their bounding
-spheres (a box by the sphere through its corners, a cylinder or capsule by the one about
-its ends; :class:`animkit.dynamics.Spheres`), with the friction and restitution of the
+together, as the free roots of one skeleton, and touch each other by their collision
+shapes (:class:`animkit.dynamics.Spheres`: a sphere or capsule by its own surface, a box
+or cylinder by its bounding sphere about its centre), with the friction and restitution of the
 first ground (0.8 and 0 without one); a single object is simulated alone.
 """
 
@@ -36,7 +36,7 @@ from animkit.errors import InputError
 from animkit.io.scenefile import schema as S
 from animkit.io.scenefile.context import Section
 from animkit.io.scenefile.messages import DataPath, known_list, suggest
-from animkit.io.scenefile.physics_objects import bounding_radius, rigid_body
+from animkit.io.scenefile.physics_objects import collision_shape, rigid_body
 from animkit.io.scenefile.schema_physics import PhysicsGroundSpec, PhysicsSpec
 from animkit.io.scenefile.settings import SceneObject, SceneSkeleton
 from animkit.rotations import continuous_signs, euler_from_quat, quat_from_matrix
@@ -479,16 +479,17 @@ class PhysicsSection(Section):
 
     def _object_start(
         self, run: _Run, entry: Any, obj: SceneObject
-    ) -> tuple[dyn.Body, list[Any], float, float, FloatArray, FloatArray]:
-        """(body, ground points, ground lift, bounding radius, p0, ṗ0) of a simulated object
-        as the free joint of its name (x, y, z, then ZYX angles)."""
+    ) -> tuple[dyn.Body, list[Any], float, Any, FloatArray, FloatArray]:
+        """(body, ground points, ground lift, collision capsule, p0, ṗ0) of a simulated
+        object as the free joint of its name (x, y, z, then ZYX angles)."""
         scale = np.asarray(run.poses[obj.paths["scale"]][0], dtype=np.float64)
         body, points, lift = rigid_body(obj, scale, entry)
         pos = np.asarray(run.poses[obj.paths["position"]], dtype=np.float64)
         quat = continuous_signs(np.asarray(run.poses[obj.paths["rotation"]], dtype=np.float64)[:2])
         angles = euler_from_quat(quat, "ZYX")
         p0, pd0 = self._start(np.concatenate([pos[:2], angles], axis=-1))
-        return body, [(obj.name, q) for q in points], lift, bounding_radius(obj, scale), p0, pd0
+        shape = (obj.name, *collision_shape(obj, scale))
+        return body, [(obj.name, q) for q in points], lift, shape, p0, pd0
 
     def _simulate_object(self, run: _Run, entry: Any, obj: SceneObject, path: DataPath) -> None:
         body, points, lift, _, p0, pd0 = self._object_start(run, entry, obj)
@@ -512,16 +513,16 @@ class PhysicsSection(Section):
 
     def _simulate_objects(self, run: _Run, items: Sequence[tuple[int, Any, SceneObject]]) -> None:
         """Two or more objects as the free roots of one skeleton, touching each other by
-        their bounding spheres with the friction and restitution of the first ground."""
+        their collision capsules with the friction and restitution of the first ground."""
         builder = SkeletonBuilder()
         bodies, contacts, spheres = {}, [], []
         starts = []
         for _, entry, obj in items:
-            body, points, lift, radius, p0, pd0 = self._object_start(run, entry, obj)
+            body, points, lift, shape, p0, pd0 = self._object_start(run, entry, obj)
             builder.add(obj.name, Free("ZYX"))
             bodies[obj.name] = body
             contacts += self._grounds(run.spec, np.eye(4), lift, points)
-            spheres.append((obj.name, radius, tuple(body.com)))
+            spheres.append(shape)
             starts.append((p0, pd0))
         sk = builder.build().with_bodies(dyn.Bodies(bodies))
         g = run.spec.ground

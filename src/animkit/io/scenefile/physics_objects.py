@@ -12,7 +12,7 @@ from animkit import dynamics as dyn
 from animkit.io.scenefile.settings import SceneObject
 from animkit.typing import FloatArray
 
-__all__ = ["bounding_radius", "rigid_body"]
+__all__ = ["collision_shape", "rigid_body"]
 
 
 def rigid_body(
@@ -70,15 +70,25 @@ def rigid_body(
     return dyn.Body(mass, centre, mass * moments), corners, lift
 
 
-def bounding_radius(obj: SceneObject, scale: FloatArray) -> float:
-    """The radius of the smallest sphere about the shape's centre that holds the shape,
-    scaled by ``scale`` (3,): the sphere by which a simulated object touches another."""
+def collision_shape(
+    obj: SceneObject, scale: FloatArray
+) -> tuple[float, tuple[float, ...], tuple[float, ...]]:
+    """(radius, segment start, segment end) in the object's frame, scaled by ``scale``
+    (3,): the capsule (a sphere where the ends agree) by which a simulated object touches
+    another. A capsule is itself; a sphere, box or cylinder the smallest sphere about its
+    centre that holds it."""
     d = obj.dimensions
+    centre = scale * obj.offset
     if obj.shape == "box":
         size = np.broadcast_to(np.asarray(d["size"], dtype=np.float64), (3,)) * scale
-        return 0.5 * float(np.linalg.norm(size))
-    if obj.shape == "sphere":
-        return float(d["radius"] * np.max(np.abs(scale)))
-    r = d["radius"] * float(max(scale[0], scale[2]))
-    length = (d["height"] if obj.shape == "cylinder" else d["length"]) * float(scale[1])
-    return math.hypot(r, length / 2) if obj.shape == "cylinder" else r + length / 2
+        radius = 0.5 * float(np.linalg.norm(size))
+    elif obj.shape == "sphere":
+        radius = float(d["radius"] * np.max(np.abs(scale)))
+    else:
+        r = d["radius"] * float(max(scale[0], scale[2]))
+        length = (d["height"] if obj.shape == "cylinder" else d["length"]) * float(scale[1])
+        if obj.shape == "capsule":
+            half = np.array([0.0, length / 2, 0.0])
+            return float(r), tuple(centre - half), tuple(centre + half)
+        radius = math.hypot(r, length / 2)
+    return radius, tuple(centre), tuple(centre)
