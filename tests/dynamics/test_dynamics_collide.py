@@ -59,6 +59,20 @@ def test_a_head_on_collision_conserves_linear_momentum(e: float) -> None:
     assert abs(motion.velocities[-1, 0] - 1.0) > 0.1
 
 
+@settings(max_examples=12)
+@given(st.floats(0.0, 1.0), st.floats(0.2, 5.0), st.floats(-2.0, 0.4))
+def test_a_head_on_collision_follows_newton_s_law_of_restitution(
+    e: float, mass_b: float, vb: float
+) -> None:
+    """After the impact: m_a v_a' + m_b v_b' = m_a v_a + m_b v_b and
+    v_b' - v_a' = e (v_a - v_b), with v_a = 1."""
+    _, motion = collide(e, 1e-2, vb=vb, mass_b=mass_b)
+    total = 1.0 + mass_b
+    before = 1.0 + mass_b * vb
+    expected = [(before - mass_b * e * (1.0 - vb)) / total, (before + e * (1.0 - vb)) / total]
+    np.testing.assert_allclose(motion.velocities[-1, [0, 6]], expected, atol=1e-9)
+
+
 def test_restitution_one_exchanges_the_velocities_of_equal_balls() -> None:
     for dt in (1e-2, 1e-3):
         _, motion = collide(1.0, dt, vb=-0.25)
