@@ -20,7 +20,7 @@ import numpy as np
 
 from animkit.ik._kernel_residuals import KernelChain, KernelProblem, evaluate, residuals
 from animkit.ik._kernel_revolute import RevoluteChain, revolute_chain, revolute_residuals
-from animkit.ik._kernel_step import damped_step
+from animkit.ik._kernel_step import damped_step, diagonal_gram
 from animkit.ik._random import problem_key_one, uniform_one
 from animkit.ik.schedule import (
     ATTEMPT_ITERATIONS,
@@ -65,6 +65,77 @@ def _energy(
             s33[1], e3, org,
         )  # fmt: skip
     return residuals(p, chain, prob, target, r, jac, True, world, waxis, worigin, errs, s33, e3)
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def _general_step(
+    jac: np.ndarray,
+    r: np.ndarray,
+    m_inv: np.ndarray,
+    d_inv: np.ndarray,
+    g_rows: np.ndarray,
+    h_free: np.ndarray,
+    p: np.ndarray,
+    lam: float,
+    energy: float,
+    alpha: float,
+    gain: float,
+    min_damping: float,
+    has_obj: bool,
+    diag: bool,
+    m: int,
+    dz0: np.ndarray,
+    z: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    dz: np.ndarray,
+    rhs: np.ndarray,
+    bmat: np.ndarray,
+    amat: np.ndarray,
+    a_keep: np.ndarray,
+    yv: np.ndarray,
+    mb: np.ndarray,
+    locked: np.ndarray,
+    d_lock: np.ndarray,
+) -> None:
+    """The step dz of any problem: the damping from tr(J M^-1 J^T), the objective's pull
+    dz0 in the null space, then :func:`damped_step` (the rest is scratch)."""
+    n = jac.shape[1]
+    dof = p.shape[0]
+    trace = 0.0
+    for a in range(m):
+        for j in range(n):
+            if diag:
+                v = d_inv[j] * jac[a, j]
+            else:
+                v = 0.0
+                for t in range(n):
+                    v += m_inv[j, t] * jac[a, t]
+            trace += jac[a, j] * v
+    mu = lam * np.sqrt(2.0 * energy) + min_damping * (1.0 + trace / m)
+    if has_obj:
+        for j in range(n):  # grad g / 2 on the free variables: G p - h
+            v = -h_free[j]
+            for t in range(dof):
+                v += g_rows[j, t] * p[t]
+            dz[j] = v
+        for j in range(n):
+            if diag:
+                v = d_inv[j] * dz[j]
+            else:
+                v = 0.0
+                for t in range(n):
+                    v += m_inv[j, t] * dz[t]
+            dz0[j] = -gain * v
+    for a in range(m):
+        v = -alpha * r[a]
+        for j in range(n):
+            v -= jac[a, j] * dz0[j]
+        rhs[a] = v
+    damped_step(
+        jac, rhs, m_inv, d_inv, mu, dz0, z, lower, upper, dz, bmat, amat, a_keep, yv, mb,
+        locked, d_lock, diag, m,
+    )  # fmt: skip
 
 
 @numba.njit(cache=True, fastmath={"contract"})
@@ -175,45 +246,21 @@ def _solve_one(
         it = 0
         while not conv and it < limit:
             it += 1
-            trace = 0.0
-            for a in range(m):
-                for j in range(n):
-                    if diag:
-                        v = d_inv[j] * jac[a, j]
-                    else:
-                        v = 0.0
-                        for t in range(n):
-                            v += m_inv[j, t] * jac[a, t]
-                    trace += jac[a, j] * v
-            mu = lam * np.sqrt(2.0 * energy) + min_damping * (1.0 + trace / m)
-            if has_obj:
-                for j in range(n):  # grad g / 2 on the free variables: G p - h
-                    v = -h_free[j]
-                    for t in range(dof):
-                        v += g_rows[j, t] * p[t]
-                    dz[j] = v
-                for j in range(n):
-                    if diag:
-                        v = d_inv[j] * dz[j]
-                    else:
-                        v = 0.0
-                        for t in range(n):
-                            v += m_inv[j, t] * dz[t]
-                    dz0[j] = -gain * v
-            for a in range(m):
-                v = -alpha * r[a]
-                for j in range(n):
-                    v -= jac[a, j] * dz0[j]
-                rhs[a] = v
-            if use_rc:  # six rows, a diagonal metric: fixed trip counts
+            if use_rc:  # six rows, a diagonal metric, no objective: fixed trip counts
+                trace = diagonal_gram(jac, d_inv, mb, a_keep, 6)
+                mu = lam * np.sqrt(2.0 * energy) + min_damping * (1.0 + trace / 6.0)
+                for a in range(6):
+                    a_keep[a, a] += mu
+                    rhs[a] = -alpha * r[a]
                 damped_step(
                     jac, rhs, m_inv, d_inv, mu, dz0, z, lower, upper, dz, bmat, amat, a_keep,
-                    yv, mb, locked, d_lock, True, 6,
+                    yv, mb, locked, d_lock, True, 6, True,
                 )  # fmt: skip
             else:
-                damped_step(
-                    jac, rhs, m_inv, d_inv, mu, dz0, z, lower, upper, dz, bmat, amat, a_keep,
-                    yv, mb, locked, d_lock, diag, m,
+                _general_step(
+                    jac, r, m_inv, d_inv, g_rows, h_free, p, lam, energy, alpha, gain,
+                    min_damping, has_obj, diag, m, dz0, z, lower, upper, dz, rhs, bmat, amat,
+                    a_keep, yv, mb, locked, d_lock,
                 )  # fmt: skip
             for j in range(n):
                 zt[j] = min(max(z[j] + dz[j], lower[j]), upper[j])

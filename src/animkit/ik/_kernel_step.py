@@ -10,37 +10,38 @@ import numpy as np
 
 from animkit.ik.schedule import CLAMP_PASSES
 
-__all__ = ["cholesky_solve", "damped_step", "lock_crossings"]
+__all__ = ["cholesky_solve", "damped_step", "diagonal_gram", "lock_crossings"]
 
 
 @numba.njit(cache=True, fastmath={"contract"}, inline="always")
 def cholesky_solve(a: np.ndarray, b: np.ndarray, k: int) -> bool:
     """Solve a[:k, :k] y = b[:k] in place (b becomes y) by Cholesky; a is overwritten.
-    Returns False (b untouched beyond use) when a is not numerically positive definite.
+    Returns False (b untouched beyond use) when a is not numerically positive definite
+    (a NaN entry included).
     Inlined, so that a caller's constant k gives fixed trip counts."""
-    for j in range(k):
+    for j in range(k):  # a[j, j] holds 1 / L[j, j]: products, not divisions, below
         d = a[j, j]
         for t in range(j):
             d -= a[j, t] * a[j, t]
         if not d > 0.0:
             return False
-        d = math.sqrt(d)
+        d = 1.0 / math.sqrt(d)
         a[j, j] = d
         for i in range(j + 1, k):
             v = a[i, j]
             for t in range(j):
                 v -= a[i, t] * a[j, t]
-            a[i, j] = v / d
+            a[i, j] = v * d
     for i in range(k):
         v = b[i]
         for t in range(i):
             v -= a[i, t] * b[t]
-        b[i] = v / a[i, i]
+        b[i] = v * a[i, i]
     for i in range(k - 1, -1, -1):
         v = b[i]
         for t in range(i + 1, k):
             v -= a[t, i] * b[t]
-        b[i] = v / a[i, i]
+        b[i] = v * a[i, i]
     return True
 
 
@@ -85,6 +86,28 @@ def _gram(b: np.ndarray, mb: np.ndarray, amat: np.ndarray, k: int) -> None:
 
 
 @numba.njit(cache=True, fastmath={"contract"}, inline="always")
+def diagonal_gram(
+    jac: np.ndarray, d_inv: np.ndarray, mb: np.ndarray, a_keep: np.ndarray, m: int
+) -> float:
+    """mb[:, :m] = D J^T and the lower triangle of a_keep = J D J^T (m, m) for a diagonal
+    metric D = diag(d_inv) (all that :func:`damped_step` reads); returns tr(J D J^T).
+    ``m``: the rows of jac (inlined: a caller's constant fixes trip counts)."""
+    n = jac.shape[1]
+    for j in range(n):
+        for i in range(m):
+            mb[j, i] = d_inv[j] * jac[i, j]
+    trace = 0.0
+    for i in range(m):
+        for c in range(i + 1):
+            v = 0.0
+            for t in range(n):
+                v += jac[i, t] * mb[t, c]
+            a_keep[i, c] = v
+        trace += a_keep[i, i]
+    return trace
+
+
+@numba.njit(cache=True, fastmath={"contract"}, inline="always")
 def damped_step(
     jac: np.ndarray,
     rhs: np.ndarray,
@@ -105,6 +128,7 @@ def damped_step(
     d_lock: np.ndarray,
     diag: bool,
     m: int,
+    built: bool = False,
 ) -> None:
     """The damped least-norm step with limit clamping (see differential.least_norm_step):
     dz (n,) from jac (m, n), rhs (m,) = dv - J dz0, the metric inverse m_inv (n, n).
@@ -115,15 +139,13 @@ def damped_step(
     mu I is built once (a_keep, (m, m)) and a lock subtracts the column's term. Otherwise
     locked variables become unit rows of B (bmat) and the system grows. ``locked`` (n,)
     int8: 1 locked by the last pass, 2 before. ``m``: the rows of jac (inlined, a caller's
-    constant fixes trip counts)."""
+    constant fixes trip counts). ``built`` (diag only): mb and a_keep already hold D J^T
+    and J D J^T + mu I (:func:`diagonal_gram`, then the damping)."""
     n = jac.shape[1]
     for j in range(n):
         locked[j] = 0
-    if diag:
-        for j in range(n):  # mb = D J^T
-            for i in range(m):
-                mb[j, i] = d_inv[j] * jac[i, j]
-        _gram(jac, mb, a_keep, m)
+    if diag and not built:
+        diagonal_gram(jac, d_inv, mb, a_keep, m)
         for i in range(m):
             a_keep[i, i] += mu
     n_locked = 0
