@@ -78,7 +78,12 @@ def panda_rows(n: int, repeat: int) -> list[Row]:
     model = pin.buildModelFromUrdf(str(path), mimic=True)  # the finger follows its master
     data = model.createData()
     assert model.nq == sk.dof
-    q_index = [model.joints[model.getJointId(name)].idx_q for name in sk.param_names]
+    # each parameter is a URDF joint's (an alias of the animkit name <joint>.<channel>)
+    q_index = [0] * sk.dof
+    for j in range(1, model.njoints):
+        if model.joints[j].nq == 1 and sk.has_param(model.names[j]):
+            q_index[sk.param_index(model.names[j])] = model.joints[j].idx_q
+    assert sorted(q_index) == list(range(sk.dof))
     poses = np.random.default_rng(0).uniform(sk.lower, sk.upper, size=(n, sk.dof))
     qs = np.zeros((n, model.nq))
     qs[:, q_index] = poses
