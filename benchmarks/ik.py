@@ -266,7 +266,7 @@ def bench_ikpy(sk, row, targets, p0, urdf: Path) -> Outcome:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         chain = Chain.from_urdf_file(str(urdf), base_elements=elements, base_element_type="link")
-        mask = [link.joint_type != "fixed" and link.name in sk.param_names for link in chain.links]
+        mask = [link.joint_type != "fixed" and sk.has_param(link.name) for link in chain.links]
         chain = Chain.from_urdf_file(
             str(urdf), base_elements=elements, base_element_type="link", active_links_mask=mask
         )
@@ -312,13 +312,13 @@ def bench_pink(sk, row, targets, p0, urdf: Path) -> Outcome:
     def to_pin(p):
         q = np.zeros(model.nq)
         for name, k in zip(names, idx_q, strict=True):
-            q[k] = p[sk.param_index(name)] if name in sk.param_names else 0.0
+            q[k] = p[sk.param_index(name)] if sk.has_param(name) else 0.0
         return q
 
     def from_pin(q):
         p = p0.copy()
         for name, k in zip(names, idx_q, strict=True):
-            if name in sk.param_names:
+            if sk.has_param(name):
                 p[sk.param_index(name)] = q[k]
         return p
 
