@@ -27,6 +27,11 @@ impulses act on the linearized step, so after the drift what it still pushed int
 ground or past a limit is lifted back by the smallest correction δp in the kinetic metric
 (post-stabilization, from the same solve on the position rows): steps of 1/240 s hold a
 tumbling figure on the ground and in its limits to a millimetre.
+
+A step that gains energy beyond the forces' work (the explicit kicks amplifying a light
+finger or toe that an impact set moving) is done as two halves, recursively; a step that
+still moves an angle by more than half a turn or a length by more than the figure's size
+is refused with an :class:`~animkit.errors.InputError` (:mod:`animkit.dynamics._guard`).
 """
 
 from __future__ import annotations
@@ -44,6 +49,7 @@ from animkit.channels.clip import Animation
 from animkit.dynamics import _kernels as K
 from animkit.dynamics import _kernels_derivatives as KD
 from animkit.dynamics._flight import Flight, root_params
+from animkit.dynamics._guard import JUMP, advance, check_step
 from animkit.dynamics._model import compiled, gravity_vectors, up_vector
 from animkit.dynamics.collide import (
     ContactRows,
@@ -53,8 +59,10 @@ from animkit.dynamics.collide import (
     push_out,
     tangent_pair,
 )
+from animkit.dynamics.quantities import center_of_mass
 from animkit.errors import InputError
 from animkit.skeleton import Motion, Skeleton
+from animkit.skeleton.frames import translation_params
 from animkit.typing import FloatArray
 
 __all__ = ["Ground", "SimulatedMotion", "simulate"]
@@ -135,6 +143,8 @@ class _System:
         self.gravity = gravity.reshape(1, 3).copy()
         self.no_gravity = np.zeros((1, 3))
         self.damping = damping
+        self.total_mass = float(comp.mass)
+        self.scale = self.total_mass * float(np.linalg.norm(gravity)) * sk.characteristic_length
         self._zero = np.zeros((1, sk.dof))
         self._out = np.empty((1, sk.dof))
 
@@ -153,6 +163,11 @@ class _System:
         dpd = np.empty((1, n, n))
         _DERIVATIVES(p[None], self._zero, pd[None], self.no_gravity, self.model, tau, dp, dpd)
         return dp[0]
+
+    def energy(self, p: FloatArray, momentum: FloatArray, pd: FloatArray) -> float:
+        """The total energy ½ πᵀ ṗ - m g·c at a state (mass x length² / s²)."""
+        com = center_of_mass(self.sk, p)
+        return float(0.5 * momentum @ pd - self.total_mass * (com @ self.gravity[0]))
 
     def mass(self, p: FloatArray) -> FloatArray:
         out = np.empty((1, p.shape[0], p.shape[0]))
@@ -503,9 +518,25 @@ def simulate(
     if flight is not None:
         flight.start(p, pd)
     t = 0.0
+    lengths = translation_params(sk)
+
+    def step(t: float, p: FloatArray, pd: FloatArray, momentum: FloatArray, h: float) -> Any:
+        return _step(system, limits, force, t, p, pd, momentum, h, flight)
+
+    def accept(t: float, p: FloatArray, pd: FloatArray, momentum: FloatArray, new: Any) -> bool:
+        """Whether a step gained no more energy than the forces' work and its own error."""
+        p1, pd1, m1 = new
+        if not (np.isfinite(p1).all() and np.isfinite(m1).all()):
+            return False
+        gain = system.energy(p1, m1, pd1) - system.energy(p, momentum, pd)
+        work = abs(float(force(t, p, pd) @ (p1 - p)))
+        return bool(gain <= JUMP * (system.scale + 0.5 * float(momentum @ pd)) + work)
+
     for frame in range(1, frames + 1):
-        for _ in range(substeps):
-            p, pd, momentum = _step(system, limits, force, t, p, pd, momentum, h, flight)
+        for sub in range(substeps):
+            p_new, pd, momentum = advance(step, accept, flight, t, p, pd, momentum, h)
+            check_step(sk, lengths, p, p_new, (frame - 1) * substeps + sub + 1, t, h, substeps)
+            p = p_new
             t += h
         if not (np.isfinite(p).all() and np.isfinite(pd).all()):
             raise InputError(
