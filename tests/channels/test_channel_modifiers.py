@@ -59,6 +59,17 @@ def test_squash_stretch_preserves_volume_at_every_frame(seed, strength, referenc
     check_volume(s, ak.channels.frame_times(0, 60, 24))
 
 
+def test_a_motion_whose_speed_overflows_is_refused_by_name():
+    """A velocity of 1e200 per axis has a norm that overflows: one located ChannelError,
+    not a numpy overflow warning and an infinite stretch."""
+    motion = ak.curves.linear([0.0, 1.0], [[0.0, 0.0, 0.0], [1e200, 1e200, 0.0]])
+    s = squash_stretch(motion, strength=0.6, reference_speed=4.0)
+    with pytest.raises(ChannelError, match=r"speed overflows at t = 0\.5 s"):
+        s.sample(np.array([0.5]))
+    finite = squash_stretch(ak.curves.linear([0.0, 1.0], [[0, 0, 0], [1e150, 0, 0]]))
+    assert np.isfinite(finite.sample(np.array([0.5]))).all()
+
+
 def test_stretch_along_a_straight_line_matches_the_closed_form():
     v = np.array([3.0, 0.0, 4.0])  # speed 5, horizontal: no contact
     motion = ak.curves.linear([0.0, 10.0], [[0.0, 2.0, 0.0], (10.0 * v + [0.0, 2.0, 0.0]).tolist()])

@@ -96,7 +96,14 @@ class SquashStretch(ChannelBase):
         tt = np.asarray(t, dtype=np.float64)
         pos = self._positions(tt)
         vel = self._velocity(tt)
-        speed = np.linalg.norm(vel, axis=-1)
+        with np.errstate(over="ignore", invalid="ignore"):  # refused just below
+            speed = np.linalg.norm(vel, axis=-1)
+        if not np.isfinite(speed).all():
+            bad = np.broadcast_to(tt, speed.shape)[~np.isfinite(speed)].flat[0]
+            raise ChannelError(
+                f"squash and stretch: the motion's speed overflows at t = {bad:g} s "
+                "(expected a motion whose velocity is finite)"
+            )
         up = self.up
         # the speed into or out of the ground: a frame just after a bounce (rising, at
         # the ground) squashes as the frame just before it does; a body at rest does not
