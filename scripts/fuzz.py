@@ -65,6 +65,55 @@ def _on_timer(signum: int, frame: Any) -> None:
     raise tg.Timeout
 
 
+class _Clock:
+    """The CPU timer of one input, stopped while numba compiles a kernel: a compilation is
+    paid once per install (its machine code is cached), not by the input that happens to
+    be the first to need that kernel, so it is neither timed nor counted."""
+
+    def __init__(self) -> None:
+        self.armed = False
+        self.depth = 0
+        self.left = 0.0  # seconds of the timer when a compilation stopped it
+        self.began = 0.0
+        self.compiling = 0.0  # CPU seconds spent compiling during this input
+
+    def start(self, limit: float) -> None:
+        self.armed, self.compiling = True, 0.0
+        signal.setitimer(signal.ITIMER_PROF, limit)
+
+    def stop(self) -> None:
+        self.armed = False
+        signal.setitimer(signal.ITIMER_PROF, 0)
+
+    def on_start(self) -> None:
+        self.depth += 1
+        if self.depth == 1 and self.armed:
+            self.left = signal.setitimer(signal.ITIMER_PROF, 0)[0]
+            self.began = time.process_time()
+
+    def on_end(self) -> None:
+        self.depth -= 1
+        if self.depth == 0 and self.armed:
+            self.compiling += time.process_time() - self.began
+            signal.setitimer(signal.ITIMER_PROF, max(self.left, 1e-3))
+
+
+_CLOCK = _Clock()
+
+
+def _listen_to_compilations() -> None:
+    from numba.core import event
+
+    class Listener(event.Listener):
+        def on_start(self, ev: event.Event) -> None:
+            _CLOCK.on_start()
+
+        def on_end(self, ev: event.Event) -> None:
+            _CLOCK.on_end()
+
+    event.register("numba:compile", Listener())
+
+
 def _warm_up(names: list[str]) -> None:
     """Build the seeds and compile the kernels once, before the workers fork."""
     import warnings
@@ -89,6 +138,7 @@ def _worker(conn: Connection, name: str, time_limit: float, memory_mib: int) -> 
     folder = Path(tempfile.mkdtemp(prefix="animkit-fuzz-"))
     hard = resource.getrlimit(resource.RLIMIT_AS)[1]
     signal.signal(signal.SIGPROF, _on_timer)
+    _listen_to_compilations()
     conn.send("ready")
     try:
         while True:
@@ -121,18 +171,18 @@ def _judge_one(
         _clear(folder)
         case = tg.case_for(name, seed, index)
         start = time.process_time()
-        signal.setitimer(signal.ITIMER_PROF, time_limit)
+        _CLOCK.start(time_limit)
         try:
             outcome, detail = tg.judge(case, folder)
         finally:
-            signal.setitimer(signal.ITIMER_PROF, 0)
+            _CLOCK.stop()
     except tg.Timeout:
         outcome, detail = "timeout", "over the time limit"
     except MemoryError as exc:
         outcome, detail = "memory", f"{type(exc).__name__} outside the loader: {exc}"
     except Exception as exc:
         outcome, detail = "harness", f"{type(exc).__name__}: {exc}"
-    cpu = time.process_time() - start
+    cpu = time.process_time() - start - _CLOCK.compiling
     if outcome in GOOD and cpu > time_limit:
         outcome, detail = "timeout", f"{cpu:.2f} s of CPU time"
     return outcome, detail, cpu

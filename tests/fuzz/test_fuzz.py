@@ -141,6 +141,51 @@ def test_the_runner_tells_each_kind_of_failure(monkeypatch: pytest.MonkeyPatch) 
     assert failed == set(kinds) - {"located"}
 
 
+def _compile_then_refuse(folder: Path) -> None:
+    """Compiles a kernel of its own (uncached: every worker compiles it afresh; a
+    compilation costs far more than the 0.05 s limit below), then spins for less than
+    the limit, then is refused."""
+    import numba
+
+    @numba.njit(cache=False)
+    def kernel(x: np.ndarray) -> float:
+        total = 0.0
+        for i in range(x.shape[0]):
+            total += np.sin(x[i]) * np.cos(x[i])
+        return total
+
+    kernel(np.ones(3))
+    _located(folder)
+
+
+def test_a_kernel_compiled_during_an_input_is_not_timed(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """seed 47 bvh #358 (a 5,000-joint chain) was called a timeout: it was the first input
+    large enough to take the compiled forward kinematics, whose compilation (7 s, once per
+    install) was timed as the input's; the timeout killed the compilation before its
+    machine code was cached, so every fresh worker paid it again."""
+    fuzz = _load_runner()
+    monkeypatch.setitem(fuzz.tg.TARGETS, "compile", _Bad("compile", _compile_then_refuse))
+    monkeypatch.setitem(fuzz.tg.TARGETS, "spin", _Bad("spin", _spin))
+    options = argparse.Namespace(
+        targets=["compile", "spin"],
+        inputs=2,
+        seed=0,
+        workers=1,
+        chunk=2,
+        time_limit=0.05,
+        memory_limit=512,
+        wall_limit=30.0,
+        seconds=None,
+        failures=None,
+        quiet=True,
+    )
+    report = fuzz.run(options)
+    assert report["targets"]["compile"]["outcomes"] == {"refused": 2}
+    assert report["targets"]["spin"]["outcomes"] == {"timeout": 2}  # the timer still runs
+
+
 class _Mixed(Target):
     """Inputs that spin (about one in four, by the input's own random stream) or are
     refused: a worker's job goes on past a timeout, in a fresh worker."""
