@@ -476,3 +476,47 @@ def test_string_sources_are_named_in_errors() -> None:
 def test_missing_file_is_an_os_error(tmp_path: Path) -> None:
     with pytest.raises(FileNotFoundError):
         load_urdf(tmp_path / "missing.urdf")
+
+
+@pytest.mark.parametrize(
+    "encoding",
+    [
+        "utftftf" * 700,
+        "rot13",
+        "base64",
+        "zlib",
+        "hex",
+        "utf-7",
+        "utf-32",
+        "big5",
+        "idna",
+        "punycode",
+        "undefined",
+        "mbcs",
+    ],
+)
+def test_an_xml_declaration_naming_an_unreadable_encoding_is_refused_at_line_1(
+    tmp_path: Path, encoding: str
+) -> None:
+    """seed 47 urdf #4734: `encoding="utftftf..."` reached Python's codecs through expat and
+    left as a LookupError; codecs that are not text encodings, multi-byte ones and ones
+    that fail to decode are the same class."""
+    path = tmp_path / "robot.urdf"
+    path.write_bytes(
+        f'<?xml version="1.0" encoding="{encoding}"?>\n<robot name="r"><link name="a"/>'
+        "</robot>".encode()
+    )
+    with pytest.raises(
+        FileFormatError, match=r"robot\.urdf:1: the XML declaration's encoding"
+    ) as e:
+        load_urdf(path)
+    assert len(str(e.value)) < 400
+
+
+def test_a_single_byte_encoding_that_python_decodes_is_read(tmp_path: Path) -> None:
+    path = tmp_path / "robot.urdf"
+    path.write_bytes(
+        '<?xml version="1.0" encoding="cp1252"?>\n<robot name="r"><link name="caf\u00e9"/>'
+        "</robot>".encode("cp1252")
+    )
+    assert load_urdf(path).dof == 0

@@ -104,6 +104,17 @@ class URDFDocument:
                 f"{source}:{e.lineno}: malformed XML: {expat.errors.messages[e.code]} "
                 f"(column {e.offset + 1})"
             ) from None
+        except (LookupError, UnicodeError, ValueError) as e:
+            if isinstance(e, FileFormatError):
+                raise
+            # the XML declaration names an encoding that expat hands to Python's codecs
+            # (unknown, not a text encoding, multi-byte, or one that fails to decode)
+            found = str(e)
+            found = found if len(found) <= 80 else found[:77] + "..."
+            raise FileFormatError(
+                f"{source}:1: the XML declaration's encoding is not readable ({found}): "
+                "expected UTF-8, UTF-16, ISO-8859-1, US-ASCII or a single-byte text encoding"
+            ) from None
         self.root = builder.close()
 
     def line(self, element: ET.Element) -> int:
