@@ -47,10 +47,13 @@ from animkit.io.scenefile.settings import SceneError, SceneProblem, SceneWarning
 from animkit.io.scenefile.skeletons import SkeletonSection
 from animkit.io.scenefile.spacetime import SpacetimeSection
 
-__all__ = ["MAX_FRAMES", "build"]
+__all__ = ["MAX_FRAMES", "MAX_PROBLEMS", "build"]
 
 #: Most frames in a frame range.
 MAX_FRAMES = 1_000_000
+#: Problems after which the objects and skeletons are no longer built (as a compiler stops
+#: after its first errors): a file of N broken copies costs the first ones, not N builds.
+MAX_PROBLEMS = 100
 
 
 class _Sections(Section):
@@ -217,6 +220,8 @@ def build(
     seen: dict[str, int] = {}
     objects = {}
     for i, o in object_specs:
+        if len(b.ctx.problems) >= MAX_PROBLEMS:
+            _raise(b, name, line_of)
         so = b.objects.scene_object(i, o, seen)
         if so is not None:
             objects[so.name] = so
@@ -226,6 +231,8 @@ def build(
     seen = {}
     skeletons = {}
     for i, s in skeleton_specs:
+        if len(b.ctx.problems) >= MAX_PROBLEMS:
+            _raise(b, name, line_of)
         ss = b.skeletons.skeleton(i, s, seen)
         if ss is not None:
             skeletons[ss.name] = ss
@@ -343,4 +350,15 @@ def _raise(b: _Sections, name: str, line_of: Callable[[DataPath], int | None] | 
             )
         )
     problems.sort(key=lambda x: (x[0], x[1]))
-    raise SceneError([p for _, _, p in problems])
+    found = [p for _, _, p in problems]
+    if len(b.ctx.problems) >= MAX_PROBLEMS:
+        found.append(
+            SceneProblem(
+                name,
+                None,
+                "",
+                f"stopped after {len(b.ctx.problems)} problems: the rest of the file is "
+                "checked once these are mended",
+            )
+        )
+    raise SceneError(found)
