@@ -250,11 +250,10 @@ def run(options: argparse.Namespace) -> dict[str, Any]:
     new one."""
     names = options.targets
     chunk = max(1, int(getattr(options, "chunk", 100)))
+    first = int(getattr(options, "first", 0))
+    end = first + options.inputs
     queues: dict[str, list[tuple[int, int, int]]] = {
-        name: [
-            (options.seed, a, min(a + chunk, options.inputs))
-            for a in range(0, options.inputs, chunk)
-        ][::-1]
+        name: [(options.seed, a, min(a + chunk, end)) for a in range(first, end, chunk)][::-1]
         for name in names
     }
     counts: dict[str, Counter[str]] = {name: Counter() for name in names}
@@ -356,6 +355,7 @@ def run(options: argparse.Namespace) -> dict[str, Any]:
     signal.signal(signal.SIGTERM, previous)
     report = {
         "seed": options.seed,
+        "first": first,
         "stopped": bool(stop_now),
         "time_limit_s": options.time_limit,
         "memory_limit_mib": options.memory_limit,
@@ -413,6 +413,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--inputs", type=int, default=1000, help="inputs per target (default 1000)")
     p.add_argument("--targets", default=",".join(tg.TARGETS), help="comma-separated targets")
     p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    p.add_argument(
+        "--first",
+        type=int,
+        default=0,
+        help="first input index (default 0): a run stopped after N inputs of one worker "
+        "per target goes on with --first N",
+    )
     p.add_argument("--workers", type=int, default=1, help="worker processes per target (1)")
     p.add_argument("--chunk", type=int, default=100, help="inputs per job of a worker (100)")
     p.add_argument("--time-limit", type=float, default=2.0, help="CPU seconds per input (2)")
