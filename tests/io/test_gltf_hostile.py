@@ -463,3 +463,26 @@ def test_a_cubic_rotation_through_zero_stays_a_rotation(tmp_path: Path) -> None:
     assert np.isfinite(local).all()
     np.testing.assert_allclose(local[:, 0, :3, :3], np.broadcast_to(np.eye(3), (9, 3, 3)))
     assert np.isfinite(anim.motion(fps=8).params).all()
+
+
+@pytest.mark.parametrize("second", [5.605e-45, 1e-13, 2.0**-40])
+def test_key_times_closer_than_the_curves_key_gap_are_refused_at_the_sampler(
+    tmp_path: Path, second: float
+) -> None:
+    """seed 47 gltf #21805: a key at 5.6e-45 s after one at 0 s increases strictly, but
+    closer than the curves' key gap: the clip's curve refused it without a place."""
+    doc, data = _doc([0.0, second, 1.0], np.arange(9.0))
+    (tmp_path / "d.gltf").write_text(json.dumps(_embedded(doc, data)))
+    with pytest.raises(
+        FileFormatError,
+        match=r"d\.gltf: animations\[0\]\.samplers\[0\]\.input: key times must increase "
+        r"strictly: key 1 at .* follows 0 s .*expected at least 1e-12",
+    ):
+        load_gltf(tmp_path / "d.gltf")
+
+
+def test_keys_a_key_gap_apart_load_and_build_the_clip(tmp_path: Path) -> None:
+    doc, data = _doc([0.0, 2.0**-30, 1.0], np.arange(9.0))
+    (tmp_path / "d.gltf").write_text(json.dumps(_embedded(doc, data)))
+    anim = load_gltf(tmp_path / "d.gltf")
+    assert np.isfinite(anim.clip.sample(np.linspace(0.0, 1.0, 5))["objects/n/position"]).all()

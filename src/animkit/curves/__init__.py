@@ -9,6 +9,7 @@ component.
 
 from __future__ import annotations
 
+from animkit.curves._validate import KEY_GAP, first_close_step
 from animkit.curves.base import EXTRAPOLATIONS, Curve, Overshoot
 from animkit.curves.fcurve import FCurve, Key, fcurve
 from animkit.curves.lagrange import Lagrange, lagrange
@@ -29,6 +30,7 @@ from animkit.curves.quaternion import QuaternionCurve, slerp, squad
 
 __all__ = [
     "EXTRAPOLATIONS",
+    "KEY_GAP",
     "SPLINE_BCS",
     "Curve",
     "FCurve",
@@ -42,6 +44,7 @@ __all__ = [
     "catmull_rom",
     "cubic_spline",
     "fcurve",
+    "first_close_step",
     "hermite",
     "kochanek_bartels",
     "lagrange",

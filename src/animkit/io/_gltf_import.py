@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from animkit.curves import KEY_GAP, first_close_step
 from animkit.errors import UnknownNameError
 from animkit.io._gltf_doc import FLOAT32_MAX, Document, is_rigid
 from animkit.io._gltf_graph import read_cameras
@@ -323,13 +324,13 @@ def _read_tracks(doc: Document, a: int, nodes: list[Node]) -> list[Track]:
                 f"{sat}.input", f"expected a SCALAR FLOAT accessor, found {kind} {comp}"
             )
         times = doc.accessor(ii, f"{sat}.input")[:, 0]
-        bad = np.flatnonzero(~(np.diff(times) > 0))
-        if bad.size:
-            k = int(bad[0]) + 1
+        k = first_close_step(times)  # the curves' rule: each key a key gap after the last
+        if k > 0:
             raise doc.error(
                 f"{sat}.input",
                 f"key times must increase strictly: key {k} at {times[k]:g} s follows "
-                f"{times[k - 1]:g} s (accessor {ii})",
+                f"{times[k - 1]:g} s (accessor {ii}; expected at least {KEY_GAP:g} x "
+                "max(1, |t|) s later)",
             )
         width = _WIDTH[path]
         okind, ocomp = doc.accessor_type(oi)

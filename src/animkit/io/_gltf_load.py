@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from animkit.errors import InputError
+from animkit.errors import CurveError, FileFormatError, InputError
 from animkit.io import _gltf_import as imp
 from animkit.io._gltf_files import MAX_FRAMES, MAX_VALUES
 from animkit.rotations import euler_from_quat, matrix_from_quat, quat_from_matrix
@@ -488,18 +488,24 @@ class GLTFAnimation:
         bindings: dict[str, Any] = {}
         for tr in self._scene.tracks:
             path = f"objects/{self.node_names[tr.node]}/{prop[tr.path]}"
-            if tr.times.shape[0] == 1 or tr.interpolation == "STEP":
-                curve = step(tr.times, tr.values)
-            elif tr.interpolation == "LINEAR":
-                curve = (
-                    slerp(tr.times, tr.values)
-                    if tr.path == "rotation"
-                    else linear(tr.times, tr.values)
-                )
-            else:
-                curve = hermite(
-                    tr.times, tr.values, in_tangents=tr.in_tangents, out_tangents=tr.out_tangents
-                )
+            try:
+                if tr.times.shape[0] == 1 or tr.interpolation == "STEP":
+                    curve = step(tr.times, tr.values)
+                elif tr.interpolation == "LINEAR":
+                    curve = (
+                        slerp(tr.times, tr.values)
+                        if tr.path == "rotation"
+                        else linear(tr.times, tr.values)
+                    )
+                else:
+                    curve = hermite(
+                        tr.times,
+                        tr.values,
+                        in_tangents=tr.in_tangents,
+                        out_tangents=tr.out_tangents,
+                    )
+            except CurveError as exc:  # what the reader's checks let through, located
+                raise FileFormatError(f"{self._path}: {tr.where}: {exc}") from None
             bindings[path] = curve
         return Clip(bindings)
 
