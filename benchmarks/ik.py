@@ -14,7 +14,16 @@ calls a held ``ak.ik.Solver`` with the new target, and reports ``ak.ik.solve``'s
 the time per target in batch mode (animkit: one call with every target; the peers have no
 batch mode, so their figure is the mean of their single calls).
 
+Batch against RTB: the same batch targets go through animkit's batch call and through RTB's
+single calls, in ``--rounds`` interleaved rounds (animkit, then RTB, then animkit, ...), so
+that both sides see the same load; each side's wall and CPU time per target is the median
+over the rounds, and the ratios are the medians of the per-round ratios. CPU time counts
+what each side runs: animkit's batch the whole process (``time.process_time``, its two
+threads together), RTB's calls the calling thread (``time.thread_time``; they run there
+alone). Every answer of every round is judged by the same success test.
+
     python benchmarks/ik.py [--targets 1000] [--batch 10000] [--peers rtb,ikpy,pink]
+        [--rounds 5]
 """
 
 from __future__ import annotations
@@ -38,7 +47,7 @@ import numpy as np
 import animkit as ak
 
 POS_TOL = 1e-4
-BATCH_REPEAT = 3  # the batch figure is the best of this many runs
+BATCH_REPEAT = 3  # the figures of the general kernel and of one thread: the best of 3 runs
 ORI_TOL = 1e-3
 LIMIT_SLACK = 1e-9
 # animkit runs with its defaults: ak.ik.solve(sk, constraint, p0) -- method "differential",
@@ -68,6 +77,7 @@ class Outcome:
     p95_ms: float
     batch_us: float
     note: str = ""
+    batch_cpu_us: float = math.nan
 
 
 def stripped_urdf(path: Path, folder: Path) -> Path:
@@ -128,6 +138,61 @@ def run_single(
     return np.array(answers), np.array(times)
 
 
+def timed(fn: Callable[[], object], cpu: Callable[[], float]) -> tuple[float, float, object]:
+    """(wall seconds, CPU seconds by the clock ``cpu``, result) of fn()."""
+    w0, c0 = time.perf_counter(), cpu()
+    out = fn()
+    return time.perf_counter() - w0, cpu() - c0, out
+
+
+@dataclass
+class Rounds:
+    """Interleaved batch rounds of animkit and RTB on the same targets: per-target wall and
+    CPU seconds (R,) of each side, and each side's success rate of its worst round."""
+
+    ours_wall: np.ndarray
+    ours_cpu: np.ndarray
+    rtb_wall: np.ndarray
+    rtb_cpu: np.ndarray
+    ours_ok: float
+    rtb_ok: float
+
+    def line(self, name: str) -> str:
+        def spread(a: np.ndarray) -> str:
+            us = a * 1e6
+            return f"{np.median(us):.1f} µs [{us.min():.1f}-{us.max():.1f}]"
+
+        wall = self.rtb_wall / self.ours_wall
+        cpu = self.rtb_cpu / self.ours_cpu
+        return (
+            f"{name}: batch of the same targets, {self.ours_wall.size} interleaved rounds, "
+            f"median [min-max] per target: animkit wall {spread(self.ours_wall)}, CPU "
+            f"{spread(self.ours_cpu)} ({self.ours_ok:.1%} solved); RTB wall "
+            f"{spread(self.rtb_wall)}, CPU {spread(self.rtb_cpu)} ({self.rtb_ok:.1%}); "
+            f"RTB / animkit: wall {np.median(wall):.1f}x [{wall.min():.1f}-{wall.max():.1f}], "
+            f"CPU {np.median(cpu):.1f}x [{cpu.min():.1f}-{cpu.max():.1f}]"
+        )
+
+
+def interleave(
+    ours: Callable[[], tuple[float, float, np.ndarray]],
+    rtb: Callable[[], tuple[float, float, np.ndarray]],
+    judge: Callable[[np.ndarray], np.ndarray],
+    n: int,
+    rounds: int,
+) -> Rounds:
+    """``rounds`` rounds of ours() then rtb() (each: wall s, CPU s, answers (n, P))."""
+    rec: list[list[float]] = [[], [], [], [], [], []]
+    for _ in range(rounds):
+        for k, fn in ((0, ours), (2, rtb)):
+            wall, cpu, answers = fn()
+            rec[k].append(wall / n)
+            rec[k + 1].append(cpu / n)
+            rec[4 + k // 2].append(float(judge(answers).mean()))
+    a = [np.array(r) for r in rec[:4]]
+    return Rounds(a[0], a[1], a[2], a[3], min(rec[4]), min(rec[5]))
+
+
 def outcome(
     name: str, ok: np.ndarray, times: np.ndarray, batch_us: float, note: str = ""
 ) -> Outcome:
@@ -144,7 +209,9 @@ def outcome(
 # --------------------------------------------------------------------------- animkit
 
 
-def bench_animkit(sk, row, targets, p0, batch_targets) -> list[Outcome]:
+def bench_animkit(sk, row, targets, p0, batch_targets) -> tuple[list[Outcome], Callable]:
+    """The outcomes, and the batch call (() -> (wall s, CPU s, params)) for the rounds."""
+
     def constraint(t):
         if row.full_pose:
             return ak.ik.Pose(row.tip, t)
@@ -163,11 +230,16 @@ def bench_animkit(sk, row, targets, p0, batch_targets) -> list[Outcome]:
     face, face_times = run_single(one_call, targets)
     assert np.array_equal(face, answers)
     ak.ik.solve(sk, constraint(batch_targets[:100]), p0)  # warm-up
-    batch = math.inf
-    for _ in range(BATCH_REPEAT):  # best of BATCH_REPEAT (a shared machine)
-        t0 = time.perf_counter()
-        res = ak.ik.solve(sk, constraint(batch_targets), p0)
-        batch = min(batch, (time.perf_counter() - t0) / batch_targets.shape[0] * 1e6)
+
+    def batch_call() -> tuple[float, float, np.ndarray]:
+        wall, cpu, res = timed(
+            lambda: ak.ik.solve(sk, constraint(batch_targets), p0), time.process_time
+        )
+        return wall, cpu, res.params  # type: ignore[attr-defined]
+
+    wall, cpu, _ = batch_call()
+    batch, batch_cpu = wall / batch_targets.shape[0] * 1e6, cpu / batch_targets.shape[0] * 1e6
+    res = ak.ik.solve(sk, constraint(batch_targets), p0)
     ok_batch = success(sk, row, res.params, batch_targets)
     from animkit.ik import _kernel
 
@@ -199,6 +271,7 @@ def bench_animkit(sk, row, targets, p0, batch_targets) -> list[Outcome]:
             f"thread; general residuals (no revolute-chain path): {general:.1f} µs/target",
         )
     ]
+    out[0].batch_cpu_us = batch_cpu
     # the numpy reference path, batch mode on the first targets (for the record)
     n_ref = min(200, targets.shape[0])
     t0 = time.perf_counter()
@@ -209,13 +282,15 @@ def bench_animkit(sk, row, targets, p0, batch_targets) -> list[Outcome]:
         Outcome("animkit (numpy reference)", float(ok_ref.mean()), math.nan, math.nan, ref_us,
                 f"batch mode only, {n_ref} targets")
     )  # fmt: skip
-    return out
+    return out, batch_call
 
 
 # --------------------------------------------------------------------------- peers
 
 
-def bench_rtb(sk, row, targets, p0, urdf: Path) -> Outcome:
+def bench_rtb(sk, row, targets, p0, urdf: Path) -> tuple[Outcome, Callable]:
+    """The outcome of single calls, and ``calls(targets) -> (wall s, CPU s of this thread,
+    answers)``, every target by its own call."""
     import roboticstoolbox as rtb
 
     with warnings.catch_warnings():
@@ -248,12 +323,16 @@ def bench_rtb(sk, row, targets, p0, urdf: Path) -> Outcome:
         p[index] = sol.q
         return p
 
+    def calls(batch: np.ndarray) -> tuple[float, float, np.ndarray]:
+        wall, cpu, answers = timed(lambda: np.array([one(t) for t in batch]), time.thread_time)
+        return wall, cpu, answers  # type: ignore[return-value]
+
     answers, times = run_single(one, targets)
     ok = success(sk, row, answers, targets)
     return outcome(
         "RTB ik_LM (C++, tol 1e-12)", ok, times, times.mean() * 1e6,
         "no batch mode: mean of single calls",
-    )  # fmt: skip
+    ), calls  # fmt: skip
 
 
 _JOINT_OF_LINK: dict[str, str] = {}  # URDF child link -> joint
@@ -365,6 +444,7 @@ def main() -> None:
     parser.add_argument("--peers", default="rtb,ikpy,pink")
     parser.add_argument("--rows", default="panda-pose,panda-position,human-hand")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--rounds", type=int, default=5, help="interleaved batch rounds")
     args = parser.parse_args()
     robots = robots_dir()
     panda = robots / "panda_description/urdf/panda.urdf"
@@ -377,6 +457,7 @@ def main() -> None:
     peers = [p for p in args.peers.split(",") if p]
     folder = Path(tempfile.mkdtemp())
     table: list[tuple[str, Outcome]] = []
+    interleaved: list[tuple[str, Rounds]] = []
     for key in args.rows.split(","):
         row = rows[key]
         sk = ak.io.load_urdf(row.urdf)
@@ -391,16 +472,35 @@ def main() -> None:
         batch_targets = all_targets[: args.batch]
         p0 = sk.clip(np.zeros(sk.dof))
         print(f"== {row.name}: {args.targets} targets", flush=True)
-        results = bench_animkit(sk, row, targets, p0, batch_targets)
+        results, ours = bench_animkit(sk, row, targets, p0, batch_targets)
         for name, bench in (("rtb", bench_rtb), ("ikpy", bench_ikpy), ("pink", bench_pink)):
             if name not in peers:
                 continue
             try:
-                results.append(bench(sk, row, targets, p0, urdf))
+                got = bench(sk, row, targets, p0, urdf)
             except ImportError as exc:
                 results.append(
                     Outcome(name, math.nan, math.nan, math.nan, math.nan, f"not installed: {exc}")
                 )
+                continue
+            if name == "rtb":
+                got, calls = got
+                n = batch_targets.shape[0]
+                r = interleave(
+                    ours,
+                    functools.partial(calls, batch_targets),
+                    functools.partial(success, sk, row, targets=batch_targets),
+                    n,
+                    args.rounds,
+                )
+                interleaved.append((row.name, r))
+                results[0].batch_us = float(np.median(r.ours_wall) * 1e6)
+                results[0].batch_cpu_us = float(np.median(r.ours_cpu) * 1e6)
+                got.batch_us = float(np.median(r.rtb_wall) * 1e6)
+                got.batch_cpu_us = float(np.median(r.rtb_cpu) * 1e6)
+                got.note = f"no batch mode: its calls on the {n} batch targets"
+                print("   " + r.line(row.name), flush=True)
+            results.append(got)
         for r in results:
             table.append((row.name, r))
             print(
@@ -410,15 +510,22 @@ def main() -> None:
             )
     print()
     print(f"load average at the end: {os.getloadavg()[0]:.2f} (2 cores; other work shares them)")
-    print("| row | solver | success | median / call | p95 / call | per target, batch mode | note |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| row | solver | success | median / call | p95 / call | per target, batch mode "
+        "(wall) | CPU | note |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     for row_name, r in table:
 
         def ms(v):
             return "–" if math.isnan(v) else f"{v:.3f} ms"
 
         us = "–" if math.isnan(r.batch_us) else f"{r.batch_us:.1f} µs"
-        cells = [row_name, r.solver, f"{r.success:.1%}", ms(r.median_ms), ms(r.p95_ms), us, r.note]
+        cpu = "–" if math.isnan(r.batch_cpu_us) else f"{r.batch_cpu_us:.1f} µs"
+        cells = [
+            row_name, r.solver, f"{r.success:.1%}", ms(r.median_ms), ms(r.p95_ms), us, cpu,
+            r.note,
+        ]  # fmt: skip
         print("| " + " | ".join(cells) + " |")
     print()
     by_row: dict[str, dict[str, Outcome]] = {}
@@ -433,6 +540,8 @@ def main() -> None:
                 f"{rtb_r.median_ms / ours.median_ms:.2f}x; time per target, RTB calls / "
                 f"animkit batch = {rtb_r.batch_us / ours.batch_us:.1f}x"
             )
+    for row_name, r in interleaved:
+        print(r.line(row_name))
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ import numpy as np
 
 from animkit.ik.schedule import CLAMP_PASSES
 
-__all__ = ["cholesky_solve", "damped_step", "diagonal_gram", "lock_crossings"]
+__all__ = ["cholesky_solve", "damped_step", "diagonal_gram", "gram", "lock_crossings"]
 
 
 @numba.njit(cache=True, fastmath={"contract"}, inline="always")
@@ -73,8 +73,10 @@ def lock_crossings(
 
 
 @numba.njit(cache=True, fastmath={"contract"}, inline="always")
-def _gram(b: np.ndarray, mb: np.ndarray, amat: np.ndarray, k: int) -> None:
-    """amat[:k, :k] = b[:k] @ mb[:, :k] (symmetric: the lower triangle mirrored)."""
+def gram(b: np.ndarray, mb: np.ndarray, amat: np.ndarray, k: int) -> None:
+    """amat[:k, :k] = b[:k] @ mb[:, :k], symmetric: each entry of the lower triangle is
+    summed once and mirrored (b (>= k, n), mb (n, >= k)). Inlined: a caller's constant k
+    fixes trip counts."""
     n = mb.shape[0]
     for i in range(k):
         for c in range(i + 1):
@@ -89,20 +91,16 @@ def _gram(b: np.ndarray, mb: np.ndarray, amat: np.ndarray, k: int) -> None:
 def diagonal_gram(
     jac: np.ndarray, d_inv: np.ndarray, mb: np.ndarray, a_keep: np.ndarray, m: int
 ) -> float:
-    """mb[:, :m] = D J^T and the lower triangle of a_keep = J D J^T (m, m) for a diagonal
-    metric D = diag(d_inv) (all that :func:`damped_step` reads); returns tr(J D J^T).
-    ``m``: the rows of jac (inlined: a caller's constant fixes trip counts)."""
+    """mb[:, :m] = D J^T and a_keep = J D J^T (m, m) for a diagonal metric
+    D = diag(d_inv) (:func:`gram`); returns tr(J D J^T). ``m``: the rows of jac (inlined: a
+    caller's constant fixes trip counts)."""
     n = jac.shape[1]
     for j in range(n):
         for i in range(m):
             mb[j, i] = d_inv[j] * jac[i, j]
+    gram(jac, mb, a_keep, m)
     trace = 0.0
     for i in range(m):
-        for c in range(i + 1):
-            v = 0.0
-            for t in range(n):
-                v += jac[i, t] * mb[t, c]
-            a_keep[i, c] = v
         trace += a_keep[i, i]
     return trace
 
@@ -187,7 +185,7 @@ def damped_step(
                     for t in range(n):
                         v += m_inv[j, t] * b[i, t]
                     mb[j, i] = v
-            _gram(b, mb, amat, k)
+            gram(b, mb, amat, k)
             for i in range(m):
                 amat[i, i] += mu
                 y[i] = rhs[i]

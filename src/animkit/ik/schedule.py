@@ -28,7 +28,7 @@ STALL_WINDOW = 3
 STALL_RATIO = 0.1
 LAM_MIN = 1e-9
 LAM_MAX = 1e9
-LAM_DOWN = 0.5  # lam *= LAM_DOWN after an accepted step
+LAM_DOWN = 0.7  # lam *= LAM_DOWN after an accepted step (0.5: 5 % more Panda iterations)
 LAM_UP = 4.0  # lam *= LAM_UP after a rejected one
 ATTEMPT_ITERATIONS = 1000000  # iterations of an attempt that a restart follows
 RESTART_SPREAD = 0.6  # restart draws: the middle 60 % of each finite limit interval
