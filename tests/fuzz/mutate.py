@@ -292,8 +292,9 @@ def dump_document(rng: random.Random, data: Any, fmt: str) -> str:
             return json.dumps(data, allow_nan=True)
         import yaml
 
-        return yaml.safe_dump(
+        return yaml.dump(  # libyaml's emitter where PyYAML has it: 3x the Python one
             data,
+            Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper),
             allow_unicode=rng.random() < 0.5,
             default_flow_style=rng.choice((None, True, False)),
         )
