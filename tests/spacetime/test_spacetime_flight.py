@@ -1,5 +1,7 @@
-"""The flight's conservation laws (``Problem(flight_laws=True)``): the centroidal
-quantities and their derivatives, the CasADi mirror, and the Luxo jump's flight."""
+"""The flight's conservation laws (``Problem(flight_laws=True)``, the default): the
+centroidal quantities and their derivatives, the root's acceleration bubbles, the CasADi
+mirror, and the plain collocation's drift without them (the Luxo jump's flight with them
+is checked in test_spacetime_luxo.py)."""
 
 from __future__ import annotations
 
@@ -8,7 +10,7 @@ import pytest
 from fd import central_difference
 
 import animkit.spacetime as st
-from animkit.spacetime._flight import centroidal_laws
+from animkit.spacetime._flight import bubbles, centroidal_laws
 from animkit.spacetime.luxo import luxo_jump
 
 
@@ -51,29 +53,37 @@ def test_casadi_mirror_of_the_laws():
     )
 
 
-@pytest.fixture(scope="module")
-def jump():
+def test_bubbles_vanish_at_the_rows_and_integrate_exactly():
+    s = np.linspace(0.0, 1.0, 9)
+    w, w1, w2 = bubbles(s)
+    np.testing.assert_allclose(bubbles(np.array([0.0, 0.5, 1.0]))[0], 0.0, atol=1e-15)
+    np.testing.assert_allclose(w1[0], 0.0, atol=1e-15)
+    np.testing.assert_allclose(w2[0], 0.0, atol=1e-15)
+    # the integrals by differences of themselves
+    for k, below in ((1, w), (2, w1)):
+        num = central_difference(lambda u, k=k: bubbles(u[..., 0])[k], s[:, None])
+        np.testing.assert_allclose(num[..., 0], below, atol=1e-9)
+    # the systems the laws solve for the bubbles are regular: rates (for L) and poses (for C)
+    # at the midpoint and the far knot
+    _, v, p = bubbles(np.array([0.5, 1.0]))
+    assert abs(np.linalg.det(v)) > 1e-4 and abs(np.linalg.det(p)) > 1e-6
+
+
+def test_without_the_laws_the_flight_drifts_off_the_parabola():
+    # the plain collocation holds the root's equations of motion only at the rows: the
+    # centre of mass there leaves the parabola by the collocation error (compare the
+    # 1e-6 m of test_spacetime_luxo.py, with the laws)
     prob = luxo_jump(0.6, samples=30)
-    prob.flight_laws = True
-    return prob, st.solve(prob)
-
-
-def test_flight_laws_make_the_flight_a_parabola_with_constant_momentum(jump):
-    prob, res = jump
-    assert res.converged and res.kkt_residual <= 1e-6
-    assert res.violation * res.transcription.L <= 1e-8
-    model = prob.model
-    rows = np.flatnonzero(res.transcription.row_phase == 1)
+    prob.flight_laws = False
+    res = st.solve(prob)
+    assert res.converged
+    tr = res.transcription
+    assert tr.flight.nvar == 0 and tr.flight.m == 0
+    rows = np.flatnonzero(tr.row_phase == 1)
     t = res.times[rows]
-    com = model.center_of_mass(res.params[rows])
+    com = prob.model.center_of_mass(res.params[rows])
+    target = com[:, 1] + 0.5 * prob.model.gravity * t**2
     basis = np.c_[np.ones_like(t), t]
-    for d, g in ((0, 0.0), (1, model.gravity)):
-        target = com[:, d] + 0.5 * g * t**2
-        coef, *_ = np.linalg.lstsq(basis, target, rcond=None)
-        assert np.abs(basis @ coef - target).max() <= 1e-6  # metres
-    ang = model.angular_momentum(res.params[rows], res.rates[rows])
-    assert np.abs(ang).max() > 1e-3
-    assert np.ptp(ang) <= 1e-8 * np.abs(ang).max()
-    # the take-off row keeps the root's equations of motion
-    assert np.abs(res.torques[rows[0], :3]).max() <= 1e-7
-    np.testing.assert_allclose(res.phase_times[-1], 1.0, atol=1e-12)
+    coef, *_ = np.linalg.lstsq(basis, target, rcond=None)
+    assert np.abs(basis @ coef - target).max() > 1e-4
+    assert np.abs(res.torques[rows][:, :3]).max() <= 1e-7

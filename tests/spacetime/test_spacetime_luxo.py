@@ -83,11 +83,6 @@ def test_flight_accelerates_the_centre_of_mass_by_gravity(jump):
     assert np.abs(res.torques[rows][:, :3]).max() <= 1e-7
 
 
-@pytest.mark.xfail(
-    reason="collocation error: at 30 samples the COM positions at the collocation times are "
-    "off a parabola by about 4e-3 m (z'' = -g holds at every collocation time); "
-    "Problem.flight_laws imposes the parabola instead (test_spacetime_flight.py)"
-)
 def test_flight_is_a_parabola(jump):
     prob, res, rows = _flight(jump)
     t = res.times[rows]
@@ -127,11 +122,6 @@ def test_flight_keeps_angular_momentum_where_the_dynamics_hold(jump):
             assert np.abs(rate).max() > 1e-2 * scale
 
 
-@pytest.mark.xfail(
-    reason="collocation error: the momentum's rate is zero at every collocation time, but "
-    "its values there drift by about 8e-3 of it over the flight; Problem.flight_laws "
-    "imposes them equal instead (test_spacetime_flight.py)"
-)
 def test_flight_keeps_angular_momentum(jump):
     prob, res, rows = _flight(jump)
     ang = prob.model.angular_momentum(res.params[rows], res.rates[rows])

@@ -1,24 +1,30 @@
-"""The conservation laws of a flight, imposed exactly at every collocation row.
+"""The conservation laws of a flight, imposed exactly at every collocation row together
+with the equations of motion.
 
 In a phase without contact only gravity acts, so the centre of mass C follows one
-parabola and the angular momentum L about it stays constant. Imposing the unactuated
-root's equations of motion at the rows makes both hold only to the collocation error
-between them; here they are imposed as equalities at every row r of the flight instead:
+parabola and the angular momentum L about it stays constant. The unactuated root's
+equations of motion at the rows make C'' = -g e_z and L' = 0 hold there, but on the
+quartic interpolant C and L drift between the rows (C is not polynomial in p). Here both
+laws are imposed as equalities at every row r of the flight as well:
 
     C(p_r) = c0 + v0 s_r - g e_z s_r^2 / 2,     L(p_r, v_r) = L0,
 
 with s_r the time since take-off (a multiple of the phase duration) and c0, v0, L0 five
-unknowns per flight. At the take-off row the root's equations of motion are kept and
-V(p_0, v_0) = v0 ties the parabola's velocity to the motion; the root's equations of
-motion at the other flight rows are dropped (the counts match: the laws determine the
-root's accelerations). The five unknowns touch every row of their flight, like the phase
-duration, and the fill-reducing order of the KKT factorization keeps them at the end.
+unknowns per flight (V(p_0, v_0) = v0 at take-off ties the parabola's velocity to the
+motion). The equations of motion are kept at every row, so on each flight interval the
+root's coordinates need two more degrees of freedom: their acceleration is a quartic,
+the quadratic through the rows' values plus two "bubbles"
 
-The price: the root's accelerations in flight are then tied to the motion only through
-the collocation rows, so the root's equations of motion do not hold at the other flight
-rows (on the Luxo jump at 50 samples the unactuated root's residual forces there reach
-hundreds of newtons, and the effort integral, computed from those accelerations, is no
-longer the physical one). The option is off by default for that reason.
+    w1(s) = s (s - 1/2) (s - 1),    w2(s) = w1(s) (s - 1/2)     (s in [0, 1] on the interval)
+
+which vanish at the knots and the midpoint, so the rows' accelerations (and the
+equations of motion there) are unchanged while their once and twice integrated weights
+enter the rate and pose collocation rows. Per interval and root coordinate, two bubble
+coefficients meet two more laws (at the midpoint and the far knot): the counts match,
+and the 2 x 2 systems are regular (the laws fix the root's positions for C, its rate
+for L). The five unknowns touch every row of their flight, like the phase duration, and
+the fill-reducing order of the KKT factorization keeps them at the end; the bubbles lie
+at their interval's midpoint in time.
 
 Values and first derivatives are analytic; the second derivatives of the weighted laws
 are a complex step through the analytic Jacobian (every term is complex-analytic).
@@ -31,12 +37,30 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["FlightLaws", "centroidal_laws"]
+__all__ = ["FlightLaws", "applies", "bubbles", "centroidal_laws"]
 
 Array = NDArray[Any]
 
 #: the laws per row: C (x, z), V (x, z), L
 NLAWS = 5
+
+
+def bubbles(s: Array) -> tuple[Array, Array, Array]:
+    """The two acceleration bubbles at interval fractions s (any shape), (..., 2), and
+    their integrals from 0 once and twice (in units of h and h^2)."""
+    s = np.asarray(s, dtype=np.float64)[..., None]
+    w = np.concatenate([s**3 - 1.5 * s**2 + 0.5 * s, s**4 - 2 * s**3 + 1.25 * s**2 - 0.25 * s], -1)
+    w1 = np.concatenate(
+        [s**4 / 4 - s**3 / 2 + s**2 / 4, s**5 / 5 - s**4 / 2 + 1.25 * s**3 / 3 - s**2 / 8], -1
+    )
+    w2 = np.concatenate(
+        [
+            s**5 / 20 - s**4 / 8 + s**3 / 12,
+            s**6 / 30 - s**5 / 10 + 1.25 * s**4 / 12 - s**3 / 24,
+        ],
+        -1,
+    )
+    return w, w1, w2
 
 
 def centroidal_laws(model: Any, p: Array, v: Array) -> tuple[Array, Array]:
@@ -87,20 +111,45 @@ def centroidal_laws(model: Any, p: Array, v: Array) -> tuple[Array, Array]:
     return values, J
 
 
+def applies(prob: Any) -> bool:
+    """Whether a problem's transcription carries flight laws: asked for, a free root (x, z
+    translation and a pitch) and a phase without contact."""
+    model = prob.model
+    free_root = int(model.root_params.sum()) == 3 and int(model.root_translation.sum()) == 2
+    flying = any(not act for _, _, act in prob.phases())
+    return free_root and flying and bool(getattr(prob, "flight_laws", False))
+
+
 class FlightLaws:
     """The layout of the flight laws of a transcription ``tr`` (see the module): their
-    equality rows and the five unknowns per flight, numbered from column ``col0``. Empty
+    equality rows, the five unknowns per flight and the root's bubble coefficients of every
+    flight interval, numbered from column ``col0``. Empty
     unless the problem asks for them (``Problem(flight_laws=True)``) and the root is free
     (x, z translation and a pitch)."""
 
     def __init__(self, tr: Any, col0: int) -> None:
         model = tr.model
         P = tr.P
-        free_root = int(model.root_params.sum()) == 3 and int(model.root_translation.sum()) == 2
-        on = free_root and bool(getattr(tr.prob, "flight_laws", False))
+        on = applies(tr.prob)
         self.flights = [ph for ph, (_, _, act) in enumerate(tr.phases) if not act] if on else []
-        self.nvar = NLAWS * len(self.flights)
-        self.cols = col0 + np.arange(self.nvar, dtype=np.int64).reshape(-1, NLAWS)
+        nlaw = NLAWS * len(self.flights)
+        self.cols = col0 + np.arange(nlaw, dtype=np.int64).reshape(-1, NLAWS)
+        # the bubbles: per flight interval and root coordinate, two columns
+        root = np.flatnonzero(model.root_params)
+        self.root = root
+        #: (phases, most intervals, P, 2) bubble columns, -1 where there are none
+        self.bubble = -np.ones((len(tr.phases), max(tr.nint), P, 2), dtype=np.int64)
+        #: the midpoint row of each bubble column (where it lies in time)
+        mids: list[int] = []
+        nxt = col0 + nlaw
+        for ph in self.flights:
+            for i in range(tr.nint[ph]):
+                for j in root:
+                    self.bubble[ph, i, j] = (nxt, nxt + 1)
+                    nxt += 2
+                    mids += [tr.phase_row0[ph] + 2 * i + 1] * 2
+        self.nvar = nxt - col0
+        self.time = np.concatenate([np.full(nlaw, np.inf), np.array(mids, dtype=np.float64)])
         rows: list[int] = []  # the collocation row of each flight row
         fl: list[int] = []
         for f, ph in enumerate(self.flights):
@@ -115,16 +164,17 @@ class FlightLaws:
         #: s_r = coef T of the phase: the time since take-off
         self.coef = local / (2.0 * nint[self.phase]) if rows else np.zeros(0)
         self.take_off = np.flatnonzero(local == 0)
-        #: rows whose root equations of motion the laws replace
-        self.replaced = self.rows[local > 0]
-        self.replaced_rows = set(self.replaced.tolist())
         nr, nf = self.rows.size, len(self.flights)
         self.m = 3 * nr + 2 * nf
         L, ts, M = tr.L, tr.ts, tr.M
         self.scale = np.concatenate(
             [np.full(2 * nr, L), np.full(nr, M * L * L / ts), np.full(2 * nf, L / ts)]
         )
-        self.D = np.tile([L, L, L / ts, L / ts, M * L * L / ts], nf)
+        unit_a = np.asarray(tr.unit_p, dtype=np.float64)[root] / ts**2
+        nb = (self.nvar - nlaw) // (2 * max(root.size, 1))
+        self.D = np.concatenate(
+            [np.tile([L, L, L / ts, L / ts, M * L * L / ts], nf), np.tile(np.repeat(unit_a, 2), nb)]
+        )
         self.g = float(model.gravity)
         self.model = model
         vi = tr.var_index
@@ -150,18 +200,42 @@ class FlightLaws:
         self.pv = pv
         self.tcol = tcol
 
+    def collocation_terms(self, ph: int, i: int, j: int) -> list[list[tuple[int, float]]]:
+        """The bubbles' entries (column, weight) in the collocation rows (v_m, v_k1, p_m,
+        p_k1) of interval i of phase ph, parameter j: h (V(s) . b) in the rates and
+        h^2 (P(s) . b) in the poses, s = 1/2, 1 (empty lists off the flights' root)."""
+        cols = self.bubble[ph, i, j]
+        if cols[0] < 0:
+            return [[], [], [], []]
+        _, once, twice = bubbles(np.array([0.5, 1.0]))
+        out = []
+        for w in (once[0], once[1], twice[0], twice[1]):
+            out.append([(int(c), -float(v)) for c, v in zip(cols, w, strict=True) if v])
+        return out
+
     def laws(self, Z: Array) -> tuple[Array, Array]:
         """The laws (nr, 5) and their Jacobians (nr, 5, 2P) at the flight rows of Z."""
         P = self.pv.shape[1] // 2
         z = Z[self.rows]
         return centroidal_laws(self.model, z[:, :P], z[:, P : 2 * P])
 
-    def unknowns(self, Z: Array) -> Array:
-        """c0, v0, L0 of every flight, flat (5 nF,), as the motion Z has them at take-off."""
+    def unknowns(self, Z: Array, T: Array) -> Array:
+        """The unknowns (nvar,) for rows Z and phase durations T: per flight the parabola
+        (c0, v0) and L0 nearest (least squares) to the motion's centre of mass and angular
+        momentum over the flight's rows, then the bubbles, zero."""
         if not self.flights:
             return np.zeros(0)
         vals, _ = self.laws(Z)
-        return vals[self.take_off].reshape(-1)
+        out = np.zeros(self.nvar)
+        s = self.coef * T[self.phase]
+        for f in range(len(self.flights)):
+            sel = self.flight == f
+            basis = np.stack([np.ones(int(sel.sum())), s[sel]], axis=-1)
+            target = vals[sel, :2].copy()
+            target[:, 1] += 0.5 * self.g * s[sel] ** 2
+            coef, *_ = np.linalg.lstsq(basis, target, rcond=None)
+            out[NLAWS * f : NLAWS * f + 5] = (*coef[0], *coef[1], vals[sel, 4].mean())
+        return out
 
     def values(self, Z: Array, T: Array, xu: Array) -> Array:
         """The laws' residuals (m,), unscaled, at rows Z, durations T and variables xu."""

@@ -132,9 +132,10 @@ class Problem:
             back with ``prob.model.skeleton_params``.
         flight_laws: in every phase without contact, impose the flight's conservation laws
             at every collocation row (the centre of mass on one parabola, the angular
-            momentum about it constant) instead of the root's equations of motion (kept at
-            take-off); the root's equations of motion then fail at the other flight rows
-            (see :mod:`animkit.spacetime._flight`).
+            momentum about it constant) beside the root's equations of motion, with two
+            more acceleration terms per flight interval and root coordinate (see
+            :mod:`animkit.spacetime._flight`); off, the laws hold only to the collocation
+            error (millimetres at 50 samples).
 
     Raises:
         InputError: on a bad duration, sample count, or a skeleton that is not planar.
@@ -152,7 +153,7 @@ class Problem:
         min_phase: float | None = None,
         timing_range: tuple[float, float] = (0.5, 1.5),
         com_root: bool = False,
-        flight_laws: bool = False,
+        flight_laws: bool = True,
     ) -> None:
         if not (isinstance(duration, int | float) and math.isfinite(duration) and duration > 0):
             raise InputError(f"Problem duration: expected seconds > 0, found {duration!r}")

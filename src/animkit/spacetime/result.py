@@ -13,6 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import InputError
 from animkit.skeleton import Motion
+from animkit.spacetime._flight import applies, bubbles
 from animkit.spacetime.problem import Problem
 from animkit.spacetime.solver import SolverOptions, interior_point
 from animkit.spacetime.transcription import Transcription
@@ -80,7 +81,8 @@ class Result:
 
     def sample(self, t: ArrayLike) -> Sample:
         """p, pd, pdd, tau and contact forces at times t (any shape), by the collocation
-        polynomials: a and f quadratic on each interval, pd and p its exact integrals."""
+        polynomials: a and f quadratic on each interval (in flight the root's a quartic,
+        see :mod:`animkit.spacetime._flight`), pd and p its exact integrals."""
         tr = self.transcription
         ta = np.asarray(t, dtype=np.float64)
         flat = ta.reshape(-1)
@@ -115,6 +117,15 @@ class Result:
             + hh * s_ * zk[:, P : 2 * P]
             + hh**2 * sum(c * a for c, a in zip(i2, A, strict=True))
         )
+        # in flight, the root's acceleration bubbles (animkit.spacetime._flight)
+        cols = tr.flight.bubble[ph, i]  # (N, P, 2)
+        if (cols >= 0).any():
+            xu = self.x * tr.D
+            b = np.where(cols >= 0, xu[np.maximum(cols, 0)], 0.0)
+            w, w1, w2 = (q[:, None, :] for q in bubbles(s))
+            pdd = pdd + (w * b).sum(-1)
+            pd = pd + hh * (w1 * b).sum(-1)
+            p = p + hh**2 * (w2 * b).sum(-1)
         F = [zk[:, 3 * P :], zm[:, 3 * P :], zk1[:, 3 * P :]]
         f = b0 * F[0] + bm * F[1] + b1 * F[2]
         zz = np.concatenate([p, pd, pdd, f], axis=-1)
@@ -189,6 +200,8 @@ def initial_guess(prob: Problem, tr: Transcription) -> Array:
 
 #: the acceleration weight of the first, easier solve (see :func:`solve`)
 WARMUP_SMOOTHNESS = 1e-3
+#: iterations allowed to the solve that adds the flight laws to the first solve's answer
+CONTINUATION_ITERATIONS = 50
 
 
 def solve(
@@ -205,25 +218,41 @@ def solve(
     (continuation: its primal-dual point starts this solve), (n,) scaled variables, or None
     for the standing guess. From the standing guess (``warmup``), the problem is first
     solved with a mean-squared-acceleration term of weight 1e-3 (well conditioned: light
-    parts cannot wander), then re-solved from that answer with the problem's own weight.
+    parts cannot wander) and without the flight's conservation laws (the plain
+    collocation; from a standing guess the laws alone lead to a worse minimum that does
+    not crouch), then re-solved from that answer with the problem's own weight and laws
+    (at most ``CONTINUATION_ITERATIONS`` with the laws; where that fails, as when the
+    plain collocation's flight is far from ballistic, the problem is solved from the
+    standing guess directly).
     A solve that does not converge is tried once more with the inequality multipliers
     started on the central path (``SolverOptions.centred``); ``iterations`` and
     ``history`` then count both. Never raises on non-convergence: read ``converged``.
     """
     t0 = time.perf_counter()
-    if initial is None and warmup and prob.smoothness < WARMUP_SMOOTHNESS:
+    spent: Result | None = None  # a continuation that did not converge
+    easier = prob.smoothness < WARMUP_SMOOTHNESS or applies(prob)
+    if initial is None and warmup and easier:
         easy = copy.copy(prob)
-        easy.smoothness = WARMUP_SMOOTHNESS
+        easy.smoothness = max(prob.smoothness, WARMUP_SMOOTHNESS)
+        easy.flight_laws = False
         first = _solve(easy, None, max_iterations, tolerance, callback, 0.1)
         if first.converged:
             left = max(max_iterations - first.iterations, 1)
+            if easy.flight_laws != prob.flight_laws:
+                left = min(left, CONTINUATION_ITERATIONS)
             out = _solve(prob, first, left, tolerance, callback, 1e-4)
             out.iterations += first.iterations
             out.history = first.history + out.history
-            out.seconds = time.perf_counter() - t0
-            return out
+            if out.converged:
+                out.seconds = time.perf_counter() - t0
+                return out
+            spent = out
+            max_iterations = max(max_iterations - out.iterations, 1)
     mu0 = 0.1 if initial is None else 1e-4
     out = _solve(prob, initial, max_iterations, tolerance, callback, mu0)
+    if spent is not None:
+        out.iterations += spent.iterations
+        out.history = spent.history + out.history
     if not out.converged:
         # a second start with the inequality multipliers on the central path
         again = _solve(prob, initial, max_iterations, tolerance, callback, mu0, centred=True)
@@ -253,6 +282,11 @@ def _solve(
         if old.n == tr.n and old.m_eq == tr.m_eq and old.m_in == tr.m_in:
             x0 = initial.x.copy()
             y0, z0, s0 = initial.duals
+        elif _adds_flight_laws(old, tr):
+            # the same grid plus the flight laws: their rows and unknowns come last
+            x0 = tr.scale(*old.unscale(initial.x))
+            y, z0, s0 = initial.duals
+            y0 = np.concatenate([y, np.zeros(tr.m_eq - old.m_eq)])
         else:
             Zo, To = old.unscale(initial.x)
             x0 = tr.scale(Zo, To) if Zo.shape == (tr.R, tr.nz) else initial_guess(prob, tr)
@@ -288,4 +322,17 @@ def _solve(
         out.x,
         tr,
         (out.y, out.z, out.s),
+    )
+
+
+def _adds_flight_laws(old: Transcription, tr: Transcription) -> bool:
+    """Whether ``tr`` is ``old``'s transcription with the flight laws added (same rows,
+    inequalities, and equalities before the laws')."""
+    return (
+        old.flight.m == 0
+        and tr.flight.m > 0
+        and old.mask.shape == tr.mask.shape
+        and bool((old.mask == tr.mask).all())
+        and old.m_in == tr.m_in
+        and old.m_eq + tr.flight.m == tr.m_eq
     )

@@ -158,7 +158,8 @@ class Transcription:
         def zi(r: int, block: int, j: int) -> int:
             return int(vi[r, block * P + j])
 
-        # collocation (linear in z with h-dependent coefficients)
+        # collocation (linear in z with h-dependent coefficients); in flight the root's
+        # acceleration bubbles (see animkit.spacetime._flight) add to the integrals
         col: list[Triplets] = [Triplets(), Triplets(), Triplets()]
         col_phase: list[int] = []
         for ph, n in enumerate(nint):
@@ -191,6 +192,8 @@ class Transcription:
                         ),
                         ([(pk1, 1.0), (pk, -1.0)], [(vk, -1.0)], [(ak, -1 / 6), (am, -2 / 6)], su),
                     ]
+                    for q, extra in enumerate(self.flight.collocation_terms(ph, i, j)):
+                        rows[q][1 if q < 2 else 2].extend(extra)  # h and h^2 terms
                     for e0, e1, e2, s in rows:
                         col[0].row(e0, scale=s)
                         col[1].row(e1, scale=s)
@@ -232,7 +235,7 @@ class Transcription:
         ey = Triplets()
         root = np.flatnonzero(model.root_params)
         for r in range(R):
-            for jr in [] if r in self.flight.replaced_rows else root:
+            for jr in root:
                 ey.row([(r * nY + int(jr), 1.0)], scale=float(unit_tau[jr]))
         qy = P  # first point coordinate in Y
         for ph, (_, _, act) in enumerate(phases):
@@ -362,14 +365,9 @@ class Transcription:
         self._jy_indices = np.concatenate([np.tile(c, nY) for c in cols_r]).astype(np.int32)
         self._jy_indptr = np.concatenate([[0], np.cumsum(np.repeat(counts, nY))]).astype(np.int32)
         self._jy_select = [np.flatnonzero(mask[r]) for r in range(R)]
-        self._jy_flat = np.concatenate(
-            [
-                (r * nY * nz + np.arange(nY)[:, None] * nz + self._jy_select[r][None, :]).reshape(
-                    -1
-                )
-                for r in range(R)
-            ]
-        )
+        rn = np.arange(nY)[:, None] * nz
+        flat = [(r * nY * nz + rn + self._jy_select[r][None, :]).ravel() for r in range(R)]
+        self._jy_flat = np.concatenate(flat)
         # The tangential forces of one body's points on a flat ground act only through
         # their sum, so their split is free: a quadratic on the spread about the mean
         # (zero for an equal split) makes it unique without touching the motion.
@@ -404,7 +402,8 @@ class Transcription:
         self.variable_time = np.concatenate(
             [
                 np.broadcast_to(np.arange(R)[:, None], (R, nz))[mask],
-                np.full(n_all - self.nzv, np.inf),
+                np.full(self.nT, np.inf),
+                self.flight.time,
             ]
         ).astype(np.float64)
         self._kernel_model = (
@@ -445,9 +444,9 @@ class Transcription:
 
     def scale(self, Z: Array, T: Array) -> Array:
         """Scaled x from rows (R, nz) and phase durations (nT,); the flights' unknowns
-        (parabola and angular momentum) as the rows have them at take-off."""
+        (parabola and angular momentum) fitted to the rows (see FlightLaws.unknowns)."""
         Zf = np.where(self.mask, Z, 0.0)
-        return np.concatenate([Z[self.mask], T, self.flight.unknowns(Zf)]) / self.D
+        return np.concatenate([Z[self.mask], T, self.flight.unknowns(Zf, T)]) / self.D
 
     def row_h(self, T: Array) -> Array:
         return T[self.row_phase] / np.array(self.nint)[self.row_phase]
