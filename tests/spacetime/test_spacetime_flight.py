@@ -5,6 +5,8 @@ is checked in test_spacetime_luxo.py)."""
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 from fd import central_difference
@@ -87,3 +89,23 @@ def test_without_the_laws_the_flight_drifts_off_the_parabola():
     coef, *_ = np.linalg.lstsq(basis, target, rcond=None)
     assert np.abs(basis @ coef - target).max() > 1e-4
     assert np.abs(res.torques[rows][:, :3]).max() <= 1e-7
+
+
+def test_ipopt_reaches_the_same_minimum_with_the_laws():
+    # one NLP (the laws, bubbles and all, mirrored on CasADi's graph) from one start (the
+    # plain collocation's answer), the same first barrier parameter: the same minimum
+    pytest.importorskip("casadi")
+    from animkit.spacetime.casadi_peer import solve_ipopt
+
+    prob = luxo_jump(0.6, samples=16)
+    plain = copy.copy(prob)
+    plain.flight_laws = False
+    first = st.solve(plain)
+    tr = st.Transcription(prob)
+    x0 = tr.scale(*first.transcription.unscale(first.x))
+    res = st.solve(prob, initial=x0)
+    ip = solve_ipopt(tr, x0, mu_init=1e-4)
+    assert res.converged and ip.success
+    np.testing.assert_allclose(tr.functions(res.x)[0], tr.functions(ip.x)[0], rtol=1e-6)
+    np.testing.assert_allclose(res.x, ip.x, atol=1e-3)
+    assert tr.flight.m and np.abs(tr.functions(ip.x)[1]).max() <= 1e-8

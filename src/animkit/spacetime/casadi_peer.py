@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from animkit.spacetime.model import PointSet
 from animkit.spacetime.transcription import Transcription
 
-__all__ = ["IpoptResult", "solve_ipopt"]
+__all__ = ["IpoptResult", "IpoptSolver", "solve_ipopt"]
 
 
 @dataclass
@@ -126,6 +126,58 @@ def _flight_residuals(ca: Any, tr: Transcription, Zm: Any, xu: Any, T: Any) -> A
     return ca.vertcat(*com, *ang, *vel)
 
 
+class IpoptSolver:
+    """The transcription's NLP built once as a CasADi graph with IPOPT behind it; call
+    :meth:`solve` for every start (the graph build is the slow part)."""
+
+    def __init__(
+        self,
+        tr: Transcription,
+        tolerance: float = 1e-6,
+        constraint_tolerance: float = 1e-8,
+        max_iterations: int = 500,
+        print_level: int = 0,
+        mu_init: float = 0.1,
+    ) -> None:
+        import casadi as ca
+
+        self.tr = tr
+        nlp = _nlp(ca, tr)
+        opts: dict[str, Any] = {
+            "ipopt.tol": tolerance,
+            "ipopt.constr_viol_tol": constraint_tolerance,
+            "ipopt.max_iter": max_iterations,
+            "ipopt.print_level": print_level,
+            "ipopt.mu_init": mu_init,
+            "print_time": False,
+            "ipopt.sb": "yes",
+        }
+        self.solver = ca.nlpsol("spacetime", "ipopt", nlp, opts)
+        self.lbg = np.zeros(tr.m_eq + tr.m_in)
+        self.ubg = np.concatenate([np.zeros(tr.m_eq), np.full(tr.m_in, np.inf)])
+
+    def solve(self, x0: NDArray[np.float64]) -> IpoptResult:
+        """Solve from scaled x0 (n,)."""
+        tr, solver = self.tr, self.solver
+        t0, c0 = time.perf_counter(), time.process_time()
+        out = solver(x0=x0, lbg=self.lbg, ubg=self.ubg)
+        seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
+        stats = solver.stats()
+        x = np.asarray(out["x"]).reshape(-1)
+        _, cv, gv = tr.functions(x)
+        viol = float(max(np.abs(cv).max(initial=0.0), np.maximum(-gv, 0.0).max(initial=0.0)))
+        return IpoptResult(
+            x,
+            int(stats["iter_count"]),
+            seconds,
+            float(out["f"]),
+            viol,
+            str(stats["return_status"]),
+            bool(stats["success"]),
+            cpu,
+        )
+
+
 def solve_ipopt(
     tr: Transcription,
     x0: NDArray[np.float64],
@@ -133,10 +185,16 @@ def solve_ipopt(
     constraint_tolerance: float = 1e-8,
     max_iterations: int = 500,
     print_level: int = 0,
+    mu_init: float = 0.1,
 ) -> IpoptResult:
-    """Solve the transcription with IPOPT (exact Hessian from CasADi's AD) from scaled x0."""
-    import casadi as ca
+    """Solve the transcription with IPOPT (exact Hessian from CasADi's AD) from scaled x0;
+    ``mu_init`` IPOPT's first barrier parameter (its default 0.1)."""
+    peer = IpoptSolver(tr, tolerance, constraint_tolerance, max_iterations, print_level, mu_init)
+    return peer.solve(x0)
 
+
+def _nlp(ca: Any, tr: Transcription) -> dict[str, Any]:
+    """The NLP of the transcription on the CasADi graph: x, f, g (equalities first)."""
     n = tr.n
     xs = ca.SX.sym("x", n)
     xu = xs * tr.D
@@ -178,32 +236,4 @@ def solve_ipopt(
         pz = ca.vertcat(*[Ym[int(b) + 1, int(r)] for b, r in zip(base, tr.obs_row, strict=True)])
         g_parts.append((px - tr.obs_c[:, 0]) ** 2 + (pz - tr.obs_c[:, 1]) ** 2 - tr.obs_r**2)
     g = ca.vertcat(*g_parts) / tr.g_scale
-    nlp = {"x": xs, "f": obj, "g": ca.vertcat(c, g)}
-    opts: dict[str, Any] = {
-        "ipopt.tol": tolerance,
-        "ipopt.constr_viol_tol": constraint_tolerance,
-        "ipopt.max_iter": max_iterations,
-        "ipopt.print_level": print_level,
-        "print_time": False,
-        "ipopt.sb": "yes",
-    }
-    solver = ca.nlpsol("spacetime", "ipopt", nlp, opts)
-    lbg = np.concatenate([np.zeros(tr.m_eq), np.zeros(tr.m_in)])
-    ubg = np.concatenate([np.zeros(tr.m_eq), np.full(tr.m_in, np.inf)])
-    t0, c0 = time.perf_counter(), time.process_time()
-    out = solver(x0=x0, lbg=lbg, ubg=ubg)
-    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
-    stats = solver.stats()
-    x = np.asarray(out["x"]).reshape(-1)
-    _, cv, gv = tr.functions(x)
-    viol = float(max(np.abs(cv).max(initial=0.0), np.maximum(-gv, 0.0).max(initial=0.0)))
-    return IpoptResult(
-        x,
-        int(stats["iter_count"]),
-        seconds,
-        float(out["f"]),
-        viol,
-        str(stats["return_status"]),
-        bool(stats["success"]),
-        cpu,
-    )
+    return {"x": xs, "f": obj, "g": ca.vertcat(c, g)}
