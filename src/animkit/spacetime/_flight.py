@@ -281,11 +281,18 @@ class FlightLaws:
         w[:, :2] = y[: 2 * nr].reshape(nr, 2)
         w[:, 4] = y[2 * nr : 3 * nr]
         w[self.take_off, 2:4] = y[3 * nr :].reshape(-1, 2)
+        # the laws are linear in v and do not curve along a translation of the figure:
+        # only the other pose directions need a complex step (their rows and columns)
+        dirs = np.flatnonzero(~np.asarray(self.model.root_translation, dtype=bool))
         z = Z[self.rows, : 2 * P].astype(np.complex128)
-        x = z[None] + np.eye(2 * P)[:, None, :] * (1j * eps)  # (2P, nr, 2P)
+        x = z[None] + np.eye(2 * P)[dirs][:, None, :] * (1j * eps)  # (d, nr, 2P)
         _, J = centroidal_laws(self.model, x[..., :P], x[..., P:])
-        blocks = np.einsum("rk,jrki->rij", w, J.imag / eps)
-        blocks = 0.5 * (blocks + np.swapaxes(blocks, -1, -2))
+        part = np.einsum("rk,jrki->rji", w, J.imag / eps)  # (nr, d, 2P)
+        blocks = np.zeros((nr, 2 * P, 2 * P))
+        blocks[:, :, dirs] = np.swapaxes(part, -1, -2)
+        blocks[:, dirs, :] = part
+        square = part[:, :, dirs]
+        blocks[:, dirs[:, None], dirs[None, :]] = 0.5 * (square + np.swapaxes(square, -1, -2))
         tt = w[:, 1] * self.g * self.coef**2
         tv = -w[:, :2] * self.coef[:, None]
         return blocks, tt, tv
