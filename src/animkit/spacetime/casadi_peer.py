@@ -178,19 +178,11 @@ class IpoptSolver:
         )
 
 
-def solve_ipopt(
-    tr: Transcription,
-    x0: NDArray[np.float64],
-    tolerance: float = 1e-6,
-    constraint_tolerance: float = 1e-8,
-    max_iterations: int = 500,
-    print_level: int = 0,
-    mu_init: float = 0.1,
-) -> IpoptResult:
+def solve_ipopt(tr: Transcription, x0: NDArray[np.float64], **options: Any) -> IpoptResult:
     """Solve the transcription with IPOPT (exact Hessian from CasADi's AD) from scaled x0;
-    ``mu_init`` IPOPT's first barrier parameter (its default 0.1)."""
-    peer = IpoptSolver(tr, tolerance, constraint_tolerance, max_iterations, print_level, mu_init)
-    return peer.solve(x0)
+    ``options`` as :class:`IpoptSolver` takes them (tolerance, constraint_tolerance,
+    max_iterations, print_level, mu_init: IPOPT's first barrier parameter, default 0.1)."""
+    return IpoptSolver(tr, **options).solve(x0)
 
 
 def _nlp(ca: Any, tr: Transcription) -> dict[str, Any]:
