@@ -69,7 +69,7 @@ def test_the_notice_says_what_compiles(monkeypatch, capsys):
     from animkit.dynamics import _kernels
     from animkit.render import raster
 
-    assert compiling.describe(raster.draw_triangles) == "the renderer"
+    assert compiling.describe(raster.fill_triangles) == "the renderer"
     assert compiling.describe(_kernels.rnea_kernel).startswith("the dynamics kernels")
     assert compiling.describe(len) == "animkit's kernels"
     monkeypatch.setattr(compiling, "NOTICE_AFTER", 0.0)

@@ -62,6 +62,6 @@ downsample_tiles = _kernel_path("downsample_tiles", _marked, 1 << 23, 1 << 26)
 mark_triangles = _kernel_path("mark_triangles", lambda tris, *a: tris.shape[0], 1 << 16, 1 << 21)
 mark_boxes = _kernel_path("mark_boxes", lambda boxes, *a: boxes.shape[0], 1 << 12, 1 << 20)
 shadow_blobs = _kernel_path("shadow_blobs", _blob_pixels, 1 << 22, 1 << 25)
-# apply_darkness: about 26 ns a sample in numpy, so a budget of some 0.2 s (its compilation
-# costs about 0.45 s)
-apply_darkness = _kernel_path("apply_darkness", _marked, 1 << 23, 1 << 23)
+# apply_darkness: its numpy path touches only the darkened pixels, some 4 ns a marked
+# sample on the lamp's frames, so a budget of some 0.4 s (its compilation costs 0.45 s)
+apply_darkness = _kernel_path("apply_darkness", _marked, 1 << 24, 1 << 27)

@@ -181,25 +181,18 @@ def shadow_blobs(blobs, boxes, s, uv, mask, dark) -> None:  # type: ignore[no-un
 
 
 def apply_darkness(tiles, tile, s, cbuf, mask, dark) -> None:  # type: ignore[no-untyped-def]
-    h, w = dark.shape
     tp = tile // s
-    marked = np.repeat(np.repeat(tiles != 0, tp, axis=0), tp, axis=1)[:h, :w]
-    on = marked & (dark > 0.0)
-    rows, cols = np.flatnonzero(on.any(axis=1)), np.flatnonzero(on.any(axis=0))
-    if rows.size == 0:
+    ys, xs = np.nonzero(dark > 0.0)  # the darkened pixels: the work is theirs alone
+    marked = tiles[ys // tp, xs // tp] != 0
+    ys, xs = ys[marked], xs[marked]
+    if ys.size == 0:
         return
-    y0, y1, x0, x1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
-    one = F32(1.0)  # a factor of exactly 1 where the kernel leaves the sample alone
-    on_box = on[y0:y1, x0:x1]  # only these samples hold darkness: the rest is scratch
-    m = np.full(on_box.shape, one, dtype=F32)
-    m[on_box] = (1.0 - dark[y0:y1, x0:x1][on_box]).astype(F32)
+    m = (1.0 - dark[ys, xs]).astype(F32)
     for j in range(s):
         for i in range(s):
-            sl = (slice(y0 * s + j, y1 * s, s), slice(x0 * s + i, x1 * s, s))
-            f = np.where(mask[sl] != 0, m, one)
-            sel = f != one  # the darkened samples only: the others may hold scratch
-            view = cbuf[sl]
-            view[sel] *= f[sel][:, None]
+            yy, xx = ys * s + j, xs * s + i
+            on = mask[yy, xx] != 0
+            cbuf[yy[on], xx[on]] *= m[on][:, None]
 
 
 def _down(cbuf, s: int, out, y0: int, y1: int, x0: int, x1: int) -> None:  # type: ignore[no-untyped-def]

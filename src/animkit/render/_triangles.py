@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.errors import InputError
-from animkit.render import raster
+from animkit.render._scan import draw_triangles
 from animkit.render.shapes import Drawable, Mesh, SkeletonPose
 
 __all__ = ["Triangles", "as_items", "gather", "spans_of", "to_screen"]
@@ -36,9 +36,10 @@ def as_items(drawables: object, name: str) -> Sequence[Drawable]:
 
 @dataclass
 class Triangles:
-    """What :func:`raster.draw_triangles` draws: camera-space triangles (T, 3, 3), corner
-    normals (T, 3, 3) (or (0, 3, 3) when every face is flat), colours and roughness
-    (T, 4) float32, flags (T,) uint8 (1: smooth), and the count of closed ones first."""
+    """What :func:`animkit.render._scan.draw_triangles` draws: camera-space triangles
+    (T, 3, 3), corner normals (T, 3, 3) (or (0, 3, 3) when every face is flat), colours
+    and roughness (T, 4) float32, flags (T,) uint8 (1: smooth), and the count of closed
+    ones first."""
 
     tris: FloatArray
     normals: FloatArray
@@ -59,11 +60,13 @@ class Triangles:
         proj: FloatArray,
         cbuf: NDArray[np.float32],
         kbuf: NDArray[np.float32],
+        shade: bool = True,
     ) -> None:
-        """Shade and z-buffer the triangles into the buffers (see :func:`raster.draw_triangles`)."""
+        """Shade and z-buffer the triangles into the buffers (see :func:`draw_triangles`;
+        ``shade`` False: the depth keys only, the colour 0)."""
         t = self
-        raster.draw_triangles(
-            t.tris, t.normals, t.colors, t.flags, t.n_closed, light, proj, cbuf, kbuf
+        draw_triangles(
+            t.tris, t.normals, t.colors, t.flags, t.n_closed, light, proj, cbuf, kbuf, shade
         )
 
 

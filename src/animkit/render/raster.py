@@ -27,76 +27,13 @@ __all__ = [
     "composite_ghost",
     "downsample",
     "downsample_tiles",
-    "draw_triangles",
+    "fill_triangles",
     "ground_and_sky",
     "mark_boxes",
     "mark_triangles",
     "marked_boxes",
     "shadow_blobs",
 ]
-
-
-@njit(cache=True, nogil=True)
-def _fill(x0, y0, k0, x1, y1, k1, x2, y2, k2, c, i0, i1, i2, smooth, cbuf, kbuf):
-    """Z-buffer one screen triangle ``(x, y, key)`` x 3 (samples).
-
-    Its colours are the rows ``i0, i1, i2`` of ``c`` (n, 3), one per corner, interpolated
-    over the triangle when ``smooth`` (Gouraud), else the first corner's everywhere. A
-    sample is inside when all three edge functions are >= 0 (after turning the triangle
-    counter-clockwise), so neighbours sharing an edge leave no gap.
-    """
-    area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
-    if abs(area) < 1e-12:
-        return
-    if area < 0.0:
-        x1, y1, k1, i1, x2, y2, k2, i2 = x2, y2, k2, i2, x1, y1, k1, i1
-        area = -area
-    h, w = kbuf.shape
-    xmin = max(math.ceil(min(x0, x1, x2) - 0.5), 0)
-    xmax = min(math.floor(max(x0, x1, x2) - 0.5), w - 1)
-    ymin = max(math.ceil(min(y0, y1, y2) - 0.5), 0)
-    ymax = min(math.floor(max(y0, y1, y2) - 0.5), h - 1)
-    if xmin > xmax or ymin > ymax:
-        return
-    inv = 1.0 / area
-    r0, g0, b0_ = c[i0, 0], c[i0, 1], c[i0, 2]
-    r1, g1, b1_ = c[i1, 0], c[i1, 1], c[i1, 2]
-    r2, g2, b2_ = c[i2, 0], c[i2, 1], c[i2, 2]
-    # Edge functions e12, e20, e01 at the first sample of the box, and their steps in x, y.
-    sx = xmin + 0.5
-    sy = ymin + 0.5
-    a0 = -(y2 - y1)
-    b0 = x2 - x1
-    a1 = -(y0 - y2)
-    b1 = x0 - x2
-    a2 = -(y1 - y0)
-    b2 = x1 - x0
-    row0 = b0 * (sy - y1) + a0 * (sx - x1)
-    row1 = b1 * (sy - y2) + a1 * (sx - x2)
-    row2 = b2 * (sy - y0) + a2 * (sx - x0)
-    for py in range(ymin, ymax + 1):
-        e0 = row0
-        e1 = row1
-        e2 = row2
-        for px in range(xmin, xmax + 1):
-            if e0 >= 0.0 and e1 >= 0.0 and e2 >= 0.0:
-                k = (e0 * k0 + e1 * k1 + e2 * k2) * inv
-                if k > kbuf[py, px]:
-                    kbuf[py, px] = k
-                    if smooth:
-                        cbuf[py, px, 0] = (e0 * r0 + e1 * r1 + e2 * r2) * inv
-                        cbuf[py, px, 1] = (e0 * g0 + e1 * g1 + e2 * g2) * inv
-                        cbuf[py, px, 2] = (e0 * b0_ + e1 * b1_ + e2 * b2_) * inv
-                    else:
-                        cbuf[py, px, 0] = r0
-                        cbuf[py, px, 1] = g0
-                        cbuf[py, px, 2] = b0_
-            e0 += a0
-            e1 += a1
-            e2 += a2
-        row0 += b0
-        row1 += b1
-        row2 += b2
 
 
 @njit(cache=True, nogil=True)
@@ -109,143 +46,56 @@ def _screen(p, proj):
 
 
 @njit(cache=True, nogil=True)
-def _shade(nx, ny, nz, px, py, pz, rough, light, ortho):
-    """Light reaching a surface of normal n (unit, camera space) at point p: the diffuse
-    factor (ambient + key + fill) and the specular term of a Blinn-Phong highlight whose
-    exponent follows the roughness (``2 / r^4 - 2``, the Beckmann match of Walter et al.,
-    "Microfacet Models for Refraction", EGSR 2007); a roughness of 1 has none."""
-    nl = nx * light[0] + ny * light[1] + nz * light[2]
-    diffuse = (
-        light[3]
-        + light[4] * max(0.0, nl)
-        + light[8] * max(0.0, nx * light[5] + ny * light[6] + nz * light[7])
-    )
-    spec = 0.0
-    if rough < 1.0 and nl > 0.0 and light[4] > 0.0:
-        if ortho:
-            vx, vy, vz = 0.0, 0.0, 1.0
-        else:
-            vl = math.sqrt(px * px + py * py + pz * pz)
-            vx, vy, vz = -px / vl, -py / vl, -pz / vl
-        hx, hy, hz = light[0] + vx, light[1] + vy, light[2] + vz
-        hl = math.sqrt(hx * hx + hy * hy + hz * hz)
-        if hl > 0.0:
-            nh = max(0.0, (nx * hx + ny * hy + nz * hz) / hl)
-            r = max(rough, 0.05)
-            power = 2.0 / (r * r * r * r) - 2.0
-            spec = light[4] * light[9] * (1.0 - rough) * nh**power
-    return diffuse, spec
-
-
-@njit(cache=True, nogil=True)
-def draw_triangles(tris, normals, colors, flags, n_closed, light, proj, cbuf, kbuf):
-    """Shade and z-buffer camera-space triangles into a whole supersampled frame.
+def fill_triangles(edges, boxes, cbuf, kbuf):
+    """Z-buffer screen triangles set up by :func:`animkit.render._scan.scan_setup`.
 
     Args:
-        tris: (T, 3, 3) float64 vertices in camera space.
-        normals: (T, 3, 3) float64 unit normals at the corners, camera space; read for
-            the triangles flagged smooth.
-        colors: (T, 4) float32 base colours in [0, 1] and roughness in [0, 1].
-        flags: (T,) uint8: 1 for a smooth (Gouraud-shaded) triangle, 0 for a flat one.
-        n_closed: the first ``n_closed`` triangles belong to closed, outward-wound meshes
-            and are skipped when they face away from the camera (back-face culling).
-        light: float64 ``[lx, ly, lz, ambient, key, fx, fy, fz, fill, specular]``: a key
-            light and a fill light, unit directions towards the lights in camera space,
-            and the strength of the key light's highlight.
-        proj: the projection (see the module notes).
+        edges: (22, N) float64, a column per triangle: the edge functions e12, e20, e01 at the
+            first sample ``(xmin + 0.5, ymin + 0.5)`` of its box, their steps along x and
+            along y, the corners' depth keys, the reciprocal of the edge functions' sum
+            (twice the area), and the corners' RGB colours.
+        boxes: (5, N) int64, a column per triangle: the box ``xmin, xmax, ymin, ymax``
+            (samples, inclusive, inside the buffers) and 1 for a smooth triangle
+            (Gouraud), 0 for a flat one (the first corner's colour everywhere).
         cbuf, kbuf: (H, W, 3) float32 colour and (H, W) float32 depth-key buffers.
 
-    Open faces are two-sided: the normal is turned towards the camera. A corner's colour
-    is ``min(1, base * (ambient + key max(0, n.l) + fill max(0, n.f)) + highlight)``.
+    A sample is inside when all three edge functions are >= 0 (the triangle turned
+    counter-clockwise), so neighbours sharing an edge leave no gap; it is drawn when its
+    key is larger than the buffer's. The edge functions step by addition along a row and
+    from row to row.
     """
-    near = proj[4]
-    ortho = proj[3] > 0.5
-    poly = np.empty((4, 3))
-    corner = np.empty((3, 3))
-    pcol = np.empty((4, 3))
-    for t in range(tris.shape[0]):
-        v0 = tris[t, 0]
-        v1 = tris[t, 1]
-        v2 = tris[t, 2]
-        ux = v1[0] - v0[0]
-        uy = v1[1] - v0[1]
-        uz = v1[2] - v0[2]
-        wx = v2[0] - v0[0]
-        wy = v2[1] - v0[1]
-        wz = v2[2] - v0[2]
-        nx = uy * wz - uz * wy
-        ny = uz * wx - ux * wz
-        nz = ux * wy - uy * wx
-        nn = math.sqrt(nx * nx + ny * ny + nz * nz)
-        if nn == 0.0:
-            continue
-        nx /= nn
-        ny /= nn
-        nz /= nn
-        facing = nz if ortho else -(nx * v0[0] + ny * v0[1] + nz * v0[2])
-        sign = 1.0
-        if facing < 0.0:
-            if t < n_closed:
-                continue
-            nx, ny, nz = -nx, -ny, -nz
-            sign = -1.0
-        rough = colors[t, 3]
-        smooth = flags[t] == 1
-        if smooth:
-            for i in range(3):
-                p = tris[t, i]
-                diffuse, spec = _shade(
-                    sign * normals[t, i, 0],
-                    sign * normals[t, i, 1],
-                    sign * normals[t, i, 2],
-                    p[0],
-                    p[1],
-                    p[2],
-                    rough,
-                    light,
-                    ortho,
-                )
-                for ch in range(3):
-                    corner[i, ch] = min(1.0, colors[t, ch] * diffuse + spec)
-        else:
-            cx_ = (v0[0] + v1[0] + v2[0]) / 3.0
-            cy_ = (v0[1] + v1[1] + v2[1]) / 3.0
-            cz_ = (v0[2] + v1[2] + v2[2]) / 3.0
-            diffuse, spec = _shade(nx, ny, nz, cx_, cy_, cz_, rough, light, ortho)
-            for ch in range(3):
-                pcol[0, ch] = min(1.0, colors[t, ch] * diffuse + spec)
-        # Clip against the near plane (depth = -z >= near): a polygon of 0, 3 or 4 corners,
-        # the colours of smooth triangles interpolated along the clipped edges.
-        n = 0
-        for i in range(3):
-            j = (i + 1) % 3
-            a = tris[t, i]
-            c = tris[t, j]
-            da = -a[2] - near
-            dc = -c[2] - near
-            if da >= 0.0:
-                for q in range(3):
-                    poly[n, q] = a[q]
-                    if smooth:
-                        pcol[n, q] = corner[i, q]
-                n += 1
-            if (da >= 0.0) != (dc >= 0.0):
-                s = da / (da - dc)
-                for q in range(3):
-                    poly[n, q] = a[q] + s * (c[q] - a[q])
-                    if smooth:
-                        pcol[n, q] = corner[i, q] + s * (corner[j, q] - corner[i, q])
-                n += 1
-        if n < 3:
-            continue
-        x0, y0, k0 = _screen(poly[0], proj)
-        x1, y1, k1 = _screen(poly[1], proj)
-        x2, y2, k2 = _screen(poly[2], proj)
-        i1, i2, i3 = (1, 2, 3) if smooth else (0, 0, 0)
-        _fill(x0, y0, k0, x1, y1, k1, x2, y2, k2, pcol, 0, i1, i2, smooth, cbuf, kbuf)
-        if n == 4:
-            x3, y3, k3 = _screen(poly[3], proj)
-            _fill(x0, y0, k0, x2, y2, k2, x3, y3, k3, pcol, 0, i2, i3, smooth, cbuf, kbuf)
+    for t in range(edges.shape[1]):
+        row0, row1, row2 = edges[0, t], edges[1, t], edges[2, t]
+        a0, a1, a2 = edges[3, t], edges[4, t], edges[5, t]
+        b0, b1, b2 = edges[6, t], edges[7, t], edges[8, t]
+        k0, k1, k2, inv = edges[9, t], edges[10, t], edges[11, t], edges[12, t]
+        r0, g0, bl0 = edges[13, t], edges[14, t], edges[15, t]
+        r1, g1, bl1 = edges[16, t], edges[17, t], edges[18, t]
+        r2, g2, bl2 = edges[19, t], edges[20, t], edges[21, t]
+        smooth = boxes[4, t] != 0
+        for py in range(boxes[2, t], boxes[3, t] + 1):
+            e0 = row0
+            e1 = row1
+            e2 = row2
+            for px in range(boxes[0, t], boxes[1, t] + 1):
+                if e0 >= 0.0 and e1 >= 0.0 and e2 >= 0.0:
+                    k = (e0 * k0 + e1 * k1 + e2 * k2) * inv
+                    if k > kbuf[py, px]:
+                        kbuf[py, px] = k
+                        if smooth:
+                            cbuf[py, px, 0] = (e0 * r0 + e1 * r1 + e2 * r2) * inv
+                            cbuf[py, px, 1] = (e0 * g0 + e1 * g1 + e2 * g2) * inv
+                            cbuf[py, px, 2] = (e0 * bl0 + e1 * bl1 + e2 * bl2) * inv
+                        else:
+                            cbuf[py, px, 0] = r0
+                            cbuf[py, px, 1] = g0
+                            cbuf[py, px, 2] = bl0
+                e0 += a0
+                e1 += a1
+                e2 += a2
+            row0 += b0
+            row1 += b1
+            row2 += b2
 
 
 @njit(cache=True, nogil=True)

@@ -307,7 +307,7 @@ class Renderer:
             c.shadow_k[y0 // s : y1 // s, x0 // s : x1 // s] = -np.inf
         pixel_proj = proj.copy()
         pixel_proj[0:3] /= s
-        Triangles.flat(cast).draw(light, pixel_proj, c.shadow_c, c.shadow_k)
+        Triangles.flat(cast).draw(light, pixel_proj, c.shadow_c, c.shadow_k, shade=False)
         for y0, y1, x0, x1 in spans:
             rows, cols = slice(y0 // s, y1 // s), slice(x0 // s, x1 // s)
             covered = c.shadow_k[rows, cols] > -np.inf
