@@ -164,7 +164,9 @@ def _urdf_edit(rng: random.Random, data: bytes) -> bytes:
     elif kind == 5 and el is not root:
         parent = next(p for p in elements if el in list(p))
         for _ in range(rng.choice((1, 2, 50))):
-            parent.append(ET.fromstring(ET.tostring(el)))
+            twin = copy.deepcopy(el)  # what a text round trip gave, for any element (an
+            twin.tail = None  # attribute of control characters writes text it cannot read)
+            parent.append(twin)
     elif kind == 6:
         joints = root.findall("joint")
         if joints:
