@@ -198,8 +198,8 @@ def test_massless_parameter_and_exp_joints_are_refused() -> None:
         dyn.forward_dynamics(one, [0, 0], [0, 0], [0, 0])
     exp = SkeletonBuilder().add("a", BallExp()).build()
     exp = exp.with_bodies(dyn.Bodies({"a": dyn.Body(1.0, (0, 0, 1), (1, 1, 1))}))
-    with pytest.raises(InputError, match=r"joint 'a'.*exp-map"):
-        dyn.mass_matrix(exp, [0.0, 0.0, 0.0])
+    # an exp-map ball at r = 0 (J = 1): M is the inertia about the joint, I + m (c² 1 - c cᵀ)
+    np.testing.assert_allclose(dyn.mass_matrix(exp, [0.0, 0.0, 0.0]), np.diag([2.0, 2.0, 1.0]))
 
 
 def test_a_pendulum_by_hand() -> None:

@@ -10,8 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from animkit.dynamics import _kernels_ball as ball
 from animkit.dynamics import _kernels_core as core
 from animkit.dynamics._kernels_core import jit
+from animkit.dynamics._model import BALL
+
+_B0, _B2 = BALL, BALL + 2
 
 
 @jit
@@ -20,7 +24,7 @@ def rnea_kernel(p, pd, pdd, gravity, model, tau):
     ws = core.workspace(model.node_parent.shape[0])
     for n in range(p.shape[0]):
         core.frames(p[n], model, ws)
-        core.rnea_sweep(pd[n], pdd[n], gravity[n], model, ws, tau[n])
+        core.rnea_sweep(p[n], pd[n], pdd[n], gravity[n], model, ws, tau[n])
 
 
 @jit
@@ -89,6 +93,10 @@ def aba_kernel(p, pd, tau, gravity, model, pdd):
             for a in range(6):
                 tmp[a] = motion[k, a] * qd
             core.crm(vel[k], tmp, bias[k])
+            if model.has_ball and model.kinds[k] == _B2:
+                extra = core.ball_extra(p[n], pd[n], k, model, ws)
+                for a in range(6):
+                    bias[k, a] += extra[a]
             # the body's spatial inertia as a 6x6 matrix, and its bias force v x* I v
             m = ws.mass[k]
             h = ws.first[k]
@@ -168,7 +176,9 @@ def lagrangian_gradient_kernel(p, pd, gravity, model, out):
     """∂L/∂p (N, P) at fixed ṗ, for L = T - V: the kinetic part ∂T/∂p_i is
     Σ_k (v_parent(k) × S_k) · H_k over the primitives k of p_i (H_k the spatial momentum of
     the subtree below node k: moving p_i carries that subtree rigidly along S_k); the
-    potential part is the gravity torque, subtracted."""
+    potential part is the gravity torque, subtracted. For column c of an exp-map ball the
+    subtree below the ball turns along S_k while the ball's columns change too:
+    (∂(J ṙ)/∂r_c + v_ball × S_k) · H_k, v_ball the velocity of the ball's last node."""
     node_parent, params = model.node_parent, model.params
     n_nodes = node_parent.shape[0]
     ws = core.workspace(n_nodes)
@@ -186,7 +196,16 @@ def lagrangian_gradient_kernel(p, pd, gravity, model, out):
         out[n] = 0.0
         for k in range(n_nodes - 1, -1, -1):
             par = node_parent[k]
-            core.crm(vel[par] if par >= 0 else zero, motion[k], tmp)
+            kind = model.kinds[k]
+            if kind >= _B0:
+                sub = kind - _B0
+                core.crm(vel[k - sub + 2], motion[k], tmp)
+                r, rd = core.ball_rates(p[n], pd[n], k, params, model.kinds)
+                extra = core.to_world(k - sub, ws, ball.rate_d(r, rd, sub))
+                for a in range(6):
+                    tmp[a] += extra[a]
+            else:
+                core.crm(vel[par] if par >= 0 else zero, motion[k], tmp)
             out[n, params[k]] += core.dot6(tmp, momentum[k]) - core.dot6(motion[k], weight[k])
             if par >= 0:
                 for a in range(6):

@@ -3,10 +3,11 @@ nodes (world frames, motion subspaces and bodies), the RNEA sweep, composite ine
 the spatial algebra, written once as inlined numba functions.
 
 Every primitive of :class:`~animkit.skeleton.KinematicTables` is a one-degree-of-freedom
-virtual joint ("node" k); the frames between a joint's primitives are massless, and joint
-j's body hangs on the node of its last primitive (or, for a joint without primitives, on its
-nearest ancestor's: ``attach[j]``, -1 for the world). Node k's parent node is
-``node_parent[k]`` (-1 for the world), always ``< k``.
+virtual joint ("node" k; an exp-map ball is three, on the columns of the exp map's
+Jacobian, see :mod:`._kernels_ball`); the frames between a joint's primitives are
+massless, and joint j's body hangs on the node of its last primitive (or, for a joint
+without primitives, on its nearest ancestor's: ``attach[j]``, -1 for the world). Node
+k's parent node is ``node_parent[k]`` (-1 for the world), always ``< k``.
 
 Everything is expressed in the world frame (Featherstone's world-coordinate forms): a
 spatial motion vector is 6 numbers (angular ω, then the linear velocity of the body point at
@@ -31,12 +32,15 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from animkit.skeleton.primitives import axis_angle
+from animkit.dynamics import _kernels_ball as ball
+from animkit.dynamics._model import BALL
+from animkit.skeleton.primitives import axis_angle, exp_coefficients, skew_series
 from animkit.skeleton.tables import ROT, ROTX, ROTY, ROTZ, TX, TY, TZ
 from animkit.typing import FloatArray
 
 _R0, _R1, _R2, _R3 = ROT, ROTX, ROTY, ROTZ
 _T1, _T2, _T3 = TX, TY, TZ
+_B0, _B2 = BALL, BALL + 2
 
 
 class Workspace(NamedTuple):
@@ -190,6 +194,56 @@ def _store_body(k, m, com, j, r, o, mass, first, inertia):
 
 
 @inline
+def _ball_node(p, k, sub, param, r, o0, o1, o2, motion):
+    """Node k, column ``sub`` of an exp-map ball (see :mod:`._kernels_ball`): its motion
+    subspace R e_sub at the origin o (R = r, the frame before the joint), and the frame
+    after it (turned by exp([r]x) at the last column)."""
+    first = param - sub
+    rx, ry, rz = p[first], p[first + 1], p[first + 2]
+    sa, b1, b2 = exp_coefficients(rx * rx + ry * ry + rz * rz)
+    jl = skew_series(rx, ry, rz, b1, b2)
+    cx, cy, cz = jl[sub], jl[3 + sub], jl[6 + sub]
+    wx = r[0] * cx + r[1] * cy + r[2] * cz
+    wy = r[3] * cx + r[4] * cy + r[5] * cz
+    wz = r[6] * cx + r[7] * cy + r[8] * cz
+    motion[k, 0], motion[k, 1], motion[k, 2] = wx, wy, wz
+    motion[k, 3] = o1 * wz - o2 * wy
+    motion[k, 4] = o2 * wx - o0 * wz
+    motion[k, 5] = o0 * wy - o1 * wx
+    if sub == 2:
+        return _mul3(r, skew_series(rx, ry, rz, sa, b1))
+    return r
+
+
+@inline
+def to_world(k, ws, x):
+    """The spatial motion (R x, o × R x) of a rotation rate x (3-vector) in node k's frame
+    (R, o: its rotation and origin)."""
+    rot, org = ws.rot[k], ws.org[k]
+    w0 = rot[0, 0] * x[0] + rot[0, 1] * x[1] + rot[0, 2] * x[2]
+    w1 = rot[1, 0] * x[0] + rot[1, 1] * x[1] + rot[1, 2] * x[2]
+    w2 = rot[2, 0] * x[0] + rot[2, 1] * x[1] + rot[2, 2] * x[2]
+    o0, o1, o2 = org[0], org[1], org[2]
+    return w0, w1, w2, o1 * w2 - o2 * w1, o2 * w0 - o0 * w2, o0 * w1 - o1 * w0
+
+
+@inline
+def ball_rates(p, pd, k, params, kinds):
+    """The rotation vector and its rates (3-vectors) of the ball whose node k is."""
+    first = params[k] - (kinds[k] - _B0)
+    r = (p[first], p[first + 1], p[first + 2])
+    return r, (pd[first], pd[first + 1], pd[first + 2])
+
+
+@inline
+def ball_extra(p, pd, k, model, ws):
+    """The acceleration that the last node k of a ball adds (see :mod:`._kernels_ball`),
+    six scalars in world coordinates."""
+    r, rd = ball_rates(p, pd, k, model.params, model.kinds)
+    return to_world(k - 2, ws, ball.bias(r, rd))
+
+
+@inline
 def frames(p, model, ws):
     """World frames, motion subspaces and bodies of every node at parameters p (P,).
 
@@ -220,7 +274,9 @@ def frames(p, model, ws):
         value = s * p[model.params[k]] + model.biases[k]
         kind = model.kinds[k]
         ax, ay, az = model.axes[k, 0], model.axes[k, 1], model.axes[k, 2]
-        if kind in (_R1, _T1):  # the axis is the frame's x column
+        if kind >= _B0:
+            r = _ball_node(p, k, kind - _B0, model.params[k], r, o0, o1, o2, motion)
+        elif kind in (_R1, _T1):  # the axis is the frame's x column
             wx, wy, wz = r[0], r[3], r[6]
         elif kind in (_R2, _T2):
             wx, wy, wz = r[1], r[4], r[7]
@@ -230,7 +286,9 @@ def frames(p, model, ws):
             wx = r[0] * ax + r[1] * ay + r[2] * az
             wy = r[3] * ax + r[4] * ay + r[5] * az
             wz = r[6] * ax + r[7] * ay + r[8] * az
-        if kind in (_R0, _R1, _R2, _R3):
+        if kind >= _B0:
+            pass
+        elif kind in (_R0, _R1, _R2, _R3):
             motion[k, 0], motion[k, 1], motion[k, 2] = s * wx, s * wy, s * wz
             motion[k, 3] = s * (o1 * wz - o2 * wy)
             motion[k, 4] = s * (o2 * wx - o0 * wz)
@@ -314,7 +372,7 @@ def velocities(pd, model, ws):
 
 
 @inline
-def rnea_sweep(pd, pdd, gravity, model, ws, tau):
+def rnea_sweep(p, pd, pdd, gravity, model, ws, tau):
     """One RNEA over the nodes (frames already computed): ws.vel, acc, force (the subtree
     forces after the backward sweep) and tau (P,)."""
     node_parent, params = model.node_parent, model.params
@@ -340,6 +398,9 @@ def rnea_sweep(pd, pdd, gravity, model, ws, tau):
             u = acc[par]
             a0, a1, a2 = u[0] + s[0] * qdd, u[1] + s[1] * qdd, u[2] + s[2] * qdd
             a3, a4, a5 = u[3] + s[3] * qdd, u[4] + s[4] * qdd, u[5] + s[5] * qdd
+        if model.has_ball and model.kinds[k] == _B2:
+            e0, e1, e2, e3, e4, e5 = ball_extra(p, pd, k, model, ws)
+            a0, a1, a2, a3, a4, a5 = a0 + e0, a1 + e1, a2 + e2, a3 + e3, a4 + e4, a5 + e5
         # a += v x (S qd)
         a0 += v1 * x2 - v2 * x1
         a1 += v2 * x0 - v0 * x2

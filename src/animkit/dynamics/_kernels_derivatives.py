@@ -16,25 +16,40 @@ from __future__ import annotations
 
 import numpy as np
 
+from animkit.dynamics import _kernels_ball as ball
 from animkit.dynamics import _kernels_core as core
 from animkit.dynamics._kernels_core import inline, jit
+from animkit.dynamics._model import BALL
+
+_B0, _B2 = BALL, BALL + 2
 
 
 @inline
-def _forward_direction(n_nodes, direction, node_parent, params, active):
-    """active[k]: some primitive of ``direction`` is on node k's path (k included)."""
+def _ball_column(direction, k, params, kinds):
+    """Which column of node k's ball ``direction`` is (-1: none, or no ball node)."""
+    if kinds[k] < _B0:
+        return -1
+    c = direction - (params[k] - (kinds[k] - _B0))
+    return c if 0 <= c < 3 else -1
+
+
+@inline
+def _forward_direction(n_nodes, direction, node_parent, params, kinds, active):
+    """active[k]: some primitive of ``direction`` is on node k's path (k included; every
+    node of a ball depends on all three of its parameters)."""
     for k in range(n_nodes):
         par = node_parent[k]
-        active[k] = params[k] == direction or (par >= 0 and active[par])
+        hit = params[k] == direction or _ball_column(direction, k, params, kinds) >= 0
+        active[k] = hit or (par >= 0 and active[par])
 
 
 @inline
-def _start_direction(direction, node_parent, params, active, d_force, d_vel, d_acc):
+def _start_direction(direction, node_parent, params, kinds, active, d_force, d_vel, d_acc):
     """Marks the nodes that ``direction`` moves (``active``) and clears the force
     derivatives, and the velocity and acceleration derivatives of the nodes it does not
     move, for one forward pass."""
     n_nodes = node_parent.shape[0]
-    _forward_direction(n_nodes, direction, node_parent, params, active)
+    _forward_direction(n_nodes, direction, node_parent, params, kinds, active)
     for k in range(n_nodes):
         for a in range(6):
             d_force[k, a] = 0.0
@@ -60,8 +75,13 @@ def _backward_direction(model, motion, d_motion, force, d_force, active, out_col
 
 @jit
 def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
-    """τ (N, P), ∂τ/∂p (N, P, P) and ∂τ/∂ṗ (N, P, P), entry [i, j] = ∂τ_i/∂(p or ṗ)_j."""
-    node_parent, params = model.node_parent, model.params
+    """τ (N, P), ∂τ/∂p (N, P, P) and ∂τ/∂ṗ (N, P, P), entry [i, j] = ∂τ_i/∂(p or ṗ)_j.
+
+    A node of an exp-map ball moves with the frame before the ball and changes with the
+    ball's parameters (∂e_a/∂r_c, :mod:`._kernels_ball`); only the ball's last node turns
+    its frame (by S of the column moved), and its extra acceleration z(r, ṙ) is
+    differentiated too."""
+    node_parent, params, kinds = model.node_parent, model.params, model.kinds
     n_nodes = node_parent.shape[0]
     n_params = p.shape[1]
     ws = core.workspace(n_nodes)
@@ -81,15 +101,16 @@ def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
     tmp3 = np.empty(6)
     still = np.zeros((n_nodes, 6))  # δS for a rate direction
     col = np.empty(n_params)
+    extra = np.empty(6)
     for n in range(p.shape[0]):
         core.frames(p[n], model, ws)
-        core.rnea_sweep(pd[n], pdd[n], gravity[n], model, ws, tau[n])
+        core.rnea_sweep(p[n], pd[n], pdd[n], gravity[n], model, ws, tau[n])
         for k in range(n_nodes):
             core.inertia_mul(mass[k], first[k], inertia[k], acc[k], mom_acc[k])
             core.inertia_mul(mass[k], first[k], inertia[k], vel[k], mom_vel[k])
         for direction in range(n_params):
             # --- with respect to p[direction] ---
-            _start_direction(direction, node_parent, params, active, d_force, d_vel, d_acc)
+            _start_direction(direction, node_parent, params, kinds, active, d_force, d_vel, d_acc)
             for k in range(n_nodes):
                 if not active[k]:
                     d_twist[k, :] = 0.0
@@ -99,10 +120,29 @@ def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
                 inherited = par >= 0 and active[par]
                 qd = pd[n, params[k]]
                 qdd = pdd[n, params[k]]
-                for a in range(6):
-                    base = d_twist[par, a] if inherited else 0.0
-                    d_twist[k, a] = base + (motion[k, a] if params[k] == direction else 0.0)
-                core.crm(d_twist[k], motion[k], d_motion[k])
+                kind = kinds[k]
+                c = _ball_column(direction, k, params, kinds)
+                if kind >= _B0:
+                    sub = kind - _B0
+                    for a in range(6):
+                        base = d_twist[par, a] if inherited else 0.0
+                        d_twist[k, a] = base + (
+                            motion[k - sub + c, a] if sub == 2 and c >= 0 else 0.0
+                        )
+                    if inherited:
+                        core.crm(d_twist[par], motion[k], d_motion[k])
+                    else:
+                        d_motion[k, :] = 0.0
+                    if c >= 0:
+                        r, rd = core.ball_rates(p[n], pd[n], k, params, kinds)
+                        e = core.to_world(k - sub, ws, ball.column_d(r, c, sub))
+                        for a in range(6):
+                            d_motion[k, a] += e[a]
+                else:
+                    for a in range(6):
+                        base = d_twist[par, a] if inherited else 0.0
+                        d_twist[k, a] = base + (motion[k, a] if params[k] == direction else 0.0)
+                    core.crm(d_twist[k], motion[k], d_motion[k])
                 for a in range(6):
                     sq[a] = motion[k, a] * qd
                     tmp[a] = d_motion[k, a] * qd
@@ -114,6 +154,17 @@ def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
                 core.crm(d_vel[k], sq, tmp2)
                 for a in range(6):
                     d_acc[k, a] += tmp2[a]
+                if kind == _B2:  # δ(X z) = δV × (X z) + X ∂z/∂r_c
+                    extra[:] = core.ball_extra(p[n], pd[n], k, model, ws)
+                    if inherited:
+                        core.crm(d_twist[par], extra, tmp2)
+                        for a in range(6):
+                            d_acc[k, a] += tmp2[a]
+                    if c >= 0:
+                        r, rd = core.ball_rates(p[n], pd[n], k, params, kinds)
+                        e = core.to_world(k - 2, ws, ball.bias_d_angle(r, rd, c))
+                        for a in range(6):
+                            d_acc[k, a] += e[a]
                 if mass[k] == 0.0:
                     continue
                 # δf = δV ×* (I a) + I (δa - δV × a) + δv ×* (I v)
@@ -136,7 +187,7 @@ def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
             _backward_direction(model, motion, d_motion, force, d_force, active, col)
             dtau_dp[n, :, direction] = col
             # --- with respect to pd[direction] ---
-            _start_direction(direction, node_parent, params, active, d_force, d_vel, d_acc)
+            _start_direction(direction, node_parent, params, kinds, active, d_force, d_vel, d_acc)
             for k in range(n_nodes):
                 if not active[k]:
                     continue
@@ -157,6 +208,12 @@ def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
                     core.crm(vel[k], motion[k], tmp2)
                     for a in range(6):
                         d_acc[k, a] += tmp2[a]
+                c = _ball_column(direction, k, params, kinds)
+                if kinds[k] == _B2 and c >= 0:
+                    r, rd = core.ball_rates(p[n], pd[n], k, params, kinds)
+                    e = core.to_world(k - 2, ws, ball.bias_d_rate(r, rd, c))
+                    for a in range(6):
+                        d_acc[k, a] += e[a]
                 if mass[k] == 0.0:
                     continue
                 core.inertia_mul(mass[k], first[k], inertia[k], d_acc[k], d_force[k])
@@ -247,6 +304,9 @@ def rnea_derivatives_composite_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, 
     f) and the symmetric Σ = [ω] I_O - I_O [ω] - [h][u] - [u][h], so BC is kept as Σ summed
     (6 numbers) and the subtree momentum (6).
     """
+    if model.has_ball:  # the composite forms assume rigidly carried motion subspaces
+        rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd)
+        return
     node_parent, params, ancestors, start = (
         model.node_parent, model.params, model.ancestors, model.ancestor_start
     )  # fmt: skip
@@ -266,7 +326,7 @@ def rnea_derivatives_composite_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, 
     zero = np.zeros(6)
     for n in range(p.shape[0]):
         core.frames(p[n], model, ws)
-        core.rnea_sweep(pd[n], pdd[n], gravity[n], model, ws, tau[n])
+        core.rnea_sweep(p[n], pd[n], pdd[n], gravity[n], model, ws, tau[n])
         base[3], base[4], base[5] = -gravity[n, 0], -gravity[n, 1], -gravity[n, 2]
         for k in range(n_nodes):
             _coriolis_own(k, ws, sym, mom)

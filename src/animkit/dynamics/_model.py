@@ -19,6 +19,9 @@ from animkit.skeleton.tables import EXP
 from animkit.typing import FloatArray, IntArray
 
 STANDARD_GRAVITY = 9.81  # m/s²
+BALL = 20
+"""Node kinds BALL, BALL + 1, BALL + 2: the three nodes of an exp-map ball (see
+:mod:`animkit.dynamics._kernels_ball`); the others are the tables' primitive kinds."""
 
 _METRES_PER_UNIT = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "inch": 0.0254, "ft": 0.3048}
 _AXES = {"x": 0, "y": 1, "z": 2}
@@ -52,6 +55,7 @@ class Model(NamedTuple):
     ancestors: IntArray  # the nodes above node k, nearest first, are
     ancestor_start: IntArray  # ancestors[ancestor_start[k]:ancestor_start[k + 1]] (K + 1,)
     params_are_nodes: bool  # params[k] == k for every node (no mimic, no reordering)
+    has_ball: bool  # some node is an exp-map ball's (kinds BALL, BALL + 1, BALL + 2)
 
 
 class Compiled(NamedTuple):
@@ -64,20 +68,15 @@ class Compiled(NamedTuple):
 def compile_model(sk: Skeleton, bodies: Bodies) -> Compiled:
     t = sk.tables
     arrays = bodies.arrays(sk.names)
-    exp = np.flatnonzero(t.kinds == EXP)
-    if exp.size:
-        j = int(np.searchsorted(t.prim_start, exp[0], side="right") - 1)
-        raise InputError(
-            f"joint {sk.names[j]!r}: the dynamics do not support exp-map (BallExp) joints; "
-            "use a Ball joint"
-        )
-    n_nodes = t.num_primitives
+    nodes_of = expanded_nodes(t.prim_start, t.kinds, t.axes, t.params, t.scales, t.biases)
+    prim_start, kinds, axes, params, scales, biases = nodes_of
+    n_nodes = int(prim_start[-1])
     node_parent = np.full(n_nodes, -1, dtype=np.int64)
     attach = np.full(t.num_joints, -1, dtype=np.int64)
     for j in range(t.num_joints):
         par = int(t.parents[j])
         above = attach[par] if par >= 0 else -1
-        k0, k1 = int(t.prim_start[j]), int(t.prim_start[j + 1])
+        k0, k1 = int(prim_start[j]), int(prim_start[j + 1])
         for k in range(k0, k1):
             node_parent[k] = above if k == k0 else k - 1
         attach[j] = k1 - 1 if k1 > k0 else above
@@ -89,19 +88,20 @@ def compile_model(sk: Skeleton, bodies: Bodies) -> Compiled:
         if node_parent[k] >= 0:
             node_mass[node_parent[k]] += node_mass[k]
     moved = np.zeros(t.num_params, dtype=bool)
-    np.logical_or.at(moved, t.params, node_mass > 0.0)
-    counts = np.bincount(t.params, minlength=t.num_params)
+    np.logical_or.at(moved, params, node_mass > 0.0)
+    counts = np.bincount(params, minlength=t.num_params)
     nodes = node_tables(
-        t.parents, t.offsets, t.prim_start, attach, arrays.mass, arrays.com, arrays.inertia
+        t.parents, t.offsets, prim_start, attach, arrays.mass, arrays.com, arrays.inertia
     )
     ancestors, ancestor_start = ancestor_lists(node_parent)
-    for a in (node_parent, attach, *nodes, ancestors, ancestor_start):
+    for a in (*nodes_of, node_parent, attach, *nodes, ancestors, ancestor_start):
         a.flags.writeable = False
     model = Model(
-        t.parents, t.offsets, t.prim_start, t.kinds, t.axes, t.params, t.scales, t.biases,
+        t.parents, t.offsets, prim_start, kinds, axes, params, scales, biases,
         node_parent, attach, arrays.mass, arrays.com, arrays.inertia, *nodes,
         ancestors, ancestor_start,
-        bool(np.array_equal(t.params, np.arange(n_nodes))),
+        bool(np.array_equal(params, np.arange(n_nodes))),
+        bool(np.any(kinds >= BALL)),
     )  # fmt: skip
     return Compiled(
         model,
@@ -109,6 +109,33 @@ def compile_model(sk: Skeleton, bodies: Bodies) -> Compiled:
         tuple(int(i) for i in np.flatnonzero(~moved)),
         float(arrays.mass.sum()),
     )
+
+
+def expanded_nodes(
+    prim_start: IntArray,
+    kinds: IntArray,
+    axes: FloatArray,
+    params: IntArray,
+    scales: FloatArray,
+    biases: FloatArray,
+) -> tuple[IntArray, IntArray, FloatArray, IntArray, FloatArray, FloatArray]:
+    """The tables' primitives as one-parameter nodes: an exp-map ball (EXP, three
+    parameters) becomes three consecutive nodes of kinds BALL, BALL + 1, BALL + 2 on its
+    parameters first, first + 1, first + 2; every other primitive is one node of its own
+    kind. Returns the joints' node ranges (J + 1,) and the nodes' kinds, axes (K, 3),
+    parameters, scales and biases."""
+    count = np.where(kinds == EXP, 3, 1)
+    node_start = np.concatenate([[0], np.cumsum(count)]).astype(np.int64)
+    new_start = node_start[prim_start]
+    which = np.repeat(np.arange(kinds.shape[0]), count)
+    sub = np.arange(which.shape[0]) - node_start[which]
+    ball = kinds[which] == EXP
+    new_kinds = np.where(ball, BALL + sub, kinds[which]).astype(np.int64)
+    new_params = (params[which] + np.where(ball, sub, 0)).astype(np.int64)
+    new_scales = np.where(ball, 1.0, scales[which])
+    new_biases = np.where(ball, 0.0, biases[which])
+    new_axes = np.where(ball[:, None], 0.0, axes[which])
+    return new_start, new_kinds, np.ascontiguousarray(new_axes), new_params, new_scales, new_biases
 
 
 def ancestor_lists(node_parent: IntArray) -> tuple[IntArray, IntArray]:

@@ -3,18 +3,22 @@
 A different formulation from the kernels: joint frames from the public ``sk.fk``, node
 frames rebuilt primitive by primitive with 4x4 matrices, spatial inertias as 6x6 matrices
 and cross products as 6x6 operators. The mass matrix comes from RNEA columns and forward
-dynamics from a dense solve, so each compiled algorithm has an independent check.
+dynamics from a dense solve, so each compiled algorithm has an independent check. An
+exp-map ball is one three-column joint here (v = v_λ + S ṙ, a = a_λ + S r̈ + v_λ × S ṙ +
+X J̇ ṙ), its Jacobian J = ∫₀¹ exp(t [r]x) dt and J̇ from matrix exponentials (SciPy's
+``expm`` and ``expm_frechet``), not from the kernels' series.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg import expm, expm_frechet
 
-from animkit.dynamics._model import compiled, gravity_vectors
+from animkit.dynamics._model import BALL, compiled, gravity_vectors
 from animkit.rotations import matrix_from_quat, quat_from_rotvec
 from animkit.skeleton import Skeleton
 from animkit.skeleton._reference import skew
-from animkit.skeleton.tables import ROT, ROTX, ROTY, ROTZ
+from animkit.skeleton.tables import EXP, ROT, ROTX, ROTY, ROTZ
 from animkit.typing import FloatArray
 
 
@@ -32,27 +36,72 @@ def _crf(v: FloatArray) -> FloatArray:
     return -np.swapaxes(_crm(v), -1, -2)
 
 
-def node_quantities(sk: Skeleton, p: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Motion subspaces S (N, K, 6) and node spatial inertias (N, K, 6, 6), world frame."""
+def _ball_block(r: FloatArray, rd: FloatArray | None = None) -> FloatArray:
+    """[[r]x, 1; 0, 0] (6, 6), whose exponential holds J(r) in its upper right block; with
+    ``rd``, the block's derivative along ṙ ([ṙ]x in the corner)."""
+    out = np.zeros((6, 6))
+    out[:3, :3] = skew(r)
+    if rd is None:
+        out[:3, 3:] = np.eye(3)
+    else:
+        out[:3, :3] = skew(rd)
+    return out
+
+
+def exp_jacobian(r: FloatArray) -> FloatArray:
+    """J(r) (N, 3, 3): ω = J(r) ṙ for R = exp([r]x), ω in the frame before the rotation."""
+    return np.stack([expm(_ball_block(x))[:3, 3:] for x in r.reshape(-1, 3)]).reshape(*r.shape, 3)
+
+
+def exp_jacobian_rate(r: FloatArray, rd: FloatArray) -> FloatArray:
+    """J̇ ṙ (N, 3) = d/dt J(r(t)) ṙ."""
+    out = [
+        np.real(expm_frechet(_ball_block(x), _ball_block(x, y), compute_expm=False))[:3, 3:] @ y
+        for x, y in zip(r.reshape(-1, 3), rd.reshape(-1, 3), strict=True)
+    ]
+    return np.asarray(np.stack(out).reshape(r.shape), dtype=np.float64)
+
+
+def node_quantities(
+    sk: Skeleton, p: FloatArray
+) -> tuple[FloatArray, FloatArray, dict[int, FloatArray]]:
+    """Motion subspaces S (N, K, 6) and node spatial inertias (N, K, 6, 6), world frame,
+    and the frame before each ball (N, 4, 4) by the ball's last node."""
     model = compiled(sk).model
     t = sk.tables
     n = p.shape[0]
     world = sk.fk(p)
-    motion = np.zeros((n, t.num_primitives, 6))
-    inertia = np.zeros((n, t.num_primitives, 6, 6))
+    k_count = int(model.prim_start[-1])
+    motion = np.zeros((n, k_count, 6))
+    inertia = np.zeros((n, k_count, 6, 6))
+    balls = {}
     for j in range(t.num_joints):
         par = int(t.parents[j])
         frame = (world[:, par] if par >= 0 else np.tile(np.eye(4), (n, 1, 1))) @ t.offsets[j]
+        node = int(model.prim_start[j])
         for k in range(int(t.prim_start[j]), int(t.prim_start[j + 1])):
-            axis_world = frame[:, :3, :3] @ t.axes[k]
-            value = t.scales[k] * p[:, t.params[k]] + t.biases[k]
+            first = int(t.params[k])
             step = np.tile(np.eye(4), (n, 1, 1))
+            if t.kinds[k] == EXP:
+                r = p[:, first : first + 3]
+                axes = frame[:, :3, :3] @ exp_jacobian(r)
+                for a in range(3):
+                    motion[:, node + a, :3] = axes[:, :, a]
+                    motion[:, node + a, 3:] = np.cross(frame[:, :3, 3], axes[:, :, a])
+                step[:, :3, :3] = [expm(skew(x)) for x in r]
+                balls[node + 2] = frame
+                frame = frame @ step
+                node += 3
+                continue
+            axis_world = frame[:, :3, :3] @ t.axes[k]
+            value = t.scales[k] * p[:, first] + t.biases[k]
+            k_node, node = node, node + 1
             if t.kinds[k] in (ROT, ROTX, ROTY, ROTZ):
-                motion[:, k, :3] = t.scales[k] * axis_world
-                motion[:, k, 3:] = t.scales[k] * np.cross(frame[:, :3, 3], axis_world)
+                motion[:, k_node, :3] = t.scales[k] * axis_world
+                motion[:, k_node, 3:] = t.scales[k] * np.cross(frame[:, :3, 3], axis_world)
                 step[:, :3, :3] = matrix_from_quat(quat_from_rotvec(t.axes[k] * value[:, None]))
             else:
-                motion[:, k, 3:] = t.scales[k] * axis_world
+                motion[:, k_node, 3:] = t.scales[k] * axis_world
                 step[:, :3, 3] = t.axes[k] * value[:, None]
             frame = frame @ step
         node = int(model.attach[j])
@@ -69,7 +118,7 @@ def node_quantities(sk: Skeleton, p: FloatArray) -> tuple[FloatArray, FloatArray
         six[:, 3:, :3] = m * np.swapaxes(cx, -1, -2)
         six[:, 3:, 3:] = m * np.eye(3)
         inertia[:, node] += six
-    return motion, inertia
+    return motion, inertia, balls
 
 
 def rnea_reference(
@@ -78,7 +127,7 @@ def rnea_reference(
     """τ (N, P) for states (N, P) by a 6x6-matrix RNEA."""
     model = compiled(sk).model
     g = np.broadcast_to(gravity_vectors(sk, gravity), (p.shape[0], 3))
-    motion, inertia = node_quantities(sk, p)
+    motion, inertia, balls = node_quantities(sk, p)
     n, k_count = motion.shape[:2]
     vel = np.zeros((n, k_count, 6))
     acc = np.zeros((n, k_count, 6))
@@ -88,10 +137,26 @@ def rnea_reference(
     for k in range(k_count):
         par = int(model.node_parent[k])
         i = int(model.params[k])
-        sq = motion[:, k] * pd[:, i, None]
-        vel[:, k] = (vel[:, par] if par >= 0 else 0.0) + sq
-        acc[:, k] = (acc[:, par] if par >= 0 else base_acc) + motion[:, k] * pdd[:, i, None]
-        acc[:, k] += np.einsum("nab,nb->na", _crm(vel[:, k]), sq)
+        v_up = vel[:, par] if par >= 0 else np.zeros((n, 6))
+        a_up = acc[:, par] if par >= 0 else base_acc
+        if model.kinds[k] in (BALL, BALL + 1):  # the ball moves as one, at its last node
+            vel[:, k], acc[:, k] = v_up, a_up
+            continue
+        if model.kinds[k] == BALL + 2:
+            s = np.swapaxes(motion[:, k - 2 : k + 1], 1, 2)  # (N, 6, 3)
+            sq = np.einsum("nab,nb->na", s, pd[:, i - 2 : i + 1])
+            vel[:, k] = v_up + sq
+            z = exp_jacobian_rate(p[:, i - 2 : i + 1], pd[:, i - 2 : i + 1])
+            before = balls[k]  # the frame before the ball (N, 4, 4)
+            zw = np.einsum("nab,nb->na", before[:, :3, :3], z)
+            extra = np.concatenate([zw, np.cross(before[:, :3, 3], zw)], axis=-1)
+            acc[:, k] = a_up + np.einsum("nab,nb->na", s, pdd[:, i - 2 : i + 1]) + extra
+            acc[:, k] += np.einsum("nab,nb->na", _crm(v_up), sq)
+        else:
+            sq = motion[:, k] * pd[:, i, None]
+            vel[:, k] = v_up + sq
+            acc[:, k] = a_up + motion[:, k] * pdd[:, i, None]
+            acc[:, k] += np.einsum("nab,nb->na", _crm(vel[:, k]), sq)
         momentum = np.einsum("nab,nb->na", inertia[:, k], vel[:, k])
         force[:, k] = np.einsum("nab,nb->na", inertia[:, k], acc[:, k]) + np.einsum(
             "nab,nb->na", _crf(vel[:, k]), momentum

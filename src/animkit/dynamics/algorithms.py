@@ -3,7 +3,10 @@
 Generalized coordinates are the skeleton's parameters p (..., P); ṗ and p̈ their rates; τ
 the generalized forces conjugate to p (a revolute joint's torque, a prismatic joint's force,
 in the mass, length and time units of the figure: N·m and N for URDF). A mimic joint's
-effort goes to its master (τ_p = Gᵀ τ_primitive). Every function takes any leading batch
+effort goes to its master (τ_p = Gᵀ τ_primitive). For an exp-map ball (``BallExp``, R =
+exp([r]x)) ṙ is the rate of the rotation vector, the child's angular velocity in the frame
+before the joint is ω = J(r) ṙ (J the exp map's left Jacobian) and τ_r = J(r)ᵀ times the
+joint's torque; J is invertible for |r| < 2π. Every function takes any leading batch
 shape (the arguments broadcast) and runs compiled; ``gravity`` is the acceleration of free
 fall, (3,) or (..., 3) in the figure's frame; None means 9.81 m/s² against the figure's up
 axis in its unit (see :func:`gravity_vector`).
