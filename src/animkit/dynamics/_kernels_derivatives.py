@@ -34,6 +34,14 @@ def _ball_column(direction, k, params, kinds):
 
 
 @inline
+def _add_world(out, k, ws, x):
+    """out (6,) += the spatial motion of the rotation rate x in node k's frame."""
+    e = core.to_world(k, ws, x)
+    for a in range(6):
+        out[a] += e[a]
+
+
+@inline
 def _forward_direction(n_nodes, direction, node_parent, params, kinds, active):
     """active[k]: some primitive of ``direction`` is on node k's path (k included; every
     node of a ball depends on all three of its parameters)."""
@@ -135,9 +143,7 @@ def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
                         d_motion[k, :] = 0.0
                     if c >= 0:
                         r, rd = core.ball_rates(p[n], pd[n], k, params, kinds)
-                        e = core.to_world(k - sub, ws, ball.column_d(r, c, sub))
-                        for a in range(6):
-                            d_motion[k, a] += e[a]
+                        _add_world(d_motion[k], k - sub, ws, ball.column_d(r, c, sub))
                 else:
                     for a in range(6):
                         base = d_twist[par, a] if inherited else 0.0
@@ -162,9 +168,7 @@ def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
                             d_acc[k, a] += tmp2[a]
                     if c >= 0:
                         r, rd = core.ball_rates(p[n], pd[n], k, params, kinds)
-                        e = core.to_world(k - 2, ws, ball.bias_d_angle(r, rd, c))
-                        for a in range(6):
-                            d_acc[k, a] += e[a]
+                        _add_world(d_acc[k], k - 2, ws, ball.bias_d_angle(r, rd, c))
                 if mass[k] == 0.0:
                     continue
                 # δf = δV ×* (I a) + I (δa - δV × a) + δv ×* (I v)
@@ -211,9 +215,7 @@ def rnea_derivatives_kernel(p, pd, pdd, gravity, model, tau, dtau_dp, dtau_dpd):
                 c = _ball_column(direction, k, params, kinds)
                 if kinds[k] == _B2 and c >= 0:
                     r, rd = core.ball_rates(p[n], pd[n], k, params, kinds)
-                    e = core.to_world(k - 2, ws, ball.bias_d_rate(r, rd, c))
-                    for a in range(6):
-                        d_acc[k, a] += e[a]
+                    _add_world(d_acc[k], k - 2, ws, ball.bias_d_rate(r, rd, c))
                 if mass[k] == 0.0:
                     continue
                 core.inertia_mul(mass[k], first[k], inertia[k], d_acc[k], d_force[k])
