@@ -11,7 +11,7 @@ from scipy.optimize import minimize
 
 import animkit as ak
 from animkit import dynamics as dyn
-from animkit.dynamics.collide import closest_points
+from animkit.dynamics.collide import ContactRows, SpherePairs, closest_points
 from animkit.errors import InputError
 from animkit.skeleton import Free, SkeletonBuilder
 
@@ -224,3 +224,71 @@ def test_a_ball_striking_the_end_of_a_capsule_spins_it_and_never_enters_it() -> 
     spin = sk.jacobian(motion.params[-1], "rod")[3:] @ v[-1]
     assert spin[2] < -0.5  # struck down at +x: the rod turns clockwise about z
     assert v[-1, 7] > -2.0 + 0.5  # the ball was slowed or thrown back
+
+
+def _pile(n_joints: int, rng: np.random.Generator) -> tuple[ak.Skeleton, dyn.Spheres, np.ndarray]:
+    """Free bodies in a 2 m box, three shapes each (spheres and capsules)."""
+    b = SkeletonBuilder()
+    for i in range(n_joints):
+        b.add(f"j{i}", Free("ZYX"))
+    sk = b.build()
+    shapes: list = []
+    for i in range(n_joints):
+        shapes.append((f"j{i}", 0.1))
+        shapes.append((f"j{i}", 0.05, (0.1, 0.0, 0.0)))
+        shapes.append((f"j{i}", 0.04, (0.0, -0.1, 0.0), (0.0, 0.1, 0.05)))
+    p = np.zeros(sk.dof)
+    for i in range(n_joints):
+        p[6 * i : 6 * i + 3] = rng.uniform(0.0, 2.0, 3)
+        p[6 * i + 3 : 6 * i + 6] = rng.uniform(-3.0, 3.0, 3)
+    return sk, dyn.Spheres(shapes, friction=0.4), p
+
+
+def test_the_broad_phase_finds_every_pair_within_the_margin(rng: np.random.Generator) -> None:
+    """120 shapes on 40 bodies: the k-d tree's pairs are, in order, those of all pairs
+    (on different joints) whose gap is within the margin, and perhaps some more."""
+    sk, spheres, p = _pile(40, rng)
+    pairs = SpherePairs(sk, spheres)
+    _, x = pairs.world(sk, p)
+    for margin in (0.0, 0.05, 0.3):
+        near = pairs.near(x, margin)
+        assert near == sorted(near) and set(near) <= set(pairs.pairs)
+        within = {(a, b) for a, b in pairs.pairs if pairs.gap(x, a, b)[0] <= margin}
+        assert within <= set(near) and len(within) > 5
+        assert len(near) < 0.5 * len(pairs.pairs)  # and it is a broad phase
+
+
+def test_the_broad_phase_gives_the_rows_of_all_pairs(rng: np.random.Generator) -> None:
+    sk, spheres, p = _pile(40, rng)
+    pd = rng.normal(size=sk.dof)
+    broad, every = SpherePairs(sk, spheres), SpherePairs(sk, spheres)
+    every.near = lambda x, margin: every.pairs  # type: ignore[method-assign]
+    rows = []
+    for pairs in (broad, every):
+        out = ContactRows()
+        pairs.rows(sk, p, pd, 1 / 240, out)
+        rows.append((np.array(out.rows), *out.arrays()))
+        assert len(out.rows) > 0
+    for a, b in zip(*rows, strict=True):
+        np.testing.assert_array_equal(a, b)
+    corrections = []
+    for pairs in (broad, every):
+        found: tuple[list, list] = ([], [])
+        pairs.corrections(sk, p + 0.01 * pd, p, 1e-6, 1e-2, *found)
+        corrections.append(found)
+    assert corrections[0][1] and corrections[0][1] == corrections[1][1]
+    np.testing.assert_array_equal(np.array(corrections[0][0]), np.array(corrections[1][0]))
+
+
+def test_a_falling_pile_is_the_same_with_all_pairs(monkeypatch, rng) -> None:
+    sk, spheres, p = _pile(6, rng)
+    p[1::6] += 1.0  # above the ground
+    sk = sk.with_bodies(dyn.Bodies({
+        f"j{i}": dyn.Body(1.0, (0, 0, 0), np.eye(3) * 0.01) for i in range(6)
+    }))  # fmt: skip
+    floor = dyn.Ground(friction=0.5)
+    run = lambda: dyn.simulate(sk, p, np.zeros(sk.dof), 0.5, contacts=[floor, spheres])  # noqa: E731
+    broad = run().params
+    monkeypatch.setattr(SpherePairs, "near", lambda self, x, margin: self.pairs)
+    every = run().params
+    np.testing.assert_array_equal(broad, every)

@@ -11,24 +11,10 @@ import pytest
 import animkit.dynamics as dyn
 from animkit import channels as ch
 from animkit.errors import InputError
-from animkit.skeleton import Ball, Free, Prismatic, Revolute, SkeletonBuilder
-from animkit.skeleton.frames import with_frame
+from animkit.skeleton import Revolute, SkeletonBuilder
+from tests.dynamics.simulate_figures import block, floating_figure, pendulum_chain
 
-
-def _pendulum_chain():
-    sk = (
-        SkeletonBuilder()
-        .add("a", Revolute((1, 0, 0)), offset=(0, 0, 2))
-        .add("b", Ball("XYZ"), parent="a", offset=(0, 0.1, -0.5))
-        .add("c", Revolute((0.3, 1, 0)), parent="b", offset=(0, 0, -0.4))
-        .build()
-    )
-    sk = with_frame(sk, up_axis="z")  # these figures are drawn Z-up
-    return sk.with_bodies(dyn.Bodies({
-        "a": dyn.Body(1.0, (0, 0.1, -0.25), (0.02, 0.03, 0.01)),
-        "b": dyn.Body(0.7, (0, 0, -0.2), (0.01, 0.02, 0.015)),
-        "c": dyn.Body(0.4, (0.05, 0, -0.15), (0.01, 0.01, 0.005)),
-    }))  # fmt: skip
+_pendulum_chain = pendulum_chain  # the report tests' figure
 
 
 def _energy_error(sk, p0, pd0, dt, duration=1.0):
@@ -40,7 +26,7 @@ def _energy_error(sk, p0, pd0, dt, duration=1.0):
 
 def test_passive_figure_keeps_its_energy() -> None:
     """Relative to the largest kinetic energy (the energy that changes hands)."""
-    sk = _pendulum_chain()
+    sk = pendulum_chain()
     p0, pd0 = np.array([1.0, 0.3, -0.2, 0.4, 0.5]), np.array([0.0, 1.0, 0.0, -0.5, 1.0])
     assert _energy_error(sk, p0, pd0, dt=1e-4) < 1e-6
     errors = [_energy_error(sk, p0, pd0, dt) for dt in (4e-3, 2e-3, 1e-3)]
@@ -48,26 +34,10 @@ def test_passive_figure_keeps_its_energy() -> None:
     assert errors[1] < 0.5 * errors[0] and errors[2] < 0.5 * errors[1]
 
 
-def _floating_figure():
-    sk = (
-        SkeletonBuilder()
-        .add("root", Free("ZYX"), offset=(0, 0, 1))
-        .add("arm", Revolute((0, 1, 0)), parent="root", offset=(0.2, 0, 0.1))
-        .add("leg", Ball("XYZ"), parent="root", offset=(0, -0.1, -0.3))
-        .build()
-    )
-    sk = with_frame(sk, up_axis="z")  # these figures are drawn Z-up
-    return sk.with_bodies(dyn.Bodies({
-        "root": dyn.Body(5.0, (0, 0, 0), (0.2, 0.3, 0.25)),
-        "arm": dyn.Body(1.0, (0.2, 0, 0), (0.01, 0.03, 0.03)),
-        "leg": dyn.Body(2.0, (0, 0, -0.2), (0.04, 0.04, 0.01)),
-    }))  # fmt: skip
-
-
 def test_momentum_of_a_free_figure_in_flight() -> None:
     """A tumbling figure in flight: linear momentum changes by its weight, angular momentum
     about the centre of mass stays, both to rounding over 500 steps."""
-    sk = _floating_figure()
+    sk = floating_figure()
     p0 = np.array([0, 0, 1.0, 0.1, 0.2, -0.1, 0.3, 0.2, -0.4, 0.1])
     pd0 = np.array([0.5, -0.2, 2.0, 3.0, -2.5, 4.0, 2.0, -1.0, 0.5, 1.5])
     mass = dyn.total_mass(sk)
@@ -88,7 +58,7 @@ def test_a_torque_on_the_root_changes_the_angular_momentum() -> None:
     the root's first rotation (about the world z) is a moment from the world whose z part is
     τ, so it adds τ t to the z angular momentum about the centre of mass (to the step's
     second order)."""
-    sk = _floating_figure()
+    sk = floating_figure()
     p0 = np.array([0, 0, 1.0, 0.1, 0.2, -0.1, 0.3, 0.2, -0.4, 0.1])
     pd0 = np.array([0.5, -0.2, 2.0, 1.0, -0.5, 0.7, 2.0, -1.0, 0.5, 1.5])
     tau = np.zeros(sk.dof)
@@ -98,27 +68,15 @@ def test_a_torque_on_the_root_changes_the_angular_momentum() -> None:
     np.testing.assert_allclose(spin, spin[0] + 0.8 * motion.times, rtol=0, atol=1e-5)
 
 
-def _block():
-    sk = (
-        SkeletonBuilder()
-        .add("x", Prismatic((1, 0, 0)))
-        .add("y", Prismatic((0, 1, 0)), parent="x")
-        .add("block", Prismatic((0, 0, 1)), parent="y")
-        .build()
-    )
-    sk = with_frame(sk, up_axis="z")  # these figures are drawn Z-up
-    return sk.with_bodies(dyn.Bodies({"block": dyn.Body(2.0, (0, 0, 0), (0.1, 0.1, 0.1))}))
-
-
 def test_a_point_mass_at_rest_on_the_ground_stays() -> None:
-    sk = _block()
+    sk = block()
     ground = dyn.Ground(height=0.0, friction=0.5, points=["block"])
     motion = dyn.simulate(sk, [0.3, -0.2, 0.0], [0, 0, 0], 1.0, contacts=ground)
     np.testing.assert_allclose(motion.params, [[0.3, -0.2, 0.0]] * motion.num_frames, atol=1e-9)
 
 
 def test_a_falling_point_mass_lands_and_bounces() -> None:
-    sk = _block()
+    sk = block()
     ground = dyn.Ground(friction=0.5, restitution=0.5, points=["block"])
     motion = dyn.simulate(sk, [0, 0, 1.0], [0, 0, 0], 1.2, dt=1e-3, contacts=ground)
     z, vz = motion.params[:, 2], motion.velocities[:, 2]
@@ -133,7 +91,7 @@ def test_a_falling_point_mass_lands_and_bounces() -> None:
 def test_a_block_on_a_slope_sticks_below_atan_mu_and_slides_above(degrees: float) -> None:
     """The slope is the ground under gravity tilted by the slope's angle; μ = 0.5 (the
     critical angle 26.57°). Sliding follows a = g (sin θ - μ cos θ)."""
-    sk = _block()
+    sk = block()
     mu, theta = 0.5, math.radians(degrees)
     gravity = 9.81 * np.array([math.sin(theta), 0.0, -math.cos(theta)])
     ground = dyn.Ground(friction=mu, points=["block"])
@@ -183,7 +141,7 @@ def test_a_ragdoll_at_a_long_step_stays_out_of_the_ground_and_inside_its_limits(
 
 
 def test_damping_drains_energy_and_tau_drives() -> None:
-    sk = _pendulum_chain()
+    sk = pendulum_chain()
     p0, pd0 = np.array([1.0, 0.3, -0.2, 0.4, 0.5]), np.zeros(5)
     motion = dyn.simulate(sk, p0, pd0, 2.0, dt=2e-3, damping=0.5)
     kinetic, potential = dyn.energy(sk, motion.params, motion.velocities)
@@ -203,7 +161,7 @@ def test_damping_drains_energy_and_tau_drives() -> None:
 
 
 def test_bad_input_is_refused() -> None:
-    sk = _block()
+    sk = block()
     with pytest.raises(InputError, match="duration"):
         dyn.simulate(sk, [0, 0, 0], [0, 0, 0], -1.0)
     with pytest.raises(InputError, match="p0: expected 3"):

@@ -2,20 +2,13 @@
 
 from __future__ import annotations
 
-import textwrap
-
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-import animkit as ak
 from animkit import dynamics as dyn
-from animkit.io import parse_scene
 from animkit.skeleton import Free, SkeletonBuilder
-
-
-def scene_of(text: str) -> ak.io.Scene:
-    return parse_scene(textwrap.dedent(text), base_dir=".")
+from tests.io.scene_text import scene_of
 
 
 def test_a_ball_dropped_on_a_resting_ball_bounces_off_it() -> None:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -14,19 +13,9 @@ from scipy.integrate import solve_ivp
 
 import animkit as ak
 from animkit.cli import main
-from animkit.io import SceneError, parse_scene
+from tests.io.scene_text import problems_of, scene_of
 
 G = 9.81
-
-
-def scene_of(text: str, base: Path | str = ".") -> ak.io.Scene:
-    return parse_scene(textwrap.dedent(text), base_dir=base)
-
-
-def problems_of(text: str) -> list[str]:
-    with pytest.raises(SceneError) as info:
-        scene_of(text)
-    return [str(p) for p in info.value.problems]
 
 
 def test_a_dropped_ball_falls_by_half_g_t_squared() -> None:

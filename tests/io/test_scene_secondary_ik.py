@@ -10,7 +10,8 @@ import pytest
 
 import animkit as ak
 from animkit.cli import main
-from animkit.io import SceneError, parse_scene
+from animkit.io import parse_scene
+from tests.io.scene_text import problems_of
 
 ARM = """\
 fps: 30
@@ -109,9 +110,7 @@ def test_the_converted_scene_carries_the_spring(moving: ak.io.Scene, tmp_path: P
 
 
 def test_a_chain_joint_that_the_ik_moves_is_refused_naming_both_places() -> None:
-    with pytest.raises(SceneError) as info:
-        parse_scene(ARM.format(end="[0.8, 1.5, 0]", joints="a1, elbow"))
-    problems = [str(p) for p in info.value.problems]
+    problems = problems_of(ARM.format(end="[0.8, 1.5, 0]", joints="a1, elbow"))
     assert any(
         ":19: skeletons[0].modifiers[0].secondary.joints[1]: joint 'elbow' is moved by the IK "
         "constraint skeletons[0].ik[0].position (on 'hand')" in p

@@ -37,6 +37,7 @@ from animkit.dynamics.quantities import (
 from animkit.dynamics.report import MotionDynamics, motion_dynamics, save_dynamics_plot
 from animkit.dynamics.secondary import secondary
 from animkit.dynamics.simulate import Ground, SimulatedMotion, simulate
+from animkit.dynamics.simulate_system import joint_armature
 from animkit.dynamics.urdf import load_urdf_with_bodies, urdf_bodies
 
 __all__ = [
@@ -58,6 +59,7 @@ __all__ = [
     "gravity_vector",
     "inverse_dynamics",
     "inverse_dynamics_derivatives",
+    "joint_armature",
     "load_urdf_with_bodies",
     "mass_matrix",
     "motion_dynamics",

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 from animkit.errors import InputError
 from animkit.skeleton import Skeleton
@@ -193,12 +194,34 @@ class SpherePairs:
         n = len(items)
         pairs = [(a, b) for a in range(n) for b in range(a + 1, n)]
         self.pairs = [(a, b) for a, b in pairs if self.joints[a] != self.joints[b]]
+        half = 0.5 * np.linalg.norm(self.ends[1] - self.ends[0], axis=1)
+        self.bound = self.radii + half  # the bounding spheres about the segments' middles
 
     def world(self, sk: Skeleton, p: FloatArray) -> tuple[FloatArray, FloatArray]:
         """(joint frames (S, 4, 4), segment ends (2, S, 3)) of the shapes in the world."""
         frames = sk.fk(p)[self.joints]
         ends = np.einsum("sab,esb->esa", frames[:, :3, :3], self.ends) + frames[:, :3, 3]
         return frames, ends
+
+    def near(self, x: FloatArray, margin: float) -> list[tuple[int, int]]:
+        """The pairs (a < b, on different joints, in the order of ``pairs``) whose bounding
+        spheres come within ``margin`` of each other, for segment ends x (2, S, 3): the
+        broad phase (a k-d tree's pairs within the largest reach, then each pair's own);
+        every other pair's gap is larger than ``margin``."""
+        if not self.pairs:
+            return []
+        centres = 0.5 * (x[0] + x[1])
+        reach = 2.0 * float(self.bound.max()) + margin
+        found = cKDTree(centres).query_pairs(reach * (1 + 1e-9) + 1e-9, output_type="ndarray")
+        if found.shape[0] == 0:
+            return []
+        a, b = found.min(axis=1), found.max(axis=1)
+        dist = np.linalg.norm(centres[b] - centres[a], axis=1)
+        slack = 1e-9 * (reach + 1.0)  # rounding: a pair at the margin is kept
+        keep = dist <= self.bound[a] + self.bound[b] + margin + slack
+        keep &= self.joints[a] != self.joints[b]
+        order = np.lexsort((b[keep], a[keep]))
+        return list(zip(a[keep][order].tolist(), b[keep][order].tolist(), strict=True))
 
     def gap(self, x: FloatArray, a: int, b: int) -> tuple[float, FloatArray, FloatArray]:
         """(gap, unit normal from shape a to shape b (3,), the surface points (2, 3) that
@@ -228,7 +251,7 @@ class SpherePairs:
             return
         frames, x = self.world(sk, p)
         reach = 10.0 * h * (np.abs(pd).sum() + 1.0) + 1e-9  # a cheap test before the Jacobians
-        for a, b in self.pairs:
+        for a, b in self.near(x, reach):
             gap = self.gap(x, a, b)[0]
             if gap > reach:
                 continue
@@ -254,7 +277,7 @@ class SpherePairs:
             return
         _, x_old = self.world(sk, p_old)
         frames, x = self.world(sk, p)
-        for a, b in self.pairs:
+        for a, b in self.near(x, 0.0):
             gap = self.gap(x, a, b)[0]
             if gap < -slop and self.gap(x_old, a, b)[0] > -deep:
                 jac, normal = self.jacobian(sk, p, frames, x, a, b)
