@@ -56,7 +56,7 @@ def main() -> None:
     print(f"{'shapes':>7} {'pairs':>7} {'kept':>6} {'broad ms':>9} {'all ms':>8} {'ratio':>6}")
     for bodies in args.bodies:
         sk, spheres, p = pile(bodies, rng)
-        pd = rng.normal(size=sk.dof)
+        pd = 0.02 * rng.normal(size=sk.dof)  # a settling pile: slow bodies
         broad, every = SpherePairs(sk, spheres), SpherePairs(sk, spheres)
         every.near = lambda x, margin, every=every: every.pairs  # type: ignore[method-assign]
 

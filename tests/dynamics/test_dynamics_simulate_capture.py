@@ -32,13 +32,13 @@ def test_a_capture_figure_falls_onto_the_ground_at_one_step_per_frame() -> None:
 def test_a_capture_ragdoll_falls_lands_and_comes_to_rest() -> None:
     """The capture figure's Euler-angle wrists and fingers (mass-matrix diagonals down to
     8e-5 kg m²) spin up to gimbal lock within 0.3 s of a fall without armature; with
-    :func:`dyn.joint_armature` (a tenth of each segment's inertia) it falls 2 s onto the
-    ground, every joint a contact point, and comes to rest: the kinetic energy below 2 % of
-    its peak, no joint more than 5 mm in the ground, and the same end state at 1, 2 and 4
-    steps per frame (the centre of mass and the hips within 10 cm: the tumble is chaotic,
-    its rest pose close)."""
+    :func:`dyn.joint_armature` (a tenth of each segment's inertia at the start) it falls
+    2 s onto the ground, every joint a contact point, and comes to rest: the kinetic energy
+    below 2 % of its peak, no joint more than 5 mm in the ground, and the same end state at
+    1, 2 and 4 steps per frame (the centre of mass and the hips within 10 cm: the tumble is
+    chaotic, its rest pose close)."""
     sk, p0, pd0 = capture()
-    armature = dyn.joint_armature(sk)
+    armature = dyn.joint_armature(sk, pose=p0)
     floor = dyn.Ground(friction=0.8)
     ends = []
     for substeps in (1, 2, 4):

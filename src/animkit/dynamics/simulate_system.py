@@ -64,17 +64,23 @@ def per_param(sk: Skeleton, value: ArrayLike, name: str, root_too: bool) -> Floa
     return arr
 
 
-def joint_armature(sk: Skeleton, fraction: float = 0.1) -> FloatArray:
+def joint_armature(
+    sk: Skeleton, fraction: float = 0.1, pose: ArrayLike | None = None
+) -> FloatArray:
     """Armature per parameter (P,) scaled to the segments: ``fraction`` of the inertia each
-    parameter turns in the rest pose (the mass matrix's diagonal there: the composite body
+    parameter turns at ``pose`` (P,), default the rest pose (the mass matrix's diagonal
+    there: the composite body
     below the parameter about its axis, mass x length² for an angle, mass for a length),
     none on a free root's chain. For :func:`animkit.dynamics.simulate`'s ``armature``:
     a ragdoll of a capture figure (Euler-angle wrists and fingers, diagonals of 1e-4 kg m²)
     then falls, lands and comes to rest at one step per 1/240 s."""
     if not (math.isfinite(fraction) and fraction >= 0):
         raise InputError(f"joint_armature: fraction: expected a number >= 0, found {fraction!r}")
+    p = np.array(sk.rest if pose is None else pose, dtype=np.float64)
+    if p.shape != (sk.dof,) or not np.isfinite(p).all():
+        raise InputError(f"joint_armature: pose: expected {sk.dof} finite numbers")
     out = np.empty((1, sk.dof, sk.dof))
-    _CRBA(sk.rest[None].astype(np.float64), compiled(sk).model, out)
+    _CRBA(p[None], compiled(sk).model, out)
     arm = fraction * np.diagonal(out[0]).copy()
     root = root_params(compiled(sk).model)
     if root is not None:
