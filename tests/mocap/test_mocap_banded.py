@@ -8,8 +8,10 @@ import scipy.linalg
 from animkit.mocap._banded import (
     HeldSystem,
     accumulate,
+    factor_held,
     solve_block_tridiagonal,
     solve_block_tridiagonal_reference,
+    solve_factored,
     solve_held,
     solve_held_reference,
 )
@@ -113,3 +115,21 @@ def test_held_solve_matches_numpy_and_holds(rng):
         free = ~held.reshape(-1)
         resid = dense @ x.reshape(-1) + g.reshape(-1)
         np.testing.assert_allclose(resid[free], 0.0, atol=1e-9)
+
+
+def test_one_factorization_solves_any_gradient_and_held_values(rng):
+    """factor_held once, solve_factored for two right-hand sides: each the held solve of
+    its own system (numpy reference), the frame with nothing free and the last included."""
+    for frames, p in ((1, 5), (4, 3), (12, 30)):
+        a, b, _ = _system(rng, frames, p)
+        diag = rng.uniform(0, 1, size=(frames, p))
+        held = rng.random((frames, p)) < 0.3
+        if frames > 3:
+            held[1] = True
+        factors = factor_held(a, diag, b, held)
+        for _ in range(2):
+            g, d = rng.normal(size=(frames, p)), rng.normal(size=(frames, p))
+            x = solve_factored(factors, g, d)
+            system = HeldSystem(a, diag, b, g, held, d)
+            np.testing.assert_allclose(x, solve_held_reference(system), atol=1e-10)
+            np.testing.assert_array_equal(x[held], d[held])

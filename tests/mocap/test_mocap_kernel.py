@@ -111,6 +111,36 @@ def test_compiled_evaluator_matches_numpy_on_every_primitive(rng):
     ]
 
 
+def test_a_steps_test_writes_only_the_frames_whose_cost_falls(rng):
+    """Compiled.step: frames at most their limit are written as a full evaluation writes
+    them; the others (and those with a NaN limit) keep the arrays' old rows."""
+    sk = _figure()
+    frames = 9
+    joints = [1, 3, 6, 7]
+    q = rng.uniform(-1, 1, size=(frames, sk.dof))
+    x = sk.fk(q + 0.2 * rng.normal(size=q.shape))
+    prob = Problem(
+        sk, 0.9, joints, rng.uniform(0.2, 1.0, size=len(joints)), x[:, joints][..., :3, 3],
+        [2], np.array([0.4]), x[:, [2]][..., :3, :3], [6], rng.random((frames, 1)) > 0.3,
+        x[:, [6]][..., :3, 3] + 0.01,
+    )  # fmt: skip
+    cp = Compiled(prob)
+    sel = cp.solved
+    old = cp(q[:, sel])
+    q_new = q[:, sel] + 0.1 * rng.normal(size=(frames, len(sel)))
+    new = cp(q_new)
+    limit = np.where(rng.random(frames) < 0.5, new[0] + 1e-9, new[0] - 1e-6)
+    limit[[0, 4]] = np.nan  # not evaluated
+    state = tuple(np.array(a) for a in old)
+    kept = cp.step(q_new, limit, state)
+    expected = np.isfinite(limit) & (new[0] <= limit)
+    assert expected.any() and (~expected).any()
+    np.testing.assert_array_equal(kept, expected)
+    for got, before, after in zip(state, old, new, strict=True):
+        np.testing.assert_array_equal(got[kept], after[kept])  # type: ignore[index]
+        np.testing.assert_array_equal(got[~kept], before[~kept])  # type: ignore[index]
+
+
 def test_compiled_evaluator_matches_numpy_on_a_retarget(rng, cmu_planted, human):
     cmu = cmu_planted
     captured: list[tuple[Problem, np.ndarray]] = []

@@ -16,14 +16,17 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from animkit.mocap._compact import held_kernel
+from animkit.mocap._compact import held_factor, held_kernel, held_solve
 from animkit.typing import FloatArray, IntArray
 
 __all__ = [
+    "HeldFactors",
     "HeldSystem",
     "accumulate",
+    "factor_held",
     "solve_block_tridiagonal",
     "solve_block_tridiagonal_reference",
+    "solve_factored",
     "solve_held",
     "solve_held_reference",
     "workspace",
@@ -69,7 +72,7 @@ class HeldSystem(NamedTuple):
 def solve_held(system: HeldSystem, work: FloatArray | None = None) -> FloatArray:
     """The step x (F, P) of a :class:`HeldSystem` (compiled): each frame factored on its free
     unknowns only (:func:`animkit.mocap._compact.held_kernel`). ``work``: room for the
-    frames' inverses, at least (F - 1, P * P) (a buffer kept between calls saves mapping in
+    frames' inverses, at least (F, P * P) (a buffer kept between calls saves mapping in
     fresh memory each time); None: allocated here."""
     a, diag, b, g, held, d = system
     out = np.empty_like(g)
@@ -87,10 +90,57 @@ def solve_held(system: HeldSystem, work: FloatArray | None = None) -> FloatArray
     return out
 
 
+class HeldFactors(NamedTuple):
+    """The factorization of a :class:`HeldSystem`'s matrix (:func:`factor_held`), that
+    :func:`solve_factored` solves for any gradient and held values: the blocks a (F, P, P),
+    the off-diagonals b (F - 1, P, at least one row) and held (F, P) it was made with, and
+    each frame's inverse on its free unknowns (inv), free unknowns (free, where, sizes)."""
+
+    a: FloatArray
+    b: FloatArray
+    held: NDArray[np.bool_]
+    inv: FloatArray
+    free: IntArray
+    where: IntArray
+    sizes: IntArray
+
+
+def factor_held(
+    a: FloatArray,
+    diag: FloatArray,
+    b: FloatArray,
+    held: NDArray[np.bool_],
+    work: FloatArray | None = None,
+) -> HeldFactors:
+    """The factorization of the matrix of ``HeldSystem(a, diag, b, ., held, .)`` (compiled,
+    :func:`animkit.mocap._compact.held_factor`); ``work`` as :func:`solve_held` takes it
+    (the factors live in it until it is used again)."""
+    f, p = a.shape[0], a.shape[1]
+    bb = np.ascontiguousarray(b if len(b) else np.zeros((1, p)))
+    a = np.ascontiguousarray(a)
+    held = np.ascontiguousarray(held)
+    inv = workspace(work, f, p)
+    free = np.empty((f, p), dtype=np.int64)
+    where = np.empty((f, p), dtype=np.int64)
+    count = np.zeros(f, dtype=np.int64)
+    held_factor(a, np.ascontiguousarray(diag), bb, held, inv, free, where, count)
+    return HeldFactors(a, bb, held, inv, free, where, count)
+
+
+def solve_factored(factors: HeldFactors, g: FloatArray, d: FloatArray) -> FloatArray:
+    """The step x (F, P) of the factored system for the gradient g (F, P) and the held
+    unknowns' values d (F, P): :func:`solve_held` without its factorization."""
+    out = np.empty_like(g)
+    a, b, held, inv, free, where, count = factors
+    held_solve(a, b, np.ascontiguousarray(g), held, np.ascontiguousarray(d), inv, free,
+               where, count, out)  # fmt: skip
+    return out
+
+
 def workspace(work: FloatArray | None, frames: int, p: int) -> FloatArray:
     """``work`` if it has room for the inverses of a solve of ``frames`` frames of p unknowns
     (:func:`solve_held`), else a new array that has."""
-    rows, size = max(frames - 1, 1), p * p
+    rows, size = max(frames, 1), p * p
     if work is not None and work.shape[0] >= rows and work.shape[1] >= size:
         return work
     return np.empty((rows, size))

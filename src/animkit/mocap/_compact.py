@@ -19,7 +19,7 @@ from typing import Any
 import numba
 import numpy as np
 
-__all__ = ["held_kernel"]
+__all__ = ["held_factor", "held_kernel", "held_solve"]
 
 #: Block size of the triangular inverse (smaller factors are inverted by rows).
 SMALL = 24
@@ -107,25 +107,21 @@ def _cholesky_solve(lo: Any, r: Any, out: Any) -> None:  # pragma: no cover
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False, fastmath={"reassoc", "contract"})
-def held_kernel(
-    a: Any, diag: Any, b: Any, g: Any, held: Any, d: Any, out: Any, inv: Any
+def held_factor(
+    a: Any, diag: Any, b: Any, held: Any, inv: Any, free: Any, where: Any, count: Any
 ) -> None:  # pragma: no cover
-    """The step into out (F, P) of ``(A_f + diag(diag_f)) x_f + b_{f-1} x_{f-1} + b_f x_{f+1}
-    = -g_f`` for the free unknowns and ``x = d`` where held (F, P); contiguous arrays, b of
-    at least one row (see :func:`animkit.mocap._banded.solve_held`). inv: at least
-    (F - 1, P * P), room for each frame's inverse on its free unknowns (k x k)."""
+    """The forward sweep's factorization of the system of :func:`held_kernel` (no
+    right-hand side): each frame's Schur complement on its free unknowns, its inverse into
+    inv[f] (k x k; the last frame: its Cholesky factor); free (F, P), where (F, P) and
+    count (F,): each frame's free unknowns, an unknown's place among them (or -1), and how
+    many. :func:`held_solve` then solves for any gradient and held values."""
     n_frames, p, _ = a.shape
     last = n_frames - 1
-    free = np.empty((n_frames, p), dtype=np.int64)  # free unknowns of each frame, in order
-    where = np.empty((n_frames, p), dtype=np.int64)  # an unknown's place among them, or -1
-    count = np.zeros(n_frames, dtype=np.int64)
-    y = np.empty((n_frames, p))
-    r = np.empty(p)
     bb = np.empty(p)
     at = np.empty(p, dtype=np.int64)
     buf = np.empty(p * p)
     for f in range(n_frames):
-        af, hf, df = a[f], held[f], d[f]
+        af, hf = a[f], held[f]
         k = 0
         for i in range(p):
             if hf[i]:
@@ -135,6 +131,51 @@ def held_kernel(
                 free[f, k] = i
                 k += 1
         count[f] = k
+        if k == 0:
+            continue
+        idx = free[f, :k]
+        sub = buf[: k * k].reshape((k, k))
+        for u in range(k):
+            row = af[idx[u]]
+            su = sub[u]
+            for v in range(k):
+                su[v] = row[idx[v]]
+            su[u] += diag[f, idx[u]]
+        if f > 0 and count[f - 1] > 0:  # minus b_{f-1} S_{f-1}^-1 b_{f-1} on the shared unknowns
+            kp = count[f - 1]
+            prev = inv[f - 1, : kp * kp].reshape((kp, kp))
+            for u in range(k):
+                i = idx[u]
+                w = where[f - 1, i]
+                at[u] = max(w, 0)
+                bb[u] = b[f - 1, i] if w >= 0 else 0.0
+            for u in range(k):
+                bu = bb[u]
+                if bu != 0.0:
+                    pu = prev[at[u]]
+                    su = sub[u]
+                    for v in range(k):
+                        su[v] -= bu * pu[at[v]] * bb[v]
+        lo = np.linalg.cholesky(sub)
+        if f == last:
+            inv[f, : k * k] = lo.reshape(k * k)
+        else:
+            inv[f, : k * k] = _gram(_lower_inverse(lo)).reshape(k * k)
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False, fastmath={"reassoc", "contract"})
+def held_solve(
+    a: Any, b: Any, g: Any, held: Any, d: Any, inv: Any, free: Any, where: Any, count: Any, out: Any
+) -> None:  # pragma: no cover
+    """The step into out (F, P) from the factorization of :func:`held_factor` (whose held
+    unknowns are ``held``), for the gradient g (F, P) and held values d (F, P)."""
+    n_frames, p, _ = a.shape
+    last = n_frames - 1
+    y = np.empty((n_frames, p))
+    r = np.empty(p)
+    for f in range(n_frames):
+        af, hf, df = a[f], held[f], d[f]
+        k = count[f]
         for i in range(p):  # rhs: -g minus what the held steps move
             r[i] = -g[f, i]
         if k < p:
@@ -158,39 +199,17 @@ def held_kernel(
         if k == 0:
             continue
         idx = free[f, :k]
-        sub = buf[: k * k].reshape((k, k))
         rc = np.empty(k)
         for u in range(k):
-            row = af[idx[u]]
-            su = sub[u]
-            for v in range(k):
-                su[v] = row[idx[v]]
-            su[u] += diag[f, idx[u]]
-            rc[u] = r[idx[u]]
-        if f > 0 and count[f - 1] > 0:  # minus b_{f-1} S_{f-1}^-1 b_{f-1} on the shared unknowns
-            kp = count[f - 1]
-            prev = inv[f - 1, : kp * kp].reshape((kp, kp))
-            for u in range(k):
-                i = idx[u]
-                w = where[f - 1, i]
-                at[u] = max(w, 0)
-                bb[u] = b[f - 1, i] if w >= 0 else 0.0
-                rc[u] -= bb[u] * y[f - 1, i]
-            for u in range(k):
-                bu = bb[u]
-                if bu != 0.0:
-                    pu = prev[at[u]]
-                    su = sub[u]
-                    for v in range(k):
-                        su[v] -= bu * pu[at[v]] * bb[v]
-        lo = np.linalg.cholesky(sub)
+            i = idx[u]
+            rc[u] = r[i]
+            if f > 0 and where[f - 1, i] >= 0:
+                rc[u] -= b[f - 1, i] * y[f - 1, i]
         yf = np.empty(k)
         if f == last:
-            _cholesky_solve(lo, rc, yf)
+            _cholesky_solve(inv[f, : k * k].reshape((k, k)), rc, yf)
         else:
-            s = _gram(_lower_inverse(lo))
-            inv[f, : k * k] = s.reshape(k * k)
-            yf[:] = np.dot(s, rc)
+            yf[:] = np.dot(inv[f, : k * k].reshape((k, k)), rc)
         for u in range(k):
             y[f, idx[u]] = yf[u]
     out[last] = y[last]
@@ -208,3 +227,20 @@ def held_kernel(
         corr = np.dot(s, bx[:k])
         for u in range(k):
             out[f, idx[u]] -= corr[u]
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def held_kernel(
+    a: Any, diag: Any, b: Any, g: Any, held: Any, d: Any, out: Any, inv: Any
+) -> None:  # pragma: no cover
+    """The step into out (F, P) of ``(A_f + diag(diag_f)) x_f + b_{f-1} x_{f-1} + b_f x_{f+1}
+    = -g_f`` for the free unknowns and ``x = d`` where held (F, P); contiguous arrays, b of
+    at least one row (see :func:`animkit.mocap._banded.solve_held`). inv: at least
+    (F, P * P), room for each frame's inverse on its free unknowns (k x k): the
+    factorization (:func:`held_factor`), then the sweeps (:func:`held_solve`)."""
+    n_frames, p, _ = a.shape
+    free = np.empty((n_frames, p), dtype=np.int64)
+    where = np.empty((n_frames, p), dtype=np.int64)
+    count = np.zeros(n_frames, dtype=np.int64)
+    held_factor(a, diag, b, held, inv, free, where, count)
+    held_solve(a, b, g, held, d, inv, free, where, count, out)

@@ -21,6 +21,7 @@ from typing import Any, NamedTuple
 
 import numba
 import numpy as np
+from numpy.typing import NDArray
 
 from animkit.skeleton import Skeleton
 from animkit.skeleton.tables import EXP, PRIMITIVE_KINDS, TRANS, TX, TY, TZ, ChainTables
@@ -242,7 +243,9 @@ def _accumulate(
 
 
 @numba.njit(cache=True, nogil=True, boundscheck=False)
-def evaluate(q: Any, first: int, problem: Any, normal: bool, out: Any) -> None:  # pragma: no cover
+def evaluate(
+    q: Any, first: int, problem: Any, normal: bool, out: Any, limit: Any
+) -> None:  # pragma: no cover
     """Every frame's cost, contact residuals and (``normal``) normal equations, in place.
 
     Args:
@@ -255,19 +258,25 @@ def evaluate(q: Any, first: int, problem: Any, normal: bool, out: Any) -> None: 
             con_r (C,), con_w (2,) 1 / L and the contact weight, con_mask (F, C), con_t
             (F, C, 3) places / L, shift (F, C, 3) the multipliers' shifts; prior (n,) and
             prior_s (n,) (no prior where prior_s is 0).
-        out: (cost, con_raw, h, g): cost (F,), half the sum of squares; con_raw (F, C, 3),
-            (x - place) / L on planted frames, 0 elsewhere; h (F, n, n) and g (F, n) (zeroed
-            here; written only when ``normal``).
+        out: (cost, con_raw, h, g, kept): cost (F,), half the sum of squares; con_raw
+            (F, C, 3), (x - place) / L on planted frames, 0 elsewhere; h (F, n, n) and g
+            (F, n) (written only when ``normal``); kept (F,) bool, the frames written.
+        limit: (F,) or (0,): a frame is written only where its cost is finite and at most
+            its limit (a step's test: a frame whose step fails keeps what the arrays held,
+            and its Jacobian is not formed), and a frame whose limit is NaN is not even
+            evaluated (a frame that does not move); (0,): every frame written.
     """
-    full, solved, slot_parent, slot_offset, prim_start, prim_i, prim_f = problem[:7]
-    joint_slot, chain_start, chain_prim, chain_col, col_start, col_index = problem[7:13]
+    full, solved, slot_parent, prim_i = problem[0], problem[1], problem[2], problem[5]
+    joint_slot, col_start = problem[7], problem[11]
     pos_r, pos_w, pos_t, ori_r, ori_w, ori_t = problem[13:19]
     con_r, con_w, con_mask, con_t, shift, prior, prior_s = problem[19:]
-    cost, con_raw, h, g = out
+    cost, con_raw, h, g, kept = out
+    check = limit.shape[0] > 0
     n_frames, n = q.shape
     n_slots = slot_parent.shape[0]
     n_prims = prim_i.shape[0]
     n_joints = joint_slot.shape[0]
+    n_con = con_r.shape[0]
     rot = np.empty((n_slots, 3, 3))
     pos = np.empty((n_slots, 3))
     axis = np.empty((n_prims, 3, 3))  # world axes (EXP: three columns)
@@ -285,123 +294,24 @@ def evaluate(q: Any, first: int, problem: Any, normal: bool, out: Any) -> None: 
         depth[pos_r[t]] += 3
     for t in range(ori_r.shape[0]):
         depth[ori_r[t]] += 3
-    for t in range(con_r.shape[0]):
+    for t in range(n_con):
         depth[con_r[t]] += 3
     most = max(depth.max(), 1) if n_joints else 1
     rows_t = np.zeros((n_joints, width, most))
     resid = np.zeros((n_joints, most))
     count = np.zeros(n_joints, dtype=np.int64)
-    phi = np.empty(3)
+    phi = np.empty((ori_r.shape[0], 3))
+    raw = np.empty((n_con, 3))
     e = np.empty((3, 3))
     for f in range(n_frames):
+        kept[f] = False
+        if check and math.isnan(limit[f]):
+            continue
         for i in range(n):
             p[solved[i]] = q[f, i]
-        # forward kinematics on the chains, each primitive's world axis and origin kept
-        for s in range(n_slots):
-            par = slot_parent[s]
-            off = slot_offset[s]
-            for i in range(3):
-                for j in range(3):
-                    if par < 0:
-                        r_cur[i, j] = off[i, j]
-                    else:
-                        r_cur[i, j] = (
-                            rot[par, i, 0] * off[0, j]
-                            + rot[par, i, 1] * off[1, j]
-                            + rot[par, i, 2] * off[2, j]
-                        )
-                if par < 0:
-                    pos[s, i] = off[i, 3]
-                else:
-                    pos[s, i] = pos[par, i] + (
-                        rot[par, i, 0] * off[0, 3]
-                        + rot[par, i, 1] * off[1, 3]
-                        + rot[par, i, 2] * off[2, 3]
-                    )
-            for k in range(prim_start[s], prim_start[s + 1]):
-                kind = prim_i[k, 0]
-                pk = prim_i[k, 1]
-                for i in range(3):
-                    origin[k, i] = pos[s, i]
-                if kind == EXP:
-                    _left_jacobian(p[pk : pk + 3], jl, False)
-                    for i in range(3):
-                        for j in range(3):
-                            axis[k, i, j] = (
-                                r_cur[i, 0] * jl[0, j]
-                                + r_cur[i, 1] * jl[1, j]
-                                + r_cur[i, 2] * jl[2, j]
-                            )
-                    _rodrigues(p[pk], p[pk + 1], p[pk + 2], r_loc)
-                else:
-                    a0, a1, a2 = prim_f[k, 0], prim_f[k, 1], prim_f[k, 2]
-                    value = prim_f[k, 3] * p[pk] + prim_f[k, 4]
-                    for i in range(3):
-                        axis[k, i, 0] = r_cur[i, 0] * a0 + r_cur[i, 1] * a1 + r_cur[i, 2] * a2
-                    if kind == TRANS or kind >= TX:  # TX, TY, TZ are the last kinds
-                        for i in range(3):
-                            pos[s, i] += axis[k, i, 0] * value
-                        continue
-                    _rodrigues(a0 * value, a1 * value, a2 * value, r_loc)
-                for i in range(3):
-                    c0 = (
-                        r_cur[i, 0] * r_loc[0, 0]
-                        + r_cur[i, 1] * r_loc[1, 0]
-                        + r_cur[i, 2] * r_loc[2, 0]
-                    )
-                    c1 = (
-                        r_cur[i, 0] * r_loc[0, 1]
-                        + r_cur[i, 1] * r_loc[1, 1]
-                        + r_cur[i, 2] * r_loc[2, 1]
-                    )
-                    c2 = (
-                        r_cur[i, 0] * r_loc[0, 2]
-                        + r_cur[i, 1] * r_loc[1, 2]
-                        + r_cur[i, 2] * r_loc[2, 2]
-                    )
-                    r_cur[i, 0], r_cur[i, 1], r_cur[i, 2] = c0, c1, c2
-            rot[s] = r_cur
+        _forward(p, problem, rot, pos, axis, origin, r_cur, r_loc, jl)
+        # the residuals and the cost
         total = 0.0
-        if normal:
-            h[f] = 0.0
-            g[f] = 0.0
-            # each constrained joint's Jacobian: rows 0-2 position, 3-5 rotation (world)
-            for r in range(n_joints):
-                x = pos[joint_slot[r]]
-                jr = jac[r]
-                jr[:] = 0.0
-                for c in range(chain_start[r], chain_start[r + 1]):
-                    k = chain_prim[c]
-                    col = chain_col[c]
-                    kind = prim_i[k, 0]
-                    if kind == EXP:
-                        for m in range(3):
-                            for i in range(3):
-                                jr[3 + i, col + m] += axis[k, i, m]
-                            d0, d1, d2 = (
-                                x[0] - origin[k, 0],
-                                x[1] - origin[k, 1],
-                                x[2] - origin[k, 2],
-                            )
-                            w0, w1, w2 = axis[k, 0, m], axis[k, 1, m], axis[k, 2, m]
-                            jr[0, col + m] += w1 * d2 - w2 * d1
-                            jr[1, col + m] += w2 * d0 - w0 * d2
-                            jr[2, col + m] += w0 * d1 - w1 * d0
-                        continue
-                    sc = prim_f[k, 3]
-                    w0, w1, w2 = axis[k, 0, 0] * sc, axis[k, 1, 0] * sc, axis[k, 2, 0] * sc
-                    if kind == TRANS or kind >= TX:  # TX, TY, TZ are the last kinds
-                        jr[0, col] += w0
-                        jr[1, col] += w1
-                        jr[2, col] += w2
-                        continue
-                    d0, d1, d2 = x[0] - origin[k, 0], x[1] - origin[k, 1], x[2] - origin[k, 2]
-                    jr[0, col] += w1 * d2 - w2 * d1
-                    jr[1, col] += w2 * d0 - w0 * d2
-                    jr[2, col] += w0 * d1 - w1 * d0
-                    jr[3, col] += w0
-                    jr[4, col] += w1
-                    jr[5, col] += w2
         count[:] = 0
         for t in range(pos_r.shape[0]):
             r = pos_r[t]
@@ -410,10 +320,6 @@ def evaluate(q: Any, first: int, problem: Any, normal: bool, out: Any) -> None: 
             o = count[r]
             for i in range(3):
                 resid[r, o + i] = (x[i] - pos_t[first + f, t, i]) * w
-            if normal:
-                for a in range(col_start[r + 1] - col_start[r]):
-                    for i in range(3):
-                        rows_t[r, a, o + i] = jac[r, i, a] * w
             count[r] = o + 3
         for t in range(ori_r.shape[0]):
             r = ori_r[t]
@@ -426,58 +332,216 @@ def evaluate(q: Any, first: int, problem: Any, normal: bool, out: Any) -> None: 
                         + rr[i, 1] * ori_t[first + f, t, j, 1]
                         + rr[i, 2] * ori_t[first + f, t, j, 2]
                     )
-            log_rotation(e, phi)
+            log_rotation(e, phi[t])
             o = count[r]
             for i in range(3):
-                resid[r, o + i] = phi[i] * w
-            if normal:
-                _left_jacobian(phi, jl, True)
-                for a in range(col_start[r + 1] - col_start[r]):
-                    for i in range(3):
-                        rows_t[r, a, o + i] = w * (
-                            jl[i, 0] * jac[r, 3, a]
-                            + jl[i, 1] * jac[r, 4, a]
-                            + jl[i, 2] * jac[r, 5, a]
-                        )
+                resid[r, o + i] = phi[t, i] * w
             count[r] = o + 3
-        for t in range(con_r.shape[0]):
+        for t in range(n_con):
             if not con_mask[first + f, t]:
                 for i in range(3):
-                    con_raw[f, t, i] = 0.0
+                    raw[t, i] = 0.0
                 continue
             r = con_r[t]
             x = pos[joint_slot[r]]
             o = count[r]
             for i in range(3):
-                con_raw[f, t, i] = x[i] * con_w[0] - con_t[first + f, t, i]
-                resid[r, o + i] = (con_raw[f, t, i] + shift[first + f, t, i]) * con_w[1]
-            if normal:
-                w = con_w[0] * con_w[1]
-                for a in range(col_start[r + 1] - col_start[r]):
-                    for i in range(3):
-                        rows_t[r, a, o + i] = jac[r, i, a] * w
+                raw[t, i] = x[i] * con_w[0] - con_t[first + f, t, i]
+                resid[r, o + i] = (raw[t, i] + shift[first + f, t, i]) * con_w[1]
             count[r] = o + 3
         for r in range(n_joints):
-            m = count[r]
-            for i in range(m):
+            for i in range(count[r]):
                 total += resid[r, i] * resid[r, i]
-            if normal and m > 0:
-                c0, c1 = col_start[r], col_start[r + 1]
-                _accumulate(rows_t[r], resid[r], m, col_index[c0:c1], c1 - c0, h[f], g[f])
         for i in range(n):
             s = prior_s[i]
             if s != 0.0:
                 d = (q[f, i] - prior[i]) * s
                 total += d * d
-                if normal:
-                    g[f, i] += d * s
-                    h[f, i, i] += s * s
-        if normal:
-            hf = h[f]
-            for i in range(n):
-                for j in range(i + 1, n):
-                    hf[j, i] = hf[i, j]
+        if check and not (0.5 * total <= limit[f]):  # NaN fails too
+            continue
+        kept[f] = True
         cost[f] = 0.5 * total
+        for t in range(n_con):
+            for i in range(3):
+                con_raw[f, t, i] = raw[t, i]
+        if normal:
+            planted = con_mask[first + f]
+            kin = (pos, axis, origin, jac, rows_t, resid, phi, jl)
+            _normal(q[f], planted, problem, kin, h[f], g[f])
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def _forward(
+    p: Any,
+    problem: Any,
+    rot: Any,
+    pos: Any,
+    axis: Any,
+    origin: Any,
+    r_cur: Any,
+    r_loc: Any,
+    jl: Any,
+) -> None:  # pragma: no cover
+    """Forward kinematics of the parameters p (P,) on the chains into rot (S, 3, 3) and pos
+    (S, 3), each primitive's world axes and origin kept in axis (K, 3, 3), origin (K, 3)."""
+    slot_parent, slot_offset, prim_start, prim_i, prim_f = problem[2:7]
+    for s in range(slot_parent.shape[0]):
+        par = slot_parent[s]
+        off = slot_offset[s]
+        for i in range(3):
+            for j in range(3):
+                if par < 0:
+                    r_cur[i, j] = off[i, j]
+                else:
+                    r_cur[i, j] = (
+                        rot[par, i, 0] * off[0, j]
+                        + rot[par, i, 1] * off[1, j]
+                        + rot[par, i, 2] * off[2, j]
+                    )
+            if par < 0:
+                pos[s, i] = off[i, 3]
+            else:
+                pos[s, i] = pos[par, i] + (
+                    rot[par, i, 0] * off[0, 3]
+                    + rot[par, i, 1] * off[1, 3]
+                    + rot[par, i, 2] * off[2, 3]
+                )
+        for k in range(prim_start[s], prim_start[s + 1]):
+            kind = prim_i[k, 0]
+            pk = prim_i[k, 1]
+            for i in range(3):
+                origin[k, i] = pos[s, i]
+            if kind == EXP:
+                _left_jacobian(p[pk : pk + 3], jl, False)
+                for i in range(3):
+                    for j in range(3):
+                        axis[k, i, j] = (
+                            r_cur[i, 0] * jl[0, j] + r_cur[i, 1] * jl[1, j] + r_cur[i, 2] * jl[2, j]
+                        )
+                _rodrigues(p[pk], p[pk + 1], p[pk + 2], r_loc)
+            else:
+                a0, a1, a2 = prim_f[k, 0], prim_f[k, 1], prim_f[k, 2]
+                value = prim_f[k, 3] * p[pk] + prim_f[k, 4]
+                for i in range(3):
+                    axis[k, i, 0] = r_cur[i, 0] * a0 + r_cur[i, 1] * a1 + r_cur[i, 2] * a2
+                if kind == TRANS or kind >= TX:  # TX, TY, TZ are the last kinds
+                    for i in range(3):
+                        pos[s, i] += axis[k, i, 0] * value
+                    continue
+                _rodrigues(a0 * value, a1 * value, a2 * value, r_loc)
+            for i in range(3):
+                c0 = (
+                    r_cur[i, 0] * r_loc[0, 0]
+                    + r_cur[i, 1] * r_loc[1, 0]
+                    + r_cur[i, 2] * r_loc[2, 0]
+                )
+                c1 = (
+                    r_cur[i, 0] * r_loc[0, 1]
+                    + r_cur[i, 1] * r_loc[1, 1]
+                    + r_cur[i, 2] * r_loc[2, 1]
+                )
+                c2 = (
+                    r_cur[i, 0] * r_loc[0, 2]
+                    + r_cur[i, 1] * r_loc[1, 2]
+                    + r_cur[i, 2] * r_loc[2, 2]
+                )
+                r_cur[i, 0], r_cur[i, 1], r_cur[i, 2] = c0, c1, c2
+        rot[s] = r_cur
+
+
+@numba.njit(cache=True, nogil=True, boundscheck=False)
+def _normal(
+    qf: Any, planted: Any, problem: Any, kin: Any, hf: Any, gf: Any
+) -> None:  # pragma: no cover
+    """One frame's normal matrix hf (n, n) and gradient gf (n,), from its kinematics (see
+    :func:`_forward`), residuals (resid, and phi (M, 3) the orientation errors) and planted
+    contacts (C,); kin: (pos, axis, origin, jac, rows_t, resid, phi, jl), the kinematics
+    and the rooms of :func:`evaluate`."""
+    pos, axis, origin, jac, rows_t, resid, phi, jl = kin
+    solved, prim_i, prim_f = problem[1], problem[5], problem[6]
+    joint_slot, chain_start, chain_prim, chain_col, col_start, col_index = problem[7:13]
+    pos_r, pos_w, _, ori_r, ori_w, _ = problem[13:19]
+    con_r, con_w, _, _, _, prior, prior_s = problem[19:]
+    n = solved.shape[0]
+    hf[:] = 0.0
+    gf[:] = 0.0
+    # each constrained joint's Jacobian: rows 0-2 position, 3-5 rotation (world)
+    for r in range(joint_slot.shape[0]):
+        x = pos[joint_slot[r]]
+        jr = jac[r]
+        jr[:] = 0.0
+        for c in range(chain_start[r], chain_start[r + 1]):
+            k = chain_prim[c]
+            col = chain_col[c]
+            kind = prim_i[k, 0]
+            if kind == EXP:
+                for m in range(3):
+                    for i in range(3):
+                        jr[3 + i, col + m] += axis[k, i, m]
+                    d0, d1, d2 = x[0] - origin[k, 0], x[1] - origin[k, 1], x[2] - origin[k, 2]
+                    w0, w1, w2 = axis[k, 0, m], axis[k, 1, m], axis[k, 2, m]
+                    jr[0, col + m] += w1 * d2 - w2 * d1
+                    jr[1, col + m] += w2 * d0 - w0 * d2
+                    jr[2, col + m] += w0 * d1 - w1 * d0
+                continue
+            sc = prim_f[k, 3]
+            w0, w1, w2 = axis[k, 0, 0] * sc, axis[k, 1, 0] * sc, axis[k, 2, 0] * sc
+            if kind == TRANS or kind >= TX:  # TX, TY, TZ are the last kinds
+                jr[0, col] += w0
+                jr[1, col] += w1
+                jr[2, col] += w2
+                continue
+            d0, d1, d2 = x[0] - origin[k, 0], x[1] - origin[k, 1], x[2] - origin[k, 2]
+            jr[0, col] += w1 * d2 - w2 * d1
+            jr[1, col] += w2 * d0 - w0 * d2
+            jr[2, col] += w0 * d1 - w1 * d0
+            jr[3, col] += w0
+            jr[4, col] += w1
+            jr[5, col] += w2
+    count = np.zeros(joint_slot.shape[0], dtype=np.int64)
+    for t in range(pos_r.shape[0]):
+        r = pos_r[t]
+        w = pos_w[t]
+        o = count[r]
+        for a in range(col_start[r + 1] - col_start[r]):
+            for i in range(3):
+                rows_t[r, a, o + i] = jac[r, i, a] * w
+        count[r] = o + 3
+    for t in range(ori_r.shape[0]):
+        r = ori_r[t]
+        w = ori_w[t]
+        o = count[r]
+        _left_jacobian(phi[t], jl, True)
+        for a in range(col_start[r + 1] - col_start[r]):
+            for i in range(3):
+                rows_t[r, a, o + i] = w * (
+                    jl[i, 0] * jac[r, 3, a] + jl[i, 1] * jac[r, 4, a] + jl[i, 2] * jac[r, 5, a]
+                )
+        count[r] = o + 3
+    w = con_w[0] * con_w[1]
+    for t in range(con_r.shape[0]):
+        if not planted[t]:
+            continue
+        r = con_r[t]
+        o = count[r]
+        for a in range(col_start[r + 1] - col_start[r]):
+            for i in range(3):
+                rows_t[r, a, o + i] = jac[r, i, a] * w
+        count[r] = o + 3
+    for r in range(joint_slot.shape[0]):
+        m = count[r]
+        if m > 0:
+            c0, c1 = col_start[r], col_start[r + 1]
+            _accumulate(rows_t[r], resid[r], m, col_index[c0:c1], c1 - c0, hf, gf)
+    for i in range(n):
+        s = prior_s[i]
+        if s != 0.0:
+            d = (qf[i] - prior[i]) * s
+            gf[i] += d * s
+            hf[i, i] += s * s
+    for i in range(n):
+        for j in range(i + 1, n):
+            hf[j, i] = hf[i, j]
 
 
 def param_scale(sk: Skeleton, length: float) -> FloatArray:
@@ -566,6 +630,19 @@ class Compiled:
         else:
             h = into
         g = np.empty((f, n)) if normal else np.empty((0, 0))
+        kept = np.empty(f, dtype=np.bool_)
         evaluate(np.ascontiguousarray(q, dtype=np.float64), first, self.problem, normal,
-                 (cost, raw, h, g))  # fmt: skip
+                 (cost, raw, h, g, kept), np.empty(0))  # fmt: skip
         return cost, raw, (h if normal else None), (g if normal else None)
+
+    def step(
+        self, q: FloatArray, limit: FloatArray, state: tuple[FloatArray, ...], first: int = 0
+    ) -> NDArray[np.bool_]:
+        """A step's test and update in one pass: each frame of q (F, n) whose cost is at
+        most its ``limit`` (F,) (NaN: a frame not evaluated) overwrites its row of ``state``
+        = (cost (F,), con_raw (F, C, 3), h (F, n, n), g (F, n)) with its values at q, the
+        others keep theirs (and cost no Jacobian). Returns (F,) the frames written."""
+        kept = np.empty(q.shape[0], dtype=np.bool_)
+        evaluate(np.ascontiguousarray(q, dtype=np.float64), first, self.problem, True,
+                 (*state, kept), np.ascontiguousarray(limit, dtype=np.float64))  # fmt: skip
+        return kept

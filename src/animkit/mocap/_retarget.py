@@ -52,9 +52,9 @@ ORIENTATION_WEIGHT = {"pelvis": 0.5, "head": 0.2, "ankle": 0.02, "wrist": 0.02}
 #: Weight of the pull toward the target's own pose while it is matched to the source's.
 MATCH_PRIOR = 0.05
 #: Seconds between the frames of the warm start (:func:`animkit.mocap._solve.warm_start`).
-WARM_STEP = 0.1
+WARM_STEP = 0.05
 #: ... and frames at the least (the whole-clip solve mends that much interpolation).
-WARM_FRAMES = 6
+WARM_FRAMES = 3
 #: First-difference smoothness weight at ``smoothness=1`` (per radian per frame).
 SMOOTH_WEIGHT = 0.03
 #: Weight of the pull toward the matched pose on the angles that have no joint limits (per

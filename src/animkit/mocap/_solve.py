@@ -34,7 +34,12 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from animkit.mocap._banded import HeldSystem, accumulate, solve_held, workspace
+from animkit.mocap._banded import (
+    accumulate,
+    factor_held,
+    solve_factored,
+    workspace,
+)
 from animkit.mocap._kernel import Compiled, param_scale
 from animkit.mocap._warm import solve_keys
 from animkit.skeleton import Skeleton
@@ -250,12 +255,12 @@ def _box_step(
     d = np.zeros_like(q)
     step = q
     for _round in range(BOX_ROUNDS):
-        step = solve_held(HeldSystem(h, diag, b, g, held, d), work)
+        step = solve_factored(factor_held(h, diag, b, held, work), g, d)
         target = q + step
         past = ((target < lo) | (target > hi)) & ~held
         if not past.any():
             break
-        held |= past
+        held = held | past
         d = np.where(past, np.clip(target, lo, hi) - q, d)
     return step
 
@@ -287,6 +292,8 @@ FREEZE = True
 STAGES = 2
 #: A frame has settled when a step lowers its cost by less than this fraction.
 TOLERANCE = 1e-3
+#: Steps of the first stage of :func:`solve`.
+ITERATIONS = 4
 #: Steps of each key frame of the warm start after the first (from the one before).
 WARM_ITERATIONS = 12
 
@@ -305,16 +312,14 @@ class _Steps:
         self.s2 = (self.scale * prob.smooth) ** 2 if prob.smooth > 0 else np.zeros(len(sel))
         ref = prob.smooth_reference
         self.ref = None if ref is None else np.ascontiguousarray(ref[:, sel])
-        self._buffers: dict[tuple[int, int], tuple[FloatArray, FloatArray, FloatArray]] = {}
+        self._buffers: dict[tuple[int, int], tuple[FloatArray, FloatArray]] = {}
 
-    def buffers(self, frames: int, n: int) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Two (F, n, n) blocks for the normal matrices and the solve's room, kept between
-        steps and stages (mapping in fresh memory for a whole clip costs as much as a step's
-        kinematics)."""
+    def buffers(self, frames: int, n: int) -> tuple[FloatArray, FloatArray]:
+        """The (F, n, n) normal matrices and the solve's room, kept between steps and stages
+        (mapping in fresh memory for a whole clip costs as much as a step's kinematics)."""
         key = (frames, n)
         if key not in self._buffers:
-            self._buffers = {key: (np.empty((frames, n, n)), np.empty((frames, n, n)),
-                                   workspace(None, frames, n))}  # fmt: skip
+            self._buffers = {key: (np.empty((frames, n, n)), workspace(None, frames, n))}
         return self._buffers[key]
 
     def _shares(self, q: FloatArray, ref: FloatArray | None) -> FloatArray:
@@ -339,30 +344,30 @@ class _Steps:
         (q, cost (F,), con_raw (F, C, 3), steps taken, converged)."""
         ev = self.ev
         ref = None if self.ref is None else self.ref[first : first + len(q)]
-        h_this, h_next, work = self.buffers(*q.shape)
-        cost, raw, h0, g0 = ev(q, True, first, into=h_this)
-        assert h0 is not None and g0 is not None
+        h, work = self.buffers(*q.shape)
+        cost, raw, h0, g = ev(q, True, first, into=h)
+        assert h0 is not None and g is not None
+        state = (cost, raw, h, g)
         local = cost + self._shares(q, ref)
         converged = False
         taken = 0
         frozen = np.zeros(len(q), dtype=bool)  # settled frames: held where they are
         for _it in range(iterations):
             taken += 1
-            g = g0.copy()
-            diag = mu[:, None] * (np.einsum("fii->fi", h0) + 1e-9 * self.scale**2)
-            b = _smoothness(q, ref, self.s2, diag, g)
-            step = _box_step(h0, diag, b, g, q, self.lo, self.hi, frozen, work)
+            rhs = g.copy()
+            diag = mu[:, None] * (np.einsum("fii->fi", h) + 1e-9 * self.scale**2)
+            b = _smoothness(q, ref, self.s2, diag, rhs)
+            step = _box_step(h, diag, b, rhs, q, self.lo, self.hi, frozen, work)
             q_new = np.clip(q + step, self.lo, self.hi)
-            cost_new, raw_new, h_new, g_new = ev(q_new, True, first, into=h_next)
-            assert h_new is not None and g_new is not None
-            local_new = cost_new + self._shares(q_new, ref)
-            better = np.isfinite(local_new) & ((local_new <= local) | frozen)
+            shares = self._shares(q_new, ref)
+            # a frame takes its step where its own cost, with its new share of the
+            # smoothness, falls; those that do not keep their blocks (and form no Jacobian)
+            kept = ev.step(q_new, np.where(frozen, np.nan, local - shares), state, first)
+            better = kept | frozen
+            local_new = cost + shares
             decrease = np.where(better, local - local_new, 0.0)
-            q[better], cost[better], raw[better] = q_new[better], cost_new[better], raw_new[better]
+            q[kept] = q_new[kept]
             local[better] = local_new[better]
-            h_new[~better] = h0[~better]  # the rejected frames keep their blocks
-            h0, h_next = h_new, h0
-            g0[better] = g_new[better]
             mu[:] = np.where(frozen, mu, np.where(better, np.maximum(mu / 3.0, 1e-12), mu * 4.0))
             settled = better & (decrease <= tolerance * np.maximum(local, 1e-30))
             if FREEZE:
@@ -417,13 +422,16 @@ def warm_start(
     return out
 
 
-def solve(prob: Problem, q0: FloatArray, *, max_iterations: int = 6) -> Solution:
+def solve(prob: Problem, q0: FloatArray, *, max_iterations: int | None = None) -> Solution:
     """Minimize the problem's objective from q0 (F, P); see the module docstring.
 
     Only the parameters that move a term are solved (the others keep q0's values). The first
-    stage takes at most ``max_iterations`` steps; with contacts, :data:`STAGES` - 1 more
-    stages (the multipliers updated before each) take a third as many.
+    stage takes at most ``max_iterations`` steps (None: :data:`ITERATIONS`); with contacts,
+    :data:`STAGES` - 1 more stages (the multipliers updated before each) take a third as
+    many (at least one).
     """
+    if max_iterations is None:
+        max_iterations = ITERATIONS
     f = prob.num_frames
     sk = prob.skeleton
     out = np.clip(np.asarray(q0, dtype=np.float64), sk.lower, sk.upper)

@@ -54,10 +54,12 @@ def solve_keys(
     step = np.empty((1, n))
     inv = np.empty((1, n * n))
     target = np.empty(n)
+    kept = np.empty(1, dtype=np.bool_)
+    everything = np.empty(0)
     for i in range(keys.shape[0]):
         k = keys[i]
         mu = 1e-4
-        evaluate(q, k, problem, True, (cost, raw, h, g))
+        evaluate(q, k, problem, True, (cost, raw, h, g, kept), everything)
         for _it in range(iterations[i]):
             for j in range(n):
                 diag[0, j] = mu * (h[0, j, j] + 1e-9 * scale[j] * scale[j])
@@ -78,7 +80,7 @@ def solve_keys(
                     break
             for j in range(n):
                 q_new[0, j] = min(max(q[0, j] + step[0, j], lo[j]), hi[j])
-            evaluate(q_new, k, problem, True, (cost_new, raw_new, h_new, g_new))
+            evaluate(q_new, k, problem, True, (cost_new, raw_new, h_new, g_new, kept), everything)
             settled = False
             better = np.isfinite(cost_new[0]) and cost_new[0] <= cost[0]
             if better:
