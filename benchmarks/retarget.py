@@ -259,13 +259,18 @@ def main() -> None:
             solvers.append(("mink per frame", metrics(pos, names, report, clip.frame_time,
                             1.0, lo, hi, qm), n / mink_s))  # fmt: skip
         rows.append((title, n, solvers))
-        (onto, rep_b), bvh_s = _timed(
-            lambda clip=clip: ak.mocap.retarget(clip, bvh_target, report=True)
-        )
+        tries = []
+        for _ in range(3):  # the best of three (the machine is shared)
+            wall = time.perf_counter()
+            (onto, rep_b), bvh_s = _timed(
+                lambda clip=clip: ak.mocap.retarget(clip, bvh_target, report=True)
+            )
+            tries.append((bvh_s, time.perf_counter() - wall))
+        bvh_s, bvh_wall = min(t[0] for t in tries), min(t[1] for t in tries)
         metres = 0.0254 / 0.45  # the CMU unit
         m = metrics(onto.positions(), list(bvh_target.names), rep_b, clip.frame_time, metres,
                     bvh_target.lower, bvh_target.upper, onto.params)  # fmt: skip
-        bvh_rows.append((title, n, m, n / bvh_s))
+        bvh_rows.append((title, n, m, n / bvh_s, n / bvh_wall, os.getloadavg()[0]))
     print(f"\nhuman URDF target ({human.num_joints} joints, {human.dof + 6} parameters), one "
           f"thread, processor time; pink/mink: {args.iterations} steps per frame, warm-started; "
           f"load average {load:.1f} on {os.cpu_count()} cores\n")  # fmt: skip
@@ -284,12 +289,14 @@ def main() -> None:
                   f"{m[2] / base[2]:.2f} | {m[3] / base[3]:.2f} | {m[4] / base[4]:.2f} | "
                   f"{rate / pfps:.1f} | {m[5] / base[5]:.2f} |")  # fmt: skip
     print(f"\nCMU 94_01 BVH skeleton as target ({bvh_target.num_joints} joints with end sites, "
-          f"{bvh_target.dof} parameters), animkit only\n")  # fmt: skip
+          f"{bvh_target.dof} parameters), animkit only; the best of three, processor and "
+          "wall time\n")  # fmt: skip
     print("| clip | frames | skate mm/frame | limit violations | key error median mm | jerk m/s^3 "
-          "| frames/s |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|")
-    for title, n, m, rate in bvh_rows:
-        print(f"| {title} | {n} | {m[0]:.3f} | {m[1]} | {m[2]:.1f} | {m[4]:.1f} | {rate:.0f} |")
+          "| frames/s (processor) | ms/frame (processor) | frames/s (wall) | load |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for title, n, m, rate, wall_rate, at in bvh_rows:
+        print(f"| {title} | {n} | {m[0]:.3f} | {m[1]} | {m[2]:.1f} | {m[4]:.1f} | {rate:.0f} | "
+              f"{1000 / rate:.2f} | {wall_rate:.0f} | {at:.1f} |")  # fmt: skip
 
 
 if __name__ == "__main__":
