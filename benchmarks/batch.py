@@ -3,7 +3,8 @@ of 2 worker processes against the pool of 2.
 
 The files are cut from the shared captures (``--frames`` frames each, CMU and LAFAN1 in
 turn) into a temporary folder; each run converts all of them to .glb into a fresh folder.
-Each figure is the wall time of ``ak.batch.run`` from start to the last output, and, apart,
+Each figure is the wall time of ``ak.batch.run`` from start to the last output, the
+processor time its workers spent on the files (``BatchReport.cpu_seconds``), and, apart,
 its startup (starting the pool or connecting to the cluster, and preparing every worker
 once: animkit imported, its compiled kernels loaded). Files go in tasks of several
 (``--chunk``, default ``ak.batch.run``'s). The cluster is started once before the timings,
@@ -39,13 +40,14 @@ def make_files(folder: Path, count: int, frames: int) -> None:
         ak.io.save_bvh(folder / f"take_{i:03d}.bvh", part)
 
 
-def timed(folder: Path, out: Path, **kw: object) -> tuple[float, float, float]:
-    """(seconds, startup seconds, load average over the last minute) of one batch."""
+def timed(folder: Path, out: Path, **kw: object) -> tuple[float, float, float, float]:
+    """(seconds, startup seconds, load average over the last minute, the workers' processor
+    seconds on the files) of one batch."""
     start = time.perf_counter()
     report = ak.batch.run("convert", str(folder / "*.bvh"), out, progress=None, **kw)  # type: ignore[arg-type]
     seconds = time.perf_counter() - start
     assert report.count("failed") == 0, report.table()
-    return seconds, report.startup, os.getloadavg()[0]
+    return seconds, report.startup, os.getloadavg()[0], report.cpu_seconds
 
 
 def main() -> None:
@@ -64,7 +66,7 @@ def main() -> None:
         src.mkdir()
         make_files(src, args.files, args.frames)
         ak.io.convert(str(src / "take_000.bvh"), str(root / "warm.glb"))  # this process
-        runs: dict[str, list[tuple[float, float, float]]] = {}
+        runs: dict[str, list[tuple[float, float, float, float]]] = {}
         with LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
         ) as cluster:
@@ -78,11 +80,13 @@ def main() -> None:
     n = args.files
     print(f"\nbatch convert, {n} BVH files of {args.frames} frames -> .glb, "
           f"{os.cpu_count()} cores, the fastest of {args.repeat} rounds\n")  # fmt: skip
-    print("| run | seconds | of which startup | files/s | load average | ratio |")
-    print("|---|---|---|---|---|---|")
+    print("| run | seconds | of which startup | files/s | processor s on the files | "
+          "load average | ratio |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|")
 
-    def row(name: str, r: tuple[float, float, float], ratio: str) -> None:
-        print(f"| {name} | {r[0]:.2f} | {r[1]:.2f} | {n / r[0]:.1f} | {r[2]:.1f} | {ratio} |")
+    def row(name: str, r: tuple[float, float, float, float], ratio: str) -> None:
+        print(f"| {name} | {r[0]:.2f} | {r[1]:.2f} | {n / r[0]:.1f} | {r[3]:.2f} | {r[2]:.1f} "
+              f"| {ratio} |")  # fmt: skip
 
     row("pool, 1 worker", one, "1.00")
     row("pool, 2 workers", two, f"speed-up {one[0] / two[0]:.2f}")
@@ -90,7 +94,8 @@ def main() -> None:
                     ("the same cluster, later batches (workers warm)", dask_again)):  # fmt: skip
         row(name, r, f"overhead vs pool {r[0] / two[0] - 1:+.0%}, without startups "
             f"{(r[0] - r[1]) / (two[0] - two[1]) - 1:+.0%}")  # fmt: skip
-    print(f"| rerun, all outputs complete (resumed) | {resumed[0]:.2f} | | | {resumed[2]:.1f} | |")
+    print(f"| rerun, all outputs complete (resumed) | {resumed[0]:.2f} | | | | {resumed[2]:.1f} "
+          "| |")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -111,6 +111,9 @@ def test_chunks_of_files_give_the_same_outputs(captures: Path, tmp_path: Path):
     assert many.count("done") == 5 and many.count("failed") == 1  # a bad file in a chunk
     assert 0 < many.startup < many.seconds
     assert json.loads(many.to_json())["startup_seconds"] == many.startup
+    # each converted file's processor time, measured in its worker, adds up in the report
+    assert all(o.cpu_seconds > 0 for o in many.outcomes if o.status == "done")
+    assert json.loads(many.to_json())["cpu_seconds"] == many.cpu_seconds > 0
     for name in ("cmu_1.glb", "lafan_1.glb"):
         a = ak.io.load_gltf(tmp_path / "one" / name).motion()
         b = ak.io.load_gltf(tmp_path / "many" / name).motion()

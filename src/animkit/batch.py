@@ -51,13 +51,15 @@ COMMANDS: dict[str, str] = {"convert": ".glb", "retarget": ".bvh", "render": ".g
 
 @dataclass
 class Outcome:
-    """One file's result: status "done", "skipped" (its output was complete) or "failed"."""
+    """One file's result: status "done", "skipped" (its output was complete) or "failed";
+    its wall time and the processor time of its worker's process on it (seconds)."""
 
     input: str
     output: str
     status: str
     seconds: float = 0.0
     error: str = ""
+    cpu_seconds: float = 0.0
 
 
 @dataclass
@@ -74,6 +76,11 @@ class BatchReport:
 
     def count(self, status: str) -> int:
         return sum(o.status == status for o in self.outcomes)
+
+    @property
+    def cpu_seconds(self) -> float:
+        """The processor time the workers spent on the files (seconds, all together)."""
+        return sum(o.cpu_seconds for o in self.outcomes)
 
     @property
     def failed(self) -> list[tuple[str, str]]:
@@ -100,6 +107,7 @@ class BatchReport:
                 "failed": self.count("failed"),
                 "seconds": self.seconds,
                 "startup_seconds": self.startup,
+                "cpu_seconds": self.cpu_seconds,
                 "workers": self.workers,
                 "where": self.where,
                 "outcomes": [asdict(o) for o in self.outcomes],
@@ -191,14 +199,15 @@ def _task(
     command: str | Callable[..., None], src: str, out: str, options: dict[str, Any]
 ) -> Outcome:
     """Run one file: write to a temporary name beside ``out``, then rename it into place."""
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     target = Path(out)
     temporary = target.with_name(f".{target.stem}.{os.getpid()}.partial{target.suffix}")
     try:
         runner = _RUNNERS[command] if isinstance(command, str) else command
         runner(src, str(temporary), **options)
         os.replace(temporary, target)
-        return Outcome(src, out, "done", time.perf_counter() - start)
+        return Outcome(src, out, "done", time.perf_counter() - start,
+                       cpu_seconds=time.process_time() - cpu)  # fmt: skip
     except Exception as exc:  # one bad file is reported, never fatal to the batch
         with contextlib.suppress(OSError):
             temporary.unlink()
@@ -207,7 +216,8 @@ def _task(
             message = f"{type(exc).__name__}: {exc}"
         if src not in message:
             message = f"{src}: {message}"
-        return Outcome(src, out, "failed", time.perf_counter() - start, message)
+        return Outcome(src, out, "failed", time.perf_counter() - start, message,
+                       time.process_time() - cpu)  # fmt: skip
 
 
 def _chunk(
