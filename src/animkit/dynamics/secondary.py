@@ -179,6 +179,8 @@ def _chain_dynamics(sk: Skeleton, gravity: FloatArray, steps: int) -> _Compiled 
     """The compiled kernels when they are loaded or cached (or the integration is long);
     numpy while they are cold (:func:`~animkit.skeleton.compiling.use_compiled`, a unit
     being one primitive at one step)."""
+    if compiled(sk).model.has_ball:  # the numpy path knows hinges and slides only
+        return _Compiled(sk, gravity)
     work = steps * sk.tables.num_primitives
     warm = [use_compiled(kernel, work, SMALL_STEPS, STEP_BUDGET) for kernel in _KERNELS]
     return _Compiled(sk, gravity) if all(warm) else _Numpy(sk, gravity)

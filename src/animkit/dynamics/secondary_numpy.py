@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from animkit.dynamics._model import Model
+from animkit.errors import InputError
 from animkit.skeleton.tables import ROT, ROTX, ROTY, ROTZ, TX, TY, TZ
 from animkit.typing import FloatArray
 
@@ -79,6 +80,8 @@ class SmallDynamics:
         self.incidence = np.zeros((k_count, dof))  # G[k, p] = 1: node k moves parameter p
         self.incidence[np.arange(k_count), self.params] = 1.0
         axes = np.array(model.axes, dtype=np.float64)
+        if model.has_ball:  # secondary.py sends such figures to the kernels
+            raise InputError("SmallDynamics: a figure with exp-map ball joints needs the kernels")
         kinds = [int(kind) for kind in model.kinds]
         for k, kind in enumerate(kinds):
             if kind in _FRAME_AXES:
