@@ -28,14 +28,20 @@ EDGE_ROWS = 22  # row0..2, a0..2, b0..2, k0..2, 1/area, then 3 x RGB of the corn
 BOX_ROWS = 5  # xmin, xmax, ymin, ymax (samples, inclusive), smooth
 
 
-def _shade(  # type: ignore[no-untyped-def]
-    nx, ny, nz, px, py, pz, rough, light: FloatArray, ortho: bool
+def _shade(
+    normal: list[FloatArray],
+    point: list[FloatArray],
+    rough: FloatArray,
+    light: FloatArray,
+    ortho: bool,
 ) -> tuple[FloatArray, FloatArray]:
     """Light reaching surfaces of unit normals ``n`` at points ``p`` (components (N,),
     camera space) of roughness ``rough`` (N,): the diffuse factor (ambient + key + fill)
     and the specular term of a Blinn-Phong highlight whose exponent follows the
     roughness (``2 / r^4 - 2``, the Beckmann match of Walter et al., "Microfacet Models
     for Refraction", EGSR 2007); a roughness of 1 has none."""
+    nx, ny, nz = normal
+    px, py, pz = point
     nl = nx * light[0] + ny * light[1] + nz * light[2]
     diffuse = (
         light[3]
@@ -83,7 +89,7 @@ def _corner_colours(  # type: ignore[no-untyped-def]
     c = colors[ix].T  # (4, N) float32
     rough = c[3].astype(np.float64)
     rough = np.concatenate([rough[sm], rough[sm], rough[sm], rough[fl]])
-    diffuse, spec = _shade(*comp, *pos, rough, light, ortho)
+    diffuse, spec = _shade(comp, pos, rough, light, ortho)
     s_n = sm.size
     col = np.empty((9, pk.shape[1]))
     for ch in range(3):
