@@ -243,6 +243,32 @@ def test_a_scene_of_n_copies_costs_linear_work_and_parses_its_expression_once(
     assert stretch.ground == pytest.approx(0.375, abs=1e-4)  # radius + 0.125: the lowest
 
 
+def test_squash_defaults_are_found_once_when_first_read_and_are_read_only() -> None:
+    from animkit.channels import squash_stretch
+    from animkit.curves import cubic_spline
+    from animkit.io.scenefile.modifiers import MotionDefaults
+
+    motion = cubic_spline([0.0, 0.5, 1.0], [[0.0, 2.0, 0.0], [1.0, 0.2, 0.0], [2.0, 2.0, 0.0]])
+    made = squash_stretch(motion, strength=0.4)
+    found: list[int] = []
+
+    def find() -> tuple[float, float, float]:
+        found.append(1)
+        return 3.0, 0.25, 0.125
+
+    lazy = MotionDefaults(made, find)
+    assert found == []  # made, not yet looked at
+    t = np.linspace(0.0, 1.0, 9)
+    eager = squash_stretch(motion, strength=0.4, reference_speed=3.0, ground=0.25, contact=0.125)
+    np.testing.assert_array_equal(lazy.sample(t), eager.sample(t))
+    assert (lazy.reference_speed, lazy.ground, lazy.contact) == (3.0, 0.25, 0.125)
+    assert found == [1]
+    assert (made.reference_speed, made.ground, made.contact) == (1.0, 0.0, 0.05)  # untouched
+    for stretch in (made, lazy):
+        with pytest.raises(AttributeError, match="read-only"):
+            stretch.ground = 1.0
+
+
 # ---------------------------------- scene: file names the file system cannot encode
 @pytest.mark.parametrize("name", ["\ud800", "a\udfff.bvh", "x\ud83d.png"])
 @pytest.mark.parametrize("field", ["bvh", "urdf", "image", "output"])

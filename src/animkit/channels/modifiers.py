@@ -14,6 +14,8 @@ channel, so they have every derivative the channel has.
 
 from __future__ import annotations
 
+from typing import overload
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -41,6 +43,25 @@ def _value_channel(channel: ChannelLike) -> tuple[Channel, tuple[int, ...]]:
 
 
 # ------------------------------------------------------------------ squash, stretch
+class _Level:
+    """``reference_speed``, ``ground`` or ``contact`` of a :class:`SquashStretch`: read-only,
+    one of its :attr:`~SquashStretch.levels`."""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.index = ("reference_speed", "ground", "contact").index(name)
+        self.name = name
+
+    @overload
+    def __get__(self, obj: None, owner: type | None = None) -> _Level: ...
+    @overload
+    def __get__(self, obj: SquashStretch, owner: type | None = None) -> float: ...
+    def __get__(self, obj: SquashStretch | None, owner: type | None = None) -> float | _Level:
+        return self if obj is None else obj.levels[self.index]
+
+    def __set__(self, obj: SquashStretch, value: float) -> None:
+        raise AttributeError(f"squash and stretch: {self.name} is read-only")
+
+
 class SquashStretch(ChannelBase):
     """A volume-preserving stretch matrix per time: ``sample(t)`` -> ``t.shape + (3, 3)``.
 
@@ -56,6 +77,9 @@ class SquashStretch(ChannelBase):
     """
 
     shape = (3, 3)
+    reference_speed = _Level()
+    ground = _Level()
+    contact = _Level()
 
     def __init__(
         self,
@@ -69,23 +93,27 @@ class SquashStretch(ChannelBase):
         step: float,
     ) -> None:
         self.motion = motion
-        self._scalar = scalar
+        self.scalar_motion = scalar
         self.strength = strength
-        self.reference_speed = reference_speed
         self.up = up
-        self.ground = ground
-        self.contact = contact
         self.step = step
+        self._levels = (reference_speed, ground, contact)
+
+    @property
+    def levels(self) -> tuple[float, float, float]:
+        """``(reference_speed, ground, contact)``: the values that scale the motion (length
+        units per second, length units, length units)."""
+        return self._levels
 
     def _positions(self, t: FloatArray) -> FloatArray:
         p = self.motion.sample(t)
-        return p[..., None] * self.up if self._scalar else p
+        return p[..., None] * self.up if self.scalar_motion else p
 
     def _velocity(self, t: FloatArray) -> FloatArray:
         if callable(getattr(self.motion, "derivative", None)):
             try:
                 v = derivative_of(self.motion, t, 1)
-                return v[..., None] * self.up if self._scalar else v
+                return v[..., None] * self.up if self.scalar_motion else v
             except ChannelError:
                 pass
         h = self.step
@@ -105,16 +133,16 @@ class SquashStretch(ChannelBase):
                 "(expected a motion whose velocity is finite)"
             )
         up = self.up
+        r, ground, contact = self.levels
         # the speed into or out of the ground: a frame just after a bounce (rising, at
         # the ground) squashes as the frame just before it does; a body at rest does not
         impact = np.abs(vel @ up)
-        height = pos @ up - self.ground
-        if self.contact > 0.0:
-            x = np.clip(height / self.contact, 0.0, 1.0)
+        height = pos @ up - ground
+        if contact > 0.0:
+            x = np.clip(height / contact, 0.0, 1.0)
             c = 1.0 - x * x * (3.0 - 2.0 * x)
         else:
             c = (height <= 0.0).astype(np.float64)
-        r = self.reference_speed
         a = self.strength * ((1.0 - c) * np.tanh(speed / r) - c * np.tanh(impact / r))
         # direction of motion, on the side of `up` (the stretch does not care about sign)
         moving = speed > 1e-12 * r

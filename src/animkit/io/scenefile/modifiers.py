@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Collection, Mapping, Sequence
 from typing import Any
@@ -221,41 +222,22 @@ class MotionDefaults(SquashStretch):
     same modifier with the fallback values; ``find`` gives the three values."""
 
     def __init__(self, made: SquashStretch, find: Callable[[], tuple[float, float, float]]):
-        values = dict(vars(made))
-        for key in ("reference_speed", "ground", "contact"):
-            del values[key]
-        self.__dict__.update(values)
+        super().__init__(
+            made.motion,
+            made.scalar_motion,
+            made.strength,
+            made.reference_speed,
+            made.up,
+            made.ground,
+            made.contact,
+            made.step,
+        )
         self._find = find
-        self._found: list[float] | None = None
 
-    def _values(self) -> list[float]:
-        if self._found is None:
-            self._found = list(self._find())
-        return self._found
-
-    @property
-    def reference_speed(self) -> float:
-        return self._values()[0]
-
-    @reference_speed.setter
-    def reference_speed(self, value: float) -> None:
-        self._values()[0] = value
-
-    @property
-    def ground(self) -> float:
-        return self._values()[1]
-
-    @ground.setter
-    def ground(self, value: float) -> None:
-        self._values()[1] = value
-
-    @property
-    def contact(self) -> float:
-        return self._values()[2]
-
-    @contact.setter
-    def contact(self, value: float) -> None:
-        self._values()[2] = value
+    @functools.cached_property
+    def levels(self) -> tuple[float, float, float]:
+        """``(reference_speed, ground, contact)``, found when first read, then kept."""
+        return self._find()
 
 
 def squash_defaults(
