@@ -12,6 +12,7 @@ import argparse
 import importlib.util
 import random
 import time
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +26,7 @@ from tests.fuzz import targets as tg
 from tests.fuzz.base import Case, Target
 
 ROOT = Path(__file__).resolve().parents[2]
+Body = Callable[[Path], None]
 
 
 def _pass(name: str, rnd: random.Random, tmp_path_factory: pytest.TempPathFactory) -> None:
@@ -75,6 +77,34 @@ class _Bad(Target):
         return Case({"input.txt": b"x"}, self.body, ("input.txt:",))
 
 
+def _runner(
+    monkeypatch: pytest.MonkeyPatch, targets: Mapping[str, Target | Body]
+) -> tuple[Any, Callable[..., Any]]:
+    """scripts/fuzz.py with ``targets`` (name -> a target, or the body of its one input.txt
+    input) in its table for the test, and ``run(**given)``: ``fuzz.run`` over them with the
+    command line's options, one worker, seed 0, 512 MiB, no time budget, nothing saved,
+    quiet, but for those given (``inputs``, ``time_limit`` and ``wall_limit`` always are)."""
+    fuzz = _load_runner()
+    for name, target in targets.items():
+        made = target if isinstance(target, Target) else _Bad(name, target)
+        monkeypatch.setitem(fuzz.tg.TARGETS, name, made)
+
+    def run(**given: Any) -> Any:
+        options = {
+            "targets": list(targets),
+            "seed": 0,
+            "workers": 1,
+            "memory_limit": 512,
+            "seconds": None,
+            "failures": None,
+            "quiet": True,
+            **given,
+        }
+        return fuzz.run(argparse.Namespace(**options))
+
+    return fuzz, run
+
+
 def _spin(folder: Path) -> None:
     while True:
         pass
@@ -109,7 +139,6 @@ def _numpy_warning(folder: Path) -> None:
 
 
 def test_the_runner_tells_each_kind_of_failure(monkeypatch: pytest.MonkeyPatch) -> None:
-    fuzz = _load_runner()
     kinds = {
         "spin": (_spin, "timeout"),
         "hog": (_hog, "memory"),
@@ -120,21 +149,8 @@ def test_the_runner_tells_each_kind_of_failure(monkeypatch: pytest.MonkeyPatch) 
         "nan": (_nan, "nonfinite"),
         "numpy": (_numpy_warning, "warning"),
     }
-    for name, (body, _) in kinds.items():
-        monkeypatch.setitem(fuzz.tg.TARGETS, name, _Bad(name, body))
-    options = argparse.Namespace(
-        targets=list(kinds),
-        inputs=1,
-        seed=0,
-        workers=2,
-        time_limit=0.5,
-        memory_limit=512,
-        wall_limit=5.0,
-        seconds=None,
-        failures=None,
-        quiet=True,
-    )
-    report = fuzz.run(options)
+    _, run = _runner(monkeypatch, {name: body for name, (body, _) in kinds.items()})
+    report = run(inputs=1, workers=2, time_limit=0.5, wall_limit=5.0)
     for name, (_, outcome) in kinds.items():
         assert report["targets"][name]["outcomes"] == {outcome: 1}, name
     failed = {f["target"] for f in report["failures"]}
@@ -165,23 +181,8 @@ def test_a_kernel_compiled_during_an_input_is_not_timed(
     large enough to take the compiled forward kinematics, whose compilation (7 s, once per
     install) was timed as the input's; the timeout killed the compilation before its
     machine code was cached, so every fresh worker paid it again."""
-    fuzz = _load_runner()
-    monkeypatch.setitem(fuzz.tg.TARGETS, "compile", _Bad("compile", _compile_then_refuse))
-    monkeypatch.setitem(fuzz.tg.TARGETS, "spin", _Bad("spin", _spin))
-    options = argparse.Namespace(
-        targets=["compile", "spin"],
-        inputs=2,
-        seed=0,
-        workers=1,
-        chunk=2,
-        time_limit=0.05,
-        memory_limit=512,
-        wall_limit=30.0,
-        seconds=None,
-        failures=None,
-        quiet=True,
-    )
-    report = fuzz.run(options)
+    _, run = _runner(monkeypatch, {"compile": _compile_then_refuse, "spin": _spin})
+    report = run(inputs=2, chunk=2, time_limit=0.05, wall_limit=30.0)
     assert report["targets"]["compile"]["outcomes"] == {"refused": 2}
     assert report["targets"]["spin"]["outcomes"] == {"timeout": 2}  # the timer still runs
 
@@ -203,25 +204,11 @@ class _Mixed(Target):
 def test_a_job_goes_on_after_a_failure_and_every_index_is_judged_once(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    fuzz = _load_runner()
-    monkeypatch.setitem(fuzz.tg.TARGETS, "mixed", _Mixed())
+    _, run = _runner(monkeypatch, {"mixed": _Mixed()})
     n = 12
     spins = [i for i in range(n) if tg.case_for("mixed", 3, i).note == "True"]
     assert 0 < len(spins) < n
-    options = argparse.Namespace(
-        targets=["mixed"],
-        inputs=n,
-        seed=3,
-        workers=1,
-        chunk=5,
-        time_limit=0.2,
-        memory_limit=512,
-        wall_limit=30.0,
-        seconds=None,
-        failures=None,
-        quiet=True,
-    )
-    report = fuzz.run(options)
+    report = run(inputs=n, seed=3, chunk=5, time_limit=0.2, wall_limit=30.0)
     assert report["targets"]["mixed"]["outcomes"] == {
         "refused": n - len(spins),
         "timeout": len(spins),
@@ -240,9 +227,7 @@ def test_a_worker_that_answered_while_the_runner_was_busy_is_no_hang(
     """seed 21 expression #3104 was called a hang: the runner spent longer than the wall
     limit saving another target's failing input (regenerated in the runner), and the
     expression worker's answers waited unread in its pipe meanwhile."""
-    fuzz = _load_runner()
-    monkeypatch.setitem(fuzz.tg.TARGETS, "crash", _Bad("crash", _crash))
-    monkeypatch.setitem(fuzz.tg.TARGETS, "located", _Bad("located", _located_later))
+    fuzz, run = _runner(monkeypatch, {"crash": _crash, "located": _located_later})
     save = fuzz._save
 
     def slow_save(*args: Any) -> None:
@@ -250,20 +235,8 @@ def test_a_worker_that_answered_while_the_runner_was_busy_is_no_hang(
         save(*args)
 
     monkeypatch.setattr(fuzz, "_save", slow_save)
-    options = argparse.Namespace(
-        targets=["crash", "located"],
-        inputs=3,
-        seed=0,
-        workers=1,
-        chunk=1,
-        time_limit=1.0,
-        memory_limit=512,
-        wall_limit=2.0,
-        seconds=None,
-        failures=str(tmp_path / "failures"),
-        quiet=True,
-    )
-    report = fuzz.run(options)
+    failures = str(tmp_path / "failures")
+    report = run(inputs=3, chunk=1, time_limit=1.0, wall_limit=2.0, failures=failures)
     assert report["targets"]["crash"]["outcomes"] == {"crash": 3}
     assert report["targets"]["located"]["outcomes"] == {"refused": 3}
 
@@ -283,21 +256,9 @@ class _Explodes(Target):
 def test_an_input_whose_making_explodes_is_saved_without_taking_the_runner_down(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
-    fuzz = _load_runner()
-    monkeypatch.setitem(fuzz.tg.TARGETS, "explodes", _Explodes())
-    options = argparse.Namespace(
-        targets=["explodes"],
-        inputs=2,
-        seed=4,
-        workers=1,
-        time_limit=1.0,
-        memory_limit=512,
-        wall_limit=30.0,
-        seconds=None,
-        failures=str(tmp_path / "failures"),
-        quiet=True,
-    )
-    report = fuzz.run(options)
+    _, run = _runner(monkeypatch, {"explodes": _Explodes()})
+    failures = str(tmp_path / "failures")
+    report = run(inputs=2, seed=4, time_limit=1.0, wall_limit=30.0, failures=failures)
     assert report["targets"]["explodes"]["outcomes"] == {"memory": 2}
     for i in range(2):
         saved = tmp_path / "failures" / f"explodes-4-{i}" / "outcome.txt"
@@ -318,21 +279,8 @@ def test_each_input_gets_the_memory_limit_beyond_what_earlier_inputs_kept(
     """seed 13 scene #3867 failed 'memory' outside the loader alone of its job: the limit
     was set once, at the worker's start, so what earlier inputs left allocated counted
     against later ones. Four inputs that each keep 150 MiB, under a 256 MiB limit."""
-    fuzz = _load_runner()
-    monkeypatch.setitem(fuzz.tg.TARGETS, "keeps", _Bad("keeps", _keeps))
-    options = argparse.Namespace(
-        targets=["keeps"],
-        inputs=4,
-        seed=0,
-        workers=1,
-        time_limit=5.0,
-        memory_limit=256,
-        wall_limit=60.0,
-        seconds=None,
-        failures=None,
-        quiet=True,
-    )
-    report = fuzz.run(options)
+    _, run = _runner(monkeypatch, {"keeps": _keeps})
+    report = run(inputs=4, time_limit=5.0, memory_limit=256, wall_limit=60.0)
     assert report["targets"]["keeps"]["outcomes"] == {"refused": 4}
 
 
