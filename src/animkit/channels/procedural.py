@@ -1,4 +1,4 @@
-"""The course's two procedural examples: the clock and the bouncing ball.
+"""Two classical procedural animations: the clock and the bouncing ball.
 
 Both are built from :func:`~animkit.channels.expression` channels, so their parameters can
 be numbers or channels, they are evaluated over all frames at once, and they have exact
@@ -65,7 +65,7 @@ def bouncing_ball(
 ) -> Expression:
     """The height of a bouncing ball: ``height * abs(sin(omega*t + theta0)) * exp(-k*t)``.
 
-    The course's damped bounce: ``|sin|`` makes the arches (contact where
+    A damped bounce: ``|sin|`` makes the arches (contact where
     ``omega t + theta0`` is a multiple of pi, every ``pi / omega`` seconds) and ``e^(-k t)``
     makes each arch lower than the one before.
 

@@ -1,4 +1,4 @@
-"""Keyframe curves: every interpolation of the course and of the animators' tools.
+"""Keyframe curves: the classical interpolations and those of the animators' tools.
 
 Each constructor takes key ``times`` (K,) in seconds, strictly increasing, and ``values``
 (K,) or (K, D), and returns a :class:`Curve`: ``c(t)`` evaluates at ``t`` of any shape,

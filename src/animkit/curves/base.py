@@ -268,8 +268,8 @@ class Curve(abc.ABC):
     def overshoot(self, tolerance: float = 1e-9) -> list[Overshoot]:
         """Where the curve leaves the value range of the two keys bounding each segment.
 
-        The course's warning: interpolating splines undershoot and overshoot between keys,
-        which makes feet go through floors. For every segment k (keys k and k + 1) and
+        Interpolating splines undershoot and overshoot between keys, which makes feet go
+        through floors. For every segment k (keys k and k + 1) and
         every component, the curve's extreme value above ``max(v_k, v_k+1)`` and its
         extreme value below ``min(v_k, v_k+1)`` are reported when they exceed the range
         by more than ``tolerance`` (value units). Returns a list of :class:`Overshoot`,

@@ -2,8 +2,9 @@
 
 K keys give one polynomial of degree K - 1. It is smooth, and it wiggles: through
 equispaced keys a high degree polynomial swings far outside the keys near the ends
-(Runge's phenomenon), which is the course's reason to prefer splines. The barycentric
-form (second kind) evaluates it stably and without warnings, even at the keys.
+(Runge's phenomenon; C. Runge, 1901), the reason animation prefers splines. The
+barycentric form (second kind; Berrut and Trefethen, SIAM Review 46(3), 2004) evaluates
+it stably and without warnings, even at the keys.
 """
 
 from __future__ import annotations

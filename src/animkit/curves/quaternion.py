@@ -34,12 +34,12 @@ from animkit.curves.base import Curve, Extrapolation, Overshoot
 from animkit.errors import CurveError
 from animkit.rotations import qcanonical, qconj, qexp, qlog, qmul, qrotate, squad_controls
 
-__all__ = ["KINDS", "QuaternionCurve", "slerp", "squad"]
+__all__ = ["QUATERNION_INTERPOLATIONS", "QuaternionCurve", "slerp", "squad"]
 
 FloatArray: TypeAlias = NDArray[np.float64]
 
 #: The interpolation kinds of :class:`QuaternionCurve`.
-KINDS = ("slerp", "squad")
+QUATERNION_INTERPOLATIONS = ("slerp", "squad")
 _FRAMES = ("world", "body")
 
 # Series of S(z) = sin(sqrt z) / sqrt z and its first two derivatives in z, used for z < 1.
@@ -149,7 +149,7 @@ class QuaternionCurve(Curve):
         kind: str = "slerp",
         extrapolation: Extrapolation = "constant",
     ) -> None:
-        kind = check_choice("kind", kind, KINDS)
+        kind = check_choice("kind", kind, QUATERNION_INTERPOLATIONS)
         t = check_times(times, minimum=1, kind=f"{kind} curve")
         k = t.shape[0]
         try:

@@ -47,10 +47,11 @@ from animkit.errors import InputError
 from animkit.skeleton import Motion, Skeleton
 from animkit.typing import FloatArray
 
-__all__ = ["KINDS", "Document", "Figure", "SceneItem", "load_document"]
+__all__ = ["KIND_BY_SUFFIX", "Document", "Figure", "SceneItem", "load_document"]
 
 
-KINDS = {
+#: The kind of file (``bvh``, ``gltf``, ``scene``, ``urdf``) each suffix opens as.
+KIND_BY_SUFFIX = {
     ".bvh": "bvh",
     ".glb": "gltf",
     ".gltf": "gltf",
@@ -364,10 +365,11 @@ def load_document(path: str | os.PathLike[str]) -> Document:
             message names ``file:line``).
     """
     p = Path(os.fspath(path)).absolute()
-    kind = KINDS.get(p.suffix.lower())
+    kind = KIND_BY_SUFFIX.get(p.suffix.lower())
     if kind is None:
         raise InputError(
-            f"{p}: expected a file ending in {', '.join(sorted(KINDS))}, found {p.suffix!r}"
+            f"{p}: expected a file ending in {', '.join(sorted(KIND_BY_SUFFIX))}, "
+            f"found {p.suffix!r}"
         )
     original = _read_bytes(p)
     if kind == "bvh":

@@ -6,7 +6,7 @@ what it reports, so every behaviour here is testable in plain Python:
 
 - the timeline: :meth:`Editor.set_frame` shows a frame's keyed pose (an unkeyed edit is
   dropped, as in Blender);
-- interactive IK (the course's differential loop): each drag event of the effector gizmo
+- interactive IK (the differential least-norm loop): each drag event of the effector gizmo
   calls :meth:`Editor.drag`, which assembles the wanted change dv (the gizmo's target minus
   the effector's current position, and orientation when enabled) as constraints and runs
   :func:`animkit.ik.differential_step` once: dp = M^-1 J^T (J M^-1 J^T)^-1 dv with M the
