@@ -20,7 +20,7 @@ column of the node they differentiate), used in error messages.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import TypeAlias
 
@@ -30,7 +30,16 @@ from numpy.typing import NDArray
 FloatArray: TypeAlias = NDArray[np.float64]
 Value: TypeAlias = FloatArray | float
 
-__all__ = ["ARITY", "Node", "contains_var", "diff", "evaluate", "locate_non_finite", "share"]
+__all__ = [
+    "ARITY",
+    "Node",
+    "contains_var",
+    "diff",
+    "evaluate",
+    "locate_non_finite",
+    "post_order",
+    "share",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,27 +194,33 @@ def locate_non_finite(
     """The innermost node whose value is not finite although its arguments are.
 
     ``env`` holds one sample (0-d values). Returns None when every value is finite. Each
-    distinct node is visited once (derivative trees share sub-trees: walking every path
-    would cost exponentially in the derivative's order), without recursion.
+    distinct node is visited once, in :func:`post_order`.
     """
     values: dict[int, Value] = {}
-    todo: list[tuple[Node, bool]] = [(node, False)]
-    while todo:
-        n, ready = todo.pop()
-        if id(n) in values:
-            continue
-        if n.op in ("num", "var", "dparam"):
-            v = evaluate(n, env, dparam)
-        elif not ready:  # its arguments first, left to right
-            todo.append((n, True))
-            todo.extend((a, False) for a in reversed(n.args) if id(a) not in values)
-            continue
-        else:
-            v = IMPL[n.op](*[values[id(a)] for a in n.args])
+    for n in post_order(node):
+        v = IMPL[n.op](*[values[id(a)] for a in n.args]) if n.args else evaluate(n, env, dparam)
         if not np.all(np.isfinite(v)):
             return n
         values[id(n)] = v
     return None
+
+
+def post_order(node: Node) -> Iterator[Node]:
+    """Each distinct node of ``node`` once, after its arguments (left to right), ``node``
+    last; without recursion (derivative trees share sub-trees: walking every path would
+    cost exponentially in the derivative's order)."""
+    seen: set[int] = set()
+    todo: list[tuple[Node, bool]] = [(node, False)]
+    while todo:
+        n, ready = todo.pop()
+        if id(n) in seen:
+            continue
+        if ready or not n.args:
+            seen.add(id(n))
+            yield n
+            continue
+        todo.append((n, True))
+        todo.extend((a, False) for a in reversed(n.args) if id(a) not in seen)
 
 
 def contains_var(node: Node) -> bool:
@@ -316,16 +331,8 @@ def diff(node: Node, animated: frozenset[str]) -> Node:
 def size(node: Node) -> tuple[int, int]:
     """(distinct nodes, depth) of ``node``: shared sub-trees counted once; without recursion."""
     depth: dict[int, int] = {}
-    todo: list[tuple[Node, bool]] = [(node, False)]
-    while todo:
-        n, ready = todo.pop()
-        if id(n) in depth:
-            continue
-        if ready or not n.args:
-            depth[id(n)] = 1 + max((depth[id(a)] for a in n.args), default=0)
-            continue
-        todo.append((n, True))
-        todo.extend((a, False) for a in n.args if id(a) not in depth)
+    for n in post_order(node):
+        depth[id(n)] = 1 + max((depth[id(a)] for a in n.args), default=0)
     return len(depth), depth[id(node)]
 
 
