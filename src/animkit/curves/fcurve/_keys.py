@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from animkit.curves._validate import check_choice, curve_error, first_close_step, not_increasing
-from animkit.easing import AUTO_MODES, KINDS
+from animkit.easing import AUTO_MODES, EASING_KINDS
 from animkit.errors import CurveError
 
 __all__ = [
@@ -47,7 +47,7 @@ __all__ = [
 FloatArray: TypeAlias = NDArray[np.float64]
 
 #: Per-key interpolation of the segment that starts at the key.
-INTERPOLATIONS = ("constant", "linear", "bezier", *KINDS)
+INTERPOLATIONS = ("constant", "linear", "bezier", *EASING_KINDS)
 #: Easing modes of the easing interpolations; "auto" is Blender's per-kind default.
 EASINGS = ("auto", "in", "out", "in_out")
 #: Handle types, Blender's names in lower case.
@@ -340,7 +340,7 @@ def parse_keys(keys: Sequence[Key | Mapping[str, object]]) -> KeyTable:
         name = check_choice(f"{at}.interpolation", key.interpolation, INTERPOLATIONS)
         ease_mode = check_choice(f"{at}.easing", key.easing, EASINGS)
         ipo[i] = INTERPOLATIONS.index(name)
-        if name in KINDS:
+        if name in EASING_KINDS:
             resolved = AUTO_MODES[name] if ease_mode == "auto" else ease_mode
             mode[i] = MODES.index(resolved)
         back[i] = check_number(f"{at}.back", key.back)
