@@ -16,7 +16,7 @@ from animkit.errors import InputError, UnknownNameError
 from tests.fd import assert_derivative
 from tests.reference.blender import run_blender
 
-KIND_MODES = [(k, m) for k in easing.EASING_KINDS for m in easing.MODES]
+KIND_MODES = [(k, m) for k in easing.EASINGS for m in easing.MODES]
 EPS32 = float(np.finfo(np.float32).eps)
 
 # Parameter sets per kind: (params for animkit, the same for a Blender key over DURATION).
@@ -208,7 +208,7 @@ def test_derivative_outside_is_zero() -> None:
 
 def test_auto_modes_are_blenders() -> None:
     assert {k for k, m in easing.AUTO_MODES.items() if m == "out"} == {"back", "bounce", "elastic"}
-    assert set(easing.AUTO_MODES) == set(easing.EASING_KINDS)
+    assert set(easing.AUTO_MODES) == set(easing.EASINGS)
 
 
 def test_bad_names_and_parameters() -> None:

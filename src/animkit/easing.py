@@ -5,7 +5,7 @@ An easing function maps normalized time ``x`` in [0, 1] to normalized progress, 
 [0, 1] are clamped. Every function is vectorized: ``x`` may have any shape and the result
 has the same shape (float64).
 
-Kinds (:data:`EASING_KINDS`): ``sine``, ``quad``, ``cubic``, ``quart``, ``quint``, ``expo``,
+Kinds (:data:`EASINGS`): ``sine``, ``quad``, ``cubic``, ``quart``, ``quint``, ``expo``,
 ``circ``, ``back``, ``bounce``, ``elastic``. Modes (:data:`MODES`): ``"in"`` (slow start),
 ``"out"`` (slow end), ``"in_out"`` (both; the first half is ``in`` squeezed into [0, 0.5],
 the second ``out`` in [0.5, 1]).
@@ -43,7 +43,7 @@ from animkit.errors import InputError, UnknownNameError
 __all__ = [
     "AUTO_MODES",
     "DEFAULT_OVERSHOOT",
-    "EASING_KINDS",
+    "EASINGS",
     "MODES",
     "derivative",
     "ease",
@@ -83,19 +83,8 @@ FloatArray: TypeAlias = NDArray[np.float64]
 #: back's overshoot: one number, or one per sample (F-curve segments)
 Overshoot: TypeAlias = float | NDArray[np.float64]
 
-#: The easing kinds, in Blender's order.
-EASING_KINDS = (
-    "sine",
-    "quad",
-    "cubic",
-    "quart",
-    "quint",
-    "expo",
-    "circ",
-    "back",
-    "bounce",
-    "elastic",
-)
+#: The easings (their kinds), in Blender's order.
+EASINGS = ("sine", "quad", "cubic", "quart", "quint", "expo", "circ", "back", "bounce", "elastic")
 
 #: The easing modes.
 MODES = ("in", "out", "in_out")
@@ -321,10 +310,8 @@ def elastic_offset(
 
 # ---------------------------------------------------------------------------- public API
 def _check(kind: object, mode: object) -> tuple[str, str]:
-    if not isinstance(kind, str) or kind not in EASING_KINDS:
-        raise UnknownNameError(
-            f"easing kind: expected one of {', '.join(EASING_KINDS)}; found {kind!r}"
-        )
+    if not isinstance(kind, str) or kind not in EASINGS:
+        raise UnknownNameError(f"easing kind: expected one of {', '.join(EASINGS)}; found {kind!r}")
     if not isinstance(mode, str) or mode not in MODES:
         raise UnknownNameError(f"easing mode: expected one of {', '.join(MODES)}; found {mode!r}")
     return kind, mode
@@ -362,7 +349,7 @@ def _params(kind: str, mode: str, params: Mapping[str, object]) -> tuple[float, 
 def ease(x: ArrayLike, kind: str, mode: str = "in_out", **params: float | None) -> FloatArray:
     """Eased progress at normalized times ``x`` (any shape; clamped to [0, 1]).
 
-    ``kind`` is one of :data:`EASING_KINDS`, ``mode`` one of :data:`MODES`; ``params`` are
+    ``kind`` is one of :data:`EASINGS`, ``mode`` one of :data:`MODES`; ``params`` are
     ``overshoot`` for ``back`` and ``amplitude`` / ``period`` for ``elastic`` (see the
     module docstring for defaults). Returns float64 of ``x``'s shape with ``f(0) == 0``
     and ``f(1) == 1`` exactly. NaN inputs give NaN.

@@ -128,7 +128,7 @@ def test_schema_refuses_what_the_loader_refuses(validator: jsonschema.protocols.
 
 def test_schema_names_match_the_library() -> None:
     assert set(INTERPOLATIONS) <= set(schema_models.INTERPOLATION_NAMES)
-    assert set(easing.EASING_KINDS) <= set(schema_models.INTERPOLATION_NAMES)
+    assert set(easing.EASINGS) <= set(schema_models.INTERPOLATION_NAMES)
     assert tuple(schema_models.EXTRAPOLATION_NAMES) == tuple(EXTRAPOLATIONS)
     fields = schema_models.KeyedChannel.model_fields
     assert set(typing_args(fields["bc"].annotation)) == set(SPLINE_BCS)

@@ -90,7 +90,7 @@ from __future__ import annotations
 from animkit.curves.fcurve._curve import FCurve, fcurve
 from animkit.curves.fcurve._keys import (
     DEFAULT_SMOOTHING,
-    EASINGS,
+    EASING_MODES,
     HANDLE_TYPES,
     INTERPOLATIONS,
     KEY_SNAP,
@@ -101,7 +101,7 @@ from animkit.curves.fcurve._keys import (
 
 __all__ = [
     "DEFAULT_SMOOTHING",
-    "EASINGS",
+    "EASING_MODES",
     "HANDLE_TYPES",
     "INTERPOLATIONS",
     "KEY_SNAP",

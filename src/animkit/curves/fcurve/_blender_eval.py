@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from animkit.curves.fcurve._keys import BEZIER, CONSTANT, INTERPOLATIONS, LINEAR, MODES
-from animkit.easing import EASING_KINDS
+from animkit.easing import EASINGS
 
 __all__ = ["BlenderEvaluator"]
 
@@ -490,7 +490,7 @@ class BlenderEvaluator:
                 )
                 out[idx] = y.reshape(shape)
             else:
-                kind = EASING_KINDS[(c - 3) // 3]
+                kind = EASINGS[(c - 3) // 3]
                 mode = MODES[(c - 3) % 3]
                 s = seg[idx]
                 shape = (idx.size, dim)

@@ -30,7 +30,7 @@ from animkit.curves.fcurve._keys import (
     check_number,
     parse_keys,
 )
-from animkit.easing import EASING_KINDS, elastic_offset, unit_shape
+from animkit.easing import EASINGS, elastic_offset, unit_shape
 from animkit.errors import CurveError
 
 __all__ = ["FCurve", "fcurve"]
@@ -262,7 +262,7 @@ class FCurve(Curve):
             if order == 0:
                 return v0 + change * x[:, None]
             return change / dur if order == 1 else np.zeros_like(v0)
-        kind = EASING_KINDS[(code - 3) // 3]
+        kind = EASINGS[(code - 3) // 3]
         mode = MODES[(code - 3) % 3]
         scale = dur**order
         if kind == "elastic":

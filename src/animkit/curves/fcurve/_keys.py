@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from animkit.curves._validate import check_choice, curve_error, first_close_step, not_increasing
-from animkit.easing import AUTO_MODES, EASING_KINDS
+from animkit.easing import AUTO_MODES, EASINGS
 from animkit.errors import CurveError
 
 __all__ = [
@@ -25,7 +25,7 @@ __all__ = [
     "BEZIER",
     "CONSTANT",
     "DEFAULT_SMOOTHING",
-    "EASINGS",
+    "EASING_MODES",
     "FREE",
     "HANDLE_TYPES",
     "INTERPOLATIONS",
@@ -47,9 +47,9 @@ __all__ = [
 FloatArray: TypeAlias = NDArray[np.float64]
 
 #: Per-key interpolation of the segment that starts at the key.
-INTERPOLATIONS = ("constant", "linear", "bezier", *EASING_KINDS)
+INTERPOLATIONS = ("constant", "linear", "bezier", *EASINGS)
 #: Easing modes of the easing interpolations; "auto" is Blender's per-kind default.
-EASINGS = ("auto", "in", "out", "in_out")
+EASING_MODES = ("auto", "in", "out", "in_out")
 #: Handle types, Blender's names in lower case.
 HANDLE_TYPES = ("free", "aligned", "vector", "auto", "auto_clamped")
 #: Auto-handle smoothing modes: Blender's "None" and "Continuous Acceleration".
@@ -78,7 +78,7 @@ class Key:
         time: key time (seconds, or frames: the curve does not care).
         value: key value: a number, or D numbers for a vector curve.
         interpolation: interpolation of the segment that starts here (INTERPOLATIONS).
-        easing: easing mode of an easing interpolation (EASINGS).
+        easing: easing mode of an easing interpolation (EASING_MODES).
         handle_left, handle_right: (time, value) handle points, shape (2,), or (D, 2) for a
             vector key; needed for "free" and "aligned" handles, recomputed for the others.
         handle_left_type, handle_right_type: a handle type (HANDLE_TYPES), or D of them.
@@ -338,9 +338,9 @@ def parse_keys(keys: Sequence[Key | Mapping[str, object]]) -> KeyTable:
         times[i] = check_number(f"{at}.time", key.time)
         values[i] = _key_value(at, key.value, scalar, d)
         name = check_choice(f"{at}.interpolation", key.interpolation, INTERPOLATIONS)
-        ease_mode = check_choice(f"{at}.easing", key.easing, EASINGS)
+        ease_mode = check_choice(f"{at}.easing", key.easing, EASING_MODES)
         ipo[i] = INTERPOLATIONS.index(name)
-        if name in EASING_KINDS:
+        if name in EASINGS:
             resolved = AUTO_MODES[name] if ease_mode == "auto" else ease_mode
             mode[i] = MODES.index(resolved)
         back[i] = check_number(f"{at}.back", key.back)
