@@ -238,7 +238,7 @@ def bench_rtb(sk, row, targets, p0, urdf: Path) -> Outcome:
         link = link.parent
     index = [sk.param_index(_JOINT_OF_LINK[link.name]) for link in reversed(path)]
     q0 = p0[index]
-    q = sk.clip(np.random.default_rng(1).uniform(sk.lower, sk.upper))
+    q = sk.clamp_to_limits(np.random.default_rng(1).uniform(sk.lower, sk.upper))
     assert np.allclose(ets.fkine(q[index]).A, sk.joint_to_world(q, row.tip), atol=1e-9)
     mask = None if row.full_pose else np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
 
@@ -274,7 +274,7 @@ def bench_ikpy(sk, row, targets, p0, urdf: Path) -> Outcome:
         sk.param_index(link.name) if m else -1 for link, m in zip(chain.links, mask, strict=True)
     ]
     init = np.array([p0[i] if i >= 0 else 0.0 for i in index])
-    q = sk.clip(np.random.default_rng(1).uniform(sk.lower, sk.upper))
+    q = sk.clamp_to_limits(np.random.default_rng(1).uniform(sk.lower, sk.upper))
     probe = np.array([q[i] if i >= 0 else 0.0 for i in index])
     assert np.allclose(chain.forward_kinematics(probe), sk.joint_to_world(q, row.tip), atol=1e-9)
 
@@ -325,7 +325,7 @@ def bench_pink(sk, row, targets, p0, urdf: Path) -> Outcome:
     q0 = np.clip(to_pin(p0), model.lowerPositionLimit, model.upperPositionLimit)
     limits = [ConfigurationLimit(model)]
     frame = model.getFrameId(row.tip)
-    probe = sk.clip(np.random.default_rng(1).uniform(sk.lower, sk.upper))
+    probe = sk.clamp_to_limits(np.random.default_rng(1).uniform(sk.lower, sk.upper))
     pin.framesForwardKinematics(model, data, to_pin(probe))
     assert np.allclose(data.oMf[frame].homogeneous, sk.joint_to_world(probe, row.tip), atol=1e-9)
 
@@ -389,7 +389,7 @@ def main() -> None:
         all_targets = sk.joint_to_world(q, row.tip)
         targets = all_targets[: args.targets]
         batch_targets = all_targets[: args.batch]
-        p0 = sk.clip(np.zeros(sk.dof))
+        p0 = sk.clamp_to_limits(np.zeros(sk.dof))
         print(f"== {row.name}: {args.targets} targets", flush=True)
         results = bench_animkit(sk, row, targets, p0, batch_targets)
         for name, bench in (("rtb", bench_rtb), ("ikpy", bench_ikpy), ("pink", bench_pink)):

@@ -124,7 +124,7 @@ def test_step_fraction_and_limits(panda, rng):
     half = ak.ik.differential_step(panda, p, [con], damping=0.0, alpha=0.5) - p
     np.testing.assert_allclose(half, 0.5 * full, atol=1e-12)
     # a far target from a pose at the limits: the step stays inside them
-    p0 = panda.clip(np.zeros(panda.dof))
+    p0 = panda.clamp_to_limits(np.zeros(panda.dof))
     far = ak.ik.Position("panda_hand_tcp", [0.0, 0.6, 0.2])
     new = ak.ik.differential_step(panda, p0, [far])
     assert inside_limits(panda, new)

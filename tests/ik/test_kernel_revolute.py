@@ -21,7 +21,7 @@ TIP = "panda_hand_tcp"
 def _solve_both(
     sk: Skeleton, constraint: ak.ik.Pose, monkeypatch: pytest.MonkeyPatch
 ) -> tuple[ak.ik.IKResult, ak.ik.IKResult]:
-    p0 = sk.clip(np.zeros(sk.dof))
+    p0 = sk.clamp_to_limits(np.zeros(sk.dof))
     fast = ak.ik.solve(sk, constraint, p0, backend="numba")
     general = functools.partial(_kernel.solve_batch, fast=False)
     with monkeypatch.context() as m:

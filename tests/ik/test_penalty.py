@@ -33,7 +33,7 @@ def test_gradient_descent_decreases_f_monotonically(panda, rng):
 def test_newton_needs_far_fewer_iterations_than_gradient(panda, rng):
     q, t = _panda_targets(panda, rng, 3)
     con = ak.ik.Position("panda_hand_tcp", t[:, :3, 3])
-    start = panda.clip(q + 0.4)  # the same start for both, some way off
+    start = panda.clamp_to_limits(q + 0.4)  # the same start for both, some way off
     kw = {"method": "penalty", "position_tolerance": 1e-6, "max_iterations": 2000}
     newton = ak.ik.solve(panda, [con], start, optimizer="newton", **kw)
     gradient = ak.ik.solve(panda, [con], start, optimizer="gradient", **kw)
@@ -58,7 +58,7 @@ def test_penalty_solves_the_panda(optimizer, panda, rng):
         res = ak.ik.solve(panda, cons, method="penalty", restarts=10)
     else:
         res = ak.ik.solve(
-            panda, cons, panda.clip(q + 0.15), method="penalty", optimizer="bfgs",
+            panda, cons, panda.clamp_to_limits(q + 0.15), method="penalty", optimizer="bfgs",
             max_iterations=400,
         )  # fmt: skip
     assert res.converged.all()

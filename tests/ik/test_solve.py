@@ -65,7 +65,7 @@ def test_every_method_on_the_panda_two_effectors(method, panda, panda_path, rng)
         ak.ik.Pose("panda_hand_tcp", t),
         ak.ik.Position("panda_link4", panda.points(q, "panda_link4"), point=(0.0, 0.0, 0.0)),
     ]
-    start = panda.clip(q + rng.uniform(-0.3, 0.3, q.shape))
+    start = panda.clamp_to_limits(q + rng.uniform(-0.3, 0.3, q.shape))
     res = ak.ik.solve(panda, cons, start, method=method, restarts=5)
     assert res.converged.all()
     assert inside_limits(panda, res.params)
@@ -106,7 +106,8 @@ def test_human_left_hand_with_the_pelvis_fixed(human, rng):
     np.testing.assert_allclose(human.joint_to_world(res.params, "left_hand"), t, atol=1e-5)
     legs = [human.param_index(n) for n in ("left_knee_Z", "right_hip_X")]
     np.testing.assert_array_equal(
-        res.params[:, legs], np.broadcast_to(human.clip(np.zeros(human.dof))[legs], (20, 2))
+        res.params[:, legs],
+        np.broadcast_to(human.clamp_to_limits(np.zeros(human.dof))[legs], (20, 2)),
     )
 
 
@@ -114,7 +115,7 @@ def test_human_left_hand_with_the_pelvis_fixed(human, rng):
 def test_batch_agrees_with_single_solves(method, panda, rng):
     q = np.clip(random_inside(panda, rng, 4), panda.lower + 0.1, panda.upper - 0.1)
     t = panda.joint_to_world(q, "panda_hand_tcp")
-    start = panda.clip(q + 0.2)
+    start = panda.clamp_to_limits(q + 0.2)
     kw = {"method": method, "restarts": 2}
     batch = ak.ik.solve(panda, [ak.ik.Pose("panda_hand_tcp", t)], start, **kw)
     for i in range(4):
@@ -237,7 +238,7 @@ def test_objective_pulls_the_redundant_joints(panda, rng):
     q = np.clip(random_inside(panda, rng, 1), panda.lower + 0.3, panda.upper - 0.3)
     con = ak.ik.Position("panda_hand_tcp", panda.points(q, "panda_hand_tcp"))
     natural = ak.ik.NaturalPose(q[0])
-    start = panda.clip(q + 0.3)
+    start = panda.clamp_to_limits(q + 0.3)
     plain = ak.ik.solve(panda, [con], start, nullspace_gain=0.0)
     pulled = ak.ik.solve(panda, [con], start, objective=natural, nullspace_gain=0.5)
     assert plain.converged.all() and pulled.converged.all()

@@ -17,7 +17,7 @@ def _targets(sk, rng, n):
 
 def test_a_held_solver_gives_what_the_one_call_face_gives(panda, rng):
     t = _targets(panda, rng, 4)
-    p0 = panda.clip(np.zeros(panda.dof))
+    p0 = panda.clamp_to_limits(np.zeros(panda.dof))
     solver = ak.ik.Solver(panda, ak.ik.Pose("panda_hand_tcp", t[0]))
     for target in t:
         held = solver.solve(p0, ak.ik.Pose("panda_hand_tcp", target))

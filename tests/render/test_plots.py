@@ -17,7 +17,7 @@ SCENES = Path(__file__).resolve().parents[2] / "examples" / "scenes"
 def arm_problem():
     scene = ak.io.load_scene(SCENES / "reach.json")
     sk = scene.skeletons["arm"].skeleton
-    return sk, scene.ik_constraints("arm", scene.times[10]), sk.clip(np.zeros(sk.dof))
+    return sk, scene.ik_constraints("arm", scene.times[10]), sk.clamp_to_limits(np.zeros(sk.dof))
 
 
 def test_ik_convergence_shows_the_course_s_ranking():

@@ -61,6 +61,17 @@ def test_default_limits_and_rest() -> None:
     np.testing.assert_array_equal(sk.rest, np.zeros(6))
 
 
+def test_clamp_to_limits_moves_each_parameter_to_its_nearest_bound() -> None:
+    sk = arm()
+    p = np.array([[[-5.0, 0.5, 9.0, -0.1]], [[2.0, -2.5, -3.0, 3.0]]])  # (2, 1, 4)
+    out = sk.clamp_to_limits(p)
+    assert out.shape == p.shape
+    np.testing.assert_array_equal(out, [[[-1, 0.5, 3, 0]], [[1, -2, -3, 2.5]]])
+    np.testing.assert_array_equal(p[0, 0], [-5.0, 0.5, 9.0, -0.1])  # the input is kept
+    with pytest.raises(InputError, match=re.escape("p: expected shape (..., 4)")):
+        sk.clamp_to_limits(np.zeros(3))
+
+
 def test_skeleton_is_immutable() -> None:
     sk = arm()
     for name in ("lower", "upper", "rest", "offsets", "parents", "param_joint"):

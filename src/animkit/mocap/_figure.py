@@ -121,7 +121,7 @@ def _leg(positions: FloatArray, roles: dict[str, int]) -> float:
 
 def figure_of(sk: Skeleton, roles: dict[str, int], params: FloatArray) -> Figure:
     """Read a figure's frames from its poses ``params`` (N, P) (a clip, or its rest pose)."""
-    rest = sk.clip(sk.rest)
+    rest = sk.clamp_to_limits(sk.rest)
     poses = np.concatenate([rest[None], np.asarray(params, dtype=np.float64)])
     step = max(1, poses.shape[0] // 200)
     x = sk.fk(poses[::step])[..., :3, 3]
@@ -244,5 +244,5 @@ def motion_or_skeleton(target: Skeleton | Motion) -> tuple[Skeleton, FloatArray]
     if isinstance(target, Motion):
         return target.skeleton, np.asarray(target.params, dtype=np.float64)
     if isinstance(target, Skeleton):
-        return target, target.clip(target.rest)[None]
+        return target, target.clamp_to_limits(target.rest)[None]
     raise InputError(f"target: expected a Skeleton or a Motion, found {type(target).__name__}")

@@ -343,7 +343,7 @@ def ik_convergence(
             values += [values[-1]] * (iterations + 1 - len(values))
             values = values[: iterations + 1]
         else:
-            start = sk.clip(sk.rest if p0 is None else np.asarray(p0, dtype=np.float64))
+            start = sk.clamp_to_limits(sk.rest if p0 is None else np.asarray(p0, dtype=np.float64))
             values = [f(start)] + [
                 f(solve(sk, constraints, p0, method=method, max_iterations=k).params)
                 for k in range(1, iterations + 1)

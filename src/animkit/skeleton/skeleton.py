@@ -457,7 +457,7 @@ class Skeleton:
             cache[key] = hit
         return hit
 
-    def clip(self, p: ArrayLike) -> FloatArray:
+    def clamp_to_limits(self, p: ArrayLike) -> FloatArray:
         """``p`` (..., P) clipped into [lower, upper]."""
         return np.clip(self._poses(p)[0], self.lower, self.upper).reshape(np.shape(p))
 

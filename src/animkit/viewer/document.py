@@ -418,7 +418,7 @@ def load_document(path: str | os.PathLike[str]) -> Document:
     from animkit.io.urdf import parse_urdf
 
     sk = parse_urdf(original, str(p))
-    rest = np.clip(sk.rest, sk.lower, sk.upper)
+    rest = sk.clamp_to_limits(sk.rest)
     return Document(
         p,
         kind,

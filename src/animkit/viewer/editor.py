@@ -392,7 +392,7 @@ class Editor:
         """(P,) the pose that the null-space pull draws toward."""
         sk = self.skeleton
         if self.natural == "rest":
-            return np.clip(sk.rest, sk.lower, sk.upper)
+            return sk.clamp_to_limits(sk.rest)
         return self.figure.params[self._frame].copy()
 
     def constraints(
