@@ -16,7 +16,7 @@ import animkit as ak
 
 PUBLIC = {
     "skeleton": (
-        "Ball BallExp Channels Fixed Free JointType KinematicTables Mimic Motion Primitive "
+        "Ball BallExp BVHChannels Fixed Free JointType KinematicTables Mimic Motion Primitive "
         "Prismatic Revolute Skeleton SkeletonBuilder Universal"
     ),
     "scenegraph": (

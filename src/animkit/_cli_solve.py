@@ -18,7 +18,7 @@ import numpy as np
 from animkit._cli_plot_physics import progress_line
 from animkit.errors import AnimkitError, InputError
 from animkit.skeleton import Ball, Fixed, Free, Motion, Prismatic, Revolute, Skeleton
-from animkit.skeleton.joints import Channels
+from animkit.skeleton.joints import BVHChannels
 
 __all__ = ["add_parser", "inline_joints", "solved_document"]
 
@@ -120,7 +120,7 @@ def inline_joints(sk: Skeleton) -> list[dict[str, Any]]:
             entry.update(type="ball", order=jt.order)
         elif isinstance(jt, Free):
             entry.update(type="free", order=jt.order)
-        elif isinstance(jt, Channels):
+        elif isinstance(jt, BVHChannels):
             entry.update(type="free", order=_free_order(jt, name))
         elif isinstance(jt, Fixed):
             entry["type"] = "fixed"
@@ -130,7 +130,7 @@ def inline_joints(sk: Skeleton) -> list[dict[str, Any]]:
     return out
 
 
-def _free_order(jt: Channels, name: str) -> str:
+def _free_order(jt: BVHChannels, name: str) -> str:
     """The Euler order of a free joint equal to BVH channels (translations, then at most
     three different rotations)."""
     kinds = [p.kind for p in jt.primitives]

@@ -228,13 +228,13 @@ def prepare_worker() -> int:
     import numpy as np
 
     from animkit.io import convert, save_bvh
-    from animkit.skeleton import Channels, Motion, Skeleton
+    from animkit.skeleton import BVHChannels, Motion, Skeleton
 
     importlib.import_module("animkit.mocap")
     offsets = np.tile(np.eye(4), (2, 1, 1))
     offsets[1, 1, 3] = 1.0
     turns = ["Zrotation", "Yrotation", "Xrotation"]
-    joints = [Channels(["Xposition", "Yposition", "Zposition", *turns]), Channels(turns)]
+    joints = [BVHChannels(["Xposition", "Yposition", "Zposition", *turns]), BVHChannels(turns)]
     sk = Skeleton(["root", "tip"], [-1, 0], offsets, joints)
     with tempfile.TemporaryDirectory() as tmp:
         save_bvh(Path(tmp) / "a.bvh", Motion(sk, np.zeros((3, sk.dof)), 1 / 30))

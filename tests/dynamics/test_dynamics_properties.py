@@ -14,7 +14,7 @@ from animkit.errors import InputError, UnknownNameError
 from animkit.skeleton import (
     Ball,
     BallExp,
-    Channels,
+    BVHChannels,
     Fixed,
     Free,
     Mimic,
@@ -47,7 +47,7 @@ def every_joint_figure():
         .add("slider", Prismatic((0, 0, -1)), parent="arm", offset=(0.3, 0, 0))
         .add("twin", Mimic(Revolute((0, 1, 0)), "arm.angle", -0.7, 0.2), parent="slider",
              offset=(0.1, 0.1, 0))
-        .add("leg", Channels(["Zrotation", "Xposition", "Yrotation"]), parent="root",
+        .add("leg", BVHChannels(["Zrotation", "Xposition", "Yrotation"]), parent="root",
              offset=(0, -0.1, -0.4))
         .build()
     )  # fmt: skip

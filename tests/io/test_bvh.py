@@ -41,7 +41,7 @@ from animkit.io.bvh import BVHWarning
 from animkit.skeleton import (
     Ball,
     BallExp,
-    Channels,
+    BVHChannels,
     Fixed,
     Free,
     Mimic,
@@ -610,7 +610,7 @@ def test_rest_pose_is_blenders_rest_armature(blender: BlenderRun, name: str) -> 
     rest = sk.fk(sk.rest)[:, :3, 3]
     partial = np.zeros(sk.num_joints, dtype=bool)
     for j, joint in enumerate(sk.joints):
-        if isinstance(joint, Channels):
+        if isinstance(joint, BVHChannels):
             n = sum(c.endswith("position") for c in joint.channels)
             partial[j] = 0 < n < 3
         if sk.parents[j] >= 0:
@@ -769,7 +769,7 @@ def test_loaded_motion_layout(tmp_path: Path) -> None:
     sk = motion.skeleton
     assert sk.names == ("Hips", "Knee", "Knee_end")
     assert sk.parents.tolist() == [-1, 0, 1]
-    assert sk.joints == (Channels([*POS, *rot("ZXY")]), Channels(rot("ZXY")), Fixed())
+    assert sk.joints == (BVHChannels([*POS, *rot("ZXY")]), BVHChannels(rot("ZXY")), Fixed())
     assert sk.param_names == (
         "Hips.tx", "Hips.ty", "Hips.tz", "Hips.rz", "Hips.rx", "Hips.ry",
         "Knee.rz", "Knee.rx", "Knee.ry",
@@ -787,7 +787,7 @@ def test_rotation_channels_before_position_channels_are_reordered(blender: Blend
     """Blender translates before it rotates whatever the order: positions come first."""
     motion = load_bvh(blender.sources["rotation_before_position"])
     sk = motion.skeleton
-    assert sk.joints[0] == Channels([*POS, *rot("ZXY")])
+    assert sk.joints[0] == BVHChannels([*POS, *rot("ZXY")])
     assert sk.param_names[:6] == ("Hips.tx", "Hips.ty", "Hips.tz", "Hips.rz", "Hips.rx", "Hips.ry")
     data = blender.synthetic["rotation_before_position"].data  # file columns: z x y tx ty tz
     np.testing.assert_array_equal(motion.params[:, :3], data[:, 3:6])
@@ -1041,7 +1041,7 @@ def test_saved_add_convention_motion_reads_back_with_replace(
     assert back.skeleton.names == motion.skeleton.names
     np.testing.assert_allclose(back.positions(), motion.positions(), rtol=0, atol=1e-5)
     neck = back.skeleton.joints[back.skeleton.joint_index("Neck")]
-    assert neck == Channels(["Yposition", "Xposition", "Zposition", *rot("XZY")])
+    assert neck == BVHChannels(["Yposition", "Xposition", "Zposition", *rot("XZY")])
 
 
 def test_save_generic_joint_types(tmp_path: Path) -> None:
@@ -1057,11 +1057,11 @@ def test_save_generic_joint_types(tmp_path: Path) -> None:
     ]
     np.testing.assert_allclose(ours, original, rtol=0, atol=1e-5)
     joints = dict(zip(back.skeleton.names, back.skeleton.joints, strict=True))
-    assert joints["root"] == Channels([*POS, *rot("ZXY")])
-    assert joints["arm"] == Channels(rot("ZXY"))  # Revolute about -Z, completed to three
-    assert joints["slide"] == Channels(["Yposition", "Xposition"])  # offset x needs a channel
-    assert joints["thumb"] == Channels(rot("YXZ"))  # the Mimic, from its master
-    assert joints["mid"] == Channels([])
+    assert joints["root"] == BVHChannels([*POS, *rot("ZXY")])
+    assert joints["arm"] == BVHChannels(rot("ZXY"))  # Revolute about -Z, completed to three
+    assert joints["slide"] == BVHChannels(["Yposition", "Xposition"])  # offset x needs a channel
+    assert joints["thumb"] == BVHChannels(rot("YXZ"))  # the Mimic, from its master
+    assert joints["mid"] == BVHChannels([])
     arm = back.skeleton.param_slice("arm")
     np.testing.assert_allclose(
         back.params[:, arm.start],
@@ -1078,7 +1078,7 @@ def channel_motions(draw: st.DrawFn) -> tuple[Motion, int]:
     for _ in range(n):
         positions = draw(st.lists(st.sampled_from(POS), unique=True, max_size=3))
         rotations = draw(st.lists(st.sampled_from(rot("XYZ")), max_size=3))
-        joints.append(Channels(positions + rotations))
+        joints.append(BVHChannels(positions + rotations))
     seed = draw(st.integers(0, 2**32 - 1))
     rng = np.random.default_rng(seed)
     offsets = rng.uniform(-10, 10, (n, 3)) * rng.integers(0, 2, (n, 1))
@@ -1129,7 +1129,7 @@ REFUSED = {
         "BVH channel",
     ),
     "translation after rotation": (
-        lambda: one_joint_motion(Channels(["Zrotation", "Xposition"])),
+        lambda: one_joint_motion(BVHChannels(["Zrotation", "Xposition"])),
         "joint 'b': translates after it rotates",
     ),
     "rotated offset": (

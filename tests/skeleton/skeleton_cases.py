@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 from animkit.skeleton import (
     Ball,
     BallExp,
-    Channels,
+    BVHChannels,
     Fixed,
     Free,
     JointType,
@@ -40,10 +40,10 @@ JOINT_CASES: dict[str, JointType] = {
     "fixed": Fixed(),
     "free-zyx": Free("ZYX"),
     "free-yxz": Free("YXZ"),
-    "channels-6": Channels(
+    "channels-6": BVHChannels(
         ["Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation"]
     ),
-    "channels-mixed": Channels(["Yrotation", "Zposition", "Xrotation", "Xposition"]),
+    "channels-mixed": BVHChannels(["Yrotation", "Zposition", "Xrotation", "Xposition"]),
 }
 
 
@@ -76,7 +76,7 @@ def mixed_skeleton(rng: np.random.Generator) -> Skeleton:
     b.add("Head", Fixed(), parent="Neck", offset=(0.0, 0.2, 0.0))
     b.add(
         "LeftUpLeg",
-        Channels(["Zrotation", "Xrotation", "Yrotation"]),
+        BVHChannels(["Zrotation", "Xrotation", "Yrotation"]),
         parent="Hips",
         offset=(0.1, -0.05, 0.0),
     )
@@ -107,7 +107,7 @@ def mixed_skeleton(rng: np.random.Generator) -> Skeleton:
     )
     b.add(
         "Prop",
-        Channels(["Xposition", "Zposition", "Yrotation", "Yposition"]),
+        BVHChannels(["Xposition", "Zposition", "Yrotation", "Yposition"]),
         offset=random_rigid(rng),
     )
     b.add("PropTip", Revolute((0, 0, -1)), parent="Prop", offset=random_rigid(rng))

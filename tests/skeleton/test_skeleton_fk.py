@@ -17,7 +17,7 @@ from animkit.errors import InputError
 from animkit.skeleton import (
     Ball,
     BallExp,
-    Channels,
+    BVHChannels,
     Fixed,
     Free,
     JointType,
@@ -65,7 +65,7 @@ def expected_motion(joint: JointType, q: NDArray[np.float64]) -> NDArray[np.floa
         return np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
     if isinstance(joint, Free):
         return _trans(q[:, :3]) @ _rot(Rotation.from_euler(joint.order, q[:, 3:]).as_matrix())
-    if isinstance(joint, Channels):
+    if isinstance(joint, BVHChannels):
         out = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
         for i, ch in enumerate(joint.channels):
             axis = np.eye(3)["XYZ".index(ch[0])]

@@ -11,7 +11,7 @@ from animkit.errors import InputError
 from animkit.skeleton import (
     Ball,
     BallExp,
-    Channels,
+    BVHChannels,
     Fixed,
     Free,
     Mimic,
@@ -66,19 +66,19 @@ def test_every_euler_order_is_three_rotations_in_order(order: str) -> None:
 
 
 def test_channels_validation_and_spelling() -> None:
-    ch = Channels(["xposition", "YROTATION", "Xrotation"])
+    ch = BVHChannels(["xposition", "YROTATION", "Xrotation"])
     assert ch.channels == ("Xposition", "Yrotation", "Xrotation")
     assert ch.dof == 3
     assert [p.kind for p in ch.primitives] == ["translate", "rotate", "rotate"]
     with pytest.raises(
         InputError,
-        match=r"Channels\[1\]: expected one of Xposition, Yposition, "
+        match=r"BVHChannels\[1\]: expected one of Xposition, Yposition, "
         r"Zposition, Xrotation, Yrotation, Zrotation, found 'Wrotation'",
     ):
-        Channels(["Xposition", "Wrotation"])
+        BVHChannels(["Xposition", "Wrotation"])
     with pytest.raises(InputError, match="expected a sequence of channel names, found the string"):
-        Channels("Xrotation")
-    assert Channels([]).dof == 0
+        BVHChannels("Xrotation")
+    assert BVHChannels([]).dof == 0
 
 
 def test_default_parameter_names() -> None:
@@ -90,7 +90,7 @@ def test_default_parameter_names() -> None:
         Universal((1, 0, 0), (0, 1, 0)),
         BallExp(),
         Fixed(),
-        Channels(["Zrotation", "Xposition", "Zrotation", "Zrotation"]),
+        BVHChannels(["Zrotation", "Xposition", "Zrotation", "Zrotation"]),
         Ball("ZXZ"),
     ]
     names = ["Hips", "Chest", "Knee", "Slide", "Wrist", "Neck", "End", "Odd", "Euler"]

@@ -31,7 +31,7 @@ from animkit.io._gltf_doc import (
 )
 from animkit.io._gltf_image import textured_material
 from animkit.io._gltf_tracks import Track, decompose
-from animkit.skeleton import Channels, Skeleton
+from animkit.skeleton import BVHChannels, Skeleton
 from animkit.typing import FloatArray
 
 __all__ = ["GENERATOR", "Exporter", "check_start"]
@@ -152,7 +152,7 @@ class Exporter:
             parent = int(sk.parents[j])
             extras: dict[str, Any] = {"skeleton": name, "joint": sk.names[j]}
             jt = sk.joints[j]
-            if isinstance(jt, Channels):
+            if isinstance(jt, BVHChannels):
                 extras["channels"] = list(jt.channels)
             nodes.append(
                 self.add_node(

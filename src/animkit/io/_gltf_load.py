@@ -14,7 +14,7 @@ from animkit.errors import InputError
 from animkit.io import _gltf_import as imp
 from animkit.io._gltf_files import MAX_FRAMES, MAX_VALUES
 from animkit.rotations import euler_from_quat, matrix_from_quat, quat_from_matrix
-from animkit.skeleton import Channels, Fixed, JointType, Motion, Skeleton
+from animkit.skeleton import BVHChannels, Fixed, JointType, Motion, Skeleton
 from animkit.typing import FloatArray
 
 if TYPE_CHECKING:
@@ -329,7 +329,7 @@ class GLTFAnimation:
         rest: list[float] = []
         joints: list[JointType] = []
         for j, p in enumerate(plans):
-            joints.append(Channels(list(p.channels)) if p.channels else Fixed())
+            joints.append(BVHChannels(list(p.channels)) if p.channels else Fixed())
             for c in p.channels:
                 if c in _POSITION_CHANNELS:
                     rest.append(float(translation[j, "XYZ".index(c[0])]))
@@ -465,7 +465,7 @@ class GLTFAnimation:
         params = np.broadcast_to(self.skeleton.rest, (times.shape[0], self.skeleton.dof)).copy()
         column = 0
         for p in self._plans:
-            width = len(p.channels)  # a Channels joint has one parameter per channel
+            width = len(p.channels)  # a BVHChannels joint has one parameter per channel
             if p.node in self._by_node and p.channels:
                 local = self._joint_local(p.node, times, snap)
                 params[:, column : column + width] = self._params_of(p, local)

@@ -2,7 +2,7 @@
 
 A BVH file is a joint hierarchy (names, OFFSETs, CHANNELS) followed by one line of numbers per
 frame. :func:`load_bvh` turns it into a :class:`~animkit.skeleton.motion.Motion` whose skeleton
-has one :class:`~animkit.skeleton.Channels` joint per BVH joint and one
+has one :class:`~animkit.skeleton.BVHChannels` joint per BVH joint and one
 :class:`~animkit.skeleton.Fixed` joint per ``End Site``, so that the skeleton's parameters are the
 file's channels (radians for rotations, the file's length unit for positions) and ``sk.fk`` puts
 every joint where Blender's BVH importer puts it.
@@ -50,7 +50,7 @@ from animkit.errors import FileFormatError, InputError
 from animkit.io._bvh_parse import AXIS as _AXIS
 from animkit.io._bvh_parse import POSITIONS as _POSITIONS
 from animkit.io._bvh_parse import BVHWarning, read_bvh_file
-from animkit.skeleton import BallExp, Channels, Fixed, JointType, Mimic, Motion, Skeleton
+from animkit.skeleton import BallExp, BVHChannels, Fixed, JointType, Mimic, Motion, Skeleton
 
 __all__ = ["BVHWarning", "load_bvh", "save_bvh"]
 
@@ -77,7 +77,7 @@ def load_bvh(
 
     Returns:
         A motion whose skeleton has one joint per BVH joint and per End Site, in file order:
-        ``Channels([...])`` joints (position channels first, then rotation channels, each in
+        ``BVHChannels([...])`` joints (position channels first, then rotation channels, each in
         file order) and ``Fixed`` End Sites named ``"<parent>_end"``. ``params`` has shape
         (F, P): the file's numbers, rotations converted from degrees to radians, positions in
         the file's unit. ``skeleton.rest`` puts position channels at the OFFSET under
@@ -112,7 +112,7 @@ def load_bvh(
         positions = [k for k, c in enumerate(joint.channels) if c in _POSITIONS]
         rotations = [k for k, c in enumerate(joint.channels) if c not in _POSITIONS]
         channels = [joint.channels[k] for k in positions + rotations]
-        types.append(Channels(channels))
+        types.append(BVHChannels(channels))
         order.extend(column + k for k in positions + rotations)
         column += len(joint.channels)
         if replace and positions:
@@ -175,7 +175,7 @@ def _joint_out(motion: Motion, j: int, end_site: bool) -> _Out:
     if isinstance(joint_type, BallExp):
         raise InputError(
             f"joint {name!r}: a BallExp (rotation vector) joint has no BVH channels; BVH stores "
-            "Euler angles about X, Y and Z: use Ball(order) or Channels([...]) for BVH export"
+            "Euler angles about X, Y and Z: use Ball(order) or BVHChannels([...]) for BVH export"
         )
     start = sk.param_slice(j).start
     translations: dict[str, NDArray[np.float64]] = {}
@@ -254,7 +254,7 @@ def save_bvh(path: str | os.PathLike[str], motion: Motion, *, precision: int = 6
       joint without children becomes an ``End Site`` of its parent (its name is not stored:
       :func:`load_bvh` names it ``"<parent>_end"``).
     - Each rotation or translation primitive about/along a coordinate axis (either sign)
-      becomes a rotation or position channel: ``Channels``, ``Ball``, ``Free``, ``Revolute``,
+      becomes a rotation or position channel: ``BVHChannels``, ``Ball``, ``Free``, ``Revolute``,
       ``Prismatic`` and ``Universal`` about X, Y or Z, and ``Mimic`` joints (their values are
       computed from their masters). Rotations are written in degrees.
     - A joint with one or two rotation channels gets the missing axes as constant-zero

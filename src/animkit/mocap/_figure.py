@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from animkit.errors import InputError
-from animkit.skeleton import Channels, Fixed, Free, JointType, Motion, Skeleton
+from animkit.skeleton import BVHChannels, Fixed, Free, JointType, Motion, Skeleton
 from animkit.typing import FloatArray
 
 __all__ = ["Figure", "FloatingBase", "figure_of", "metres_per_unit"]
@@ -182,7 +182,7 @@ class FloatingBase:
             len(prims) != 6
             or kinds[:3] != ["translate"] * 3
             or kinds[3:] != ["rotate"] * 3
-            or not isinstance(root, Channels | Free)
+            or not isinstance(root, BVHChannels | Free)
         ):
             raise InputError(
                 f"target root {sk.names[0]!r}: expected a fixed base, a Free joint or 3 "

@@ -13,7 +13,7 @@
 
 Joint types (:mod:`animkit.skeleton.joints`): :class:`Revolute`, :class:`Prismatic`,
 :class:`Universal`, :class:`Ball` (any Euler order), :class:`BallExp` (exp map),
-:class:`Fixed`, :class:`Free`, :class:`Channels` (a BVH channel list) and :class:`Mimic`
+:class:`Fixed`, :class:`Free`, :class:`BVHChannels` (a BVH channel list) and :class:`Mimic`
 (follows other parameters, as URDF mimic joints do). A :class:`Motion` is a skeleton with
 parameters at every frame of a clip.
 """

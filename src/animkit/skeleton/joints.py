@@ -43,9 +43,9 @@ from animkit.rotations import EULER_ORDERS as _ROTATION_ORDERS
 # The joint types, which animkit.skeleton re-exports; the vocabularies below (AXIS_NAMES,
 # CHANNEL_VOCABULARY, EULER_ORDERS) are imported from this module by name.
 __all__ = [
+    "BVHChannels",
     "Ball",
     "BallExp",
-    "Channels",
     "Fixed",
     "Free",
     "JointType",
@@ -347,11 +347,11 @@ class Free(_PrimitiveList):
 
 
 @dataclass(frozen=True, init=False)
-class Channels(_PrimitiveList):
+class BVHChannels(_PrimitiveList):
     """A BVH channel list, in file order: each ``?position`` channel is a translation along
     that local axis, each ``?rotation`` channel a rotation about it.
 
-    ``Channels(["Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation",
+    ``BVHChannels(["Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation",
     "Yrotation"])``. Channel names are matched case-insensitively and stored in the BVH
     spelling. Parameter suffixes: "tx"/"ty"/"tz" for positions, "rx"/"ry"/"rz" for
     rotations (formerly "x"/"y"/"z"); a repeated one gets "_2", "_3".
@@ -363,7 +363,7 @@ class Channels(_PrimitiveList):
     def __init__(self, channels: Sequence[str]) -> None:
         if isinstance(channels, str):
             raise InputError(
-                f"Channels: expected a sequence of channel names, found the string {channels!r}"
+                f"BVHChannels: expected a sequence of channel names, found the string {channels!r}"
             )
         names = []
         kinds = []
@@ -371,7 +371,7 @@ class Channels(_PrimitiveList):
             key = ch.upper() if isinstance(ch, str) else None
             if key is None or key not in _CHANNELS:
                 raise InputError(
-                    f"Channels[{i}]: expected one of {', '.join(_CHANNEL_NAMES)}, found {ch!r}"
+                    f"BVHChannels[{i}]: expected one of {', '.join(_CHANNEL_NAMES)}, found {ch!r}"
                 )
             kinds.append(_CHANNELS[key])
             names.append(f"{key[0]}{key[1:].lower()}")
@@ -413,7 +413,7 @@ class Mimic(JointType):
         if not isinstance(joint, _PrimitiveList) or isinstance(joint, Fixed):
             raise InputError(
                 f"Mimic: expected a joint type with parameters of one primitive each "
-                f"(Revolute, Prismatic, Universal, Ball, Free, Channels), found {joint!r}"
+                f"(Revolute, Prismatic, Universal, Ball, Free, BVHChannels), found {joint!r}"
             )
         n = joint.dof
         masters = (master,) if isinstance(master, str) else tuple(master)

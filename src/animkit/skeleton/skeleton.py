@@ -215,7 +215,7 @@ class Skeleton:
             if not isinstance(jt, JointType):
                 raise InputError(
                     f"joints[{j}] ({names_t[j]!r}): expected a joint type (Revolute, Prismatic, "
-                    f"Universal, Ball, BallExp, Fixed, Free, Channels, Mimic), found {jt!r}"
+                    f"Universal, Ball, BallExp, Fixed, Free, BVHChannels, Mimic), found {jt!r}"
                 )
         offsets_a = _rigid_offsets(offsets, n)
 

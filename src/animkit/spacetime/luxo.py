@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from animkit.errors import InputError
 from animkit.skeleton import Skeleton
-from animkit.skeleton.joints import Channels, Revolute
+from animkit.skeleton.joints import BVHChannels, Revolute
 from animkit.spacetime.model import PlanarBody
 from animkit.spacetime.problem import Problem
 
@@ -35,7 +35,7 @@ def luxo_skeleton() -> Skeleton:
         ["base", "lower", "upper", "head"],
         [-1, 0, 1, 2],
         [(0.0, 0.0, 0.0), (0.0, 0.0, BASE_HEIGHT), (0.0, 0.0, ARM), (0.0, 0.0, ARM)],
-        [Channels(["Xposition", "Zposition", "Yrotation"]), hinge, hinge, hinge],
+        [BVHChannels(["Xposition", "Zposition", "Yrotation"]), hinge, hinge, hinge],
         lower=lower,
         upper=upper,
         rest=LUXO_STAND,

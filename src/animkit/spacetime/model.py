@@ -184,7 +184,7 @@ class PlanarModel:
     Args:
         skeleton: joints in the x-z plane: the root may translate along its x and z axes
             (before any rotation) and turn about +-y; every other joint is a hinge about
-            +-y (Revolute, Channels of y rotations) or Fixed; offsets lie in the plane.
+            +-y (Revolute, BVHChannels of y rotations) or Fixed; offsets lie in the plane.
         bodies: joint name -> :class:`PlanarBody`; joints without one are massless.
         gravity: m/s^2 along -z; default 9.81.
 
