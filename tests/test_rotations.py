@@ -3,12 +3,15 @@ every call here passes scalar_first=True)."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy import stats
+from scipy.linalg import expm
 from scipy.spatial.transform import RigidTransform, Rotation, Slerp
 
 import animkit.rotations as rot
@@ -234,6 +237,18 @@ def test_rotate_matches_scipy_apply(rng):
     ref = np.stack([sp(q[i, 0]).apply(v) for i in range(10)])
     np.testing.assert_allclose(got, ref, atol=1e-14)
     np.testing.assert_allclose(rot.quat_rotate(2 * q, v), got, atol=1e-15)
+
+
+def test_skew_is_the_cross_product_and_exponentiates_to_the_rotation(rng):
+    v = rng.normal(size=(4, 5, 3))
+    w = rng.normal(size=(5, 3))
+    k = rot.skew(v)
+    assert k.shape == (4, 5, 3, 3)
+    np.testing.assert_allclose((k @ w[..., None])[..., 0], np.cross(v, w), atol=1e-14)
+    np.testing.assert_array_equal(k, -np.swapaxes(k, -1, -2))
+    np.testing.assert_allclose(expm(k[1, 2]), Rotation.from_rotvec(v[1, 2]).as_matrix(), atol=1e-13)
+    with pytest.raises(InputError, match=re.escape("v: expected shape (..., 3)")):
+        rot.skew(np.zeros(4))
 
 
 # -------------------------------------------------------------------------- Euler

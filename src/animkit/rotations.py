@@ -71,6 +71,7 @@ __all__ = [
     "quat_rotate",
     "random_quat",
     "rotvec_from_quat",
+    "skew",
     "slerp",
     "squad",
     "squad_controls",
@@ -298,6 +299,16 @@ def rotvec_from_quat(q: ArrayLike) -> FloatArray:
 def quat_rotate(q: ArrayLike, v: ArrayLike) -> FloatArray:
     """Rotate vectors ``v`` (..., 3) by quaternions ``q`` (..., 4): ``q v q*``; broadcasts."""
     return qrotate(as_unit(q), as_vector(v, "v"))
+
+
+def skew(v: ArrayLike) -> FloatArray:
+    """Cross-product matrices [v]x (..., 3, 3) of vectors ``v`` (..., 3): [v]x w = v x w."""
+    a = as_vector(v, "v")
+    out = np.zeros((*a.shape[:-1], 3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -a[..., 2], a[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = a[..., 2], -a[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -a[..., 1], a[..., 0]
+    return out
 
 
 def angular_distance(q1: ArrayLike, q2: ArrayLike) -> FloatArray:

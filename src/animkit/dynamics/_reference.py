@@ -11,9 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from animkit.dynamics._model import compiled, gravity_vectors
-from animkit.rotations import matrix_from_quat, quat_from_rotvec
+from animkit.rotations import matrix_from_quat, quat_from_rotvec, skew
 from animkit.skeleton import Skeleton
-from animkit.skeleton._reference import skew
 from animkit.skeleton.tables import ROT, ROTX, ROTY, ROTZ
 from animkit.typing import FloatArray
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from animkit.rotations import quat_from_matrix, rotvec_from_quat
+from animkit.rotations import quat_from_matrix, rotvec_from_quat, skew
 from animkit.typing import FloatArray
 
 _SERIES = 1e-3  # below this angle the coefficient of J_l^-1 uses its series
@@ -25,18 +25,6 @@ def rotation_log(r: FloatArray) -> FloatArray:
         return rotvec_from_quat(quat_from_matrix(r))
     out = np.full(r.shape[:-1], np.nan)
     out[finite] = rotvec_from_quat(quat_from_matrix(r[finite]))
-    return out
-
-
-def skew(v: FloatArray) -> FloatArray:
-    """[v]x, (..., 3, 3), of vectors (..., 3)."""
-    out = np.zeros((*v.shape[:-1], 3, 3))
-    out[..., 0, 1] = -v[..., 2]
-    out[..., 0, 2] = v[..., 1]
-    out[..., 1, 0] = v[..., 2]
-    out[..., 1, 2] = -v[..., 0]
-    out[..., 2, 0] = -v[..., 1]
-    out[..., 2, 1] = v[..., 0]
     return out
 
 

@@ -13,20 +13,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.spatial.transform import Rotation
 
+from animkit.rotations import skew
 from animkit.skeleton.joints import Mimic, Primitive
 from animkit.skeleton.skeleton import Skeleton
 from animkit.typing import FloatArray
 
-__all__ = ["fk_reference", "jacobian_reference", "skew"]
-
-
-def skew(v: FloatArray) -> FloatArray:
-    """(..., 3) -> (..., 3, 3) cross-product matrices (the numpy references' one)."""
-    out = np.zeros((*v.shape[:-1], 3, 3))
-    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
-    return out
+__all__ = ["fk_reference", "jacobian_reference"]
 
 
 def _homogeneous(rot: FloatArray, trans: FloatArray) -> FloatArray:
