@@ -1,4 +1,4 @@
-# A bouncing ball with squash and stretch: the course's damped bounce,
+# A bouncing ball with squash and stretch: a damped bounce,
 #   y(t) = radius + height * |sin(omega t + theta0)| * exp(-k t),
 # carried across the floor at a steady speed. Render it with
 #   animkit render examples/scenes/bounce.yaml -o bounce.mp4

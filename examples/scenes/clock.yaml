@@ -1,4 +1,4 @@
-# The clock of the course: three hands driven by one "seconds" parameter, so they always
+# A procedural clock: three hands driven by one "seconds" parameter, so they always
 # agree (the minute hand turns 12 times as fast as the hour hand, the second hand 60
 # times as fast as the minute hand). Here the clock starts at 10:08:00 and runs 120 times
 # faster than real time. Angles are clockwise from 12 o'clock, turning about -z (the face

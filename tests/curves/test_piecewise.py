@@ -331,7 +331,7 @@ def test_lagrange_wiggles_on_runge_points():
     c = C.lagrange(x, y)
     t = np.linspace(-1, 1, 20001)
     err = np.abs(c(t) - 1 / (1 + 25 * t**2)).max()
-    assert 1e3 < err < 1e5  # about 1.4e4: the course's warning about high degrees
+    assert 1e3 < err < 1e5  # about 1.4e4: Runge's phenomenon at high degree
     spline = C.cubic_spline(x, y)
     assert np.abs(spline(t) - 1 / (1 + 25 * t**2)).max() < 1e-2
 

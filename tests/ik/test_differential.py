@@ -1,4 +1,4 @@
-"""The differential step: the course's closed form, stiffness, damping, null space, limits."""
+"""The differential step: the least-norm closed form, stiffness, damping, null space, limits."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Lagrange multipliers (SQP): the course's example, KKT conditions on real skeletons."""
+"""Lagrange multipliers (SQP): Nocedal & Wright's Example 12.1, KKT on real skeletons."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from animkit.ik import sqp
 from tests.ik.helpers import inside_limits, random_inside
 
 
-def _course_example(exact: bool) -> ak.ik.Problem:
-    """min p1 + p2 s.t. p1^2 + p2^2 = 2 (the course's example)."""
+def _circle_example(exact: bool) -> ak.ik.Problem:
+    """min p1 + p2 s.t. p1^2 + p2^2 = 2 (Nocedal & Wright, 2006, Example 12.1)."""
     obj = ak.ik.FunctionObjective(
         lambda p: p[:, 0] + p[:, 1], np.ones_like, lambda p: np.zeros((p.shape[0], 2, 2))
     )
@@ -25,10 +25,10 @@ def _course_example(exact: bool) -> ak.ik.Problem:
 
 
 @pytest.mark.parametrize("exact", [True, False], ids=["newton-kkt", "quasi-newton"])
-def test_course_example(exact):
+def test_nocedal_wright_example_12_1(exact):
     starts = np.array([[-0.5, -1.5], [0.3, -1.2], [-2.0, 0.5], [-1.2, -0.9]])
     run = sqp.minimize(
-        _course_example(exact),
+        _circle_example(exact),
         starts,
         sqp.SQPOptions(kkt_tolerance=1e-10, position_tolerance=1e-12),
     )

@@ -1,4 +1,4 @@
-"""The viewer's logic without a browser: the IK drag is the course's least-norm step, pins
+"""The viewer's logic without a browser: the IK drag is the damped least-norm step, pins
 hold, limits hold, keys and saves round-trip through the BVH reader, saving is atomic and
 keeps a backup, and no other file is touched."""
 
@@ -28,7 +28,7 @@ def _fd_jacobian(editor: Editor, joint: str, p: np.ndarray) -> np.ndarray:
 
 
 def _least_norm(jac: np.ndarray, dv: np.ndarray, stiffness: np.ndarray, dp0: np.ndarray):
-    """The course's step dp = dp0 + M^-1 J^T (J M^-1 J^T)^-1 (dv - J dp0), M = diag."""
+    """The least-norm step dp = dp0 + M^-1 J^T (J M^-1 J^T)^-1 (dv - J dp0), M = diag."""
     m_inv = 1.0 / stiffness
     jm = jac * m_inv
     y = np.linalg.solve(jm @ jac.T, dv - jac @ dp0)

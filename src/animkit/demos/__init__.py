@@ -9,8 +9,8 @@ name        what it shows                                                 writes
 ==========  ============================================================  ===============
 luxo        a desk lamp hops: anticipation, squash and stretch, timing,   luxo.mp4
             IK keeping its base planted (:mod:`animkit.demos.luxo`)
-bounce      the course's bouncing ball with squash and stretch            bounce.mp4
-clock       the course's clock: three hands driven by one parameter       clock.mp4
+bounce      a damped bouncing ball with squash and stretch                bounce.mp4
+clock       a clock: three hands driven by one parameter                  clock.mp4
 reach       an IK arm following a moving target                           reach.mp4
 walk        a procedural walk cycle, feet planted by IK                   walk.mp4
 multiplane  a pan across a three-layer landscape, each layer moving with  multiplane.mp4

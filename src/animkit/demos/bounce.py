@@ -1,4 +1,4 @@
-"""The bouncing ball: the course's procedural bounce with squash and stretch.
+"""The bouncing ball: a procedural damped bounce with squash and stretch (Lasseter 1987).
 
 The height is the built-in expression channel
 :func:`~animkit.channels.bouncing_ball` ``height * abs(sin(omega t + theta0)) * exp(-k t)``

@@ -1,4 +1,4 @@
-"""The clock: the course's procedural example, three hands driven by one parameter.
+"""The clock: a classical procedural animation, three hands driven by one parameter.
 
 :func:`~animkit.channels.clock` makes the hour, minute and second hands' angles from one
 ``seconds`` channel, so they always agree. Here the clock runs sixty times fast from

@@ -1,7 +1,7 @@
-"""The curves demo: one set of keys through every interpolation of the course.
+"""The curves demo: one set of keys through every interpolation of :mod:`animkit.curves`.
 
 Top: the polynomial of degree 8 through 9 keys wiggles between them while the splines
-stay close (the course's figure "8-degree polynomial vs spline"), with the natural
+stay close (Runge's phenomenon; C. Runge, 1901), with the natural
 spline's overshoot marked. Middle: the same keys as a Blender-style F-curve, with its
 Bézier handles drawn as a graph editor draws them. Bottom: a bouncing ball whose
 velocity jumps at each contact (broken Hermite tangents), next to a natural spline

@@ -1,4 +1,4 @@
-"""Inverse kinematics: constraints, objectives and the three solver families of the course.
+"""Inverse kinematics: constraints, objectives and three families of solvers.
 
     import animkit as ak
     res = ak.ik.solve(sk, [ak.ik.Position("LeftHand", target),

@@ -1,14 +1,16 @@
-"""Differential IK: the course's least-norm step, one step or iterated (numpy reference).
+"""Differential IK: the damped least-norm step, one step or iterated (numpy reference).
 
 At a pose, the constraints are linearized, J dz = dv with dv = -alpha c (c the residual,
 rows scaled by sqrt(weight)), and the step is the solution of the quadratic program
 
     dz* = argmin (dz - dz0)^T M (dz - dz0) + (1/mu) |J dz - dv|^2,
 
-which the elimination procedure of the course solves: dz = dz0 + M^-1 J^T y with
+solved by eliminating y = (dv - J dz) / mu: dz = dz0 + M^-1 J^T y with
 (J M^-1 J^T + mu I) y = dv - J dz0. With mu = 0 and dz0 = 0 this is the closed form
-M^-1 J^T (J M^-1 J^T)^-1 dv; mu > 0 damps the step near singularities; dz0 = -gain/2
-M^-1 grad g(z) pulls toward the natural pose (only in the null space of J when mu = 0).
+M^-1 J^T (J M^-1 J^T)^-1 dv; mu > 0 damps the step near singularities (damped least
+squares: Buss, "Introduction to Inverse Kinematics with Jacobian Transpose, Pseudoinverse
+and Damped Least Squares Methods", 2004); dz0 = -gain/2 M^-1 grad g(z) pulls toward the
+natural pose (only in the null space of J when mu = 0).
 
 Joint limits: a variable whose step would cross its bound is locked at the bound (an
 extra equality row dz_i = bound_i - z_i) and the step is solved again, up to

@@ -4,7 +4,7 @@
   per-parameter stiffnesses (P,) or a full symmetric positive semi-definite (P, P) matrix.
 - Sums and non-negative multiples: ``NaturalPose(a) + 0.1 * NaturalPose(b, M)``.
 - :class:`FunctionObjective`: any g given by three callables (a generic problem, such as
-  the course's toy example for the SQP solver).
+  Nocedal & Wright's Example 12.1, Numerical Optimization, 2006, for the SQP solver).
 
 Every method takes p of shape (..., P) and returns (...,), (..., P) or (..., P, P).
 """

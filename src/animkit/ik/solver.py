@@ -351,8 +351,8 @@ class Solver:
     ) -> FloatArray:
         """One differential IK step from p: the pose an interactive editor shows next.
 
-        dp = dp0 + M^-1 J^T y with (J M^-1 J^T + mu I) y = -alpha C(p) - J dp0 (the course's
-        elimination procedure; see :mod:`animkit.ik.differential`), dp0 = -gain/2 M^-1 grad g
+        dp = dp0 + M^-1 J^T y with (J M^-1 J^T + mu I) y = -alpha C(p) - J dp0 (the damped
+        least-norm step; see :mod:`animkit.ik.differential`), dp0 = -gain/2 M^-1 grad g
         the pull toward the objective's minimum, joints that would cross a limit clamped;
         in the dimensionless units of :mod:`animkit.ik.scaling`.
 
