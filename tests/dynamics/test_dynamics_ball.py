@@ -15,7 +15,7 @@ from scipy.linalg import expm, expm_frechet
 
 import animkit.dynamics as dyn
 from animkit.dynamics import _reference as ref
-from animkit.skeleton import BallExp, Channels, Revolute, SkeletonBuilder
+from animkit.skeleton import BallExp, BVHChannels, Revolute, SkeletonBuilder
 from animkit.skeleton.tables import EXP, ROT, ROTX, ROTY, ROTZ, TRANS, TX, TY, TZ
 from tests.fd import central_difference
 
@@ -54,7 +54,7 @@ def capture_figure():
     """A capture-style floating figure: a translating root, exp-map balls at the pelvis,
     spine, neck, shoulders, hips and ankles, revolute elbows and knees."""
     rng = np.random.default_rng(5)
-    b = SkeletonBuilder().add("Hips", Channels(["Xposition", "Yposition", "Zposition"]),
+    b = SkeletonBuilder().add("Hips", BVHChannels(["Xposition", "Yposition", "Zposition"]),
                               offset=(0, 0, 0.95))  # fmt: skip
     b.add("Pelvis", BallExp(), parent="Hips")
     b.add("Spine", BallExp(), parent="Pelvis", offset=(0, 0, 0.1))

@@ -15,9 +15,8 @@ import numpy as np
 from scipy.linalg import expm, expm_frechet
 
 from animkit.dynamics._model import BALL, compiled, gravity_vectors
-from animkit.rotations import matrix_from_quat, quat_from_rotvec
+from animkit.rotations import matrix_from_quat, quat_from_rotvec, skew
 from animkit.skeleton import Skeleton
-from animkit.skeleton._reference import skew
 from animkit.skeleton.tables import EXP, ROT, ROTX, ROTY, ROTZ
 from animkit.typing import FloatArray
 

@@ -215,7 +215,7 @@ class Skeleton:
             if not isinstance(jt, JointType):
                 raise InputError(
                     f"joints[{j}] ({names_t[j]!r}): expected a joint type (Revolute, Prismatic, "
-                    f"Universal, Ball, BallExp, Fixed, Free, Channels, Mimic), found {jt!r}"
+                    f"Universal, Ball, BallExp, Fixed, Free, BVHChannels, Mimic), found {jt!r}"
                 )
         offsets_a = _rigid_offsets(offsets, n)
 
@@ -457,7 +457,7 @@ class Skeleton:
             cache[key] = hit
         return hit
 
-    def clip(self, p: ArrayLike) -> FloatArray:
+    def clamp_to_limits(self, p: ArrayLike) -> FloatArray:
         """``p`` (..., P) clipped into [lower, upper]."""
         return np.clip(self._poses(p)[0], self.lower, self.upper).reshape(np.shape(p))
 
