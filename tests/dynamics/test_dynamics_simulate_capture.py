@@ -15,11 +15,13 @@ from tests.dynamics.simulate_figures import block, capture
 def test_a_capture_figure_falls_onto_the_ground_at_one_step_per_frame() -> None:
     """Every joint a contact point, its lowest 5 mm above the ground at the start: at one
     step per 1/240 s the fall stays bounded and out of the ground, and agrees with the
-    same fall at 16 steps per frame."""
+    same fall at 16 steps per frame. Without armature the light Euler-angle wrists spin up
+    to a singular pose soon after (about 0.25 s at one step per frame: the mass matrix is
+    then refused as singular); the long fall to rest is the armature test below."""
     sk, p0, pd0 = capture()
     floor = dyn.Ground(friction=0.8)
-    one = dyn.simulate(sk, p0, pd0, 0.25, contacts=floor, damping=0.1)
-    fine = dyn.simulate(sk, p0, pd0, 0.25, contacts=floor, damping=0.1, substeps=16)
+    one = dyn.simulate(sk, p0, pd0, 0.2, contacts=floor, damping=0.1)
+    fine = dyn.simulate(sk, p0, pd0, 0.2, contacts=floor, damping=0.1, substeps=16)
     assert np.isfinite(one.params).all() and np.isfinite(one.velocities).all()
     travel = np.linalg.norm(one.params[:, :3] - p0[:3], axis=1)  # Hips.tx, ty, tz
     assert travel.max() < 2 * sk.characteristic_length
