@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from animkit.errors import InputError
 
-__all__ = ["float_array", "positive_number"]
+__all__ = ["direction", "float_array", "positive_number"]
 
 
 def float_array(value: ArrayLike, what: str, expected: str) -> NDArray[np.float64]:
@@ -33,3 +33,12 @@ def positive_number(value: object, what: str) -> float:
     if not (math.isfinite(v) and v > 0.0):
         raise InputError(f"{what}: expected a finite number > 0, found {value!r}")
     return v
+
+
+def direction(value: ArrayLike) -> NDArray[np.float64] | None:
+    """``value`` divided by its largest magnitude: the same direction with components in
+    [-1, 1], whose norm cannot overflow (a file's axis of 1e200), or None for a zero
+    vector."""
+    a = np.asarray(value, dtype=np.float64)
+    m = float(np.abs(a).max()) if a.size else 0.0
+    return a / m if m > 0.0 else None

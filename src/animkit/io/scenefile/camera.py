@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from animkit._checks import direction
 from animkit.channels import Constant, ExpressionError, channel_shape
 from animkit.errors import InputError
 from animkit.io.scenefile import schema as S
@@ -36,9 +37,10 @@ class CameraSection(Section):
         path: DataPath = ("camera",)
         pos = np.array(spec.position)
         look = np.array(spec.look_at)
-        up = np.array(spec.up)
+        scaled = direction(spec.up)  # the basis built on it cannot overflow
+        up = np.array(spec.up, dtype=np.float64) if scaled is None else scaled
         fov = math.radians(spec.fov)
-        if not np.linalg.norm(up) > 0.0:
+        if scaled is None:
             self.add((*path, "up"), "expected a non-zero direction, found 0 0 0")
         chans, _, origins = self.channels.table(
             spec.channels, (*path, "channels"), CAMERA_SLOTS, "camera", "camera property"

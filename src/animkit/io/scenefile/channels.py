@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import TypeAdapter, ValidationError
 
 from animkit import curves
+from animkit._checks import direction
 from animkit.channels import (
     Channel,
     Constant,
@@ -88,9 +89,9 @@ class ChannelSection(Section):
             if slot.kind != "rotation":
                 self.add(path, f"axis and angle make a rotation; this channel takes {slot.what}")
                 return None
-            axis = np.array(spec.axis)
+            axis = direction(spec.axis)  # its norm cannot overflow
             angle = self.param(spec.angle, (*path, "angle"))
-            if not np.linalg.norm(axis) > 0.0:
+            if axis is None:
                 self.add((*path, "axis"), "expected a non-zero axis, found 0 0 0")
                 return None
             if angle is None:

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from animkit import curves
+from animkit._checks import direction
 from animkit.channels import Channel
 from animkit.io.scenefile.messages import DataPath
 from animkit.io.scenefile.settings import RGB
@@ -136,11 +137,11 @@ class Section:
             return None
         a = np.array(v, dtype=np.float64)
         if slot.kind == "rotation":
-            n = float(np.linalg.norm(a))
-            if not n > 0.0:
+            d = direction(a)  # scaled first: the norm of (1e200, 1e200, 0, 0) overflows
+            if d is None:
                 self.add(path, "expected a non-zero quaternion (w, x, y, z), found 0 0 0 0")
                 return None
-            a = a / n
+            a = d / np.linalg.norm(d)
         return a
 
     def quaternion(self, q: Any, path: DataPath) -> FloatArray:
@@ -158,8 +159,8 @@ class Section:
             if q.degrees:
                 angles = np.radians(angles)
             return quat_from_euler(angles, q.order, extrinsic=q.extrinsic)
-        axis = np.array(q.axis, dtype=np.float64)
-        if not np.linalg.norm(axis) > 0.0:
+        axis = direction(q.axis)
+        if axis is None:
             self.add((*path, "axis"), "expected a non-zero axis, found 0 0 0")
             return identity
         angle = math.radians(q.angle) if q.degrees else float(q.angle)

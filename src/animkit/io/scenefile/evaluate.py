@@ -99,8 +99,12 @@ def camera_frame(position: FloatArray, look_at: FloatArray, up: FloatArray) -> F
     """``camera_to_world`` (T..., 4, 4) of a look-at camera: −Z towards ``look_at``, +Y
     towards ``up`` (position, look_at (T..., 3); up (3,))."""
     z = position - look_at
+    m = np.abs(z).max(axis=-1, keepdims=True)
+    z = z / np.where(m > 0.0, m, 1.0)  # scaled first: the norm of a 1e200 offset overflows
     n = np.linalg.norm(z, axis=-1, keepdims=True)
-    z = np.where(n > 1e-12, z / np.maximum(n, 1e-300), np.array([0.0, 0.0, 1.0]))
+    with np.errstate(over="ignore"):  # m n: the true distance, inf beyond 1e308
+        near = ~(m * n > 1e-12)
+    z = np.where(near, np.array([0.0, 0.0, 1.0]), z / np.maximum(n, 1e-300))
     x = np.cross(np.broadcast_to(up, z.shape), z)
     nx = np.linalg.norm(x, axis=-1, keepdims=True)
     fallback = np.cross(np.array([1.0, 0.0, 0.0]), z)

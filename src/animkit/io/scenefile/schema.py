@@ -391,7 +391,7 @@ class SceneSpec(StrictModel):
     description: str | None = None
     physics: PhysicsSpec | None = None  # schema_physics.py
     spacetime: SpacetimeSpec | None = None
-    fps: Annotated[float, Field(gt=0, le=1000, allow_inf_nan=False)] = 24.0
+    fps: Annotated[float, Field(ge=0.001, le=1000, allow_inf_nan=False)] = 24.0
     frame_range: Annotated[list[int], Field(min_length=2, max_length=2)] | None = Field(
         None, description="[first, last] frames, inclusive (default: to the last key)"
     )
