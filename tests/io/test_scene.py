@@ -910,7 +910,7 @@ def test_error_bad_frame_range(tmp_path: Path) -> None:
     assert msg.endswith("frame_range: missing: give [first, last] frames (nothing in the scene "
                         "has keys or a file's motion to take the range from)")  # fmt: skip
     msg = _refused(tmp_path, BALL.replace("fps: 24", "fps: 0"))
-    assert msg == f"{tmp_path / 'scene.yaml'}:1: fps: must be greater than 0.0, found the number 0"
+    assert msg == f"{tmp_path / 'scene.yaml'}:1: fps: must be at least 0.001, found the number 0"
 
 
 def test_multiple_errors_in_one_file_are_reported_together(tmp_path: Path) -> None:

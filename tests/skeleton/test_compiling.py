@@ -81,9 +81,11 @@ def test_the_notice_says_what_compiles(monkeypatch, capsys):
     assert "animkit: compiling the renderer to machine code" in capsys.readouterr().err
 
 
-def test_a_first_run_says_once_what_it_compiles(tmp_path):
+def test_a_first_run_says_at_most_once_what_it_compiles(tmp_path):
     """A fresh process on an empty compiled-code cache: the first frame compiles the
-    renderer's triangle kernel, and stderr says so in one line; run again, nothing."""
+    renderer's scan kernel (about 0.9 s of CPU, under NOTICE_AFTER on a free machine, so
+    the notice may or may not come); stderr holds that one line at most, naming the
+    renderer; run again (the kernel cached), nothing at all."""
     import os
     import subprocess
     import sys
@@ -93,10 +95,12 @@ def test_a_first_run_says_once_what_it_compiles(tmp_path):
         f"write_bounce({str(tmp_path / 'b.gif')!r}, size=(64, 48), frames=1, onion=False)\n"
     )
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    for expected in (1, 0):
+    for first in (True, False):
         run = subprocess.run(
             [sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600
         )
         assert run.returncode == 0, run.stderr
-        assert run.stderr.count("animkit: compiling the renderer to machine code") == expected
-        assert run.stderr.count("\n") == expected  # that line only
+        said = run.stderr.count("animkit: compiling the renderer to machine code")
+        assert said == run.stderr.count("\n")  # that line only
+        assert said <= (1 if first else 0)
+    assert any((tmp_path / "cache").rglob("*.nbi"))  # the first run cached what it compiled

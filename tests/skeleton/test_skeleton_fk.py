@@ -263,7 +263,7 @@ def test_any_array_layout_is_accepted(rng: np.random.Generator) -> None:
         sk.fk(p.astype(np.float32)), sk.fk(p.astype(np.float32).astype(float))
     )
     np.testing.assert_array_equal(sk.fk(p.tolist()), expected)
-    np.testing.assert_array_equal(sk.clip(p), np.clip(p, sk.lower, sk.upper))
+    np.testing.assert_array_equal(sk.clamp_to_limits(p), np.clip(p, sk.lower, sk.upper))
 
 
 def test_motion_positions_come_from_fk(rng: np.random.Generator) -> None:
