@@ -68,9 +68,12 @@ def _on_timer(signum: int, frame: Any) -> None:
 class _Clock:
     """The CPU timer of one input, stopped while numba compiles a kernel: a compilation is
     paid once per install (its machine code is cached), not by the input that happens to
-    be the first to need that kernel, so it is neither timed nor counted."""
+    be the first to need that kernel, so it is neither timed nor counted; nor is the
+    address space LLVM reserves for it (the input's memory limit is lifted meanwhile)."""
 
     def __init__(self) -> None:
+        self.limit: tuple[int, int] | None = None  # the input's address-space limit
+        self.size = 0  # the process's size when a compilation began
         self.armed = False
         self.depth = 0
         self.left = 0.0  # seconds of the timer when a compilation stopped it
@@ -90,11 +93,20 @@ class _Clock:
         if self.depth == 1 and self.armed:
             self.left = signal.setitimer(signal.ITIMER_PROF, 0)[0]
             self.began = time.process_time()
+            self.limit = resource.getrlimit(resource.RLIMIT_AS)
+            self.size = _vm_bytes()
+            resource.setrlimit(resource.RLIMIT_AS, (self.limit[1], self.limit[1]))
 
     def on_end(self) -> None:
         self.depth -= 1
         if self.depth == 0 and self.armed:
             self.compiling += time.process_time() - self.began
+            if self.limit is not None:  # what the compilation reserved is not the input's
+                soft, hard = self.limit
+                if soft != resource.RLIM_INFINITY:
+                    soft = min(soft + max(0, _vm_bytes() - self.size), hard)
+                resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+                self.limit = None
             signal.setitimer(signal.ITIMER_PROF, max(self.left, 1e-3))
 
 

@@ -187,6 +187,18 @@ def test_a_kernel_compiled_during_an_input_is_not_timed(
     assert report["targets"]["spin"]["outcomes"] == {"timeout": 2}  # the timer still runs
 
 
+def test_a_kernel_compiled_during_an_input_is_not_held_to_its_memory_limit(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """seed 47 scene #33431 ended in a MemoryError outside the loader in its worker and was
+    refused when judged alone: the address space that LLVM reserves for a compilation
+    counted against the input's limit."""
+    _, run = _runner(monkeypatch, {"compile": _compile_then_refuse, "hog": _hog})
+    report = run(inputs=1, chunk=1, time_limit=5.0, memory_limit=8, wall_limit=30.0)
+    assert report["targets"]["compile"]["outcomes"] == {"refused": 1}
+    assert report["targets"]["hog"]["outcomes"] == {"memory": 1}  # the limit still holds
+
+
 class _Mixed(Target):
     """Inputs that spin (about one in four, by the input's own random stream) or are
     refused: a worker's job goes on past a timeout, in a fresh worker."""
