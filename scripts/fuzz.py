@@ -159,13 +159,11 @@ def _worker(conn: Connection, name: str, time_limit: float, memory_mib: int) -> 
                 return
             seed, first, stop = job
             for index in range(first, stop):
-                # each input gets memory_mib beyond the worker's size now (what earlier
-                # inputs left allocated is not counted against it)
-                limit = _vm_bytes() + memory_mib * 2**20
-                if hard != resource.RLIM_INFINITY:
-                    limit = min(limit, hard)
-                resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
-                outcome, detail, cpu = _judge_one(name, seed, index, folder, time_limit)
+                # the input is made under no limit of the last one's (the harness's work)
+                resource.setrlimit(resource.RLIMIT_AS, (hard, hard))
+                outcome, detail, cpu = _judge_one(
+                    name, seed, index, folder, time_limit, lambda: _limit_memory(memory_mib, hard)
+                )
                 conn.send((index, outcome, detail, cpu))
                 if outcome in ("memory", "timeout"):
                     return  # a fresh worker for what follows
@@ -174,14 +172,31 @@ def _worker(conn: Connection, name: str, time_limit: float, memory_mib: int) -> 
         shutil.rmtree(folder, ignore_errors=True)
 
 
+def _limit_memory(memory_mib: int, hard: int) -> None:
+    """Give the input ``memory_mib`` beyond the worker's size now (what earlier inputs
+    left allocated is not counted against it)."""
+    limit = _vm_bytes() + memory_mib * 2**20
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+
+
 def _judge_one(
-    name: str, seed: int, index: int, folder: Path, time_limit: float
+    name: str,
+    seed: int,
+    index: int,
+    folder: Path,
+    time_limit: float,
+    limit_memory: Any = None,
 ) -> tuple[str, str, float]:
-    """(outcome, detail, CPU seconds) of one input, under the CPU timer."""
+    """(outcome, detail, CPU seconds) of one input, under the CPU timer and, once the input
+    is made (the harness's own work, not the input's), ``limit_memory()``."""
     start = time.process_time()
     try:
         _clear(folder)
         case = tg.case_for(name, seed, index)
+        if limit_memory is not None:
+            limit_memory()
         start = time.process_time()
         _CLOCK.start(time_limit)
         try:

@@ -182,15 +182,20 @@ def text_edit(rng: random.Random, text: str) -> str:
 # ---------------------------------------------------------------------------- trees
 def paths(data: Any) -> list[tuple[Any, ...]]:
     """Every path into plain data (dict keys and list indices), the root included."""
+    most = 20_000
     out: list[tuple[Any, ...]] = []
     todo: list[tuple[Any, tuple[Any, ...]]] = [(data, ())]
-    while todo and len(out) < 20_000:
+    while todo and len(out) < most:
         node, path = todo.pop()
         out.append(path)
+        # only the last children pushed can still be popped before `most` paths are out:
+        # the others are not pushed (the same paths, in bounded memory for a huge list)
+        room = most - len(out)
         if isinstance(node, dict):
-            todo.extend((v, (*path, k)) for k, v in node.items())
+            keys = list(node)[-room:] if room else []
+            todo.extend((node[k], (*path, k)) for k in keys)
         elif isinstance(node, list):
-            todo.extend((v, (*path, i)) for i, v in enumerate(node))
+            todo.extend((node[i], (*path, i)) for i in range(max(0, len(node) - room), len(node)))
     return out
 
 
